@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 2325.
+ * Total operations after CSE (all functions): 3394.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_BENCHMARK_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double bicycle_benchmark_real;
 #define BICYCLE_BENCHMARK_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define BICYCLE_BENCHMARK_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define BICYCLE_BENCHMARK_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define BICYCLE_BENCHMARK_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[BICYCLE_BENCHMARK_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -473,6 +474,18 @@ int bicycle_benchmark_holonomic_jacobian(const bicycle_benchmark_real x[BICYCLE_
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 135. */
 int bicycle_benchmark_outputs(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real y[BICYCLE_BENCHMARK_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 179. */
+int bicycle_benchmark_input_map(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real B[BICYCLE_BENCHMARK_NV * BICYCLE_BENCHMARK_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 406. */
+int bicycle_benchmark_mass_matrix(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real M[BICYCLE_BENCHMARK_NV * BICYCLE_BENCHMARK_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 663. */
+int bicycle_benchmark_bias(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real f[BICYCLE_BENCHMARK_NV]);
+
 /* bicycle_benchmark_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -508,6 +521,17 @@ int bicycle_benchmark_project(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_N
  * BICYCLE_BENCHMARK_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int bicycle_benchmark_complete(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real x_out[BICYCLE_BENCHMARK_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from bicycle_benchmark_mass_matrix,
+ * bicycle_benchmark_bias and bicycle_benchmark_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. BICYCLE_BENCHMARK_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within BICYCLE_BENCHMARK_TOL_ACTUATION of |M nud - f| + |f|);
+ * BICYCLE_BENCHMARK_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * BICYCLE_BENCHMARK_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int bicycle_benchmark_inverse_dynamics(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real nud[BICYCLE_BENCHMARK_NV], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
+                           bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], bicycle_benchmark_real residual[BICYCLE_BENCHMARK_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void bicycle_benchmark_initial_defaults(bicycle_benchmark_real init[BICYCLE_BENCHMARK_NINIT]);

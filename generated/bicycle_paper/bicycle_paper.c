@@ -96,6 +96,9 @@ static inline real_t bicycle_paper_sqrt(real_t x)
 #ifndef BICYCLE_PAPER_TOL_STEP
 #define BICYCLE_PAPER_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef BICYCLE_PAPER_TOL_ACTUATION
+#define BICYCLE_PAPER_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 {
@@ -761,7 +764,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: bicycle_paper_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: bicycle_paper_dynamics, which computes it, leaving out what it does not return. */
 int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
 {
     return bicycle_paper_dynamics(x, u, pw, xdot, NULL);
@@ -1806,8 +1810,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 189 before CSE, 179 after. */
-static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t vD[BICYCLE_PAPER_ND])
+ * Operations: 189 before CSE, 179 after (179 without B). */
+static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t vD[BICYCLE_PAPER_ND], real_t B[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN])
 {
     const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
@@ -1965,6 +1969,29 @@ static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], c
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out6_ = 0.0;
+            const real_t out7_ = H0_z5;
+            const real_t out8_ = H0_z0;
+            const real_t out9_ = 0.0;
+            const real_t out10_ = H1_z5;
+            const real_t out11_ = -H1_z4;
+            const real_t out12_ = 1.0;
+            const real_t out13_ = H2_z5;
+            const real_t out14_ = -H2_z4;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + out14_;
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
+            B[0] = out6_;
+            B[1] = out7_;
+            B[2] = out8_;
+            B[3] = out9_;
+            B[4] = out10_;
+            B[5] = out11_;
+            B[6] = out12_;
+            B[7] = out13_;
+            B[8] = out14_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -2994,6 +3021,678 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): bicycle_paper_velocity_completion, which computes it with the rest, unwanted here. */
+int bicycle_paper_input_map(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t B[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN])
+{
+    real_t vD_[BICYCLE_PAPER_ND];     /* computed on the way, not returned */
+    return bicycle_paper_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 455 before CSE, 406 after. */
+int bicycle_paper_mass_matrix(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV])
+{
+    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
+    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
+    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
+    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
+    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
+    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
+    const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
+    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
+    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
+    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
+    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
+    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
+    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
+    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
+    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
+    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
+    const real_t pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
+    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
+    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
+    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
+    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
+    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
+    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
+    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
+    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
+    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
+    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
+    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
+    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
+    const real_t pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
+    const real_t pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
+    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
+    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
+    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
+    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
+    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
+    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
+    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
+    {
+        const real_t t0 = (x_quat_y*x_quat_y);
+        const real_t t1 = (x_quat_z*x_quat_z);
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t t2 = 2.0*x_quat_w;
+        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
+        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+        const real_t t3 = c1*pc;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b1_J0_0 = t3;
+        const real_t t4 = pc_0*s1;
+        const real_t b1_J1_0 = t4;
+        const real_t t5 = c1*pc_1;
+        const real_t b1_J0_1 = t5;
+        const real_t t6 = pc_2*s1;
+        const real_t b1_J1_1 = t6;
+        const real_t b1_J0_3 = d_O1n*s1;
+        const real_t b1_J3_3 = t3;
+        const real_t b1_J1_3 = d_O1n*c1;
+        const real_t b1_J4_3 = t4;
+        const real_t b1_J0_4 = pc_4*s1;
+        const real_t b1_J3_4 = t5;
+        const real_t b1_J1_4 = c1*pc_4;
+        const real_t b1_J4_4 = t6;
+        const real_t b1_J0_5 = c1*pc_5;
+        const real_t b1_J1_5 = pc_6*s1;
+        const real_t b2_J0_3 = b1_J4_3*pc_7;
+        const real_t b2_J2_3 = b1_J1_3 + pc_8;
+        const real_t b2_J0_4 = b1_J4_4*pc_7;
+        const real_t b2_J2_4 = b1_J1_4 + pc_9;
+        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        /* vertical, height and origin of each frame */
+        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const real_t t7 = (c1*pc_36) + pc_37;
+        const real_t t8 = c1*pc_38;
+        const real_t t9 = pc_40 + t8;
+        const real_t t10 = c1*pc_43;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_1_hx = pc_44 + t10;
+        const real_t t11 = c1*pc_45;
+        const real_t c0_1_hy = pc_46 + t11;
+        const real_t c0_1_hz = c1_2_hx*s1;
+        const real_t t12 = (c1*pc_34) + pc_47;
+        const real_t t13 = (c1*c1);
+        const real_t t14 = (s1*s1);
+        const real_t t15 = (c1_2_I00*t13) + (c1_2_I11*t14);
+        const real_t t16 = (pc*t15) + t8;
+        const real_t c0_1_I00 = (pc*t16) + (pc_1*t7) + (pc_48*t12) + pc_49;
+        const real_t t17 = pc_50 + t10;
+        const real_t c0_1_I01 = (d_O1s*t12) + (pc_0*t7) + (pc_1*t16) + (pc_3*t17) + pc_51;
+        const real_t t18 = c1*s1;
+        const real_t t19 = t18*(c1_2_I00 - c1_2_I11);
+        const real_t c0_1_I02 = (pc*t19) + (s1*(pc_38 + pc_39));
+        const real_t c0_1_I11 = (pc_0*t9) + (pc_1*((c1*pc_52) + (pc_1*t15))) + (pc_53*t17) + pc_54;
+        const real_t c0_1_I12 = (pc_1*t19) + (s1*(pc_52 + pc_55));
+        const real_t c0_1_I22 = (c1_2_I00*t14) + (c1_2_I11*t13) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t11)) + pc_60;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w2_0wx = pc_30*s1;
+        const real_t w2_0wy = pc_31*s1;
+        const real_t w2_0wz = p_I2zz*c1;
+        const real_t w1_0vx = pc_33*s1;
+        const real_t w1_0vy = pc_34*s1;
+        const real_t w1_0vz = c1*c1_2_hx;
+        const real_t w1_0wx = (c1*pc_35) + t7;
+        const real_t w1_0wy = (c1*pc_39) + t9;
+        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
+        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const real_t front_k = front_inv*p_h2;
+        const real_t front_Px = -b1_upz*front_k;
+        const real_t front_Py = -b1_upx*front_k;
+        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
+        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const real_t rear_k = p_h3*rear_inv;
+        const real_t rear_Px = -rear_k*up0_x;
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t rear_Py = -rear_k*up0_y;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const real_t front_C2_6 = d_fo + front_Py;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/rear_Px);
+        const real_t lu_L2_0 = -lu_inv0*rear_Py;
+        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
+        const real_t lu_inv3 = (1.0/lu_a3_3_1);
+        const real_t lu_L4_3 = front_C0_3*lu_inv3;
+        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
+        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
+        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
+        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
+        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
+        const real_t H0_z5 = H0_y5*lu_inv5;
+        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
+        const real_t H0_z1 = -H0_z3*rear_Py;
+        const real_t H0_z0 = -H0_z4 - lu_inv0;
+        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
+        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
+        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
+        const real_t H1_z5 = H1_y5*lu_inv5;
+        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
+        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
+        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
+        const real_t H2_y4 = front_C2_6*lu_L4_3;
+        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
+        const real_t H2_z5 = H2_y5*lu_inv5;
+        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
+        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
+        const real_t H2_z1 = -H2_z3*rear_Py;
+        /* M H and F - tau */
+        const real_t MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
+        const real_t t20 = -c0_1_hz;
+        const real_t MH0_1 = -(H1_z4*c0_1_hy) - t20;
+        const real_t MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
+        const real_t MH1_0 = -(H0_z3*c0_1_hz) + (H0_z4*c0_1_hx) + pc_61;
+        const real_t MH1_1 = -(H1_z3*c0_1_hz) + (H1_z4*c0_1_hx);
+        const real_t MH1_2 = -(H2_z3*c0_1_hz) + (H2_z4*c0_1_hx) + w1_0vy;
+        const real_t MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
+        const real_t MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
+        const real_t MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
+        const real_t MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t20;
+        const real_t MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
+        const real_t MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
+        const real_t MH4_1 = -(H1_z1*c0_1_hx) + (H1_z3*c0_1_I01) + (H1_z4*c0_1_I12) + (H1_z5*w2_0wy) + c0_1_I11;
+        const real_t MH4_2 = -(H2_z1*c0_1_hx) + (H2_z3*c0_1_I01) + (H2_z4*c0_1_I12) + (H2_z5*w2_0wy) + w1_0wy;
+        const real_t t21 = H0_z0*p_I3zz;
+        const real_t MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t21;
+        const real_t MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
+        const real_t MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
+        const real_t MH6_2 = (H2_z1*w1_0vz) + (H2_z3*w1_0wx) + (H2_z4*w1_0wz) + c1_2_I22;
+        const real_t MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
+        const real_t MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
+        const real_t MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
+        const real_t MH8_0 = (H0_z4*p_I3zz) + t21;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
+        if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_PAPER_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
+        const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
+        const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
+        const real_t Mr1_2 = (H1_z1*MH2_2) + (H1_z3*MH3_2) + (H1_z4*MH5_2) + (H1_z5*MH7_2) + MH4_2;
+        const real_t Mr2_2 = (H2_z1*MH2_2) + (H2_z3*MH3_2) + (H2_z4*MH5_2) + (H2_z5*MH7_2) + MH6_2;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_2;
+        const real_t out3_ = Mr0_1;
+        const real_t out4_ = Mr1_1;
+        const real_t out5_ = Mr1_2;
+        const real_t out6_ = Mr0_2;
+        const real_t out7_ = Mr1_2;
+        const real_t out8_ = Mr2_2;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 871 before CSE, 663 after. */
+int bicycle_paper_bias(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t f[BICYCLE_PAPER_NV])
+{
+    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
+    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const real_t p_g = pw[BICYCLE_PAPER_PW_P_G];
+    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
+    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
+    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
+    const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
+    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const real_t b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
+    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const real_t b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
+    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
+    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
+    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
+    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
+    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
+    const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
+    const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
+    const real_t pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
+    const real_t pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
+    const real_t pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
+    const real_t pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
+    const real_t pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
+    const real_t pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
+    const real_t pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
+    const real_t pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
+    const real_t pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
+    const real_t pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
+    const real_t pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
+    const real_t pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
+    const real_t pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
+    const real_t pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
+    const real_t pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
+    const real_t pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
+    const real_t pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
+    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
+    const real_t pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
+    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
+    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
+    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
+    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
+    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
+    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
+    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
+    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
+    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
+    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
+    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
+    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
+    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
+    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
+    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
+    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
+    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
+    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
+    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
+    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
+    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
+    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
+    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
+    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
+    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
+    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
+    const real_t pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = BICYCLE_PAPER_OK;
+    {
+        const real_t t0 = (x_quat_y*x_quat_y);
+        const real_t t1 = (x_quat_z*x_quat_z);
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t t2 = 2.0*x_quat_w;
+        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
+        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+        const real_t t8 = c1*pc;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b1_J0_0 = t8;
+        const real_t t9 = pc_0*s1;
+        const real_t b1_J1_0 = t9;
+        const real_t t10 = c1*pc_1;
+        const real_t b1_J0_1 = t10;
+        const real_t t11 = pc_2*s1;
+        const real_t b1_J1_1 = t11;
+        const real_t b1_J0_3 = d_O1n*s1;
+        const real_t b1_J3_3 = t8;
+        const real_t b1_J1_3 = d_O1n*c1;
+        const real_t b1_J4_3 = t9;
+        const real_t b1_J0_4 = pc_4*s1;
+        const real_t b1_J3_4 = t10;
+        const real_t b1_J1_4 = c1*pc_4;
+        const real_t b1_J4_4 = t11;
+        const real_t b1_J0_5 = c1*pc_5;
+        const real_t b1_J1_5 = pc_6*s1;
+        const real_t b2_J0_3 = b1_J4_3*pc_7;
+        const real_t b2_J2_3 = b1_J1_3 + pc_8;
+        const real_t b2_J0_4 = b1_J4_4*pc_7;
+        const real_t b2_J2_4 = b1_J1_4 + pc_9;
+        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const real_t t12 = (pc*up0_x) + (pc_1*up0_y);
+        /* vertical, height and origin of each frame */
+        const real_t b1_upx = (c1*t12) + (s1*up0_z);
+        const real_t b1_upy = (c1*up0_z) - (s1*t12);
+        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const real_t t31 = (c1*pc_36) + pc_37;
+        const real_t t32 = c1*pc_43;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_1_hx = pc_44 + t32;
+        const real_t t33 = c1*pc_45;
+        const real_t c0_1_hy = pc_46 + t33;
+        const real_t c0_1_hz = c1_2_hx*s1;
+        const real_t t34 = (c1*pc_34) + pc_47;
+        const real_t t35 = (c1*c1);
+        const real_t t36 = (s1*s1);
+        const real_t t37 = (c1*pc_38) + (pc*((c1_2_I00*t35) + (c1_2_I11*t36)));
+        const real_t c0_1_I00 = (pc*t37) + (pc_1*t31) + (pc_48*t34) + pc_49;
+        const real_t c0_1_I01 = (d_O1s*t34) + (pc_0*t31) + (pc_1*t37) + (pc_3*(pc_50 + t32)) + pc_51;
+        const real_t t38 = c1*s1;
+        const real_t t39 = t38*(c1_2_I00 - c1_2_I11);
+        const real_t c0_1_I02 = (pc*t39) + (s1*(pc_38 + pc_39));
+        const real_t c0_1_I12 = (pc_1*t39) + (s1*(pc_52 + pc_55));
+        const real_t c0_1_I22 = (c1_2_I00*t36) + (c1_2_I11*t35) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t33)) + pc_60;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w2_0wx = pc_30*s1;
+        const real_t w2_0wy = pc_31*s1;
+        const real_t w2_0wz = p_I2zz*c1;
+        const real_t w1_0vx = pc_33*s1;
+        const real_t w1_0vz = c1*c1_2_hx;
+        const real_t w1_0wx = (c1*pc_35) + t31;
+        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
+        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const real_t front_k = front_inv*p_h2;
+        const real_t front_Px = -b1_upz*front_k;
+        const real_t front_Py = -b1_upx*front_k;
+        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
+        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const real_t rear_k = p_h3*rear_inv;
+        const real_t rear_Px = -rear_k*up0_x;
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t rear_Py = -rear_k*up0_y;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const real_t front_C2_6 = d_fo + front_Py;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/rear_Px);
+        const real_t lu_L2_0 = -lu_inv0*rear_Py;
+        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
+        const real_t lu_inv3 = (1.0/lu_a3_3_1);
+        const real_t lu_L4_3 = front_C0_3*lu_inv3;
+        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
+        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
+        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
+        if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
+        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
+        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
+        const real_t H0_z5 = H0_y5*lu_inv5;
+        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
+        const real_t H0_z1 = -H0_z3*rear_Py;
+        const real_t H0_z0 = -H0_z4 - lu_inv0;
+        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
+        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
+        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
+        const real_t H1_z5 = H1_y5*lu_inv5;
+        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
+        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
+        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
+        const real_t H2_y4 = front_C2_6*lu_L4_3;
+        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
+        const real_t H2_z5 = H2_y5*lu_inv5;
+        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
+        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
+        const real_t H2_z1 = -H2_z3*rear_Py;
+        const real_t t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
+        const real_t t4 = (x_Omega0z*pc_3) + x_V0x;
+        const real_t t5 = (d_O1s*x_Omega0z) + x_V0y;
+        const real_t t6 = (pc*t4) + (pc_1*t5);
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Vpx = (c1*t6) + (s1*t3);
+        const real_t b1_Vpy = (c1*t3) - (s1*t6);
+        const real_t b1_Vpz = (pc_0*t5) + (pc_1*t4);
+        const real_t t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t7);
+        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t7);
+        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
+        const real_t b1_Wz = b1_Wpz + x_r1dot;
+        const real_t b2_Wz = b1_Wpy + x_r2dot;
+        const real_t b3_Wz = x_Omega0z + x_r3dot;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b1_kvx = b1_Vpy*x_r1dot;
+        const real_t b1_kvy = -b1_Vpx*x_r1dot;
+        const real_t b1_kwx = b1_Wpy*x_r1dot;
+        const real_t b1_kwy = -b1_Wpx*x_r1dot;
+        const real_t b2_kvx = b1_kwy*pc_7;
+        const real_t t13 = (x_Omega0z*pc_12) + x_V0y;
+        const real_t t14 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
+        const real_t t15 = (x_Omega0y*t14) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_13*t15;
+        const real_t t16 = (x_Omega0z*pc_14) + x_V0x;
+        const real_t t17 = -(x_Omega0x*t14) + (x_Omega0z*t16);
+        const real_t b0_fvy = pc_13*t17;
+        const real_t t18 = (x_Omega0x*t13) - (x_Omega0y*t16);
+        const real_t b0_fvz = pc_13*t18;
+        const real_t t19 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
+        const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t19)) + (b0_hy*t18);
+        const real_t t20 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
+        const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t20)) - (b0_hx*t18);
+        const real_t b0_fwz = (x_Omega0x*t19) - (x_Omega0y*t20) + (b0_hx*t17) - (b0_hy*t15);
+        const real_t t21 = b1_Vpz + (b1_Wpy*pc_20);
+        const real_t t22 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
+        const real_t t23 = (b1_Wpy*t21) - (b1_Wz*t22) + b1_kvx + (b1_kwy*pc_23);
+        const real_t b1_fvx = pc_24*t23;
+        const real_t t24 = b1_Vpx + (b1_Wpy*pc_23);
+        const real_t t25 = -(b1_Wpx*t21) + (b1_Wz*t24) + b1_kvy + (b1_kwx*pc_22);
+        const real_t b1_fvy = pc_24*t25;
+        const real_t t26 = (b1_Wpx*t22) - (b1_Wpy*t24) + (b1_kwy*pc_20);
+        const real_t b1_fvz = pc_24*t26;
+        const real_t t27 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
+        const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t27)) - (b1_hz*t25) + (b1_kwx*pc_27);
+        const real_t t28 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
+        const real_t b1_fwy = -(b1_2_hx*t26) - (b1_Wpx*t27) + (b1_Wz*t28) + (b1_hz*t23) + (b1_kwy*pc_29);
+        const real_t b1_fwz = (b1_2_hx*t25) + (b1_Wpy*((b1_Wpx*pc_29) - t28)) + (b1_kwx*pc_25);
+        const real_t t29 = p_I2zz*x_r2dot;
+        const real_t b2_fwx = b1_Wpx*t29;
+        const real_t b2_fwy = -b1_Wz*t29;
+        const real_t t30 = p_I3zz*x_r3dot;
+        const real_t b3_fwx = x_Omega0y*t30;
+        const real_t b3_fwy = -x_Omega0x*t30;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t c0_3_fwx = b0_fwx + b3_fwx;
+        const real_t c0_3_fwy = b0_fwy + b3_fwy;
+        const real_t Q2 = p_I2zz*b1_kwy;
+        const real_t c1_2_fwx = b1_fwx + b2_fwy;
+        const real_t c1_2_fwz = b1_fwz + b2_fwx;
+        const real_t Q1 = (b1_upy*pc_32) + c1_2_fwz;
+        const real_t t40 = (b1_fvx*c1) - (b1_fvy*s1);
+        const real_t t41 = (b1_fvz*pc_1) + (pc*t40);
+        const real_t c0_1_fvx = b0_fvx + t41;
+        const real_t t42 = (b1_fvz*pc_0) + (pc_1*t40);
+        const real_t c0_1_fvy = b0_fvy + t42;
+        const real_t t43 = (b1_fvx*s1) + (b1_fvy*c1);
+        const real_t c0_1_fvz = b0_fvz + t43;
+        const real_t t44 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+        const real_t c0_1_fwx = (d_O1n*t43) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t44);
+        const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t44) + (pc_4*t43);
+        const real_t c0_1_fwz = (d_O1s*t42) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t41);
+        const real_t t45 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+        const real_t t46 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t45) + (b1_upz*t46));
+        const real_t dt_front_k = dt_front_inv*p_h2;
+        const real_t dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t45);
+        const real_t dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+        const real_t dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t46);
+        const real_t dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+        const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+        const real_t t47 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t48 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t47*up0_x) + (t48*up0_y));
+        const real_t dt_rear_k = dt_rear_inv*p_h3;
+        const real_t dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t48);
+        const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
+        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t47);
+        const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
+        const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y2 = -dt_rear_vPx + (dt_rear_vPy*lu_L2_0);
+        const real_t Hd_y3 = -(Hd_y2*b1_J1_0) + (c1*dt_rear_vPz) - dt_front_vPz;
+        const real_t Hd_y4 = -(Hd_y2*b1_J2_0) - (Hd_y3*lu_L4_3) - dt_front_vPx;
+        const real_t Hd_y5 = -(Hd_y2*b1_J0_0) - (Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) - dt_front_vPy + (dt_rear_vPz*s1);
+        const real_t Hd_z5 = Hd_y5*lu_inv5;
+        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Py));
+        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*front_C2_5));
+        const real_t Hd_z1 = -(Hd_z3*rear_Py) - dt_rear_vPz;
+        const real_t Hd_z0 = -Hd_z4 - (dt_rear_vPy*lu_inv0);
+        /* M H and F - tau */
+        const real_t MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
+        const real_t t49 = -c0_1_hz;
+        const real_t MH0_1 = -(H1_z4*c0_1_hy) - t49;
+        const real_t MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
+        const real_t MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
+        const real_t MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
+        const real_t MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
+        const real_t MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t49;
+        const real_t MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
+        const real_t MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
+        const real_t t50 = H0_z0*p_I3zz;
+        const real_t MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t50;
+        const real_t MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
+        const real_t MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
+        const real_t MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
+        const real_t MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
+        const real_t MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
+        const real_t MH8_0 = (H0_z4*p_I3zz) + t50;
+        const real_t g0 = c0_1_fvx + (pc_62*up0_x);
+        const real_t g1 = c0_1_fvy + (pc_62*up0_y);
+        const real_t g2 = c0_1_fvz + (pc_62*up0_z);
+        const real_t t51 = p_g*up0_z;
+        const real_t t52 = c0_1_hz*p_g;
+        const real_t g3 = c0_1_fwx + (c0_1_hy*t51) - (t52*up0_y);
+        const real_t g4 = c0_1_fwy - (c0_1_hx*t51) + (t52*up0_x);
+        const real_t g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t u0_fr0 = (H0_z1*g2) + (H0_z3*g3) + (H0_z4*g5) + (H0_z5*Q2) + (Hd_y2*MH0_0) + (Hd_z0*MH8_0) + (Hd_z1*MH2_0) + (Hd_z3*MH3_0) + (Hd_z4*MH5_0) + (Hd_z5*MH7_0) + (g0*lu_L2_0) + g1;
+        const real_t u0_fr1 = (H1_z1*g2) + (H1_z3*g3) + (H1_z4*g5) + (H1_z5*Q2) + (Hd_y2*MH0_1) + (Hd_z1*MH2_1) + (Hd_z3*MH3_1) + (Hd_z4*MH5_1) + (Hd_z5*MH7_1) + g4;
+        const real_t u0_fr2 = (H2_z1*g2) + (H2_z3*g3) + (H2_z4*g5) + (H2_z5*Q2) + (Hd_y2*MH0_2) + (Hd_z1*MH2_2) + (Hd_z3*MH3_2) + (Hd_z4*MH5_2) + (Hd_z5*MH7_2) + Q1;
+        const real_t out0_ = -u0_fr0;
+        const real_t out1_ = -u0_fr1;
+        const real_t out2_ = -u0_fr2;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+        f[2] = out2_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_PAPER_OK. */
@@ -3230,6 +3929,112 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
     return BICYCLE_PAPER_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t nud[BICYCLE_PAPER_NV], const real_t pw[BICYCLE_PAPER_NPW],
+                   real_t u[BICYCLE_PAPER_NIN], real_t residual[BICYCLE_PAPER_NV])
+{
+    real_t M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV];
+    real_t f[BICYCLE_PAPER_NV];
+    real_t A[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];       /* B, then its QR factors */
+    real_t b[BICYCLE_PAPER_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[BICYCLE_PAPER_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[BICYCLE_PAPER_NIN];
+    int perm[BICYCLE_PAPER_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = bicycle_paper_mass_matrix(x, pw, M);
+    if (st != BICYCLE_PAPER_OK) { return st; }
+    st = bicycle_paper_bias(x, pw, f);
+    if (st != BICYCLE_PAPER_OK) { return st; }
+    st = bicycle_paper_input_map(x, pw, A);
+    if (st != BICYCLE_PAPER_OK) { return st; }
+    if (nud == NULL) { return BICYCLE_PAPER_ERR_ARGUMENT; }
+    for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < BICYCLE_PAPER_NV; ++j) { s += M[((i * BICYCLE_PAPER_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < BICYCLE_PAPER_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < BICYCLE_PAPER_NV) && (k < BICYCLE_PAPER_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < BICYCLE_PAPER_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < BICYCLE_PAPER_NV; ++i) { n2 += A[(i * BICYCLE_PAPER_NIN) + j] * A[(i * BICYCLE_PAPER_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (BICYCLE_PAPER_TOL_RANK * BICYCLE_PAPER_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
+                const real_t a = A[(i * BICYCLE_PAPER_NIN) + k];
+                A[(i * BICYCLE_PAPER_NIN) + k] = A[(i * BICYCLE_PAPER_NIN) + best];
+                A[(i * BICYCLE_PAPER_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[BICYCLE_PAPER_NV];
+            const real_t norm = BICYCLE_PAPER_SQRT(top);
+            const real_t alpha = (A[(k * BICYCLE_PAPER_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < BICYCLE_PAPER_NV; ++i) { v[i] = A[(i * BICYCLE_PAPER_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < BICYCLE_PAPER_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < BICYCLE_PAPER_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < BICYCLE_PAPER_NV; ++i) { s += v[i] * A[(i * BICYCLE_PAPER_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < BICYCLE_PAPER_NV; ++i) { A[(i * BICYCLE_PAPER_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < BICYCLE_PAPER_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < BICYCLE_PAPER_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_PAPER_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * BICYCLE_PAPER_NIN) + i];
+    }
+    st = bicycle_paper_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != BICYCLE_PAPER_OK) { return st; }
+    for (j = 0; j < BICYCLE_PAPER_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
+    }
+    for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
+        for (j = 0; j < BICYCLE_PAPER_NIN; ++j) { e[i] -= A[(i * BICYCLE_PAPER_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!bicycle_paper_cholesky(BICYCLE_PAPER_NV, M, BICYCLE_PAPER_TOL_RANK)) { return BICYCLE_PAPER_ERR_MASS; }
+    bicycle_paper_cholesky_solve(BICYCLE_PAPER_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < BICYCLE_PAPER_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < BICYCLE_PAPER_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (BICYCLE_PAPER_TOL_ACTUATION * BICYCLE_PAPER_TOL_ACTUATION * want)) ? BICYCLE_PAPER_OK : BICYCLE_PAPER_UNDERACTUATED;
+}
+
 int bicycle_paper_complete(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t x_out[BICYCLE_PAPER_NX])
 {
     real_t vD[BICYCLE_PAPER_ND];
@@ -3238,7 +4043,7 @@ int bicycle_paper_complete(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BIC
     for (i = 0; i < (BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }
     }
-    st = bicycle_paper_velocity_completion(x, pw, vD);
+    st = bicycle_paper_velocity_completion(x, pw, vD, NULL);
     if (st != BICYCLE_PAPER_OK) { return st; }
     for (i = 0; i < (BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < BICYCLE_PAPER_ND; ++i) { x_out[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
@@ -3375,7 +4180,7 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[BICYCLE_PAPER_ND];
-        int st = bicycle_paper_velocity_completion(xw, pw, vD);
+        int st = bicycle_paper_velocity_completion(xw, pw, vD, NULL);
         if (st == BICYCLE_PAPER_OK) {
             for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xw[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
         } else if (st == BICYCLE_PAPER_ERR_SINGULAR) {
@@ -3528,7 +4333,7 @@ static void bicycle_paper_stage(real_t xt[BICYCLE_PAPER_NX], const real_t pw[BIC
 {
     real_t vD[BICYCLE_PAPER_ND];
     int i;
-    if (bicycle_paper_velocity_completion(xt, pw, vD) == BICYCLE_PAPER_OK) {
+    if (bicycle_paper_velocity_completion(xt, pw, vD, NULL) == BICYCLE_PAPER_OK) {
         for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xt[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
     }
 }

@@ -96,6 +96,9 @@ static inline real_t bicycle_rider_lean_sqrt(real_t x)
 #ifndef BICYCLE_RIDER_LEAN_TOL_STEP
 #define BICYCLE_RIDER_LEAN_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef BICYCLE_RIDER_LEAN_TOL_ACTUATION
+#define BICYCLE_RIDER_LEAN_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void bicycle_rider_lean_default_parameters(real_t p[BICYCLE_RIDER_LEAN_NP])
 {
@@ -799,7 +802,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: bicycle_rider_lean_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: bicycle_rider_lean_dynamics, which computes it, leaving out what it does not return. */
 int bicycle_rider_lean_rhs(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t xdot[BICYCLE_RIDER_LEAN_NX])
 {
     return bicycle_rider_lean_dynamics(x, u, pw, xdot, NULL);
@@ -1924,8 +1928,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 165 before CSE, 154 after. */
-static int bicycle_rider_lean_velocity_completion(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t vD[BICYCLE_RIDER_LEAN_ND])
+ * Operations: 165 before CSE, 154 after (154 without B). */
+static int bicycle_rider_lean_velocity_completion(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t vD[BICYCLE_RIDER_LEAN_ND], real_t B[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN])
 {
     const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
@@ -2057,6 +2061,44 @@ static int bicycle_rider_lean_velocity_completion(const real_t x[BICYCLE_RIDER_L
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out6_ = 1.0;
+            const real_t out7_ = 0.0;
+            const real_t out8_ = H0_z1;
+            const real_t out9_ = 0.0;
+            const real_t out10_ = 0.0;
+            const real_t out11_ = 0.0;
+            const real_t out12_ = H1_z1;
+            const real_t out13_ = 0.0;
+            const real_t out14_ = 0.0;
+            const real_t out15_ = 1.0;
+            const real_t out16_ = H2_z1;
+            const real_t out17_ = 0.0;
+            const real_t out18_ = 0.0;
+            const real_t out19_ = 0.0;
+            const real_t out20_ = 0.0;
+            const real_t out21_ = 1.0;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + (out14_ +
+                out15_ + (out16_ + out17_) + (out18_ + out19_ + (out20_ + out21_)));
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
+            B[0] = out6_;
+            B[1] = out7_;
+            B[2] = out8_;
+            B[3] = out9_;
+            B[4] = out10_;
+            B[5] = out11_;
+            B[6] = out12_;
+            B[7] = out13_;
+            B[8] = out14_;
+            B[9] = out15_;
+            B[10] = out16_;
+            B[11] = out17_;
+            B[12] = out18_;
+            B[13] = out19_;
+            B[14] = out20_;
+            B[15] = out21_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -3182,6 +3224,768 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): bicycle_rider_lean_velocity_completion, which computes it with the rest, unwanted here. */
+int bicycle_rider_lean_input_map(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t B[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN])
+{
+    real_t vD_[BICYCLE_RIDER_LEAN_ND];     /* computed on the way, not returned */
+    return bicycle_rider_lean_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 574 before CSE, 481 after. */
+int bicycle_rider_lean_mass_matrix(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV])
+{
+    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const real_t p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
+    const real_t p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
+    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const real_t p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
+    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const real_t b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
+    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const real_t c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
+    const real_t c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
+    const real_t c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
+    const real_t c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
+    const real_t c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
+    const real_t c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
+    const real_t lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
+    const real_t lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
+    const real_t lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
+    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const real_t pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
+    const real_t pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
+    const real_t pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
+    const real_t pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
+    const real_t pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
+    const real_t pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
+    const real_t pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
+    const real_t pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
+    const real_t pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
+    const real_t pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
+    const real_t pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
+    const real_t pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
+    const real_t pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
+    const real_t pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
+    const real_t pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
+    const real_t pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
+    const real_t pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
+    const real_t pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
+    const real_t pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
+    const real_t pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
+    const real_t pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
+    const real_t pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
+    const real_t pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
+    const real_t pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
+    const real_t pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
+    const real_t pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
+    const real_t pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = BICYCLE_RIDER_LEAN_OK;
+    {
+        const real_t t0 = 2.0*x_quat_y;
+        const real_t t1 = 2.0*x_quat_x;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const real_t t2 = (x_quat_x*x_quat_x);
+        const real_t t3 = (x_quat_y*x_quat_y);
+        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b2_J0_5 = p_rear_frame_d1*s2;
+        const real_t b2_J1_5 = c2*p_rear_frame_d1;
+        const real_t t4 = -p_front_frame_d2*s2;
+        const real_t b3_J0_3 = t4;
+        const real_t t5 = c2*p_front_frame_d2;
+        const real_t b3_J1_3 = -t5;
+        const real_t b3_J2_3 = p_front_frame_d3*s2;
+        const real_t b3_J0_4 = t5;
+        const real_t b3_J1_4 = t4;
+        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        /* vertical, height and origin of each frame */
+        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        const real_t t6 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
+        const real_t t7 = (pc*t6) + pc_31;
+        const real_t t8 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
+        const real_t t9 = pc_0*t6;
+        const real_t t10 = pc_35 + t9;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_4_hx = (c4*pc_36) + pc_37;
+        const real_t c0_4_hy = -b4_hz*s4;
+        const real_t c0_4_hz = (c4*pc_38) + pc_39;
+        const real_t t11 = c4*pc_40;
+        const real_t t12 = p_pelvis_iyz*s4;
+        const real_t t13 = (c4*p_pelvis_izz) + t12;
+        const real_t t14 = c4*p_pelvis_iyz;
+        const real_t t15 = (b4_I11*s4) + t14;
+        const real_t t16 = (c4*t13) + (s4*t15);
+        const real_t t17 = (pc*t16) + t9;
+        const real_t c0_4_I00 = (pc*t17) + (pc_0*t7) + pc_41 + t11;
+        const real_t c0_4_I01 = (pc*((c4*t15) - (s4*t13))) + (pc_0*t8) + (pc_42*s4);
+        const real_t c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t17) + (pc_1*t7) + pc_44;
+        const real_t t18 = c4*pc_45;
+        const real_t t19 = (b4_I11*c4) - t12;
+        const real_t t20 = -(p_pelvis_izz*s4) + t14;
+        const real_t c0_4_I11 = (c4*t19) + pc_46 - (s4*t20) + t11 + t18;
+        const real_t c0_4_I12 = (pc_0*((c4*t20) + (s4*t19))) + (pc_1*t8) + (pc_30*s4);
+        const real_t c0_4_I22 = (pc_0*((pc_0*t16) + (pc_1*t6))) + (pc_1*t10) + pc_47 + t18;
+        const real_t t21 = c2_3_hx*s2;
+        const real_t t22 = c2*c2_3_hx;
+        const real_t t23 = c2*c2_3_I02;
+        const real_t t24 = c2_3_I02*s2;
+        const real_t c0_2_hx = c0_4_hx + pc_50 + t22;
+        const real_t c0_2_hy = c0_4_hy + t21;
+        const real_t c0_2_hz = c0_4_hz + c2_3_hz;
+        const real_t t25 = (c2*c2);
+        const real_t t26 = (s2*s2);
+        const real_t c0_2_I00 = c0_4_I00 + (c2_3_I00*t25) + (c2_3_I11*t26);
+        const real_t t27 = c2*s2;
+        const real_t c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t27*(c2_3_I00 - c2_3_I11));
+        const real_t c0_2_I02 = c0_4_I02 + pc_52 + t23;
+        const real_t t28 = c2*pc_53;
+        const real_t c0_2_I11 = c0_4_I11 + (c2_3_I00*t26) + (c2_3_I11*t25) + pc_54 + t28;
+        const real_t c0_2_I12 = c0_4_I12 + t24;
+        const real_t c0_2_I22 = c0_4_I22 + pc_55 + t28;
+        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w4_0vx = pc_28*s4;
+        const real_t w4_0vy = -b4_hz*c4;
+        const real_t w4_0vz = pc_29*s4;
+        const real_t w4_0wx = (c4*pc_30) + t7;
+        const real_t w4_0wy = (s4*(pc_32 + pc_33)) + t8;
+        const real_t w4_0wz = (c4*pc_34) + t10;
+        const real_t w3_0wx = -p_front_wheel_iyy*s2;
+        const real_t w3_0wy = c2*p_front_wheel_iyy;
+        const real_t w2_0vx = -t21;
+        const real_t w2_0vy = t22;
+        const real_t w2_0wx = t23;
+        const real_t w2_0wy = t24;
+        const real_t w2_0wz = (c2*pc_49) + c2_3_I22;
+        const real_t t29 = (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rear_d2 = t29 + (up0_x*up0_x);
+        if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
+        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const real_t rear_k = rear_inv*p_rear_wheel_r;
+        const real_t rear_Px = -rear_k*up0_x;
+        const real_t rear_Pz = -rear_k*up0_z;
+        const real_t front_d2 = (b2_upx*b2_upx) + t29;
+        if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
+        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const real_t front_k = front_inv*p_front_wheel_r;
+        const real_t front_Px = -b2_upx*front_k;
+        if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row1) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
+        const real_t front_Pz = -front_k*up0_z;
+        const real_t t30 = -front_Pz*s2;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_C0_3 = b3_J0_3 + t30;
+        const real_t t31 = c2*front_Pz;
+        const real_t front_C1_3 = b3_J1_3 - t31;
+        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const real_t front_C0_4 = b3_J0_4 + t31;
+        const real_t front_C1_4 = b3_J1_4 + t30;
+        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const real_t front_C1_5 = b3_J1_5 + front_Px;
+        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_a1_3_0 = front_C2_4 + rear_Px;
+        const real_t lu_inv1 = -1.0/front_Px;
+        const real_t lu_L3_1 = front_Pz*lu_inv1;
+        const real_t lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
+        const real_t t32 = c2*rear_Pz;
+        const real_t lu_a3_3_2 = lu_a3_3_1 - t32;
+        if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
+        const real_t t33 = rear_Pz*s2;
+        const real_t lu_a5_3_2 = front_C1_4 + t33;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const real_t lu_a5_4_3 = c2 - (lu_L5_3*s2);
+        const real_t lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
+        const real_t lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
+        if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y3 = (lu_L3_1*rear_Px) + t32;
+        const real_t H0_y5 = -(H0_y3*lu_L5_3) - t33;
+        const real_t H0_z5 = H0_y5*lu_inv5;
+        const real_t H0_z4 = -H0_z5*rear_Px;
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
+        const real_t H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
+        const real_t H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
+        const real_t H0_z0 = (H0_z3*rear_Px) + rear_Px;
+        const real_t H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
+        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
+        const real_t H1_z5 = H1_y5*lu_inv5;
+        const real_t H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
+        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
+        const real_t H1_z2 = -H1_z3*rear_Pz;
+        const real_t H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
+        const real_t H1_z0 = H1_z3*rear_Px;
+        const real_t H2_z5 = -front_C1_7*lu_inv5;
+        const real_t H2_z4 = -H2_z5*rear_Px;
+        const real_t H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
+        const real_t H2_z2 = -H2_z3*rear_Pz;
+        const real_t H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
+        const real_t H2_z0 = H2_z3*rear_Px;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
+        const real_t MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
+        const real_t MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
+        const real_t MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
+        const real_t MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
+        const real_t MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
+        const real_t MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
+        const real_t MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
+        const real_t MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
+        const real_t MH3_1 = (H1_z0*c0_2_hy) + (H1_z1*w3_0wx) + (H1_z3*c0_2_I01) - (H1_z4*c0_2_hz) + (H1_z5*c0_2_I02) + c0_1_I00;
+        const real_t MH3_2 = (H2_z0*c0_2_hy) + (H2_z1*w3_0wx) + (H2_z3*c0_2_I01) - (H2_z4*c0_2_hz) + (H2_z5*c0_2_I02) + w2_0wx;
+        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
+        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
+        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
+        const real_t MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
+        const real_t MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
+        const real_t MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
+        const real_t MH6_0 = (H0_z3*p_rear_wheel_iyy) + p_rear_wheel_iyy;
+        const real_t MH6_1 = H1_z3*p_rear_wheel_iyy;
+        const real_t MH6_2 = H2_z3*p_rear_wheel_iyy;
+        const real_t MH7_2 = (H2_z2*w2_0vx) + (H2_z3*w2_0wy) + (H2_z4*w2_0vy) + (H2_z5*w2_0wz) + c2_3_I22;
+        const real_t MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
+        const real_t MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
+        const real_t MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH0_0) + (H0_z3*MH4_0) + (H0_z4*MH1_0) + (H0_z5*MH5_0) + MH6_0;
+        if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH0_1) + (H0_z3*MH4_1) + (H0_z4*MH1_1) + (H0_z5*MH5_1) + MH6_1;
+        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH0_2) + (H0_z3*MH4_2) + (H0_z4*MH1_2) + (H0_z5*MH5_2) + MH6_2;
+        const real_t Mr0_3 = (H0_z0*w4_0vz) + (H0_z2*w4_0vx) + (H0_z3*w4_0wy) + (H0_z4*w4_0vy) + (H0_z5*w4_0wz);
+        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH0_1) + (H1_z3*MH4_1) + (H1_z4*MH1_1) + (H1_z5*MH5_1) + MH3_1;
+        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH0_2) + (H1_z3*MH4_2) + (H1_z4*MH1_2) + (H1_z5*MH5_2) + MH3_2;
+        const real_t Mr1_3 = (H1_z0*w4_0vz) + (H1_z2*w4_0vx) + (H1_z3*w4_0wy) + (H1_z4*w4_0vy) + (H1_z5*w4_0wz) + w4_0wx;
+        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH0_2) + (H2_z3*MH4_2) + (H2_z4*MH1_2) + (H2_z5*MH5_2) + MH7_2;
+        const real_t Mr2_3 = (H2_z0*w4_0vz) + (H2_z2*w4_0vx) + (H2_z3*w4_0wy) + (H2_z4*w4_0vy) + (H2_z5*w4_0wz);
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_2;
+        const real_t out3_ = Mr0_3;
+        const real_t out4_ = Mr0_1;
+        const real_t out5_ = Mr1_1;
+        const real_t out6_ = Mr1_2;
+        const real_t out7_ = Mr1_3;
+        const real_t out8_ = Mr0_2;
+        const real_t out9_ = Mr1_2;
+        const real_t out10_ = Mr2_2;
+        const real_t out11_ = Mr2_3;
+        const real_t out12_ = Mr0_3;
+        const real_t out13_ = Mr1_3;
+        const real_t out14_ = Mr2_3;
+        const real_t out15_ = b4_I00;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+        M[9] = out9_;
+        M[10] = out10_;
+        M[11] = out11_;
+        M[12] = out12_;
+        M[13] = out13_;
+        M[14] = out14_;
+        M[15] = out15_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 1103 before CSE, 831 after. */
+int bicycle_rider_lean_bias(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t f[BICYCLE_RIDER_LEAN_NV])
+{
+    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const real_t x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
+    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const real_t p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
+    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const real_t p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
+    const real_t p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
+    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const real_t p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
+    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const real_t p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
+    const real_t p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
+    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const real_t p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
+    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const real_t p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
+    const real_t p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
+    const real_t p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
+    const real_t b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
+    const real_t b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
+    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const real_t b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
+    const real_t b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
+    const real_t c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
+    const real_t c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
+    const real_t c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
+    const real_t c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
+    const real_t c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
+    const real_t c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
+    const real_t lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
+    const real_t lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
+    const real_t lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
+    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const real_t pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
+    const real_t pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
+    const real_t pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
+    const real_t pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
+    const real_t pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
+    const real_t pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
+    const real_t pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
+    const real_t pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
+    const real_t pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
+    const real_t pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
+    const real_t pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
+    const real_t pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
+    const real_t pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
+    const real_t pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
+    const real_t pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
+    const real_t pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
+    const real_t pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
+    const real_t pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
+    const real_t pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
+    const real_t pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
+    const real_t pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
+    const real_t pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
+    const real_t pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
+    const real_t pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
+    const real_t pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
+    const real_t pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
+    const real_t pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
+    const real_t pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
+    const real_t pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
+    const real_t pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
+    const real_t pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
+    const real_t pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
+    const real_t pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
+    const real_t pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
+    const real_t pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
+    const real_t pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
+    const real_t pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
+    const real_t pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
+    const real_t pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
+    const real_t pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
+    const real_t pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
+    const real_t pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
+    const real_t pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
+    const real_t pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
+    const real_t pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
+    const real_t pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
+    const real_t pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
+    const real_t pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
+    const real_t pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = BICYCLE_RIDER_LEAN_OK;
+    {
+        const real_t t0 = 2.0*x_quat_y;
+        const real_t t1 = 2.0*x_quat_x;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const real_t t2 = (x_quat_x*x_quat_x);
+        const real_t t3 = (x_quat_y*x_quat_y);
+        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b2_J0_5 = p_rear_frame_d1*s2;
+        const real_t b2_J1_5 = c2*p_rear_frame_d1;
+        const real_t t6 = -p_front_frame_d2*s2;
+        const real_t b3_J0_3 = t6;
+        const real_t t7 = c2*p_front_frame_d2;
+        const real_t b3_J1_3 = -t7;
+        const real_t b3_J2_3 = p_front_frame_d3*s2;
+        const real_t b3_J0_4 = t7;
+        const real_t b3_J1_4 = t6;
+        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        /* vertical, height and origin of each frame */
+        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        const real_t b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
+        const real_t t38 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
+        const real_t t39 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
+        const real_t t40 = pc_0*t39;
+        const real_t t41 = pc_35 + t40;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_4_hx = (c4*pc_36) + pc_37;
+        const real_t c0_4_hy = -b4_hz*s4;
+        const real_t c0_4_hz = (c4*pc_38) + pc_39;
+        const real_t t42 = c4*p_pelvis_iyz;
+        const real_t t43 = (b4_I11*s4) + t42;
+        const real_t t44 = p_pelvis_iyz*s4;
+        const real_t t45 = (c4*p_pelvis_izz) + t44;
+        const real_t c0_4_I01 = (pc*((c4*t43) - (s4*t45))) + (pc_0*t38) + (pc_42*s4);
+        const real_t t46 = (c4*t45) + (s4*t43);
+        const real_t c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*((pc*t46) + t40)) + (pc_1*((pc*t39) + pc_31)) + pc_44;
+        const real_t t47 = c4*pc_45;
+        const real_t t48 = (b4_I11*c4) - t44;
+        const real_t t49 = -(p_pelvis_izz*s4) + t42;
+        const real_t c0_4_I11 = (c4*(pc_40 + t48)) + pc_46 - (s4*t49) + t47;
+        const real_t c0_4_I12 = (pc_0*((c4*t49) + (s4*t48))) + (pc_1*t38) + (pc_30*s4);
+        const real_t c0_4_I22 = (pc_0*((pc_0*t46) + (pc_1*t39))) + (pc_1*t41) + pc_47 + t47;
+        const real_t t55 = c2_3_hx*s2;
+        const real_t t56 = c2*c2_3_hx;
+        const real_t t57 = c2_3_I02*s2;
+        const real_t c0_2_hx = c0_4_hx + pc_50 + t56;
+        const real_t c0_2_hy = c0_4_hy + t55;
+        const real_t c0_2_hz = c0_4_hz + c2_3_hz;
+        const real_t t58 = c2*s2;
+        const real_t c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t58*(c2_3_I00 - c2_3_I11));
+        const real_t c0_2_I02 = c0_4_I02 + (c2*c2_3_I02) + pc_52;
+        const real_t t59 = c2*pc_53;
+        const real_t c0_2_I11 = c0_4_I11 + ((c2*c2)*c2_3_I11) + (c2_3_I00*(s2*s2)) + pc_54 + t59;
+        const real_t c0_2_I12 = c0_4_I12 + t57;
+        const real_t c0_2_I22 = c0_4_I22 + pc_55 + t59;
+        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w4_0vx = pc_28*s4;
+        const real_t w4_0vy = -b4_hz*c4;
+        const real_t w4_0vz = pc_29*s4;
+        const real_t w4_0wy = (s4*(pc_32 + pc_33)) + t38;
+        const real_t w4_0wz = (c4*pc_34) + t41;
+        const real_t w3_0wx = -p_front_wheel_iyy*s2;
+        const real_t w3_0wy = c2*p_front_wheel_iyy;
+        const real_t w2_0vx = -t55;
+        const real_t w2_0vy = t56;
+        const real_t w2_0wy = t57;
+        const real_t w2_0wz = (c2*pc_49) + c2_3_I22;
+        const real_t t61 = (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rear_d2 = t61 + (up0_x*up0_x);
+        if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
+        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const real_t rear_k = rear_inv*p_rear_wheel_r;
+        const real_t rear_Px = -rear_k*up0_x;
+        const real_t rear_Pz = -rear_k*up0_z;
+        const real_t front_d2 = (b2_upx*b2_upx) + t61;
+        if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
+        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const real_t front_k = front_inv*p_front_wheel_r;
+        const real_t front_Px = -b2_upx*front_k;
+        if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row1) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
+        const real_t front_Pz = -front_k*up0_z;
+        const real_t t62 = -front_Pz*s2;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_C0_3 = b3_J0_3 + t62;
+        const real_t t63 = c2*front_Pz;
+        const real_t front_C1_3 = b3_J1_3 - t63;
+        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const real_t front_C0_4 = b3_J0_4 + t63;
+        const real_t front_C1_4 = b3_J1_4 + t62;
+        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const real_t front_C1_5 = b3_J1_5 + front_Px;
+        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_a1_3_0 = front_C2_4 + rear_Px;
+        const real_t lu_inv1 = -1.0/front_Px;
+        const real_t lu_L3_1 = front_Pz*lu_inv1;
+        const real_t lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
+        const real_t t64 = c2*rear_Pz;
+        const real_t lu_a3_3_2 = lu_a3_3_1 - t64;
+        if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
+        const real_t t65 = rear_Pz*s2;
+        const real_t lu_a5_3_2 = front_C1_4 + t65;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const real_t lu_a5_4_3 = c2 - (lu_L5_3*s2);
+        const real_t lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
+        const real_t lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
+        if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y3 = (lu_L3_1*rear_Px) + t64;
+        const real_t H0_y5 = -(H0_y3*lu_L5_3) - t65;
+        const real_t H0_z5 = H0_y5*lu_inv5;
+        const real_t H0_z4 = -H0_z5*rear_Px;
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
+        const real_t H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
+        const real_t H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
+        const real_t H0_z0 = (H0_z3*rear_Px) + rear_Px;
+        const real_t H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
+        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
+        const real_t H1_z5 = H1_y5*lu_inv5;
+        const real_t H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
+        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
+        const real_t H1_z2 = -H1_z3*rear_Pz;
+        const real_t H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
+        const real_t H1_z0 = H1_z3*rear_Px;
+        const real_t H2_z5 = -front_C1_7*lu_inv5;
+        const real_t H2_z4 = -H2_z5*rear_Px;
+        const real_t H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
+        const real_t H2_z2 = -H2_z3*rear_Pz;
+        const real_t H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
+        const real_t H2_z0 = H2_z3*rear_Px;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wy = x_Omega0y + x_bike_u6;
+        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const real_t t5 = -x_V0z;
+        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t5;
+        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const real_t b2_Wz = x_Omega0z + x_bike_u7;
+        const real_t b3_Wy = b2_Wpy + x_bike_u8;
+        const real_t t8 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
+        const real_t t9 = -(x_Omega0y*p_rear_frame_d4) - t5;
+        const real_t b4_Vpx = (pc_0*t8) + (pc_1*t9);
+        const real_t t10 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
+        const real_t t11 = (pc*t8) + (pc_0*t9);
+        const real_t b4_Vpy = (c4*t10) + (s4*t11);
+        const real_t b4_Vpz = (c4*t11) - (s4*t10);
+        const real_t b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
+        const real_t t12 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
+        const real_t b4_Wpy = (x_Omega0y*c4) + (s4*t12);
+        const real_t b4_Wpz = -(x_Omega0y*s4) + (c4*t12);
+        const real_t b4_Wx = b4_Wpx + x_seat_u;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b2_kvx = b2_Vpy*x_bike_u7;
+        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
+        const real_t b2_kwx = b2_Wpy*x_bike_u7;
+        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
+        const real_t b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
+        const real_t b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
+        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
+        const real_t b4_kvy = b4_Vpz*x_seat_u;
+        const real_t b4_kvz = -b4_Vpy*x_seat_u;
+        const real_t b4_kwy = b4_Wpz*x_seat_u;
+        const real_t b4_kwz = -b4_Wpy*x_seat_u;
+        const real_t t13 = (x_Omega0y*pc_3) + x_V0z;
+        const real_t t14 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
+        const real_t t15 = (x_Omega0y*t13) - (x_Omega0z*t14);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_6*t15;
+        const real_t t16 = (x_Omega0y*pc_7) + x_V0x;
+        const real_t t17 = -(x_Omega0x*t13) + (x_Omega0z*t16);
+        const real_t b0_fvy = pc_6*t17;
+        const real_t t18 = (x_Omega0x*t14) - (x_Omega0y*t16);
+        const real_t b0_fvz = pc_6*t18;
+        const real_t t19 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
+        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t19)) - (b0_hz*t17);
+        const real_t t20 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
+        const real_t b0_fwy = -(x_Omega0x*t19) + (x_Omega0z*t20) - (b0_hx*t18) + (b0_hz*t15);
+        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t20)) + (b0_hx*t17);
+        const real_t t21 = x_bike_u6*p_rear_wheel_iyy;
+        const real_t b1_fwx = -x_Omega0z*t21;
+        const real_t b1_fwz = x_Omega0x*t21;
+        const real_t t22 = b2_Vpz + (b2_Wpy*pc_13);
+        const real_t t23 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
+        const real_t t24 = (b2_Wpy*t22) - (b2_Wz*t23) + b2_kvx + (b2_kwy*pc_16);
+        const real_t b2_fvx = pc_17*t24;
+        const real_t t25 = b2_Vpx + (b2_Wpy*pc_16);
+        const real_t t26 = -(b2_Wpx*t22) + (b2_Wz*t25) + b2_kvy + (b2_kwx*pc_15);
+        const real_t b2_fvy = pc_17*t26;
+        const real_t t27 = (b2_Wpx*t23) - (b2_Wpy*t25) + (b2_kwy*pc_13);
+        const real_t b2_fvz = pc_17*t27;
+        const real_t t28 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
+        const real_t b2_fwx = -(b2_3_hz*t26) + (b2_Wpy*((b2_Wz*pc_21) + t28)) + (b2_kwx*pc_20);
+        const real_t t29 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
+        const real_t b2_fwy = -(b2_3_hx*t27) + (b2_3_hz*t24) - (b2_Wpx*t28) + (b2_Wz*t29) + (b2_kwy*pc_22);
+        const real_t b2_fwz = (b2_3_hx*t26) + (b2_Wpy*((b2_Wpx*pc_22) - t29)) + (b2_kwx*pc_18);
+        const real_t t30 = x_bike_u8*p_front_wheel_iyy;
+        const real_t b3_fwx = -b2_Wz*t30;
+        const real_t b3_fwz = b2_Wpx*t30;
+        const real_t t31 = b4_Vpy + (b4_Wx*pc_23);
+        const real_t t32 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t31) + (b4_kwy*pc_24);
+        const real_t b4_fvx = p_pelvis_mass*t32;
+        const real_t t33 = b4_Vpx + (b4_Wpy*pc_24);
+        const real_t t34 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t33) + b4_kvy;
+        const real_t b4_fvy = p_pelvis_mass*t34;
+        const real_t b4_fvz = p_pelvis_mass*(-(b4_Wpy*t33) + (b4_Wx*t31) + b4_kvz);
+        const real_t t35 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
+        const real_t t36 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
+        const real_t b4_fwx = (b4_Wpy*t35) - (b4_Wpz*t36) - (b4_hz*t34) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
+        const real_t t37 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
+        const real_t b4_fwy = (b4_Wpz*t37) - (b4_Wx*t35) + (b4_hz*t32) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
+        const real_t b4_fwz = -(b4_Wpy*t37) + (b4_Wx*t36) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t Q4 = b4_fwx + (b4_upy*pc_27);
+        const real_t t50 = (b4_fvy*s4) + (b4_fvz*c4);
+        const real_t t51 = (b4_fvx*pc_0) + (pc*t50);
+        const real_t c0_4_fvx = b0_fvx + t51;
+        const real_t t52 = (b4_fvy*c4) - (b4_fvz*s4);
+        const real_t c0_4_fvy = b0_fvy + t52;
+        const real_t t53 = (b4_fvx*pc_1) + (pc_0*t50);
+        const real_t c0_4_fvz = b0_fvz + t53;
+        const real_t t54 = (b4_fwy*s4) + (b4_fwz*c4);
+        const real_t c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t54) - (p_rear_frame_d5*t52);
+        const real_t c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t53) + (p_rear_frame_d5*t51);
+        const real_t c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t54) + (p_rear_frame_d4*t52);
+        const real_t Q3 = b2_kwy*p_front_wheel_iyy;
+        const real_t c2_3_fwx = b2_fwx + b3_fwx;
+        const real_t c2_3_fwz = b2_fwz + b3_fwz;
+        const real_t Q2 = (b2_upy*pc_48) + c2_3_fwz;
+        const real_t c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
+        const real_t t60 = (b2_fvx*s2) + (b2_fvy*c2);
+        const real_t c0_2_fvy = c0_4_fvy + t60;
+        const real_t c0_2_fvz = b2_fvz + c0_4_fvz;
+        const real_t c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
+        const real_t c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
+        const real_t c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t60);
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
+        const real_t t66 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t67 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t68 = t67*up0_z;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t66*up0_x) + t68);
+        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t67);
+        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t66);
+        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const real_t t69 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t69) + t68);
+        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
+        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t67);
+        const real_t dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
+        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t69);
+        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const real_t dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
+        const real_t t70 = -dt_rear_vPz;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y1 = -dt_front_vPz - t70;
+        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) + (c2*dt_rear_vPx) - dt_front_vPx;
+        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_front_vPy - (dt_rear_vPx*s2) + (dt_rear_vPy*lu_a5_4_3);
+        const real_t Hd_z5 = Hd_y5*lu_inv5;
+        const real_t Hd_z4 = -(Hd_z5*rear_Px) - dt_rear_vPy;
+        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*s2) - (Hd_z5*b2_J0_5));
+        const real_t Hd_z2 = -(Hd_z3*rear_Pz) - dt_rear_vPx;
+        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z3*lu_a1_3_0));
+        const real_t Hd_z0 = (Hd_z3*rear_Px) + t70;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
+        const real_t MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
+        const real_t MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
+        const real_t MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
+        const real_t MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
+        const real_t MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
+        const real_t MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
+        const real_t MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
+        const real_t MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
+        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
+        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
+        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
+        const real_t MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
+        const real_t MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
+        const real_t MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
+        const real_t MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
+        const real_t MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
+        const real_t MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
+        const real_t g0 = c0_2_fvx + (pc_57*up0_x);
+        const real_t g1 = c0_2_fvy + (pc_57*up0_y);
+        const real_t g2 = c0_2_fvz + (pc_57*up0_z);
+        const real_t t71 = p_g*up0_z;
+        const real_t t72 = c0_2_hz*p_g;
+        const real_t g3 = c0_1_fwx + (c0_2_hy*t71) - (t72*up0_y);
+        const real_t g4 = c0_2_fwy - (c0_2_hx*t71) + (t72*up0_x);
+        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const real_t u0_g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref));
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t u0_fr0 = (H0_z0*g2) + (H0_z1*Q3) + (H0_z2*g0) + (H0_z3*g4) + (H0_z4*g1) + (H0_z5*g5) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH0_0) + (Hd_z3*MH4_0) + (Hd_z4*MH1_0) + (Hd_z5*MH5_0);
+        const real_t u0_fr1 = (H1_z0*g2) + (H1_z1*Q3) + (H1_z2*g0) + (H1_z3*g4) + (H1_z4*g1) + (H1_z5*g5) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH0_1) + (Hd_z3*MH4_1) + (Hd_z4*MH1_1) + (Hd_z5*MH5_1) + g3;
+        const real_t u0_fr2 = (H2_z0*g2) + (H2_z1*Q3) + (H2_z2*g0) + (H2_z3*g4) + (H2_z4*g1) + (H2_z5*g5) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH0_2) + (Hd_z3*MH4_2) + (Hd_z4*MH1_2) + (Hd_z5*MH5_2) + Q2;
+        const real_t u0_fr3 = (Hd_z0*w4_0vz) + (Hd_z2*w4_0vx) + (Hd_z3*w4_0wy) + (Hd_z4*w4_0vy) + (Hd_z5*w4_0wz) + u0_g9;
+        const real_t out0_ = -u0_fr0;
+        const real_t out1_ = -u0_fr1;
+        const real_t out2_ = -u0_fr2;
+        const real_t out3_ = -u0_fr3;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+        f[2] = out2_;
+        f[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_RIDER_LEAN_OK. */
@@ -3418,6 +4222,112 @@ static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], c
     return BICYCLE_RIDER_LEAN_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t nud[BICYCLE_RIDER_LEAN_NV], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
+                   real_t u[BICYCLE_RIDER_LEAN_NIN], real_t residual[BICYCLE_RIDER_LEAN_NV])
+{
+    real_t M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV];
+    real_t f[BICYCLE_RIDER_LEAN_NV];
+    real_t A[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];       /* B, then its QR factors */
+    real_t b[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[BICYCLE_RIDER_LEAN_NIN];
+    int perm[BICYCLE_RIDER_LEAN_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = bicycle_rider_lean_mass_matrix(x, pw, M);
+    if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
+    st = bicycle_rider_lean_bias(x, pw, f);
+    if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
+    st = bicycle_rider_lean_input_map(x, pw, A);
+    if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
+    if (nud == NULL) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
+    for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < BICYCLE_RIDER_LEAN_NV; ++j) { s += M[((i * BICYCLE_RIDER_LEAN_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < BICYCLE_RIDER_LEAN_NV) && (k < BICYCLE_RIDER_LEAN_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < BICYCLE_RIDER_LEAN_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { n2 += A[(i * BICYCLE_RIDER_LEAN_NIN) + j] * A[(i * BICYCLE_RIDER_LEAN_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (BICYCLE_RIDER_LEAN_TOL_RANK * BICYCLE_RIDER_LEAN_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
+                const real_t a = A[(i * BICYCLE_RIDER_LEAN_NIN) + k];
+                A[(i * BICYCLE_RIDER_LEAN_NIN) + k] = A[(i * BICYCLE_RIDER_LEAN_NIN) + best];
+                A[(i * BICYCLE_RIDER_LEAN_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[BICYCLE_RIDER_LEAN_NV];
+            const real_t norm = BICYCLE_RIDER_LEAN_SQRT(top);
+            const real_t alpha = (A[(k * BICYCLE_RIDER_LEAN_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { v[i] = A[(i * BICYCLE_RIDER_LEAN_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < BICYCLE_RIDER_LEAN_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { s += v[i] * A[(i * BICYCLE_RIDER_LEAN_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { A[(i * BICYCLE_RIDER_LEAN_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_RIDER_LEAN_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * BICYCLE_RIDER_LEAN_NIN) + i];
+    }
+    st = bicycle_rider_lean_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
+    for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_NONFINITE; }
+    }
+    for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
+        for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) { e[i] -= A[(i * BICYCLE_RIDER_LEAN_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!bicycle_rider_lean_cholesky(BICYCLE_RIDER_LEAN_NV, M, BICYCLE_RIDER_LEAN_TOL_RANK)) { return BICYCLE_RIDER_LEAN_ERR_MASS; }
+    bicycle_rider_lean_cholesky_solve(BICYCLE_RIDER_LEAN_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (BICYCLE_RIDER_LEAN_TOL_ACTUATION * BICYCLE_RIDER_LEAN_TOL_ACTUATION * want)) ? BICYCLE_RIDER_LEAN_OK : BICYCLE_RIDER_LEAN_UNDERACTUATED;
+}
+
 int bicycle_rider_lean_complete(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t x_out[BICYCLE_RIDER_LEAN_NX])
 {
     real_t vD[BICYCLE_RIDER_LEAN_ND];
@@ -3426,7 +4336,7 @@ int bicycle_rider_lean_complete(const real_t x[BICYCLE_RIDER_LEAN_NX], const rea
     for (i = 0; i < (BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
     }
-    st = bicycle_rider_lean_velocity_completion(x, pw, vD);
+    st = bicycle_rider_lean_velocity_completion(x, pw, vD, NULL);
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     for (i = 0; i < (BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < BICYCLE_RIDER_LEAN_ND; ++i) { x_out[(BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV) + i] = vD[i]; }
@@ -3563,7 +4473,7 @@ int bicycle_rider_lean_project(const real_t x[BICYCLE_RIDER_LEAN_NX], const real
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[BICYCLE_RIDER_LEAN_ND];
-        int st = bicycle_rider_lean_velocity_completion(xw, pw, vD);
+        int st = bicycle_rider_lean_velocity_completion(xw, pw, vD, NULL);
         if (st == BICYCLE_RIDER_LEAN_OK) {
             for (i = 0; i < BICYCLE_RIDER_LEAN_ND; ++i) { xw[(BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV) + i] = vD[i]; }
         } else if (st == BICYCLE_RIDER_LEAN_ERR_SINGULAR) {
@@ -3721,7 +4631,7 @@ static void bicycle_rider_lean_stage(real_t xt[BICYCLE_RIDER_LEAN_NX], const rea
 {
     real_t vD[BICYCLE_RIDER_LEAN_ND];
     int i;
-    if (bicycle_rider_lean_velocity_completion(xt, pw, vD) == BICYCLE_RIDER_LEAN_OK) {
+    if (bicycle_rider_lean_velocity_completion(xt, pw, vD, NULL) == BICYCLE_RIDER_LEAN_OK) {
         for (i = 0; i < BICYCLE_RIDER_LEAN_ND; ++i) { xt[(BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV) + i] = vD[i]; }
     }
 }

@@ -96,6 +96,9 @@ static inline real_t bicycle_suspension_sqrt(real_t x)
 #ifndef BICYCLE_SUSPENSION_TOL_STEP
 #define BICYCLE_SUSPENSION_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef BICYCLE_SUSPENSION_TOL_ACTUATION
+#define BICYCLE_SUSPENSION_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void bicycle_suspension_default_parameters(real_t p[BICYCLE_SUSPENSION_NP])
 {
@@ -588,7 +591,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: bicycle_suspension_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: bicycle_suspension_dynamics, which computes it, leaving out what it does not return. */
 int bicycle_suspension_rhs(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX])
 {
     return bicycle_suspension_dynamics(x, u, pw, xdot, NULL);
@@ -1634,8 +1638,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 185 before CSE, 172 after. */
-static int bicycle_suspension_velocity_completion(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t vD[BICYCLE_SUSPENSION_ND])
+ * Operations: 185 before CSE, 172 after (172 without B). */
+static int bicycle_suspension_velocity_completion(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t vD[BICYCLE_SUSPENSION_ND], real_t B[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN])
 {
     const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
     const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
@@ -1778,6 +1782,44 @@ static int bicycle_suspension_velocity_completion(const real_t x[BICYCLE_SUSPENS
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out6_ = 1.0;
+            const real_t out7_ = 0.0;
+            const real_t out8_ = 0.0;
+            const real_t out9_ = H0_z5;
+            const real_t out10_ = 0.0;
+            const real_t out11_ = 0.0;
+            const real_t out12_ = 0.0;
+            const real_t out13_ = H1_z5;
+            const real_t out14_ = 0.0;
+            const real_t out15_ = 1.0;
+            const real_t out16_ = 0.0;
+            const real_t out17_ = H2_z5;
+            const real_t out18_ = 0.0;
+            const real_t out19_ = 0.0;
+            const real_t out20_ = 1.0;
+            const real_t out21_ = H3_z5;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + (out14_ +
+                out15_ + (out16_ + out17_) + (out18_ + out19_ + (out20_ + out21_)));
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
+            B[0] = out6_;
+            B[1] = out7_;
+            B[2] = out8_;
+            B[3] = out9_;
+            B[4] = out10_;
+            B[5] = out11_;
+            B[6] = out12_;
+            B[7] = out13_;
+            B[8] = out14_;
+            B[9] = out15_;
+            B[10] = out16_;
+            B[11] = out17_;
+            B[12] = out18_;
+            B[13] = out19_;
+            B[14] = out20_;
+            B[15] = out21_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -2829,6 +2871,680 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): bicycle_suspension_velocity_completion, which computes it with the rest, unwanted here. */
+int bicycle_suspension_input_map(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t B[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN])
+{
+    real_t vD_[BICYCLE_SUSPENSION_ND];     /* computed on the way, not returned */
+    return bicycle_suspension_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 506 before CSE, 483 after. */
+int bicycle_suspension_mass_matrix(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV])
+{
+    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
+    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
+    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
+    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
+    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const real_t b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
+    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
+    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
+    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
+    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
+    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
+    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
+    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
+    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
+    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
+    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
+    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
+    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
+    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
+    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
+    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = BICYCLE_SUSPENSION_OK;
+    {
+        const real_t t0 = 2.0*x_quat_y;
+        const real_t t1 = 2.0*x_quat_x;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const real_t t2 = (x_quat_x*x_quat_x);
+        const real_t t3 = (x_quat_y*x_quat_y);
+        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
+        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b2_J0_5 = p_rear_frame_d1*s2;
+        const real_t b2_J1_5 = c2*p_rear_frame_d1;
+        const real_t t4 = -b3_Pz*s2;
+        const real_t b3_J0_3 = t4;
+        const real_t t5 = b3_Pz*c2;
+        const real_t b3_J1_3 = -t5;
+        const real_t b3_J2_3 = p_front_frame_d3*s2;
+        const real_t b3_J0_4 = t5;
+        const real_t b3_J1_4 = t4;
+        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        /* vertical, height and origin of each frame */
+        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
+        const real_t t6 = (b3_Pz*b3_Pz);
+        const real_t c2_3_I00 = (p_front_wheel_mass*t6) + pc_20;
+        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
+        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t6)) + pc_23;
+        const real_t t7 = c2_3_hx*s2;
+        const real_t t8 = c2*c2_3_hx;
+        const real_t t9 = c2*c2_3_I02;
+        const real_t t10 = c2_3_I02*s2;
+        const real_t c0_2_hx = pc_26 + t8;
+        const real_t c0_2_hy = t7;
+        const real_t c0_2_hz = b0_hz + c2_3_hz;
+        const real_t t11 = (c2*c2);
+        const real_t t12 = (s2*s2);
+        const real_t c0_2_I00 = b0_I00 + (c2_3_I00*t11) + (c2_3_I11*t12);
+        const real_t t13 = c2*s2;
+        const real_t c0_2_I01 = (pc_27*s2) + (t13*(c2_3_I00 - c2_3_I11));
+        const real_t c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t9;
+        const real_t t14 = c2*pc_28;
+        const real_t c0_2_I11 = (c2_3_I00*t12) + (c2_3_I11*t11) + pc_29 + t14;
+        const real_t c0_2_I12 = t10;
+        const real_t c0_2_I22 = pc_30 + t14;
+        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w4_0wx = -p_front_wheel_iyy*s2;
+        const real_t w4_0wy = c2*p_front_wheel_iyy;
+        const real_t w3_0wx = -s2*w3_2wy;
+        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
+        const real_t w2_0vx = -t7;
+        const real_t w2_0vy = t8;
+        const real_t w2_0wx = t9;
+        const real_t w2_0wy = t10;
+        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
+        const real_t t15 = (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rear_d2 = t15 + (up0_x*up0_x);
+        if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
+        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const real_t rear_k = rear_inv*p_rear_wheel_r;
+        const real_t rear_Px = -rear_k*up0_x;
+        const real_t rear_Pz = -rear_k*up0_z;
+        const real_t front_d2 = (b2_upx*b2_upx) + t15;
+        if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
+        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const real_t front_k = front_inv*p_front_wheel_r;
+        const real_t front_Px = -b2_upx*front_k;
+        const real_t front_Pz = -front_k*up0_z;
+        const real_t t16 = -front_Pz*s2;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_C0_3 = b3_J0_3 + t16;
+        const real_t t17 = c2*front_Pz;
+        const real_t front_C1_3 = b3_J1_3 - t17;
+        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const real_t front_C0_4 = b3_J0_4 + t17;
+        const real_t front_C1_4 = b3_J1_4 + t16;
+        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const real_t front_C1_5 = b3_J1_5 + front_Px;
+        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
+        const real_t t18 = rear_Pz*s2;
+        const real_t lu_a3_4_1 = front_C1_4 + t18;
+        const real_t t19 = c2*rear_Pz;
+        const real_t lu_a5_4_1 = front_C0_4 - t19;
+        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
+        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
+        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
+        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
+        const real_t lu_inv4 = (1.0/lu_a4_4_0);
+        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
+        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y3 = -t18;
+        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t19;
+        const real_t H0_z5 = H0_y5*lu_inv5;
+        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
+        const real_t H0_z2 = -H0_z3*rear_Px;
+        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
+        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
+        const real_t H1_y3 = -front_C1_3 - t19;
+        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t18;
+        const real_t H1_z5 = H1_y5*lu_inv5;
+        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
+        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
+        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
+        const real_t H1_z1 = -H1_z4*rear_Pz;
+        const real_t H1_z0 = H1_z4*rear_Px;
+        const real_t H2_y5 = front_C1_7*lu_L5_3;
+        const real_t H2_z5 = H2_y5*lu_inv5;
+        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
+        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
+        const real_t H2_z2 = -H2_z3*rear_Px;
+        const real_t H2_z1 = -H2_z4*rear_Pz;
+        const real_t H2_z0 = H2_z4*rear_Px;
+        const real_t H3_z5 = -lu_L5_4*lu_inv5;
+        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
+        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
+        const real_t H3_z2 = -H3_z3*rear_Px;
+        const real_t H3_z1 = -H3_z4*rear_Pz;
+        const real_t H3_z0 = H3_z4*rear_Px;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
+        const real_t MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
+        const real_t MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
+        const real_t MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
+        const real_t MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
+        const real_t MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
+        const real_t MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
+        const real_t MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
+        const real_t MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
+        const real_t MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
+        const real_t MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
+        const real_t MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
+        const real_t MH3_1 = (H1_z0*c0_2_hy) - (H1_z2*c0_2_hz) + (H1_z3*c0_2_I02) + (H1_z4*c0_2_I01) + (H1_z5*w4_0wx) + c0_1_I00;
+        const real_t MH3_2 = (H2_z0*c0_2_hy) - (H2_z2*c0_2_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_2_I01) + (H2_z5*w4_0wx) + w2_0wx;
+        const real_t MH3_3 = (H3_z0*c0_2_hy) - (H3_z2*c0_2_hz) + (H3_z3*c0_2_I02) + (H3_z4*c0_2_I01) + (H3_z5*w4_0wx) + w3_0wx;
+        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
+        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
+        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
+        const real_t MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
+        const real_t MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
+        const real_t MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
+        const real_t MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
+        const real_t MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
+        const real_t MH6_0 = (H0_z4*p_rear_wheel_iyy) + p_rear_wheel_iyy;
+        const real_t MH6_1 = H1_z4*p_rear_wheel_iyy;
+        const real_t MH6_2 = H2_z4*p_rear_wheel_iyy;
+        const real_t MH6_3 = H3_z4*p_rear_wheel_iyy;
+        const real_t MH7_2 = (H2_z1*w2_0vx) + (H2_z2*w2_0vy) + (H2_z3*w2_0wz) + (H2_z4*w2_0wy) + c2_3_I22;
+        const real_t MH7_3 = (H3_z1*w2_0vx) + (H3_z2*w2_0vy) + (H3_z3*w2_0wz) + (H3_z4*w2_0wy);
+        const real_t MH8_3 = -(H3_z0*p_front_wheel_mass) + (H3_z4*w3_0wy) + p_front_wheel_mass;
+        const real_t MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
+        const real_t MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
+        const real_t MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
+        const real_t MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH0_0) + (H0_z2*MH1_0) + (H0_z3*MH5_0) + (H0_z4*MH4_0) + (H0_z5*MH9_0) + MH6_0;
+        if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH0_1) + (H0_z2*MH1_1) + (H0_z3*MH5_1) + (H0_z4*MH4_1) + (H0_z5*MH9_1) + MH6_1;
+        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH0_2) + (H0_z2*MH1_2) + (H0_z3*MH5_2) + (H0_z4*MH4_2) + (H0_z5*MH9_2) + MH6_2;
+        const real_t Mr0_3 = (H0_z0*MH2_3) + (H0_z1*MH0_3) + (H0_z2*MH1_3) + (H0_z3*MH5_3) + (H0_z4*MH4_3) + (H0_z5*MH9_3) + MH6_3;
+        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH0_1) + (H1_z2*MH1_1) + (H1_z3*MH5_1) + (H1_z4*MH4_1) + (H1_z5*MH9_1) + MH3_1;
+        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH0_2) + (H1_z2*MH1_2) + (H1_z3*MH5_2) + (H1_z4*MH4_2) + (H1_z5*MH9_2) + MH3_2;
+        const real_t Mr1_3 = (H1_z0*MH2_3) + (H1_z1*MH0_3) + (H1_z2*MH1_3) + (H1_z3*MH5_3) + (H1_z4*MH4_3) + (H1_z5*MH9_3) + MH3_3;
+        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH0_2) + (H2_z2*MH1_2) + (H2_z3*MH5_2) + (H2_z4*MH4_2) + (H2_z5*MH9_2) + MH7_2;
+        const real_t Mr2_3 = (H2_z0*MH2_3) + (H2_z1*MH0_3) + (H2_z2*MH1_3) + (H2_z3*MH5_3) + (H2_z4*MH4_3) + (H2_z5*MH9_3) + MH7_3;
+        const real_t Mr3_3 = (H3_z0*MH2_3) + (H3_z1*MH0_3) + (H3_z2*MH1_3) + (H3_z3*MH5_3) + (H3_z4*MH4_3) + (H3_z5*MH9_3) + MH8_3;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_2;
+        const real_t out3_ = Mr0_3;
+        const real_t out4_ = Mr0_1;
+        const real_t out5_ = Mr1_1;
+        const real_t out6_ = Mr1_2;
+        const real_t out7_ = Mr1_3;
+        const real_t out8_ = Mr0_2;
+        const real_t out9_ = Mr1_2;
+        const real_t out10_ = Mr2_2;
+        const real_t out11_ = Mr2_3;
+        const real_t out12_ = Mr0_3;
+        const real_t out13_ = Mr1_3;
+        const real_t out14_ = Mr2_3;
+        const real_t out15_ = Mr3_3;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+        M[9] = out9_;
+        M[10] = out10_;
+        M[11] = out11_;
+        M[12] = out12_;
+        M[13] = out13_;
+        M[14] = out14_;
+        M[15] = out15_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 878 before CSE, 722 after. */
+int bicycle_suspension_bias(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t f[BICYCLE_SUSPENSION_NV])
+{
+    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const real_t p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
+    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
+    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
+    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
+    const real_t p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
+    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
+    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const real_t p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
+    const real_t p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
+    const real_t p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
+    const real_t b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
+    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const real_t b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
+    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
+    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
+    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
+    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
+    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
+    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
+    const real_t pc = pw[BICYCLE_SUSPENSION_PW_PC];
+    const real_t pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
+    const real_t pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
+    const real_t pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
+    const real_t pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
+    const real_t pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
+    const real_t pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
+    const real_t pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
+    const real_t pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
+    const real_t pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
+    const real_t pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
+    const real_t pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
+    const real_t pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
+    const real_t pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
+    const real_t pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
+    const real_t pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
+    const real_t pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
+    const real_t pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
+    const real_t pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
+    const real_t pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
+    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
+    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
+    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
+    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
+    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
+    const real_t pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
+    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
+    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
+    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
+    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
+    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
+    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
+    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
+    const real_t pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = BICYCLE_SUSPENSION_OK;
+    {
+        const real_t t0 = 2.0*x_quat_y;
+        const real_t t1 = 2.0*x_quat_x;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const real_t t2 = (x_quat_x*x_quat_x);
+        const real_t t3 = (x_quat_y*x_quat_y);
+        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
+        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b2_J0_5 = p_rear_frame_d1*s2;
+        const real_t b2_J1_5 = c2*p_rear_frame_d1;
+        const real_t t5 = -b3_Pz*s2;
+        const real_t b3_J0_3 = t5;
+        const real_t t6 = b3_Pz*c2;
+        const real_t b3_J1_3 = -t6;
+        const real_t b3_J2_3 = p_front_frame_d3*s2;
+        const real_t b3_J0_4 = t6;
+        const real_t b3_J1_4 = t5;
+        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        /* vertical, height and origin of each frame */
+        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
+        const real_t t28 = (b3_Pz*b3_Pz);
+        const real_t c2_3_I00 = (p_front_wheel_mass*t28) + pc_20;
+        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
+        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t28)) + pc_23;
+        const real_t t29 = c2_3_hx*s2;
+        const real_t t30 = c2*c2_3_hx;
+        const real_t t31 = c2_3_I02*s2;
+        const real_t c0_2_hx = pc_26 + t30;
+        const real_t c0_2_hy = t29;
+        const real_t c0_2_hz = b0_hz + c2_3_hz;
+        const real_t t32 = c2*s2;
+        const real_t c0_2_I01 = (pc_27*s2) + (t32*(c2_3_I00 - c2_3_I11));
+        const real_t c0_2_I02 = b0_I02 + (c2*c2_3_I02) - (c2_3_hz*p_rear_frame_d1);
+        const real_t t33 = c2*pc_28;
+        const real_t c0_2_I11 = ((c2*c2)*c2_3_I11) + (c2_3_I00*(s2*s2)) + pc_29 + t33;
+        const real_t c0_2_I12 = t31;
+        const real_t c0_2_I22 = pc_30 + t33;
+        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w4_0wx = -p_front_wheel_iyy*s2;
+        const real_t w4_0wy = c2*p_front_wheel_iyy;
+        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
+        const real_t w2_0vx = -t29;
+        const real_t w2_0vy = t30;
+        const real_t w2_0wy = t31;
+        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
+        const real_t t35 = (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rear_d2 = t35 + (up0_x*up0_x);
+        if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
+        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const real_t rear_k = rear_inv*p_rear_wheel_r;
+        const real_t rear_Px = -rear_k*up0_x;
+        const real_t rear_Pz = -rear_k*up0_z;
+        const real_t front_d2 = (b2_upx*b2_upx) + t35;
+        if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
+        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const real_t front_k = front_inv*p_front_wheel_r;
+        const real_t front_Px = -b2_upx*front_k;
+        const real_t front_Pz = -front_k*up0_z;
+        const real_t t36 = -front_Pz*s2;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_C0_3 = b3_J0_3 + t36;
+        const real_t t37 = c2*front_Pz;
+        const real_t front_C1_3 = b3_J1_3 - t37;
+        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const real_t front_C0_4 = b3_J0_4 + t37;
+        const real_t front_C1_4 = b3_J1_4 + t36;
+        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const real_t front_C1_5 = b3_J1_5 + front_Px;
+        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
+        const real_t t38 = rear_Pz*s2;
+        const real_t lu_a3_4_1 = front_C1_4 + t38;
+        const real_t t39 = c2*rear_Pz;
+        const real_t lu_a5_4_1 = front_C0_4 - t39;
+        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
+        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
+        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
+        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
+        const real_t lu_inv4 = (1.0/lu_a4_4_0);
+        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
+        if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y3 = -t38;
+        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t39;
+        const real_t H0_z5 = H0_y5*lu_inv5;
+        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
+        const real_t H0_z2 = -H0_z3*rear_Px;
+        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
+        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
+        const real_t H1_y3 = -front_C1_3 - t39;
+        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t38;
+        const real_t H1_z5 = H1_y5*lu_inv5;
+        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
+        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
+        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
+        const real_t H1_z1 = -H1_z4*rear_Pz;
+        const real_t H1_z0 = H1_z4*rear_Px;
+        const real_t H2_y5 = front_C1_7*lu_L5_3;
+        const real_t H2_z5 = H2_y5*lu_inv5;
+        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
+        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
+        const real_t H2_z2 = -H2_z3*rear_Px;
+        const real_t H2_z1 = -H2_z4*rear_Pz;
+        const real_t H2_z0 = H2_z4*rear_Px;
+        const real_t H3_z5 = -lu_L5_4*lu_inv5;
+        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
+        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
+        const real_t H3_z2 = -H3_z3*rear_Px;
+        const real_t H3_z1 = -H3_z4*rear_Pz;
+        const real_t H3_z0 = H3_z4*rear_Px;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wy = x_Omega0y + x_bike_u6;
+        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const real_t b2_Wz = x_Omega0z + x_bike_u7;
+        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
+        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
+        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
+        const real_t b4_Wy = b2_Wpy + x_bike_u8;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b2_kvx = b2_Vpy*x_bike_u7;
+        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
+        const real_t b2_kwx = b2_Wpy*x_bike_u7;
+        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
+        const real_t b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
+        const real_t b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
+        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
+        const real_t t7 = (x_Omega0y*pc) + x_V0z;
+        const real_t t8 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const real_t t9 = (x_Omega0y*t7) - (x_Omega0z*t8);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_2*t9;
+        const real_t t10 = (x_Omega0y*pc_3) + x_V0x;
+        const real_t t11 = -(x_Omega0x*t7) + (x_Omega0z*t10);
+        const real_t b0_fvy = pc_2*t11;
+        const real_t t12 = (x_Omega0x*t8) - (x_Omega0y*t10);
+        const real_t b0_fvz = pc_2*t12;
+        const real_t t13 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
+        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t13)) - (b0_hz*t11);
+        const real_t t14 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
+        const real_t b0_fwy = -(x_Omega0x*t13) + (x_Omega0z*t14) - (b0_hx*t12) + (b0_hz*t9);
+        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t14)) + (b0_hx*t11);
+        const real_t t15 = x_bike_u6*p_rear_wheel_iyy;
+        const real_t b1_fwx = -x_Omega0z*t15;
+        const real_t b1_fwz = x_Omega0x*t15;
+        const real_t t16 = b2_Vpz + (b2_Wpy*pc_9);
+        const real_t t17 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
+        const real_t t18 = (b2_Wpy*t16) - (b2_Wz*t17) + b2_kvx + (b2_kwy*pc_12);
+        const real_t b2_fvx = p_front_frame_body_mass*t18;
+        const real_t t19 = b2_Vpx + (b2_Wpy*pc_12);
+        const real_t t20 = -(b2_Wpx*t16) + (b2_Wz*t19) + b2_kvy + (b2_kwx*pc_11);
+        const real_t b2_fvy = p_front_frame_body_mass*t20;
+        const real_t t21 = (b2_Wpx*t17) - (b2_Wpy*t19) + (b2_kwy*pc_9);
+        const real_t b2_fvz = p_front_frame_body_mass*t21;
+        const real_t t22 = b2_Wpy*b2_Wz;
+        const real_t t23 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
+        const real_t b2_fwx = (b2_Wpy*t23) - (b2_hz*t20) + (b2_kwx*pc_15) + (pc_16*t22);
+        const real_t t24 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
+        const real_t b2_fwy = -(b2_Wpx*t23) + (b2_Wz*t24) - (b2_hx*t21) + (b2_hz*t18) + (b2_kwy*pc_17);
+        const real_t t25 = b2_Wpx*b2_Wpy;
+        const real_t b2_fwz = -(b2_Wpy*t24) + (b2_hx*t20) + (b2_kwx*pc_13) + (pc_17*t25);
+        const real_t b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
+        const real_t b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
+        const real_t b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
+        const real_t b3_fwx = (p_front_wheel_ixx*(b2_kwx + t22)) - (p_front_wheel_iyy*t22);
+        const real_t t26 = b2_kwy*p_front_wheel_iyy;
+        const real_t b3_fwy = t26;
+        const real_t b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t25);
+        const real_t t27 = x_bike_u8*p_front_wheel_iyy;
+        const real_t b4_fwx = -b2_Wz*t27;
+        const real_t b4_fwz = b2_Wpx*t27;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t Q4 = t26;
+        const real_t c3_4_fwx = b3_fwx + b4_fwx;
+        const real_t c3_4_fwz = b3_fwz + b4_fwz;
+        const real_t Q3 = -b3_fvz + (pc_18*up0_z);
+        const real_t c2_3_fvx = b2_fvx + b3_fvx;
+        const real_t c2_3_fvy = b2_fvy + b3_fvy;
+        const real_t c2_3_fvz = b2_fvz + b3_fvz;
+        const real_t c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
+        const real_t c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
+        const real_t c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
+        const real_t Q2 = (b2_upy*pc_24) + c2_3_fwz;
+        const real_t c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
+        const real_t t34 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
+        const real_t c0_2_fvy = b0_fvy + t34;
+        const real_t c0_2_fvz = b0_fvz + c2_3_fvz;
+        const real_t c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
+        const real_t c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
+        const real_t c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t34);
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
+        const real_t t40 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t41 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t42 = t41*up0_z;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t40*up0_x) + t42);
+        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t41);
+        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t40);
+        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const real_t t43 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t43) + t42);
+        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
+        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t41);
+        const real_t dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
+        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t43);
+        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const real_t dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y3 = (c2*dt_rear_vPy) - dt_front_vPy - (dt_rear_vPx*s2);
+        const real_t t44 = -dt_rear_vPz;
+        const real_t Hd_y4 = -dt_front_vPz - t44;
+        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) + (c2*dt_rear_vPx) - dt_front_vPx + (dt_rear_vPy*s2);
+        const real_t Hd_z5 = Hd_y5*lu_inv5;
+        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Px));
+        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_1));
+        const real_t Hd_z2 = -(Hd_z3*rear_Px) - dt_rear_vPy;
+        const real_t Hd_z1 = -(Hd_z4*rear_Pz) - dt_rear_vPx;
+        const real_t Hd_z0 = (Hd_z4*rear_Px) + t44;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
+        const real_t MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
+        const real_t MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
+        const real_t MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
+        const real_t MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
+        const real_t MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
+        const real_t MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
+        const real_t MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
+        const real_t MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
+        const real_t MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
+        const real_t MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
+        const real_t MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
+        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
+        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
+        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
+        const real_t MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
+        const real_t MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
+        const real_t MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
+        const real_t MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
+        const real_t MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
+        const real_t MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
+        const real_t MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
+        const real_t MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
+        const real_t MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
+        const real_t g0 = c0_2_fvx + (pc_32*up0_x);
+        const real_t g1 = c0_2_fvy + (pc_32*up0_y);
+        const real_t g2 = c0_2_fvz + (pc_32*up0_z);
+        const real_t t45 = p_g*up0_z;
+        const real_t t46 = c0_2_hz*p_g;
+        const real_t g3 = c0_1_fwx + (c0_2_hy*t45) - (t46*up0_y);
+        const real_t g4 = c0_2_fwy - (c0_2_hx*t45) + (t46*up0_x);
+        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const real_t u0_g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t u0_fr0 = (H0_z0*g2) + (H0_z1*g0) + (H0_z2*g1) + (H0_z3*g5) + (H0_z4*g4) + (H0_z5*Q4) + (Hd_z0*MH2_0) + (Hd_z1*MH0_0) + (Hd_z2*MH1_0) + (Hd_z3*MH5_0) + (Hd_z4*MH4_0) + (Hd_z5*MH9_0);
+        const real_t u0_fr1 = (H1_z0*g2) + (H1_z1*g0) + (H1_z2*g1) + (H1_z3*g5) + (H1_z4*g4) + (H1_z5*Q4) + (Hd_z0*MH2_1) + (Hd_z1*MH0_1) + (Hd_z2*MH1_1) + (Hd_z3*MH5_1) + (Hd_z4*MH4_1) + (Hd_z5*MH9_1) + g3;
+        const real_t u0_fr2 = (H2_z0*g2) + (H2_z1*g0) + (H2_z2*g1) + (H2_z3*g5) + (H2_z4*g4) + (H2_z5*Q4) + (Hd_z0*MH2_2) + (Hd_z1*MH0_2) + (Hd_z2*MH1_2) + (Hd_z3*MH5_2) + (Hd_z4*MH4_2) + (Hd_z5*MH9_2) + Q2;
+        const real_t u0_fr3 = (H3_z0*g2) + (H3_z1*g0) + (H3_z2*g1) + (H3_z3*g5) + (H3_z4*g4) + (H3_z5*Q4) + (Hd_z0*MH2_3) + (Hd_z1*MH0_3) + (Hd_z2*MH1_3) + (Hd_z3*MH5_3) + (Hd_z4*MH4_3) + (Hd_z5*MH9_3) + u0_g8;
+        const real_t out0_ = -u0_fr0;
+        const real_t out1_ = -u0_fr1;
+        const real_t out2_ = -u0_fr2;
+        const real_t out3_ = -u0_fr3;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+        f[2] = out2_;
+        f[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_SUSPENSION_OK. */
@@ -3065,6 +3781,112 @@ static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], c
     return BICYCLE_SUSPENSION_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], const real_t nud[BICYCLE_SUSPENSION_NV], const real_t pw[BICYCLE_SUSPENSION_NPW],
+                   real_t u[BICYCLE_SUSPENSION_NIN], real_t residual[BICYCLE_SUSPENSION_NV])
+{
+    real_t M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV];
+    real_t f[BICYCLE_SUSPENSION_NV];
+    real_t A[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];       /* B, then its QR factors */
+    real_t b[BICYCLE_SUSPENSION_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[BICYCLE_SUSPENSION_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[BICYCLE_SUSPENSION_NIN];
+    int perm[BICYCLE_SUSPENSION_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = bicycle_suspension_mass_matrix(x, pw, M);
+    if (st != BICYCLE_SUSPENSION_OK) { return st; }
+    st = bicycle_suspension_bias(x, pw, f);
+    if (st != BICYCLE_SUSPENSION_OK) { return st; }
+    st = bicycle_suspension_input_map(x, pw, A);
+    if (st != BICYCLE_SUSPENSION_OK) { return st; }
+    if (nud == NULL) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
+    for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < BICYCLE_SUSPENSION_NV; ++j) { s += M[((i * BICYCLE_SUSPENSION_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < BICYCLE_SUSPENSION_NV) && (k < BICYCLE_SUSPENSION_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < BICYCLE_SUSPENSION_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { n2 += A[(i * BICYCLE_SUSPENSION_NIN) + j] * A[(i * BICYCLE_SUSPENSION_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (BICYCLE_SUSPENSION_TOL_RANK * BICYCLE_SUSPENSION_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
+                const real_t a = A[(i * BICYCLE_SUSPENSION_NIN) + k];
+                A[(i * BICYCLE_SUSPENSION_NIN) + k] = A[(i * BICYCLE_SUSPENSION_NIN) + best];
+                A[(i * BICYCLE_SUSPENSION_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[BICYCLE_SUSPENSION_NV];
+            const real_t norm = BICYCLE_SUSPENSION_SQRT(top);
+            const real_t alpha = (A[(k * BICYCLE_SUSPENSION_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { v[i] = A[(i * BICYCLE_SUSPENSION_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < BICYCLE_SUSPENSION_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { s += v[i] * A[(i * BICYCLE_SUSPENSION_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { A[(i * BICYCLE_SUSPENSION_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_SUSPENSION_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * BICYCLE_SUSPENSION_NIN) + i];
+    }
+    st = bicycle_suspension_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != BICYCLE_SUSPENSION_OK) { return st; }
+    for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_SUSPENSION_ERR_NONFINITE; }
+    }
+    for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
+        for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) { e[i] -= A[(i * BICYCLE_SUSPENSION_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!bicycle_suspension_cholesky(BICYCLE_SUSPENSION_NV, M, BICYCLE_SUSPENSION_TOL_RANK)) { return BICYCLE_SUSPENSION_ERR_MASS; }
+    bicycle_suspension_cholesky_solve(BICYCLE_SUSPENSION_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (BICYCLE_SUSPENSION_TOL_ACTUATION * BICYCLE_SUSPENSION_TOL_ACTUATION * want)) ? BICYCLE_SUSPENSION_OK : BICYCLE_SUSPENSION_UNDERACTUATED;
+}
+
 int bicycle_suspension_complete(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t x_out[BICYCLE_SUSPENSION_NX])
 {
     real_t vD[BICYCLE_SUSPENSION_ND];
@@ -3073,7 +3895,7 @@ int bicycle_suspension_complete(const real_t x[BICYCLE_SUSPENSION_NX], const rea
     for (i = 0; i < (BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
     }
-    st = bicycle_suspension_velocity_completion(x, pw, vD);
+    st = bicycle_suspension_velocity_completion(x, pw, vD, NULL);
     if (st != BICYCLE_SUSPENSION_OK) { return st; }
     for (i = 0; i < (BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < BICYCLE_SUSPENSION_ND; ++i) { x_out[(BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV) + i] = vD[i]; }
@@ -3210,7 +4032,7 @@ int bicycle_suspension_project(const real_t x[BICYCLE_SUSPENSION_NX], const real
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[BICYCLE_SUSPENSION_ND];
-        int st = bicycle_suspension_velocity_completion(xw, pw, vD);
+        int st = bicycle_suspension_velocity_completion(xw, pw, vD, NULL);
         if (st == BICYCLE_SUSPENSION_OK) {
             for (i = 0; i < BICYCLE_SUSPENSION_ND; ++i) { xw[(BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV) + i] = vD[i]; }
         } else if (st == BICYCLE_SUSPENSION_ERR_SINGULAR) {
@@ -3368,7 +4190,7 @@ static void bicycle_suspension_stage(real_t xt[BICYCLE_SUSPENSION_NX], const rea
 {
     real_t vD[BICYCLE_SUSPENSION_ND];
     int i;
-    if (bicycle_suspension_velocity_completion(xt, pw, vD) == BICYCLE_SUSPENSION_OK) {
+    if (bicycle_suspension_velocity_completion(xt, pw, vD, NULL) == BICYCLE_SUSPENSION_OK) {
         for (i = 0; i < BICYCLE_SUSPENSION_ND; ++i) { xt[(BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV) + i] = vD[i]; }
     }
 }

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0y, Omega0y, r1dot; dependent: V0x, V0z, Omega0x, Omega0z, r2dot, r3dot.
  * Written in non-spinning frames (axisymmetric wheels): front_wheel, rear_wheel.
- * Total operations after CSE (all functions): 2636.
+ * Total operations after CSE (all functions): 3884.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * BICYCLE_TOROIDAL_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double bicycle_toroidal_real;
 #define BICYCLE_TOROIDAL_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define BICYCLE_TOROIDAL_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define BICYCLE_TOROIDAL_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define BICYCLE_TOROIDAL_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[BICYCLE_TOROIDAL_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -481,6 +482,18 @@ int bicycle_toroidal_holonomic_jacobian(const bicycle_toroidal_real x[BICYCLE_TO
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 162. */
 int bicycle_toroidal_outputs(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real y[BICYCLE_TOROIDAL_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 236. */
+int bicycle_toroidal_input_map(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real B[BICYCLE_TOROIDAL_NV * BICYCLE_TOROIDAL_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 492. */
+int bicycle_toroidal_mass_matrix(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real M[BICYCLE_TOROIDAL_NV * BICYCLE_TOROIDAL_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 756. */
+int bicycle_toroidal_bias(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real f[BICYCLE_TOROIDAL_NV]);
+
 /* bicycle_toroidal_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -516,6 +529,17 @@ int bicycle_toroidal_project(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX],
  * BICYCLE_TOROIDAL_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int bicycle_toroidal_complete(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real x_out[BICYCLE_TOROIDAL_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from bicycle_toroidal_mass_matrix,
+ * bicycle_toroidal_bias and bicycle_toroidal_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. BICYCLE_TOROIDAL_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within BICYCLE_TOROIDAL_TOL_ACTUATION of |M nud - f| + |f|);
+ * BICYCLE_TOROIDAL_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * BICYCLE_TOROIDAL_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int bicycle_toroidal_inverse_dynamics(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real nud[BICYCLE_TOROIDAL_NV], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW],
+                           bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], bicycle_toroidal_real residual[BICYCLE_TOROIDAL_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void bicycle_toroidal_initial_defaults(bicycle_toroidal_real init[BICYCLE_TOROIDAL_NINIT]);

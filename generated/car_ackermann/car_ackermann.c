@@ -96,6 +96,9 @@ static inline real_t car_ackermann_sqrt(real_t x)
 #ifndef CAR_ACKERMANN_TOL_STEP
 #define CAR_ACKERMANN_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef CAR_ACKERMANN_TOL_ACTUATION
+#define CAR_ACKERMANN_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
 {
@@ -539,7 +542,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: car_ackermann_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: car_ackermann_dynamics, which computes it, leaving out what it does not return. */
 int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
 {
     return car_ackermann_dynamics(x, u, pw, xdot, NULL);
@@ -1912,8 +1916,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 252 before CSE, 234 after. */
-static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t vD[CAR_ACKERMANN_ND])
+ * Operations: 252 before CSE, 234 after (234 without B). */
+static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t vD[CAR_ACKERMANN_ND], real_t B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN])
 {
     const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
     const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
@@ -2096,6 +2100,36 @@ static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], c
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out10_ = H0_z2;
+            const real_t out11_ = H0_z3;
+            const real_t out12_ = 0.0;
+            const real_t out13_ = 0.0;
+            const real_t out14_ = H0_z9;
+            const real_t out15_ = H0_z1;
+            const real_t out16_ = H1_z2;
+            const real_t out17_ = H1_z3;
+            const real_t out18_ = 1.0;
+            const real_t out19_ = H1_z0;
+            const real_t out20_ = H1_z9;
+            const real_t out21_ = H1_z1;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out10_ + out11_ + (out12_ + out13_) + (out14_ + out15_ + (out16_ + out17_)) + (out18_ +
+                out19_ + (out20_ + out21_));
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
+            B[0] = out10_;
+            B[1] = out11_;
+            B[2] = out12_;
+            B[3] = out13_;
+            B[4] = out14_;
+            B[5] = out15_;
+            B[6] = out16_;
+            B[7] = out17_;
+            B[8] = out18_;
+            B[9] = out19_;
+            B[10] = out20_;
+            B[11] = out21_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -3767,6 +3801,726 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): car_ackermann_velocity_completion, which computes it with the rest, unwanted here. */
+int car_ackermann_input_map(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN])
+{
+    real_t vD_[CAR_ACKERMANN_ND];     /* computed on the way, not returned */
+    return car_ackermann_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 458 before CSE, 425 after. */
+int car_ackermann_mass_matrix(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
+    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
+    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+        const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c3 = t3;
+        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const real_t s3 = t4;
+        const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
+        const real_t c4 = t5;
+        const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
+        const real_t s4 = t6;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        /* vertical, height and origin of each frame */
+        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+        const real_t t7 = (c4*c4);
+        const real_t t8 = (s4*s4);
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_4_I00 = (c4_6_I00*t7) + (c4_6_I11*t8) + pc_13;
+        const real_t t9 = c4*s4;
+        const real_t c0_4_I01 = pc_14 + (t9*(c4_6_I00 - c4_6_I11));
+        const real_t c0_4_I11 = (c4_6_I00*t8) + (c4_6_I11*t7) + pc_15;
+        const real_t t10 = (c3*c3);
+        const real_t t11 = (s3*s3);
+        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t10) + (c3_5_I11*t11) + pc_16;
+        const real_t t12 = c3*s3;
+        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t12*(c3_5_I00 - c3_5_I11));
+        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t11) + (c3_5_I11*t10) + pc_18;
+        const real_t c0_2_I00 = c0_3_I00 + pc_19;
+        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+        const real_t c0_1_I00 = c0_2_I00 + pc_19;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w6_0wx = -p_Iwa*s4;
+        const real_t w6_0wy = p_Iwa*c4;
+        const real_t w5_0wx = -p_Iwa*s3;
+        const real_t w5_0wy = p_Iwa*c3;
+        const real_t t13 = (up0_z*up0_z);
+        const real_t t14 = t13 + (up0_x*up0_x);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rl_d2 = t14;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const real_t rl_k = p_r*rl_inv;
+        const real_t rl_Px = -rl_k*up0_x;
+        const real_t rl_Py = rl_k*up0_z;
+        const real_t rr_d2 = t14;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const real_t rr_k = p_r*rr_inv;
+        const real_t rr_Px = -rr_k*up0_x;
+        const real_t rr_Py = rr_k*up0_z;
+        const real_t fl_d2 = (b3_upx*b3_upx) + t13;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const real_t fl_k = fl_inv*p_r;
+        const real_t fl_Px = -b3_upx*fl_k;
+        const real_t fl_Py = fl_k*up0_z;
+        const real_t fr_d2 = (b4_upx*b4_upx) + t13;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const real_t fr_k = fr_inv*p_r;
+        const real_t fr_Py = fr_k*up0_z;
+        const real_t t15 = fl_Py*s3;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t fl_C0_3 = t15;
+        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
+        const real_t t16 = c3*fl_Py;
+        const real_t fl_C2_3 = t16;
+        const real_t fl_C0_4 = -t16;
+        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
+        const real_t fl_C2_4 = t15;
+        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
+        const real_t fr_C0_3 = fr_Py*s4;
+        const real_t fr_C0_4 = -c4*fr_Py;
+        const real_t t17 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
+        const real_t ackermann_C0_8 = (pc_20*t3*t6) + t17;
+        const real_t ackermann_C0_9 = (pc_20*t4*t5) - t17;
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/ackermann_C0_9);
+        const real_t lu_inv1 = -1.0/fr_Py;
+        const real_t lu_inv2 = -1.0/rl_Py;
+        const real_t lu_L4_2 = lu_inv2*rl_Px;
+        const real_t lu_a4_8_2 = p_d*lu_L4_2;
+        const real_t lu_inv3 = -1.0/rr_Py;
+        const real_t lu_L5_3 = lu_inv3*rr_Px;
+        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
+        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+        const real_t lu_a6_5_4 = p_d + fl_C1_3;
+        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
+        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
+        const real_t lu_L7_5 = lu_inv5*rl_Py;
+        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
+        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
+        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
+        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
+        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
+        const real_t lu_inv6 = (1.0/fl_C1_4);
+        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
+        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
+        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
+        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
+        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
+        const real_t lu_inv8 = (1.0/lu_a8_8_7);
+        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
+        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv9 = (1.0/lu_a9_9_8);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
+        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
+        const real_t H0_y7 = -H0_y5*lu_L7_5;
+        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
+        const real_t H0_z9 = H0_y9*lu_inv9;
+        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
+        const real_t t18 = H0_z8*p_d;
+        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t18 - 1.0));
+        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t18 - 1.0));
+        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
+        const real_t H1_y9 = fl_Px*lu_L9_8;
+        const real_t H1_z9 = H1_y9*lu_inv9;
+        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
+        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
+        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
+        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
+        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
+        const real_t MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
+        const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+        const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+        const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+        const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+        const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+        const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
+        const real_t t19 = H0_z2*p_Iwa;
+        const real_t t20 = H0_z3*p_Iwa;
+        const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t19 + t20;
+        const real_t t21 = H1_z2*p_Iwa;
+        const real_t t22 = H1_z3*p_Iwa;
+        const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t21 + t22;
+        const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
+        const real_t t23 = H1_z0*c4_6_I22;
+        const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t23;
+        const real_t t24 = H0_z6*p_Iwa;
+        const real_t MH6_0 = t19 + t24;
+        const real_t t25 = H1_z6*p_Iwa;
+        const real_t MH6_1 = t21 + t25;
+        const real_t MH7_0 = t20 + t24;
+        const real_t MH7_1 = t22 + t25;
+        const real_t MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
+        const real_t MH9_1 = (H1_z8*c4_6_I22) + t23;
+        const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+        const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+        const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+        const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
+        if (!((Mr0_0) > 0.0)) { st_ = CAR_ACKERMANN_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
+        const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_1;
+        const real_t out3_ = Mr1_1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 1082 before CSE, 851 after. */
+int car_ackermann_bias(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t f[CAR_ACKERMANN_NV])
+{
+    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
+    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
+    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
+    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
+    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
+    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
+    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
+    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
+    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
+    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
+    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
+    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
+    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
+    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
+    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
+    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
+    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
+    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
+    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
+    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
+    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
+    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
+    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
+    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
+    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
+    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
+    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
+    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
+    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
+    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
+    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
+    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = CAR_ACKERMANN_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
+        const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c3 = t3;
+        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const real_t s3 = t4;
+        const real_t t10 = CAR_ACKERMANN_COS(x_dFR);
+        const real_t c4 = t10;
+        const real_t t11 = CAR_ACKERMANN_SIN(x_dFR);
+        const real_t s4 = t11;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        /* vertical, height and origin of each frame */
+        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
+        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
+        const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
+        const real_t t30 = (c4*c4);
+        const real_t t31 = (s4*s4);
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_4_I00 = (c4_6_I00*t30) + (c4_6_I11*t31) + pc_13;
+        const real_t t32 = c4*s4;
+        const real_t c0_4_I01 = pc_14 + (t32*(c4_6_I00 - c4_6_I11));
+        const real_t c0_4_I11 = (c4_6_I00*t31) + (c4_6_I11*t30) + pc_15;
+        const real_t t35 = (c3*c3);
+        const real_t t36 = (s3*s3);
+        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t35) + (c3_5_I11*t36) + pc_16;
+        const real_t t37 = c3*s3;
+        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t37*(c3_5_I00 - c3_5_I11));
+        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t36) + (c3_5_I11*t35) + pc_18;
+        const real_t c0_2_I00 = c0_3_I00 + pc_19;
+        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+        const real_t c0_1_I00 = c0_2_I00 + pc_19;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w6_0wx = -p_Iwa*s4;
+        const real_t w6_0wy = p_Iwa*c4;
+        const real_t w5_0wx = -p_Iwa*s3;
+        const real_t w5_0wy = p_Iwa*c3;
+        const real_t t40 = (up0_z*up0_z);
+        const real_t t41 = t40 + (up0_x*up0_x);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rl_d2 = t41;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const real_t rl_k = p_r*rl_inv;
+        const real_t rl_Px = -rl_k*up0_x;
+        const real_t rl_Py = rl_k*up0_z;
+        const real_t rr_d2 = t41;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const real_t rr_k = p_r*rr_inv;
+        const real_t rr_Px = -rr_k*up0_x;
+        const real_t rr_Py = rr_k*up0_z;
+        const real_t fl_d2 = (b3_upx*b3_upx) + t40;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const real_t fl_k = fl_inv*p_r;
+        const real_t fl_Px = -b3_upx*fl_k;
+        const real_t fl_Py = fl_k*up0_z;
+        const real_t fr_d2 = (b4_upx*b4_upx) + t40;
+        if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
+        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const real_t fr_k = fr_inv*p_r;
+        const real_t fr_Py = fr_k*up0_z;
+        const real_t t42 = fl_Py*s3;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t fl_C0_3 = t42;
+        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
+        const real_t t43 = c3*fl_Py;
+        const real_t fl_C2_3 = t43;
+        const real_t fl_C0_4 = -t43;
+        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
+        const real_t fl_C2_4 = t42;
+        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
+        const real_t fr_C0_3 = fr_Py*s4;
+        const real_t fr_C0_4 = -c4*fr_Py;
+        const real_t t44 = pc_20*t3;
+        const real_t t45 = x_dFL - x_dFR;
+        const real_t t46 = p_wb*CAR_ACKERMANN_COS(t45);
+        const real_t ackermann_C0_8 = (t11*t44) + t46;
+        const real_t ackermann_C0_9 = (pc_20*t10*t4) - t46;
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/ackermann_C0_9);
+        const real_t lu_inv1 = -1.0/fr_Py;
+        const real_t lu_inv2 = -1.0/rl_Py;
+        const real_t lu_L4_2 = lu_inv2*rl_Px;
+        const real_t lu_a4_8_2 = p_d*lu_L4_2;
+        const real_t lu_inv3 = -1.0/rr_Py;
+        const real_t lu_L5_3 = lu_inv3*rr_Px;
+        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
+        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+        const real_t lu_a6_5_4 = p_d + fl_C1_3;
+        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
+        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
+        const real_t lu_L7_5 = lu_inv5*rl_Py;
+        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
+        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
+        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
+        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
+        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
+        const real_t lu_inv6 = (1.0/fl_C1_4);
+        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
+        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
+        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
+        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
+        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
+        const real_t lu_inv8 = (1.0/lu_a8_8_7);
+        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
+        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+        if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv9 = (1.0/lu_a9_9_8);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
+        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
+        const real_t H0_y7 = -H0_y5*lu_L7_5;
+        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
+        const real_t H0_z9 = H0_y9*lu_inv9;
+        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
+        const real_t t47 = H0_z8*p_d;
+        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t47 - 1.0));
+        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t47 - 1.0));
+        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
+        const real_t H1_y9 = fl_Px*lu_L9_8;
+        const real_t H1_z9 = H1_y9*lu_inv9;
+        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
+        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
+        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
+        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
+        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rRLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRRdot;
+        const real_t t5 = (x_Omega0z*p_wb) + x_V0y;
+        const real_t t6 = x_Omega0z*p_d;
+        const real_t t7 = x_V0x - t6;
+        const real_t b3_Vpx = (c3*t7) + (s3*t5);
+        const real_t b3_Vpy = (c3*t5) - (s3*t7);
+        const real_t t8 = x_Omega0x*p_d;
+        const real_t t9 = x_Omega0y*p_wb;
+        const real_t b3_Vpz = x_V0z + t8 - t9;
+        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const real_t b3_Wz = x_Omega0z + x_dFLdot;
+        const real_t t12 = x_V0x + t6;
+        const real_t b4_Vpx = (c4*t12) + (s4*t5);
+        const real_t b4_Vpy = (c4*t5) - (s4*t12);
+        const real_t b4_Vpz = x_V0z - t8 - t9;
+        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
+        const real_t b4_Wz = x_Omega0z + x_dFRdot;
+        const real_t b5_Wz = b3_Wpy + x_rFLdot;
+        const real_t b6_Wz = b4_Wpy + x_rFRdot;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b3_kvx = b3_Vpy*x_dFLdot;
+        const real_t b3_kvy = -b3_Vpx*x_dFLdot;
+        const real_t b3_kwx = b3_Wpy*x_dFLdot;
+        const real_t b3_kwy = -b3_Wpx*x_dFLdot;
+        const real_t b4_kvx = b4_Vpy*x_dFRdot;
+        const real_t b4_kvy = -b4_Vpx*x_dFRdot;
+        const real_t b4_kwx = b4_Wpy*x_dFRdot;
+        const real_t b4_kwy = -b4_Wpx*x_dFRdot;
+        const real_t t13 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const real_t t14 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const real_t t15 = (x_Omega0y*t13) - (x_Omega0z*t14);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_3*t15;
+        const real_t t16 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const real_t t17 = -(x_Omega0x*t13) + (x_Omega0z*t16);
+        const real_t b0_fvy = pc_3*t17;
+        const real_t t18 = (x_Omega0x*t14) - (x_Omega0y*t16);
+        const real_t b0_fvz = pc_3*t18;
+        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const real_t t20 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+        const real_t b0_fwx = (x_Omega0y*t19) - (x_Omega0z*t20) + (b0_2_hy*t18) - (b0_hz*t17);
+        const real_t t21 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+        const real_t b0_fwy = -(x_Omega0x*t19) + (x_Omega0z*t21) - (b0_hx*t18) + (b0_hz*t15);
+        const real_t b0_fwz = (x_Omega0x*t20) - (x_Omega0y*t21) - (b0_2_hy*t15) + (b0_hx*t17);
+        const real_t t22 = p_Iwa*x_rRLdot;
+        const real_t b1_fwx = -x_Omega0z*t22;
+        const real_t b1_fwy = -x_Omega0x*t22;
+        const real_t t23 = p_Iwa*x_rRRdot;
+        const real_t b2_fwx = -x_Omega0z*t23;
+        const real_t b2_fwy = -x_Omega0x*t23;
+        const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const real_t t24 = b3_Wpy*b3_Wz;
+        const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t24*(-b3_5_I11 + b3_5_I22));
+        const real_t t25 = b3_Wpx*b3_Wz;
+        const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t25*(b3_5_I00 - b3_5_I22));
+        const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
+        const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+        const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+        const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
+        const real_t t26 = b4_Wpy*b4_Wz;
+        const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t26*(-b4_6_I11 + b4_6_I22));
+        const real_t t27 = b4_Wpx*b4_Wz;
+        const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t27*(b4_6_I00 - b4_6_I22));
+        const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
+        const real_t t28 = p_Iwa*x_rFLdot;
+        const real_t b5_fwx = -b3_Wz*t28;
+        const real_t b5_fwy = -b3_Wpx*t28;
+        const real_t t29 = p_Iwa*x_rFRdot;
+        const real_t b6_fwx = -b4_Wz*t29;
+        const real_t b6_fwy = -b4_Wpx*t29;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t Q6 = p_Iwa*b4_kwy;
+        const real_t c4_6_fwx = b4_fwx + b6_fwx;
+        const real_t c4_6_fwz = b4_fwz - b6_fwy;
+        const real_t Q5 = p_Iwa*b3_kwy;
+        const real_t c3_5_fwx = b3_fwx + b5_fwx;
+        const real_t c3_5_fwz = b3_fwz - b5_fwy;
+        const real_t t33 = (b4_fvx*c4) - (b4_fvy*s4);
+        const real_t c0_4_fvx = b0_fvx + t33;
+        const real_t t34 = (b4_fvx*s4) + (b4_fvy*c4);
+        const real_t c0_4_fvy = b0_fvy + t34;
+        const real_t c0_4_fvz = b0_fvz + b4_fvz;
+        const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+        const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+        const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t33) + (t34*p_wb);
+        const real_t t38 = (b3_fvx*c3) - (b3_fvy*s3);
+        const real_t c0_3_fvx = c0_4_fvx + t38;
+        const real_t t39 = (b3_fvx*s3) + (b3_fvy*c3);
+        const real_t c0_3_fvy = c0_4_fvy + t39;
+        const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
+        const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+        const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+        const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t38) + (t39*p_wb);
+        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
+        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t48 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t49 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t50 = t49*up0_z;
+        const real_t t51 = (t48*up0_x) + t50;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t51;
+        const real_t dt_rl_k = dt_rl_inv*p_r;
+        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t49);
+        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t48);
+        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t51;
+        const real_t dt_rr_k = dt_rr_inv*p_r;
+        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t49);
+        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t48);
+        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const real_t t52 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t52) + t50);
+        const real_t dt_fl_k = dt_fl_inv*p_r;
+        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t49);
+        const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+        const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t52);
+        const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+        const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t50);
+        const real_t dt_fr_k = dt_fr_inv*p_r;
+        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t49);
+        const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
+        const real_t t53 = p_wb*CAR_ACKERMANN_SIN(t45);
+        const real_t t54 = (t10*t44) + t53;
+        const real_t t55 = (pc_21*t11*t4) - t53;
+        const real_t dt_ackermann_C0_8 = (x_dFLdot*t55) + (x_dFRdot*t54);
+        const real_t dt_ackermann_C0_9 = (x_dFLdot*t54) + (x_dFRdot*t55);
+        const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
+        const real_t Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
+        const real_t Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
+        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
+        const real_t Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
+        const real_t Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
+        const real_t Hd_z9 = Hd_y9*lu_inv9;
+        const real_t Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
+        const real_t Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
+        const real_t Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
+        const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
+        const real_t Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
+        const real_t t56 = Hd_z8*p_d;
+        const real_t Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t56));
+        const real_t Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t56));
+        const real_t Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
+        const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
+        /* M H and F - tau */
+        const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+        const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+        const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+        const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+        const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+        const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
+        const real_t t57 = H0_z2*p_Iwa;
+        const real_t t58 = H0_z3*p_Iwa;
+        const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t57 + t58;
+        const real_t t59 = H1_z2*p_Iwa;
+        const real_t t60 = H1_z3*p_Iwa;
+        const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t59 + t60;
+        const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
+        const real_t t61 = H1_z0*c4_6_I22;
+        const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t61;
+        const real_t t62 = H0_z6*p_Iwa;
+        const real_t MH6_0 = t57 + t62;
+        const real_t t63 = H1_z6*p_Iwa;
+        const real_t MH6_1 = t59 + t63;
+        const real_t MH7_0 = t58 + t62;
+        const real_t MH7_1 = t60 + t63;
+        const real_t MH9_0 = H0_z8*c4_6_I22;
+        const real_t MH9_1 = (H1_z8*c4_6_I22) + t61;
+        const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+        const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+        const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+        const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+        const real_t g0 = c0_3_fvx + (pc_23*up0_x);
+        const real_t g1 = c0_3_fvy + (pc_23*up0_y);
+        const real_t g2 = c0_3_fvz + (pc_23*up0_z);
+        const real_t g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+        const real_t g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
+        const real_t g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
+        const real_t u0_g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t u0_fr0 = (H0_z1*Q6) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*Q5) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
+        const real_t u0_fr1 = (H1_z0*c4_6_fwz) + (H1_z1*Q6) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*Q5) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + u0_g8;
+        const real_t out0_ = -u0_fr0;
+        const real_t out1_ = -u0_fr1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
@@ -4003,6 +4757,112 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
     return CAR_ACKERMANN_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t nud[CAR_ACKERMANN_NV], const real_t pw[CAR_ACKERMANN_NPW],
+                   real_t u[CAR_ACKERMANN_NIN], real_t residual[CAR_ACKERMANN_NV])
+{
+    real_t M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV];
+    real_t f[CAR_ACKERMANN_NV];
+    real_t A[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];       /* B, then its QR factors */
+    real_t b[CAR_ACKERMANN_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[CAR_ACKERMANN_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[CAR_ACKERMANN_NIN];
+    int perm[CAR_ACKERMANN_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = car_ackermann_mass_matrix(x, pw, M);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    st = car_ackermann_bias(x, pw, f);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    st = car_ackermann_input_map(x, pw, A);
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    if (nud == NULL) { return CAR_ACKERMANN_ERR_ARGUMENT; }
+    for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < CAR_ACKERMANN_NV; ++j) { s += M[((i * CAR_ACKERMANN_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < CAR_ACKERMANN_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < CAR_ACKERMANN_NV) && (k < CAR_ACKERMANN_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < CAR_ACKERMANN_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < CAR_ACKERMANN_NV; ++i) { n2 += A[(i * CAR_ACKERMANN_NIN) + j] * A[(i * CAR_ACKERMANN_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (CAR_ACKERMANN_TOL_RANK * CAR_ACKERMANN_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
+                const real_t a = A[(i * CAR_ACKERMANN_NIN) + k];
+                A[(i * CAR_ACKERMANN_NIN) + k] = A[(i * CAR_ACKERMANN_NIN) + best];
+                A[(i * CAR_ACKERMANN_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[CAR_ACKERMANN_NV];
+            const real_t norm = CAR_ACKERMANN_SQRT(top);
+            const real_t alpha = (A[(k * CAR_ACKERMANN_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < CAR_ACKERMANN_NV; ++i) { v[i] = A[(i * CAR_ACKERMANN_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < CAR_ACKERMANN_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < CAR_ACKERMANN_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < CAR_ACKERMANN_NV; ++i) { s += v[i] * A[(i * CAR_ACKERMANN_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < CAR_ACKERMANN_NV; ++i) { A[(i * CAR_ACKERMANN_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < CAR_ACKERMANN_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < CAR_ACKERMANN_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * CAR_ACKERMANN_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * CAR_ACKERMANN_NIN) + i];
+    }
+    st = car_ackermann_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != CAR_ACKERMANN_OK) { return st; }
+    for (j = 0; j < CAR_ACKERMANN_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
+    }
+    for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
+        for (j = 0; j < CAR_ACKERMANN_NIN; ++j) { e[i] -= A[(i * CAR_ACKERMANN_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!car_ackermann_cholesky(CAR_ACKERMANN_NV, M, CAR_ACKERMANN_TOL_RANK)) { return CAR_ACKERMANN_ERR_MASS; }
+    car_ackermann_cholesky_solve(CAR_ACKERMANN_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < CAR_ACKERMANN_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < CAR_ACKERMANN_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (CAR_ACKERMANN_TOL_ACTUATION * CAR_ACKERMANN_TOL_ACTUATION * want)) ? CAR_ACKERMANN_OK : CAR_ACKERMANN_UNDERACTUATED;
+}
+
 int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
 {
     real_t vD[CAR_ACKERMANN_ND];
@@ -4011,7 +4871,7 @@ int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR
     for (i = 0; i < (CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }
     }
-    st = car_ackermann_velocity_completion(x, pw, vD);
+    st = car_ackermann_velocity_completion(x, pw, vD, NULL);
     if (st != CAR_ACKERMANN_OK) { return st; }
     for (i = 0; i < (CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < CAR_ACKERMANN_ND; ++i) { x_out[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
@@ -4154,7 +5014,7 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[CAR_ACKERMANN_ND];
-        int st = car_ackermann_velocity_completion(xw, pw, vD);
+        int st = car_ackermann_velocity_completion(xw, pw, vD, NULL);
         if (st == CAR_ACKERMANN_OK) {
             for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xw[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
         } else if (st == CAR_ACKERMANN_ERR_SINGULAR) {
@@ -4309,7 +5169,7 @@ static void car_ackermann_stage(real_t xt[CAR_ACKERMANN_NX], const real_t pw[CAR
 {
     real_t vD[CAR_ACKERMANN_ND];
     int i;
-    if (car_ackermann_velocity_completion(xt, pw, vD) == CAR_ACKERMANN_OK) {
+    if (car_ackermann_velocity_completion(xt, pw, vD, NULL) == CAR_ACKERMANN_OK) {
         for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xt[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
     }
 }

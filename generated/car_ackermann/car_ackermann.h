@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, dFLdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, dFRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2829.
+ * Total operations after CSE (all functions): 4105.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CAR_ACKERMANN_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double car_ackermann_real;
 #define CAR_ACKERMANN_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define CAR_ACKERMANN_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define CAR_ACKERMANN_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define CAR_ACKERMANN_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[CAR_ACKERMANN_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -491,6 +492,18 @@ int car_ackermann_holonomic_jacobian(const car_ackermann_real x[CAR_ACKERMANN_NX
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 173. */
 int car_ackermann_outputs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real y[CAR_ACKERMANN_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 234. */
+int car_ackermann_input_map(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 425. */
+int car_ackermann_mass_matrix(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 851. */
+int car_ackermann_bias(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real f[CAR_ACKERMANN_NV]);
+
 /* car_ackermann_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -526,6 +539,17 @@ int car_ackermann_project(const car_ackermann_real x[CAR_ACKERMANN_NX], const ca
  * CAR_ACKERMANN_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int car_ackermann_complete(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from car_ackermann_mass_matrix,
+ * car_ackermann_bias and car_ackermann_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. CAR_ACKERMANN_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within CAR_ACKERMANN_TOL_ACTUATION of |M nud - f| + |f|);
+ * CAR_ACKERMANN_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * CAR_ACKERMANN_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int car_ackermann_inverse_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real nud[CAR_ACKERMANN_NV], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                           car_ackermann_real u[CAR_ACKERMANN_NIN], car_ackermann_real residual[CAR_ACKERMANN_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void car_ackermann_initial_defaults(car_ackermann_real init[CAR_ACKERMANN_NINIT]);

@@ -96,6 +96,9 @@ static inline real_t cart4_sqrt(real_t x)
 #ifndef CART4_TOL_STEP
 #define CART4_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef CART4_TOL_ACTUATION
+#define CART4_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void cart4_default_parameters(real_t p[CART4_NP])
 {
@@ -581,7 +584,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: cart4_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: cart4_dynamics, which computes it, leaving out what it does not return. */
 int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
 {
     return cart4_dynamics(x, u, pw, xdot, NULL);
@@ -1756,8 +1760,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 117 before CSE, 103 after. */
-static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t vD[CART4_ND])
+ * Operations: 117 before CSE, 103 after (103 without B). */
+static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t vD[CART4_ND], real_t B[CART4_NV * CART4_NIN])
 {
     const real_t x_quat_w = x[CART4_X_QUAT_W];
     const real_t x_quat_x = x[CART4_X_QUAT_X];
@@ -1883,6 +1887,32 @@ static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[C
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out9_ = H0_z2;
+            const real_t out10_ = H0_z4;
+            const real_t out11_ = H0_z5;
+            const real_t out12_ = H0_z0;
+            const real_t out13_ = 0.0;
+            const real_t out14_ = 0.0;
+            const real_t out15_ = 0.0;
+            const real_t out16_ = 0.0;
+            const real_t out17_ = 0.0;
+            const real_t out18_ = 1.0;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out9_ + out10_ + (out11_ + out12_) + (out13_ + out14_ + (out15_ + out16_)) + (out17_ +
+                out18_);
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
+            B[0] = out9_;
+            B[1] = out10_;
+            B[2] = out11_;
+            B[3] = out12_;
+            B[4] = out13_;
+            B[5] = out14_;
+            B[6] = out15_;
+            B[7] = out16_;
+            B[8] = out17_;
+            B[9] = out18_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -3287,6 +3317,604 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): cart4_velocity_completion, which computes it with the rest, unwanted here. */
+int cart4_input_map(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t B[CART4_NV * CART4_NIN])
+{
+    real_t vD_[CART4_ND];     /* computed on the way, not returned */
+    return cart4_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 241 before CSE, 212 after. */
+int cart4_mass_matrix(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t M[CART4_NV * CART4_NV])
+{
+    const real_t x_quat_w = x[CART4_X_QUAT_W];
+    const real_t x_quat_x = x[CART4_X_QUAT_X];
+    const real_t x_quat_y = x[CART4_X_QUAT_Y];
+    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    const real_t x_rp = x[CART4_X_RP];
+    const real_t p_wb = pw[CART4_PW_P_WB];
+    const real_t p_d = pw[CART4_PW_P_D];
+    const real_t p_r = pw[CART4_PW_P_R];
+    const real_t p_Iwa = pw[CART4_PW_P_IWA];
+    const real_t p_Ip = pw[CART4_PW_P_IP];
+    const real_t b5_hy = pw[CART4_PW_B5_HY];
+    const real_t b5_I00 = pw[CART4_PW_B5_I00];
+    const real_t b5_I22 = pw[CART4_PW_B5_I22];
+    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
+    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
+    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
+    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
+    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
+    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
+    const real_t pc_19 = pw[CART4_PW_PC_19];
+    const real_t pc_20 = pw[CART4_PW_PC_20];
+    const real_t pc_21 = pw[CART4_PW_PC_21];
+    const real_t pc_22 = pw[CART4_PW_PC_22];
+    const real_t pc_23 = pw[CART4_PW_PC_23];
+    const real_t pc_24 = pw[CART4_PW_PC_24];
+    const real_t pc_25 = pw[CART4_PW_PC_25];
+    const real_t pc_26 = pw[CART4_PW_PC_26];
+    const real_t pc_27 = pw[CART4_PW_PC_27];
+    const real_t pc_28 = pw[CART4_PW_PC_28];
+    const real_t pc_29 = pw[CART4_PW_PC_29];
+    const real_t pc_30 = pw[CART4_PW_PC_30];
+    const real_t pc_31 = pw[CART4_PW_PC_31];
+    const real_t pc_32 = pw[CART4_PW_PC_32];
+    const real_t pc_33 = pw[CART4_PW_PC_33];
+    const real_t pc_34 = pw[CART4_PW_PC_34];
+    const real_t pc_35 = pw[CART4_PW_PC_35];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = CART4_OK;
+    {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c5 = CART4_COS(x_rp);
+        const real_t s5 = CART4_SIN(x_rp);
+        const real_t t2 = b5_hy*c5;
+        const real_t t3 = b5_hy*s5;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_5_hx = pc_21 - t3;
+        const real_t c0_5_hz = pc_22 - t2;
+        const real_t t4 = c5*pc_23;
+        const real_t t5 = (s5*s5);
+        const real_t t6 = (c5*c5);
+        const real_t c0_5_I00 = (p_Ip*t5) + (b5_I00*t6) + pc_24 + t4;
+        const real_t t7 = c5*s5;
+        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t7*(p_Ip - b5_I00));
+        const real_t t8 = pc_28*s5;
+        const real_t c0_5_I11 = pc_29 + t4 + t8;
+        const real_t c0_5_I22 = (p_Ip*t6) + (b5_I00*t5) + pc_30 + t8;
+        const real_t c0_4_hx = c0_5_hx + pc_31;
+        const real_t c0_4_I00 = c0_5_I00 + pc_32;
+        const real_t c0_4_I11 = c0_5_I11 + pc_33;
+        const real_t c0_4_I22 = c0_5_I22 + pc_34;
+        const real_t c0_3_hx = c0_4_hx + pc_31;
+        const real_t c0_3_I00 = c0_4_I00 + pc_32;
+        const real_t c0_3_I11 = c0_4_I11 + pc_33;
+        const real_t c0_3_I22 = c0_4_I22 + pc_34;
+        const real_t c0_2_I00 = c0_3_I00 + pc_32;
+        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+        const real_t c0_2_I22 = c0_3_I22 + pc_32;
+        const real_t c0_1_I00 = c0_2_I00 + pc_32;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const real_t c0_1_I22 = c0_2_I22 + pc_32;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w5_0vx = -t2;
+        const real_t w5_0vz = t3;
+        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
+        const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rl_d2 = t9;
+        if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const real_t rl_k = p_r*rl_inv;
+        const real_t rl_Px = -rl_k*up0_x;
+        const real_t rl_Py = rl_k*up0_z;
+        const real_t rr_d2 = t9;
+        if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const real_t rr_k = p_r*rr_inv;
+        const real_t rr_Px = -rr_k*up0_x;
+        const real_t rr_Py = rr_k*up0_z;
+        const real_t fl_d2 = t9;
+        if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const real_t fl_k = fl_inv*p_r;
+        const real_t fl_Px = -fl_k*up0_x;
+        const real_t fl_Py = fl_k*up0_z;
+        const real_t fr_d2 = t9;
+        if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const real_t fr_k = fr_inv*p_r;
+        const real_t fr_Py = fr_k*up0_z;
+        if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t t10 = fl_Px + p_wb;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t fl_C1_4 = t10;
+        const real_t fl_C2_5 = t10;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = -1.0/fr_Py;
+        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+        if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t lu_a3_8_1 = fl_Py - rl_Py;
+        const real_t lu_inv2 = -1.0/rl_Py;
+        const real_t lu_L6_2 = lu_inv2*rl_Px;
+        const real_t lu_a6_3_2 = p_d*lu_L6_2;
+        const real_t lu_inv3 = (1.0/lu_a3_3_1);
+        const real_t t11 = p_d*lu_inv3;
+        const real_t lu_L4_3 = t11;
+        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+        const real_t lu_L5_3 = -t11;
+        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+        const real_t lu_inv4 = -1.0/rr_Py;
+        const real_t lu_L8_4 = lu_inv4*rr_Px;
+        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+        const real_t lu_inv5 = -1.0/fl_Py;
+        const real_t lu_L7_5 = fl_Px*lu_inv5;
+        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+        if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
+        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+        if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv7 = (1.0/lu_a7_7_5);
+        const real_t lu_inv8 = (1.0/lu_a8_8_6);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
+        const real_t H0_z8 = H0_y8*lu_inv8;
+        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
+        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+        const real_t t12 = H0_z3*p_d;
+        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t12 - 1.0));
+        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t12 - 1.0));
+        /* M H and F - tau */
+        const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
+        const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+        const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+        const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
+        const real_t t13 = H0_z0*p_Iwa;
+        const real_t t14 = H0_z2*p_Iwa;
+        const real_t t15 = H0_z4*p_Iwa;
+        const real_t t16 = H0_z5*p_Iwa;
+        const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t13 + t14 + t15 + t16;
+        const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
+        const real_t t17 = H0_z7*p_Iwa;
+        const real_t MH6_0 = t14 + t17;
+        const real_t MH7_0 = t15 + t17;
+        const real_t MH8_0 = t16 + t17;
+        const real_t MH9_0 = t13 + t17;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
+        if (!((Mr0_0) > 0.0)) { st_ = CART4_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_1;
+        const real_t out3_ = b5_I22;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 760 before CSE, 542 after. */
+int cart4_bias(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t f[CART4_NV])
+{
+    const real_t x_quat_w = x[CART4_X_QUAT_W];
+    const real_t x_quat_x = x[CART4_X_QUAT_X];
+    const real_t x_quat_y = x[CART4_X_QUAT_Y];
+    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    const real_t x_rp = x[CART4_X_RP];
+    const real_t x_V0x = x[CART4_X_V0X];
+    const real_t x_rpdot = x[CART4_X_RPDOT];
+    const real_t x_V0y = x[CART4_X_V0Y];
+    const real_t x_V0z = x[CART4_X_V0Z];
+    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
+    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
+    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
+    const real_t x_rRLdot = x[CART4_X_RRLDOT];
+    const real_t x_rRRdot = x[CART4_X_RRRDOT];
+    const real_t x_rFLdot = x[CART4_X_RFLDOT];
+    const real_t x_rFRdot = x[CART4_X_RFRDOT];
+    const real_t p_wb = pw[CART4_PW_P_WB];
+    const real_t p_d = pw[CART4_PW_P_D];
+    const real_t p_r = pw[CART4_PW_P_R];
+    const real_t p_Iwa = pw[CART4_PW_P_IWA];
+    const real_t p_xp = pw[CART4_PW_P_XP];
+    const real_t p_zp = pw[CART4_PW_P_ZP];
+    const real_t p_mp = pw[CART4_PW_P_MP];
+    const real_t p_Ip = pw[CART4_PW_P_IP];
+    const real_t p_g = pw[CART4_PW_P_G];
+    const real_t p_kp = pw[CART4_PW_P_KP];
+    const real_t p_cp = pw[CART4_PW_P_CP];
+    const real_t incline_c = pw[CART4_PW_INCLINE_C];
+    const real_t incline_s = pw[CART4_PW_INCLINE_S];
+    const real_t b0_hz = pw[CART4_PW_B0_HZ];
+    const real_t b5_hy = pw[CART4_PW_B5_HY];
+    const real_t b5_I00 = pw[CART4_PW_B5_I00];
+    const real_t b5_I22 = pw[CART4_PW_B5_I22];
+    const real_t b0_4_hx = pw[CART4_PW_B0_4_HX];
+    const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
+    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
+    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
+    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
+    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
+    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
+    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
+    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
+    const real_t pc = pw[CART4_PW_PC];
+    const real_t pc_0 = pw[CART4_PW_PC_0];
+    const real_t pc_1 = pw[CART4_PW_PC_1];
+    const real_t pc_2 = pw[CART4_PW_PC_2];
+    const real_t pc_3 = pw[CART4_PW_PC_3];
+    const real_t pc_4 = pw[CART4_PW_PC_4];
+    const real_t pc_5 = pw[CART4_PW_PC_5];
+    const real_t pc_6 = pw[CART4_PW_PC_6];
+    const real_t pc_7 = pw[CART4_PW_PC_7];
+    const real_t pc_8 = pw[CART4_PW_PC_8];
+    const real_t pc_9 = pw[CART4_PW_PC_9];
+    const real_t pc_10 = pw[CART4_PW_PC_10];
+    const real_t pc_11 = pw[CART4_PW_PC_11];
+    const real_t pc_12 = pw[CART4_PW_PC_12];
+    const real_t pc_13 = pw[CART4_PW_PC_13];
+    const real_t pc_14 = pw[CART4_PW_PC_14];
+    const real_t pc_15 = pw[CART4_PW_PC_15];
+    const real_t pc_16 = pw[CART4_PW_PC_16];
+    const real_t pc_17 = pw[CART4_PW_PC_17];
+    const real_t pc_18 = pw[CART4_PW_PC_18];
+    const real_t pc_19 = pw[CART4_PW_PC_19];
+    const real_t pc_20 = pw[CART4_PW_PC_20];
+    const real_t pc_21 = pw[CART4_PW_PC_21];
+    const real_t pc_22 = pw[CART4_PW_PC_22];
+    const real_t pc_23 = pw[CART4_PW_PC_23];
+    const real_t pc_24 = pw[CART4_PW_PC_24];
+    const real_t pc_25 = pw[CART4_PW_PC_25];
+    const real_t pc_26 = pw[CART4_PW_PC_26];
+    const real_t pc_27 = pw[CART4_PW_PC_27];
+    const real_t pc_28 = pw[CART4_PW_PC_28];
+    const real_t pc_29 = pw[CART4_PW_PC_29];
+    const real_t pc_30 = pw[CART4_PW_PC_30];
+    const real_t pc_31 = pw[CART4_PW_PC_31];
+    const real_t pc_32 = pw[CART4_PW_PC_32];
+    const real_t pc_33 = pw[CART4_PW_PC_33];
+    const real_t pc_34 = pw[CART4_PW_PC_34];
+    const real_t pc_35 = pw[CART4_PW_PC_35];
+    const real_t pc_36 = pw[CART4_PW_PC_36];
+    const real_t pc_37 = pw[CART4_PW_PC_37];
+    const real_t pc_38 = pw[CART4_PW_PC_38];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = CART4_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        const real_t t1 = x_quat_y*t0;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - t1;
+        const real_t t2 = 2.0*x_quat_z;
+        const real_t up0_y = (x_quat_x*t0) + (x_quat_y*t2);
+        const real_t t3 = (x_quat_x*x_quat_x);
+        const real_t t4 = (x_quat_y*x_quat_y);
+        const real_t t5 = (2.0*t4) - 1.0;
+        const real_t up0_z = -(2.0*t3) - t5;
+        const real_t t6 = (x_quat_z*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c5 = CART4_COS(x_rp);
+        const real_t s5 = CART4_SIN(x_rp);
+        /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
+        const real_t fwd0_x = -t5 - (2.0*t6);
+        const real_t fwd0_z = (x_quat_x*t2) + t1;
+        const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+        const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
+        /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
+        const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
+        const real_t t29 = b5_hy*s5;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_5_hx = pc_21 - t29;
+        const real_t c0_5_hz = -(b5_hy*c5) + pc_22;
+        const real_t t30 = c5*pc_23;
+        const real_t t31 = (s5*s5);
+        const real_t t32 = (c5*c5);
+        const real_t c0_5_I00 = (p_Ip*t31) + (b5_I00*t32) + pc_24 + t30;
+        const real_t t33 = c5*s5;
+        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t33*(p_Ip - b5_I00));
+        const real_t t34 = pc_28*s5;
+        const real_t c0_5_I11 = pc_29 + t30 + t34;
+        const real_t c0_5_I22 = (p_Ip*t32) + (b5_I00*t31) + pc_30 + t34;
+        const real_t c0_4_hx = c0_5_hx + pc_31;
+        const real_t c0_4_I00 = c0_5_I00 + pc_32;
+        const real_t c0_4_I11 = c0_5_I11 + pc_33;
+        const real_t c0_4_I22 = c0_5_I22 + pc_34;
+        const real_t c0_3_hx = c0_4_hx + pc_31;
+        const real_t c0_3_I00 = c0_4_I00 + pc_32;
+        const real_t c0_3_I11 = c0_4_I11 + pc_33;
+        const real_t c0_3_I22 = c0_4_I22 + pc_34;
+        const real_t c0_2_I00 = c0_3_I00 + pc_32;
+        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+        const real_t c0_2_I22 = c0_3_I22 + pc_32;
+        const real_t c0_1_I00 = c0_2_I00 + pc_32;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const real_t c0_1_I22 = c0_2_I22 + pc_32;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w5_0vz = t29;
+        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
+        const real_t t37 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rl_d2 = t37;
+        if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const real_t rl_k = p_r*rl_inv;
+        const real_t rl_Px = -rl_k*up0_x;
+        const real_t rl_Py = rl_k*up0_z;
+        const real_t rr_d2 = t37;
+        if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const real_t rr_k = p_r*rr_inv;
+        const real_t rr_Px = -rr_k*up0_x;
+        const real_t rr_Py = rr_k*up0_z;
+        const real_t fl_d2 = t37;
+        if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const real_t fl_k = fl_inv*p_r;
+        const real_t fl_Px = -fl_k*up0_x;
+        const real_t fl_Py = fl_k*up0_z;
+        const real_t fr_d2 = t37;
+        if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
+        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const real_t fr_k = fr_inv*p_r;
+        const real_t fr_Py = fr_k*up0_z;
+        if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t t38 = fl_Px + p_wb;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t fl_C1_4 = t38;
+        const real_t fl_C2_5 = t38;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = -1.0/fr_Py;
+        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+        if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t lu_a3_8_1 = fl_Py - rl_Py;
+        const real_t lu_inv2 = -1.0/rl_Py;
+        const real_t lu_L6_2 = lu_inv2*rl_Px;
+        const real_t lu_a6_3_2 = p_d*lu_L6_2;
+        const real_t lu_inv3 = (1.0/lu_a3_3_1);
+        const real_t t39 = p_d*lu_inv3;
+        const real_t lu_L4_3 = t39;
+        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+        const real_t lu_L5_3 = -t39;
+        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
+        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+        const real_t lu_inv4 = -1.0/rr_Py;
+        const real_t lu_L8_4 = lu_inv4*rr_Px;
+        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+        const real_t lu_inv5 = -1.0/fl_Py;
+        const real_t lu_L7_5 = fl_Px*lu_inv5;
+        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+        if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
+        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+        if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv7 = (1.0/lu_a7_7_5);
+        const real_t lu_inv8 = (1.0/lu_a8_8_6);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
+        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
+        const real_t H0_z8 = H0_y8*lu_inv8;
+        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
+        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+        const real_t t40 = H0_z3*p_d;
+        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t40 - 1.0));
+        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t40 - 1.0));
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rRLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRRdot;
+        const real_t b3_Wz = x_Omega0y + x_rFLdot;
+        const real_t b4_Wz = x_Omega0y + x_rFRdot;
+        const real_t t7 = (x_Omega0y*p_zp) + x_V0x;
+        const real_t t8 = (x_Omega0y*p_xp) - x_V0z;
+        const real_t b5_Vpx = (c5*t7) + (s5*t8);
+        const real_t b5_Vpy = (c5*t8) - (s5*t7);
+        const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+        const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+        const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
+        const real_t b5_Wz = x_Omega0y + x_rpdot;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b5_kvx = b5_Vpy*x_rpdot;
+        const real_t b5_kvy = -b5_Vpx*x_rpdot;
+        const real_t b5_kwx = b5_Wpy*x_rpdot;
+        const real_t b5_kwy = -b5_Wpx*x_rpdot;
+        const real_t t10 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const real_t t9 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const real_t t11 = (x_Omega0y*t9) - (x_Omega0z*t10);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_3*t11;
+        const real_t t12 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const real_t t13 = -(x_Omega0x*t9) + (x_Omega0z*t12);
+        const real_t b0_fvy = pc_3*t13;
+        const real_t t14 = (x_Omega0x*t10) - (x_Omega0y*t12);
+        const real_t b0_fvz = pc_3*t14;
+        const real_t t15 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const real_t t16 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+        const real_t b0_fwx = (x_Omega0y*t15) - (x_Omega0z*t16) + (b0_4_hy*t14) - (b0_hz*t13);
+        const real_t t17 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+        const real_t b0_fwy = -(x_Omega0x*t15) + (x_Omega0z*t17) - (b0_4_hx*t14) + (b0_hz*t11);
+        const real_t b0_fwz = (x_Omega0x*t16) - (x_Omega0y*t17) + (b0_4_hx*t13) - (b0_4_hy*t11);
+        const real_t t18 = p_Iwa*x_rRLdot;
+        const real_t b1_fwx = -x_Omega0z*t18;
+        const real_t b1_fwy = -x_Omega0x*t18;
+        const real_t t19 = p_Iwa*x_rRRdot;
+        const real_t b2_fwx = -x_Omega0z*t19;
+        const real_t b2_fwy = -x_Omega0x*t19;
+        const real_t t20 = p_Iwa*x_rFLdot;
+        const real_t b3_fwx = -x_Omega0z*t20;
+        const real_t b3_fwy = -x_Omega0x*t20;
+        const real_t t21 = p_Iwa*x_rFRdot;
+        const real_t b4_fwx = -x_Omega0z*t21;
+        const real_t b4_fwy = -x_Omega0x*t21;
+        const real_t t22 = b5_Vpz + (b5_Wpx*pc_12);
+        const real_t t23 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t22) + b5_kvx;
+        const real_t b5_fvx = p_mp*t23;
+        const real_t t24 = b5_Vpx + (b5_Wz*pc_13);
+        const real_t b5_fvy = p_mp*(-(b5_Wpx*t22) + (b5_Wz*t24) + b5_kvy);
+        const real_t t25 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t24) + (b5_kwx*pc_12);
+        const real_t b5_fvz = p_mp*t25;
+        const real_t t26 = b5_Wpy*b5_Wz;
+        const real_t b5_fwx = (b5_hy*t25) + (b5_kwx*pc_14) + (t26*(-p_Ip + pc_15));
+        const real_t t27 = b5_Wpx*b5_Wz;
+        const real_t b5_fwy = (p_Ip*b5_kwy) + (t27*(pc_14 + pc_16));
+        const real_t t28 = b5_Wpx*b5_Wpy;
+        const real_t b5_fwz = -(b5_hy*t23) + (t28*(p_Ip + pc_17));
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
+        const real_t t35 = (b5_fvx*c5) - (b5_fvy*s5);
+        const real_t c0_5_fvx = b0_fvx + t35;
+        const real_t c0_5_fvy = b0_fvy + b5_fvz;
+        const real_t t36 = (b5_fvx*s5) + (b5_fvy*c5);
+        const real_t c0_5_fvz = b0_fvz - t36;
+        const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+        const real_t c0_5_fwy = b0_fwy + b5_fwz + (t35*p_zp) + (t36*p_xp);
+        const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
+        const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
+        const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
+        const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
+        const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
+        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
+        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t41 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t42 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t43 = (t41*up0_x) + (t42*up0_z);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t43;
+        const real_t dt_rl_k = dt_rl_inv*p_r;
+        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t42);
+        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t41);
+        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t43;
+        const real_t dt_rr_k = dt_rr_inv*p_r;
+        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t42);
+        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t41);
+        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t43;
+        const real_t dt_fl_k = dt_fl_inv*p_r;
+        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t42);
+        const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
+        const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t41);
+        const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
+        const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
+        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t43;
+        const real_t dt_fr_k = dt_fr_inv*p_r;
+        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t42);
+        const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
+        const real_t Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
+        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
+        const real_t Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
+        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
+        const real_t Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
+        const real_t Hd_z8 = Hd_y8*lu_inv8;
+        const real_t Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
+        const real_t Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
+        const real_t Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
+        const real_t Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
+        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
+        const real_t t44 = Hd_z3*p_d;
+        const real_t Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t44));
+        const real_t Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
+        const real_t Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t44));
+        /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
+        const real_t fwd0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t0);
+        const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
+        /* M H and F - tau */
+        const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+        const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+        const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
+        const real_t t45 = H0_z0*p_Iwa;
+        const real_t t46 = H0_z2*p_Iwa;
+        const real_t t47 = H0_z4*p_Iwa;
+        const real_t t48 = H0_z5*p_Iwa;
+        const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t45 + t46 + t47 + t48;
+        const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
+        const real_t t49 = H0_z7*p_Iwa;
+        const real_t MH6_0 = t46 + t49;
+        const real_t MH7_0 = t47 + t49;
+        const real_t MH8_0 = t48 + t49;
+        const real_t MH9_0 = t45 + t49;
+        const real_t g0 = c0_5_fvx + (lift0x*pc_36);
+        const real_t g1 = c0_5_fvy + (lift0y*pc_36);
+        const real_t g2 = c0_5_fvz + (lift0z*pc_36);
+        const real_t t50 = c0_5_hz*p_g;
+        const real_t g3 = c0_1_fwx - (lift0y*t50) + (lift0z*pc_37);
+        const real_t t51 = c0_3_hx*p_g;
+        const real_t g4 = c0_5_fwy + (lift0x*t50) - (lift0z*t51);
+        const real_t g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t51);
+        const real_t u0_g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t u0_fr0 = (H0_z1*g1) + (H0_z3*g5) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
+        const real_t u0_fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + u0_g10;
+        const real_t out0_ = -u0_fr0;
+        const real_t out1_ = -u0_fr1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
@@ -3523,6 +4151,112 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     return CART4_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV], const real_t pw[CART4_NPW],
+                   real_t u[CART4_NIN], real_t residual[CART4_NV])
+{
+    real_t M[CART4_NV * CART4_NV];
+    real_t f[CART4_NV];
+    real_t A[CART4_NV * CART4_NIN];       /* B, then its QR factors */
+    real_t b[CART4_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[CART4_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[CART4_NIN];
+    int perm[CART4_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = cart4_mass_matrix(x, pw, M);
+    if (st != CART4_OK) { return st; }
+    st = cart4_bias(x, pw, f);
+    if (st != CART4_OK) { return st; }
+    st = cart4_input_map(x, pw, A);
+    if (st != CART4_OK) { return st; }
+    if (nud == NULL) { return CART4_ERR_ARGUMENT; }
+    for (i = 0; i < CART4_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < CART4_NV; ++j) { s += M[((i * CART4_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return CART4_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < CART4_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < CART4_NV) && (k < CART4_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < CART4_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < CART4_NV; ++i) { n2 += A[(i * CART4_NIN) + j] * A[(i * CART4_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (CART4_TOL_RANK * CART4_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < CART4_NV; ++i) {
+                const real_t a = A[(i * CART4_NIN) + k];
+                A[(i * CART4_NIN) + k] = A[(i * CART4_NIN) + best];
+                A[(i * CART4_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[CART4_NV];
+            const real_t norm = CART4_SQRT(top);
+            const real_t alpha = (A[(k * CART4_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < CART4_NV; ++i) { v[i] = A[(i * CART4_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < CART4_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < CART4_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < CART4_NV; ++i) { s += v[i] * A[(i * CART4_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < CART4_NV; ++i) { A[(i * CART4_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < CART4_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < CART4_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * CART4_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * CART4_NIN) + i];
+    }
+    st = cart4_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != CART4_OK) { return st; }
+    for (j = 0; j < CART4_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return CART4_ERR_NONFINITE; }
+    }
+    for (i = 0; i < CART4_NV; ++i) {
+        for (j = 0; j < CART4_NIN; ++j) { e[i] -= A[(i * CART4_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!cart4_cholesky(CART4_NV, M, CART4_TOL_RANK)) { return CART4_ERR_MASS; }
+    cart4_cholesky_solve(CART4_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < CART4_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < CART4_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (CART4_TOL_ACTUATION * CART4_TOL_ACTUATION * want)) ? CART4_OK : CART4_UNDERACTUATED;
+}
+
 int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
 {
     real_t vD[CART4_ND];
@@ -3531,7 +4265,7 @@ int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t 
     for (i = 0; i < (CART4_NQ + CART4_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return CART4_ERR_ARGUMENT; }
     }
-    st = cart4_velocity_completion(x, pw, vD);
+    st = cart4_velocity_completion(x, pw, vD, NULL);
     if (st != CART4_OK) { return st; }
     for (i = 0; i < (CART4_NQ + CART4_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < CART4_ND; ++i) { x_out[(CART4_NQ + CART4_NV) + i] = vD[i]; }
@@ -3673,7 +4407,7 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[CART4_ND];
-        int st = cart4_velocity_completion(xw, pw, vD);
+        int st = cart4_velocity_completion(xw, pw, vD, NULL);
         if (st == CART4_OK) {
             for (i = 0; i < CART4_ND; ++i) { xw[(CART4_NQ + CART4_NV) + i] = vD[i]; }
         } else if (st == CART4_ERR_SINGULAR) {
@@ -3827,7 +4561,7 @@ static void cart4_stage(real_t xt[CART4_NX], const real_t pw[CART4_NPW])
 {
     real_t vD[CART4_ND];
     int i;
-    if (cart4_velocity_completion(xt, pw, vD) == CART4_OK) {
+    if (cart4_velocity_completion(xt, pw, vD, NULL) == CART4_OK) {
         for (i = 0; i < CART4_ND; ++i) { xt[(CART4_NQ + CART4_NV) + i] = vD[i]; }
     }
 }

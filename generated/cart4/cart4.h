@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, rpdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 1966.
+ * Total operations after CSE (all functions): 2720.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CART4_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double cart4_real;
 #define CART4_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define CART4_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define CART4_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define CART4_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[CART4_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -492,6 +493,18 @@ int cart4_holonomic_jacobian(const cart4_real x[CART4_NX], const cart4_real pw[C
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 119. */
 int cart4_outputs(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real y[CART4_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 103. */
+int cart4_input_map(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real B[CART4_NV * CART4_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 212. */
+int cart4_mass_matrix(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real M[CART4_NV * CART4_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 542. */
+int cart4_bias(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real f[CART4_NV]);
+
 /* cart4_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -527,6 +540,17 @@ int cart4_project(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], 
  * CART4_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int cart4_complete(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from cart4_mass_matrix,
+ * cart4_bias and cart4_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. CART4_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within CART4_TOL_ACTUATION of |M nud - f| + |f|);
+ * CART4_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * CART4_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int cart4_inverse_dynamics(const cart4_real x[CART4_NX], const cart4_real nud[CART4_NV], const cart4_real pw[CART4_NPW],
+                           cart4_real u[CART4_NIN], cart4_real residual[CART4_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void cart4_initial_defaults(cart4_real init[CART4_NINIT]);

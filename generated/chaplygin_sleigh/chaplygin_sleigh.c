@@ -96,6 +96,9 @@ static inline real_t chaplygin_sleigh_sqrt(real_t x)
 #ifndef CHAPLYGIN_SLEIGH_TOL_STEP
 #define CHAPLYGIN_SLEIGH_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef CHAPLYGIN_SLEIGH_TOL_ACTUATION
+#define CHAPLYGIN_SLEIGH_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 {
@@ -263,7 +266,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: chaplygin_sleigh_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: chaplygin_sleigh_dynamics, which computes it, leaving out what it does not return. */
 int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
 {
     return chaplygin_sleigh_dynamics(x, u, pw, xdot, NULL);
@@ -821,8 +825,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 81 before CSE, 76 after. */
-static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t vD[CHAPLYGIN_SLEIGH_ND])
+ * Operations: 81 before CSE, 76 after (76 without B). */
+static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t vD[CHAPLYGIN_SLEIGH_ND], real_t B[1])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
     const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
@@ -905,6 +909,7 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        (void)B;          /* empty here: nothing to compute */
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -1369,6 +1374,292 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): chaplygin_sleigh_velocity_completion, which computes it with the rest, unwanted here. */
+int chaplygin_sleigh_input_map(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t B[1])
+{
+    real_t vD_[CHAPLYGIN_SLEIGH_ND];     /* computed on the way, not returned */
+    return chaplygin_sleigh_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 117 before CSE, 112 after. */
+int chaplygin_sleigh_mass_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV])
+{
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t3 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = t3 + (up0_y*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t4 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t4;
+        const real_t t5 = -0.5*up0_z;
+        const real_t left_C0_4 = t5;
+        const real_t t6 = 0.25*up0_x;
+        const real_t left_C0_5 = -t6 + (0.5*up0_y);
+        const real_t right_C0_3 = -t4;
+        const real_t right_C0_4 = t5;
+        const real_t right_C0_5 = t6 + (0.5*up0_y);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = blade_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const real_t t7 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t7;
+        const real_t lu_L3_0 = t7;
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_inv2 = (1.0/left_C0_4);
+        const real_t lu_L3_2 = lu_inv2*right_C0_4;
+        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = lu_L1_0*up0_x;
+        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const real_t H0_z3 = H0_y3*lu_inv3;
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const real_t H0_z1 = H0_y1*lu_inv1;
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const real_t H1_z3 = H1_y3*lu_inv3;
+        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
+        const real_t MH0_1 = H1_z2*b0_hz;
+        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const real_t MH2_1 = -H1_z2*b0_hx;
+        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const real_t MH4_1 = H1_z2*b0_I11;
+        const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+        const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+        const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!((t3 - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_MASS; goto done_; }
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_1;
+        const real_t out3_ = Mr1_1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 326 before CSE, 237 after. */
+int chaplygin_sleigh_bias(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t f[CHAPLYGIN_SLEIGH_NV])
+{
+    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = CHAPLYGIN_SLEIGH_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
+        const real_t t11 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_lat2 = t11 + (up0_y*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const real_t t12 = 0.25*up0_z;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t left_C0_3 = t12;
+        const real_t t13 = -0.5*up0_z;
+        const real_t left_C0_4 = t13;
+        const real_t t14 = 0.25*up0_x;
+        const real_t left_C0_5 = -t14 + (0.5*up0_y);
+        const real_t right_C0_3 = -t12;
+        const real_t right_C0_4 = t13;
+        const real_t right_C0_5 = t14 + (0.5*up0_y);
+        /* contact points: the horizontal direction across each blade */
+        const real_t blade_latny = blade_k*up0_z;
+        const real_t blade_latnz = -blade_k*up0_y;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = blade_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const real_t t15 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t15;
+        const real_t lu_L3_0 = t15;
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_inv2 = (1.0/left_C0_4);
+        const real_t lu_L3_2 = lu_inv2*right_C0_4;
+        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = lu_L1_0*up0_x;
+        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const real_t H0_z3 = H0_y3*lu_inv3;
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const real_t H0_z1 = H0_y1*lu_inv1;
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const real_t H1_z3 = H1_y3*lu_inv3;
+        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const real_t t3 = (x_Omega0y*pc) + x_V0z;
+        const real_t t4 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const real_t t5 = (x_Omega0y*t3) - (x_Omega0z*t4);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = p_m*t5;
+        const real_t t6 = (x_Omega0y*pc_2) + x_V0x;
+        const real_t t7 = -(x_Omega0x*t3) + (x_Omega0z*t6);
+        const real_t b0_fvy = p_m*t7;
+        const real_t t8 = (x_Omega0x*t4) - (x_Omega0y*t6);
+        const real_t b0_fvz = p_m*t8;
+        const real_t t9 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t9)) - (b0_hz*t7);
+        const real_t t10 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const real_t b0_fwy = -(x_Omega0x*t9) + (x_Omega0z*t10) - (b0_hx*t8) + (b0_hz*t5);
+        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t10)) + (b0_hx*t7);
+        const real_t t16 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t17 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const real_t t18 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_blade_vP0 = (x_V0x*t16) + (x_V0y*t17) + (x_V0z*t18);
+        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t17*up0_y) + (t18*up0_z));
+        const real_t dt_blade_latny = (blade_k*t18) + (dt_blade_k*up0_z);
+        const real_t dt_blade_latnz = -(blade_k*t17) - (dt_blade_k*up0_y);
+        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const real_t t19 = 0.25*x_Omega0z;
+        const real_t t20 = t17*((0.5*x_Omega0z) + x_V0y);
+        const real_t t21 = 0.25*x_Omega0x;
+        const real_t t22 = 0.5*x_Omega0y;
+        const real_t dt_left_vP0 = (t16*(x_V0x - t19)) + (t18*(x_V0z + t21 - t22)) + t20;
+        const real_t dt_right_vP0 = (t16*(x_V0x + t19)) + (t18*(x_V0z - t21 - t22)) + t20;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+        const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+        const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
+        const real_t Hd_z3 = Hd_y3*lu_inv3;
+        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
+        const real_t Hd_z1 = Hd_y1*lu_inv1;
+        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
+        /* M H and F - tau */
+        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const real_t MH2_1 = -H1_z2*b0_hx;
+        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const real_t MH4_1 = H1_z2*b0_I11;
+        const real_t g0 = b0_fvx + (pc_8*up0_x);
+        const real_t g1 = b0_fvy + (pc_8*up0_y);
+        const real_t g2 = b0_fvz + (pc_8*up0_z);
+        const real_t g3 = b0_fwx + (pc_9*up0_y);
+        const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+        const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
+        const real_t t23 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!((t11 - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a1_1_0*lu_a1_1_0) - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t t24 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t24) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t24) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t out0_ = -fr0;
+        const real_t out1_ = -fr1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
@@ -1605,6 +1896,42 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     return CHAPLYGIN_SLEIGH_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int chaplygin_sleigh_inverse_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t nud[CHAPLYGIN_SLEIGH_NV], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
+                   real_t u[1], real_t residual[CHAPLYGIN_SLEIGH_NV])
+{
+    /* no input: the only reachable accelerations are M^-1 f, the motion left to itself */
+    real_t M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV];
+    real_t f[CHAPLYGIN_SLEIGH_NV];
+    real_t e[CHAPLYGIN_SLEIGH_NV];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    int i;
+    int j;
+    int st = chaplygin_sleigh_mass_matrix(x, pw, M);
+    (void)u;
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    st = chaplygin_sleigh_bias(x, pw, f);
+    if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
+    if (nud == NULL) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < CHAPLYGIN_SLEIGH_NV; ++j) { s += M[((i * CHAPLYGIN_SLEIGH_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }      /* nud not finite */
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+        left += s * s;
+    }
+    if (!chaplygin_sleigh_cholesky(CHAPLYGIN_SLEIGH_NV, M, CHAPLYGIN_SLEIGH_TOL_RANK)) { return CHAPLYGIN_SLEIGH_ERR_MASS; }
+    chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (i = 0; i < CHAPLYGIN_SLEIGH_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (CHAPLYGIN_SLEIGH_TOL_ACTUATION * CHAPLYGIN_SLEIGH_TOL_ACTUATION * want)) ? CHAPLYGIN_SLEIGH_OK : CHAPLYGIN_SLEIGH_UNDERACTUATED;
+}
+
 int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
 {
     real_t vD[CHAPLYGIN_SLEIGH_ND];
@@ -1613,7 +1940,7 @@ int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     for (i = 0; i < (CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
     }
-    st = chaplygin_sleigh_velocity_completion(x, pw, vD);
+    st = chaplygin_sleigh_velocity_completion(x, pw, vD, NULL);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (i = 0; i < (CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { x_out[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
@@ -1755,7 +2082,7 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[CHAPLYGIN_SLEIGH_ND];
-        int st = chaplygin_sleigh_velocity_completion(xw, pw, vD);
+        int st = chaplygin_sleigh_velocity_completion(xw, pw, vD, NULL);
         if (st == CHAPLYGIN_SLEIGH_OK) {
             for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xw[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
         } else if (st == CHAPLYGIN_SLEIGH_ERR_SINGULAR) {
@@ -1899,7 +2226,7 @@ static void chaplygin_sleigh_stage(real_t xt[CHAPLYGIN_SLEIGH_NX], const real_t 
 {
     real_t vD[CHAPLYGIN_SLEIGH_ND];
     int i;
-    if (chaplygin_sleigh_velocity_completion(xt, pw, vD) == CHAPLYGIN_SLEIGH_OK) {
+    if (chaplygin_sleigh_velocity_completion(xt, pw, vD, NULL) == CHAPLYGIN_SLEIGH_OK) {
         for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xt[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
     }
 }

@@ -9,7 +9,7 @@
  * Newton-Euler free dynamics (9), contact constraints (10), reduced dynamics (13)-(16) on the kernel
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, Omega0z; dependent: V0y, V0z, Omega0x, Omega0y.
- * Total operations after CSE (all functions): 908.
+ * Total operations after CSE (all functions): 1257.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -54,6 +54,7 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define CHAPLYGIN_SLEIGH_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define CHAPLYGIN_SLEIGH_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define CHAPLYGIN_SLEIGH_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[CHAPLYGIN_SLEIGH_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -292,6 +293,18 @@ int chaplygin_sleigh_holonomic_jacobian(const chaplygin_sleigh_real x[CHAPLYGIN_
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 57. */
 int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 76. */
+int chaplygin_sleigh_input_map(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real B[1]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 112. */
+int chaplygin_sleigh_mass_matrix(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 237. */
+int chaplygin_sleigh_bias(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real f[CHAPLYGIN_SLEIGH_NV]);
+
 /* chaplygin_sleigh_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -327,6 +340,17 @@ int chaplygin_sleigh_project(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX],
  * CHAPLYGIN_SLEIGH_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int chaplygin_sleigh_complete(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from chaplygin_sleigh_mass_matrix,
+ * chaplygin_sleigh_bias and chaplygin_sleigh_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. CHAPLYGIN_SLEIGH_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within CHAPLYGIN_SLEIGH_TOL_ACTUATION of |M nud - f| + |f|);
+ * CHAPLYGIN_SLEIGH_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int chaplygin_sleigh_inverse_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real nud[CHAPLYGIN_SLEIGH_NV], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                           chaplygin_sleigh_real u[1], chaplygin_sleigh_real residual[CHAPLYGIN_SLEIGH_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void chaplygin_sleigh_initial_defaults(chaplygin_sleigh_real init[CHAPLYGIN_SLEIGH_NINIT]);

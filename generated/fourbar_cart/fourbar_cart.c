@@ -96,6 +96,9 @@ static inline real_t fourbar_cart_sqrt(real_t x)
 #ifndef FOURBAR_CART_TOL_STEP
 #define FOURBAR_CART_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef FOURBAR_CART_TOL_ACTUATION
+#define FOURBAR_CART_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void fourbar_cart_default_parameters(real_t p[FOURBAR_CART_NP])
 {
@@ -764,7 +767,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: fourbar_cart_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: fourbar_cart_dynamics, which computes it, leaving out what it does not return. */
 int fourbar_cart_rhs(const real_t x[FOURBAR_CART_NX], const real_t u[FOURBAR_CART_NIN], const real_t pw[FOURBAR_CART_NPW], real_t xdot[FOURBAR_CART_NX])
 {
     return fourbar_cart_dynamics(x, u, pw, xdot, NULL);
@@ -2366,8 +2370,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 162 before CSE, 141 after. */
-static int fourbar_cart_velocity_completion(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBAR_CART_NPW], real_t vD[FOURBAR_CART_ND])
+ * Operations: 162 before CSE, 141 after (141 without B). */
+static int fourbar_cart_velocity_completion(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBAR_CART_NPW], real_t vD[FOURBAR_CART_ND], real_t B[FOURBAR_CART_NV * FOURBAR_CART_NIN])
 {
     const real_t x_quat_w = x[FOURBAR_CART_X_QUAT_W];
     const real_t x_quat_x = x[FOURBAR_CART_X_QUAT_X];
@@ -2542,6 +2546,40 @@ static int fourbar_cart_velocity_completion(const real_t x[FOURBAR_CART_NX], con
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             out10_);
         if (!((sum_ - sum_) == 0.0)) { st_ = FOURBAR_CART_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out11_ = H0_z4;
+            const real_t out12_ = H0_z6;
+            const real_t out13_ = H0_z7;
+            const real_t out14_ = H0_z0;
+            const real_t out15_ = 0.0;
+            const real_t out16_ = 0.0;
+            const real_t out17_ = 0.0;
+            const real_t out18_ = 0.0;
+            const real_t out19_ = 0.0;
+            const real_t out20_ = 0.0;
+            const real_t out21_ = 0.0;
+            const real_t out22_ = 1.0;
+            const real_t out23_ = H1_z1;
+            const real_t out24_ = H1_z2;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out11_ + out12_ + (out13_ + out14_) + (out15_ + out16_ + (out17_ + out18_)) + (out19_ +
+                out20_ + (out21_ + out22_) + (out23_ + out24_));
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = FOURBAR_CART_ERR_NONFINITE; goto done_; }
+            B[0] = out11_;
+            B[1] = out12_;
+            B[2] = out13_;
+            B[3] = out14_;
+            B[4] = out15_;
+            B[5] = out16_;
+            B[6] = out17_;
+            B[7] = out18_;
+            B[8] = out19_;
+            B[9] = out20_;
+            B[10] = out21_;
+            B[11] = out22_;
+            B[12] = out23_;
+            B[13] = out24_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -4591,6 +4629,913 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): fourbar_cart_velocity_completion, which computes it with the rest, unwanted here. */
+int fourbar_cart_input_map(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBAR_CART_NPW], real_t B[FOURBAR_CART_NV * FOURBAR_CART_NIN])
+{
+    real_t vD_[FOURBAR_CART_ND];     /* computed on the way, not returned */
+    return fourbar_cart_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 440 before CSE, 353 after. */
+int fourbar_cart_mass_matrix(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBAR_CART_NPW], real_t M[FOURBAR_CART_NV * FOURBAR_CART_NV])
+{
+    const real_t x_quat_w = x[FOURBAR_CART_X_QUAT_W];
+    const real_t x_quat_x = x[FOURBAR_CART_X_QUAT_X];
+    const real_t x_quat_y = x[FOURBAR_CART_X_QUAT_Y];
+    const real_t x_quat_z = x[FOURBAR_CART_X_QUAT_Z];
+    const real_t x_th1 = x[FOURBAR_CART_X_TH1];
+    const real_t x_th2 = x[FOURBAR_CART_X_TH2];
+    const real_t x_th3 = x[FOURBAR_CART_X_TH3];
+    const real_t p_wb = pw[FOURBAR_CART_PW_P_WB];
+    const real_t p_d = pw[FOURBAR_CART_PW_P_D];
+    const real_t p_r = pw[FOURBAR_CART_PW_P_R];
+    const real_t p_Iwa = pw[FOURBAR_CART_PW_P_IWA];
+    const real_t p_xa = pw[FOURBAR_CART_PW_P_XA];
+    const real_t p_za = pw[FOURBAR_CART_PW_P_ZA];
+    const real_t p_l1 = pw[FOURBAR_CART_PW_P_L1];
+    const real_t p_l2 = pw[FOURBAR_CART_PW_P_L2];
+    const real_t p_l3 = pw[FOURBAR_CART_PW_P_L3];
+    const real_t p_Ia = pw[FOURBAR_CART_PW_P_IA];
+    const real_t b6_hx = pw[FOURBAR_CART_PW_B6_HX];
+    const real_t b6_I11 = pw[FOURBAR_CART_PW_B6_I11];
+    const real_t b6_I22 = pw[FOURBAR_CART_PW_B6_I22];
+    const real_t b7_hx = pw[FOURBAR_CART_PW_B7_HX];
+    const real_t b7_I11 = pw[FOURBAR_CART_PW_B7_I11];
+    const real_t b7_I22 = pw[FOURBAR_CART_PW_B7_I22];
+    const real_t c0_3_I01 = pw[FOURBAR_CART_PW_C0_3_I01];
+    const real_t c0_1_hy = pw[FOURBAR_CART_PW_C0_1_HY];
+    const real_t lu_row0 = pw[FOURBAR_CART_PW_LU_ROW0];
+    const real_t lu_row1 = pw[FOURBAR_CART_PW_LU_ROW1];
+    const real_t lu_row2 = pw[FOURBAR_CART_PW_LU_ROW2];
+    const real_t lu_row4 = pw[FOURBAR_CART_PW_LU_ROW4];
+    const real_t lu_row5 = pw[FOURBAR_CART_PW_LU_ROW5];
+    const real_t lu_row6 = pw[FOURBAR_CART_PW_LU_ROW6];
+    const real_t lu_row7 = pw[FOURBAR_CART_PW_LU_ROW7];
+    const real_t lu_row9 = pw[FOURBAR_CART_PW_LU_ROW9];
+    const real_t lu_row10 = pw[FOURBAR_CART_PW_LU_ROW10];
+    const real_t pc_31 = pw[FOURBAR_CART_PW_PC_31];
+    const real_t pc_32 = pw[FOURBAR_CART_PW_PC_32];
+    const real_t pc_33 = pw[FOURBAR_CART_PW_PC_33];
+    const real_t pc_34 = pw[FOURBAR_CART_PW_PC_34];
+    const real_t pc_35 = pw[FOURBAR_CART_PW_PC_35];
+    const real_t pc_36 = pw[FOURBAR_CART_PW_PC_36];
+    const real_t pc_37 = pw[FOURBAR_CART_PW_PC_37];
+    const real_t pc_38 = pw[FOURBAR_CART_PW_PC_38];
+    const real_t pc_39 = pw[FOURBAR_CART_PW_PC_39];
+    const real_t pc_40 = pw[FOURBAR_CART_PW_PC_40];
+    const real_t pc_42 = pw[FOURBAR_CART_PW_PC_42];
+    const real_t pc_43 = pw[FOURBAR_CART_PW_PC_43];
+    const real_t pc_44 = pw[FOURBAR_CART_PW_PC_44];
+    const real_t pc_45 = pw[FOURBAR_CART_PW_PC_45];
+    const real_t pc_46 = pw[FOURBAR_CART_PW_PC_46];
+    const real_t pc_47 = pw[FOURBAR_CART_PW_PC_47];
+    const real_t pc_48 = pw[FOURBAR_CART_PW_PC_48];
+    const real_t pc_49 = pw[FOURBAR_CART_PW_PC_49];
+    const real_t pc_50 = pw[FOURBAR_CART_PW_PC_50];
+    const real_t pc_51 = pw[FOURBAR_CART_PW_PC_51];
+    const real_t pc_52 = pw[FOURBAR_CART_PW_PC_52];
+    const real_t pc_53 = pw[FOURBAR_CART_PW_PC_53];
+    const real_t pc_54 = pw[FOURBAR_CART_PW_PC_54];
+    const real_t pc_55 = pw[FOURBAR_CART_PW_PC_55];
+    const real_t pc_56 = pw[FOURBAR_CART_PW_PC_56];
+    const real_t pc_57 = pw[FOURBAR_CART_PW_PC_57];
+    const real_t pc_58 = pw[FOURBAR_CART_PW_PC_58];
+    const real_t pc_59 = pw[FOURBAR_CART_PW_PC_59];
+    const real_t pc_60 = pw[FOURBAR_CART_PW_PC_60];
+    const real_t pc_61 = pw[FOURBAR_CART_PW_PC_61];
+    const real_t pc_62 = pw[FOURBAR_CART_PW_PC_62];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = FOURBAR_CART_OK;
+    {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = FOURBAR_CART_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = FOURBAR_CART_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c5 = FOURBAR_CART_COS(x_th1);
+        const real_t s5 = FOURBAR_CART_SIN(x_th1);
+        const real_t c6 = FOURBAR_CART_COS(x_th2);
+        const real_t s6 = FOURBAR_CART_SIN(x_th2);
+        const real_t t2 = (c5*c6) - (s5*s6);
+        /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
+        const real_t b6_R000 = t2;
+        const real_t t3 = (c5*s6) + (c6*s5);
+        const real_t b6_R001 = -t3;
+        const real_t b6_R020 = t3;
+        const real_t b6_R021 = t2;
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c7 = FOURBAR_CART_COS(x_th3);
+        const real_t s7 = FOURBAR_CART_SIN(x_th3);
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b6_J0_10 = p_l1*s6;
+        const real_t b6_J1_10 = c6*p_l1;
+        const real_t t4 = b7_hx*s7;
+        const real_t t5 = b7_hx*c7;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_7_hx = pc_33 + t5;
+        const real_t c0_7_hz = pc_34 + t4;
+        const real_t t6 = pc_35*s7;
+        const real_t t7 = (c7*c7);
+        const real_t t8 = (s7*s7);
+        const real_t c0_7_I00 = (p_Ia*t7) + (b7_I11*t8) + pc_36 + t6;
+        const real_t t9 = c7*s7;
+        const real_t c0_7_I02 = (c7*pc_32) + (pc_31*s7) + pc_37 + (t9*(p_Ia - b7_I11));
+        const real_t t10 = c7*pc_38;
+        const real_t c0_7_I11 = pc_39 + t10 + t6;
+        const real_t c0_7_I22 = (p_Ia*t8) + (b7_I11*t7) + pc_40 + t10;
+        const real_t t11 = b6_hx*s6;
+        const real_t t12 = b6_hx*c6;
+        const real_t c5_6_hx = pc_43 + t12;
+        const real_t c5_6_hy = t11;
+        const real_t t15 = (c6*c6);
+        const real_t t16 = (s6*s6);
+        const real_t c5_6_I00 = (p_Ia*t15) + p_Ia + (b6_I11*t16);
+        const real_t t17 = c6*s6;
+        const real_t c5_6_I01 = (pc_44*s6) + (t17*(p_Ia - b6_I11));
+        const real_t t18 = c6*pc_45;
+        const real_t c5_6_I11 = (p_Ia*t16) + (b6_I11*t15) + pc_46 + t18;
+        const real_t c5_6_I22 = pc_47 + t18;
+        const real_t t19 = (c5*c5_6_hy) + (c5_6_hx*s5);
+        const real_t t20 = -t19;
+        const real_t t21 = (c5*c5_6_hx) - (c5_6_hy*s5);
+        const real_t c0_5_hx = c0_7_hx + pc_48 + t21;
+        const real_t c0_5_hz = c0_7_hz + pc_49 + t19;
+        const real_t t22 = c5_6_I01*s5;
+        const real_t t23 = (c5*c5_6_I00) - t22;
+        const real_t t24 = c5*c5_6_I01;
+        const real_t t25 = -(c5_6_I11*s5) + t24;
+        const real_t c0_5_I00 = c0_7_I00 + (c5*t23) + (pc_50*t19) + pc_51 - (s5*t25);
+        const real_t t26 = -t21;
+        const real_t c0_5_I02 = c0_7_I02 + (c5*t25) + pc_52 + (s5*t23) - (t19*p_xa) + (t26*p_za);
+        const real_t c0_5_I11 = c0_7_I11 + c5_6_I22 + (pc_53*t20) + (pc_54*t21) + pc_55;
+        const real_t c0_5_I22 = c0_7_I22 + (c5*((c5*c5_6_I11) + t22)) + (pc_56*t26) + pc_57 + (s5*((c5_6_I00*s5) + t24));
+        const real_t c0_4_hx = c0_5_hx + pc_58;
+        const real_t c0_4_I00 = c0_5_I00 + pc_59;
+        const real_t c0_4_I11 = c0_5_I11 + pc_60;
+        const real_t c0_4_I22 = c0_5_I22 + pc_61;
+        const real_t c0_3_hx = c0_4_hx + pc_58;
+        const real_t c0_3_I00 = c0_4_I00 + pc_59;
+        const real_t c0_3_I11 = c0_4_I11 + pc_60;
+        const real_t c0_3_I22 = c0_4_I22 + pc_61;
+        const real_t c0_2_I00 = c0_3_I00 + pc_59;
+        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+        const real_t c0_2_I22 = c0_3_I22 + pc_59;
+        const real_t c0_1_I00 = c0_2_I00 + pc_59;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const real_t c0_1_I22 = c0_2_I22 + pc_59;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w7_0vx = -t4;
+        const real_t w7_0vz = t5;
+        const real_t w7_0wy = -b7_I22 + (c7*pc_31) + (pc_32*s7);
+        const real_t w6_5vx = -t11;
+        const real_t w6_5vy = t12;
+        const real_t w6_5wz = b6_I22 + (c6*pc_42);
+        const real_t t13 = (c5*w6_5vx) - (s5*w6_5vy);
+        const real_t w6_0vx = t13;
+        const real_t t14 = (c5*w6_5vy) + (s5*w6_5vx);
+        const real_t w6_0vz = t14;
+        const real_t w6_0wy = (t13*p_za) - (t14*p_xa) - w6_5wz;
+        const real_t w5_0vx = t20;
+        const real_t w5_0vz = t21;
+        const real_t w5_0wy = -c5_6_I22 + (t20*p_za) - (t21*p_xa);
+        const real_t t27 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rl_d2 = t27;
+        if (!((-FOURBAR_CART_TOL_CONTACT + rl_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t rl_inv = (1.0/FOURBAR_CART_SQRT(rl_d2));
+        const real_t rl_k = p_r*rl_inv;
+        const real_t rl_Px = -rl_k*up0_x;
+        const real_t rl_Py = rl_k*up0_z;
+        const real_t rr_d2 = t27;
+        if (!((-FOURBAR_CART_TOL_CONTACT + rr_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t rr_inv = (1.0/FOURBAR_CART_SQRT(rr_d2));
+        const real_t rr_k = p_r*rr_inv;
+        const real_t rr_Px = -rr_k*up0_x;
+        const real_t rr_Py = rr_k*up0_z;
+        const real_t fl_d2 = t27;
+        if (!((-FOURBAR_CART_TOL_CONTACT + fl_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t fl_inv = (1.0/FOURBAR_CART_SQRT(fl_d2));
+        const real_t fl_k = fl_inv*p_r;
+        const real_t fl_Px = -fl_k*up0_x;
+        const real_t fl_Py = fl_k*up0_z;
+        const real_t fr_d2 = t27;
+        if (!((-FOURBAR_CART_TOL_CONTACT + fr_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t fr_inv = (1.0/FOURBAR_CART_SQRT(fr_d2));
+        const real_t fr_k = fr_inv*p_r;
+        const real_t fr_Py = fr_k*up0_z;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t t28 = fl_Px + p_wb;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t fl_C1_4 = t28;
+        const real_t fl_C2_5 = t28;
+        const real_t t29 = b6_J1_10 + p_l2;
+        const real_t pin_c_C0_10 = (b6_J0_10*b6_R000) + (b6_R001*t29);
+        const real_t pin_c_C0_11 = b6_R001*p_l2;
+        const real_t pin_c_C0_12 = p_l3*s7;
+        const real_t pin_c_C2_10 = (b6_J0_10*b6_R020) + (b6_R021*t29);
+        const real_t pin_c_C2_11 = b6_R021*p_l2;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row1) + (pin_c_C2_11*pin_c_C2_11)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t pin_c_C2_12 = -c7*p_l3;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = -1.0/fr_Py;
+        const real_t lu_inv1 = (1.0/pin_c_C2_11);
+        const real_t lu_L2_1 = lu_inv1*pin_c_C0_11;
+        const real_t lu_a2_2_1 = -(lu_L2_1*pin_c_C2_12) + pin_c_C0_12;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row4) + (rl_Py*rl_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv2 = (1.0/lu_a2_2_1);
+        const real_t lu_a5_5_3 = fl_C2_5 - rl_Px;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row5) + (lu_a5_5_3*lu_a5_5_3)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row6) + (rr_Py*rr_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row7) + (fl_Py*fl_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_a5_10_3 = fl_Py - rl_Py;
+        const real_t lu_inv4 = -1.0/rl_Py;
+        const real_t lu_L8_4 = lu_inv4*rl_Px;
+        const real_t lu_a8_5_4 = p_d*lu_L8_4;
+        const real_t lu_inv5 = (1.0/lu_a5_5_3);
+        const real_t t30 = p_d*lu_inv5;
+        const real_t lu_L6_5 = t30;
+        const real_t lu_a6_10_5 = -lu_L6_5*lu_a5_10_3;
+        const real_t lu_L7_5 = -t30;
+        const real_t lu_a7_10_5 = -lu_L7_5*lu_a5_10_3;
+        const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
+        const real_t lu_a8_10_5 = -p_d - (lu_L8_5*lu_a5_10_3);
+        const real_t lu_inv6 = -1.0/rr_Py;
+        const real_t lu_L10_6 = lu_inv6*rr_Px;
+        const real_t lu_a10_10_6 = p_d - (lu_L10_6*lu_a6_10_5);
+        const real_t lu_inv7 = -1.0/fl_Py;
+        const real_t lu_L9_7 = fl_Px*lu_inv7;
+        const real_t lu_a9_9_7 = fl_C1_4 + (fl_Py*lu_L9_7);
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row9) + (lu_a9_9_7*lu_a9_9_7)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_a9_10_7 = -p_d - (lu_L9_7*lu_a7_10_5);
+        const real_t lu_a9_10_8 = -lu_a8_10_5 + lu_a9_10_7;
+        const real_t lu_a10_10_8 = lu_a10_10_6 - lu_a8_10_5;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row10) + (lu_a10_10_8*lu_a10_10_8)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv9 = (1.0/lu_a9_9_7);
+        const real_t lu_inv10 = (1.0/lu_a10_10_8);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y9 = -lu_L8_4 + lu_L9_7;
+        const real_t t31 = -lu_L8_4;
+        const real_t H0_y10 = lu_L10_6 + t31;
+        const real_t H0_z10 = H0_y10*lu_inv10;
+        const real_t H0_z9 = lu_inv9*(H0_y9 - (H0_z10*lu_a9_10_8));
+        const real_t H0_z8 = (H0_z10*lu_a8_10_5) + t31;
+        const real_t H0_z7 = -H0_z9 + (lu_inv7*(-(H0_z10*lu_a7_10_5) - 1.0));
+        const real_t H0_z6 = -H0_z9 + (lu_inv6*(-(H0_z10*lu_a6_10_5) - 1.0));
+        const real_t H0_z5 = -H0_z10*lu_a5_10_3*lu_inv5;
+        const real_t t32 = H0_z5*p_d;
+        const real_t H0_z4 = -H0_z9 + (lu_inv4*(t32 - 1.0));
+        const real_t H0_z3 = -(H0_z10*rl_Py) - (H0_z5*rl_Px);
+        const real_t H0_z0 = -H0_z9 + (lu_inv0*(-t32 - 1.0));
+        const real_t H1_y2 = (lu_L2_1*pin_c_C2_10) - pin_c_C0_10;
+        const real_t H1_z2 = H1_y2*lu_inv2;
+        const real_t H1_z1 = lu_inv1*(-(H1_z2*pin_c_C2_12) - pin_c_C2_10);
+        /* M H and F - tau */
+        const real_t MH0_0 = -(H0_z5*c0_1_hy) + (H0_z9*c0_5_hz) + pc_62;
+        const real_t MH0_1 = (H1_z1*w6_0vx) + (H1_z2*w7_0vx) + w5_0vx;
+        const real_t MH1_0 = -(H0_z10*c0_5_hz) + (H0_z3*pc_62) + (H0_z5*c0_3_hx);
+        const real_t MH2_0 = (H0_z10*c0_1_hy) + (H0_z8*pc_62) - (H0_z9*c0_3_hx);
+        const real_t MH2_1 = (H1_z1*w6_0vz) + (H1_z2*w7_0vz) + w5_0vz;
+        const real_t MH3_0 = (H0_z10*c0_1_I00) - (H0_z3*c0_5_hz) + (H0_z5*c0_5_I02) + (H0_z8*c0_1_hy) + (H0_z9*c0_3_I01);
+        const real_t t33 = H0_z0*p_Iwa;
+        const real_t t34 = H0_z4*p_Iwa;
+        const real_t t35 = H0_z6*p_Iwa;
+        const real_t t36 = H0_z7*p_Iwa;
+        const real_t MH4_0 = (H0_z10*c0_3_I01) - (H0_z8*c0_3_hx) + (H0_z9*c0_1_I11) + c0_5_hz + t33 + t34 + t35 + t36;
+        const real_t MH4_1 = (H1_z1*w6_0wy) + (H1_z2*w7_0wy) + w5_0wy;
+        const real_t MH5_0 = (H0_z10*c0_5_I02) + (H0_z3*c0_3_hx) + (H0_z5*c0_1_I22) - c0_1_hy;
+        const real_t t37 = H0_z9*p_Iwa;
+        const real_t MH6_0 = t34 + t37;
+        const real_t MH7_0 = t35 + t37;
+        const real_t MH8_0 = t36 + t37;
+        const real_t MH9_0 = t33 + t37;
+        const real_t MH10_1 = (H1_z1*w6_5wz) + c5_6_I22;
+        const real_t MH11_1 = (H1_z1*b6_I22) + w6_5wz;
+        const real_t MH12_1 = H1_z2*b7_I22;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z10*MH3_0) + (H0_z3*MH1_0) + (H0_z4*MH6_0) + (H0_z5*MH5_0) + (H0_z6*MH7_0) + (H0_z7*MH8_0) + (H0_z8*MH2_0) + (H0_z9*MH4_0) + MH0_0;
+        if (!((Mr0_0) > 0.0)) { st_ = FOURBAR_CART_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z8*MH2_1) + (H0_z9*MH4_1) + MH0_1;
+        const real_t Mr1_1 = (H1_z1*MH11_1) + (H1_z2*MH12_1) + MH10_1;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_1;
+        const real_t out3_ = Mr1_1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = FOURBAR_CART_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 1282 before CSE, 932 after. */
+int fourbar_cart_bias(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBAR_CART_NPW], real_t f[FOURBAR_CART_NV])
+{
+    const real_t x_quat_w = x[FOURBAR_CART_X_QUAT_W];
+    const real_t x_quat_x = x[FOURBAR_CART_X_QUAT_X];
+    const real_t x_quat_y = x[FOURBAR_CART_X_QUAT_Y];
+    const real_t x_quat_z = x[FOURBAR_CART_X_QUAT_Z];
+    const real_t x_th1 = x[FOURBAR_CART_X_TH1];
+    const real_t x_th2 = x[FOURBAR_CART_X_TH2];
+    const real_t x_th3 = x[FOURBAR_CART_X_TH3];
+    const real_t x_V0x = x[FOURBAR_CART_X_V0X];
+    const real_t x_th1dot = x[FOURBAR_CART_X_TH1DOT];
+    const real_t x_V0y = x[FOURBAR_CART_X_V0Y];
+    const real_t x_V0z = x[FOURBAR_CART_X_V0Z];
+    const real_t x_Omega0x = x[FOURBAR_CART_X_OMEGA0X];
+    const real_t x_Omega0y = x[FOURBAR_CART_X_OMEGA0Y];
+    const real_t x_Omega0z = x[FOURBAR_CART_X_OMEGA0Z];
+    const real_t x_rRLdot = x[FOURBAR_CART_X_RRLDOT];
+    const real_t x_rRRdot = x[FOURBAR_CART_X_RRRDOT];
+    const real_t x_rFLdot = x[FOURBAR_CART_X_RFLDOT];
+    const real_t x_rFRdot = x[FOURBAR_CART_X_RFRDOT];
+    const real_t x_th2dot = x[FOURBAR_CART_X_TH2DOT];
+    const real_t x_th3dot = x[FOURBAR_CART_X_TH3DOT];
+    const real_t p_wb = pw[FOURBAR_CART_PW_P_WB];
+    const real_t p_d = pw[FOURBAR_CART_PW_P_D];
+    const real_t p_r = pw[FOURBAR_CART_PW_P_R];
+    const real_t p_Iwa = pw[FOURBAR_CART_PW_P_IWA];
+    const real_t p_xa = pw[FOURBAR_CART_PW_P_XA];
+    const real_t p_za = pw[FOURBAR_CART_PW_P_ZA];
+    const real_t p_xd = pw[FOURBAR_CART_PW_P_XD];
+    const real_t p_zd = pw[FOURBAR_CART_PW_P_ZD];
+    const real_t p_l1 = pw[FOURBAR_CART_PW_P_L1];
+    const real_t p_l2 = pw[FOURBAR_CART_PW_P_L2];
+    const real_t p_l3 = pw[FOURBAR_CART_PW_P_L3];
+    const real_t p_m1 = pw[FOURBAR_CART_PW_P_M1];
+    const real_t p_m2 = pw[FOURBAR_CART_PW_P_M2];
+    const real_t p_m3 = pw[FOURBAR_CART_PW_P_M3];
+    const real_t p_Ia = pw[FOURBAR_CART_PW_P_IA];
+    const real_t p_g = pw[FOURBAR_CART_PW_P_G];
+    const real_t p_c1 = pw[FOURBAR_CART_PW_P_C1];
+    const real_t b0_hz = pw[FOURBAR_CART_PW_B0_HZ];
+    const real_t b5_hx = pw[FOURBAR_CART_PW_B5_HX];
+    const real_t b6_hx = pw[FOURBAR_CART_PW_B6_HX];
+    const real_t b6_I11 = pw[FOURBAR_CART_PW_B6_I11];
+    const real_t b6_I22 = pw[FOURBAR_CART_PW_B6_I22];
+    const real_t b7_hx = pw[FOURBAR_CART_PW_B7_HX];
+    const real_t b7_I11 = pw[FOURBAR_CART_PW_B7_I11];
+    const real_t b7_I22 = pw[FOURBAR_CART_PW_B7_I22];
+    const real_t b0_4_hx = pw[FOURBAR_CART_PW_B0_4_HX];
+    const real_t b0_4_hy = pw[FOURBAR_CART_PW_B0_4_HY];
+    const real_t c0_3_I01 = pw[FOURBAR_CART_PW_C0_3_I01];
+    const real_t c0_1_hy = pw[FOURBAR_CART_PW_C0_1_HY];
+    const real_t lu_row0 = pw[FOURBAR_CART_PW_LU_ROW0];
+    const real_t lu_row1 = pw[FOURBAR_CART_PW_LU_ROW1];
+    const real_t lu_row2 = pw[FOURBAR_CART_PW_LU_ROW2];
+    const real_t lu_row4 = pw[FOURBAR_CART_PW_LU_ROW4];
+    const real_t lu_row5 = pw[FOURBAR_CART_PW_LU_ROW5];
+    const real_t lu_row6 = pw[FOURBAR_CART_PW_LU_ROW6];
+    const real_t lu_row7 = pw[FOURBAR_CART_PW_LU_ROW7];
+    const real_t lu_row9 = pw[FOURBAR_CART_PW_LU_ROW9];
+    const real_t lu_row10 = pw[FOURBAR_CART_PW_LU_ROW10];
+    const real_t pc = pw[FOURBAR_CART_PW_PC];
+    const real_t pc_0 = pw[FOURBAR_CART_PW_PC_0];
+    const real_t pc_1 = pw[FOURBAR_CART_PW_PC_1];
+    const real_t pc_2 = pw[FOURBAR_CART_PW_PC_2];
+    const real_t pc_3 = pw[FOURBAR_CART_PW_PC_3];
+    const real_t pc_4 = pw[FOURBAR_CART_PW_PC_4];
+    const real_t pc_5 = pw[FOURBAR_CART_PW_PC_5];
+    const real_t pc_6 = pw[FOURBAR_CART_PW_PC_6];
+    const real_t pc_7 = pw[FOURBAR_CART_PW_PC_7];
+    const real_t pc_8 = pw[FOURBAR_CART_PW_PC_8];
+    const real_t pc_9 = pw[FOURBAR_CART_PW_PC_9];
+    const real_t pc_10 = pw[FOURBAR_CART_PW_PC_10];
+    const real_t pc_11 = pw[FOURBAR_CART_PW_PC_11];
+    const real_t pc_12 = pw[FOURBAR_CART_PW_PC_12];
+    const real_t pc_13 = pw[FOURBAR_CART_PW_PC_13];
+    const real_t pc_14 = pw[FOURBAR_CART_PW_PC_14];
+    const real_t pc_15 = pw[FOURBAR_CART_PW_PC_15];
+    const real_t pc_16 = pw[FOURBAR_CART_PW_PC_16];
+    const real_t pc_17 = pw[FOURBAR_CART_PW_PC_17];
+    const real_t pc_18 = pw[FOURBAR_CART_PW_PC_18];
+    const real_t pc_19 = pw[FOURBAR_CART_PW_PC_19];
+    const real_t pc_20 = pw[FOURBAR_CART_PW_PC_20];
+    const real_t pc_21 = pw[FOURBAR_CART_PW_PC_21];
+    const real_t pc_22 = pw[FOURBAR_CART_PW_PC_22];
+    const real_t pc_23 = pw[FOURBAR_CART_PW_PC_23];
+    const real_t pc_24 = pw[FOURBAR_CART_PW_PC_24];
+    const real_t pc_25 = pw[FOURBAR_CART_PW_PC_25];
+    const real_t pc_26 = pw[FOURBAR_CART_PW_PC_26];
+    const real_t pc_27 = pw[FOURBAR_CART_PW_PC_27];
+    const real_t pc_28 = pw[FOURBAR_CART_PW_PC_28];
+    const real_t pc_29 = pw[FOURBAR_CART_PW_PC_29];
+    const real_t pc_30 = pw[FOURBAR_CART_PW_PC_30];
+    const real_t pc_31 = pw[FOURBAR_CART_PW_PC_31];
+    const real_t pc_32 = pw[FOURBAR_CART_PW_PC_32];
+    const real_t pc_33 = pw[FOURBAR_CART_PW_PC_33];
+    const real_t pc_34 = pw[FOURBAR_CART_PW_PC_34];
+    const real_t pc_35 = pw[FOURBAR_CART_PW_PC_35];
+    const real_t pc_36 = pw[FOURBAR_CART_PW_PC_36];
+    const real_t pc_37 = pw[FOURBAR_CART_PW_PC_37];
+    const real_t pc_38 = pw[FOURBAR_CART_PW_PC_38];
+    const real_t pc_39 = pw[FOURBAR_CART_PW_PC_39];
+    const real_t pc_40 = pw[FOURBAR_CART_PW_PC_40];
+    const real_t pc_41 = pw[FOURBAR_CART_PW_PC_41];
+    const real_t pc_42 = pw[FOURBAR_CART_PW_PC_42];
+    const real_t pc_43 = pw[FOURBAR_CART_PW_PC_43];
+    const real_t pc_44 = pw[FOURBAR_CART_PW_PC_44];
+    const real_t pc_45 = pw[FOURBAR_CART_PW_PC_45];
+    const real_t pc_46 = pw[FOURBAR_CART_PW_PC_46];
+    const real_t pc_47 = pw[FOURBAR_CART_PW_PC_47];
+    const real_t pc_48 = pw[FOURBAR_CART_PW_PC_48];
+    const real_t pc_49 = pw[FOURBAR_CART_PW_PC_49];
+    const real_t pc_50 = pw[FOURBAR_CART_PW_PC_50];
+    const real_t pc_51 = pw[FOURBAR_CART_PW_PC_51];
+    const real_t pc_52 = pw[FOURBAR_CART_PW_PC_52];
+    const real_t pc_53 = pw[FOURBAR_CART_PW_PC_53];
+    const real_t pc_54 = pw[FOURBAR_CART_PW_PC_54];
+    const real_t pc_55 = pw[FOURBAR_CART_PW_PC_55];
+    const real_t pc_56 = pw[FOURBAR_CART_PW_PC_56];
+    const real_t pc_57 = pw[FOURBAR_CART_PW_PC_57];
+    const real_t pc_58 = pw[FOURBAR_CART_PW_PC_58];
+    const real_t pc_59 = pw[FOURBAR_CART_PW_PC_59];
+    const real_t pc_60 = pw[FOURBAR_CART_PW_PC_60];
+    const real_t pc_61 = pw[FOURBAR_CART_PW_PC_61];
+    const real_t pc_62 = pw[FOURBAR_CART_PW_PC_62];
+    const real_t pc_63 = pw[FOURBAR_CART_PW_PC_63];
+    const real_t pc_64 = pw[FOURBAR_CART_PW_PC_64];
+    const real_t pc_65 = pw[FOURBAR_CART_PW_PC_65];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = FOURBAR_CART_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = FOURBAR_CART_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = FOURBAR_CART_ERR_STATE; goto done_; }
+        const real_t t3 = FOURBAR_CART_COS(x_th1);
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c5 = t3;
+        const real_t t4 = FOURBAR_CART_SIN(x_th1);
+        const real_t s5 = t4;
+        const real_t t8 = FOURBAR_CART_COS(x_th2);
+        const real_t c6 = t8;
+        const real_t t9 = FOURBAR_CART_SIN(x_th2);
+        const real_t s6 = t9;
+        const real_t t10 = (c5*c6) - (s5*s6);
+        /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
+        const real_t b6_R000 = t10;
+        const real_t t11 = (c5*s6) + (c6*s5);
+        const real_t b6_R001 = -t11;
+        const real_t b6_R020 = t11;
+        const real_t b6_R021 = t10;
+        const real_t t13 = FOURBAR_CART_COS(x_th3);
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c7 = t13;
+        const real_t t14 = FOURBAR_CART_SIN(x_th3);
+        const real_t s7 = t14;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b6_J0_10 = p_l1*s6;
+        const real_t b6_J1_10 = c6*p_l1;
+        /* vertical, height and origin of each frame */
+        const real_t b5_upx = (c5*up0_x) + (s5*up0_z);
+        const real_t b5_upy = (c5*up0_z) - (s5*up0_x);
+        const real_t b6_upy = -(b5_upx*s6) + (b5_upy*c6);
+        const real_t b7_upy = (c7*up0_z) - (s7*up0_x);
+        const real_t t51 = b7_hx*s7;
+        const real_t t52 = b7_hx*c7;
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_7_hx = pc_33 + t52;
+        const real_t c0_7_hz = pc_34 + t51;
+        const real_t t53 = pc_35*s7;
+        const real_t t54 = (c7*c7);
+        const real_t t55 = (s7*s7);
+        const real_t c0_7_I00 = (p_Ia*t54) + (b7_I11*t55) + pc_36 + t53;
+        const real_t t56 = c7*s7;
+        const real_t c0_7_I02 = (c7*pc_32) + (pc_31*s7) + pc_37 + (t56*(p_Ia - b7_I11));
+        const real_t t57 = c7*pc_38;
+        const real_t c0_7_I11 = pc_39 + t53 + t57;
+        const real_t c0_7_I22 = (p_Ia*t55) + (b7_I11*t54) + pc_40 + t57;
+        const real_t t60 = b6_hx*s6;
+        const real_t t61 = b6_hx*c6;
+        const real_t c5_6_hx = pc_43 + t61;
+        const real_t c5_6_hy = t60;
+        const real_t t64 = (c6*c6);
+        const real_t t65 = (s6*s6);
+        const real_t c5_6_I00 = (p_Ia*t64) + p_Ia + (b6_I11*t65);
+        const real_t t66 = c6*s6;
+        const real_t c5_6_I01 = (pc_44*s6) + (t66*(p_Ia - b6_I11));
+        const real_t t67 = c6*pc_45;
+        const real_t c5_6_I11 = (p_Ia*t65) + (b6_I11*t64) + pc_46 + t67;
+        const real_t c5_6_I22 = pc_47 + t67;
+        const real_t t69 = (c5*c5_6_hx) - (c5_6_hy*s5);
+        const real_t t70 = (c5*c5_6_hy) + (c5_6_hx*s5);
+        const real_t t71 = -t70;
+        const real_t c0_5_hx = c0_7_hx + pc_48 + t69;
+        const real_t c0_5_hz = c0_7_hz + pc_49 + t70;
+        const real_t t72 = c5_6_I01*s5;
+        const real_t t73 = (c5*c5_6_I00) - t72;
+        const real_t t74 = c5*c5_6_I01;
+        const real_t t75 = -(c5_6_I11*s5) + t74;
+        const real_t c0_5_I00 = c0_7_I00 + (c5*t73) + (pc_50*t70) + pc_51 - (s5*t75);
+        const real_t t76 = -t69;
+        const real_t c0_5_I02 = c0_7_I02 + (c5*t75) + pc_52 + (s5*t73) - (t70*p_xa) + (t76*p_za);
+        const real_t c0_5_I11 = c0_7_I11 + c5_6_I22 + (pc_53*t71) + (pc_54*t69) + pc_55;
+        const real_t c0_5_I22 = c0_7_I22 + (c5*((c5*c5_6_I11) + t72)) + (pc_56*t76) + pc_57 + (s5*((c5_6_I00*s5) + t74));
+        const real_t c0_4_hx = c0_5_hx + pc_58;
+        const real_t c0_4_I00 = c0_5_I00 + pc_59;
+        const real_t c0_4_I11 = c0_5_I11 + pc_60;
+        const real_t c0_4_I22 = c0_5_I22 + pc_61;
+        const real_t c0_3_hx = c0_4_hx + pc_58;
+        const real_t c0_3_I00 = c0_4_I00 + pc_59;
+        const real_t c0_3_I11 = c0_4_I11 + pc_60;
+        const real_t c0_3_I22 = c0_4_I22 + pc_61;
+        const real_t c0_2_I00 = c0_3_I00 + pc_59;
+        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
+        const real_t c0_2_I22 = c0_3_I22 + pc_59;
+        const real_t c0_1_I00 = c0_2_I00 + pc_59;
+        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const real_t c0_1_I22 = c0_2_I22 + pc_59;
+        /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
+        const real_t w7_0vx = -t51;
+        const real_t w7_0vz = t52;
+        const real_t w7_0wy = -b7_I22 + (c7*pc_31) + (pc_32*s7);
+        const real_t w6_5vx = -t60;
+        const real_t w6_5vy = t61;
+        const real_t w6_5wz = b6_I22 + (c6*pc_42);
+        const real_t t62 = (c5*w6_5vx) - (s5*w6_5vy);
+        const real_t w6_0vx = t62;
+        const real_t t63 = (c5*w6_5vy) + (s5*w6_5vx);
+        const real_t w6_0vz = t63;
+        const real_t w6_0wy = (t62*p_za) - (t63*p_xa) - w6_5wz;
+        const real_t w5_0vz = t69;
+        const real_t w5_0wy = -c5_6_I22 - (t69*p_xa) + (t71*p_za);
+        const real_t t79 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rl_d2 = t79;
+        if (!((-FOURBAR_CART_TOL_CONTACT + rl_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t rl_inv = (1.0/FOURBAR_CART_SQRT(rl_d2));
+        const real_t rl_k = p_r*rl_inv;
+        const real_t rl_Px = -rl_k*up0_x;
+        const real_t rl_Py = rl_k*up0_z;
+        const real_t rr_d2 = t79;
+        if (!((-FOURBAR_CART_TOL_CONTACT + rr_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t rr_inv = (1.0/FOURBAR_CART_SQRT(rr_d2));
+        const real_t rr_k = p_r*rr_inv;
+        const real_t rr_Px = -rr_k*up0_x;
+        const real_t rr_Py = rr_k*up0_z;
+        const real_t fl_d2 = t79;
+        if (!((-FOURBAR_CART_TOL_CONTACT + fl_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t fl_inv = (1.0/FOURBAR_CART_SQRT(fl_d2));
+        const real_t fl_k = fl_inv*p_r;
+        const real_t fl_Px = -fl_k*up0_x;
+        const real_t fl_Py = fl_k*up0_z;
+        const real_t fr_d2 = t79;
+        if (!((-FOURBAR_CART_TOL_CONTACT + fr_d2) > 0.0)) { st_ = FOURBAR_CART_ERR_CONTACT; goto done_; }
+        const real_t fr_inv = (1.0/FOURBAR_CART_SQRT(fr_d2));
+        const real_t fr_k = fr_inv*p_r;
+        const real_t fr_Py = fr_k*up0_z;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t t80 = fl_Px + p_wb;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t fl_C1_4 = t80;
+        const real_t fl_C2_5 = t80;
+        const real_t t81 = b6_J1_10 + p_l2;
+        const real_t pin_c_C0_10 = (b6_J0_10*b6_R000) + (b6_R001*t81);
+        const real_t pin_c_C0_11 = b6_R001*p_l2;
+        const real_t pin_c_C0_12 = p_l3*s7;
+        const real_t pin_c_C2_10 = (b6_J0_10*b6_R020) + (b6_R021*t81);
+        const real_t pin_c_C2_11 = b6_R021*p_l2;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row1) + (pin_c_C2_11*pin_c_C2_11)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t pin_c_C2_12 = -c7*p_l3;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = -1.0/fr_Py;
+        const real_t lu_inv1 = (1.0/pin_c_C2_11);
+        const real_t lu_L2_1 = lu_inv1*pin_c_C0_11;
+        const real_t lu_a2_2_1 = -(lu_L2_1*pin_c_C2_12) + pin_c_C0_12;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row4) + (rl_Py*rl_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv2 = (1.0/lu_a2_2_1);
+        const real_t lu_a5_5_3 = fl_C2_5 - rl_Px;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row5) + (lu_a5_5_3*lu_a5_5_3)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row6) + (rr_Py*rr_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row7) + (fl_Py*fl_Py)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_a5_10_3 = fl_Py - rl_Py;
+        const real_t lu_inv4 = -1.0/rl_Py;
+        const real_t lu_L8_4 = lu_inv4*rl_Px;
+        const real_t lu_a8_5_4 = p_d*lu_L8_4;
+        const real_t lu_inv5 = (1.0/lu_a5_5_3);
+        const real_t t82 = p_d*lu_inv5;
+        const real_t lu_L6_5 = t82;
+        const real_t lu_a6_10_5 = -lu_L6_5*lu_a5_10_3;
+        const real_t lu_L7_5 = -t82;
+        const real_t lu_a7_10_5 = -lu_L7_5*lu_a5_10_3;
+        const real_t lu_L8_5 = lu_a8_5_4*lu_inv5;
+        const real_t lu_a8_10_5 = -p_d - (lu_L8_5*lu_a5_10_3);
+        const real_t lu_inv6 = -1.0/rr_Py;
+        const real_t lu_L10_6 = lu_inv6*rr_Px;
+        const real_t lu_a10_10_6 = p_d - (lu_L10_6*lu_a6_10_5);
+        const real_t lu_inv7 = -1.0/fl_Py;
+        const real_t lu_L9_7 = fl_Px*lu_inv7;
+        const real_t lu_a9_9_7 = fl_C1_4 + (fl_Py*lu_L9_7);
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row9) + (lu_a9_9_7*lu_a9_9_7)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_a9_10_7 = -p_d - (lu_L9_7*lu_a7_10_5);
+        const real_t lu_a9_10_8 = -lu_a8_10_5 + lu_a9_10_7;
+        const real_t lu_a10_10_8 = lu_a10_10_6 - lu_a8_10_5;
+        if (!((-(FOURBAR_CART_TOL_CHART2*lu_row10) + (lu_a10_10_8*lu_a10_10_8)) > 0.0)) { st_ = FOURBAR_CART_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv9 = (1.0/lu_a9_9_7);
+        const real_t lu_inv10 = (1.0/lu_a10_10_8);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y9 = -lu_L8_4 + lu_L9_7;
+        const real_t t83 = -lu_L8_4;
+        const real_t H0_y10 = lu_L10_6 + t83;
+        const real_t H0_z10 = H0_y10*lu_inv10;
+        const real_t H0_z9 = lu_inv9*(H0_y9 - (H0_z10*lu_a9_10_8));
+        const real_t H0_z8 = (H0_z10*lu_a8_10_5) + t83;
+        const real_t H0_z7 = -H0_z9 + (lu_inv7*(-(H0_z10*lu_a7_10_5) - 1.0));
+        const real_t H0_z6 = -H0_z9 + (lu_inv6*(-(H0_z10*lu_a6_10_5) - 1.0));
+        const real_t H0_z5 = -H0_z10*lu_a5_10_3*lu_inv5;
+        const real_t t84 = H0_z5*p_d;
+        const real_t H0_z4 = -H0_z9 + (lu_inv4*(t84 - 1.0));
+        const real_t H0_z3 = -(H0_z10*rl_Py) - (H0_z5*rl_Px);
+        const real_t H0_z0 = -H0_z9 + (lu_inv0*(-t84 - 1.0));
+        const real_t H1_y2 = (lu_L2_1*pin_c_C2_10) - pin_c_C0_10;
+        const real_t H1_z2 = H1_y2*lu_inv2;
+        const real_t H1_z1 = lu_inv1*(-(H1_z2*pin_c_C2_12) - pin_c_C2_10);
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rRLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRRdot;
+        const real_t b3_Wz = x_Omega0y + x_rFLdot;
+        const real_t b4_Wz = x_Omega0y + x_rFRdot;
+        const real_t t5 = (x_Omega0y*p_za) + x_V0x;
+        const real_t t6 = -x_V0z;
+        const real_t t7 = -(x_Omega0y*p_xa) - t6;
+        const real_t b5_Vpx = (c5*t5) + (s5*t7);
+        const real_t b5_Vpy = (c5*t7) - (s5*t5);
+        const real_t b5_Vpz = (x_Omega0x*p_za) - (x_Omega0z*p_xa) - x_V0y;
+        const real_t b5_Wpx = (x_Omega0x*c5) + (x_Omega0z*s5);
+        const real_t b5_Wpy = -(x_Omega0x*s5) + (x_Omega0z*c5);
+        const real_t b5_Wz = -x_Omega0y + x_th1dot;
+        const real_t t12 = b5_Vpy + (b5_Wz*p_l1);
+        const real_t b6_Vpx = (b5_Vpx*c6) + (s6*t12);
+        const real_t b6_Vpy = -(b5_Vpx*s6) + (c6*t12);
+        const real_t b6_Vpz = b5_Vpz - (b5_Wpy*p_l1);
+        const real_t b6_Wpx = (b5_Wpx*c6) + (b5_Wpy*s6);
+        const real_t b6_Wpy = -(b5_Wpx*s6) + (b5_Wpy*c6);
+        const real_t b6_Wz = b5_Wz + x_th2dot;
+        const real_t t15 = (x_Omega0y*p_zd) + x_V0x;
+        const real_t t16 = -(x_Omega0y*p_xd) - t6;
+        const real_t b7_Vpx = (c7*t15) + (s7*t16);
+        const real_t b7_Vpy = (c7*t16) - (s7*t15);
+        const real_t b7_Vpz = (x_Omega0x*p_zd) - (x_Omega0z*p_xd) - x_V0y;
+        const real_t b7_Wpx = (x_Omega0x*c7) + (x_Omega0z*s7);
+        const real_t b7_Wpy = -(x_Omega0x*s7) + (x_Omega0z*c7);
+        const real_t b7_Wz = -x_Omega0y + x_th3dot;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b5_kvx = b5_Vpy*x_th1dot;
+        const real_t b5_kvy = -b5_Vpx*x_th1dot;
+        const real_t b5_kwx = b5_Wpy*x_th1dot;
+        const real_t b5_kwy = -b5_Wpx*x_th1dot;
+        const real_t b6_kvx = (b5_kvx*c6) + (b5_kvy*s6) + (b6_Vpy*x_th2dot);
+        const real_t b6_kvy = -(b5_kvx*s6) + (b5_kvy*c6) - (b6_Vpx*x_th2dot);
+        const real_t b6_kvz = -b5_kwy*p_l1;
+        const real_t b6_kwx = (b5_kwx*c6) + (b5_kwy*s6) + (b6_Wpy*x_th2dot);
+        const real_t b6_kwy = -(b5_kwx*s6) + (b5_kwy*c6) - (b6_Wpx*x_th2dot);
+        const real_t b7_kvx = b7_Vpy*x_th3dot;
+        const real_t b7_kvy = -b7_Vpx*x_th3dot;
+        const real_t b7_kwx = b7_Wpy*x_th3dot;
+        const real_t b7_kwy = -b7_Wpx*x_th3dot;
+        const real_t t17 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const real_t t18 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const real_t t19 = (x_Omega0y*t17) - (x_Omega0z*t18);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_3*t19;
+        const real_t t20 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const real_t t21 = -(x_Omega0x*t17) + (x_Omega0z*t20);
+        const real_t b0_fvy = pc_3*t21;
+        const real_t t22 = (x_Omega0x*t18) - (x_Omega0y*t20);
+        const real_t b0_fvz = pc_3*t22;
+        const real_t t23 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const real_t t24 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+        const real_t b0_fwx = (x_Omega0y*t23) - (x_Omega0z*t24) + (b0_4_hy*t22) - (b0_hz*t21);
+        const real_t t25 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+        const real_t b0_fwy = -(x_Omega0x*t23) + (x_Omega0z*t25) - (b0_4_hx*t22) + (b0_hz*t19);
+        const real_t b0_fwz = (x_Omega0x*t24) - (x_Omega0y*t25) + (b0_4_hx*t21) - (b0_4_hy*t19);
+        const real_t t26 = p_Iwa*x_rRLdot;
+        const real_t b1_fwx = -x_Omega0z*t26;
+        const real_t b1_fwy = -x_Omega0x*t26;
+        const real_t t27 = p_Iwa*x_rRRdot;
+        const real_t b2_fwx = -x_Omega0z*t27;
+        const real_t b2_fwy = -x_Omega0x*t27;
+        const real_t t28 = p_Iwa*x_rFLdot;
+        const real_t b3_fwx = -x_Omega0z*t28;
+        const real_t b3_fwy = -x_Omega0x*t28;
+        const real_t t29 = p_Iwa*x_rFRdot;
+        const real_t b4_fwx = -x_Omega0z*t29;
+        const real_t b4_fwy = -x_Omega0x*t29;
+        const real_t t30 = b5_Vpz + (b5_Wpy*pc_12);
+        const real_t t31 = b5_Vpy + (b5_Wz*pc_13);
+        const real_t b5_fvx = p_m1*((b5_Wpy*t30) - (b5_Wz*t31) + b5_kvx);
+        const real_t t32 = (b5_Vpx*b5_Wz) - (b5_Wpx*t30) + b5_kvy;
+        const real_t b5_fvy = p_m1*t32;
+        const real_t t33 = -(b5_Vpx*b5_Wpy) + (b5_Wpx*t31) + (b5_kwy*pc_12);
+        const real_t b5_fvz = p_m1*t33;
+        const real_t t34 = b5_Wpy*b5_Wz;
+        const real_t b5_fwx = (p_Ia*b5_kwx) + (t34*(pc_14 + pc_15));
+        const real_t t35 = b5_Wpx*b5_Wz;
+        const real_t b5_fwy = -(b5_hx*t33) + (b5_kwy*pc_16) + (t35*(p_Ia + pc_17));
+        const real_t t36 = b5_Wpx*b5_Wpy;
+        const real_t b5_fwz = (b5_hx*t32) + (t36*(-p_Ia + pc_16));
+        const real_t t37 = b6_Vpz + (b6_Wpy*pc_18);
+        const real_t t38 = b6_Vpy + (b6_Wz*pc_19);
+        const real_t b6_fvx = p_m2*((b6_Wpy*t37) - (b6_Wz*t38) + b6_kvx);
+        const real_t t39 = (b6_Vpx*b6_Wz) - (b6_Wpx*t37) + b6_kvy;
+        const real_t b6_fvy = p_m2*t39;
+        const real_t t40 = -(b6_Vpx*b6_Wpy) + (b6_Wpx*t38) + b6_kvz + (b6_kwy*pc_18);
+        const real_t b6_fvz = p_m2*t40;
+        const real_t t41 = b6_Wpy*b6_Wz;
+        const real_t b6_fwx = (p_Ia*b6_kwx) + (t41*(pc_20 + pc_21));
+        const real_t t42 = b6_Wpx*b6_Wz;
+        const real_t b6_fwy = -(b6_hx*t40) + (b6_kwy*pc_22) + (t42*(p_Ia + pc_23));
+        const real_t t43 = b6_Wpx*b6_Wpy;
+        const real_t b6_fwz = (b6_hx*t39) + (t43*(-p_Ia + pc_22));
+        const real_t t44 = b7_Vpz + (b7_Wpy*pc_24);
+        const real_t t45 = b7_Vpy + (b7_Wz*pc_25);
+        const real_t b7_fvx = p_m3*((b7_Wpy*t44) - (b7_Wz*t45) + b7_kvx);
+        const real_t t46 = (b7_Vpx*b7_Wz) - (b7_Wpx*t44) + b7_kvy;
+        const real_t b7_fvy = p_m3*t46;
+        const real_t t47 = -(b7_Vpx*b7_Wpy) + (b7_Wpx*t45) + (b7_kwy*pc_24);
+        const real_t b7_fvz = p_m3*t47;
+        const real_t t48 = b7_Wpy*b7_Wz;
+        const real_t b7_fwx = (p_Ia*b7_kwx) + (t48*(pc_26 + pc_27));
+        const real_t t49 = b7_Wpx*b7_Wz;
+        const real_t b7_fwy = -(b7_hx*t47) + (b7_kwy*pc_28) + (t49*(p_Ia + pc_29));
+        const real_t t50 = b7_Wpx*b7_Wpy;
+        const real_t b7_fwz = (b7_hx*t46) + (t50*(-p_Ia + pc_28));
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t Q7 = b7_fwz + (b7_upy*pc_30);
+        const real_t t58 = (b7_fvx*c7) - (b7_fvy*s7);
+        const real_t c0_7_fvx = b0_fvx + t58;
+        const real_t c0_7_fvy = b0_fvy - b7_fvz;
+        const real_t t59 = (b7_fvx*s7) + (b7_fvy*c7);
+        const real_t c0_7_fvz = b0_fvz + t59;
+        const real_t c0_7_fwx = b0_fwx + (b7_fvz*p_zd) + (b7_fwx*c7) - (b7_fwy*s7);
+        const real_t c0_7_fwy = b0_fwy - b7_fwz + (t58*p_zd) - (t59*p_xd);
+        const real_t c0_7_fwz = b0_fwz - (b7_fvz*p_xd) + (b7_fwx*s7) + (b7_fwy*c7);
+        const real_t Q6 = b6_fwz + (b6_upy*pc_41);
+        const real_t c5_6_fvx = b5_fvx + (b6_fvx*c6) - (b6_fvy*s6);
+        const real_t t68 = (b6_fvx*s6) + (b6_fvy*c6);
+        const real_t c5_6_fvy = b5_fvy + t68;
+        const real_t c5_6_fvz = b5_fvz + b6_fvz;
+        const real_t c5_6_fwx = b5_fwx + (b6_fwx*c6) - (b6_fwy*s6);
+        const real_t c5_6_fwy = b5_fwy - (b6_fvz*p_l1) + (b6_fwx*s6) + (b6_fwy*c6);
+        const real_t c5_6_fwz = b5_fwz + b6_fwz + (p_l1*t68);
+        const real_t Q5 = c5_6_fwz + (p_g*(-(b5_upx*c5_6_hy) + (b5_upy*c5_6_hx)));
+        const real_t t77 = (c5*c5_6_fvx) - (c5_6_fvy*s5);
+        const real_t c0_5_fvx = c0_7_fvx + t77;
+        const real_t c0_5_fvy = c0_7_fvy - c5_6_fvz;
+        const real_t t78 = (c5*c5_6_fvy) + (c5_6_fvx*s5);
+        const real_t c0_5_fvz = c0_7_fvz + t78;
+        const real_t c0_5_fwx = c0_7_fwx + (c5*c5_6_fwx) + (c5_6_fvz*p_za) - (c5_6_fwy*s5);
+        const real_t c0_5_fwy = c0_7_fwy - c5_6_fwz + (t77*p_za) - (t78*p_xa);
+        const real_t c0_5_fwz = c0_7_fwz + (c5*c5_6_fwy) - (c5_6_fvz*p_xa) + (c5_6_fwx*s5);
+        const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
+        const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
+        const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
+        const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
+        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
+        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t85 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t86 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t87 = (t85*up0_x) + (t86*up0_z);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t87;
+        const real_t dt_rl_k = dt_rl_inv*p_r;
+        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t86);
+        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t85);
+        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t87;
+        const real_t dt_rr_k = dt_rr_inv*p_r;
+        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t86);
+        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t85);
+        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t87;
+        const real_t dt_fl_k = dt_fl_inv*p_r;
+        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t86);
+        const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
+        const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t85);
+        const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
+        const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
+        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t87;
+        const real_t dt_fr_k = dt_fr_inv*p_r;
+        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t86);
+        const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
+        const real_t dt_s6 = t8*x_th2dot;
+        const real_t dt_b6_J0_10 = dt_s6*p_l1;
+        const real_t dt_c6 = -t9*x_th2dot;
+        const real_t dt_b6_J1_10 = dt_c6*p_l1;
+        const real_t dt_c5 = -t4*x_th1dot;
+        const real_t dt_s5 = t3*x_th1dot;
+        const real_t t88 = (c5*dt_c6) + (c6*dt_c5) - (dt_s5*s6) - (dt_s6*s5);
+        const real_t dt_b6_R000 = t88;
+        const real_t t89 = (c5*dt_s6) + (c6*dt_s5) + (dt_c5*s6) + (dt_c6*s5);
+        const real_t dt_b6_R001 = -t89;
+        const real_t dt_pin_c_C0_10 = (b6_J0_10*dt_b6_R000) + (b6_R000*dt_b6_J0_10) + (b6_R001*dt_b6_J1_10) + (dt_b6_R001*t81);
+        const real_t dt_pin_c_C0_11 = dt_b6_R001*p_l2;
+        const real_t dt_s7 = t13*x_th3dot;
+        const real_t dt_pin_c_C0_12 = dt_s7*p_l3;
+        const real_t dt_pin_c_v0 = (dt_pin_c_C0_10*x_th1dot) + (dt_pin_c_C0_11*x_th2dot) + (dt_pin_c_C0_12*x_th3dot);
+        const real_t dt_b6_R020 = t89;
+        const real_t dt_b6_R021 = t88;
+        const real_t dt_pin_c_C2_10 = (b6_J0_10*dt_b6_R020) + (b6_R020*dt_b6_J0_10) + (b6_R021*dt_b6_J1_10) + (dt_b6_R021*t81);
+        const real_t dt_pin_c_C2_11 = dt_b6_R021*p_l2;
+        const real_t dt_c7 = -t14*x_th3dot;
+        const real_t dt_pin_c_C2_12 = -dt_c7*p_l3;
+        const real_t dt_pin_c_v2 = (dt_pin_c_C2_10*x_th1dot) + (dt_pin_c_C2_11*x_th2dot) + (dt_pin_c_C2_12*x_th3dot);
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y2 = -dt_pin_c_v0 + (dt_pin_c_v2*lu_L2_1);
+        const real_t Hd_y5 = -dt_fl_vPz + dt_rl_vPz;
+        const real_t Hd_y6 = -(Hd_y5*lu_L6_5) - dt_rr_vPx;
+        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_fl_vPx;
+        const real_t Hd_y8 = -(Hd_y5*lu_L8_5) + (dt_rl_vPx*lu_L8_4) - dt_rl_vPy;
+        const real_t Hd_y9 = -(Hd_y7*lu_L9_7) - Hd_y8 - dt_fl_vPy;
+        const real_t Hd_y10 = -(Hd_y6*lu_L10_6) - Hd_y8 - dt_rr_vPy;
+        const real_t Hd_z10 = Hd_y10*lu_inv10;
+        const real_t Hd_z9 = lu_inv9*(Hd_y9 - (Hd_z10*lu_a9_10_8));
+        const real_t Hd_z8 = -Hd_y8 + (Hd_z10*lu_a8_10_5);
+        const real_t Hd_z7 = -Hd_z9 + (lu_inv7*(Hd_y7 - (Hd_z10*lu_a7_10_5)));
+        const real_t Hd_z6 = -Hd_z9 + (lu_inv6*(Hd_y6 - (Hd_z10*lu_a6_10_5)));
+        const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z10*lu_a5_10_3));
+        const real_t t90 = Hd_z5*p_d;
+        const real_t Hd_z4 = -Hd_z9 + (lu_inv4*(-dt_rl_vPx + t90));
+        const real_t Hd_z3 = -(Hd_z10*rl_Py) - (Hd_z5*rl_Px) - dt_rl_vPz;
+        const real_t Hd_z2 = Hd_y2*lu_inv2;
+        const real_t Hd_z1 = lu_inv1*(-(Hd_z2*pin_c_C2_12) - dt_pin_c_v2);
+        const real_t Hd_z0 = -Hd_z9 + (lu_inv0*(-dt_fr_vPx - t90));
+        /* M H and F - tau */
+        const real_t MH1_0 = -(H0_z10*c0_5_hz) + (H0_z3*pc_62) + (H0_z5*c0_3_hx);
+        const real_t MH2_0 = (H0_z10*c0_1_hy) + (H0_z8*pc_62) - (H0_z9*c0_3_hx);
+        const real_t MH2_1 = (H1_z1*w6_0vz) + (H1_z2*w7_0vz) + w5_0vz;
+        const real_t MH3_0 = (H0_z10*c0_1_I00) - (H0_z3*c0_5_hz) + (H0_z5*c0_5_I02) + (H0_z8*c0_1_hy) + (H0_z9*c0_3_I01);
+        const real_t t91 = H0_z0*p_Iwa;
+        const real_t t92 = H0_z4*p_Iwa;
+        const real_t t93 = H0_z6*p_Iwa;
+        const real_t t94 = H0_z7*p_Iwa;
+        const real_t MH4_0 = (H0_z10*c0_3_I01) - (H0_z8*c0_3_hx) + (H0_z9*c0_1_I11) + c0_5_hz + t91 + t92 + t93 + t94;
+        const real_t MH4_1 = (H1_z1*w6_0wy) + (H1_z2*w7_0wy) + w5_0wy;
+        const real_t MH5_0 = (H0_z10*c0_5_I02) + (H0_z3*c0_3_hx) + (H0_z5*c0_1_I22) - c0_1_hy;
+        const real_t t95 = H0_z9*p_Iwa;
+        const real_t MH6_0 = t92 + t95;
+        const real_t MH7_0 = t93 + t95;
+        const real_t MH8_0 = t94 + t95;
+        const real_t MH9_0 = t91 + t95;
+        const real_t MH11_0 = (H0_z8*w6_0vz) + (H0_z9*w6_0wy) + w6_0vx;
+        const real_t MH11_1 = (H1_z1*b6_I22) + w6_5wz;
+        const real_t MH12_0 = (H0_z8*w7_0vz) + (H0_z9*w7_0wy) + w7_0vx;
+        const real_t MH12_1 = H1_z2*b7_I22;
+        const real_t g0 = c0_5_fvx + (pc_63*up0_x);
+        const real_t g1 = c0_5_fvy + (pc_63*up0_y);
+        const real_t g2 = c0_5_fvz + (pc_63*up0_z);
+        const real_t t96 = c0_5_hz*p_g;
+        const real_t g3 = c0_1_fwx + (pc_64*up0_z) - (t96*up0_y);
+        const real_t t97 = c0_3_hx*p_g;
+        const real_t g4 = c0_5_fwy + (t96*up0_x) - (t97*up0_z);
+        const real_t g5 = c0_1_fwz + (pc_65*up0_x) + (t97*up0_y);
+        const real_t u0_g10 = Q5 + (p_c1*x_th1dot);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t u0_fr0 = (H0_z10*g3) + (H0_z3*g1) + (H0_z5*g5) + (H0_z8*g2) + (H0_z9*g4) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z10*MH3_0) + (Hd_z2*MH12_0) + (Hd_z3*MH1_0) + (Hd_z4*MH6_0) + (Hd_z5*MH5_0) + (Hd_z6*MH7_0) + (Hd_z7*MH8_0) + (Hd_z8*MH2_0) + (Hd_z9*MH4_0) + g0;
+        const real_t u0_fr1 = (H1_z1*Q6) + (H1_z2*Q7) + (Hd_z1*MH11_1) + (Hd_z2*MH12_1) + (Hd_z8*MH2_1) + (Hd_z9*MH4_1) + u0_g10;
+        const real_t out0_ = -u0_fr0;
+        const real_t out1_ = -u0_fr1;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = FOURBAR_CART_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not FOURBAR_CART_OK. */
@@ -4827,6 +5772,112 @@ static int fourbar_cart_unreduced(const real_t x[FOURBAR_CART_NX], const real_t 
     return FOURBAR_CART_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int fourbar_cart_inverse_dynamics(const real_t x[FOURBAR_CART_NX], const real_t nud[FOURBAR_CART_NV], const real_t pw[FOURBAR_CART_NPW],
+                   real_t u[FOURBAR_CART_NIN], real_t residual[FOURBAR_CART_NV])
+{
+    real_t M[FOURBAR_CART_NV * FOURBAR_CART_NV];
+    real_t f[FOURBAR_CART_NV];
+    real_t A[FOURBAR_CART_NV * FOURBAR_CART_NIN];       /* B, then its QR factors */
+    real_t b[FOURBAR_CART_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[FOURBAR_CART_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[FOURBAR_CART_NIN];
+    int perm[FOURBAR_CART_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = fourbar_cart_mass_matrix(x, pw, M);
+    if (st != FOURBAR_CART_OK) { return st; }
+    st = fourbar_cart_bias(x, pw, f);
+    if (st != FOURBAR_CART_OK) { return st; }
+    st = fourbar_cart_input_map(x, pw, A);
+    if (st != FOURBAR_CART_OK) { return st; }
+    if (nud == NULL) { return FOURBAR_CART_ERR_ARGUMENT; }
+    for (i = 0; i < FOURBAR_CART_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < FOURBAR_CART_NV; ++j) { s += M[((i * FOURBAR_CART_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return FOURBAR_CART_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < FOURBAR_CART_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < FOURBAR_CART_NV) && (k < FOURBAR_CART_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < FOURBAR_CART_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < FOURBAR_CART_NV; ++i) { n2 += A[(i * FOURBAR_CART_NIN) + j] * A[(i * FOURBAR_CART_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (FOURBAR_CART_TOL_RANK * FOURBAR_CART_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < FOURBAR_CART_NV; ++i) {
+                const real_t a = A[(i * FOURBAR_CART_NIN) + k];
+                A[(i * FOURBAR_CART_NIN) + k] = A[(i * FOURBAR_CART_NIN) + best];
+                A[(i * FOURBAR_CART_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[FOURBAR_CART_NV];
+            const real_t norm = FOURBAR_CART_SQRT(top);
+            const real_t alpha = (A[(k * FOURBAR_CART_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < FOURBAR_CART_NV; ++i) { v[i] = A[(i * FOURBAR_CART_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < FOURBAR_CART_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < FOURBAR_CART_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < FOURBAR_CART_NV; ++i) { s += v[i] * A[(i * FOURBAR_CART_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < FOURBAR_CART_NV; ++i) { A[(i * FOURBAR_CART_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < FOURBAR_CART_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < FOURBAR_CART_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * FOURBAR_CART_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * FOURBAR_CART_NIN) + i];
+    }
+    st = fourbar_cart_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != FOURBAR_CART_OK) { return st; }
+    for (j = 0; j < FOURBAR_CART_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return FOURBAR_CART_ERR_NONFINITE; }
+    }
+    for (i = 0; i < FOURBAR_CART_NV; ++i) {
+        for (j = 0; j < FOURBAR_CART_NIN; ++j) { e[i] -= A[(i * FOURBAR_CART_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!fourbar_cart_cholesky(FOURBAR_CART_NV, M, FOURBAR_CART_TOL_RANK)) { return FOURBAR_CART_ERR_MASS; }
+    fourbar_cart_cholesky_solve(FOURBAR_CART_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < FOURBAR_CART_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < FOURBAR_CART_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (FOURBAR_CART_TOL_ACTUATION * FOURBAR_CART_TOL_ACTUATION * want)) ? FOURBAR_CART_OK : FOURBAR_CART_UNDERACTUATED;
+}
+
 int fourbar_cart_complete(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBAR_CART_NPW], real_t x_out[FOURBAR_CART_NX])
 {
     real_t vD[FOURBAR_CART_ND];
@@ -4835,7 +5886,7 @@ int fourbar_cart_complete(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURB
     for (i = 0; i < (FOURBAR_CART_NQ + FOURBAR_CART_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return FOURBAR_CART_ERR_ARGUMENT; }
     }
-    st = fourbar_cart_velocity_completion(x, pw, vD);
+    st = fourbar_cart_velocity_completion(x, pw, vD, NULL);
     if (st != FOURBAR_CART_OK) { return st; }
     for (i = 0; i < (FOURBAR_CART_NQ + FOURBAR_CART_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < FOURBAR_CART_ND; ++i) { x_out[(FOURBAR_CART_NQ + FOURBAR_CART_NV) + i] = vD[i]; }
@@ -4979,7 +6030,7 @@ int fourbar_cart_project(const real_t x[FOURBAR_CART_NX], const real_t pw[FOURBA
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[FOURBAR_CART_ND];
-        int st = fourbar_cart_velocity_completion(xw, pw, vD);
+        int st = fourbar_cart_velocity_completion(xw, pw, vD, NULL);
         if (st == FOURBAR_CART_OK) {
             for (i = 0; i < FOURBAR_CART_ND; ++i) { xw[(FOURBAR_CART_NQ + FOURBAR_CART_NV) + i] = vD[i]; }
         } else if (st == FOURBAR_CART_ERR_SINGULAR) {
@@ -5158,7 +6209,7 @@ static void fourbar_cart_stage(real_t xt[FOURBAR_CART_NX], const real_t pw[FOURB
 {
     real_t vD[FOURBAR_CART_ND];
     int i;
-    if (fourbar_cart_velocity_completion(xt, pw, vD) == FOURBAR_CART_OK) {
+    if (fourbar_cart_velocity_completion(xt, pw, vD, NULL) == FOURBAR_CART_OK) {
         for (i = 0; i < FOURBAR_CART_ND; ++i) { xt[(FOURBAR_CART_NQ + FOURBAR_CART_NV) + i] = vD[i]; }
     }
 }

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, th1dot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z, rRLdot, rRRdot, rFLdot, rFRdot, th2dot, th3dot.
  * Written in non-spinning frames (axisymmetric wheels): rear_left, rear_right, front_left, front_right.
- * Total operations after CSE (all functions): 2994.
+ * Total operations after CSE (all functions): 4279.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * FOURBAR_CART_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double fourbar_cart_real;
 #define FOURBAR_CART_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define FOURBAR_CART_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define FOURBAR_CART_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define FOURBAR_CART_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[FOURBAR_CART_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -569,6 +570,18 @@ int fourbar_cart_holonomic_jacobian(const fourbar_cart_real x[FOURBAR_CART_NX], 
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 119. */
 int fourbar_cart_outputs(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real y[FOURBAR_CART_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 141. */
+int fourbar_cart_input_map(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real B[FOURBAR_CART_NV * FOURBAR_CART_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 353. */
+int fourbar_cart_mass_matrix(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real M[FOURBAR_CART_NV * FOURBAR_CART_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 932. */
+int fourbar_cart_bias(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real f[FOURBAR_CART_NV]);
+
 /* fourbar_cart_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -604,6 +617,17 @@ int fourbar_cart_project(const fourbar_cart_real x[FOURBAR_CART_NX], const fourb
  * FOURBAR_CART_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int fourbar_cart_complete(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real x_out[FOURBAR_CART_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from fourbar_cart_mass_matrix,
+ * fourbar_cart_bias and fourbar_cart_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. FOURBAR_CART_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within FOURBAR_CART_TOL_ACTUATION of |M nud - f| + |f|);
+ * FOURBAR_CART_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * FOURBAR_CART_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int fourbar_cart_inverse_dynamics(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real nud[FOURBAR_CART_NV], const fourbar_cart_real pw[FOURBAR_CART_NPW],
+                           fourbar_cart_real u[FOURBAR_CART_NIN], fourbar_cart_real residual[FOURBAR_CART_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void fourbar_cart_initial_defaults(fourbar_cart_real init[FOURBAR_CART_NINIT]);

@@ -96,6 +96,9 @@ static inline real_t rolling_disc_sqrt(real_t x)
 #ifndef ROLLING_DISC_TOL_STEP
 #define ROLLING_DISC_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef ROLLING_DISC_TOL_ACTUATION
+#define ROLLING_DISC_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
 {
@@ -191,7 +194,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: rolling_disc_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: rolling_disc_dynamics, which computes it, leaving out what it does not return. */
 int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
 {
     return rolling_disc_dynamics(x, u, pw, xdot, NULL);
@@ -619,8 +623,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 30 before CSE, 29 after. */
-static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t vD[ROLLING_DISC_ND])
+ * Operations: 30 before CSE, 29 after (29 without B). */
+static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t vD[ROLLING_DISC_ND], real_t B[1])
 {
     const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
     const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
@@ -659,6 +663,7 @@ static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], con
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        (void)B;          /* empty here: nothing to compute */
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -1022,6 +1027,177 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): rolling_disc_velocity_completion, which computes it with the rest, unwanted here. */
+int rolling_disc_input_map(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t B[1])
+{
+    real_t vD_[ROLLING_DISC_ND];     /* computed on the way, not returned */
+    return rolling_disc_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 38 before CSE, 35 after. */
+int rolling_disc_mass_matrix(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t M[ROLLING_DISC_NV * ROLLING_DISC_NV])
+{
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
+    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = ROLLING_DISC_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t t1 = p_m*rim_Py;
+        /* M H and F - tau */
+        const real_t MH0_2 = t1;
+        const real_t t2 = p_m*rim_Px;
+        const real_t MH1_2 = -t2;
+        const real_t MH2_0 = -t1;
+        const real_t MH2_1 = t2;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+        if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = -MH2_1*rim_Py;
+        const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+        const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+        if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_ERR_MASS; goto done_; }
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = 0.0;
+        const real_t out3_ = Mr0_1;
+        const real_t out4_ = Mr1_1;
+        const real_t out5_ = 0.0;
+        const real_t out6_ = 0.0;
+        const real_t out7_ = 0.0;
+        const real_t out8_ = Mr2_2;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 97 before CSE, 85 after. */
+int rolling_disc_bias(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t f[ROLLING_DISC_NV])
+{
+    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
+    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
+    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
+    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
+    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = ROLLING_DISC_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
+        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const real_t rim_k = p_r*rim_inv;
+        const real_t rim_Px = -rim_k*up0_x;
+        const real_t rim_Py = -rim_k*up0_y;
+        const real_t t3 = x_V0z*p_m;
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = x_Omega0y*t3;
+        const real_t b0_fvy = -x_Omega0x*t3;
+        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const real_t t4 = x_Omega0z*b0_I22;
+        const real_t b0_fwx = x_Omega0y*t4;
+        const real_t b0_fwy = -x_Omega0x*t4;
+        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const real_t t5 = x_Omega0x*up0_z;
+        const real_t t6 = x_Omega0y*up0_z;
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t5*up0_y) - (t6*up0_x));
+        const real_t dt_rim_k = dt_rim_inv*p_r;
+        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t5);
+        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t6);
+        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        const real_t t7 = p_m*rim_Py;
+        /* M H and F - tau */
+        const real_t MH0_2 = t7;
+        const real_t t8 = p_m*rim_Px;
+        const real_t MH1_2 = -t8;
+        const real_t MH2_0 = -t7;
+        const real_t MH2_1 = t8;
+        const real_t g0 = b0_fvx + (pc*up0_x);
+        const real_t g1 = b0_fvy + (pc*up0_y);
+        const real_t g2 = b0_fvz + (pc*up0_z);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+        const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+        const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
+        const real_t out0_ = -fr0;
+        const real_t out1_ = -fr1;
+        const real_t out2_ = -fr2;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+        f[2] = out2_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
@@ -1258,6 +1434,42 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
     return ROLLING_DISC_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int rolling_disc_inverse_dynamics(const real_t x[ROLLING_DISC_NX], const real_t nud[ROLLING_DISC_NV], const real_t pw[ROLLING_DISC_NPW],
+                   real_t u[1], real_t residual[ROLLING_DISC_NV])
+{
+    /* no input: the only reachable accelerations are M^-1 f, the motion left to itself */
+    real_t M[ROLLING_DISC_NV * ROLLING_DISC_NV];
+    real_t f[ROLLING_DISC_NV];
+    real_t e[ROLLING_DISC_NV];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    int i;
+    int j;
+    int st = rolling_disc_mass_matrix(x, pw, M);
+    (void)u;
+    if (st != ROLLING_DISC_OK) { return st; }
+    st = rolling_disc_bias(x, pw, f);
+    if (st != ROLLING_DISC_OK) { return st; }
+    if (nud == NULL) { return ROLLING_DISC_ERR_ARGUMENT; }
+    for (i = 0; i < ROLLING_DISC_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < ROLLING_DISC_NV; ++j) { s += M[((i * ROLLING_DISC_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }      /* nud not finite */
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+        left += s * s;
+    }
+    if (!rolling_disc_cholesky(ROLLING_DISC_NV, M, ROLLING_DISC_TOL_RANK)) { return ROLLING_DISC_ERR_MASS; }
+    rolling_disc_cholesky_solve(ROLLING_DISC_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (i = 0; i < ROLLING_DISC_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (ROLLING_DISC_TOL_ACTUATION * ROLLING_DISC_TOL_ACTUATION * want)) ? ROLLING_DISC_OK : ROLLING_DISC_UNDERACTUATED;
+}
+
 int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
 {
     real_t vD[ROLLING_DISC_ND];
@@ -1266,7 +1478,7 @@ int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLI
     for (i = 0; i < (ROLLING_DISC_NQ + ROLLING_DISC_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }
     }
-    st = rolling_disc_velocity_completion(x, pw, vD);
+    st = rolling_disc_velocity_completion(x, pw, vD, NULL);
     if (st != ROLLING_DISC_OK) { return st; }
     for (i = 0; i < (ROLLING_DISC_NQ + ROLLING_DISC_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < ROLLING_DISC_ND; ++i) { x_out[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
@@ -1386,7 +1598,7 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[ROLLING_DISC_ND];
-        int st = rolling_disc_velocity_completion(xw, pw, vD);
+        int st = rolling_disc_velocity_completion(xw, pw, vD, NULL);
         if (st == ROLLING_DISC_OK) {
             for (i = 0; i < ROLLING_DISC_ND; ++i) { xw[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
         } else if (st == ROLLING_DISC_ERR_SINGULAR) {
@@ -1533,7 +1745,7 @@ static void rolling_disc_stage(real_t xt[ROLLING_DISC_NX], const real_t pw[ROLLI
 {
     real_t vD[ROLLING_DISC_ND];
     int i;
-    if (rolling_disc_velocity_completion(xt, pw, vD) == ROLLING_DISC_OK) {
+    if (rolling_disc_velocity_completion(xt, pw, vD, NULL) == ROLLING_DISC_OK) {
         for (i = 0; i < ROLLING_DISC_ND; ++i) { xt[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
     }
 }

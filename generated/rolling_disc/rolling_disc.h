@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0x, Omega0y, Omega0z; dependent: V0x, V0y, V0z.
  * Written in non-spinning frames (axisymmetric wheels): disc.
- * Total operations after CSE (all functions): 496.
+ * Total operations after CSE (all functions): 616.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * ROLLING_DISC_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double rolling_disc_real;
 #define ROLLING_DISC_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define ROLLING_DISC_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define ROLLING_DISC_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define ROLLING_DISC_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[ROLLING_DISC_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -262,6 +263,18 @@ int rolling_disc_holonomic_jacobian(const rolling_disc_real x[ROLLING_DISC_NX], 
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 64. */
 int rolling_disc_outputs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real y[ROLLING_DISC_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 29. */
+int rolling_disc_input_map(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real B[1]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 35. */
+int rolling_disc_mass_matrix(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real M[ROLLING_DISC_NV * ROLLING_DISC_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 85. */
+int rolling_disc_bias(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real f[ROLLING_DISC_NV]);
+
 /* rolling_disc_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -297,6 +310,17 @@ int rolling_disc_project(const rolling_disc_real x[ROLLING_DISC_NX], const rolli
  * ROLLING_DISC_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int rolling_disc_complete(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from rolling_disc_mass_matrix,
+ * rolling_disc_bias and rolling_disc_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. ROLLING_DISC_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within ROLLING_DISC_TOL_ACTUATION of |M nud - f| + |f|);
+ * ROLLING_DISC_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * ROLLING_DISC_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int rolling_disc_inverse_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real nud[ROLLING_DISC_NV], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                           rolling_disc_real u[1], rolling_disc_real residual[ROLLING_DISC_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void rolling_disc_initial_defaults(rolling_disc_real init[ROLLING_DISC_NINIT]);

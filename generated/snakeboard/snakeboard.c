@@ -96,6 +96,9 @@ static inline real_t snakeboard_sqrt(real_t x)
 #ifndef SNAKEBOARD_TOL_STEP
 #define SNAKEBOARD_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef SNAKEBOARD_TOL_ACTUATION
+#define SNAKEBOARD_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
 {
@@ -431,7 +434,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: snakeboard_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: snakeboard_dynamics, which computes it, leaving out what it does not return. */
 int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
 {
     return snakeboard_dynamics(x, u, pw, xdot, NULL);
@@ -1412,8 +1416,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 293 before CSE, 270 after. */
-static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t vD[SNAKEBOARD_ND])
+ * Operations: 293 before CSE, 270 after (270 without B). */
+static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t vD[SNAKEBOARD_ND], real_t B[SNAKEBOARD_NV * SNAKEBOARD_NIN])
 {
     const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
     const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
@@ -1604,6 +1608,36 @@ static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const r
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out5_ = 0.0;
+            const real_t out6_ = 0.0;
+            const real_t out7_ = 0.0;
+            const real_t out8_ = 1.0;
+            const real_t out9_ = 0.0;
+            const real_t out10_ = 0.0;
+            const real_t out11_ = 0.0;
+            const real_t out12_ = 1.0;
+            const real_t out13_ = 0.0;
+            const real_t out14_ = 0.0;
+            const real_t out15_ = 0.0;
+            const real_t out16_ = 1.0;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out5_ + out6_ + (out7_ + out8_) + (out9_ + out10_ + (out11_ + out12_)) + (out13_ +
+                out14_ + (out15_ + out16_));
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
+            B[0] = out5_;
+            B[1] = out6_;
+            B[2] = out7_;
+            B[3] = out8_;
+            B[4] = out9_;
+            B[5] = out10_;
+            B[6] = out11_;
+            B[7] = out12_;
+            B[8] = out13_;
+            B[9] = out14_;
+            B[10] = out15_;
+            B[11] = out16_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -2519,6 +2553,655 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): snakeboard_velocity_completion, which computes it with the rest, unwanted here. */
+int snakeboard_input_map(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t B[SNAKEBOARD_NV * SNAKEBOARD_NIN])
+{
+    real_t vD_[SNAKEBOARD_ND];     /* computed on the way, not returned */
+    return snakeboard_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 389 before CSE, 353 after. */
+int snakeboard_mass_matrix(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t M[SNAKEBOARD_NV * SNAKEBOARD_NV])
+{
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
+    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = SNAKEBOARD_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c2 = SNAKEBOARD_COS(x_phif);
+        const real_t s2 = SNAKEBOARD_SIN(x_phif);
+        const real_t c3 = SNAKEBOARD_COS(x_phib);
+        const real_t s3 = SNAKEBOARD_SIN(x_phib);
+        const real_t t3 = p_hb*s2;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b2_J0_3 = t3;
+        const real_t t4 = c2*p_hb;
+        const real_t b2_J1_3 = t4;
+        const real_t b2_J0_4 = -t4;
+        const real_t b2_J1_4 = t3;
+        const real_t b2_J0_5 = p_l*s2;
+        const real_t b2_J1_5 = c2*p_l;
+        const real_t t5 = p_hb*s3;
+        const real_t b3_J0_3 = t5;
+        const real_t t6 = c3*p_hb;
+        const real_t b3_J1_3 = t6;
+        const real_t b3_J0_4 = -t6;
+        const real_t b3_J1_4 = t5;
+        const real_t b3_J0_5 = -p_l*s3;
+        const real_t b3_J1_5 = -c3*p_l;
+        /* vertical, height and origin of each frame */
+        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
+        const real_t t7 = p_Jwd*((c3*c3) + (s3*s3));
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_3_I00 = pc_6 + t7;
+        const real_t c0_3_I11 = pc_7 + t7;
+        const real_t t8 = p_Jwd*((c2*c2) + (s2*s2));
+        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t8;
+        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t8;
+        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
+        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
+        const real_t t9 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t9;
+        if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        /* contact points: the horizontal direction across each blade */
+        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t9;
+        if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t9) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        /* contact points: the horizontal direction across each blade */
+        const real_t front_skate_latny = front_skate_k*up0_z;
+        const real_t front_skate_latnz = -b2_upy*front_skate_k;
+        const real_t t10 = (b2_upx*c2) - (b2_upy*s2);
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_skate_C0_0 = t10;
+        const real_t front_skate_C1_0 = -front_skate_latny*s2;
+        const real_t t11 = (b2_upx*s2) + (b2_upy*c2);
+        const real_t front_skate_C0_1 = t11;
+        const real_t front_skate_C1_1 = c2*front_skate_latny;
+        const real_t t12 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const real_t front_skate_C0_3 = t12;
+        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const real_t t13 = p_l*up0_z;
+        const real_t t14 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const real_t front_skate_C0_4 = -t13 + t14;
+        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const real_t t15 = b2_J1_5*b2_upy;
+        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t15;
+        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const real_t front_side_C0_0 = t10;
+        const real_t front_side_C0_1 = t11;
+        const real_t front_side_C0_3 = (c2*p_sw*up0_z) + t12;
+        const real_t front_side_C0_4 = t14 + (up0_z*(-p_l + (s2*p_sw)));
+        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t15;
+        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        /* contact points: the horizontal direction across each blade */
+        const real_t back_skate_latny = back_skate_k*up0_z;
+        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const real_t back_skate_C1_0 = -back_skate_latny*s3;
+        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const real_t back_skate_C1_1 = back_skate_latny*c3;
+        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t13;
+        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
+        const real_t t16 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t16;
+        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
+        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
+        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
+        const real_t lu_L4_0 = t16;
+        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
+        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
+        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
+        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
+        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
+        const real_t lu_inv2 = (1.0/lu_a2_2_1);
+        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
+        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
+        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
+        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
+        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
+        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z2*c0_1_hz) + pc_10;
+        const real_t MH0_2 = H2_z2*c0_1_hz;
+        const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+        const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+        const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+        const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+        const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+        const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+        const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+        const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
+        const real_t MH6_2 = H2_z3*p_Jr;
+        const real_t t17 = H2_z3*p_Jw;
+        const real_t MH7_2 = p_Jw + t17;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
+        if (!((Mr0_0) > 0.0)) { st_ = SNAKEBOARD_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = H0_z3*p_Jr;
+        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
+        const real_t Mr0_3 = H0_z3*p_Jw;
+        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
+        const real_t Mr2_3 = t17;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_2;
+        const real_t out3_ = Mr0_3;
+        const real_t out4_ = Mr0_1;
+        const real_t out5_ = p_Jr;
+        const real_t out6_ = MH6_2;
+        const real_t out7_ = 0.0;
+        const real_t out8_ = Mr0_2;
+        const real_t out9_ = MH6_2;
+        const real_t out10_ = Mr2_2;
+        const real_t out11_ = Mr2_3;
+        const real_t out12_ = Mr0_3;
+        const real_t out13_ = 0.0;
+        const real_t out14_ = Mr2_3;
+        const real_t out15_ = p_Jw;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+            (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+        M[9] = out9_;
+        M[10] = out10_;
+        M[11] = out11_;
+        M[12] = out12_;
+        M[13] = out13_;
+        M[14] = out14_;
+        M[15] = out15_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 814 before CSE, 671 after. */
+int snakeboard_bias(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t f[SNAKEBOARD_NV])
+{
+    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
+    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
+    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
+    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
+    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
+    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
+    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
+    const real_t pc = pw[SNAKEBOARD_PW_PC];
+    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = SNAKEBOARD_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
+        /* joint rotations iR_j(r_j) (eq. 1) */
+        const real_t c2 = SNAKEBOARD_COS(x_phif);
+        const real_t s2 = SNAKEBOARD_SIN(x_phif);
+        const real_t c3 = SNAKEBOARD_COS(x_phib);
+        const real_t s3 = SNAKEBOARD_SIN(x_phib);
+        const real_t t8 = p_hb*s2;
+        /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
+        const real_t b2_J0_3 = t8;
+        const real_t t9 = c2*p_hb;
+        const real_t b2_J1_3 = t9;
+        const real_t b2_J0_4 = -t9;
+        const real_t b2_J1_4 = t8;
+        const real_t b2_J0_5 = p_l*s2;
+        const real_t b2_J1_5 = c2*p_l;
+        const real_t t11 = p_hb*s3;
+        const real_t b3_J0_3 = t11;
+        const real_t t12 = c3*p_hb;
+        const real_t b3_J1_3 = t12;
+        const real_t b3_J0_4 = -t12;
+        const real_t b3_J1_4 = t11;
+        const real_t b3_J0_5 = -p_l*s3;
+        const real_t b3_J1_5 = -c3*p_l;
+        /* vertical, height and origin of each frame */
+        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
+        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
+        const real_t t25 = p_Jwd*((c3*c3) + (s3*s3));
+        /* backward recursion: composite inertias M+ (Appendix A) */
+        const real_t c0_3_I00 = pc_6 + t25;
+        const real_t c0_3_I11 = pc_7 + t25;
+        const real_t t28 = p_Jwd*((c2*c2) + (s2*s2));
+        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t28;
+        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t28;
+        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
+        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
+        const real_t t31 = (up0_z*up0_z);
+        /* contact points: the horizontal direction across each blade */
+        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t31;
+        if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        /* contact points: the horizontal direction across each blade */
+        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t31;
+        if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t31) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        /* contact points: the horizontal direction across each blade */
+        const real_t front_skate_latny = front_skate_k*up0_z;
+        const real_t front_skate_latnz = -b2_upy*front_skate_k;
+        const real_t t32 = (b2_upx*c2) - (b2_upy*s2);
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t front_skate_C0_0 = t32;
+        const real_t front_skate_C1_0 = -front_skate_latny*s2;
+        const real_t t33 = (b2_upx*s2) + (b2_upy*c2);
+        const real_t front_skate_C0_1 = t33;
+        const real_t front_skate_C1_1 = c2*front_skate_latny;
+        const real_t t34 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const real_t front_skate_C0_3 = t34;
+        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const real_t t35 = p_l*up0_z;
+        const real_t t36 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const real_t front_skate_C0_4 = -t35 + t36;
+        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const real_t t37 = b2_J1_5*b2_upy;
+        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t37;
+        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const real_t front_side_C0_0 = t32;
+        const real_t front_side_C0_1 = t33;
+        const real_t t38 = p_sw*up0_z;
+        const real_t front_side_C0_3 = (c2*t38) + t34;
+        const real_t front_side_C0_4 = t36 + (up0_z*(-p_l + (s2*p_sw)));
+        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t37;
+        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        /* contact points: the horizontal direction across each blade */
+        const real_t back_skate_latny = back_skate_k*up0_z;
+        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        /* constraint rows (A, B) of eq. (10) */
+        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const real_t back_skate_C1_0 = -back_skate_latny*s3;
+        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const real_t back_skate_C1_1 = back_skate_latny*c3;
+        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t35;
+        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        /* LU factorisation of the dependent constraint block C_D */
+        const real_t lu_inv0 = (1.0/up0_z);
+        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
+        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
+        const real_t t39 = lu_inv0*up0_z;
+        const real_t lu_L2_0 = t39;
+        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
+        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
+        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
+        const real_t lu_L4_0 = t39;
+        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
+        const real_t lu_inv1 = (1.0/lu_a1_1_0);
+        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
+        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
+        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
+        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
+        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
+        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
+        const real_t lu_inv2 = (1.0/lu_a2_2_1);
+        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
+        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
+        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
+        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
+        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
+        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+        if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
+        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
+        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
+        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+        const real_t t3 = -(x_Omega0y*p_hb) + x_V0x;
+        const real_t t4 = x_Omega0z*p_l;
+        const real_t t5 = (x_Omega0x*p_hb) + x_V0y;
+        const real_t t6 = t4 + t5;
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b2_Vpx = (c2*t3) + (s2*t6);
+        const real_t b2_Vpy = (c2*t6) - (s2*t3);
+        const real_t t7 = x_Omega0y*p_l;
+        const real_t b2_Vpz = x_V0z - t7;
+        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const real_t b2_Wz = x_Omega0z + x_phifdot;
+        const real_t t10 = -t4 + t5;
+        const real_t b3_Vpx = (c3*t3) + (s3*t10);
+        const real_t b3_Vpy = (c3*t10) - (s3*t3);
+        const real_t b3_Vpz = x_V0z + t7;
+        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const real_t b3_Wz = x_Omega0z + x_phibdot;
+        /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
+        const real_t b2_kvx = b2_Vpy*x_phifdot;
+        const real_t b2_kvy = -b2_Vpx*x_phifdot;
+        const real_t b2_kwx = b2_Wpy*x_phifdot;
+        const real_t b2_kwy = -b2_Wpx*x_phifdot;
+        const real_t b3_kvx = b3_Vpy*x_phibdot;
+        const real_t b3_kvy = -b3_Vpx*x_phibdot;
+        const real_t b3_kwx = b3_Wpy*x_phibdot;
+        const real_t b3_kwy = -b3_Wpx*x_phibdot;
+        const real_t t13 = (x_Omega0x*pc) + x_V0y;
+        const real_t t14 = (x_Omega0y*x_V0z) - (x_Omega0z*t13);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_0*t14;
+        const real_t t15 = (x_Omega0y*pc_1) + x_V0x;
+        const real_t t16 = -(x_Omega0x*x_V0z) + (x_Omega0z*t15);
+        const real_t b0_fvy = pc_0*t16;
+        const real_t b0_fvz = pc_0*((x_Omega0x*t13) - (x_Omega0y*t15));
+        const real_t t17 = x_Omega0y*x_Omega0z;
+        const real_t b0_fwx = -(b1_hz*t16) + (t17*(b0_1_I22 + pc_2));
+        const real_t t18 = x_Omega0x*x_Omega0z;
+        const real_t b0_fwy = (b1_hz*t14) + (t18*(-b0_1_I22 + pc_3));
+        const real_t t19 = x_Omega0x*x_Omega0y;
+        const real_t b0_fwz = t19*(pc_4 + pc_5);
+        const real_t t20 = p_Jr*x_psidot;
+        const real_t b1_fwx = x_Omega0y*t20;
+        const real_t b1_fwy = -x_Omega0x*t20;
+        const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+        const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+        const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
+        const real_t t21 = b2_Wpy*b2_Wz;
+        const real_t b2_fwx = (p_Jw*t21) + (p_Jwd*(b2_kwx - t21));
+        const real_t t22 = b2_Wpx*b2_Wz;
+        const real_t b2_fwy = -(p_Jw*t22) + (p_Jwd*(b2_kwy + t22));
+        const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const real_t t23 = b3_Wpy*b3_Wz;
+        const real_t b3_fwx = (p_Jw*t23) + (p_Jwd*(b3_kwx - t23));
+        const real_t t24 = b3_Wpx*b3_Wz;
+        const real_t b3_fwy = -(p_Jw*t24) + (p_Jwd*(b3_kwy + t24));
+        const real_t t26 = (b3_fvx*c3) - (b3_fvy*s3);
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t c0_3_fvx = b0_fvx + t26;
+        const real_t t27 = (b3_fvx*s3) + (b3_fvy*c3);
+        const real_t c0_3_fvy = b0_fvy + t27;
+        const real_t c0_3_fvz = b0_fvz + b3_fvz;
+        const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t27);
+        const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t26);
+        const real_t c0_3_fwz = b0_fwz - (p_l*t27);
+        const real_t t29 = (b2_fvx*c2) - (b2_fvy*s2);
+        const real_t c0_2_fvx = c0_3_fvx + t29;
+        const real_t t30 = (b2_fvx*s2) + (b2_fvy*c2);
+        const real_t c0_2_fvy = c0_3_fvy + t30;
+        const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
+        const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t30);
+        const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t29);
+        const real_t c0_2_fwz = c0_3_fwz + (p_l*t30);
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
+        const real_t t40 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const real_t t41 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t42 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+        const real_t t43 = (b2_Vpy*t42) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_front_skate_vP0 = (b2_Vpx*t40) + (b2_Vpz*t41) + t43;
+        const real_t t44 = t41*up0_z;
+        const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t42) + t44);
+        const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t41);
+        const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t42);
+        const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+        const real_t dt_front_side_vP0 = (b2_kwx*t38) + (t40*(b2_Vpx - (b2_Wz*p_sw))) + (t41*(b2_Vpz + (b2_Wpx*p_sw))) + t43;
+        const real_t t45 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+        const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t45) + (b3_Vpz*t41) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+        const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t45) + t44);
+        const real_t dt_back_skate_latny = (back_skate_k*t41) + (dt_back_skate_k*up0_z);
+        const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t45);
+        const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
+        const real_t Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
+        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
+        const real_t Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
+        const real_t Hd_z4 = Hd_y4*lu_inv4;
+        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
+        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
+        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
+        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
+        /* M H and F - tau */
+        const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+        const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+        const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+        const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+        const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+        const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+        const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+        const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
+        const real_t g0 = c0_2_fvx + (pc_11*up0_x);
+        const real_t g1 = c0_2_fvy + (pc_11*up0_y);
+        const real_t g2 = c0_2_fvz + (pc_11*up0_z);
+        const real_t g3 = c0_1_fwx + (pc_12*up0_y);
+        const real_t g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
+        const real_t g5 = c0_2_fwz + (pc_15*up0_y);
+        const real_t u0_g7 = p_kw*x_phif;
+        const real_t u0_g8 = p_kw*x_phib;
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
+        const real_t u0_fr1 = Hd_z3*p_Jr;
+        const real_t u0_fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + u0_g7;
+        const real_t u0_fr3 = (Hd_z3*p_Jw) + u0_g8;
+        const real_t out0_ = -fr0;
+        const real_t out1_ = -u0_fr1;
+        const real_t out2_ = -u0_fr2;
+        const real_t out3_ = -u0_fr3;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+        f[2] = out2_;
+        f[3] = out3_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
@@ -2755,6 +3438,112 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     return SNAKEBOARD_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[SNAKEBOARD_NV], const real_t pw[SNAKEBOARD_NPW],
+                   real_t u[SNAKEBOARD_NIN], real_t residual[SNAKEBOARD_NV])
+{
+    real_t M[SNAKEBOARD_NV * SNAKEBOARD_NV];
+    real_t f[SNAKEBOARD_NV];
+    real_t A[SNAKEBOARD_NV * SNAKEBOARD_NIN];       /* B, then its QR factors */
+    real_t b[SNAKEBOARD_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[SNAKEBOARD_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[SNAKEBOARD_NIN];
+    int perm[SNAKEBOARD_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = snakeboard_mass_matrix(x, pw, M);
+    if (st != SNAKEBOARD_OK) { return st; }
+    st = snakeboard_bias(x, pw, f);
+    if (st != SNAKEBOARD_OK) { return st; }
+    st = snakeboard_input_map(x, pw, A);
+    if (st != SNAKEBOARD_OK) { return st; }
+    if (nud == NULL) { return SNAKEBOARD_ERR_ARGUMENT; }
+    for (i = 0; i < SNAKEBOARD_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < SNAKEBOARD_NV; ++j) { s += M[((i * SNAKEBOARD_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < SNAKEBOARD_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < SNAKEBOARD_NV) && (k < SNAKEBOARD_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < SNAKEBOARD_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < SNAKEBOARD_NV; ++i) { n2 += A[(i * SNAKEBOARD_NIN) + j] * A[(i * SNAKEBOARD_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (SNAKEBOARD_TOL_RANK * SNAKEBOARD_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < SNAKEBOARD_NV; ++i) {
+                const real_t a = A[(i * SNAKEBOARD_NIN) + k];
+                A[(i * SNAKEBOARD_NIN) + k] = A[(i * SNAKEBOARD_NIN) + best];
+                A[(i * SNAKEBOARD_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[SNAKEBOARD_NV];
+            const real_t norm = SNAKEBOARD_SQRT(top);
+            const real_t alpha = (A[(k * SNAKEBOARD_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < SNAKEBOARD_NV; ++i) { v[i] = A[(i * SNAKEBOARD_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < SNAKEBOARD_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < SNAKEBOARD_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < SNAKEBOARD_NV; ++i) { s += v[i] * A[(i * SNAKEBOARD_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < SNAKEBOARD_NV; ++i) { A[(i * SNAKEBOARD_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < SNAKEBOARD_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < SNAKEBOARD_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * SNAKEBOARD_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * SNAKEBOARD_NIN) + i];
+    }
+    st = snakeboard_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != SNAKEBOARD_OK) { return st; }
+    for (j = 0; j < SNAKEBOARD_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
+    }
+    for (i = 0; i < SNAKEBOARD_NV; ++i) {
+        for (j = 0; j < SNAKEBOARD_NIN; ++j) { e[i] -= A[(i * SNAKEBOARD_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!snakeboard_cholesky(SNAKEBOARD_NV, M, SNAKEBOARD_TOL_RANK)) { return SNAKEBOARD_ERR_MASS; }
+    snakeboard_cholesky_solve(SNAKEBOARD_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < SNAKEBOARD_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < SNAKEBOARD_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (SNAKEBOARD_TOL_ACTUATION * SNAKEBOARD_TOL_ACTUATION * want)) ? SNAKEBOARD_OK : SNAKEBOARD_UNDERACTUATED;
+}
+
 int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
 {
     real_t vD[SNAKEBOARD_ND];
@@ -2763,7 +3552,7 @@ int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
     for (i = 0; i < (SNAKEBOARD_NQ + SNAKEBOARD_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }
     }
-    st = snakeboard_velocity_completion(x, pw, vD);
+    st = snakeboard_velocity_completion(x, pw, vD, NULL);
     if (st != SNAKEBOARD_OK) { return st; }
     for (i = 0; i < (SNAKEBOARD_NQ + SNAKEBOARD_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < SNAKEBOARD_ND; ++i) { x_out[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
@@ -2905,7 +3694,7 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[SNAKEBOARD_ND];
-        int st = snakeboard_velocity_completion(xw, pw, vD);
+        int st = snakeboard_velocity_completion(xw, pw, vD, NULL);
         if (st == SNAKEBOARD_OK) {
             for (i = 0; i < SNAKEBOARD_ND; ++i) { xw[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
         } else if (st == SNAKEBOARD_ERR_SINGULAR) {
@@ -3061,7 +3850,7 @@ static void snakeboard_stage(real_t xt[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
 {
     real_t vD[SNAKEBOARD_ND];
     int i;
-    if (snakeboard_velocity_completion(xt, pw, vD) == SNAKEBOARD_OK) {
+    if (snakeboard_velocity_completion(xt, pw, vD, NULL) == SNAKEBOARD_OK) {
         for (i = 0; i < SNAKEBOARD_ND; ++i) { xt[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
     }
 }

@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, psidot, phifdot, phibdot; dependent: V0y, V0z, Omega0x, Omega0y, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): rotor.
- * Total operations after CSE (all functions): 2184.
+ * Total operations after CSE (all functions): 3208.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * SNAKEBOARD_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double snakeboard_real;
 #define SNAKEBOARD_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define SNAKEBOARD_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define SNAKEBOARD_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define SNAKEBOARD_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[SNAKEBOARD_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -390,6 +391,18 @@ int snakeboard_holonomic_jacobian(const snakeboard_real x[SNAKEBOARD_NX], const 
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 77. */
 int snakeboard_outputs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real y[SNAKEBOARD_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 270. */
+int snakeboard_input_map(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real B[SNAKEBOARD_NV * SNAKEBOARD_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 353. */
+int snakeboard_mass_matrix(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real M[SNAKEBOARD_NV * SNAKEBOARD_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 671. */
+int snakeboard_bias(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real f[SNAKEBOARD_NV]);
+
 /* snakeboard_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -425,6 +438,17 @@ int snakeboard_project(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_
  * SNAKEBOARD_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int snakeboard_complete(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from snakeboard_mass_matrix,
+ * snakeboard_bias and snakeboard_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. SNAKEBOARD_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within SNAKEBOARD_TOL_ACTUATION of |M nud - f| + |f|);
+ * SNAKEBOARD_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * SNAKEBOARD_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int snakeboard_inverse_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real nud[SNAKEBOARD_NV], const snakeboard_real pw[SNAKEBOARD_NPW],
+                           snakeboard_real u[SNAKEBOARD_NIN], snakeboard_real residual[SNAKEBOARD_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void snakeboard_initial_defaults(snakeboard_real init[SNAKEBOARD_NINIT]);

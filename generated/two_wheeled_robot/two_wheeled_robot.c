@@ -96,6 +96,9 @@ static inline real_t two_wheeled_robot_sqrt(real_t x)
 #ifndef TWO_WHEELED_ROBOT_TOL_STEP
 #define TWO_WHEELED_ROBOT_TOL_STEP 1e-14  /* step of the error-controlled integrator, relative to max(1, |t|), below which it gives up */
 #endif
+#ifndef TWO_WHEELED_ROBOT_TOL_ACTUATION
+#define TWO_WHEELED_ROBOT_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
+#endif
 
 void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 {
@@ -355,7 +358,8 @@ done_:
     return st_;
 }
 
-/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction: two_wheeled_robot_dynamics without its lambda, which it then never computes. */
+/* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: two_wheeled_robot_dynamics, which computes it, leaving out what it does not return. */
 int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
 {
     return two_wheeled_robot_dynamics(x, u, pw, xdot, NULL);
@@ -1049,8 +1053,8 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 86 before CSE, 81 after. */
-static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t vD[TWO_WHEELED_ROBOT_ND])
+ * Operations: 86 before CSE, 81 after (81 without B). */
+static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t vD[TWO_WHEELED_ROBOT_ND], real_t B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN])
 {
     const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
     const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
@@ -1122,6 +1126,23 @@ static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBO
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
         const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        if (B != NULL) {     /* the B too: from the same statements */
+            const real_t out5_ = 0.0;
+            const real_t out6_ = 0.0;
+            const real_t out7_ = 1.0;
+            const real_t out8_ = 0.0;
+            const real_t out9_ = 0.0;
+            const real_t out10_ = 1.0;
+            /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+            const real_t sum_B_ = out5_ + out6_ + (out7_ + out8_) + (out9_ + out10_);
+            if (!((sum_B_ - sum_B_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+            B[0] = out5_;
+            B[1] = out6_;
+            B[2] = out7_;
+            B[3] = out8_;
+            B[4] = out9_;
+            B[5] = out10_;
+        }
         vD[0] = out0_;
         vD[1] = out1_;
         vD[2] = out2_;
@@ -1774,6 +1795,317 @@ done_:
     return st_;
 }
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16): two_wheeled_robot_velocity_completion, which computes it with the rest, unwanted here. */
+int two_wheeled_robot_input_map(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN])
+{
+    real_t vD_[TWO_WHEELED_ROBOT_ND];     /* computed on the way, not returned */
+    return two_wheeled_robot_velocity_completion(x, pw, vD_, B);
+}
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15).
+ * Operations: 178 before CSE, 173 after. */
+int two_wheeled_robot_mass_matrix(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV])
+{
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
+    {
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const real_t t0 = (x_quat_x*x_quat_x);
+        const real_t t1 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t2;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t2;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y2 = -left_Py + right_Py;
+        const real_t H0_y4 = left_Px - right_Px;
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t t3 = -left_Px;
+        const real_t H0_z3 = -(H0_z4*p_d) - t3;
+        const real_t H0_z2 = H0_y2*lu_inv2;
+        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const real_t H1_z4 = left_Px*lu_inv4;
+        const real_t H1_z3 = -(H1_z4*p_d) - t3;
+        const real_t H1_z2 = -left_Py*lu_inv2;
+        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const real_t H2_z4 = -lu_inv4*right_Px;
+        const real_t H2_z3 = -H2_z4*p_d;
+        const real_t H2_z2 = lu_inv2*right_Py;
+        const real_t H2_z1 = H2_z2*p_d;
+        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+        const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+        const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+        if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_MASS; goto done_; }
+        const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+        const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+        const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+        const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+        const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+        const real_t out0_ = Mr0_0;
+        const real_t out1_ = Mr0_1;
+        const real_t out2_ = Mr0_2;
+        const real_t out3_ = Mr0_1;
+        const real_t out4_ = Mr1_1;
+        const real_t out5_ = Mr1_2;
+        const real_t out6_ = Mr0_2;
+        const real_t out7_ = Mr1_2;
+        const real_t out8_ = Mr2_2;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        M[0] = out0_;
+        M[1] = out1_;
+        M[2] = out2_;
+        M[3] = out3_;
+        M[4] = out4_;
+        M[5] = out5_;
+        M[6] = out6_;
+        M[7] = out7_;
+        M[8] = out8_;
+    }
+done_:
+    return st_;
+}
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
+ * Operations: 364 before CSE, 287 after. */
+int two_wheeled_robot_bias(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t f[TWO_WHEELED_ROBOT_NV])
+{
+    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
+     * the outputs, so they are written only when every check passed and a singular state is never
+     * returned as NaN */
+    int st_ = TWO_WHEELED_ROBOT_OK;
+    {
+        const real_t t0 = 2.0*x_quat_w;
+        /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
+        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const real_t t1 = (x_quat_x*x_quat_x);
+        const real_t t2 = (x_quat_y*x_quat_y);
+        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
+        const real_t t13 = (up0_x*up0_x) + (up0_z*up0_z);
+        /* contact points: lowest point of each rim (eq. 17) */
+        const real_t left_d2 = t13;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const real_t left_k = left_inv*p_r;
+        const real_t left_Px = -left_k*up0_x;
+        const real_t left_Py = left_k*up0_z;
+        const real_t right_d2 = t13;
+        if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
+        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const real_t right_k = p_r*right_inv;
+        const real_t right_Px = -right_k*up0_x;
+        const real_t right_Py = right_k*up0_z;
+        /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
+        const real_t H0_y2 = -left_Py + right_Py;
+        const real_t H0_y4 = left_Px - right_Px;
+        const real_t H0_z4 = H0_y4*lu_inv4;
+        const real_t t14 = -left_Px;
+        const real_t H0_z3 = -(H0_z4*p_d) - t14;
+        const real_t H0_z2 = H0_y2*lu_inv2;
+        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
+        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const real_t H1_z4 = left_Px*lu_inv4;
+        const real_t H1_z3 = -(H1_z4*p_d) - t14;
+        const real_t H1_z2 = -left_Py*lu_inv2;
+        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
+        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const real_t H2_z4 = -lu_inv4*right_Px;
+        const real_t H2_z3 = -H2_z4*p_d;
+        const real_t H2_z2 = lu_inv2*right_Py;
+        const real_t H2_z1 = H2_z2*p_d;
+        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
+        const real_t b1_Wz = x_Omega0y + x_rLdot;
+        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        const real_t t3 = (x_Omega0x*pc) + x_V0z;
+        const real_t t4 = (x_Omega0x*pc_0) + x_V0y;
+        const real_t t5 = (x_Omega0y*t3) - (x_Omega0z*t4);
+        /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
+        const real_t b0_fvx = pc_1*t5;
+        const real_t t6 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const real_t t7 = -(x_Omega0x*t3) + (x_Omega0z*t6);
+        const real_t b0_fvy = pc_1*t7;
+        const real_t t8 = (x_Omega0x*t4) - (x_Omega0y*t6);
+        const real_t b0_fvz = pc_1*t8;
+        const real_t t10 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const real_t t9 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const real_t b0_fwx = (x_Omega0y*t9) - (x_Omega0z*t10) + (b0_2_hy*t8) - (b0_hz*t7);
+        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t9)) + (b0_hz*t5);
+        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t10)) - (b0_2_hy*t5);
+        const real_t t11 = p_Iwa*x_rLdot;
+        const real_t b1_fwx = -x_Omega0z*t11;
+        const real_t b1_fwy = -x_Omega0x*t11;
+        const real_t t12 = p_Iwa*x_rRdot;
+        const real_t b2_fwx = -x_Omega0z*t12;
+        const real_t b2_fwy = -x_Omega0x*t12;
+        /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
+        const real_t c0_2_fwx = b0_fwx + b2_fwx;
+        const real_t c0_2_fwz = b0_fwz - b2_fwy;
+        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
+        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const real_t t15 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const real_t t16 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const real_t t17 = (t15*up0_x) + (t16*up0_z);
+        /* time derivatives along the motion, for Cdot v (eq. 12) */
+        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t17;
+        const real_t dt_left_k = dt_left_inv*p_r;
+        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t16);
+        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
+        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t15);
+        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
+        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t17;
+        const real_t dt_right_k = dt_right_inv*p_r;
+        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t16);
+        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
+        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t15);
+        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
+        const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
+        const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
+        const real_t Hd_z4 = Hd_y4*lu_inv4;
+        const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
+        const real_t Hd_z2 = Hd_y2*lu_inv2;
+        const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+        const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
+        /* M H and F - tau */
+        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        const real_t g0 = b0_fvx + (pc_9*up0_x);
+        const real_t g1 = b0_fvy + (pc_9*up0_y);
+        const real_t g2 = b0_fvz + (pc_9*up0_z);
+        const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const real_t g4 = b0_fwy + (pc_12*up0_x);
+        const real_t g5 = c0_1_fwz + (pc_13*up0_x);
+        /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
+        const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+        const real_t u0_fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1);
+        const real_t u0_fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2);
+        const real_t out0_ = -fr0;
+        const real_t out1_ = -u0_fr1;
+        const real_t out2_ = -u0_fr2;
+        /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
+        const real_t sum_ = out0_ + out1_ + out2_;
+        if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
+        f[0] = out0_;
+        f[1] = out1_;
+        f[2] = out2_;
+    }
+done_:
+    return st_;
+}
+
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
@@ -2010,6 +2342,112 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
     return TWO_WHEELED_ROBOT_OK;
 }
 
+/* The joint torques u for wanted accelerations nud of the independent velocities: B u = M nud - f
+ * (M nu_dot = f + B u, eqs. 13, 16), by least squares in the generalised forces (Householder QR of
+ * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
+ * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
+ * acceleration they cannot produce. */
+int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t nud[TWO_WHEELED_ROBOT_NV], const real_t pw[TWO_WHEELED_ROBOT_NPW],
+                   real_t u[TWO_WHEELED_ROBOT_NIN], real_t residual[TWO_WHEELED_ROBOT_NV])
+{
+    real_t M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV];
+    real_t f[TWO_WHEELED_ROBOT_NV];
+    real_t A[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];       /* B, then its QR factors */
+    real_t b[TWO_WHEELED_ROBOT_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    real_t e[TWO_WHEELED_ROBOT_NV];                 /* M nud - f - B u: what the torques leave */
+    real_t z[TWO_WHEELED_ROBOT_NIN];
+    int perm[TWO_WHEELED_ROBOT_NIN];
+    real_t want = 0.0;
+    real_t left = 0.0;
+    real_t first = 0.0;
+    int rank = 0;
+    int i;
+    int j;
+    int k;
+    int st = two_wheeled_robot_mass_matrix(x, pw, M);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    st = two_wheeled_robot_bias(x, pw, f);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    st = two_wheeled_robot_input_map(x, pw, A);
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    if (nud == NULL) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
+        real_t s = -f[i];
+        for (j = 0; j < TWO_WHEELED_ROBOT_NV; ++j) { s += M[((i * TWO_WHEELED_ROBOT_NV)) + j] * nud[j]; }
+        if (!((s - s) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }      /* nud not finite */
+        b[i] = s;
+        e[i] = s;
+        want += (s * s) + (f[i] * f[i]);
+    }
+    for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) { perm[j] = j; z[j] = 0.0; }
+    for (k = 0; (k < TWO_WHEELED_ROBOT_NV) && (k < TWO_WHEELED_ROBOT_NIN); ++k) {
+        /* the column of largest remaining norm first */
+        int best = k;
+        real_t top = -1.0;
+        for (j = k; j < TWO_WHEELED_ROBOT_NIN; ++j) {
+            real_t n2 = 0.0;
+            for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { n2 += A[(i * TWO_WHEELED_ROBOT_NIN) + j] * A[(i * TWO_WHEELED_ROBOT_NIN) + j]; }
+            if (n2 > top) { top = n2; best = j; }
+        }
+        if (k == 0) { first = top; }
+        if (!(top > (TWO_WHEELED_ROBOT_TOL_RANK * TWO_WHEELED_ROBOT_TOL_RANK * first))) { break; }
+        if (best != k) {
+            const int t = perm[k];
+            perm[k] = perm[best];
+            perm[best] = t;
+            for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
+                const real_t a = A[(i * TWO_WHEELED_ROBOT_NIN) + k];
+                A[(i * TWO_WHEELED_ROBOT_NIN) + k] = A[(i * TWO_WHEELED_ROBOT_NIN) + best];
+                A[(i * TWO_WHEELED_ROBOT_NIN) + best] = a;
+            }
+        }
+        {
+            /* the Householder reflection that takes column k below row k to zero */
+            real_t v[TWO_WHEELED_ROBOT_NV];
+            const real_t norm = TWO_WHEELED_ROBOT_SQRT(top);
+            const real_t alpha = (A[(k * TWO_WHEELED_ROBOT_NIN) + k] >= 0.0) ? -norm : norm;
+            real_t v2 = 0.0;
+            for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { v[i] = A[(i * TWO_WHEELED_ROBOT_NIN) + k]; }
+            v[k] -= alpha;
+            for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { v2 += v[i] * v[i]; }
+            if (v2 > 0.0) {
+                for (j = k; j < TWO_WHEELED_ROBOT_NIN; ++j) {
+                    real_t s = 0.0;
+                    for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { s += v[i] * A[(i * TWO_WHEELED_ROBOT_NIN) + j]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { A[(i * TWO_WHEELED_ROBOT_NIN) + j] -= s * v[i]; }
+                }
+                {
+                    real_t s = 0.0;
+                    for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { s += v[i] * b[i]; }
+                    s = (2.0 * s) / v2;
+                    for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { b[i] -= s * v[i]; }
+                }
+            }
+        }
+        rank = k + 1;
+    }
+    for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
+        real_t s = b[i];
+        for (j = i + 1; j < rank; ++j) { s -= A[(i * TWO_WHEELED_ROBOT_NIN) + j] * z[j]; }
+        z[i] = s / A[(i * TWO_WHEELED_ROBOT_NIN) + i];
+    }
+    st = two_wheeled_robot_input_map(x, pw, A);      /* B again, for what the torques leave */
+    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) {
+        if (!((z[j] - z[j]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
+    }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
+        for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) { e[i] -= A[(i * TWO_WHEELED_ROBOT_NIN) + perm[j]] * z[j]; }
+        left += e[i] * e[i];
+    }
+    if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_NV, M, TWO_WHEELED_ROBOT_TOL_RANK)) { return TWO_WHEELED_ROBOT_ERR_MASS; }
+    two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NV, M, e);      /* the residual acceleration M^-1 e */
+    for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) { u[perm[j]] = z[j]; }
+    for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) { residual[i] = e[i]; }
+    return (left <= (TWO_WHEELED_ROBOT_TOL_ACTUATION * TWO_WHEELED_ROBOT_TOL_ACTUATION * want)) ? TWO_WHEELED_ROBOT_OK : TWO_WHEELED_ROBOT_UNDERACTUATED;
+}
+
 int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
 {
     real_t vD[TWO_WHEELED_ROBOT_ND];
@@ -2018,7 +2456,7 @@ int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     for (i = 0; i < (TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV); ++i) {     /* a position is no argument of v_D: checked here */
         if (!((x[i] - x[i]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
     }
-    st = two_wheeled_robot_velocity_completion(x, pw, vD);
+    st = two_wheeled_robot_velocity_completion(x, pw, vD, NULL);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (i = 0; i < (TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV); ++i) { x_out[i] = x[i]; }
     for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { x_out[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
@@ -2155,7 +2593,7 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
         real_t vD[TWO_WHEELED_ROBOT_ND];
-        int st = two_wheeled_robot_velocity_completion(xw, pw, vD);
+        int st = two_wheeled_robot_velocity_completion(xw, pw, vD, NULL);
         if (st == TWO_WHEELED_ROBOT_OK) {
             for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xw[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
         } else if (st == TWO_WHEELED_ROBOT_ERR_SINGULAR) {
@@ -2306,7 +2744,7 @@ static void two_wheeled_robot_stage(real_t xt[TWO_WHEELED_ROBOT_NX], const real_
 {
     real_t vD[TWO_WHEELED_ROBOT_ND];
     int i;
-    if (two_wheeled_robot_velocity_completion(xt, pw, vD) == TWO_WHEELED_ROBOT_OK) {
+    if (two_wheeled_robot_velocity_completion(xt, pw, vD, NULL) == TWO_WHEELED_ROBOT_OK) {
         for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xt[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
     }
 }

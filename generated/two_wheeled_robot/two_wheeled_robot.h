@@ -10,7 +10,7 @@
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: Omega0y, rLdot, rRdot; dependent: V0x, V0y, V0z, Omega0x, Omega0z.
  * Written in non-spinning frames (axisymmetric wheels): wheel_left, wheel_right.
- * Total operations after CSE (all functions): 1138.
+ * Total operations after CSE (all functions): 1598.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * TWO_WHEELED_ROBOT_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -55,6 +55,7 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
 #define TWO_WHEELED_ROBOT_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define TWO_WHEELED_ROBOT_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
+#define TWO_WHEELED_ROBOT_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
 /* ---- state x[TWO_WHEELED_ROBOT_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
@@ -351,6 +352,18 @@ int two_wheeled_robot_holonomic_jacobian(const two_wheeled_robot_real x[TWO_WHEE
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles. Operations after CSE: 87. */
 int two_wheeled_robot_outputs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NY]);
 
+/* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 81. */
+int two_wheeled_robot_input_map(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN]);
+
+/* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
+ * Implements H^T M H (eq. 15). Operations after CSE: 173. */
+int two_wheeled_robot_mass_matrix(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV]);
+
+/* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 287. */
+int two_wheeled_robot_bias(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real f[TWO_WHEELED_ROBOT_NV]);
+
 /* two_wheeled_robot_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at
  * k times its stride, so a stride of 0 shares one row (e.g. one parameter workspace for every state);
  * row k of each output (xdot) starts at k times its size and status[k] is that row's
@@ -386,6 +399,17 @@ int two_wheeled_robot_project(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_N
  * TWO_WHEELED_ROBOT_ERR_ARGUMENT for a position or an independent velocity that is not finite. x_out may
  * alias x and is written only on success. */
 int two_wheeled_robot_complete(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
+
+/* The joint torques for wanted accelerations of the independent velocities (nud, as the state
+ * orders them): the least-squares solution of B u = M nud - f, from two_wheeled_robot_mass_matrix,
+ * two_wheeled_robot_bias and two_wheeled_robot_input_map (M nu_dot = f + B u, eqs. 13, 16), and residual =
+ * nud - M^-1 (f + B u), the part of nud the torques cannot produce. TWO_WHEELED_ROBOT_OK where the inputs
+ * produce nud (|B u - (M nud - f)| within TWO_WHEELED_ROBOT_TOL_ACTUATION of |M nud - f| + |f|);
+ * TWO_WHEELED_ROBOT_UNDERACTUATED where they cannot (an under-actuated vehicle: roll has no torque of its
+ * own): u and residual are then the least-squares torques and what they leave, written all the same.
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT for nud NULL or not finite; any other status writes nothing. */
+int two_wheeled_robot_inverse_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real nud[TWO_WHEELED_ROBOT_NV], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                           two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], two_wheeled_robot_real residual[TWO_WHEELED_ROBOT_NV]);
 
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void two_wheeled_robot_initial_defaults(two_wheeled_robot_real init[TWO_WHEELED_ROBOT_NINIT]);

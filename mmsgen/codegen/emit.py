@@ -293,7 +293,9 @@ class CFunction:
     internal: bool = False          # static: only the file's own functions call it
     fallback: str | None = None     # the call that takes over where the chart is left
     by_differences: bool = False    # written by the template from <prefix>_residuals
-    wraps: str | None = None        # a thin wrapper: this function's optional outputs NULL
+    wraps: str | None = None        # a thin wrapper of this function (wrapped_call: its arguments)
+    wrapped_call: str = ""
+    scratch: list = field(default_factory=list)     # a wrapper's arrays for outputs it does not return
     aliases: dict = field(default_factory=dict)     # array -> [(name, index macro)] of the inputs it reads
     literals: list = field(default_factory=list)    # --fold-parameters: (name, literal) of the workspace entries
     body: Body = field(default_factory=lambda: Body([], [], ""))
@@ -512,12 +514,24 @@ def emitted_function(em: Emission, fn: Function, outputs, prog, extra=None) -> t
         ops=counts["after"], ops_before=counts["before"], required_ops=counts["required"]), counts
 
 
-def wrapper(em: Emission, fn: Function, wrapped: CFunction, ops: int) -> CFunction:
-    """A function that is another with its optional outputs left out (the rhs: the dynamics
-    without the multipliers): one call, no computation of its own."""
+def wrapper(em: Emission, fn: Function, wrapped_fn: Function, wrapped: CFunction, ops: int) -> CFunction:
+    """A function that is another with some of its outputs left out: one call, no computation of
+    its own. An optional output it does not return is passed as NULL (the rhs: the dynamics without
+    the multipliers), a required one as a scratch array of the wrapper's (the input map: the
+    completion's optional block, the dependent velocities computed on the way)."""
     args = ["pw" if a == "p" else a for a in fn.args]
+    mine = {arg for arg, _, _, _ in fn.outputs}
+    scratch, call = [], list(args)
+    for arg, size, exprs, _ in wrapped_fn.outputs:
+        if arg in mine:
+            call.append(arg)
+        elif arg in wrapped_fn.optional:
+            call.append("NULL")
+        else:
+            scratch.append((f"{arg}_", declared_size(size, em.PREFIX, len(exprs))))
+            call.append(f"{arg}_")
     return CFunction(name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
-                     internal=fn.internal, wraps=fn.wrapper_of,
+                     internal=fn.internal, wraps=fn.wrapper_of, scratch=scratch, wrapped_call=", ".join(call),
                      outputs=[(arg, declared_size(size, em.PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
                      aliases={a: [] for a in args}, literals=[], body=Body([], [], ""), parts=[], ops=ops,
                      ops_before=wrapped.ops_before)
@@ -588,11 +602,13 @@ def render(dyn: Dynamics, options: Options = Options(), progress=None, hoist_par
         required_sections[fn.name] = counts.get("required_sections", {})
     functions = []
     for fn in [prepare] + list(dyn.functions.values()):
-        if fn.wrapper_of:       # the wrapped function's required outputs are all this one computes
-            wrapped = emitted[fn.wrapper_of]
-            ops[fn.name], ops_before[fn.name] = required_ops[fn.wrapper_of], ops_before[fn.wrapper_of]
-            section_ops[fn.name] = required_sections[fn.wrapper_of]
-            functions.append(wrapper(em, fn, wrapped, ops[fn.name]))
+        if fn.wrapper_of:       # what the wrapped function computes for this one's outputs
+            wrapped_fn, wrapped = dyn.functions[fn.wrapper_of], emitted[fn.wrapper_of]
+            wants_optional = bool({arg for arg, _, _, _ in fn.outputs} & set(wrapped_fn.optional))
+            ops[fn.name] = ops[fn.wrapper_of] if wants_optional else required_ops[fn.wrapper_of]
+            ops_before[fn.name] = ops_before[fn.wrapper_of]
+            section_ops[fn.name] = section_ops[fn.wrapper_of] if wants_optional else required_sections[fn.wrapper_of]
+            functions.append(wrapper(em, fn, wrapped_fn, wrapped, ops[fn.name]))
         else:
             functions.append(emitted[fn.name])
     t_cse = time.perf_counter() - t0

@@ -15,7 +15,7 @@ from mmsgen.core.text import c_macro_name
 # the status codes every emitted function returns (the header's enum <prefix>_status)
 STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTACT": 3,
           "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6, "MMS_ERR_ARGUMENT": 7,
-          "MMS_ERR_PARAMETER": 8, "MMS_ERR_STEPSIZE": 9}
+          "MMS_ERR_PARAMETER": 8, "MMS_ERR_STEPSIZE": 9, "MMS_UNDERACTUATED": 10}
 OK, SINGULAR, NEWTON = STATUS["MMS_OK"], STATUS["MMS_ERR_SINGULAR"], STATUS["MMS_ERR_NEWTON"]
 STATUS_DOC = {
     "MMS_OK": "success",
@@ -37,6 +37,9 @@ STATUS_DOC = {
                          "parameter set",
     "MMS_ERR_STEPSIZE": "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked "
                         "(the motion is too fast or singular there for that accuracy)",
+    "MMS_UNDERACTUATED": "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked "
+                         "(an under-actuated vehicle); the least-squares torques and the acceleration they leave "
+                         "are written all the same",
 }
 
 BATCHED = ("rhs", "residuals", "outputs")   # functions also emitted as <prefix>_<name>_batch over n rows

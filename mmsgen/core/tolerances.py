@@ -11,9 +11,11 @@ TOL_PARAMETER = sp.Symbol("TOL_PARAMETER", positive=True)  # what rounding may l
 
 VALUES = {
     "double": {"TOL_CONTACT": 1e-12, "TOL_CHART2": 1e-6, "TOL_RANK": 1e-11, "TOL_NEWTON": 1e-14, "TOL_ACCEPT": 1e-9,
-               "TOL_QUAT": 1e-12, "TOL_SOLVE": 1e-300, "TOL_PARAMETER": 1e-12, "TOL_STEP": 1e-14},
+               "TOL_QUAT": 1e-12, "TOL_SOLVE": 1e-300, "TOL_PARAMETER": 1e-12, "TOL_STEP": 1e-14,
+               "TOL_ACTUATION": 1e-9},
     "float": {"TOL_CONTACT": 1e-6, "TOL_CHART2": 1e-4, "TOL_RANK": 1e-5, "TOL_NEWTON": 2e-7, "TOL_ACCEPT": 1e-4,
-              "TOL_QUAT": 1e-6, "TOL_SOLVE": 1e-30, "TOL_PARAMETER": 1e-5, "TOL_STEP": 1e-6},
+              "TOL_QUAT": 1e-6, "TOL_SOLVE": 1e-30, "TOL_PARAMETER": 1e-5, "TOL_STEP": 1e-6,
+              "TOL_ACTUATION": 1e-4},
 }
 DOC = {
     "TOL_CONTACT": "squared in-plane length of the vertical in a wheel frame below which the wheel lies flat",
@@ -26,5 +28,7 @@ DOC = {
     "TOL_QUAT": "squared quaternion norm below which a state is rejected",
     "TOL_SOLVE": "pivot magnitude below which the small projection system is singular",
     "TOL_STEP": "step of the error-controlled integrator, relative to max(1, |t|), below which it gives up",
+    "TOL_ACTUATION": "relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations "
+                     "asked out of the torques' reach",
     "TOL_PARAMETER": "relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3)",
 }

@@ -15,6 +15,7 @@ trees, joints and contact models, never a particular vehicle.
 from __future__ import annotations
 
 import time
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -186,6 +187,7 @@ def derive(model: Model, options: Options = Options(), progress=None) -> Dynamic
         tr = tree.tree_reduced_dynamics(scope, model, free, part, sy.v, tau, reduced.Cdot_v, model.gravity, plan)
         reduced.nu_dot, reduced.dependent_acc, reduced.multipliers, reduced.completion = \
             tr.nu_dot, tr.dependent_acc, tr.multipliers, tr.completion
+        reduced.inertia, reduced.force = tr.inertia, tr.force
     else:                      # by a dense LU of C_D and the assembled M (mmsgen.derivation.reduction)
         reduced = red.reduced_dynamics(scope, free, cons, part, sy.v, sy.dependent, seeds, tau, sample)
     lambdas = multipliers_in_F0(scope, cons, part.kept, reduced.multipliers)
@@ -216,6 +218,7 @@ def derive(model: Model, options: Options = Options(), progress=None) -> Dynamic
     )
     dyn.functions = emitted_functions(dyn, xdot, lambdas, (T, Vg), cons, hjac, out_e)
     dyn.functions.update(unreduced_functions(dyn, xdot, reduced, multiplier_map(cons, part.kept)))
+    dyn.functions.update(structure_functions(dyn, reduced, sy))
     if jacobians:
         add_state_jacobians(dyn, sy)
         clock("jacobians")
@@ -337,6 +340,40 @@ def emitted_functions(dyn: Dynamics, xdot, lambdas, energy, cons: Constraints, h
         "outputs": Function("outputs", "Named outputs: attitude, model outputs, contact angles, position, velocities",
                             "Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles",
                             [X, P], [("y", "NY", out_e, dyn.outputs)]),
+    }
+
+
+def structure_functions(dyn: Dynamics, reduced: red.Reduced, sy: Symbols) -> dict:
+    """The reduced dynamics as a controller designer uses it (§8's "closed form suited to nonlinear
+    control"): M(q) nu_dot = f(q, nu) + B(q) u with the rhs's own nu_dot, M = H^T M H (eq. 15), f the
+    reduced forcing at u = 0 and B = -d f_r / d u (eq. 16), all row major; the template's
+    <prefix>_inverse_dynamics solves it for u."""
+    scope = dyn.scope
+    M, fr = reduced.inertia, reduced.force
+    assert M is not None and fr is not None
+    taus = [sy.taus[c] for c in dyn.model.coordinates]
+    f = [-e for e in scope.substituted(fr, {t: sp.Integer(0) for t in taus}, "u0")]
+    f = [scope.let(f"bias{a}", e, EQ.BIAS) for a, e in enumerate(f)]
+    B = [[scope.let(f"B{a}_{k}", -scope.derivative(fr[a], {t: sp.Integer(1)}, f"bu{k}", through_bound=True,
+                                                      eq=EQ.INPUT_MAP), EQ.INPUT_MAP)
+          for k, t in enumerate(taus)] for a in range(len(fr))]
+    X, P = "x", "p"
+    inputs: tuple = ("B", "NV * NIN", [e for row in B for e in row], [])
+    input_map = Function("input_map", "The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the "
+                                      "generalised force of each joint torque on the independent velocities",
+                         "-d f_r / d u (eq. 16)", [X, P], [inputs])
+    completion = dyn.functions.get("velocity_completion")
+    if completion is not None:       # B is the kernel's D at the joints' rows: from the same statements
+        dyn.functions["velocity_completion"] = dataclasses.replace(
+            completion, outputs=list(completion.outputs) + [inputs], optional=("B",))
+        input_map = dataclasses.replace(input_map, wrapper_of="velocity_completion")
+    return {
+        "input_map": input_map,
+        "mass_matrix": Function("mass_matrix", "The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV)",
+                                "H^T M H (eq. 15)", [X, P], [("M", "NV * NV", [e for row in M for e in row], [])]),
+        "bias": Function("bias", "The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, "
+                                 "velocity products, the contacts' Hdot nu",
+                         "-H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16)", [X, P], [("f", "NV", f, [])]),
     }
 
 

@@ -58,6 +58,8 @@ DEPENDENT_ACCELERATIONS = Equation("dependent accelerations v_D dot = Hdot nu + 
 MULTIPLIERS = Equation("Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9)", 26)
 ENERGY = Equation("energy", 27)
 HOLONOMIC_DERIVATIVES = Equation("derivatives of the holonomic residuals along the free coordinates", 28)
+INPUT_MAP = Equation("the input map B = -d f_r / d u of the reduced dynamics M nu_dot = f + B u (eqs. 13, 16)", None)
+BIAS = Equation("the reduced forcing at u = 0: f = -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16)", None)
 STATE_JACOBIANS = Equation("Jacobians of the state derivative (forward mode)", 29)
 ATTITUDE = Equation("attitude in Meijaard's axes (x forward, y right, z down)", 30)
 PARAMETERS = Equation("parameter-only subexpressions", 31)

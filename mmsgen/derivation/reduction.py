@@ -237,6 +237,8 @@ class Reduced:
     Cdot_v: list       # Cdot v (12)
     M: list | None     # the mass matrix of (9)
     g: list | None     # F - tau of (9)
+    inertia: list | None = None   # the reduced inertia H^T M H of (15), p x p
+    force: list | None = None     # H^T (F - tau) + (M H)^T Hdot nu of (16): inertia nu_dot = -force
 
 
 def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
@@ -255,7 +257,8 @@ def velocity_split(scope: Scope, C, independent, dependent, lu: LU, v_ind):
 
 
 def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu: LU, D):
-    """Eqs. (12)-(16) and the multipliers of (9): (nu_dot, lambda)."""
+    """Eqs. (12)-(16) and the multipliers of (9): (nu_dot, the dependent accelerations, lambda,
+    F - tau, H^T M H, and the reduced forcing fr with H^T M H nu_dot = -fr)."""
     N, m, p = len(M), len(dependent), len(independent)
     # Hdot nu = [0; e], e = -C_D^{-1} Cdot v   (eq. 12 with the contact point moving on the rim)
     e = lu_solve(scope, lu, [-x for x in Cdot_v], "Hd", EQ.HDOT)
@@ -287,7 +290,7 @@ def reduce_dynamics(scope: Scope, M, F, tau, Cdot_v, independent, dependent, lu:
                      + F[r] - tau[r], EQ.MULTIPLIERS) for k, r in enumerate(dependent)]
     lam = lu_solve_transpose(scope, lu, res, "lam", EQ.MULTIPLIERS)
     return nu_dot, [acc[r] for r in dependent], [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS)
-                                                  for k, x in enumerate(lam)], g
+                                                  for k, x in enumerate(lam)], g, Mr, fr
 
 
 def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols: list, seeds: dict,
@@ -306,8 +309,8 @@ def reduced_dynamics(scope: Scope, free, cons, part, v: list, dependent_symbols:
     lu = lu_factor(scope, [[row[c] for c in dep] for row in C], pivot_rows, pivot_cols, full_rows=C, sample=sample)
     D, vD = velocity_split(scope, C, indep, dep, lu, [v[i] for i in indep])
     Cdot_v = [scope.derivative(cons.velocity[i], seeds, "t", eq=EQ.TIME_DERIVATIVES) for i in part.kept]
-    nu_dot, dep_acc, multipliers, g = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
-    return Reduced(nu_dot, dep_acc, multipliers, vD, C, Cdot_v, free.M, g)
+    nu_dot, dep_acc, multipliers, g, Mr, fr = reduce_dynamics(scope, free.M, free.F, tau, Cdot_v, indep, dep, lu, D)
+    return Reduced(nu_dot, dep_acc, multipliers, vD, C, Cdot_v, free.M, g, inertia=Mr, force=fr)
 
 
 def unreduced_terms(scope: Scope, free, cons, part, seeds: dict, tau: list, explicit: bool = True) -> Reduced:

@@ -180,6 +180,17 @@ class Scope:
             self._memo[key] = self.let(f"d{tag}_{s.name}", rate, eq)
         return self._memo[key]
 
+    def substituted(self, exprs, values: dict, tag: str) -> list:
+        """``exprs`` with the leaves of ``values`` (symbol -> value) replaced through the
+        intermediates: each one that depends on them is defined again, as <tag>_<name> with its
+        equation's tag, and the others are kept (the inputs set to zero: the bias of M nu_dot = f + B u)."""
+        exprs = [sp.sympify(e) for e in exprs]
+        new = dict(values)
+        for s, e in self.program(exprs, guards=False):        # a dependency order
+            if any(f in new for f in e.free_symbols):
+                new[s] = self.let(f"{tag}_{s.name}", e.xreplace(new), self.equations.get(s))
+        return [e.xreplace(new) for e in exprs]
+
     # -- programs -------------------------------------------------------------------------------------
     def constant_defs(self, constants) -> set:
         """Definitions that depend on nothing but ``constants`` (the parameters): hoistable."""

@@ -161,6 +161,8 @@ class TreeReduced:
     dependent_acc: list
     multipliers: list
     completion: list
+    inertia: list        # H^T M H of (15)
+    force: list          # the reduced forcing of (16): inertia nu_dot = -force
 
 
 def _add_axis(joint, vec6, s):
@@ -364,7 +366,7 @@ def tree_reduced_dynamics(scope: Scope, model, free, part, v, tau, cdv, gravity,
     mu = transposed_elimination(scope, model, states, solved, root, lu, root_cols, len(part.kept), resw, tau, "",
                                 EQ.MULTIPLIERS)
     multipliers = [scope.let(f"lambda{k + 1}", x, EQ.MULTIPLIERS) for k, x in enumerate(mu)]
-    return TreeReduced(nu_dot, dep_acc, multipliers, completion)
+    return TreeReduced(nu_dot, dep_acc, multipliers, completion, Mr, fr)
 
 
 def transposed_elimination(scope: Scope, model, states, solved, root, lu, root_cols, nrows, resw, tau, tag, eq) -> list:

@@ -212,6 +212,40 @@ class CompiledModel:
         self._call("holonomic_jacobian", [x, p], h, J)
         return h, J[:nh * nf].reshape(nh, nf)
 
+    def mass_matrix(self, x, p) -> np.ndarray:
+        """The reduced mass matrix M(q) of M nu_dot = f + B u (``<prefix>_mass_matrix``, H^T M H of
+        eq. 15), NV x NV, over the independent velocities in the state's order."""
+        nv = self.interface.sizes.nv
+        M = np.zeros(nv * nv)
+        self._call("mass_matrix", [x, p], M)
+        return M.reshape(nv, nv)
+
+    def bias(self, x, p) -> np.ndarray:
+        """The reduced forcing f(q, nu) of M nu_dot = f + B u (``<prefix>_bias``, eq. 16 at u = 0)."""
+        f = np.zeros(self.interface.sizes.nv)
+        self._call("bias", [x, p], f)
+        return f
+
+    def input_map(self, x, p) -> np.ndarray:
+        """The input map B(q) of M nu_dot = f + B u (``<prefix>_input_map``), NV x NIN."""
+        nv = self.interface.sizes.nv
+        B = np.zeros(max(nv * self.nin, 1))
+        self._call("input_map", [x, p], B)
+        return B[:nv * self.nin].reshape(nv, self.nin)
+
+    def inverse_dynamics(self, x, nud, p) -> tuple[np.ndarray, np.ndarray, bool]:
+        """(u, residual, reached): the joint torques for the wanted accelerations ``nud`` of the
+        independent velocities (``<prefix>_inverse_dynamics``: least squares of B u = M nud - f),
+        the part of nud they cannot produce, and whether they produce it all (False for an
+        under-actuated vehicle asked for what its torques cannot do)."""
+        from mmsgen.core.interface import STATUS
+        u = np.zeros(max(self.nin, 1))
+        residual = np.zeros(self.interface.sizes.nv)
+        st = self._call("inverse_dynamics", [x, nud, p], u, residual, check=False)
+        if st not in (STATUS["MMS_OK"], STATUS["MMS_UNDERACTUATED"]):
+            raise StatusError("inverse_dynamics", st)
+        return u[:self.nin], residual, st == STATUS["MMS_OK"]
+
     def named_outputs(self, x, p) -> np.ndarray:
         """The named outputs at x (``outputs`` names them): yaw, roll, pitch in Meijaard's
         convention, the contact angles, and the model file's outputs."""
