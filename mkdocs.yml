@@ -27,6 +27,7 @@ nav:
   - Model files: models.md
   - Command line: cli.md
   - C API: c-api.md
+  - Control: control.md
   - Python API: python-api.md
   - Scenarios: scenarios.md
   - Design studies (sweeps): sweeps.md
