@@ -339,22 +339,8 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         specs = [events.parse(e, cm.outputs, mu) for e in stop_at]
     except events.EventError as e:
         raise api.UsageError(f"--stop-at: {e}") from None
-    t0 = time.perf_counter()
-    try:
-        t, xs = run_pipeline.integrated(cm, x0, t_end, dt, stepper, u, p, rtol, atol)
-        failure = None
-    except api.RunFailed as exc:      # the steps before the failure are written, and the cause named
-        t, xs, failure = exc.t, exc.xs, exc
-    elapsed = time.perf_counter() - t0
-    n_steps = len(t) - 1
-    stopped = cm.locate_events(t, xs, specs, mu, u, p, rtol, atol) if specs and len(t) > 1 else []
-    if stopped:                       # the run ends at the first event: its state is the last row
-        ev = stopped[0]
-        keep = int(np.searchsorted(t, ev.t, side="left"))
-        t, xs = np.append(t[:keep], ev.t), np.vstack([xs[:keep], ev.state])
-        failure = None
-    rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
-    cols, lost, flags = run_pipeline.recorded(cm, t, xs, u, p, mu, rtol, atol, rows=rows)
+    sim = run_pipeline.simulation(cm, x0, t_end, dt, stepper, u, p, rtol, atol, specs, mu, every)
+    cols, lost, flags, stopped, failure = sim.cols, sim.lost, sim.flags, sim.stopped, sim.failure
     run_pipeline.written(out, cm, p, cols, force=force)
     if failure is not None:           # one line: the cause, where, and since when the model was not physics
         raise api.StatusError("simulate", failure.status, message=(
@@ -368,14 +354,10 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     if stopped and not quiet:
         click.echo(f"  stopped: {stopped[0]} (--stop-at {stopped[0].spec.text})", err=True)
     if not quiet:
-        E = cols["energy"]
-        W = api.input_work(cm, cols, u, p)
-        hol = max((np.max(np.abs(cols[h])) for h in cm.interface.holonomic), default=0.0)
-        balance = np.max(np.abs(E - E[0] - W)) / max(abs(E[0]), np.max(np.abs(W)), 1e-300)
-        what = "energy drift" if not np.any(W) else "energy balance |E - E0 - work of torques and dampers|"
+        what, balance, hol = run_pipeline.balance(cm, cols, u, p)
         steps = (f"{cm.last_stats[0]} adaptive steps, {cm.last_stats[1]} rejected, rtol {rtol:g}" if rtol is not None
-                 else f"{n_steps} {stepper} steps")
-        click.echo(f"  simulated {t[-1]:.10g} s in {elapsed:.3f} s ({steps}); "
+                 else f"{sim.steps} {stepper} steps")
+        click.echo(f"  simulated {sim.end:.10g} s in {sim.seconds:.3f} s ({steps}); "
                    f"{what} {balance:.2e}, max height residual {hol:.1e} m; "
                    + ("contacts valid throughout" if not lost else f"contacts valid until t = {lost[0].t:.10g} s")
                    + f"; wrote {out}", err=True)

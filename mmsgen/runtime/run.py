@@ -6,6 +6,7 @@ through it."""
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -103,6 +104,59 @@ def recorded(cm, t, xs, u, p, friction: dict | None = None, rtol: float | None =
     cols = record(cm, t[rows], xs[rows], us[rows] if per_row else us, p, lams=[lams[i] for i in rows])
     cols["valid"] = flags[rows]
     return cols, lost, flags
+
+
+@dataclass
+class Simulation:
+    """A recorded run with constant inputs: its table, the events that end the persistent-contact
+    model's validity and the flag of every sample, the event it was stopped at (if any), the step
+    the C refused (None: none), the time it reached, the steps integrated and the seconds they took."""
+    cols: dict
+    lost: list
+    flags: np.ndarray
+    stopped: list
+    failure: RunFailed | None
+    end: float
+    steps: int
+    seconds: float
+
+
+def simulation(cm, x0, t_end: float, dt: float, stepper: str, u, p, rtol: float | None = None,
+               atol: float | None = None, stop_at=(), friction: dict | None = None, every: int = 1) -> Simulation:
+    """What ``mmsgen simulate`` computes: the run integrated (a step the C refuses keeps the steps
+    before it, and the failure), ended at the first event of ``stop_at`` (parsed EventSpecs, located
+    to ~1e-12 s; the event's state is the last row), then recorded every ``every`` samples (and at
+    the stop), with the validity over every sample."""
+    import time
+    t0 = time.perf_counter()
+    try:
+        t, xs = integrated(cm, x0, t_end, dt, stepper, u, p, rtol, atol)
+        failure = None
+    except RunFailed as exc:          # the steps before the failure are kept, and the cause
+        t, xs, failure = exc.t, exc.xs, exc
+    seconds = time.perf_counter() - t0
+    steps = len(t) - 1
+    stopped = locate_events(cm, t, xs, list(stop_at), friction, u, p, rtol, atol) if stop_at and len(t) > 1 else []
+    if stopped:                       # the run ends at the first event: its state is the last row
+        ev = stopped[0]
+        keep = int(np.searchsorted(t, ev.t, side="left"))
+        t, xs = np.append(t[:keep], ev.t), np.vstack([xs[:keep], ev.state])
+        failure = None
+    rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
+    cols, lost, flags = recorded(cm, t, xs, u, p, friction, rtol, atol, rows=rows)
+    return Simulation(cols, lost, flags, stopped, failure, float(t[-1]), steps, seconds)
+
+
+def balance(cm, cols: dict, u, p) -> tuple[str, float, float]:
+    """(what is measured, its value, the largest holonomic residual) of a recorded run: the energy
+    drift, or with torques or dampers at work the balance |E - E0 - W| of the energy against their
+    work W, relative to the larger of |E0| and |W|."""
+    E = cols["energy"]
+    W = input_work(cm, cols, u, p)
+    hol = max((float(np.max(np.abs(cols[h]))) for h in cm.interface.holonomic), default=0.0)
+    value = float(np.max(np.abs(E - E[0] - W)) / max(abs(E[0]), float(np.max(np.abs(W))), 1e-300))
+    what = "energy drift" if not np.any(W) else "energy balance |E - E0 - work of torques and dampers|"
+    return what, value, hol
 
 
 def scenario_run(cm, scenario, p) -> tuple[dict, list, np.ndarray, float]:
