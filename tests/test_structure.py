@@ -8,8 +8,6 @@ is nu^T B u = sum_j u_j rdot_j (the state's own joint rates). The inverse dynami
 checked by running them through the rhs, and its least-squares residual against numpy's (LAPACK)."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -87,11 +85,24 @@ def test_the_inverse_dynamics(stem):
         assert abs(np.linalg.norm(B @ u - r) - np.linalg.norm(B @ best - r)) < 1e-10 * (1 + np.linalg.norm(r))
 
 
-def test_an_under_actuated_bicycle_is_said_so(tmp_path):
+def test_an_under_actuated_bicycle_is_said_so():
     """The benchmark bicycle has torques at the steer and both wheels, none for the roll: a roll
-    acceleration beyond what the steer produces is refused in words, not silently dropped."""
+    acceleration the torques cannot give is reported as such (the status, in words), with the
+    torques that come closest, not dropped; the steer torque alone is found again exactly."""
     from mmsgen.core.errors import status_text
     from mmsgen.core.interface import STATUS
     assert "under-actuated" in status_text(STATUS["MMS_UNDERACTUATED"])
     cm = compiled("bicycle_benchmark")
-    assert Path(cm.gen.header).read_text().count("bicycle_benchmark_inverse_dynamics(") == 1
+    p = cm.parameters()
+    x = cm.initial_state({"V0y": 4.0, "Omega0y": 0.2}, p)
+    ind = cm.independent_slice
+    steer = np.array([0.5, 0.0, 0.0])
+    nud = cm.rhs(x, steer, p)[ind]
+    u, residual, reached = cm.inverse_dynamics(x, nud, p)
+    assert reached and abs(u[0] - 0.5) < 1e-12
+    roll = cm.interface.independent.index("Omega0y")
+    wanted = nud.copy()
+    wanted[roll] += 10.0                # 10 rad/s^2 more roll acceleration than the torques give
+    u, residual, reached = cm.inverse_dynamics(x, wanted, p)
+    assert not reached and abs(residual[roll]) > 1.0
+    assert np.abs(cm.rhs(x, u, p)[ind] + residual - wanted).max() < 1e-9

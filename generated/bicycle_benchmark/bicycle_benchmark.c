@@ -3915,6 +3915,7 @@ int bicycle_benchmark_inverse_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], con
 {
     real_t M[BICYCLE_BENCHMARK_NV * BICYCLE_BENCHMARK_NV];
     real_t f[BICYCLE_BENCHMARK_NV];
+    real_t Bm[BICYCLE_BENCHMARK_NV * BICYCLE_BENCHMARK_NIN];      /* B */
     real_t A[BICYCLE_BENCHMARK_NV * BICYCLE_BENCHMARK_NIN];       /* B, then its QR factors */
     real_t b[BICYCLE_BENCHMARK_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[BICYCLE_BENCHMARK_NV];                 /* M nud - f - B u: what the torques leave */
@@ -3931,8 +3932,9 @@ int bicycle_benchmark_inverse_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], con
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     st = bicycle_benchmark_bias(x, pw, f);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
-    st = bicycle_benchmark_input_map(x, pw, A);
+    st = bicycle_benchmark_input_map(x, pw, Bm);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
+    for (i = 0; i < (BICYCLE_BENCHMARK_NV * BICYCLE_BENCHMARK_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_BENCHMARK_NV; ++i) {
         real_t s = -f[i];
@@ -3995,13 +3997,11 @@ int bicycle_benchmark_inverse_dynamics(const real_t x[BICYCLE_BENCHMARK_NX], con
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_BENCHMARK_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_BENCHMARK_NIN) + i];
     }
-    st = bicycle_benchmark_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != BICYCLE_BENCHMARK_OK) { return st; }
     for (j = 0; j < BICYCLE_BENCHMARK_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_BENCHMARK_ERR_NONFINITE; }
     }
     for (i = 0; i < BICYCLE_BENCHMARK_NV; ++i) {
-        for (j = 0; j < BICYCLE_BENCHMARK_NIN; ++j) { e[i] -= A[(i * BICYCLE_BENCHMARK_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < BICYCLE_BENCHMARK_NIN; ++j) { e[i] -= Bm[(i * BICYCLE_BENCHMARK_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!bicycle_benchmark_cholesky(BICYCLE_BENCHMARK_NV, M, BICYCLE_BENCHMARK_TOL_RANK)) { return BICYCLE_BENCHMARK_ERR_MASS; }

@@ -3939,6 +3939,7 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
 {
     real_t M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV];
     real_t f[BICYCLE_PAPER_NV];
+    real_t Bm[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];      /* B */
     real_t A[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];       /* B, then its QR factors */
     real_t b[BICYCLE_PAPER_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[BICYCLE_PAPER_NV];                 /* M nud - f - B u: what the torques leave */
@@ -3955,8 +3956,9 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
     if (st != BICYCLE_PAPER_OK) { return st; }
     st = bicycle_paper_bias(x, pw, f);
     if (st != BICYCLE_PAPER_OK) { return st; }
-    st = bicycle_paper_input_map(x, pw, A);
+    st = bicycle_paper_input_map(x, pw, Bm);
     if (st != BICYCLE_PAPER_OK) { return st; }
+    for (i = 0; i < (BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_PAPER_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
         real_t s = -f[i];
@@ -4019,13 +4021,11 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_PAPER_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_PAPER_NIN) + i];
     }
-    st = bicycle_paper_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != BICYCLE_PAPER_OK) { return st; }
     for (j = 0; j < BICYCLE_PAPER_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_PAPER_ERR_NONFINITE; }
     }
     for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
-        for (j = 0; j < BICYCLE_PAPER_NIN; ++j) { e[i] -= A[(i * BICYCLE_PAPER_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < BICYCLE_PAPER_NIN; ++j) { e[i] -= Bm[(i * BICYCLE_PAPER_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!bicycle_paper_cholesky(BICYCLE_PAPER_NV, M, BICYCLE_PAPER_TOL_RANK)) { return BICYCLE_PAPER_ERR_MASS; }

@@ -4232,6 +4232,7 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
 {
     real_t M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV];
     real_t f[BICYCLE_RIDER_LEAN_NV];
+    real_t Bm[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];      /* B */
     real_t A[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];       /* B, then its QR factors */
     real_t b[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f - B u: what the torques leave */
@@ -4248,8 +4249,9 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     st = bicycle_rider_lean_bias(x, pw, f);
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
-    st = bicycle_rider_lean_input_map(x, pw, A);
+    st = bicycle_rider_lean_input_map(x, pw, Bm);
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
+    for (i = 0; i < (BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
         real_t s = -f[i];
@@ -4312,13 +4314,11 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_RIDER_LEAN_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_RIDER_LEAN_NIN) + i];
     }
-    st = bicycle_rider_lean_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_NONFINITE; }
     }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
-        for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) { e[i] -= A[(i * BICYCLE_RIDER_LEAN_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < BICYCLE_RIDER_LEAN_NIN; ++j) { e[i] -= Bm[(i * BICYCLE_RIDER_LEAN_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!bicycle_rider_lean_cholesky(BICYCLE_RIDER_LEAN_NV, M, BICYCLE_RIDER_LEAN_TOL_RANK)) { return BICYCLE_RIDER_LEAN_ERR_MASS; }

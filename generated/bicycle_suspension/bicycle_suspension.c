@@ -3791,6 +3791,7 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
 {
     real_t M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV];
     real_t f[BICYCLE_SUSPENSION_NV];
+    real_t Bm[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];      /* B */
     real_t A[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];       /* B, then its QR factors */
     real_t b[BICYCLE_SUSPENSION_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[BICYCLE_SUSPENSION_NV];                 /* M nud - f - B u: what the torques leave */
@@ -3807,8 +3808,9 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
     if (st != BICYCLE_SUSPENSION_OK) { return st; }
     st = bicycle_suspension_bias(x, pw, f);
     if (st != BICYCLE_SUSPENSION_OK) { return st; }
-    st = bicycle_suspension_input_map(x, pw, A);
+    st = bicycle_suspension_input_map(x, pw, Bm);
     if (st != BICYCLE_SUSPENSION_OK) { return st; }
+    for (i = 0; i < (BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
         real_t s = -f[i];
@@ -3871,13 +3873,11 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_SUSPENSION_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_SUSPENSION_NIN) + i];
     }
-    st = bicycle_suspension_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != BICYCLE_SUSPENSION_OK) { return st; }
     for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_SUSPENSION_ERR_NONFINITE; }
     }
     for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
-        for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) { e[i] -= A[(i * BICYCLE_SUSPENSION_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < BICYCLE_SUSPENSION_NIN; ++j) { e[i] -= Bm[(i * BICYCLE_SUSPENSION_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!bicycle_suspension_cholesky(BICYCLE_SUSPENSION_NV, M, BICYCLE_SUSPENSION_TOL_RANK)) { return BICYCLE_SUSPENSION_ERR_MASS; }

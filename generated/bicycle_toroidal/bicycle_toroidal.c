@@ -4043,6 +4043,7 @@ int bicycle_toroidal_inverse_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const
 {
     real_t M[BICYCLE_TOROIDAL_NV * BICYCLE_TOROIDAL_NV];
     real_t f[BICYCLE_TOROIDAL_NV];
+    real_t Bm[BICYCLE_TOROIDAL_NV * BICYCLE_TOROIDAL_NIN];      /* B */
     real_t A[BICYCLE_TOROIDAL_NV * BICYCLE_TOROIDAL_NIN];       /* B, then its QR factors */
     real_t b[BICYCLE_TOROIDAL_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[BICYCLE_TOROIDAL_NV];                 /* M nud - f - B u: what the torques leave */
@@ -4059,8 +4060,9 @@ int bicycle_toroidal_inverse_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     st = bicycle_toroidal_bias(x, pw, f);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
-    st = bicycle_toroidal_input_map(x, pw, A);
+    st = bicycle_toroidal_input_map(x, pw, Bm);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
+    for (i = 0; i < (BICYCLE_TOROIDAL_NV * BICYCLE_TOROIDAL_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_TOROIDAL_NV; ++i) {
         real_t s = -f[i];
@@ -4123,13 +4125,11 @@ int bicycle_toroidal_inverse_dynamics(const real_t x[BICYCLE_TOROIDAL_NX], const
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_TOROIDAL_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_TOROIDAL_NIN) + i];
     }
-    st = bicycle_toroidal_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != BICYCLE_TOROIDAL_OK) { return st; }
     for (j = 0; j < BICYCLE_TOROIDAL_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return BICYCLE_TOROIDAL_ERR_NONFINITE; }
     }
     for (i = 0; i < BICYCLE_TOROIDAL_NV; ++i) {
-        for (j = 0; j < BICYCLE_TOROIDAL_NIN; ++j) { e[i] -= A[(i * BICYCLE_TOROIDAL_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < BICYCLE_TOROIDAL_NIN; ++j) { e[i] -= Bm[(i * BICYCLE_TOROIDAL_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!bicycle_toroidal_cholesky(BICYCLE_TOROIDAL_NV, M, BICYCLE_TOROIDAL_TOL_RANK)) { return BICYCLE_TOROIDAL_ERR_MASS; }

@@ -4767,6 +4767,7 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
 {
     real_t M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV];
     real_t f[CAR_ACKERMANN_NV];
+    real_t Bm[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];      /* B */
     real_t A[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];       /* B, then its QR factors */
     real_t b[CAR_ACKERMANN_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[CAR_ACKERMANN_NV];                 /* M nud - f - B u: what the torques leave */
@@ -4783,8 +4784,9 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
     if (st != CAR_ACKERMANN_OK) { return st; }
     st = car_ackermann_bias(x, pw, f);
     if (st != CAR_ACKERMANN_OK) { return st; }
-    st = car_ackermann_input_map(x, pw, A);
+    st = car_ackermann_input_map(x, pw, Bm);
     if (st != CAR_ACKERMANN_OK) { return st; }
+    for (i = 0; i < (CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return CAR_ACKERMANN_ERR_ARGUMENT; }
     for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
         real_t s = -f[i];
@@ -4847,13 +4849,11 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
         for (j = i + 1; j < rank; ++j) { s -= A[(i * CAR_ACKERMANN_NIN) + j] * z[j]; }
         z[i] = s / A[(i * CAR_ACKERMANN_NIN) + i];
     }
-    st = car_ackermann_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != CAR_ACKERMANN_OK) { return st; }
     for (j = 0; j < CAR_ACKERMANN_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
-        for (j = 0; j < CAR_ACKERMANN_NIN; ++j) { e[i] -= A[(i * CAR_ACKERMANN_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < CAR_ACKERMANN_NIN; ++j) { e[i] -= Bm[(i * CAR_ACKERMANN_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!car_ackermann_cholesky(CAR_ACKERMANN_NV, M, CAR_ACKERMANN_TOL_RANK)) { return CAR_ACKERMANN_ERR_MASS; }

@@ -4161,6 +4161,7 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
 {
     real_t M[CART4_NV * CART4_NV];
     real_t f[CART4_NV];
+    real_t Bm[CART4_NV * CART4_NIN];      /* B */
     real_t A[CART4_NV * CART4_NIN];       /* B, then its QR factors */
     real_t b[CART4_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[CART4_NV];                 /* M nud - f - B u: what the torques leave */
@@ -4177,8 +4178,9 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
     if (st != CART4_OK) { return st; }
     st = cart4_bias(x, pw, f);
     if (st != CART4_OK) { return st; }
-    st = cart4_input_map(x, pw, A);
+    st = cart4_input_map(x, pw, Bm);
     if (st != CART4_OK) { return st; }
+    for (i = 0; i < (CART4_NV * CART4_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return CART4_ERR_ARGUMENT; }
     for (i = 0; i < CART4_NV; ++i) {
         real_t s = -f[i];
@@ -4241,13 +4243,11 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
         for (j = i + 1; j < rank; ++j) { s -= A[(i * CART4_NIN) + j] * z[j]; }
         z[i] = s / A[(i * CART4_NIN) + i];
     }
-    st = cart4_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != CART4_OK) { return st; }
     for (j = 0; j < CART4_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return CART4_ERR_NONFINITE; }
     }
     for (i = 0; i < CART4_NV; ++i) {
-        for (j = 0; j < CART4_NIN; ++j) { e[i] -= A[(i * CART4_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < CART4_NIN; ++j) { e[i] -= Bm[(i * CART4_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!cart4_cholesky(CART4_NV, M, CART4_TOL_RANK)) { return CART4_ERR_MASS; }

@@ -5782,6 +5782,7 @@ int fourbar_cart_inverse_dynamics(const real_t x[FOURBAR_CART_NX], const real_t 
 {
     real_t M[FOURBAR_CART_NV * FOURBAR_CART_NV];
     real_t f[FOURBAR_CART_NV];
+    real_t Bm[FOURBAR_CART_NV * FOURBAR_CART_NIN];      /* B */
     real_t A[FOURBAR_CART_NV * FOURBAR_CART_NIN];       /* B, then its QR factors */
     real_t b[FOURBAR_CART_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[FOURBAR_CART_NV];                 /* M nud - f - B u: what the torques leave */
@@ -5798,8 +5799,9 @@ int fourbar_cart_inverse_dynamics(const real_t x[FOURBAR_CART_NX], const real_t 
     if (st != FOURBAR_CART_OK) { return st; }
     st = fourbar_cart_bias(x, pw, f);
     if (st != FOURBAR_CART_OK) { return st; }
-    st = fourbar_cart_input_map(x, pw, A);
+    st = fourbar_cart_input_map(x, pw, Bm);
     if (st != FOURBAR_CART_OK) { return st; }
+    for (i = 0; i < (FOURBAR_CART_NV * FOURBAR_CART_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return FOURBAR_CART_ERR_ARGUMENT; }
     for (i = 0; i < FOURBAR_CART_NV; ++i) {
         real_t s = -f[i];
@@ -5862,13 +5864,11 @@ int fourbar_cart_inverse_dynamics(const real_t x[FOURBAR_CART_NX], const real_t 
         for (j = i + 1; j < rank; ++j) { s -= A[(i * FOURBAR_CART_NIN) + j] * z[j]; }
         z[i] = s / A[(i * FOURBAR_CART_NIN) + i];
     }
-    st = fourbar_cart_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != FOURBAR_CART_OK) { return st; }
     for (j = 0; j < FOURBAR_CART_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return FOURBAR_CART_ERR_NONFINITE; }
     }
     for (i = 0; i < FOURBAR_CART_NV; ++i) {
-        for (j = 0; j < FOURBAR_CART_NIN; ++j) { e[i] -= A[(i * FOURBAR_CART_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < FOURBAR_CART_NIN; ++j) { e[i] -= Bm[(i * FOURBAR_CART_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!fourbar_cart_cholesky(FOURBAR_CART_NV, M, FOURBAR_CART_TOL_RANK)) { return FOURBAR_CART_ERR_MASS; }

@@ -3448,6 +3448,7 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
 {
     real_t M[SNAKEBOARD_NV * SNAKEBOARD_NV];
     real_t f[SNAKEBOARD_NV];
+    real_t Bm[SNAKEBOARD_NV * SNAKEBOARD_NIN];      /* B */
     real_t A[SNAKEBOARD_NV * SNAKEBOARD_NIN];       /* B, then its QR factors */
     real_t b[SNAKEBOARD_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[SNAKEBOARD_NV];                 /* M nud - f - B u: what the torques leave */
@@ -3464,8 +3465,9 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
     if (st != SNAKEBOARD_OK) { return st; }
     st = snakeboard_bias(x, pw, f);
     if (st != SNAKEBOARD_OK) { return st; }
-    st = snakeboard_input_map(x, pw, A);
+    st = snakeboard_input_map(x, pw, Bm);
     if (st != SNAKEBOARD_OK) { return st; }
+    for (i = 0; i < (SNAKEBOARD_NV * SNAKEBOARD_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return SNAKEBOARD_ERR_ARGUMENT; }
     for (i = 0; i < SNAKEBOARD_NV; ++i) {
         real_t s = -f[i];
@@ -3528,13 +3530,11 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
         for (j = i + 1; j < rank; ++j) { s -= A[(i * SNAKEBOARD_NIN) + j] * z[j]; }
         z[i] = s / A[(i * SNAKEBOARD_NIN) + i];
     }
-    st = snakeboard_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != SNAKEBOARD_OK) { return st; }
     for (j = 0; j < SNAKEBOARD_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     for (i = 0; i < SNAKEBOARD_NV; ++i) {
-        for (j = 0; j < SNAKEBOARD_NIN; ++j) { e[i] -= A[(i * SNAKEBOARD_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < SNAKEBOARD_NIN; ++j) { e[i] -= Bm[(i * SNAKEBOARD_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!snakeboard_cholesky(SNAKEBOARD_NV, M, SNAKEBOARD_TOL_RANK)) { return SNAKEBOARD_ERR_MASS; }

@@ -2352,6 +2352,7 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
 {
     real_t M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV];
     real_t f[TWO_WHEELED_ROBOT_NV];
+    real_t Bm[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];      /* B */
     real_t A[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];       /* B, then its QR factors */
     real_t b[TWO_WHEELED_ROBOT_NV];                 /* M nud - f, then Q^T (M nud - f) */
     real_t e[TWO_WHEELED_ROBOT_NV];                 /* M nud - f - B u: what the torques leave */
@@ -2368,8 +2369,9 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     st = two_wheeled_robot_bias(x, pw, f);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
-    st = two_wheeled_robot_input_map(x, pw, A);
+    st = two_wheeled_robot_input_map(x, pw, Bm);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
+    for (i = 0; i < (TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
         real_t s = -f[i];
@@ -2432,13 +2434,11 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
         for (j = i + 1; j < rank; ++j) { s -= A[(i * TWO_WHEELED_ROBOT_NIN) + j] * z[j]; }
         z[i] = s / A[(i * TWO_WHEELED_ROBOT_NIN) + i];
     }
-    st = two_wheeled_robot_input_map(x, pw, A);      /* B again, for what the torques leave */
-    if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) {
         if (!((z[j] - z[j]) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
-        for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) { e[i] -= A[(i * TWO_WHEELED_ROBOT_NIN) + perm[j]] * z[j]; }
+        for (j = 0; j < TWO_WHEELED_ROBOT_NIN; ++j) { e[i] -= Bm[(i * TWO_WHEELED_ROBOT_NIN) + perm[j]] * z[j]; }
         left += e[i] * e[i];
     }
     if (!two_wheeled_robot_cholesky(TWO_WHEELED_ROBOT_NV, M, TWO_WHEELED_ROBOT_TOL_RANK)) { return TWO_WHEELED_ROBOT_ERR_MASS; }

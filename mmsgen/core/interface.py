@@ -17,6 +17,7 @@ STATUS = {"MMS_OK": 0, "MMS_ERR_SINGULAR": 1, "MMS_ERR_MASS": 2, "MMS_ERR_CONTAC
           "MMS_ERR_NONFINITE": 4, "MMS_ERR_NEWTON": 5, "MMS_ERR_STATE": 6, "MMS_ERR_ARGUMENT": 7,
           "MMS_ERR_PARAMETER": 8, "MMS_ERR_STEPSIZE": 9, "MMS_UNDERACTUATED": 10}
 OK, SINGULAR, NEWTON = STATUS["MMS_OK"], STATUS["MMS_ERR_SINGULAR"], STATUS["MMS_ERR_NEWTON"]
+UNDERACTUATED = STATUS["MMS_UNDERACTUATED"]
 STATUS_DOC = {
     "MMS_OK": "success",
     "MMS_ERR_SINGULAR": "the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on "

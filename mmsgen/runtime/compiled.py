@@ -15,7 +15,7 @@ import numpy as np
 
 from mmsgen.core import layout
 from mmsgen.core.errors import StatusError, UsageError
-from mmsgen.core.interface import Interface
+from mmsgen.core.interface import OK, UNDERACTUATED, Interface
 from mmsgen.model.schema import Model
 from mmsgen.runtime import initial, integrate, run
 from mmsgen.runtime.build import build
@@ -45,7 +45,7 @@ class CompiledModel:
 
     def __init__(self, gen, module, model: Model | None = None):
         self.gen, self.meta, self.module = gen, gen.meta, module
-        self.interface = Interface.from_json(gen.meta)
+        self.interface = gen.interface if hasattr(gen, "interface") else Interface.from_json(gen.meta)
         self.ffi, self.lib = module.ffi, module.lib
         self.model = model
         self.prefix = gen.prefix
@@ -238,13 +238,12 @@ class CompiledModel:
         independent velocities (``<prefix>_inverse_dynamics``: least squares of B u = M nud - f),
         the part of nud they cannot produce, and whether they produce it all (False for an
         under-actuated vehicle asked for what its torques cannot do)."""
-        from mmsgen.core.interface import STATUS
         u = np.zeros(max(self.nin, 1))
         residual = np.zeros(self.interface.sizes.nv)
         st = self._call("inverse_dynamics", [x, nud, p], u, residual, check=False)
-        if st not in (STATUS["MMS_OK"], STATUS["MMS_UNDERACTUATED"]):
+        if st not in (OK, UNDERACTUATED):
             raise StatusError("inverse_dynamics", st)
-        return u[:self.nin], residual, st == STATUS["MMS_OK"]
+        return u[:self.nin], residual, st == OK
 
     def named_outputs(self, x, p) -> np.ndarray:
         """The named outputs at x (``outputs`` names them): yaw, roll, pitch in Meijaard's
