@@ -89,7 +89,7 @@ def test_an_under_actuated_bicycle_is_said_so():
     """The benchmark bicycle has torques at the steer and both wheels, none for the roll: a roll
     acceleration the torques cannot give is reported as such (the status, in words), with the
     torques that come closest, not dropped; the steer torque alone is found again exactly."""
-    from mmsgen.core.errors import status_text
+    from mmsgen.core.errors import UsageError, status_text
     from mmsgen.core.interface import STATUS
     assert "under-actuated" in status_text(STATUS["MMS_UNDERACTUATED"])
     cm = compiled("bicycle_benchmark")
@@ -106,3 +106,5 @@ def test_an_under_actuated_bicycle_is_said_so():
     u, residual, reached = cm.inverse_dynamics(x, wanted, p)
     assert not reached and abs(residual[roll]) > 1.0
     assert np.abs(cm.rhs(x, u, p)[ind] + residual - wanted).max() < 1e-9
+    with pytest.raises(UsageError, match="one acceleration per independent velocity"):
+        cm.inverse_dynamics(x, wanted[:2], p)

@@ -238,8 +238,13 @@ class CompiledModel:
         independent velocities (``<prefix>_inverse_dynamics``: least squares of B u = M nud - f),
         the part of nud they cannot produce, and whether they produce it all (False for an
         under-actuated vehicle asked for what its torques cannot do)."""
+        nv = self.interface.sizes.nv
+        nud = np.asarray(nud, float)
+        if nud.shape != (nv,):            # the C reads NV entries: never past the array
+            raise UsageError(f"nud has shape {nud.shape}: one acceleration per independent velocity "
+                             f"({', '.join(self.interface.independent)}) is wanted")
         u = np.zeros(max(self.nin, 1))
-        residual = np.zeros(self.interface.sizes.nv)
+        residual = np.zeros(nv)
         st = self._call("inverse_dynamics", [x, nud, p], u, residual, check=False)
         if st not in (OK, UNDERACTUATED):
             raise StatusError("inverse_dynamics", st)
