@@ -12,7 +12,7 @@ all: test
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf,dev]'
+	$(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf,dev,control]'
 	touch $(STAMP)
 
 venv: $(STAMP)

@@ -23,7 +23,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from mmsgen.codegen.generate import Generated, generate, generator_fingerprint
+from mmsgen.codegen.generate import CasadiExport, Generated, casadi_module, generate, generator_fingerprint
 from mmsgen.core.errors import (FileProblem, ModelError, RunFailed, StatusError, UsageError, ValidityWarning,
                                 status_text)
 from mmsgen.model.loader import load_model
@@ -36,7 +36,7 @@ from mmsgen.runtime.tables import column_labels, read_run_description, run_descr
 __all__ = ["load", "load_text", "generate", "compile", "open_model", "check_parameters", "Generated",
            "CompiledModel", "ModelError", "UsageError", "StatusError", "RunFailed", "ValidityWarning",
            "FileProblem", "write_csv", "read_run_description", "run_description", "column_labels", "status_text",
-           "steps_for", "input_work", "describe_state", "generator_fingerprint"]
+           "steps_for", "input_work", "describe_state", "generator_fingerprint", "export_casadi", "load_casadi", "CasadiExport"]
 
 
 def load(path: str | os.PathLike) -> Model:
@@ -68,6 +68,33 @@ def load(path: str | os.PathLike) -> Model:
     model = load_model(path)
     check_mobility(model)
     return model
+
+
+def export_casadi(model: Model, out=None, prefix: str | None = None, use_cse: bool = True,
+                  reduction: str = "auto", force: bool = False, progress=None) -> CasadiExport:
+    """The model's CasADi functions as a Python module, written to ``out`` when given
+    (:func:`mmsgen.codegen.generate.casadi_module`; docs/control.md). ``import`` it, or load it
+    with :func:`load_casadi`."""
+    return casadi_module(model, out, prefix=prefix, use_cse=use_cse, reduction=reduction, force=force,
+                         progress=progress)
+
+
+def load_casadi(path: str | os.PathLike):
+    """Import an exported CasADi module from its file (CasADi must be installed:
+    ``pip install 'mmsgen[control]'``): its ``FUNCTIONS`` map each name (``rhs``, ...) to a
+    ``casadi.Function``."""
+    import importlib.util
+    try:
+        import casadi  # noqa: F401
+    except ImportError:
+        raise UsageError("the CasADi export needs CasADi: pip install 'mmsgen[control]'") from None
+    path = Path(path)
+    spec = importlib.util.spec_from_file_location(f"mmsgen_casadi_{path.stem}", path)
+    if spec is None or spec.loader is None:
+        raise FileProblem(path, "not a Python module")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def load_text(text: str, path: str | os.PathLike) -> Model:

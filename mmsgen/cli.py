@@ -164,6 +164,34 @@ def generate(model_path, out_dir, prefix, real, fold_parameters, jacobians, redu
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", "out", required=True, type=click.Path(dir_okay=False),
+              help="The Python module to write (model.py).")
+@click.option("--prefix", default=None, help="Prefix of the functions' names, as the C's (default: the model name).")
+@click.option("--reduction", type=click.Choice(["auto", "tree", "dense"]), default="auto", show_default=True,
+              help="How section 5 is carried out, as for generate.")
+@click.option("--no-cse", is_flag=True, help="Skip common-subexpression elimination.")
+@click.option("--force", is_flag=True, help="Replace a file at OUT that mmsgen did not write (or that was edited since).")
+@quiet_option
+def casadi(model_path, out, prefix, reduction, no_cse, force, quiet):
+    """Write MODEL.yaml's CasADi functions into OUT, a Python module.
+
+    The same expressions as the C after the same CSE, named like the C functions (<prefix>_rhs,
+    <prefix>_dynamics, <prefix>_mass_matrix, <prefix>_bias, <prefix>_input_map, <prefix>_residuals,
+    <prefix>_energy, <prefix>_outputs, and <prefix>_conditions: the C's run-time checks), with the
+    parameters as an input. Importing it needs CasADi: pip install 'mmsgen[control]'."""
+    from mmsgen import api
+    if prefix is not None and (not prefix.isidentifier() or not prefix.isascii()):
+        raise click.UsageError(f"--prefix '{prefix}' must be a C identifier")
+    prog = Progress(quiet)
+    model = api.load(model_path)
+    prog.say(f"mmsgen {__version__}: exporting {model.name} to CasADi")
+    export = api.export_casadi(model, out, prefix=prefix, use_cse=not no_cse, reduction=reduction, force=force,
+                               progress=prog)
+    prog.say(f"  wrote {export.path}: import it and call {export.prefix}_rhs(x, u, p)")
+
+
+@cli.command()
+@click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
 @click.argument("directory", metavar="DIR", type=click.Path(file_okay=False, exists=True))
 @click.option("--prefix", default=None, help="Prefix the files were generated with (default: the model name).")
 @click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True,

@@ -22,7 +22,7 @@ import yaml
 
 from mmsgen import api
 from mmsgen.export import fmu as F
-from mmsgen.core.text import c_comment, is_c_identifier, xml_text
+from mmsgen.core.text import c_comment, is_c_identifier, py_comment, py_string, xml_text
 from mmsgen.model import schema
 
 from .conftest import MODELS, ROOT
@@ -204,10 +204,25 @@ def test_c_comment_is_safe_and_idempotent(text, tmp_path):
     assert object_code(tmp_path / "with/t.c", tmp_path / "t.o") == object_code(tmp_path / "without/t.c", tmp_path / "r.o")
 
 
+@pytest.mark.parametrize("text", ['"', "'", '"""', "\\", "a\nimport os", "x\rimport os", "\u2028os.system(1)",
+                                  "\x0cimport os", "\0", "\u00b0", "\\\n", "# not", "\udc80"])
+def test_python_text_is_safe(text):
+    """The CasADi module's escaping point: a string literal reads back as the same text and is one
+    expression, a comment stays on its line, whatever the text holds."""
+    import ast
+    literal = py_string(text)
+    tree = ast.parse(f"a = {literal}\n")
+    assert len(tree.body) == 1 and ast.literal_eval(literal) == text
+    module = f"a = 1  # {py_comment(text)}\nb = 2\n"
+    assert [type(n).__name__ for n in ast.parse(module).body] == ["Assign", "Assign"]
+    assert module.count("\n") == 2
+
+
 def test_ordinary_text_is_printed_as_written():
     for text in ("radius of the rear wheel", "kg m^2", "m/s^2", "N m s/rad", "see Meijaard et al. (2007), eq. 3",
                  "a \\lambda in LaTeX", "https://example.org/a?b=c"):
         assert c_comment(text) == text
+        assert py_comment(text) == text
 
 
 def test_a_prefix_that_is_not_an_identifier_is_refused():

@@ -238,3 +238,66 @@ def _publish_entry(root: Path, cached: Path, files: dict, prefix: str) -> None:
         shutil.rmtree(stale, ignore_errors=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
+
+
+@dataclass
+class CasadiExport:
+    """What :func:`casadi_module` made: the module's text, its prefix, and where it was written
+    (None when it was not)."""
+    text: str
+    prefix: str
+    path: Path | None
+
+
+def casadi_module(model: Model, out=None, prefix: str | None = None, use_cse: bool = True,
+                  reduction: str = "auto", force: bool = False, use_cache: bool = True,
+                  progress=None) -> CasadiExport:
+    """The model's CasADi functions as a Python module (:mod:`mmsgen.codegen.casadi`): rhs, dynamics
+    with the multipliers, mass matrix, bias, input map, residuals, energy, outputs and the C's
+    checks, named like the C functions, from the same expressions after the same CSE.
+
+    ``out``: a file path to write the module to (atomically; a file mmsgen did not write there is
+    replaced only with ``force``). The text is cached like :func:`generate`'s C, by the model file,
+    the options and the generator's fingerprint. Writing needs no CasADi; importing the module does
+    (``pip install 'mmsgen[control]'``)."""
+    from mmsgen.codegen import casadi
+    from mmsgen.derivation.dynamics import derive
+    options = Options(prefix=prefix, use_cse=use_cse, reduction=reduction).named(model.name)
+    prefix = options.prefix or model.name
+    key = hashlib.sha256(json.dumps(["casadi", model.source_hash, Path(model.source).name, *options.key(),
+                                     generator_fingerprint()]).encode()).hexdigest()[:20]
+    entry = cache_dir("casadi") / f"{key}.py"
+    text = _verified_text(entry) if use_cache else None
+    if text is None:
+        text = casadi.render(derive(model, options, progress), prefix, use_cse=use_cse)
+        _publish_text(entry, text)
+    elif progress:
+        progress("cached", 0.0)
+    path = None
+    if out is not None:
+        path = Path(out)
+        write_files(path.parent if str(path.parent) else Path("."), {path.name: text.encode()}, force=force)
+    return CasadiExport(text, prefix, path)
+
+
+def _verified_text(entry: Path) -> str | None:
+    """A cached module whose bytes hash as recorded beside it (None otherwise: made again)."""
+    try:
+        data = read_bounded(entry, 64 << 20, follow=False)
+        recorded = read_bounded(entry.with_suffix(".sha256"), 1 << 10, follow=False).decode().strip()
+    except (FileProblem, ValueError):
+        return None
+    return data.decode() if sha256(data) == recorded else None
+
+
+def _publish_text(entry: Path, text: str) -> None:
+    """Write a cached module and its hash under temporary names, then rename them into place."""
+    data = text.encode()
+    for target, content in ((entry, data), (entry.with_suffix(".sha256"), sha256(data).encode())):
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=entry.parent)
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(content)
+            os.replace(tmp, target)
+        except OSError:
+            Path(tmp).unlink(missing_ok=True)

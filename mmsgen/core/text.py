@@ -13,6 +13,8 @@ such text reaches it, and no other way in:
   is the HTML text's point);
 - :func:`yaml_comment`: a ``#`` comment of a YAML file mmsgen writes (``import-urdf``'s header;
   the data itself is written by PyYAML's safe emitter);
+- :func:`py_string`: a Python string literal, quotes included (the CasADi export's module);
+- :func:`py_comment`: the rest of a ``#`` comment line of a Python file mmsgen writes;
 - :func:`terminal_text`: a line the command line prints (``mmsgen info``, an error message): no
   escape sequence reaches the user's terminal.
 
@@ -125,6 +127,19 @@ def script_json(data) -> str:
 def yaml_comment(text: str) -> str:
     """``text`` as the rest of a YAML ``#`` comment line: printable ASCII on one line, so that no line
     break (``\\n``, ``\\r``, NEL, U+2028, U+2029) ends the comment and starts data."""
+    return _printable(text)
+
+
+def py_string(text: str) -> str:
+    """``text`` as a Python string literal, its quotes included: JSON's ASCII form, which Python
+    reads back as the same string (every quote, backslash, line break and non-ASCII character an
+    escape), so nothing in it can end the literal or start code."""
+    return json.dumps(str(text), ensure_ascii=True)
+
+
+def py_comment(text: str) -> str:
+    """``text`` as the rest of a Python ``#`` comment line: printable ASCII on one line, so that no
+    line break (``\\n``, ``\\r``, form feed, U+2028) ends the comment and starts code."""
     return _printable(text)
 
 
