@@ -72,6 +72,21 @@ def test_generation_is_byte_identical_across_hash_seeds(tmp_path):
     assert set(outputs[0]) == {"bicycle_benchmark.c", "bicycle_benchmark.h", ".mmsgen-manifest.json"}
 
 
+@pytest.mark.parametrize("core", ["Prescott", "Haswell"])
+def test_generation_is_byte_identical_across_blas_kernels(core, tmp_path):
+    """The derivation solves for its generic configuration numerically (BLAS and LAPACK, whose
+    kernels round differently from one CPU to another): forced onto other kernels of the OpenBLAS
+    numpy ships (OPENBLAS_CORETYPE), the C of models whose contacts are solved in different ways
+    (two contacts, a rider's saddle, four wheels) is the committed C, byte for byte."""
+    for stem in ("bicycle_rider_lean", "car_ackermann"):
+        env = dict(os.environ, OPENBLAS_CORETYPE=core, MMSGEN_CACHE=str(tmp_path / "cache"))
+        out = tmp_path / stem
+        res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "generate", str(MODELS / f"{stem}.yaml"),
+                              "-o", str(out), "-q"], env=env, capture_output=True, text=True, cwd=ROOT)
+        assert res.returncode == 0, res.stderr
+        assert (out / f"{stem}.c").read_bytes() == (ROOT / "generated" / stem / f"{stem}.c").read_bytes()
+
+
 def test_header_documents_every_index():
     h = (ROOT / "generated" / "bicycle_benchmark" / "bicycle_benchmark.h").read_text()
     for name in ("BICYCLE_BENCHMARK_X_V0Y", "BICYCLE_BENCHMARK_P_LAMBDA", "BICYCLE_BENCHMARK_U_TAU_R1",

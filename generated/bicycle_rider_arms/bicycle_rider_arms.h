@@ -818,7 +818,7 @@ void bicycle_rider_arms_default_parameters(bicycle_rider_arms_real p[BICYCLE_RID
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 740. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 739. */
 int bicycle_rider_arms_prepare(const bicycle_rider_arms_real p[BICYCLE_RIDER_ARMS_NP], bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

@@ -259,13 +259,13 @@ int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[
         const real_t c2_3_I22 = t17;
         const real_t t18 = (p_front_wheel_r*p_front_wheel_r);
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row1 = (0.0847249671847072*t18) + (((0.1772799288241506*p_front_frame_d3) - (0.05160185016049692*p_front_wheel_r))*((0.1772799288241506*p_front_frame_d3) - (0.05160185016049692*p_front_wheel_r))) + ((-(0.9841604680315624*p_front_frame_d3) + (0.28646503494269737*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680315624*p_front_frame_d3) + (0.28646503494269737*p_front_wheel_r) - p_rear_frame_d1)) + 1.0;
-        const real_t t19 = (0.9841604680315624*p_front_frame_d2) + (0.9415463932230759*p_front_wheel_r);
+        const real_t lu_row1 = (0.08811461844493118*t18) + (((0.17727992882377483*p_front_frame_d3) - (0.05262396304675441*p_front_wheel_r))*((0.17727992882377483*p_front_frame_d3) - (0.05262396304675441*p_front_wheel_r))) + ((-(0.9841604680316302*p_front_frame_d3) + (0.2921392424139301*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680316302*p_front_frame_d3) + (0.2921392424139301*p_front_wheel_r) - p_rear_frame_d1)) + 1.0;
+        const real_t t19 = (0.9841604680316302*p_front_frame_d2) + (0.9398013034030397*p_front_wheel_r);
         const real_t t20 = (p_rear_frame_d1*p_rear_frame_d1);
-        const real_t t21 = ((-(0.1772799288241506*p_front_frame_d2) - (0.16960372113815642*p_front_wheel_r))*(-(0.1772799288241506*p_front_frame_d2) - (0.16960372113815642*p_front_wheel_r))) + 0.9999999999999999;
-        const real_t lu_row3 = (0.9152750328152927*t18) + (t19*t19) + (0.03142817316389591*t20) + t21;
-        const real_t t22 = p_front_frame_d3 - (0.2910755351875303*p_front_wheel_r);
-        const real_t lu_row5 = (t19*t19) + t21 + (t22*t22) + (((0.9841604680315624*p_rear_frame_d1) + t22)*((0.9841604680315624*p_rear_frame_d1) + t22));
+        const real_t t21 = ((-(0.17727992882377483*p_front_frame_d2) - (0.16928937260506488*p_front_wheel_r))*(-(0.17727992882377483*p_front_frame_d2) - (0.16928937260506488*p_front_wheel_r))) + 1.0;
+        const real_t lu_row3 = (0.9118853815550687*t18) + (t19*t19) + (0.03142817316376267*t20) + t21;
+        const real_t t22 = p_front_frame_d3 - (0.29684106596785287*p_front_wheel_r);
+        const real_t lu_row5 = (t19*t19) + t21 + (t22*t22) + (((0.9841604680316302*p_rear_frame_d1) + t22)*((0.9841604680316302*p_rear_frame_d1) + t22));
         const real_t t23 = BICYCLE_RIDER_LEAN_SIN(p_seat_alpha);
         /* parameter-only subexpressions */
         const real_t pc = t23;

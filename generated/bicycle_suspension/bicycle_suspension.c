@@ -214,15 +214,15 @@ int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[
         const real_t c2_3_I22 = b2_I22 + p_front_wheel_ixx + (p_front_wheel_mass*t9);
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
         const real_t w3_2wy = t8;
-        const real_t t10 = p_front_frame_d3 - (0.12269278857590049*p_front_wheel_r);
-        const real_t t11 = (0.9841604680315624*p_front_frame_d2) + (0.9767248389963479*p_front_wheel_r) - 0.17742672299483933;
-        const real_t t12 = ((-(0.1772799288241506*p_front_frame_d2) - (0.17594052551651507*p_front_wheel_r) + 0.03196043515844477)*(-(0.1772799288241506*p_front_frame_d2) - (0.17594052551651507*p_front_wheel_r) + 0.03196043515844477)) + 0.9999999999999999;
+        const real_t t10 = p_front_frame_d3 - (0.12581099633368037*p_front_wheel_r);
+        const real_t t11 = (0.9841604680316302*p_front_frame_d2) + (0.9763405542880687*p_front_wheel_r) - 0.17742672299486587;
+        const real_t t12 = ((-(0.17727992882377483*p_front_frame_d2) - (0.17587130309972057*p_front_wheel_r) + 0.0319604351583796)*(-(0.17727992882377483*p_front_frame_d2) - (0.17587130309972057*p_front_wheel_r) + 0.0319604351583796)) + 1.0;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row3 = (t10*t10) + (t11*t11) + t12 + (((0.9841604680315624*p_rear_frame_d1) + t10)*((0.9841604680315624*p_rear_frame_d1) + t10));
+        const real_t lu_row3 = (t10*t10) + (t11*t11) + t12 + (((0.9841604680316302*p_rear_frame_d1) + t10)*((0.9841604680316302*p_rear_frame_d1) + t10));
         const real_t t13 = (p_front_wheel_r*p_front_wheel_r);
-        const real_t lu_row4 = (0.015053520368530618*t13) + (((0.1772799288241506*p_front_frame_d3) - (0.0217509688259722*p_front_wheel_r))*((0.1772799288241506*p_front_frame_d3) - (0.0217509688259722*p_front_wheel_r))) + ((-(0.9841604680315624*p_front_frame_d3) + (0.12074939222895577*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680315624*p_front_frame_d3) + (0.12074939222895577*p_front_wheel_r) - p_rear_frame_d1)) + 2.0;
+        const real_t lu_row4 = (0.015828406798473336*t13) + (((0.17727992882377483*p_front_frame_d3) - (0.022303764475283053*p_front_wheel_r))*((0.17727992882377483*p_front_frame_d3) - (0.022303764475283053*p_front_wheel_r))) + ((-(0.9841604680316302*p_front_frame_d3) + (0.12381820903528058*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680316302*p_front_frame_d3) + (0.12381820903528058*p_front_wheel_r) - p_rear_frame_d1)) + 2.0;
         const real_t t14 = (p_rear_frame_d1*p_rear_frame_d1);
-        const real_t lu_row5 = (t11*t11) + t12 + (0.9849464796314693*t13) + (0.03142817316389591*t14);
+        const real_t lu_row5 = (t11*t11) + t12 + (0.9841715932015269*t13) + (0.03142817316376267*t14);
         const real_t t15 = p_rear_frame_body_mass + p_rear_wheel_mass;
         const real_t t16 = (1.0/t15);
         const real_t t17 = b0_hx*t16;

@@ -133,7 +133,7 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 270 before CSE, 162 after. */
+ * Operations: 261 before CSE, 153 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[CAR_ACKERMANN_P_MC];
@@ -204,31 +204,31 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
         const real_t t11 = p_d*t9;
         const real_t c0_4_hy = -t11;
         const real_t t12 = (p_wb*p_wb);
-        const real_t t13 = -t9*(-t12 - t4);
-        const real_t c0_4_I22 = b0_I22 + c4_6_I22 + t13;
+        const real_t t13 = t12 + t4;
+        const real_t t14 = t13*t9;
+        const real_t c0_4_I22 = b0_I22 + c4_6_I22 + t14;
         const real_t c0_3_hx = c0_4_hx + t10;
         const real_t c0_3_hy = c0_4_hy + t11;
-        const real_t c0_3_I22 = c0_4_I22 + c3_5_I22 + t13;
+        const real_t c0_3_I22 = c0_4_I22 + c3_5_I22 + t14;
         const real_t c0_2_hy = c0_3_hy + t6;
         const real_t c0_2_I22 = c0_3_I22 + t5;
         const real_t c0_1_hy = c0_2_hy + t3;
         const real_t c0_1_I22 = c0_2_I22 + t5;
-        const real_t t14 = 0.9998950178092993*p_wb;
+        const real_t t15 = 0.9998950178092986*p_wb;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = ((-(0.32776061075638385*p_d) - t14)*(-(0.32776061075638385*p_d) - t14)) + ((-(0.2987810758987616*p_d) + t14)*(-(0.2987810758987616*p_d) + t14));
-        const real_t t15 = (p_r*p_r);
-        const real_t t16 = 2.0*t15;
-        const real_t t17 = t16 + 1.0;
-        const real_t lu_row1 = t17 + (((0.988459242439832*p_d) + (0.15148704906781163*p_wb))*((0.988459242439832*p_d) + (0.15148704906781163*p_wb)));
-        const real_t t18 = t16 + t4 + 1.0;
+        const real_t lu_row0 = ((-(0.3277606107558605*p_d) - t15)*(-(0.3277606107558605*p_d) - t15)) + ((-(0.2987810758981329*p_d) + t15)*(-(0.2987810758981329*p_d) + t15));
+        const real_t t16 = (p_r*p_r);
+        const real_t t17 = 2.0*t16;
+        const real_t lu_row1 = t17 + (((0.9884592424398818*p_d) + (0.1514870490674858*p_wb))*((0.9884592424398818*p_d) + (0.1514870490674858*p_wb))) + 0.9999999999999999;
+        const real_t t18 = (2.0*t16) + t4 + 1.0;
         const real_t lu_row2 = t18;
         const real_t lu_row3 = t18;
         const real_t t19 = 2.0*p_d;
         const real_t lu_a5_5_4 = t19;
         const real_t lu_inv5 = (1.0/lu_a5_5_4);
-        const real_t lu_row6 = (1.7732039551714413e-34*t15) + ((-p_d + (2.2077370381195137e-18*p_r))*(-p_d + (2.2077370381195137e-18*p_r))) + ((-(1.3131880774956015e-17*p_r) + p_wb)*(-(1.3131880774956015e-17*p_r) + p_wb)) + 1.0;
-        const real_t lu_row8 = (1.0*t15) + (((0.16579369016134968*p_d) - (1.3316170452391488e-17*p_r) + (0.9861604597136727*p_wb))*((0.16579369016134968*p_d) - (1.3316170452391488e-17*p_r) + (0.9861604597136727*p_wb))) + 1.0;
-        const real_t lu_row9 = t17 + ((-(0.9861604597136727*p_d) + (0.16579369016134968*p_wb))*(-(0.9861604597136727*p_d) + (0.16579369016134968*p_wb)));
+        const real_t lu_row6 = t13 + 1.0;
+        const real_t lu_row8 = (1.0*t16) + (((0.1657936901610766*p_d) + (0.9861604597137187*p_wb))*((0.1657936901610766*p_d) + (0.9861604597137187*p_wb))) + 1.0;
+        const real_t lu_row9 = t17 + ((-(0.9861604597137187*p_d) + (0.1657936901610766*p_wb))*(-(0.9861604597137187*p_d) + (0.1657936901610766*p_wb))) + 1.0;
         const real_t t20 = p_mc + (2.0*p_mw);
         const real_t t21 = (1.0/t20);
         const real_t t22 = b0_2_hy*t21;

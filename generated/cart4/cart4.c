@@ -137,7 +137,7 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 291 before CSE, 160 after. */
+ * Operations: 280 before CSE, 152 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[CART4_P_MC];
@@ -205,14 +205,15 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         const real_t t13 = (p_wb*p_wb);
         const real_t t14 = p_Iwa + (p_mw*t13);
         const real_t b0_3_I11 = b0_2_I11 + t14;
-        const real_t t15 = p_Iwd - (p_mw*(-t13 - t7));
-        const real_t b0_3_I22 = b0_2_I22 + t15;
+        const real_t t15 = t13 + t7;
+        const real_t t16 = p_Iwd + (p_mw*t15);
+        const real_t b0_3_I22 = b0_2_I22 + t16;
         const real_t b0_4_hx = b0_3_hx + t10;
         const real_t b0_4_hy = b0_3_hy + t9;
         const real_t b0_4_I00 = b0_3_I00 + t8;
         const real_t b0_4_I01 = b0_3_I01 + t11;
         const real_t b0_4_I11 = b0_3_I11 + t14;
-        const real_t b0_4_I22 = b0_3_I22 + t15;
+        const real_t b0_4_I22 = b0_3_I22 + t16;
         /* backward recursion: composite inertias M+ (Appendix A) */
         const real_t c0_4_hy = t9;
         const real_t c0_4_I01 = t11;
@@ -220,18 +221,17 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         const real_t c0_3_I01 = c0_4_I01 + t12;
         const real_t c0_2_hy = c0_3_hy + t9;
         const real_t c0_1_hy = c0_2_hy + t6;
-        const real_t t16 = (p_r*p_r);
-        const real_t t17 = t7 + 1.0;
-        const real_t t18 = (2.0*t16) + t17;
+        const real_t t17 = (p_r*p_r);
+        const real_t t18 = t7 + 1.0;
+        const real_t t19 = (2.0*t17) + t18;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = t18;
-        const real_t lu_row2 = t18;
-        const real_t t19 = ((-(1.526511609820787e-17*p_r) + p_wb)*(-(1.526511609820787e-17*p_r) + p_wb));
-        const real_t lu_row3 = (1.0*t16) + t19 + 1.0;
-        const real_t lu_row4 = t18;
-        const real_t lu_row5 = t18;
-        const real_t lu_row7 = (2.3302376949176503e-34*t16) + t17 + t19;
-        const real_t lu_row8 = (4.660475389835301e-34*t16) + t17;
+        const real_t lu_row0 = t19;
+        const real_t lu_row2 = t19;
+        const real_t lu_row3 = t13 + t17 + 1.0;
+        const real_t lu_row4 = t19;
+        const real_t lu_row5 = t19;
+        const real_t lu_row7 = t15 + 1.0;
+        const real_t lu_row8 = t18;
         const real_t t0 = CART4_COS(p_slope);
         const real_t t1 = CART4_SIN(p_slope);
         const real_t t20 = p_mc + (4.0*p_mw);
@@ -289,7 +289,7 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         const real_t pc_31 = t10;
         const real_t pc_32 = t8;
         const real_t pc_33 = t14;
-        const real_t pc_34 = t15;
+        const real_t pc_34 = t16;
         const real_t t39 = p_mp + t20;
         const real_t pc_35 = t39;
         const real_t pc_36 = p_g*t39;

@@ -275,7 +275,7 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
  * Implements eqs. (13)-(16), (14) and lambda from (9).
- * Operations: 508 before CSE, 387 after (339 without lambda).
+ * Operations: 508 before CSE, 386 after (338 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
 static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
@@ -340,6 +340,7 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
         /* contact points: the horizontal direction across each blade */
         const real_t blade_lat2 = t20 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
         const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
         const real_t t21 = 0.25*up0_z;
@@ -359,6 +360,7 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
         const real_t lu_inv0 = (1.0/up0_z);
         const real_t lu_L1_0 = blade_latnz*lu_inv0;
         const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         const real_t t24 = lu_inv0*up0_z;
         const real_t lu_L2_0 = t24;
         const real_t lu_L3_0 = t24;
@@ -459,12 +461,9 @@ static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], 
         const real_t half_Omega0z = (0.5)*x_Omega0z;
         const real_t t32 = x_quat_z*t0;
         const real_t t33 = 2.0*t11;
-        const real_t t34 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!((t20 - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        if (!(((lu_a1_1_0*lu_a1_1_0) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        const real_t t35 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!(((left_C0_4*left_C0_4) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        if (!(((lu_a3_3_2*lu_a3_3_2) - t35) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        const real_t t34 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
@@ -825,7 +824,7 @@ done_:
 
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
- * Operations: 81 before CSE, 76 after (76 without B). */
+ * Operations: 81 before CSE, 75 after (75 without B). */
 static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t vD[CHAPLYGIN_SLEIGH_ND], real_t B[1])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -854,6 +853,7 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
         /* contact points: the horizontal direction across each blade */
         const real_t blade_lat2 = t3 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t3) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
         const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
         const real_t t4 = 0.25*up0_z;
@@ -873,6 +873,7 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
         const real_t lu_inv0 = (1.0/up0_z);
         const real_t lu_L1_0 = blade_latnz*lu_inv0;
         const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         const real_t t7 = lu_inv0*up0_z;
         const real_t lu_L2_0 = t7;
         const real_t lu_L3_0 = t7;
@@ -896,12 +897,9 @@ static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_
         const real_t vD1 = H0_z0*x_V0x;
         const real_t vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
         const real_t vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
-        const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!((t3 - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t t8 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         const real_t out0_ = vD0;
         const real_t out1_ = vD1;
         const real_t out2_ = vD2;
@@ -1384,7 +1382,7 @@ int chaplygin_sleigh_input_map(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
- * Operations: 117 before CSE, 112 after. */
+ * Operations: 117 before CSE, 111 after. */
 int chaplygin_sleigh_mass_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -1417,6 +1415,7 @@ int chaplygin_sleigh_mass_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real
         /* contact points: the horizontal direction across each blade */
         const real_t blade_lat2 = t3 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t3) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
         const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
         const real_t t4 = 0.25*up0_z;
@@ -1436,6 +1435,7 @@ int chaplygin_sleigh_mass_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real
         const real_t lu_inv0 = (1.0/up0_z);
         const real_t lu_L1_0 = blade_latnz*lu_inv0;
         const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         const real_t t7 = lu_inv0*up0_z;
         const real_t lu_L2_0 = t7;
         const real_t lu_L3_0 = t7;
@@ -1471,12 +1471,9 @@ int chaplygin_sleigh_mass_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real
         const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
         const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
         const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
-        const real_t t8 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!((t3 - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        if (!(((lu_a1_1_0*lu_a1_1_0) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t t9 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!(((left_C0_4*left_C0_4) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        if (!(((lu_a3_3_2*lu_a3_3_2) - t9) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t t8 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_MASS; goto done_; }
         const real_t out0_ = Mr0_0;
         const real_t out1_ = Mr0_1;
@@ -1496,7 +1493,7 @@ done_:
 
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
- * Operations: 326 before CSE, 237 after. */
+ * Operations: 326 before CSE, 236 after. */
 int chaplygin_sleigh_bias(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t f[CHAPLYGIN_SLEIGH_NV])
 {
     const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
@@ -1548,6 +1545,7 @@ int chaplygin_sleigh_bias(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[C
         /* contact points: the horizontal direction across each blade */
         const real_t blade_lat2 = t11 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t11) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
         const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
         const real_t t12 = 0.25*up0_z;
@@ -1567,6 +1565,7 @@ int chaplygin_sleigh_bias(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[C
         const real_t lu_inv0 = (1.0/up0_z);
         const real_t lu_L1_0 = blade_latnz*lu_inv0;
         const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         const real_t t15 = lu_inv0*up0_z;
         const real_t lu_L2_0 = t15;
         const real_t lu_L3_0 = t15;
@@ -1642,12 +1641,9 @@ int chaplygin_sleigh_bias(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[C
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
         const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
         const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
-        const real_t t23 = 1.0*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!((t11 - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        if (!(((lu_a1_1_0*lu_a1_1_0) - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t t24 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
-        if (!(((left_C0_4*left_C0_4) - t24) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        if (!(((lu_a3_3_2*lu_a3_3_2) - t24) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        const real_t t23 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        if (!(((left_C0_4*left_C0_4) - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
+        if (!(((lu_a3_3_2*lu_a3_3_2) - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         const real_t out0_ = -fr0;
         const real_t out1_ = -fr1;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */

@@ -9,7 +9,7 @@
  * Newton-Euler free dynamics (9), contact constraints (10), reduced dynamics (13)-(16) on the kernel
  * of the constraints, reconstruction (14) on SE(3) with a unit quaternion.
  * Independent velocities: V0x, Omega0z; dependent: V0y, V0z, Omega0x, Omega0y.
- * Total operations after CSE (all functions): 1257.
+ * Total operations after CSE (all functions): 1253.
  *
  * Conventions: C99, no heap, no global or static mutable state, re-entrant. Every function returns
  * CHAPLYGIN_SLEIGH_OK (0) or an error status, and writes its outputs only on success (a failed predictor-
@@ -268,11 +268,11 @@ void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIG
 int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
- * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 339. */
+ * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates. Operations after CSE: 338. */
 int chaplygin_sleigh_rhs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX]);
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does).
- * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 387. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
+ * Implements eqs. (13)-(16), (14) and lambda from (9). Operations after CSE: 386. * The state's whole velocity is used as given; near a configuration where nu alone does not fix
  * the motion the same accelerations come from the constrained system (9)-(10) itself, so the result
  * stays regular wherever the mechanics is. */
 int chaplygin_sleigh_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);
@@ -294,15 +294,15 @@ int chaplygin_sleigh_holonomic_jacobian(const chaplygin_sleigh_real x[CHAPLYGIN_
 int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NY]);
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
- * Implements -d f_r / d u (eq. 16). Operations after CSE: 76. */
+ * Implements -d f_r / d u (eq. 16). Operations after CSE: 75. */
 int chaplygin_sleigh_input_map(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real B[1]);
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
- * Implements H^T M H (eq. 15). Operations after CSE: 112. */
+ * Implements H^T M H (eq. 15). Operations after CSE: 111. */
 int chaplygin_sleigh_mass_matrix(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV]);
 
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
- * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 237. */
+ * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16). Operations after CSE: 236. */
 int chaplygin_sleigh_bias(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real f[CHAPLYGIN_SLEIGH_NV]);
 
 /* chaplygin_sleigh_rhs over n points, for sweeps: row k of each input (x, u, pw) starts at

@@ -141,7 +141,7 @@ static int fourbar_cart_unreduced(const real_t x[FOURBAR_CART_NX], const real_t 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 405 before CSE, 239 after. */
+ * Operations: 394 before CSE, 231 after. */
 int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART_NPW])
 {
     const real_t p_mc = p[FOURBAR_CART_P_MC];
@@ -221,14 +221,15 @@ int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART
         const real_t t22 = (p_wb*p_wb);
         const real_t t23 = p_Iwa + (p_mw*t22);
         const real_t b0_3_I11 = b0_2_I11 + t23;
-        const real_t t24 = p_Iwd - (p_mw*(-t16 - t22));
-        const real_t b0_3_I22 = b0_2_I22 + t24;
+        const real_t t24 = t16 + t22;
+        const real_t t25 = p_Iwd + (p_mw*t24);
+        const real_t b0_3_I22 = b0_2_I22 + t25;
         const real_t b0_4_hx = b0_3_hx + t19;
         const real_t b0_4_hy = b0_3_hy + t18;
         const real_t b0_4_I00 = b0_3_I00 + t17;
         const real_t b0_4_I01 = b0_3_I01 + t20;
         const real_t b0_4_I11 = b0_3_I11 + t23;
-        const real_t b0_4_I22 = b0_3_I22 + t24;
+        const real_t b0_4_I22 = b0_3_I22 + t25;
         /* backward recursion: composite inertias M+ (Appendix A) */
         const real_t c0_4_hy = t18;
         const real_t c0_4_I01 = t20;
@@ -236,20 +237,19 @@ int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART
         const real_t c0_3_I01 = c0_4_I01 + t21;
         const real_t c0_2_hy = c0_3_hy + t18;
         const real_t c0_1_hy = c0_2_hy + t15;
-        const real_t t25 = (p_r*p_r);
-        const real_t t26 = t16 + 1.0;
-        const real_t t27 = (2.0*t25) + t26;
+        const real_t t26 = (p_r*p_r);
+        const real_t t27 = t16 + 1.0;
+        const real_t t28 = (2.0*t26) + t27;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = t27;
-        const real_t lu_row1 = (0.8868123282827829*t2) + (0.00011598582302381255*t4) + ((-(0.13691539571957334*p_l1) + (0.9417071350917879*p_l2))*(-(0.13691539571957334*p_l1) + (0.9417071350917879*p_l2)));
-        const real_t lu_row2 = (0.11318767171721728*t2) + (0.9998840141769761*t4) + ((-(0.9905827448602932*p_l1) - (0.3364337553177702*p_l2))*(-(0.9905827448602932*p_l1) - (0.3364337553177702*p_l2)));
-        const real_t lu_row4 = t27;
-        const real_t t28 = ((-(1.526511609820787e-17*p_r) + p_wb)*(-(1.526511609820787e-17*p_r) + p_wb));
-        const real_t lu_row5 = (1.0*t25) + t28 + 1.0;
-        const real_t lu_row6 = t27;
-        const real_t lu_row7 = t27;
-        const real_t lu_row9 = (2.3302376949176503e-34*t25) + t26 + t28;
-        const real_t lu_row10 = (4.660475389835301e-34*t25) + t26;
+        const real_t lu_row0 = t28;
+        const real_t lu_row1 = (0.8868123282825586*t2) + (0.000115985823029561*t4) + ((-(0.13691539571982825*p_l1) + (0.9417071350916688*p_l2))*(-(0.13691539571982825*p_l1) + (0.9417071350916688*p_l2)));
+        const real_t lu_row2 = (0.11318767171744137*t2) + (0.9998840141769704*t4) + ((-(0.9905827448602579*p_l1) - (0.33643375531810327*p_l2))*(-(0.9905827448602579*p_l1) - (0.33643375531810327*p_l2)));
+        const real_t lu_row4 = t28;
+        const real_t lu_row5 = t22 + t26 + 1.0;
+        const real_t lu_row6 = t28;
+        const real_t lu_row7 = t28;
+        const real_t lu_row9 = t24 + 1.0;
+        const real_t lu_row10 = t27;
         /* parameter-only subexpressions */
         const real_t d_I1 = ((1.0/12.0))*t1;
         const real_t t10 = d_I1 + ((0.25)*t1);
@@ -368,7 +368,7 @@ int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART
         const real_t pc_58 = t19;
         const real_t pc_59 = t17;
         const real_t pc_60 = t23;
-        const real_t pc_61 = t24;
+        const real_t pc_61 = t25;
         const real_t t66 = p_m3 + t29 + t60;
         const real_t pc_62 = t66;
         const real_t pc_63 = p_g*t66;

@@ -541,7 +541,7 @@ void fourbar_cart_default_parameters(fourbar_cart_real p[FOURBAR_CART_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 239. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 231. */
 int fourbar_cart_prepare(const fourbar_cart_real p[FOURBAR_CART_NP], fourbar_cart_real pw[FOURBAR_CART_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

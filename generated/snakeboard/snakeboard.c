@@ -132,7 +132,7 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 153 before CSE, 133 after. */
+ * Operations: 112 before CSE, 95 after. */
 int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 {
     const real_t p_mb = p[SNAKEBOARD_P_MB];
@@ -183,15 +183,15 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         const real_t c0_2_I22 = c0_3_I22 + t5;
         const real_t c0_1_hz = b1_hz + c0_2_hz;
         const real_t c0_1_I22 = p_Jr + c0_2_I22;
-        const real_t t6 = (p_hb*p_hb);
-        const real_t t7 = 1.0*p_l;
-        const real_t t8 = (1.2743551731759896e-17*p_hb) + t7;
+        const real_t t6 = t4 + 1.0;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = (3.916587081655274e-33*t4) + (3.916587081655274e-33*t6) + (t8*t8) + 1.0;
-        const real_t lu_row1 = (0.9725124523026824*t4) + (0.9725124523026824*t6) + (((0.16579369016134968*p_hb) + (6.382932748759078e-17*p_l))*((0.16579369016134968*p_hb) + (6.382932748759078e-17*p_l))) + 1.0;
-        const real_t lu_row2 = (3.916587081655273e-33*t4) + (3.916587081655273e-33*t6) + ((-(1.2743551731759894e-17*p_hb) + t7)*(-(1.2743551731759894e-17*p_hb) + t7)) + 1.0;
-        const real_t lu_row3 = (0.968571826836104*t4) + (0.968571826836104*t6) + (((0.1772799288241506*p_hb) - (6.385053820071781e-17*p_l))*((0.1772799288241506*p_hb) - (6.385053820071781e-17*p_l))) + 0.9999999999999999;
-        const real_t lu_row4 = (2.0939638739911747e-36*(p_sw*p_sw)) + ((-(6.258264201562023e-17*p_hb) + (0.9841604680315624*p_sw))*(-(6.258264201562023e-17*p_hb) + (0.9841604680315624*p_sw))) + ((-(6.258264201562023e-17*p_l) - (1.4470535145567957e-18*p_sw))*(-(6.258264201562023e-17*p_l) - (1.4470535145567957e-18*p_sw))) + (((0.1772799288241506*p_sw) - t8)*((0.1772799288241506*p_sw) - t8)) + 1.0;
+        const real_t lu_row0 = t6;
+        const real_t t7 = (p_hb*p_hb);
+        const real_t t8 = (1.0*t7) + 1.0;
+        const real_t lu_row1 = (0.972512452302773*t4) + t8;
+        const real_t lu_row2 = t6;
+        const real_t lu_row3 = (0.9685718268362373*t4) + t8;
+        const real_t lu_row4 = (0.9685718268362373*(p_sw*p_sw)) + ((-p_l + (0.17727992882377483*p_sw))*(-p_l + (0.17727992882377483*p_sw))) + 1.0;
         const real_t t9 = p_mb + p_mr;
         const real_t t10 = (1.0/t9);
         const real_t t11 = b1_hz*t10;
@@ -206,9 +206,9 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         const real_t pc_3 = t14;
         const real_t pc_4 = t13;
         const real_t pc_5 = -t14;
-        const real_t t15 = p_mw*t6;
+        const real_t t15 = p_mw*t7;
         const real_t pc_6 = p_Ibx + t15;
-        const real_t t16 = -p_mw*(-t4 - t6);
+        const real_t t16 = -p_mw*(-t4 - t7);
         const real_t pc_7 = p_Iby + t16;
         const real_t pc_8 = t15;
         const real_t pc_9 = t16;

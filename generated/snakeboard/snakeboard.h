@@ -362,7 +362,7 @@ void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 133. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 95. */
 int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

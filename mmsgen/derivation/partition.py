@@ -154,8 +154,12 @@ def sample_configuration(model: Model, kin: Kinematics):
 
 
 def onto_contacts(model, kin: Kinematics, R, r, iterations=30):
-    """R pitched and rolled (and O0 raised) by Gauss-Newton until every contact height is zero
-    (least squares: the minimum-norm correction when fewer heights than freedoms)."""
+    """R pitched and rolled (and O0 raised) by Newton until every contact height is zero. Of the
+    three freedoms (height, pitch, roll) it moves those, in this order, that the heights determine
+    (as many as their rank: height and pitch for a bicycle, height and roll for two wheels on an
+    axle, all three for a car), so the point reached is the one root near the start whatever the
+    rounding on the way (a minimum-norm correction of all three made it depend on the path, and
+    the path on the CPU's BLAS kernels: the emitted C differed from machine to machine)."""
     if not model.contacts:
         return R
     up, fwd = vector(model.ground.up), vector(model.ground.forward)
@@ -166,18 +170,27 @@ def onto_contacts(model, kin: Kinematics, R, r, iterations=30):
 
     def heights(z):
         return z[0] + kin.heights_at(moved(z), r)
+
+    def jacobian(z):
+        J = np.column_stack([(heights(z + 1e-7 * e) - heights(z - 1e-7 * e)) / 2e-7 for e in np.eye(3)])
+        if not (np.all(np.isfinite(J)) and np.all(np.isfinite(heights(z)))):   # never NaN into LAPACK (it prints)
+            raise ValueError("a contact point is undefined near the generic configuration")
+        return J
     z = np.zeros(3)
     if not np.all(np.isfinite(heights(z))):
         raise ValueError("a contact point is undefined at the generic configuration")
     z[0] = -np.mean(heights(z))
+    J = jacobian(z)
+    moving: list = []
+    for c in range(3):
+        sv = np.linalg.svd(J[:, moving + [c]], compute_uv=False)
+        if len(sv) == len(moving) + 1 and sv[-1] > 1e-6 * max(sv[0], 1.0):
+            moving.append(c)
     for _ in range(iterations):
         h = heights(z)
-        if np.max(np.abs(h)) < 1e-13:
+        if np.max(np.abs(h)) < 1e-15:
             break
-        J = np.column_stack([(heights(z + 1e-7 * e) - heights(z - 1e-7 * e)) / 2e-7 for e in np.eye(3)])
-        if not (np.all(np.isfinite(J)) and np.all(np.isfinite(h))):    # never NaN into LAPACK (it prints)
-            raise ValueError("a contact point is undefined near the generic configuration")
-        z -= np.linalg.lstsq(J, h, rcond=None)[0]
+        z[moving] -= np.linalg.lstsq(jacobian(z)[:, moving], h, rcond=None)[0]
     return moved(z)
 
 
@@ -265,8 +278,18 @@ def choose(model: Model, spin_free: bool = True) -> Partition:
     # the dense LU's pivots (a large model is reduced by the tree, which chooses its own)
     pivots = None if tree_sized(model) else choose_pivots(C_all[np.ix_(kept, dep)], pattern[np.ix_(kept, dep)])
     return Partition(indep, dep, kept, C_all, pivots, free_coordinates(model, kin), kin.labels,
-                     (tuple(float(c) for c in rotation_to_quat(R)), tuple(float(c) for c in r)),
+                     (tuple(machine_free(c) for c in rotation_to_quat(R)), tuple(machine_free(c) for c in r)),
                      nominal_rows(model, kin))
+
+
+def machine_free(value) -> float:
+    """A coordinate of the generic configuration as the emitted C may print what it gives: rounded
+    to 12 decimal places (an angle, a quaternion's component, a length in metres). The configuration comes out of a Gauss-Newton solve by BLAS and LAPACK,
+    whose last bits differ from one CPU's kernels to another's; the row norms evaluated there (the
+    chart test's scale, eq. 11) carried that noise into the C (terms of 1e-18), so two machines
+    emitted different bytes (a component that is zero but for rounding, 1e-17 here and 5e-18 there,
+    most of all). It is any generic configuration: 12 places are as generic as 16."""
+    return round(float(value), 12) + 0.0      # + 0.0: no negative zero
 
 
 def nominal_rows(model: Model, kin: Kinematics) -> np.ndarray | None:
