@@ -6,6 +6,7 @@ errors one line, both with exit status 2.
 from __future__ import annotations
 
 import contextlib
+import math
 import json
 import os
 import sys
@@ -35,14 +36,14 @@ class Progress:
             click.echo(text, err=True)
 
 
-def _open(model_path, quiet, p_items=()):
+def _open(model_path, quiet, p_items=(), jacobians=False):
     from mmsgen import api
     overrides = assignments(p_items, "-p")
     prog = Progress(quiet)
     model = api.load(model_path)
     api.check_parameters(model, overrides)       # as the loader checks the file's own values
     prog.say(f"mmsgen {__version__}: {model.name}")
-    gen = api.generate(model, progress=prog)
+    gen = api.generate(model, progress=prog, jacobians=jacobians)
     cm = api.compile(gen, model)
     p = cm.parameters(overrides)
     return model, cm, p
@@ -457,16 +458,28 @@ def unsteady_reported():
 @click.option("--outputs", default=None, metavar="Y1,Y2",
               help="Two named outputs for the restricted form (y, ydot); default roll,steer when the model has them.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON on stdout instead of the matrices.")
+@click.option("--discrete", "dt", type=float, default=None, metavar="DT",
+              help="Also the exact derivative (Ad, Bd) of one fixed step of DT seconds of the emitted stepper "
+                   "from the steady state, in the full state (for MPC; the model is generated with --jacobians).")
+@click.option("--stepper", type=click.Choice(["rk4", "abm"]), default="rk4", show_default=True,
+              help="The stepper of --discrete (abm: its step once its history holds the steady state's rates).")
 @quiet_option
-def linearize(model_path, speed, params, outputs, as_json, quiet):
+def linearize(model_path, speed, params, outputs, as_json, dt, stepper, quiet):
     """State-space (A, B) of the reduced dynamics about steady upright straight running: in the
-    model's minimal coordinates, and restricted to two named outputs and their rates."""
+    model's minimal coordinates, and restricted to two named outputs and their rates; with
+    --discrete, also the exact derivative of one step of the emitted stepper."""
     from mmsgen.analysis import linear
-    model, cm, p = _open(model_path, quiet or as_json, params)
+    if dt is not None and not (math.isfinite(dt) and dt > 0):
+        raise click.UsageError(f"--discrete {dt:g}: the step must be a positive number of seconds")
+    model, cm, p = _open(model_path, quiet or as_json, params, jacobians=dt is not None)
     _require_speed(model, model_path, [speed])
     with unsteady_reported():
         A, B, names, inputs = linear.state_space(cm, speed, p)
     result = {"speed": speed, "minimal": {"states": names, "inputs": inputs, "A": A.tolist(), "B": B.tolist()}}
+    if dt is not None:
+        x0, Ad, Bd = linear.discrete_step(cm, speed, dt, p, stepper)
+        result["discrete"] = {"dt": dt, "stepper": stepper, "states": list(cm.states), "inputs": inputs,
+                              "x0": x0.tolist(), "A": Ad.tolist(), "B": Bd.tolist()}
     if outputs is None:
         outs = ["roll", "steer"] if {"roll", "steer"} <= set(cm.outputs) else []
     else:
@@ -485,11 +498,15 @@ def linearize(model_path, speed, params, outputs, as_json, quiet):
     if as_json:
         click.echo(json.dumps(result))
         return
-    for key in ("minimal", "restricted"):
-        block = result[key]
+    for key in ("minimal", "restricted", "discrete"):
+        block = result.get(key)
         if block is None:
             continue
-        click.echo(f"{key} coordinates: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
+        if key == "discrete":
+            click.echo(f"discrete step ({stepper}, {dt:g} s) from the steady state, in the full state: "
+                       f"x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
+        else:
+            click.echo(f"{key} coordinates: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
         if not block["states"]:
             click.echo("  (none: every coordinate is a deflated one -- position, heading, spins, speed -- so about "
                        "this steady motion the linear dynamics have no non-trivial mode; A and B are empty)")

@@ -129,3 +129,23 @@ def test_user_text_reaches_the_module_only_escaped(tmp_path):
     assert not any(isinstance(node, ast.Expr) and isinstance(node.value, ast.Call) for node in tree.body)
     api.load_casadi(out)
     assert not (tmp_path / "pwned").exists()
+
+
+@pytest.mark.parametrize("stem", ["bicycle_benchmark", "fourbar_cart", "two_wheeled_robot", "chaplygin_sleigh"])
+def test_the_exported_step_and_its_derivatives_are_the_cs(stem):
+    """The export's rk4_step (stages completed, Newton unrolled, as <prefix>_rk4_step) is the C's
+    step to 1e-12; CasADi's derivatives of it are <prefix>_rk4_step_jacobian's to 1e-10 (two
+    computations: automatic differentiation of the unrolled iteration, against the chain rule
+    through the exact Jacobians with the projection at its limit)."""
+    from .test_discrete import jacobian_model
+    cm, mod = jacobian_model(stem), exported(stem)
+    x_, u_, p_, h_ = ca.SX.sym("x", mod.NX), ca.SX.sym("u", mod.NIN), ca.SX.sym("p", mod.NP), ca.SX.sym("h")
+    y = mod.FUNCTIONS["rk4_step"](x_, u_, p_, h_)
+    step = ca.Function("steps_jacobians", [x_, u_, p_, h_], [y, ca.jacobian(y, x_), ca.jacobian(y, u_)])
+    p, xs, rng = states(cm, n=2)
+    for x in xs:
+        u = 0.3 * rng.standard_normal(cm.nin)
+        xn, Ad, Bd = cm.step_jacobian(x, u, p, 0.01)
+        y_ad, A_ad, B_ad = step(x, u, p, 0.01)
+        assert close(y_ad, xn, 1e-12)
+        assert close(A_ad, Ad, 1e-10) and close(B_ad, Bd, 1e-10)

@@ -225,6 +225,25 @@ def state_space(cm, speed, p=None):
     return lin.reduced, lin.B, lin.reduced_names, list(cm.interface.inputs)
 
 
+def discrete_step(cm, speed, dt, p=None, stepper="rk4"):
+    """(x0, Ad, Bd): the steady state at ``speed`` and the exact derivative of one fixed step of
+    ``dt`` of the emitted stepper from it, in the full state (CompiledModel.step_jacobian: from the
+    exact Jacobians, the projection included). For the predictor-corrector, its history holds the
+    steady state's own rate (as after steps along the steady motion, whose rate is constant)."""
+    p = cm.parameters() if p is None else p
+    x0 = steady_state(cm, speed, p)
+    u = np.zeros(cm.nin)
+    history = None
+    if stepper == "abm":
+        history = cm.abm_history()
+        x = x0
+        for _ in range(3):
+            x = cm.abm_step(history, x, u, p, dt)
+        x0 = x
+    _, Ad, Bd = cm.step_jacobian(x0, u, p, dt, stepper, history)
+    return x0, Ad, Bd
+
+
 def output_map(cm, lin: Linearisation, names, p=None, step=STEP):
     """d(named outputs)/dz on the reduced coordinates of ``lin`` (8th-order differences)."""
     p = cm.parameters() if p is None else p

@@ -39,11 +39,13 @@ from mmsgen.derivation.dynamics import Dynamics, Function
 
 # the functions a controller designer uses; the internal ones (completion, motion terms) and the
 # Jacobian (CasADi differentiates) are not exported
-EXPORTED = ("dynamics", "rhs", "mass_matrix", "bias", "input_map", "residuals", "energy", "outputs")
+EXPORTED = ("dynamics", "rhs", "mass_matrix", "bias", "input_map", "residuals", "energy", "outputs",
+            "velocity_completion", "holonomic_jacobian")
 MATH = {"sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "exp", "log", "sinh", "cosh", "tanh"}
 RESERVED = {"ca", "x", "u", "p", "np", "math"}     # the module's own names
 # a C function's doc that speaks of C (a NULL argument), said as it holds here
 DOCS = {"dynamics": "State derivative and the Lagrange multipliers of the contacts"}
+NEWTON_ITERATIONS = 3     # the projection's, unrolled: from a step's drift off the contacts, to rounding
 
 
 class CasadiPrinter(StrPrinter):
@@ -146,6 +148,7 @@ def docstring(doc: str, equation: str) -> str:
 
 def shape(size: str, sizes: dict, count: int) -> tuple[int, int]:
     """(rows, columns) of an output declared as ``NV * NIN`` (row major in C) or ``NX``."""
+    size = {"NHOL_JAC": "NHOL * NFREE"}.get(size, size)
     parts = [part.strip() for part in size.split("*")]
     if len(parts) == 2 and all(part in sizes for part in parts):
         rows, cols = sizes[parts[0]], sizes[parts[1]]
@@ -231,15 +234,26 @@ def render(dyn: Dynamics, prefix: str, use_cse: bool = True) -> str:
              "NV": len(dyn.independent), "ND": len(dyn.dependent), "NLAMBDA": len(dyn.lambdas),
              "NHOL": len(dyn.holonomic), "NY": len(dyn.outputs),
              "NQ": len(dyn.states) - len(dyn.independent) - len(dyn.dependent),
-             "NVEL": len(model.velocity_names)}
+             "NVEL": len(model.velocity_names), "NFREE": len(dyn.free_coordinates)}
     from mmsgen.core.tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER
     constants = {TOL_CHART2: VALUES["double"]["TOL_CHART2"], TOL_CONTACT: VALUES["double"]["TOL_CONTACT"],
                  TOL_PARAMETER: VALUES["double"]["TOL_PARAMETER"]}
     printer = CasadiPrinter(_Names(dyn), constants)
     inputs = inputs_of(dyn)
-    chosen = [dyn.functions[n] for n in EXPORTED if n in dyn.functions]
+    chosen = [dyn.functions[n] for n in EXPORTED if n in dyn.functions and not dyn.functions[n].by_differences]
     functions = [exported(dyn, fn, printer, inputs, sizes, use_cse) for fn in chosen]
     functions.append(conditions(dyn, chosen, printer, inputs, use_cse))
+    names = [q.name for q in dyn.states]
+    free = []
+    for fc in dyn.free_coordinates:       # how the projection moves each (emit.free_coordinates)
+        if fc in model.coordinates:
+            free.append({"kind": "joint", "index": names.index(fc)})
+        elif fc == "height":
+            free.append({"kind": "height", "vec": [repr(float(c)) for c in model.ground.up]})
+        else:
+            axis = model.reference.left if fc == "pitch" else model.reference.forward
+            free.append({"kind": "rotation", "vec": [repr(float(c)) for c in axis]})
+    step = not any(fn.by_differences for fn in dyn.functions.values())
     ctx = {
         "version": __version__, "prefix": prefix, "model_name": py_string(model.name),
         "source_name": py_comment(Path(model.source).name), "sizes": sizes,
@@ -247,6 +261,8 @@ def render(dyn: Dynamics, prefix: str, use_cse: bool = True) -> str:
         "parameters": [py_string(p.name) for p in model.parameters],
         "defaults": [repr(float(p.default)) for p in model.parameters],
         "lambdas": [py_string(q.name) for q in dyn.lambdas], "outputs": [py_string(q.name) for q in dyn.outputs],
-        "functions": functions, "py_string": py_string,
+        "functions": functions, "py_string": py_string, "free": free, "newton": NEWTON_ITERATIONS,
+        "step": step and (not dyn.holonomic or "holonomic_jacobian" in dyn.functions),
+        "completion": "velocity_completion" in dyn.functions,
     }
     return environment().get_template("casadi.py.j2").render(**ctx)

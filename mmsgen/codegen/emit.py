@@ -306,6 +306,7 @@ class CFunction:
     ops: int = 0
     ops_before: int = 0
     required_ops: int = 0           # of the required outputs alone (what a wrapper runs)
+    empty: list = field(default_factory=list)       # outputs of no entry here (d xdot / du without inputs)
 
     @property
     def call_args(self) -> str:
@@ -510,6 +511,7 @@ def emitted_function(em: Emission, fn: Function, outputs, prog, extra=None) -> t
         name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args, internal=fn.internal,
         fallback=fallback, outputs=[(arg, declared_size(size, em.PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
         aliases=aliases, literals=baked, body=body, optional=optional,
+        empty=[arg for arg, _, exprs, _ in fn.outputs if not exprs and arg not in fn.optional],
         optional_arg=fn.optional[0] if fn.optional else None, parts=parts, workspace=workspace,
         ops=counts["after"], ops_before=counts["before"], required_ops=counts["required"]), counts
 
@@ -703,6 +705,9 @@ def context(dyn: Dynamics, options: Options, functions: list, ops: dict, index: 
         double=lambda v: _double(float(v)),
         batched=BATCHED, redundant=dyn.redundant, free_names=dyn.free_coordinates, real=real,
         has_inputs="inputs" in dyn.functions,
+        # the steps' derivatives: the rhs's Jacobians and those of the completion and the heights
+        step_jacobians="jacobian" in dyn.functions and (not dyn.holonomic or "height_jacobian" in dyn.functions)
+        and ("velocity_completion" not in dyn.functions or "completion_jacobian" in dyn.functions),
         dim=lambda key: "1" if sizes[key] == 0 else f"{PREFIX}_{key}",
         # index * SIZE, or the index alone where SIZE is 1 (no operation without effect: MISRA C:2012 2.2)
         times=lambda i, macro: i if sizes.get(macro.replace(f"{PREFIX}_", "", 1)) == 1 else f"({i} * {macro})",

@@ -427,6 +427,40 @@ def add_state_jacobians(dyn: Dynamics, sy: Symbols) -> None:
         "forward-mode differentiation of eqs. (13)-(16) and (14) through every intermediate",
         ["x", "u", "p"], [("A", "NX * " + "NX", [A[c][r] for r in range(nx) for c in range(nx)], []),
                           ("B", "NX * " + "NIN", [Bm[c][r] for r in range(nx) for c in range(nin)], [])])
+    add_step_jacobian_parts(dyn, state_syms)
+
+
+def add_step_jacobian_parts(dyn: Dynamics, state_syms: list) -> None:
+    """What the derivative of one step of a fixed-step stepper needs besides d xdot / d (x, u)
+    (the template's <prefix>_rk4_step_jacobian and <prefix>_abm_step_jacobian): the derivative of
+    the completion v_D(q, nu) of eq. (11), which each stage and the projection apply, and of the
+    contact heights, whose kernel the projection's Newton iteration moves the state onto. Both by
+    forward mode, with respect to every state entry (row major). Not emitted where the heights'
+    Jacobian is central differences (a model too large for it derived): there the steps have none."""
+    scope = dyn.scope
+    completion = dyn.functions.get("velocity_completion")
+    hjac = dyn.functions.get("holonomic_jacobian")
+    if hjac is None or hjac.by_differences:
+        return
+    parts = {}
+    if completion is not None:
+        vD = completion.outputs[0][2]
+        J = [[scope.derivative(e, {s_: sp.Integer(1)}, f"jc{k}", through_bound=True, eq=EQ.STATE_JACOBIANS)
+              for e in vD] for k, s_ in enumerate(state_syms)]
+        parts["completion_jacobian"] = Function(
+            "completion_jacobian", "The derivative of the dependent velocities v_D(q, nu) by the state (row major, ND x NX)",
+            "d/dx of eq. (11), forward mode", ["x", "p"],
+            [("Jc", "ND * NX", [J[c][r] for r in range(len(vD)) for c in range(len(state_syms))], [])], internal=True)
+    heights = dyn.functions["residuals"].outputs[0][2]
+    if heights:
+        J = [[scope.derivative(e, {s_: sp.Integer(1)}, f"jh{k}", through_bound=True, eq=EQ.STATE_JACOBIANS)
+              for e in heights] for k, s_ in enumerate(state_syms)]
+        parts["height_jacobian"] = Function(
+            "height_jacobian", "The derivative of the contact heights by the state (row major, NHOL x NX)",
+            "d/dx of the holonomic constraints, forward mode", ["x", "p"],
+            [("Jh", "NHOL * NX", [J[c][r] for r in range(len(heights)) for c in range(len(state_syms))], [])],
+            internal=True)
+    dyn.functions.update(parts)
 
 
 def fold_default_parameters(dyn: Dynamics) -> None:

@@ -190,6 +190,55 @@ class CompiledModel:
         self._call("jacobian", [x, u, p], A, B)
         return A.reshape(self.nx, self.nx), B.reshape(self.nx, self.nin)
 
+    def abm_history(self):
+        """A fresh history of the predictor-corrector (``<prefix>_abm_state``, initialised), for
+        :meth:`abm_step` and :meth:`step_jacobian`."""
+        s = self.ffi.new(f"{self.prefix}_abm_state *")
+        getattr(self.lib, f"{self.prefix}_abm_init")(s)
+        return s
+
+    def abm_step(self, history, x, u, p, h: float) -> np.ndarray:
+        """One step of the predictor-corrector from x (``<prefix>_abm_step``), its history updated."""
+        xn = np.zeros(self.nx, self.dtype)
+        st = getattr(self.lib, f"{self.prefix}_abm_step")(
+            history, self._ptr(self._real(x)), self._ptr(self._real(self._inputs(u))),
+            self._ptr(self._real(self.workspace(p))), h, self._ptr(xn))
+        if st:
+            raise StatusError("abm_step", st)
+        return xn.astype(float)
+
+    def step_jacobian(self, x, u, p, h: float, stepper: str = "rk4", history=None):
+        """(x_next, Ad, Bd): one fixed step of ``stepper`` from x with the inputs u held, and its exact
+        derivatives Ad = d x_next / d x (NX x NX), Bd = d x_next / d u (NX x NIN), projection
+        included (``<prefix>_rk4_step_jacobian``, ``<prefix>_abm_step_jacobian``; docs/control.md).
+        For "abm", ``history`` (from :meth:`abm_history`, advanced by :meth:`abm_step`) is read,
+        not changed: the derivative holds the earlier steps' rates fixed. The model must be
+        generated with ``jacobians=True``."""
+        if stepper not in ("rk4", "abm"):
+            raise UsageError(f"unknown stepper '{stepper}' (rk4, abm)")
+        name = f"{self.prefix}_{stepper}_step_jacobian"
+        if not hasattr(self.lib, name):
+            raise UsageError(f"{self.prefix} has no step Jacobians: generate it with jacobians=True "
+                             "(mmsgen generate --jacobians)")
+        if stepper == "abm" and history is None:
+            raise UsageError("the predictor-corrector's step Jacobian needs its history (abm_history, abm_step)")
+        xn, Ad, Bd = np.zeros(self.nx, self.dtype), np.zeros(self.nx * self.nx, self.dtype), \
+            np.zeros(self.nx * max(self.nin, 1), self.dtype)
+        args = [self._ptr(self._real(x)), self._ptr(self._real(self._inputs(u))),
+                self._ptr(self._real(self.workspace(p))), h, self._ptr(xn), self._ptr(Ad), self._ptr(Bd)]
+        st = getattr(self.lib, name)(*([history] if stepper == "abm" else []), *args)
+        if st:
+            raise StatusError(f"{stepper}_step_jacobian", st)
+        return (xn.astype(float), Ad.reshape(self.nx, self.nx).astype(float),
+                Bd[:self.nx * self.nin].reshape(self.nx, self.nin).astype(float))
+
+    def _inputs(self, u) -> np.ndarray:
+        """The input vector as the C reads it (one entry even where the model has none)."""
+        u = np.zeros(0) if u is None else np.asarray(u, dtype=float).ravel()
+        if u.size != self.nin:
+            raise UsageError(f"u has {u.size} entries; the model has {self.nin} inputs")
+        return u if self.nin else np.zeros(1)
+
     def energy(self, x, p) -> np.ndarray:
         """(kinetic, potential, total) energy in J; potential counts gravity and joint springs."""
         e = np.zeros(3)
