@@ -221,6 +221,55 @@ def bench_baseline(bike_cm, bike_gen):
             "rounds": rounds}
 
 
+def bench_casadi(bike_cm, bike_gen):
+    """CasADi's own code generator on the same rhs (the export of `mmsgen casadi`, issue 35): its C
+    compiled with the same flags, timed against mmsgen's rhs in alternating rounds of the same run,
+    with the parameters an input (as the export has them: their subexpressions are computed on each
+    call) and fixed at the defaults (CasADi folds them into constants); both checked to give
+    mmsgen's xdot first."""
+    import casadi as ca
+    model = api.load(ROOT / "models" / "bicycle_benchmark.yaml")
+    p = bike_cm.parameters()
+    x = bike_cm.initial_state({"V0y": 4.6})
+    rounds, ops, agree = [], {}, {}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        t0 = time.perf_counter()
+        mod = api.load_casadi(api.export_casadi(model, tmp / "bike_casadi.py").path)
+        t_export = time.perf_counter() - t0
+        xs, us = ca.SX.sym("x", mod.NX), ca.SX.sym("u", mod.NIN)
+        fixed = ca.Function("bike_rhs_fixed", [xs, us], [mod.FUNCTIONS["rhs"](xs, us, ca.DM(p))])
+        exes = {}
+        for key, fn, with_p in (("p_input", mod.FUNCTIONS["rhs"], 1), ("p_fixed", fixed, 0)):
+            t0 = time.perf_counter()
+            fn.generate(f"{fn.name()}.c", {"with_header": False})
+            os.replace(f"{fn.name()}.c", tmp / f"{fn.name()}.c")
+            exe = tmp / f"casadi_{key}"
+            subprocess.run([CC, "-O2", "-std=c99", f"-DFN={fn.name()}", f"-DNX={mod.NX}", f"-DNIN={mod.NIN}",
+                            f"-DNP={mod.NP}", f"-DWITH_P={with_p}", f"-I{ROOT / 'bench'}",
+                            str(ROOT / "bench" / "casadi_harness.c"), str(tmp / f"{fn.name()}.c"), "-lm", "-o", str(exe)],
+                           check=True)
+            exes[key] = (exe, list(x) + (list(p) if with_p else []), time.perf_counter() - t0)
+            ops[key] = int(fn.n_instructions())
+        ours = tmp / "mmsgen"
+        build_harness(bike_gen, ours)
+        for _ in range(ROUNDS):
+            row = {"mmsgen": run_harness(ours, x)["rhs_ns"][1]}
+            for key, (exe, args, _) in exes.items():
+                out = run_harness(exe, args)
+                row[key] = out["rhs_ns"][1]
+                agree[key] = float(np.abs(np.array(out["xdot"]) - bike_cm.rhs(x, np.zeros(bike_cm.nin), p)).max())
+            rounds.append(row)
+    med = {k: float(np.median([r[k] for r in rounds])) for k in rounds[0]}
+    ratio = {k: [r[k] / r["mmsgen"] for r in rounds] for k in exes}
+    return {"export_s": t_export, "codegen_and_compile_s": {k: v[2] for k, v in exes.items()},
+            "casadi_instructions": ops, "mmsgen_rhs_ops": bike_gen.meta["ops"]["rhs"],
+            "rhs_ns_median": med, "max_abs_xdot_difference": agree,
+            "casadi_over_mmsgen": {k: {"median": float(np.median(v)), "min": min(v), "max": max(v)}
+                                   for k, v in ratio.items()},
+            "rounds": rounds}
+
+
 def main():
     models = sorted((ROOT / "models").glob("*.yaml"))
     results = {"machine": machine(), "models": [bench_model(m) for m in models]}
@@ -229,6 +278,7 @@ def main():
     bike = api.compile(bike_gen, model)
     results["peer"] = bench_peer(bike, bike_gen)
     results["before_issue_34"] = bench_baseline(bike, bike_gen)
+    results["casadi"] = bench_casadi(bike, bike_gen)
     print(f"machine: {results['machine']['cpu']} ({results['machine']['cores']} cores), {results['machine']['cc']}")
     print(f"{'model':22s} {'gen+cc s':>9s} {'rhs ops':>8s} {'rhs ns':>8s} {'rk4 ns':>8s} {'5 s abm ms':>11s} {'5 s rk4 ms':>11s}")
     for r in results["models"]:
@@ -282,6 +332,14 @@ def main():
           f"{b['rhs_ns_after']:.1f} ns (now / before {b['rhs_ns_after_over_before']['median']:.3f}, rounds "
           f"{b['rhs_ns_after_over_before']['min']:.3f} to {b['rhs_ns_after_over_before']['max']:.3f}); "
           f"the C {b['c_lines_before']} and {b['c_lines_after']} lines")
+    c = results["casadi"]
+    print(f"benchmark bicycle's rhs by CasADi's code generator on the export, {ROUNDS} alternating rounds: "
+          f"mmsgen {c['rhs_ns_median']['mmsgen']:.1f} ns ({c['mmsgen_rhs_ops']} operations); CasADi with p an input "
+          f"{c['rhs_ns_median']['p_input']:.1f} ns ({c['casadi_instructions']['p_input']} instructions, "
+          f"{c['casadi_over_mmsgen']['p_input']['median']:.2f} of mmsgen's time), with p fixed "
+          f"{c['rhs_ns_median']['p_fixed']:.1f} ns ({c['casadi_instructions']['p_fixed']} instructions, "
+          f"{c['casadi_over_mmsgen']['p_fixed']['median']:.2f}); xdot agrees to "
+          f"{max(c['max_abs_xdot_difference'].values()):.1e}")
     out = ROOT / "bench" / "results.json"
     out.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")
