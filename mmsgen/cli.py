@@ -563,9 +563,12 @@ def import_urdf(urdf_path, overlay, out, force, quiet):
                    "or adaptive (Dormand-Prince 5(4) to solver.rtol).")
 @click.option("--rtol", type=float, default=1e-8, show_default=True,
               help="Default tolerances of the adaptive stepper (solver.rtol and solver.atol).")
+@click.option("--jacobians", is_flag=True,
+              help="Generate the model with its exact Jacobians and offer fmi2GetDirectionalDerivative (of the state "
+                   "derivatives and outputs by the states and inputs).")
 @click.option("--force", is_flag=True, help="Replace a file at MODEL.fmu that is not an FMU mmsgen wrote.")
 @quiet_option
-def fmu(model_path, out, params, stepper, rtol, force, quiet):
+def fmu(model_path, out, params, stepper, rtol, jacobians, force, quiet):
     """Pack MODEL.yaml as an FMI 2.0 FMU (Model Exchange and Co-Simulation): the emitted C, its FMI
     interface and a binary for this platform; every parameter, initial value, input torque, named
     output, multiplier and normal force is a variable of the FMU (docs/fmu.md)."""
@@ -578,7 +581,7 @@ def fmu(model_path, out, params, stepper, rtol, force, quiet):
     overrides = assignments(params, "-p")
     api.check_parameters(model, overrides)
     prog.say(f"mmsgen {__version__}: FMU of {model.name}")
-    gen = api.generate(model, progress=prog)
+    gen = api.generate(model, progress=prog, jacobians=jacobians)
     path = fmu_mod.write_fmu(out, gen, model, start=overrides, stepper=stepper, rtol=rtol, force=force)
     prog.say(f"  wrote {path} (FMI 2.0, Model Exchange and Co-Simulation, binary for {fmu_mod.fmi_platform()})")
 

@@ -251,3 +251,61 @@ def test_an_fmu_refuses_a_parameter_beyond_the_loaders_bound(fmus):
             simulate_fmu(str(fmus("rolling_disc")), stop_time=0.1, output_interval=0.05,
                          start_values={**start, "initial.Omega0z": 20.0}, logger=module_logger)
         assert any(words in m for m in LOGGED), LOGGED
+
+
+@pytest.mark.parametrize("stem", ["bicycle_benchmark", "two_wheeled_robot"])
+def test_directional_derivatives_of_an_fmu_with_jacobians(stem, tmp_path):
+    """`mmsgen fmu --jacobians`: providesDirectionalDerivative, and FMPy's fmi2GetDirectionalDerivative
+    of every state derivative and output along random directions of the states and inputs agrees
+    with central differences of the FMU's own fmi2GetDerivatives and fmi2GetReal (1e-8 of their scale); without
+    --jacobians the FMU does not offer them."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Model
+    path = tmp_path / f"{stem}.fmu"
+    r = mmsgen("fmu", str(MODELS / f"{stem}.yaml"), "-o", str(path), "--jacobians", "-q")
+    assert r.returncode == 0, r.stderr
+    md = read_model_description(str(path))
+    assert md.modelExchange.providesDirectionalDerivative
+    assert validate_fmu(str(path)) == []
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    states = [v.valueReference for v in md.modelVariables if v.name.startswith("x.")]
+    inputs = [v.valueReference for v in md.modelVariables if v.causality == "input"]
+    outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    ders = [v.valueReference for v in md.modelVariables if v.name.startswith("der(")]
+    fmu = FMU2Model(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=md.modelExchange.modelIdentifier,
+                    instanceName="d")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    start = {n: v for n, v in (("initial.V0y", 4.0), ("initial.Omega0y", 0.3)) if n in vr}
+    if start:
+        fmu.setReal([vr[n] for n in start], list(start.values()))
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.enterContinuousTimeMode()
+    import ctypes
+    n = len(states)
+    buf = (ctypes.c_double * n)()
+    fmu.getContinuousStates(buf, n)
+    x0 = np.array(buf[:])
+    rng = np.random.default_rng(7)
+    u0 = 0.2 * rng.standard_normal(len(inputs))
+    if inputs:
+        fmu.setReal(inputs, list(u0))
+
+    def values(x, u):
+        fmu.setContinuousStates((ctypes.c_double * n)(*x), n)
+        if inputs:
+            fmu.setReal(inputs, list(u))
+        fmu.getDerivatives(buf, n)
+        return np.concatenate([np.array(buf[:]), np.array(fmu.getReal(outputs))])
+    for _ in range(3):
+        dx, du = rng.standard_normal(len(states)), rng.standard_normal(len(inputs))
+        values(x0, u0)
+        got = np.array(fmu.getDirectionalDerivative(ders + outputs, states + inputs, list(dx) + list(du)))
+        eps = 1e-6
+        fd = (values(x0 + eps * dx, u0 + eps * du) - values(x0 - eps * dx, u0 - eps * du)) / (2 * eps)
+        assert np.abs(got - fd).max() < 1e-8 * (1 + np.abs(fd).max()), np.abs(got - fd).max()
+    fmu.terminate()
+    fmu.freeInstance()
+    r = mmsgen("fmu", str(MODELS / f"{stem}.yaml"), "-o", str(tmp_path / "plain.fmu"), "-q")
+    assert r.returncode == 0 and not read_model_description(str(tmp_path / "plain.fmu")).modelExchange.providesDirectionalDerivative

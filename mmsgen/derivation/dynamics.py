@@ -428,6 +428,33 @@ def add_state_jacobians(dyn: Dynamics, sy: Symbols) -> None:
         ["x", "u", "p"], [("A", "NX * " + "NX", [A[c][r] for r in range(nx) for c in range(nx)], []),
                           ("B", "NX * " + "NIN", [Bm[c][r] for r in range(nx) for c in range(nin)], [])])
     add_step_jacobian_parts(dyn, state_syms)
+    add_output_jacobians(dyn, sy, state_syms)
+
+
+def add_output_jacobians(dyn: Dynamics, sy: Symbols, state_syms: list) -> None:
+    """Exact Jacobians of what an FMU outputs besides the state derivative: the named outputs and
+    the energy by the state, the multipliers (eq. 9) by the state and the inputs, by forward mode
+    through the same definitions as <prefix>_jacobian (its directions' derivatives are shared).
+    Row major. The FMU's fmi2GetDirectionalDerivative is built on them and on A and B."""
+    model, scope = dyn.model, dyn.scope
+    nx = len(state_syms)
+
+    def by_state(exprs):
+        J = [[scope.derivative(e, {s_: sp.Integer(1)}, f"jx{k}", through_bound=True, eq=EQ.STATE_JACOBIANS)
+              for e in exprs] for k, s_ in enumerate(state_syms)]
+        return [J[c][r] for r in range(len(exprs)) for c in range(nx)]
+    y = dyn.functions["outputs"].outputs[0][2]
+    energy = dyn.functions["energy"].outputs[0][2]
+    lam = dict((arg, exprs) for arg, _, exprs, _ in dyn.functions["dynamics"].outputs)["lambda"]
+    lam_u = [[scope.derivative(e, {sy.taus[c]: sp.Integer(1)}, f"ju{k}", through_bound=True, eq=EQ.STATE_JACOBIANS)
+              for e in lam] for k, c in enumerate(model.coordinates)]
+    dyn.functions["output_jacobian"] = Function(
+        "output_jacobian", "Exact Jacobians of the named outputs, the energy and the Lagrange multipliers: "
+                           "d y / d x, d energy / d x, d lambda / d x and d lambda / d u (row major)",
+        "forward-mode differentiation of the outputs, the energy and lambda from (9)", ["x", "u", "p"],
+        [("Y_x", "NY * NX", by_state(y), []), ("E_x", "3 * NX", by_state(energy), []),
+         ("L_x", "NLAMBDA * NX", by_state(lam), []),
+         ("L_u", "NLAMBDA * NIN", [lam_u[c][r] for r in range(len(lam)) for c in range(len(model.coordinates))], [])])
 
 
 def add_step_jacobian_parts(dyn: Dynamics, state_syms: list) -> None:

@@ -144,6 +144,12 @@ def first_line(text: str) -> str:
     return next((line.strip() for line in (text or "").splitlines() if line.strip()), "")
 
 
+def directional(gen: Generated) -> bool:
+    """Whether the FMU offers fmi2GetDirectionalDerivative: its model was generated with the exact
+    Jacobians (of the state derivative and of the outputs)."""
+    return {"jacobian", "output_jacobian"} <= {f["name"] for f in gen.meta["functions"]}
+
+
 def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> bytes:
     """modelDescription.xml (FMI 2.0, section 2.2.1), deterministic."""
     prefix = gen.prefix
@@ -160,7 +166,8 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
                                        "canBeInstantiatedOnlyOncePerProcess": "false",
                                        "canNotUseMemoryManagementFunctions": "false",
                                        "canGetAndSetFMUstate": "false", "canSerializeFMUstate": "false",
-                                       "providesDirectionalDerivative": "false", **extra})
+                                       "providesDirectionalDerivative": "true" if directional(gen) else "false",
+                                       **extra})
         files = _element(el, "SourceFiles")
         for name in sources:
             _element(files, "File", {"name": name})
@@ -228,7 +235,8 @@ def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int,
         unjudged=bool(redundant), unjudged_comment=c_comment(", ".join(c.name for c in model.contacts)),
         unjudged_string=c_string(", ".join(c.name for c in model.contacts)),
         ground_up=[_number(c) for c in gen.interface.ground_up], status_texts=texts,
-        default_stepper=stepper, default_rtol=_number(rtol), tol_accept=_number(VALUES["double"]["TOL_ACCEPT"]))
+        default_stepper=stepper, default_rtol=_number(rtol), tol_accept=_number(VALUES["double"]["TOL_ACCEPT"]),
+        directional=directional(gen))
 
 
 def _guid(*parts: bytes) -> str:

@@ -190,6 +190,20 @@ class CompiledModel:
         self._call("jacobian", [x, u, p], A, B)
         return A.reshape(self.nx, self.nx), B.reshape(self.nx, self.nin)
 
+    def output_jacobian(self, x, u, p) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(d y / d x, d energy / d x, d lambda / d x, d lambda / d u): the exact Jacobians of the
+        named outputs, the energy and the multipliers (``<prefix>_output_jacobian``; generate with
+        jacobians=True), what an FMU's directional derivatives are built on."""
+        if not hasattr(self.lib, f"{self.prefix}_output_jacobian"):
+            raise UsageError(f"{self.prefix} has no output Jacobians: generate it with jacobians=True "
+                             "(mmsgen generate --jacobians)")
+        sz = self.interface.sizes
+        Y, E = np.zeros(sz.ny * self.nx), np.zeros(3 * self.nx)
+        L, Lu = np.zeros(sz.nlambda * self.nx), np.zeros(max(sz.nlambda * self.nin, 1))
+        self._call("output_jacobian", [x, self._inputs(u), p], Y, E, L, Lu)
+        return (Y.reshape(sz.ny, self.nx), E.reshape(3, self.nx), L.reshape(sz.nlambda, self.nx),
+                Lu[:sz.nlambda * self.nin].reshape(sz.nlambda, self.nin))
+
     def abm_history(self):
         """A fresh history of the predictor-corrector (``<prefix>_abm_state``, initialised), for
         :meth:`abm_step` and :meth:`step_jacobian`."""
