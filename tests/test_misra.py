@@ -36,6 +36,18 @@ def test_no_required_rule_is_broken(stem, real, tmp_path):
     assert sum(counts.values()) > 0          # the addon ran and saw the file (15.1 at least is there)
 
 
+@needs_cppcheck
+@pytest.mark.parametrize("stem", ["rolling_disc"])
+def test_the_jacobians_and_the_steps_derivatives_break_no_required_rule(stem, tmp_path):
+    """With --jacobians: the forward-mode functions and the step Jacobians' kernel, on a disc of one
+    contact and no inputs, where sizes of 1 and 0 tempt operations without effect (the bicycle's,
+    twice as long for cppcheck, passes too: `python -m tools.misra` checks any model)."""
+    source = misra.emit(ROOT / "models" / f"{stem}.yaml", "double", tmp_path, jacobians=True)
+    assert "_rk4_step_jacobian" in source.read_text()
+    counts = misra.findings(source)
+    assert misra.unexplained(counts) == {}, counts
+
+
 def test_deviations_are_advisory_and_explained():
     assert set(misra.DEVIATIONS) <= misra.ADVISORY
     assert all(len(reason) > 40 for reason in misra.DEVIATIONS.values())

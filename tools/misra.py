@@ -63,10 +63,10 @@ def unexplained(counts: Counter) -> dict:
     return {r: n for r, n in counts.items() if r not in ADVISORY or r not in DEVIATIONS}
 
 
-def emit(model: Path, real: str, directory: Path) -> Path:
+def emit(model: Path, real: str, directory: Path, jacobians: bool = False) -> Path:
     from mmsgen import api
     m = api.load(model)
-    gen = api.generate(m, out_dir=directory, real=real, force=True)
+    gen = api.generate(m, out_dir=directory, real=real, force=True, jacobians=jacobians)
     return gen.source
 
 

@@ -153,12 +153,17 @@ def finiteness_sum(n_outputs: int, first: int = 0) -> str:
     return level[0][0]
 
 
-def declared_size(size: str, PREFIX: str, count: int) -> str:
+def declared_size(size: str, PREFIX: str, count: int, ones=frozenset()) -> str:
     """The size in an array declaration: the macros of ``size`` ('NX', 'NX * NIN', '3'), or 1 when
-    the array is empty (ISO C forbids zero-size arrays; the macro keeps the true count)."""
+    the array is empty (ISO C forbids zero-size arrays; the macro keeps the true count). A factor
+    of a product that is 1 in this model (``ones``: NHOL of a single contact) is left out, so the
+    product has no multiplication without effect (MISRA C:2012 2.2)."""
     if count == 0:
         return "1"
-    return " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in (x.strip() for x in size.split("*")))
+    factors = [x.strip() for x in size.split("*")]
+    if len(factors) > 1:
+        factors = [f for f in factors if f not in ones] or factors[:1]
+    return " * ".join(f if f.isdigit() else f"{PREFIX}_{f}" for f in factors)
 
 
 c_identifier_upper = c_macro_name     # the header's macros' tails (mmsgen.core.text)
@@ -385,6 +390,7 @@ class Emission:
     literals: dict
     use_cse: bool
     progress: Any = None            # a callable (stage, seconds), or None
+    ones: frozenset = frozenset()   # the size macros that are 1 in this model (declared_size)
 
 
 def statements(em: Emission, opt, by_section: dict) -> list:
@@ -452,7 +458,7 @@ def emitted_function(em: Emission, fn: Function, outputs, prog, extra=None) -> t
     if fn.by_differences:      # the template writes it from <prefix>_residuals
         return CFunction(name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
                          internal=fn.internal, by_differences=True, aliases={a: [] for a in args}, literals=[],
-                         outputs=[(arg, declared_size(size, em.PREFIX, 1)) for arg, size, _, _ in fn.outputs],
+                         outputs=[(arg, declared_size(size, em.PREFIX, 1, em.ones)) for arg, size, _, _ in fn.outputs],
                          body=Body([], [], ""), parts=[]), {"after": 0, "before": 0, "required": 0}
     checks = (scope.checks_for(prog, em.hoist, guarded=fn.name != "prepare")
               + (scope.prepare_checks if fn.name == "prepare" else []))
@@ -509,7 +515,7 @@ def emitted_function(em: Emission, fn: Function, outputs, prog, extra=None) -> t
         fallback = f"{em.prefix}_unreduced(x, u, pw, xdot, lambda)"
     return CFunction(
         name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args, internal=fn.internal,
-        fallback=fallback, outputs=[(arg, declared_size(size, em.PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
+        fallback=fallback, outputs=[(arg, declared_size(size, em.PREFIX, len(exprs), em.ones)) for arg, size, exprs, _ in fn.outputs],
         aliases=aliases, literals=baked, body=body, optional=optional,
         empty=[arg for arg, _, exprs, _ in fn.outputs if not exprs and arg not in fn.optional],
         optional_arg=fn.optional[0] if fn.optional else None, parts=parts, workspace=workspace,
@@ -530,11 +536,11 @@ def wrapper(em: Emission, fn: Function, wrapped_fn: Function, wrapped: CFunction
         elif arg in wrapped_fn.optional:
             call.append("NULL")
         else:
-            scratch.append((f"{arg}_", declared_size(size, em.PREFIX, len(exprs))))
+            scratch.append((f"{arg}_", declared_size(size, em.PREFIX, len(exprs), em.ones)))
             call.append(f"{arg}_")
     return CFunction(name=fn.name, doc=c_comment(fn.doc), equation=c_comment(fn.equation), args=args,
                      internal=fn.internal, wraps=fn.wrapper_of, scratch=scratch, wrapped_call=", ".join(call),
-                     outputs=[(arg, declared_size(size, em.PREFIX, len(exprs))) for arg, size, exprs, _ in fn.outputs],
+                     outputs=[(arg, declared_size(size, em.PREFIX, len(exprs), em.ones)) for arg, size, exprs, _ in fn.outputs],
                      aliases={a: [] for a in args}, literals=[], body=Body([], [], ""), parts=[], ops=ops,
                      ops_before=wrapped.ops_before)
 
@@ -586,7 +592,11 @@ def render(dyn: Dynamics, options: Options = Options(), progress=None, hoist_par
                        ["p"], [("pw", "NPW", params + hoisted,
                                 [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in hoisted])])
     programs["prepare"] = (params + hoisted, scope.program(params + hoisted, guards=False), None)
-    em = Emission(dyn, printer, PREFIX, prefix, index, input_arrays, hoist, literals, options.use_cse, progress)
+    counts = {"NX": len(dyn.states), "NIN": len(dyn.inputs), "NHOL": len(dyn.holonomic), "NV": len(dyn.independent),
+              "ND": len(dyn.dependent), "NY": len(dyn.outputs), "NLAMBDA": len(dyn.lambdas),
+              "NVEL": len(model.velocity_names)}
+    em = Emission(dyn, printer, PREFIX, prefix, index, input_arrays, hoist, literals, options.use_cse, progress,
+                  frozenset(k for k, v in counts.items() if v == 1))
     emitted: dict = {}
     ops: dict = {}
     ops_before: dict = {}
