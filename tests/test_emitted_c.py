@@ -119,3 +119,30 @@ def test_a_function_compiled_part_by_part_keeps_its_optional_outputs(monkeypatch
     for a, b in zip(parted.dynamics(x, u, p), plain.dynamics(x, u, p)):
         assert np.allclose(a, b, rtol=1e-13, atol=1e-13)
     shutil.rmtree(tmp_path / "c")
+
+
+def test_a_step_that_is_not_finite_is_an_argument_error():
+    """rk4_step and abm_step refuse h = inf or NaN as ERR_ARGUMENT (docs/c-api.md), writing
+    nothing; a negative h steps back (issue 36, item 13)."""
+    import math
+
+    import numpy as np
+
+    from mmsgen.core.interface import STATUS
+
+    from .conftest import compiled
+    cm = compiled("bicycle_benchmark")
+    p = cm.parameters()
+    x = cm.initial_state({"V0y": 4.0}, p)
+    pw, u = cm.workspace(p), np.zeros(cm.nin)
+    lib, ptr = cm.lib, cm._ptr
+    for h in (math.inf, -math.inf, math.nan):
+        xn = np.full(cm.nx, 7.0)
+        assert getattr(lib, f"{cm.prefix}_rk4_step")(ptr(x), ptr(u), ptr(pw), h, ptr(xn)) == STATUS["MMS_ERR_ARGUMENT"]
+        s = cm.abm_history()
+        assert getattr(lib, f"{cm.prefix}_abm_step")(s, ptr(x), ptr(u), ptr(pw), h, ptr(xn)) == STATUS["MMS_ERR_ARGUMENT"]
+        assert np.all(xn == 7.0) and s.count == 0
+    back, ahead = np.zeros(cm.nx), np.zeros(cm.nx)
+    assert getattr(lib, f"{cm.prefix}_rk4_step")(ptr(x), ptr(u), ptr(pw), 0.01, ptr(ahead)) == 0
+    assert getattr(lib, f"{cm.prefix}_rk4_step")(ptr(ahead), ptr(u), ptr(pw), -0.01, ptr(back)) == 0
+    assert np.abs(back - x).max() < 1e-9

@@ -4324,6 +4324,7 @@ int bicycle_benchmark_rk4_step(const real_t x[BICYCLE_BENCHMARK_NX], const real_
     real_t xt[BICYCLE_BENCHMARK_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_benchmark_rhs(x, u, pw, k1);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     for (i = 0; i < BICYCLE_BENCHMARK_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -4372,6 +4373,7 @@ int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const real_t x[BI
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return BICYCLE_BENCHMARK_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_benchmark_rhs(x, u, pw, fn);
     if (st != BICYCLE_BENCHMARK_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

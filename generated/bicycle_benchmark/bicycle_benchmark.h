@@ -550,7 +550,8 @@ int bicycle_benchmark_initial_state(const bicycle_benchmark_real init[BICYCLE_BE
                       bicycle_benchmark_real x_out[BICYCLE_BENCHMARK_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * bicycle_benchmark_project. x_next may alias x. */
+ * bicycle_benchmark_project. x_next may alias x. BICYCLE_BENCHMARK_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int bicycle_benchmark_rk4_step(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
                 bicycle_benchmark_real h, bicycle_benchmark_real x_next[BICYCLE_BENCHMARK_NX]);
 
@@ -567,7 +568,8 @@ typedef struct {
 void bicycle_benchmark_abm_init(bicycle_benchmark_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_benchmark_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * BICYCLE_BENCHMARK_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int bicycle_benchmark_abm_step(bicycle_benchmark_abm_state *s, const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN],
                 const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW], bicycle_benchmark_real h, bicycle_benchmark_real x_next[BICYCLE_BENCHMARK_NX]);
 

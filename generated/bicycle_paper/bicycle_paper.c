@@ -4348,6 +4348,7 @@ int bicycle_paper_rk4_step(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
     real_t xt[BICYCLE_PAPER_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_paper_rhs(x, u, pw, k1);
     if (st != BICYCLE_PAPER_OK) { return st; }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -4396,6 +4397,7 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_paper_rhs(x, u, pw, fn);
     if (st != BICYCLE_PAPER_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

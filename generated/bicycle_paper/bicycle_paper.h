@@ -556,7 +556,8 @@ int bicycle_paper_initial_state(const bicycle_paper_real init[BICYCLE_PAPER_NINI
                       bicycle_paper_real x_out[BICYCLE_PAPER_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * bicycle_paper_project. x_next may alias x. */
+ * bicycle_paper_project. x_next may alias x. BICYCLE_PAPER_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int bicycle_paper_rk4_step(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
                 bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX]);
 
@@ -573,7 +574,8 @@ typedef struct {
 void bicycle_paper_abm_init(bicycle_paper_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_paper_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * BICYCLE_PAPER_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN],
                 const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX]);
 

@@ -12501,6 +12501,7 @@ int bicycle_rider_arms_rk4_step(const real_t x[BICYCLE_RIDER_ARMS_NX], const rea
     real_t xt[BICYCLE_RIDER_ARMS_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_rider_arms_rhs(x, u, pw, k1);
     if (st != BICYCLE_RIDER_ARMS_OK) { return st; }
     for (i = 0; i < BICYCLE_RIDER_ARMS_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -12549,6 +12550,7 @@ int bicycle_rider_arms_abm_step(bicycle_rider_arms_abm_state *s, const real_t x[
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return BICYCLE_RIDER_ARMS_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_rider_arms_rhs(x, u, pw, fn);
     if (st != BICYCLE_RIDER_ARMS_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

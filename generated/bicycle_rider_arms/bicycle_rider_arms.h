@@ -925,7 +925,8 @@ int bicycle_rider_arms_initial_state(const bicycle_rider_arms_real init[BICYCLE_
                       bicycle_rider_arms_real x_out[BICYCLE_RIDER_ARMS_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * bicycle_rider_arms_project. x_next may alias x. */
+ * bicycle_rider_arms_project. x_next may alias x. BICYCLE_RIDER_ARMS_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int bicycle_rider_arms_rk4_step(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
                 bicycle_rider_arms_real h, bicycle_rider_arms_real x_next[BICYCLE_RIDER_ARMS_NX]);
 
@@ -942,7 +943,8 @@ typedef struct {
 void bicycle_rider_arms_abm_init(bicycle_rider_arms_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_rider_arms_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * BICYCLE_RIDER_ARMS_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int bicycle_rider_arms_abm_step(bicycle_rider_arms_abm_state *s, const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN],
                 const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW], bicycle_rider_arms_real h, bicycle_rider_arms_real x_next[BICYCLE_RIDER_ARMS_NX]);
 

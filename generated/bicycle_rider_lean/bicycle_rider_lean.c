@@ -4646,6 +4646,7 @@ int bicycle_rider_lean_rk4_step(const real_t x[BICYCLE_RIDER_LEAN_NX], const rea
     real_t xt[BICYCLE_RIDER_LEAN_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_rider_lean_rhs(x, u, pw, k1);
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -4694,6 +4695,7 @@ int bicycle_rider_lean_abm_step(bicycle_rider_lean_abm_state *s, const real_t x[
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_rider_lean_rhs(x, u, pw, fn);
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

@@ -603,7 +603,8 @@ int bicycle_rider_lean_initial_state(const bicycle_rider_lean_real init[BICYCLE_
                       bicycle_rider_lean_real x_out[BICYCLE_RIDER_LEAN_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * bicycle_rider_lean_project. x_next may alias x. */
+ * bicycle_rider_lean_project. x_next may alias x. BICYCLE_RIDER_LEAN_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int bicycle_rider_lean_rk4_step(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
                 bicycle_rider_lean_real h, bicycle_rider_lean_real x_next[BICYCLE_RIDER_LEAN_NX]);
 
@@ -620,7 +621,8 @@ typedef struct {
 void bicycle_rider_lean_abm_init(bicycle_rider_lean_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_rider_lean_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * BICYCLE_RIDER_LEAN_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int bicycle_rider_lean_abm_step(bicycle_rider_lean_abm_state *s, const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN],
                 const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real h, bicycle_rider_lean_real x_next[BICYCLE_RIDER_LEAN_NX]);
 

@@ -534,7 +534,8 @@ int bicycle_suspension_initial_state(const bicycle_suspension_real init[BICYCLE_
                       bicycle_suspension_real x_out[BICYCLE_SUSPENSION_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * bicycle_suspension_project. x_next may alias x. */
+ * bicycle_suspension_project. x_next may alias x. BICYCLE_SUSPENSION_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int bicycle_suspension_rk4_step(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
                 bicycle_suspension_real h, bicycle_suspension_real x_next[BICYCLE_SUSPENSION_NX]);
 
@@ -551,7 +552,8 @@ typedef struct {
 void bicycle_suspension_abm_init(bicycle_suspension_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_suspension_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * BICYCLE_SUSPENSION_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int bicycle_suspension_abm_step(bicycle_suspension_abm_state *s, const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN],
                 const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real h, bicycle_suspension_real x_next[BICYCLE_SUSPENSION_NX]);
 

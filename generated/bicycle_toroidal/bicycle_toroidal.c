@@ -4452,6 +4452,7 @@ int bicycle_toroidal_rk4_step(const real_t x[BICYCLE_TOROIDAL_NX], const real_t 
     real_t xt[BICYCLE_TOROIDAL_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_toroidal_rhs(x, u, pw, k1);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     for (i = 0; i < BICYCLE_TOROIDAL_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -4500,6 +4501,7 @@ int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const real_t x[BICY
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return BICYCLE_TOROIDAL_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = bicycle_toroidal_rhs(x, u, pw, fn);
     if (st != BICYCLE_TOROIDAL_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

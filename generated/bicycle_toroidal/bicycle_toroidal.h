@@ -558,7 +558,8 @@ int bicycle_toroidal_initial_state(const bicycle_toroidal_real init[BICYCLE_TORO
                       bicycle_toroidal_real x_out[BICYCLE_TOROIDAL_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * bicycle_toroidal_project. x_next may alias x. */
+ * bicycle_toroidal_project. x_next may alias x. BICYCLE_TOROIDAL_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int bicycle_toroidal_rk4_step(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW],
                 bicycle_toroidal_real h, bicycle_toroidal_real x_next[BICYCLE_TOROIDAL_NX]);
 
@@ -575,7 +576,8 @@ typedef struct {
 void bicycle_toroidal_abm_init(bicycle_toroidal_abm_state *s);
 
 /* One step of the predictor-corrector, followed by bicycle_toroidal_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * BICYCLE_TOROIDAL_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int bicycle_toroidal_abm_step(bicycle_toroidal_abm_state *s, const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN],
                 const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW], bicycle_toroidal_real h, bicycle_toroidal_real x_next[BICYCLE_TOROIDAL_NX]);
 

@@ -5184,6 +5184,7 @@ int car_ackermann_rk4_step(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
     real_t xt[CAR_ACKERMANN_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = car_ackermann_rhs(x, u, pw, k1);
     if (st != CAR_ACKERMANN_OK) { return st; }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -5232,6 +5233,7 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = car_ackermann_rhs(x, u, pw, fn);
     if (st != CAR_ACKERMANN_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

@@ -568,7 +568,8 @@ int car_ackermann_initial_state(const car_ackermann_real init[CAR_ACKERMANN_NINI
                       car_ackermann_real x_out[CAR_ACKERMANN_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * car_ackermann_project. x_next may alias x. */
+ * car_ackermann_project. x_next may alias x. CAR_ACKERMANN_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int car_ackermann_rk4_step(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
                 car_ackermann_real h, car_ackermann_real x_next[CAR_ACKERMANN_NX]);
 
@@ -585,7 +586,8 @@ typedef struct {
 void car_ackermann_abm_init(car_ackermann_abm_state *s);
 
 /* One step of the predictor-corrector, followed by car_ackermann_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * CAR_ACKERMANN_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int car_ackermann_abm_step(car_ackermann_abm_state *s, const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
                 const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, car_ackermann_real x_next[CAR_ACKERMANN_NX]);
 

@@ -4576,6 +4576,7 @@ int cart4_rk4_step(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
     real_t xt[CART4_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return CART4_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = cart4_rhs(x, u, pw, k1);
     if (st != CART4_OK) { return st; }
     for (i = 0; i < CART4_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -4624,6 +4625,7 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return CART4_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = cart4_rhs(x, u, pw, fn);
     if (st != CART4_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

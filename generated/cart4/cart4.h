@@ -569,7 +569,8 @@ int cart4_initial_state(const cart4_real init[CART4_NINIT], const cart4_real pw[
                       cart4_real x_out[CART4_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * cart4_project. x_next may alias x. */
+ * cart4_project. x_next may alias x. CART4_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int cart4_rk4_step(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
                 cart4_real h, cart4_real x_next[CART4_NX]);
 
@@ -586,7 +587,8 @@ typedef struct {
 void cart4_abm_init(cart4_abm_state *s);
 
 /* One step of the predictor-corrector, followed by cart4_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * CART4_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int cart4_abm_step(cart4_abm_state *s, const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN],
                 const cart4_real pw[CART4_NPW], cart4_real h, cart4_real x_next[CART4_NX]);
 

@@ -2237,6 +2237,7 @@ int chaplygin_sleigh_rk4_step(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
     real_t xt[CHAPLYGIN_SLEIGH_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = chaplygin_sleigh_rhs(x, u, pw, k1);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -2285,6 +2286,7 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = chaplygin_sleigh_rhs(x, u, pw, fn);
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

@@ -369,7 +369,8 @@ int chaplygin_sleigh_initial_state(const chaplygin_sleigh_real init[CHAPLYGIN_SL
                       chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * chaplygin_sleigh_project. x_next may alias x. */
+ * chaplygin_sleigh_project. x_next may alias x. CHAPLYGIN_SLEIGH_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int chaplygin_sleigh_rk4_step(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                 chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX]);
 
@@ -386,7 +387,8 @@ typedef struct {
 void chaplygin_sleigh_abm_init(chaplygin_sleigh_abm_state *s);
 
 /* One step of the predictor-corrector, followed by chaplygin_sleigh_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * CHAPLYGIN_SLEIGH_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
                 const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX]);
 

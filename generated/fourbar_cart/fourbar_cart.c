@@ -6224,6 +6224,7 @@ int fourbar_cart_rk4_step(const real_t x[FOURBAR_CART_NX], const real_t u[FOURBA
     real_t xt[FOURBAR_CART_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return FOURBAR_CART_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = fourbar_cart_rhs(x, u, pw, k1);
     if (st != FOURBAR_CART_OK) { return st; }
     for (i = 0; i < FOURBAR_CART_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -6272,6 +6273,7 @@ int fourbar_cart_abm_step(fourbar_cart_abm_state *s, const real_t x[FOURBAR_CART
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return FOURBAR_CART_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = fourbar_cart_rhs(x, u, pw, fn);
     if (st != FOURBAR_CART_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

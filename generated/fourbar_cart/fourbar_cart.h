@@ -648,7 +648,8 @@ int fourbar_cart_initial_state(const fourbar_cart_real init[FOURBAR_CART_NINIT],
                       fourbar_cart_real x_out[FOURBAR_CART_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * fourbar_cart_project. x_next may alias x. */
+ * fourbar_cart_project. x_next may alias x. FOURBAR_CART_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int fourbar_cart_rk4_step(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
                 fourbar_cart_real h, fourbar_cart_real x_next[FOURBAR_CART_NX]);
 
@@ -665,7 +666,8 @@ typedef struct {
 void fourbar_cart_abm_init(fourbar_cart_abm_state *s);
 
 /* One step of the predictor-corrector, followed by fourbar_cart_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * FOURBAR_CART_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int fourbar_cart_abm_step(fourbar_cart_abm_state *s, const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN],
                 const fourbar_cart_real pw[FOURBAR_CART_NPW], fourbar_cart_real h, fourbar_cart_real x_next[FOURBAR_CART_NX]);
 

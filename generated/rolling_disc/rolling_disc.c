@@ -1760,6 +1760,7 @@ int rolling_disc_rk4_step(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
     real_t xt[ROLLING_DISC_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = rolling_disc_rhs(x, u, pw, k1);
     if (st != ROLLING_DISC_OK) { return st; }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -1808,6 +1809,7 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = rolling_disc_rhs(x, u, pw, fn);
     if (st != ROLLING_DISC_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

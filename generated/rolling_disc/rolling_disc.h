@@ -339,7 +339,8 @@ int rolling_disc_initial_state(const rolling_disc_real init[ROLLING_DISC_NINIT],
                       rolling_disc_real x_out[ROLLING_DISC_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * rolling_disc_project. x_next may alias x. */
+ * rolling_disc_project. x_next may alias x. ROLLING_DISC_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int rolling_disc_rk4_step(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
                 rolling_disc_real h, rolling_disc_real x_next[ROLLING_DISC_NX]);
 
@@ -356,7 +357,8 @@ typedef struct {
 void rolling_disc_abm_init(rolling_disc_abm_state *s);
 
 /* One step of the predictor-corrector, followed by rolling_disc_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * ROLLING_DISC_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int rolling_disc_abm_step(rolling_disc_abm_state *s, const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1],
                 const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real h, rolling_disc_real x_next[ROLLING_DISC_NX]);
 

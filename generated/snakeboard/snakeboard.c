@@ -3865,6 +3865,7 @@ int snakeboard_rk4_step(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
     real_t xt[SNAKEBOARD_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = snakeboard_rhs(x, u, pw, k1);
     if (st != SNAKEBOARD_OK) { return st; }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -3913,6 +3914,7 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = snakeboard_rhs(x, u, pw, fn);
     if (st != SNAKEBOARD_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

@@ -467,7 +467,8 @@ int snakeboard_initial_state(const snakeboard_real init[SNAKEBOARD_NINIT], const
                       snakeboard_real x_out[SNAKEBOARD_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * snakeboard_project. x_next may alias x. */
+ * snakeboard_project. x_next may alias x. SNAKEBOARD_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int snakeboard_rk4_step(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
                 snakeboard_real h, snakeboard_real x_next[SNAKEBOARD_NX]);
 
@@ -484,7 +485,8 @@ typedef struct {
 void snakeboard_abm_init(snakeboard_abm_state *s);
 
 /* One step of the predictor-corrector, followed by snakeboard_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * SNAKEBOARD_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int snakeboard_abm_step(snakeboard_abm_state *s, const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
                 const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, snakeboard_real x_next[SNAKEBOARD_NX]);
 

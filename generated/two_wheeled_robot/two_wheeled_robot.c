@@ -2759,6 +2759,7 @@ int two_wheeled_robot_rk4_step(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
     real_t xt[TWO_WHEELED_ROBOT_NX];
     int i;
     int st;
+    if (!((h - h) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = two_wheeled_robot_rhs(x, u, pw, k1);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xt[i] = x[i] + ((0.5 * h) * k1[i]); }
@@ -2807,6 +2808,7 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
     const int count = ((s->count > 0) && (s->h != h)) ? 0 : s->count;
+    if (!((h - h) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }    /* h infinite or NaN */
     st = two_wheeled_robot_rhs(x, u, pw, fn);
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     if (count < 3) {   /* start-up by RK4 */

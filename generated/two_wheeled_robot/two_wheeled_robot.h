@@ -428,7 +428,8 @@ int two_wheeled_robot_initial_state(const two_wheeled_robot_real init[TWO_WHEELE
                       two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX]);
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
- * two_wheeled_robot_project. x_next may alias x. */
+ * two_wheeled_robot_project. x_next may alias x. TWO_WHEELED_ROBOT_ERR_ARGUMENT for h infinite or NaN; a negative h
+ * steps back in time. */
 int two_wheeled_robot_rk4_step(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
                 two_wheeled_robot_real h, two_wheeled_robot_real x_next[TWO_WHEELED_ROBOT_NX]);
 
@@ -445,7 +446,8 @@ typedef struct {
 void two_wheeled_robot_abm_init(two_wheeled_robot_abm_state *s);
 
 /* One step of the predictor-corrector, followed by two_wheeled_robot_project. x_next may alias x. On an
- * error neither x_next nor s is changed, so the step can be retried or taken otherwise. */
+ * error neither x_next nor s is changed, so the step can be retried or taken otherwise.
+ * TWO_WHEELED_ROBOT_ERR_ARGUMENT for h infinite or NaN; a negative h steps back in time. */
 int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
                 const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, two_wheeled_robot_real x_next[TWO_WHEELED_ROBOT_NX]);
 
