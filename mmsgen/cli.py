@@ -28,7 +28,9 @@ class Progress:
         self.t0 = time.perf_counter()
 
     def __call__(self, stage, seconds):
-        if not self.quiet:
+        """A stage of the generation and its time; nothing on a cache hit (the files were made before:
+        there is no stage to time)."""
+        if not self.quiet and stage != "cached":
             click.echo(f"  {stage:<14s} {seconds:7.2f} s", err=True)
 
     def say(self, text):
@@ -385,7 +387,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     if not quiet:
         what, balance, hol = run_pipeline.balance(cm, cols, u, p)
         steps = (f"{cm.last_stats[0]} adaptive steps, {cm.last_stats[1]} rejected, rtol {rtol:g}" if rtol is not None
-                 else f"{sim.steps} {stepper} steps")
+                 else f"{sim.steps} {stepper} steps" + (f" of the {sim.planned} asked" if sim.steps < sim.planned else ""))
         click.echo(f"  simulated {sim.end:.10g} s in {sim.seconds:.3f} s ({steps}); "
                    f"{what} {balance:.2e}, max height residual {hol:.1e} m; "
                    + ("contacts valid throughout" if not lost else f"contacts valid until t = {lost[0].t:.10g} s")

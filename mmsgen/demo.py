@@ -23,13 +23,19 @@ from mmsgen.runtime.events import report
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def stage_printer(stage: str, seconds: float) -> None:
+    """A generation stage and its time; nothing on a cache hit (no stage ran)."""
+    if stage != "cached":
+        print(f"  {stage:<14s} {seconds:7.2f} s")
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     out = Path(argv[0] if argv else "out/demo")
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     model = api.load(ROOT / "models" / "bicycle_benchmark.yaml")
-    gen = api.generate(model, out_dir=out / "c", progress=lambda s, d: print(f"  {s:<14s} {d:7.2f} s"))
+    gen = api.generate(model, out_dir=out / "c", progress=stage_printer)
     t_gen = time.perf_counter() - t0
     t1 = time.perf_counter()
     cm = api.compile(gen, model)

@@ -103,6 +103,20 @@ def test_stop_at_ends_the_run_at_the_event(tmp_path):
     assert np.all(np.diff(data["t"]) > 0) and data["valid"].all()
 
 
+def test_a_fixed_step_run_stopped_at_an_event_counts_the_steps_it_took(tmp_path):
+    """The summary counts the steps to the event (the rows), not those asked; a cache hit prints no
+    'cached 0.00 s' line (issue 36, items 4 and 5)."""
+    out = tmp_path / "fall.csv"
+    args = ("simulate", BIKE, "--duration", "4", "--dt", "0.005", "-i", "V0y=0.5", "-i", "Omega0y=0.05",
+            "--stop-at", "|roll|=1", "-o", out)
+    _mmsgen(*args)                                  # the model in the cache
+    code, _, err = _mmsgen(*args, "--force")
+    assert code == 0, err
+    rows = len(np.genfromtxt(out, delimiter=",", names=True))
+    assert f"({rows - 1} rk4 steps of the 800 asked)" in err, err
+    assert "cached" not in err
+
+
 def test_friction_reports_slip_and_bad_requests_are_refused(tmp_path):
     out = tmp_path / "fall.csv"
     code, _, err = _mmsgen("simulate", BIKE, "--duration", "2.5", "--dt", "0.01", "-i", "V0y=0.5", "-i",

@@ -309,3 +309,15 @@ def test_directional_derivatives_of_an_fmu_with_jacobians(stem, tmp_path):
     fmu.freeInstance()
     r = mmsgen("fmu", str(MODELS / f"{stem}.yaml"), "-o", str(tmp_path / "plain.fmu"), "-q")
     assert r.returncode == 0 and not read_model_description(str(tmp_path / "plain.fmu")).modelExchange.providesDirectionalDerivative
+
+
+def test_the_default_experiment_carries_the_tolerance_a_master_should_use(fmus, bike_model, tmp_path):
+    """FMPy's Model Exchange run with nothing but the FMU's own DefaultExperiment (issue 36, item
+    20): its tolerance, 1e-10, keeps the free bicycle's roll on the error-controlled C's to 1e-6
+    over 10 s (FMPy's own default, 1e-5, was 1.2e-3 rad off)."""
+    path = str(fmus("bicycle_benchmark"))
+    assert read_model_description(path).defaultExperiment.tolerance == "1e-10"
+    csv = run_csv(tmp_path, "--rtol", "1e-12")
+    me = simulate_fmu(path, fmi_type="ModelExchange", output_interval=0.005, start_values=START, output=["roll"])
+    roll = np.interp(csv["t"], me["time"], me["roll"])      # FMPy adds a row at each event
+    assert np.max(np.abs(roll - csv["roll"])) < 1e-6

@@ -144,6 +144,9 @@ def first_line(text: str) -> str:
     return next((line.strip() for line in (text or "").splitlines() if line.strip()), "")
 
 
+DEFAULT_TOLERANCE = "1e-10"     # DefaultExperiment's: what docs/fmu.md recommends for a bicycle
+
+
 def directional(gen: Generated) -> bool:
     """Whether the FMU offers fmi2GetDirectionalDerivative: its model was generated with the exact
     Jacobians (of the state derivative and of the outputs)."""
@@ -180,7 +183,9 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
     for name, doc in (("logEvents", "lift-off and the projections on the contacts"),
                       ("logStatusWarning", "warnings"), ("logStatusError", "errors, with their cause")):
         _element(cats, "Category", {"name": name, "description": doc})
-    _element(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "10.0"})
+    # the tolerance a master's integrator should use (docs/fmu.md): FMPy's own default, 1e-5, gets an
+    # event (a projection back onto the contacts) at every output step and is 1e-3 rad off in 10 s
+    _element(root, "DefaultExperiment", {"startTime": "0.0", "stopTime": "10.0", "tolerance": DEFAULT_TOLERANCE})
     mv = _element(root, "ModelVariables")
     for v in vs:
         attrs = {"name": v.name, "valueReference": str(v.vr)}

@@ -117,8 +117,9 @@ class Simulation:
     stopped: list
     failure: RunFailed | None
     end: float
-    steps: int
+    steps: int                        # steps taken: to the stop, the failure or the end
     seconds: float
+    planned: int = 0                  # steps the run was asked for
 
 
 def simulation(cm, x0, t_end: float, dt: float, stepper: str, u, p, rtol: float | None = None,
@@ -135,16 +136,22 @@ def simulation(cm, x0, t_end: float, dt: float, stepper: str, u, p, rtol: float 
     except RunFailed as exc:          # the steps before the failure are kept, and the cause
         t, xs, failure = exc.t, exc.xs, exc
     seconds = time.perf_counter() - t0
-    steps = len(t) - 1
+    planned = len(t) - 1 if failure is None else steps_for_run(t_end, dt, rtol)
     stopped = locate_events(cm, t, xs, list(stop_at), friction, u, p, rtol, atol) if stop_at and len(t) > 1 else []
     if stopped:                       # the run ends at the first event: its state is the last row
         ev = stopped[0]
         keep = int(np.searchsorted(t, ev.t, side="left"))
         t, xs = np.append(t[:keep], ev.t), np.vstack([xs[:keep], ev.state])
         failure = None
+    steps = len(t) - 1                # the event's partial step counts as one
     rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
     cols, lost, flags = recorded(cm, t, xs, u, p, friction, rtol, atol, rows=rows)
-    return Simulation(cols, lost, flags, stopped, failure, float(t[-1]), steps, seconds)
+    return Simulation(cols, lost, flags, stopped, failure, float(t[-1]), steps, seconds, max(planned, steps))
+
+
+def steps_for_run(t_end: float, dt: float, rtol) -> int:
+    """The steps a run of t_end in steps of dt asks for (outputs with --rtol)."""
+    return max(int(round(t_end / dt)), 0)
 
 
 def balance(cm, cols: dict, u, p) -> tuple[str, float, float]:
