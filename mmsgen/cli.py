@@ -38,12 +38,20 @@ class Progress:
             click.echo(text, err=True)
 
 
+def say_implausible_angles(model, overrides: dict) -> None:
+    """A warning, even with -q, for each angle parameter given a value beyond a turn (degrees?)."""
+    from mmsgen.model.validity import implausible_angles
+    for text in implausible_angles(model, overrides):
+        click.echo(f"mmsgen: warning: -p {text}", err=True)
+
+
 def _open(model_path, quiet, p_items=(), jacobians=False):
     from mmsgen import api
     overrides = assignments(p_items, "-p")
     prog = Progress(quiet)
     model = api.load(model_path)
     api.check_parameters(model, overrides)       # as the loader checks the file's own values
+    say_implausible_angles(model, overrides)
     prog.say(f"mmsgen {__version__}: {model.name}")
     gen = api.generate(model, progress=prog, jacobians=jacobians)
     cm = api.compile(gen, model)
@@ -350,7 +358,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
         raise click.UsageError("need --dt > 0, --duration > 0 and at most 1e7 steps")
     if every < 1:
         raise click.UsageError("--every must be at least 1")
-    api.steps_for(t_end, dt)
+    api.steps_for(t_end, dt, names=("--duration", "--dt"))
     if rtol is not None and not (0 < rtol < 1) or atol is not None and (rtol is None or not atol >= 0):
         raise click.UsageError("--rtol must lie in (0, 1), and --atol (with --rtol) must be >= 0")
     given = assignments(initial, "-i")                # every value checked before any work
@@ -582,6 +590,7 @@ def fmu(model_path, out, params, stepper, rtol, jacobians, force, quiet):
     model = api.load(model_path)
     overrides = assignments(params, "-p")
     api.check_parameters(model, overrides)
+    say_implausible_angles(model, overrides)
     prog.say(f"mmsgen {__version__}: FMU of {model.name}")
     gen = api.generate(model, progress=prog, jacobians=jacobians)
     path = fmu_mod.write_fmu(out, gen, model, start=overrides, stepper=stepper, rtol=rtol, force=force)

@@ -88,6 +88,25 @@ def test_a_run_ends_at_t_end_or_is_refused(tmp_path):
     code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "0.3", "--dt", "0.1", "-o",
                            tmp_path / "o.csv", "-q")
     assert code == 0, err                      # 0.3 / 0.1 is 2.9999999999999996 steps: divides
+    code, _, err = _mmsgen("simulate", MODELS / "bicycle_benchmark.yaml", "--duration", "2", "--dt", "0.0298",
+                           "-o", tmp_path / "o.csv", "-q")
+    assert code == 2 and "--dt 0.025" in err, err     # a round step, not 2/68 = 0.0294118 (issue 36, item 8)
+
+
+def test_the_python_api_names_its_own_arguments_and_parameters():
+    """The API's errors speak of its arguments, not the CLI's flags; a parameter set <prefix>_prepare
+    refuses is named with the condition it breaks (issue 36, item 9)."""
+    import pytest
+
+    from mmsgen import api
+    cm = api.open_model(MODELS / "bicycle_benchmark.yaml")
+    p = cm.parameters()
+    x = cm.initial_state({"V0y": 4.0}, p)
+    with pytest.raises(api.UsageError) as exc:
+        cm.simulate(x, 1.0, 0.3)
+    assert "dt 0.3 does not divide t_end 1" in str(exc.value) and "--" not in str(exc.value)
+    with pytest.raises(api.StatusError, match="not physical with mB = -1: mB is not positive"):
+        cm.rhs(x, [0, 0, 0], cm.parameters({"mB": -1.0}))
 
 
 def test_a_failed_run_keeps_its_good_steps_and_says_why(tmp_path):
@@ -134,3 +153,13 @@ def test_initial_values_not_taken_as_given_are_named(tmp_path):
     (pitch,) = warnings("pitch=0.3")
     assert "pitch=0.3 was changed by the projection" in pitch
     assert warnings("roll=0.2", "r1=0.1") == []
+
+
+def test_an_angle_given_in_degrees_is_warned_of():
+    """-p lambda=18 (degrees for a rad parameter) still runs, with a warning that says so, even with
+    -q; a value within a turn says nothing (issue 36, item 10)."""
+    code, _, err = _mmsgen("linearize", MODELS / "bicycle_benchmark.yaml", "--speed", "5", "-p", "lambda=18", "-q")
+    assert code == 0 and "mmsgen: warning: -p lambda=18 rad is more than a turn: an angle in degrees?" in err, err
+    assert "0.314159 rad" in err
+    code, _, err = _mmsgen("linearize", MODELS / "bicycle_benchmark.yaml", "--speed", "5", "-p", "lambda=0.3", "-q")
+    assert code == 0 and "warning" not in err, err

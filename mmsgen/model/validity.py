@@ -81,3 +81,18 @@ def failing(model: Model, values: dict) -> list[sp.Expr]:
         if not ok:
             out.append(expr)
     return out
+
+
+def implausible_angles(model: Model, values: dict) -> list[str]:
+    """A sentence for each parameter in radians given a value beyond one turn (|value| > 2 pi): an
+    angle given in degrees by mistake (``-p lambda=18`` for the benchmark's 18 degree head tilt)
+    runs otherwise without a word."""
+    import math
+    unit = {p.name: (p.unit or "").strip() for p in model.parameters}
+    out = []
+    for name, value in values.items():
+        v = float(value)
+        if unit.get(name) == "rad" and abs(v) > 2 * math.pi:
+            out.append(f"{name}={v:g} rad is more than a turn: an angle in degrees? ({v:g} degrees is "
+                       f"{math.radians(v):.6g} rad)")
+    return out

@@ -112,11 +112,28 @@ class CompiledModel:
         pw = self._workspaces.get(key)
         if pw is None:
             pw = np.zeros(self.interface.sizes.npw)
-            self._call_raw("prepare", [p], pw)
+            st = self._call_raw("prepare", [p], pw, check=False)
+            if st:
+                raise self._refused_parameters(p, st)
             if len(self._workspaces) > 64:
                 self._workspaces.clear()
             self._workspaces[key] = pw
         return pw
+
+    def _refused_parameters(self, p, st) -> StatusError:
+        """What <prefix>_prepare refused, in the user's terms: the parameters that differ from the
+        model's defaults, and the first physical condition that fails with them."""
+        changed = {nm: float(v) for nm, v, d in zip(self.param_names, p, self.parameters()) if float(v) != float(d)}
+        given = ", ".join(f"{k} = {v:g}" for k, v in changed.items()) or "the defaults"
+        why = ""
+        try:
+            from mmsgen.model.validity import failing
+            bad = failing(self.model, self.model.values(changed)) if self.model is not None else []
+            if bad:
+                why = f": {str(bad[0])[:160]} is not positive"
+        except (ValueError, ZeroDivisionError, OverflowError):
+            pass
+        return StatusError("prepare", st, message=f"the parameters are not physical with {given}{why}")
 
     def _ptr(self, a, ctype=None):
         return self.ffi.from_buffer(ctype or f"{self.real}[]", a)

@@ -8,16 +8,32 @@ import numpy as np
 from mmsgen.core.errors import StatusError, UsageError
 
 
-def steps_for(t_end: float, dt: float) -> int:
+def steps_for(t_end: float, dt: float, names: tuple = ("t_end", "dt")) -> int:
     """The number of fixed steps of ``dt`` that end exactly at ``t_end``; a UsageError when dt does
-    not divide it (a run never ends anywhere but where it was asked to)."""
+    not divide it (a run never ends anywhere but where it was asked to), which names the two as
+    ``names`` says (the CLI's flags, or the Python arguments) and suggests a round step that does."""
     n = t_end / dt
     k = int(round(n))
     if k < 1 or abs(n - k) > 1e-9 * max(1.0, n):
-        k = max(int(np.ceil(n)), 1)
-        raise UsageError(f"--dt {dt:g} does not divide --duration {t_end:g} ({n:.4g} steps): the run would not end "
-                         f"at {t_end:g} s; use for example --dt {t_end / k:.6g} ({k} steps)")
+        duration, step = names
+        raise UsageError(f"{step} {dt:g} does not divide {duration} {t_end:g} ({n:.4g} steps): the run would not end "
+                         f"at {t_end:g} s; use for example {step} {dividing_step(t_end, dt):g}")
     return k
+
+
+def dividing_step(t_end: float, dt: float) -> float:
+    """A round step at most dt that divides t_end (1, 2, 2.5 or 5 times a power of ten), else the
+    largest t_end / k below dt."""
+    import math
+    if dt > 0 and t_end > 0:
+        top = math.floor(math.log10(dt))
+        for e in range(top, top - 4, -1):
+            for m in (5.0, 2.5, 2.0, 1.0):
+                c = float(f"{m}e{e}")
+                n = t_end / c
+                if c <= dt * (1 + 1e-12) and abs(n - round(n)) <= 1e-9 * max(1.0, n):
+                    return c
+    return t_end / max(math.ceil(t_end / dt), 1) if dt > 0 else t_end
 
 
 def integrator(cm, stepper: str = "rk4", p=None, u=None):
