@@ -98,7 +98,7 @@ def paper_table(out: Path):
             print(f"  warning: {name}: {report(lost, flags, 'rows')}")
         description = run_pipeline.written(out / name / f"{name}.csv", cm, p, cols, force=True)
         write_view(out / name / f"{name}.csv", out / name / f"{name}.html", force=True)
-        plots.run_figures(cols, out / name, title=name, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
+        plots.run_figures(cols, out / name, title=name, paper=True, standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")},
                           rates=description["velocities"], units=description["units"], labels=description["labels"])
         rows[name] = (cols, t5)
     free, t5 = rows["free_bicycle"]

@@ -84,3 +84,36 @@ def test_contact_paths_are_distinct_and_the_vehicle_is_visible_at_50_m(figures, 
     # beside it, a window at true scale where the two paths part most: both visibly apart in it
     x0, x1 = zoom.get_xlim()
     assert x1 - x0 < 10 and "true scale" in zoom.get_title()
+
+
+def test_titles_fit_their_figure_and_cite_the_paper_only_for_its_experiments(figures, turn, monkeypatch, tmp_path):
+    """Issue 36, item 7: a run of any model gets no '(paper Figs. ...)'; every title lies inside its
+    image (the forces title lost its first letter); the demo's runs of the paper's experiments cite it."""
+    for name, fig in figures.items():
+        renderer = fig.canvas.get_renderer()
+        whole = fig.bbox
+        for ax in fig.axes:
+            for text in (ax.title, ax._left_title, ax._right_title):
+                if text.get_text():
+                    assert "paper" not in text.get_text(), (name, text.get_text())
+                    box = text.get_window_extent(renderer)
+                    assert box.x0 >= whole.x0 - 0.5 and box.x1 <= whole.x1 + 0.5, (name, text.get_text())
+    kept = {}
+    monkeypatch.setattr(plots, "_save", lambda plt, fig, path: kept.setdefault(Path(path).stem, fig) and path)
+    cols, description = turn
+    plots.run_figures(cols, tmp_path, title="turn", rates=description["velocities"], paper=True)
+    assert "(paper Figs. 4, 9)" in kept["top_view"].axes[0].get_title()
+
+
+def test_a_simulate_table_gets_its_normal_forces_figure(tmp_path):
+    """Issue 36, item 1: `simulate` writes normal_<contact> columns (a scenario run N_<contact>); both
+    get the forces figure."""
+    out = tmp_path / "free.csv"
+    res = subprocess.run([sys.executable, "-m", "mmsgen.cli", "simulate", str(ROOT / "models" / "bicycle_benchmark.yaml"),
+                          "--duration", "1", "--dt", "0.01", "-i", "V0y=4.6", "-o", str(out), "-q"],
+                         capture_output=True, text=True, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    cols = read_csv(out)
+    assert "normal_front" in cols and "N_front" not in cols
+    files = plots.run_figures(cols, tmp_path / "fig", title="free")
+    assert tmp_path / "fig" / "normal_forces.png" in files

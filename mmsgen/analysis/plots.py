@@ -116,11 +116,14 @@ def save_figure(fig, path, dpi=110):
 
 
 def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=None, units=None,
-                labels=None) -> list:
+                labels=None, paper=False) -> list:
     """Top view, rates, contact angles, normal forces and torques; returns the files written.
 
     ``rates``: the velocity columns to plot against time (the model's independent velocities, as
-    written in the run's sidecar <name>.json), with their ``units`` and physical ``labels``."""
+    written in the run's sidecar <name>.json), with their ``units`` and physical ``labels``.
+    ``paper``: the titles cite the paper's figures (the demo's runs of the paper's experiments)."""
+    def cite(text):
+        return f" (paper {text})" if paper else ""
     plt = _plt()
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -142,7 +145,7 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=No
         fig, ax = plt.subplots(figsize=(9, 5.5))
         zoom = None
     _top_view(ax, cols, paths, t, draw_every, scale)
-    ax.set_title(f"{title}: top view (paper Figs. 4, 9)")
+    ax.set_title(f"{title}: top view{cite('Figs. 4, 9')}")
     if zoom is not None:
         i = _widest_parting(cols, paths)
         _top_view(zoom, cols, paths, t, draw_every, 1.0, legend=False)
@@ -158,29 +161,32 @@ def run_figures(cols, out_dir, title="", standing=None, draw_every=0.5, rates=No
     rate_cols = [c for c in (rates or []) if c in cols]
     if rate_cols:
         files.append(_stacked(plt, t, cols, rate_cols, units or {}, out_dir / "rates.png",
-                              f"{title}: the independent velocities (paper Figs. 5, 10)", {}, labels))
+                              f"{title}: the independent velocities{cite('Figs. 5, 10')}", {}, labels))
 
     psi = [c for c in cols if c.startswith("psi")]
     if psi:
         files.append(_stacked(plt, t, cols, psi, "rad", out_dir / "contact_angles.png",
-                              f"{title}: angular position of the contact points on the tyres (paper Figs. 6, 7, 13)",
+                              f"{title}: angular position of the contact points on the tyres{cite('Figs. 6, 7, 13')}",
                               standing or {}, labels))
 
-    normals = [f"N_{n}" for n in names if f"N_{n}" in cols]
+    # a run's table (mmsgen run) names them N_<contact>, simulate's normal_<contact>
+    normals = [(n, f"N_{n}" if f"N_{n}" in cols else f"normal_{n}") for n in names
+               if f"N_{n}" in cols or f"normal_{n}" in cols]
     if normals:
-        fig, ax = plt.subplots(figsize=(8, 3.5))
-        for c in normals:
-            ax.plot(t, cols[c], label=f"{c[2:]}: along the ground normal")
+        fig, ax = plt.subplots(figsize=(9, 3.8))
+        for n, c in normals:
+            ax.plot(t, cols[c], label=f"{n}: along the ground normal")
         ax.set_xlabel("time t (s)")
         ax.set_ylabel("normal force (N)")
         ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small")
-        ax.set_title(f"{title}: normal contact forces (paper Fig. 8: the rear wheel's, lambda4)")
+        ax.set_title(f"{title}: normal contact forces{cite('Fig. 8, the rear wheel: lambda4')}",
+                     loc="left", fontsize="medium")
         files.append(_save(plt, fig, out_dir / "normal_forces.png"))
 
     taus = [c for c in cols if c.startswith("tau_") and np.any(cols[c] != 0)]
     if taus:
         files.append(_stacked(plt, t, cols, taus, "N m", out_dir / "torques.png",
-                              f"{title}: joint torques (paper Figs. 11, 12)", {}))
+                              f"{title}: joint torques{cite('Figs. 11, 12')}", {}))
     return files
 
 
