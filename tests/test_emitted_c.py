@@ -146,3 +146,17 @@ def test_a_step_that_is_not_finite_is_an_argument_error():
     assert getattr(lib, f"{cm.prefix}_rk4_step")(ptr(x), ptr(u), ptr(pw), 0.01, ptr(ahead)) == 0
     assert getattr(lib, f"{cm.prefix}_rk4_step")(ptr(ahead), ptr(u), ptr(pw), -0.01, ptr(back)) == 0
     assert np.abs(back - x).max() < 1e-9
+
+
+def test_the_c_says_each_status_in_words():
+    """<prefix>_status_text (issue 36, item 14): the words of the header's table for every code, and
+    'unknown status' beyond it, as static strings."""
+    from mmsgen.core.interface import STATUS, STATUS_DOC
+
+    from .conftest import compiled
+    cm = compiled("rolling_disc")
+    text = getattr(cm.lib, f"{cm.prefix}_status_text")
+    for name, code in STATUS.items():
+        assert cm.ffi.string(text(code)).decode() == STATUS_DOC[name]
+    for code in (-1, max(STATUS.values()) + 1, 1 << 20):
+        assert cm.ffi.string(text(code)).decode() == "unknown status"

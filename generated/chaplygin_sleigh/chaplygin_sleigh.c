@@ -100,6 +100,24 @@ static inline real_t chaplygin_sleigh_sqrt(real_t x)
 #define CHAPLYGIN_SLEIGH_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
 
+const char *chaplygin_sleigh_status_text(int status)
+{
+    static const char *const text[11] = {
+        "success",
+        "the mechanics is singular: the kept constraint rows lose rank, or the inertia vanishes on their kernel (a relative test on the scaled system (9)-(10)); from <prefix>_complete and <prefix>_jacobian also: the independent velocities do not determine the dependent ones at this configuration (the block C_D is near singular there)",
+        "the inertia matrix M of (9) is not positive definite (a body without mass or inertia)",
+        "a contact point is undefined (a wheel lies flat on the ground)",
+        "an output is not finite (NaN or infinity in the inputs or parameters; the outputs are tested through their sum, so outputs near the overflow threshold count too)",
+        "the projection on the holonomic contact constraints did not converge",
+        "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
+        "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
+        "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
+    };
+    return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
+}
+
 void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 {
     p[CHAPLYGIN_SLEIGH_P_M] = 2.0;

@@ -57,6 +57,10 @@ typedef double two_wheeled_robot_real;
 #define TWO_WHEELED_ROBOT_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 #define TWO_WHEELED_ROBOT_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
+/* A status in words, as the table above and docs/c-api.md give it: a static string, never NULL
+ * ("unknown status" for a code no function returns). */
+const char *two_wheeled_robot_status_text(int status);
+
 /* ---- state x[TWO_WHEELED_ROBOT_NX] ------------------------------------------------------------------
  * index  name                 unit     meaning
  *     0  quat_w                        orientation of B0: unit quaternion eR0 (scalar part)

@@ -28,7 +28,7 @@ from mmsgen.derivation.cse import count_ops, optimise
 from mmsgen.codegen.printer import C_NAMES, CPrinter, _double
 from mmsgen.codegen.statements import Check, Comment, Let, Store
 from mmsgen.core.options import Options
-from mmsgen.core.text import c_comment, c_macro_name
+from mmsgen.core.text import c_comment, c_macro_name, c_string
 
 
 
@@ -703,6 +703,9 @@ def context(dyn: Dynamics, options: Options, functions: list, ops: dict, index: 
         lambdas=[commented(q) for q in dyn.lambdas], holonomic=[commented(q) for q in dyn.holonomic],
         outputs=[commented(q) for q in dyn.outputs],
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
+        status_texts=[c_string(STATUS_DOC[name]) if name else "unknown status"
+                      for name in (next((n for n, c in STATUS.items() if c == k), None)
+                                   for k in range(max(STATUS.values()) + 1))],
         free=free_coordinates(dyn, PREFIX), independent=[model.velocity_names[i] for i in dyn.independent],
         independent_index=dyn.independent, dependent_index=dyn.dependent,
         unreduced="motion_terms" in dyn.functions, completion="velocity_completion" in dyn.functions,
