@@ -40,7 +40,10 @@ def figures(monkeypatch, tmp_path, turn):
     cols, description = turn
     plots.run_figures(cols, tmp_path, title="turn", rates=description["velocities"], units=description["units"],
                       labels=description["labels"], standing={k: float(cols[k][0]) for k in cols if k.startswith("psi")})
-    return kept
+    yield kept
+    import matplotlib.pyplot as plt
+    for fig in kept.values():            # kept, not saved: closed here, or pyplot holds them all
+        plt.close(fig)
 
 
 def test_every_axis_has_a_name_and_a_unit(figures, turn):
@@ -103,6 +106,9 @@ def test_titles_fit_their_figure_and_cite_the_paper_only_for_its_experiments(fig
     cols, description = turn
     plots.run_figures(cols, tmp_path, title="turn", rates=description["velocities"], paper=True)
     assert "(paper Figs. 4, 9)" in kept["top_view"].axes[0].get_title()
+    import matplotlib.pyplot as plt
+    for fig in kept.values():
+        plt.close(fig)
 
 
 def test_a_simulate_table_gets_its_normal_forces_figure(tmp_path):
