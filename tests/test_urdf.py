@@ -132,6 +132,19 @@ def test_an_overlay_naming_an_unknown_link_is_located_in_the_overlay(tmp_path):
     assert r.returncode == 2 and "o.yaml:3" in r.stderr and "no link 'nowhere'" in r.stderr, r.stderr
 
 
+def test_an_overlay_with_a_ground_and_no_reference_imports_and_loads(tmp_path):
+    """Issue 36, item 21: the ground written again as the reference frame was a YAML alias, which
+    the loader refuses; the model is now plain YAML and loads."""
+    overlay = tmp_path / "o.yaml"
+    overlay.write_text((URDF / "husky.overlay.yaml").read_text() + "ground: {up: z, forward: x}\n")
+    r = mmsgen("import-urdf", URDF / "husky.urdf", "--overlay", overlay, "-o", tmp_path / "m.yaml")
+    assert r.returncode == 0, r.stderr
+    text = (tmp_path / "m.yaml").read_text()
+    assert "&id" not in text and "*id" not in text
+    r = mmsgen("info", tmp_path / "m.yaml")
+    assert r.returncode == 0, r.stderr
+
+
 # -- MIT's RACECAR (pybullet_data): Ackermann steering from the overlay ------------------------------
 WB, TRACK = 0.325, 0.2          # the steering hinges' and rear wheels' origins in racecar.urdf
 

@@ -500,5 +500,14 @@ def import_urdf(urdf_path, overlay_path) -> str:
                "of them.\n" if snap is not None else "")
             + "".join(f"# {urdf_name}: {yaml_comment(note)}.\n" for note in u.lenient))
     text = io.StringIO()
-    yaml.safe_dump(model, text, sort_keys=False, default_flow_style=None, width=110)
+    # never an anchor and alias (&id001, *id001) for a value written twice (the ground as the
+    # reference frame too): mmsgen's own loader refuses aliases, as untrusted YAML's bomb
+    yaml.dump(model, text, Dumper=_PlainDumper, sort_keys=False, default_flow_style=None, width=110)
     return head + text.getvalue()
+
+
+class _PlainDumper(yaml.SafeDumper):
+    """PyYAML's safe emitter, with every repeated value written out in full."""
+
+    def ignore_aliases(self, data):
+        return True
