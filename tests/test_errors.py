@@ -54,7 +54,8 @@ CASES = [
     ("speed scale zero", "speed: V0y", "speed: {velocity: V0y, scale: 0}", "speed.scale", None, ["nonzero"]),
     ("speed unknown velocity", "speed: V0y", "speed: {velocity: V0q, scale: 2}", "speed.velocity", None,
      ["unknown velocity 'V0q'"]),
-    ("speed unknown field", "speed: V0y", "speed: {velocity: V0y, unit: m}", "speed", None, ["expected a velocity name"]),
+    ("speed unknown field", "speed: V0y", "speed: {velocity: V0y, unit: m}", "speed.unit", None,
+     ["unknown field (expected one of: velocity, scale)"]),
     ("unknown parent", "    parent: fork\n", "    parent: forks\n", "bodies[2].parent", "parent: forks", ["unknown parent"]),
     ("missing mass", "    mass: mF\n", "", "bodies[2].mass", None, ["missing required field"]),
     ("non-positive mass", "    mass: mF\n", "    mass: -mF\n", "bodies[2].mass", "mass: -mF", ["positive"]),
@@ -83,6 +84,12 @@ CASES = [
      "contacts[0].direction", "direction: x", ["unknown field"]),
     ("unknown field", "    com: [0, 0, 0]\n    inertia: [[IFxx", "    com: [0, 0, 0]\n    colour: red\n    inertia: [[IFxx",
      "bodies[2].colour", "colour: red", ["unknown field"]),
+    # issue 36, item 3: the key a parameter's mapping may not have is named; the value of a bad axis echoed
+    ("unknown key of a parameter's mapping", "  w:      {value: 1.02,    unit: m,      description: wheel base}",
+     "  w:      {value: 1.02,    unit: m,      descripton: wheel base}", "parameters.w.descripton", "descripton",
+     ["unknown field (expected one of: value, unit, description)"]),
+    ("an axis by a name that is none", "      axis: z\n", "      axis: up\n", "bodies[1].joint.axis", "axis: up",
+     ["got text 'up'"]),
 ]
 
 
@@ -93,6 +100,15 @@ def test_bad_model(tmp_path, case):
     line = line_of(path, needle) if needle else None
     code, _, err = mmsgen("info", path)
     check(code, err, path, field, line, words)
+
+
+def test_two_typos_of_one_field_report_the_first(tmp_path):
+    """Issue 36, item 3: 'mas:' in two bodies is reported at the first (it was the second), as the
+    unknown field it is rather than the missing mass."""
+    path = tmp_path / "bad.yaml"
+    path.write_text(BIKE.replace("    mass: mB\n", "    mas: mB\n").replace("    mass: mH\n", "    mas: mH\n"))
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "bodies[0].mas", line_of(path, "mas: mB"), ["unknown field"])
 
 
 def test_invalid_yaml(tmp_path):

@@ -144,7 +144,9 @@ def _kind(value) -> str:
         return "nothing"
     if isinstance(value, bool):
         return "a boolean"
-    kinds: dict = {dict: "a mapping", list: "a list", str: "text"}
+    if isinstance(value, str):              # the text itself: 'got text' did not say which
+        return f"text {value[:40]!r}"
+    kinds: dict = {dict: "a mapping", list: "a list"}
     return kinds.get(type(value), "a number")
 
 
@@ -182,13 +184,26 @@ def check(doc, data, schema) -> None:
     key = id(schema)
     if key not in _VALIDATORS:
         _VALIDATORS[key] = Draft202012Validator(schema)
-    err = best_match(_VALIDATORS[key].iter_errors(data))
-    if err is None:
+    errors = list(_VALIDATORS[key].iter_errors(data))
+    if not errors:
         return
+
+    def place(e):
+        """Where the violation is in the file (the first one is reported; two typos of one field
+        used to report the second); within one mapping, an unknown key (a typo) before the
+        missing field it was meant to be."""
+        line, col = doc.where(tuple(e.absolute_path))
+        rank = {"additionalProperties": 0, "required": 2}.get(e.validator, 1)
+        return (line if line is not None else 1 << 30, col if col is not None else 1 << 30, rank)
+    err = best_match([min(errors, key=place)])
     node = err
+    fields = err.validator in ("additionalProperties", "required")
     while node.parent is not None:
         node = node.parent
-        if "expected" in node.schema and node.validator in ("oneOf", "anyOf"):
+        # a mapping given where {value, unit, description} is one alternative: say which key is wrong
+        if "expected" in node.schema and node.validator in ("oneOf", "anyOf") \
+                and not (fields and isinstance(node.instance, dict)):
             err = node
     path, message = _explain(err)
     doc.fail(path, message)
+
