@@ -66,22 +66,20 @@ def held(A, b, K, h):
 
 def scenario_text(K, speed_name, speed_value) -> str:
     """The scenario: the law tau_r1 = -K z with z = (roll, r1, Omega0y, r1dot) (the minimal chart's
-    rot_y is the roll angle to first order, Omega0y its rate)."""
+    rot_y is the roll angle to first order, Omega0y its rate). Written by PyYAML's safe emitter, so
+    the model's path (a checkout's, with any characters) is quoted as YAML needs."""
+    import yaml
     k = [repr(float(v)) for v in K]
-    law = f"-({k[0]}*roll + {k[1]}*r1 + {k[2]}*Omega0y + {k[3]}*r1dot)"
-    initial = {speed_name: speed_value, **KICK}
-    return "\n".join([
-        "# written by examples/control/lqr_upright.py: an LQR on the steer torque at 2 m/s",
-        "name: lqr_upright",
-        "description: LQR steer control of the benchmark bicycle at 2 m/s",
-        f"model: {MODEL.as_posix()}",
-        "initial: {" + ", ".join(f"{n}: {float(v)!r}" for n, v in initial.items()) + "}",
-        f"duration: {DURATION!r}",
-        f"step: {STEP!r}",
-        "stepper: rk4",
-        "inputs:",
-        f"  tau_r1: \"{law}\"",
-        ""])
+    scenario = {
+        "name": "lqr_upright",
+        "description": "LQR steer control of the benchmark bicycle at 2 m/s",
+        "model": MODEL.as_posix(),
+        "initial": {speed_name: float(speed_value), **{n: float(v) for n, v in KICK.items()}},
+        "duration": DURATION, "step": STEP, "stepper": "rk4",
+        "inputs": {"tau_r1": f"-({k[0]}*roll + {k[1]}*r1 + {k[2]}*Omega0y + {k[3]}*r1dot)"},
+    }
+    return ("# written by examples/control/lqr_upright.py: an LQR on the steer torque at 2 m/s\n"
+            + yaml.safe_dump(scenario, sort_keys=False))
 
 
 def identified(cols, names, h, t_end=2.5):

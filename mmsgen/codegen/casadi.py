@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import keyword
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 from pathlib import Path
 
@@ -34,7 +34,7 @@ from sympy.printing.str import StrPrinter
 from mmsgen import __version__
 from mmsgen.core.text import py_comment, py_string
 from mmsgen.core.tolerances import VALUES
-from mmsgen.derivation.cse import count_ops, optimise
+from mmsgen.derivation.cse import optimise
 from mmsgen.derivation.dynamics import Dynamics, Function
 
 # the functions a controller designer uses; the internal ones (completion, motion terms) and the
@@ -105,16 +105,16 @@ class CasadiPrinter(StrPrinter):
 
 @dataclass
 class Exported:
-    """One exported function: its C name, inputs, outputs (name, rows, columns, expressions) and doc."""
+    """One exported function: its C name, inputs, outputs (name, rows, columns, expressions), doc,
+    and the C's run-time checks of its program (for <prefix>_conditions)."""
     name: str
     doc: str
-    equation: str
     args: list
     outputs: list
     lines: list          # (python name, python expression, comment or None)
     aliases: list        # (python name, array, index)
     results: list        # (output name, rows, columns, [python expressions])
-    ops: int
+    checks: list = field(default_factory=list)     # [(expression that must be > 0, status)]
 
 
 def python_name(name: str, taken: set) -> str:
@@ -190,22 +190,20 @@ def exported(dyn: Dynamics, fn: Function, printer: CasadiPrinter, inputs: dict, 
         rows, cols = shape(size, sizes, len(es))
         results.append((arg, rows, cols, [printer.doprint(o) for o in opt.outputs[k:k + len(es)]]))
         k += len(es)
-    return Exported(fn.name, docstring(DOCS.get(fn.name, fn.doc), fn.equation), py_comment(fn.equation), args, [r[0] for r in results],
-                    lines, aliases, results, count_ops([e for _, e in opt.statements] + opt.outputs))
+    return Exported(fn.name, docstring(DOCS.get(fn.name, fn.doc), fn.equation), args, [r[0] for r in results],
+                    lines, aliases, results, scope.checks_for(prog))
 
 
-def conditions(dyn: Dynamics, functions: list[Function], printer: CasadiPrinter, inputs: dict,
+def conditions(dyn: Dynamics, functions: list[Exported], printer: CasadiPrinter, inputs: dict,
                use_cse: bool) -> Exported:
     """The C's run-time checks of the exported functions as one function: every entry > 0 where the
     exported formulas are the C's results (the chart's pivots, the contact's geometry, the
     parameters' validity)."""
     scope = dyn.scope
     checks: list = []
-    for fn in functions:
-        exprs = [e for _, _, es, _ in fn.outputs for e in es]
-        for c in scope.checks_for(scope.program(exprs + scope.global_checks)) + list(scope.prepare_checks):
-            if c not in checks:
-                checks.append(c)
+    for c in [c for fn in functions for c in fn.checks] + list(scope.prepare_checks):
+        if c not in checks:
+            checks.append(c)
     exprs = [c for c, _ in checks]
     prog = scope.program(exprs)
     opt = optimise(prog, exprs, [], use_cse=use_cse)
@@ -220,21 +218,16 @@ def conditions(dyn: Dynamics, functions: list[Function], printer: CasadiPrinter,
     doc = ("Every run-time check of the C's functions, each entry > 0 where it holds (statuses "
            f"{', '.join(statuses) or 'none'}): where one is not, the C returns that status or, for a "
            "chart pivot, solves the constrained system instead; a NaN entry fails, as in the C")
-    return Exported("conditions", docstring(doc, "the C's checks"), "the C's checks", args, ["c"], lines, aliases,
-                    [("c", len(opt.outputs), 1, [printer.doprint(o) for o in opt.outputs] or ["0.0"])]
-                    if opt.outputs else [("c", 0, 1, [])],
-                    count_ops([e for _, e in opt.statements] + opt.outputs))
+    return Exported("conditions", docstring(doc, "the C's checks"), args, ["c"], lines, aliases,
+                    [("c", len(opt.outputs), 1, [printer.doprint(o) for o in opt.outputs])])
 
 
 def render(dyn: Dynamics, prefix: str, use_cse: bool = True) -> str:
     """The Python module of a derived model's CasADi functions (``templates/casadi.py.j2``)."""
-    from mmsgen.codegen.emit import environment
+    from mmsgen.codegen.emit import environment, free_coordinates, sizes_of
     model = dyn.model
-    sizes = {"NX": len(dyn.states), "NIN": len(dyn.inputs), "NP": len(model.parameters),
-             "NV": len(dyn.independent), "ND": len(dyn.dependent), "NLAMBDA": len(dyn.lambdas),
-             "NHOL": len(dyn.holonomic), "NY": len(dyn.outputs),
-             "NQ": len(dyn.states) - len(dyn.independent) - len(dyn.dependent),
-             "NVEL": len(model.velocity_names), "NFREE": len(dyn.free_coordinates)}
+    # the header's sizes, but for the C's workspace and initial values
+    sizes = {k: v for k, v in sizes_of(dyn, 0, 0).items() if k not in ("NPW", "NINIT", "NHOL_JAC")}
     from mmsgen.core.tolerances import TOL_CHART2, TOL_CONTACT, TOL_PARAMETER
     constants = {TOL_CHART2: VALUES["double"]["TOL_CHART2"], TOL_CONTACT: VALUES["double"]["TOL_CONTACT"],
                  TOL_PARAMETER: VALUES["double"]["TOL_PARAMETER"]}
@@ -242,17 +235,9 @@ def render(dyn: Dynamics, prefix: str, use_cse: bool = True) -> str:
     inputs = inputs_of(dyn)
     chosen = [dyn.functions[n] for n in EXPORTED if n in dyn.functions and not dyn.functions[n].by_differences]
     functions = [exported(dyn, fn, printer, inputs, sizes, use_cse) for fn in chosen]
-    functions.append(conditions(dyn, chosen, printer, inputs, use_cse))
-    names = [q.name for q in dyn.states]
-    free = []
-    for fc in dyn.free_coordinates:       # how the projection moves each (emit.free_coordinates)
-        if fc in model.coordinates:
-            free.append({"kind": "joint", "index": names.index(fc)})
-        elif fc == "height":
-            free.append({"kind": "height", "vec": [repr(float(c)) for c in model.ground.up]})
-        else:
-            axis = model.reference.left if fc == "pitch" else model.reference.forward
-            free.append({"kind": "rotation", "vec": [repr(float(c)) for c in axis]})
+    functions.append(conditions(dyn, functions, printer, inputs, use_cse))
+    # how the projection moves each free coordinate, as the C's move_free does
+    free = [{**fc, "vec": [repr(float(c)) for c in fc.get("vec", ())]} for fc in free_coordinates(dyn, "")]
     step = not any(fn.by_differences for fn in dyn.functions.values())
     ctx = {
         "version": __version__, "prefix": prefix, "model_name": py_string(model.name),

@@ -592,11 +592,8 @@ def render(dyn: Dynamics, options: Options = Options(), progress=None, hoist_par
                        ["p"], [("pw", "NPW", params + hoisted,
                                 [Quantity(q.name) for q in dyn.params] + [Quantity(f.name) for f in hoisted])])
     programs["prepare"] = (params + hoisted, scope.program(params + hoisted, guards=False), None)
-    counts = {"NX": len(dyn.states), "NIN": len(dyn.inputs), "NHOL": len(dyn.holonomic), "NV": len(dyn.independent),
-              "ND": len(dyn.dependent), "NY": len(dyn.outputs), "NLAMBDA": len(dyn.lambdas),
-              "NVEL": len(model.velocity_names)}
-    em = Emission(dyn, printer, PREFIX, prefix, index, input_arrays, hoist, literals, options.use_cse, progress,
-                  frozenset(k for k, v in counts.items() if v == 1))
+    ones = frozenset(k for k, v in sizes_of(dyn, len(pw_names), len(initial_names(dyn))).items() if v == 1)
+    em = Emission(dyn, printer, PREFIX, prefix, index, input_arrays, hoist, literals, options.use_cse, progress, ones)
     emitted: dict = {}
     ops: dict = {}
     ops_before: dict = {}
@@ -645,7 +642,8 @@ def free_coordinates(dyn: Dynamics, PREFIX: str) -> list[dict]:
     free = []
     for fc in dyn.free_coordinates:
         if fc in model.coordinates:         # a coupling's follower or a loop's: a joint coordinate of the state
-            free.append(dict(kind="joint", name=fc, index=index_macro(PREFIX, "x", fc), role=role[fc]))
+            free.append(dict(kind="joint", name=fc, index=index_macro(PREFIX, "x", fc), role=role[fc],
+                             at=[q.name for q in dyn.states].index(fc)))
         elif fc == "height":
             free.append(dict(kind="height", vec=[float(c) for c in model.ground.up]))
         else:
