@@ -24,7 +24,7 @@ import tempfile
 from pathlib import Path
 
 from mmsgen.codegen.generate import CasadiExport, Generated, casadi_module, generate, generator_fingerprint
-from mmsgen.core.errors import (FileProblem, ModelError, RunFailed, StatusError, UsageError, ValidityWarning,
+from mmsgen.core.errors import (FileProblem, ModelError, ModelWarning, RunFailed, StatusError, UsageError, ValidityWarning,
                                 status_text)
 from mmsgen.model.loader import load_model
 from mmsgen.model.schema import Model
@@ -34,7 +34,7 @@ from mmsgen.runtime.run import describe_state, input_work
 from mmsgen.runtime.tables import column_labels, read_run_description, run_description, write_csv
 
 __all__ = ["load", "load_text", "generate", "compile", "open_model", "check_parameters", "Generated",
-           "CompiledModel", "ModelError", "UsageError", "StatusError", "RunFailed", "ValidityWarning",
+           "CompiledModel", "ModelError", "ModelWarning", "UsageError", "StatusError", "RunFailed", "ValidityWarning",
            "FileProblem", "write_csv", "read_run_description", "run_description", "column_labels", "status_text",
            "steps_for", "input_work", "describe_state", "generator_fingerprint", "export_casadi", "load_casadi", "CasadiExport"]
 
@@ -117,8 +117,8 @@ def check_parameters(model: Model, values: dict) -> None:
     """Parameter values (name -> number, e.g. from ``-p``) checked as the loader checks the file's
     own defaults: a UsageError for an unknown name or a value that is not a finite number, the
     loader's located ModelError (with the values named) for one that is not physical (a
-    non-positive mass or radius, an inertia that is not positive definite or breaks the triangle
-    inequality, negative gravity)."""
+    non-positive mass or radius, an inertia that is not positive definite (or, with
+    ``strict_inertia``, breaks the triangle inequality; else a :class:`ModelWarning`), negative gravity)."""
     import math
     known = {p.name for p in model.parameters}
     for name, value in values.items():

@@ -810,6 +810,15 @@ def main(argv=None):
 
     def say(line: str) -> None:               # one line, whatever the file or value it quotes
         click.echo(terminal_text(line), err=True)
+    from mmsgen.core.errors import ModelWarning
+    default_show = warnings.showwarning
+
+    def show(message, category, *args, **kwargs):   # a model file's doubt: one located line, like its errors
+        if issubclass(category, ModelWarning):
+            say(f"mmsgen: warning: {message}")
+        else:
+            default_show(message, category, *args, **kwargs)
+    warnings.showwarning = show
     try:
         cli.main(args=argv, prog_name="mmsgen", standalone_mode=False)
     except ModelError as exc:

@@ -64,8 +64,6 @@ CASES = [
      "inertia: [[IFxx, 0.01, 0], [0, IFxx, 0], [0, 0, IFyy]]", "bodies[2].inertia", "IFxx, 0.01", ["symmetric"]),
     ("not positive definite", "inertia: [[IFxx, 0, 0], [0, IFxx, 0], [0, 0, IFyy]]",
      "inertia: [[IFxx, 0, 0], [0, -IFxx, 0], [0, 0, IFyy]]", "bodies[2].inertia", "-IFxx", ["positive definite"]),
-    ("triangle inequality", "inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, IRyy]]",
-     "inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, 3*IRyy]]", "bodies[3].inertia", "3*IRyy", ["triangle"]),
     ("contact on an unknown body", "body: front_wheel, radius: rF", "body: front_whel, radius: rF",
      "contacts[0].body", "front_whel", ["unknown body"]),
     ("unparseable expression", "origin: [fo, 0, 0]", "origin: [fo +* 2, 0, 0]", "bodies[2].joint.origin[0]",
@@ -102,6 +100,22 @@ def test_bad_model(tmp_path, case):
     check(code, err, path, field, line, words)
 
 
+def test_triangle_inequality_warns_by_default_and_strict_refuses(tmp_path):
+    """Issue 36, item 12: a rear wheel whose spin moment exceeds the sum of the other two is a
+    located one-line warning (the file loads: the dynamics need only a positive-definite inertia);
+    `strict_inertia: true` makes it the located error."""
+    path = mutate(tmp_path, "inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, IRyy]]",
+                  "inertia: [[IRxx, 0, 0], [0, IRxx, 0], [0, 0, 3*IRyy]]")
+    code, out, err = mmsgen("info", path)
+    assert code == 0 and "Traceback" not in err and "bodies (" in out, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"mmsgen: warning: {path}:{line_of(path, '3*IRyy')}:"), err
+    assert "bodies[3].inertia" in err and "triangle inequality" in err and "strict_inertia" in err
+    path.write_text(path.read_text() + "\nstrict_inertia: true\n")
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "bodies[3].inertia", line_of(path, "3*IRyy"), ["triangle inequality"])
+
+
 def test_two_typos_of_one_field_report_the_first(tmp_path):
     """Issue 36, item 3: 'mas:' in two bodies is reported at the first (it was the second), as the
     unknown field it is rather than the missing mass."""
@@ -109,6 +123,16 @@ def test_two_typos_of_one_field_report_the_first(tmp_path):
     path.write_text(BIKE.replace("    mass: mB\n", "    mas: mB\n").replace("    mass: mH\n", "    mas: mH\n"))
     code, _, err = mmsgen("info", path)
     check(code, err, path, "bodies[0].mas", line_of(path, "mas: mB"), ["unknown field"])
+
+
+def test_speed_that_is_not_independent(tmp_path):
+    """Issue 36, item 2: with the independent velocities chosen automatically the benchmark's V0y is
+    dependent; the model is refused at `speed:` (info printed it, and eig then failed with an unknown
+    initial value no one gave)."""
+    path = mutate(tmp_path, "\nindependent_velocities: [V0y, Omega0y, r1dot]\n", "\nindependent_velocities: auto\n")
+    code, _, err = mmsgen("info", path)
+    check(code, err, path, "speed", line_of(path, "speed: V0y"), ["'V0y' is not an independent velocity",
+                                                                  "independent_velocities"])
 
 
 def test_invalid_yaml(tmp_path):

@@ -77,6 +77,7 @@ def _alarm(signum, frame):
     raise Timeout()
 
 
+@pytest.mark.filterwarnings("ignore::mmsgen.core.errors.ModelWarning")   # a mutated inertia may only warn
 @settings(max_examples=2000, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=mutated())
 def test_mutated_models_load_or_fail_cleanly(tmp_path_factory, data):

@@ -17,7 +17,16 @@ from mmsgen.core.interface import STATUS
 from .conftest import MODELS, ROOT
 
 PARAMETER = STATUS["MMS_ERR_PARAMETER"]
-BAD = {"mR": -2.1, "rR": -0.3, "IRyy": -0.12, "g": -9.81, "mB": 0.0, "IBxz": 20.0, "IBzz": 30.0}
+BAD = {"mR": -2.1, "rR": -0.3, "IRyy": -0.12, "g": -9.81, "mB": 0.0, "IBxz": 20.0}
+
+
+@pytest.fixture(scope="module")
+def strict_bike(tmp_path_factory):
+    """The benchmark with ``strict_inertia: true``: the triangle inequality refused, not warned."""
+    path = tmp_path_factory.mktemp("strict") / "strict_bike.yaml"
+    path.write_text((MODELS / "bicycle_benchmark.yaml").read_text() + "\nstrict_inertia: true\n")
+    model = api.load(path)
+    return api.compile(api.generate(model), model)
 
 
 def prepare_status(cm, p) -> int:
@@ -31,12 +40,24 @@ def test_the_defaults_pass(bike):
 
 @pytest.mark.parametrize("name,value", sorted(BAD.items()))
 def test_prepare_refuses_what_the_loader_refuses(bike, name, value):
-    """A negative mass, radius or inertia, negative gravity, a zero mass, a product of inertia that
-    leaves the tensor indefinite (IBxz = 20) and a moment larger than the other two together (IBzz = 30)."""
+    """A negative mass, radius or inertia, negative gravity, a zero mass and a product of inertia that
+    leaves the tensor indefinite (IBxz = 20)."""
     assert prepare_status(bike, bike.parameters({name: value})) == PARAMETER
     with pytest.raises(api.ModelError) as err:
         api.check_parameters(bike.model, {name: value})
     assert f"with {name}={value:g}" in str(err.value)
+
+
+def test_the_triangle_inequality_warns_unless_strict(bike, strict_bike):
+    """Issue 36, item 12: a moment larger than the other two together (IBzz = 30, positive definite)
+    is a located warning and runs (measured data break it by a few per cent); with strict_inertia
+    the loader and <prefix>_prepare refuse it."""
+    with pytest.warns(api.ModelWarning, match="triangle inequality"):
+        api.check_parameters(bike.model, {"IBzz": 30.0})
+    assert prepare_status(bike, bike.parameters({"IBzz": 30.0})) == 0
+    assert prepare_status(strict_bike, strict_bike.parameters({"IBzz": 30.0})) == PARAMETER
+    with pytest.raises(api.ModelError, match="triangle inequality"):
+        api.check_parameters(strict_bike.model, {"IBzz": 30.0})
 
 
 def _inertias(model, values):
@@ -46,19 +67,22 @@ def _inertias(model, values):
             float(sp.sympify(b.mass).xreplace(subs))
 
 
-def physical(model, values) -> bool:
-    """Independently: positive masses, and inertias whose eigenvalues are positive and satisfy
-    I1 + I2 >= I3 (with the loader's relative tolerance)."""
+def physical(model, values, strict) -> bool:
+    """Independently: positive masses, and inertias whose eigenvalues are positive and, if
+    ``strict``, satisfy I1 + I2 >= I3 (with the loader's relative tolerance)."""
     for I, m in _inertias(model, values):
         w = np.linalg.eigvalsh(I)
-        if not (m > 0 and w[0] > 0 and w[0] + w[1] >= w[2] - 1e-12 * w[2]):
+        if not (m > 0 and w[0] > 0 and (not strict or w[0] + w[1] >= w[2] - 1e-12 * w[2])):
             return False
     return True
 
 
-def test_inertia_verdicts_agree_with_eigenvalues(bike):
+@pytest.mark.parametrize("strict", [False, True], ids=["default", "strict_inertia"])
+def test_inertia_verdicts_agree_with_eigenvalues(bike, strict_bike, strict):
     """1,000 random rear-frame and fork inertias around the benchmark's, about half of them not
-    physical: prepare's verdict (principal minors) equals the eigenvalues'."""
+    physical: prepare's verdict (principal minors) equals the eigenvalues' (positive definite, and
+    with strict_inertia the triangle inequality)."""
+    bike = strict_bike if strict else bike
     rng = np.random.default_rng(42)
     base = bike.model.defaults()
     names = ["IBxx", "IByy", "IBzz", "IBxz", "IHxx", "IHyy", "IHzz", "IHxz"]
@@ -67,8 +91,9 @@ def test_inertia_verdicts_agree_with_eigenvalues(bike):
         values = dict(base)
         for n in names:     # the fork's moments are 10% from the triangle inequality's bound: perturbed less
             spread = 0.4 if n.startswith("IB") else 0.06
-            values[n] = base[n] * (rng.uniform(1 - spread, 1 + spread) if not n.endswith("xz") else rng.uniform(-2, 2))
-        expected = physical(bike.model, values)
+            xz = 2 if strict else 4     # without the triangle inequality only definiteness fails: wider products
+            values[n] = base[n] * (rng.uniform(1 - spread, 1 + spread) if not n.endswith("xz") else rng.uniform(-xz, xz))
+        expected = physical(bike.model, values, strict)
         got = prepare_status(bike, bike.parameters({n: values[n] for n in names}))
         assert got in (0, PARAMETER)
         agree += (got == 0) == expected
@@ -91,7 +116,8 @@ def test_minus_p_gets_the_loaders_message(tmp_path):
     assert "with mR=-2.1" in err
     assert not (tmp_path / "o.csv").exists()
     code, _, err = mmsgen("eig", path, "--speed", "0:1:1", "-p", "IBzz=30", "-q")
-    assert code == 2 and "triangle inequality" in err and "with IBzz=30" in err
+    assert code == 0 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert err.startswith("mmsgen: warning: ") and "bicycle_benchmark.yaml:" in err and "triangle inequality" in err
     code, _, err = mmsgen("eig", path, "--speed", "0:1:1", "-p", "g=-9.81", "-q")
     assert code == 2 and "gravity" in err
 

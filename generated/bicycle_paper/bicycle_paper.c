@@ -111,7 +111,7 @@ const char *bicycle_paper_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -160,7 +160,7 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 847 before CSE, 318 after. */
+ * Operations: 847 before CSE, 271 after. */
 int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
 {
     const real_t p_w = p[BICYCLE_PAPER_P_W];
@@ -388,91 +388,33 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
         const real_t pc_61 = t74;
         const real_t pc_62 = p_g*t74;
         const real_t pc_63 = (0.5)*p_I2xx;
-        const real_t t75 = (0.5)*p_I2zz;
-        const real_t pc_64 = t75;
+        const real_t pc_64 = (0.5)*p_I2zz;
         const real_t pc_65 = (0.5)*p_I3xx;
-        const real_t t76 = (0.5)*p_I3zz;
-        const real_t pc_66 = t76;
+        const real_t pc_66 = (0.5)*p_I3zz;
         const real_t pc_67 = (0.5)*p_m2;
         const real_t pc_68 = (0.5)*p_m3;
         const real_t pc_69 = p_g*p_m2;
         const real_t pc_70 = p_g*p_m3;
-        const real_t t77 = p_I0xx*p_I0yy;
-        const real_t t78 = (p_I0xy*p_I0xy);
-        const real_t t79 = -t78;
-        if (!((t77 + t79) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((p_I0zz*t77) - (p_I0zz*t78)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t80 = p_I0xx + p_I0yy + p_I0zz;
-        const real_t t81 = BICYCLE_PAPER_TOL_PARAMETER*t80;
-        const real_t t82 = (0.5)*p_I0xx;
-        const real_t t83 = (0.5)*p_I0yy;
-        const real_t t84 = (0.5)*p_I0zz;
-        const real_t t85 = -t82 + t83 + t84;
-        if (!((t81 + t85) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t86 = t82 - t83 + t84;
-        if (!((t81 + t86) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t87 = t82 + t83 - t84;
-        if (!((t81 + t87) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t88 = BICYCLE_PAPER_TOL_PARAMETER*(t80*t80);
-        const real_t t89 = t85*t86;
-        if (!((t79 + t88 + t89) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((t85*t87) + t88) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((t86*t87) + t88) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_PAPER_TOL_PARAMETER*(t80*t80*t80)) - (t78*t87) + (t87*t89)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        const real_t t75 = p_I0xx*p_I0yy;
+        const real_t t76 = (p_I0xy*p_I0xy);
+        if (!((t75 - t76) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!(((p_I0zz*t75) - (p_I0zz*t76)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_m1) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I1xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t90 = p_I1xx*p_I1yy;
-        if (!((t90) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t91 = (p_I1zx*p_I1zx);
-        if (!((-(p_I1yy*t91) + (p_I1zz*t90)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t92 = p_I1xx + p_I1yy + p_I1zz;
-        const real_t t93 = BICYCLE_PAPER_TOL_PARAMETER*t92;
-        const real_t t94 = (0.5)*p_I1xx;
-        const real_t t95 = (0.5)*p_I1yy;
-        const real_t t96 = (0.5)*p_I1zz;
-        const real_t t97 = -t94 + t95 + t96;
-        if (!((t93 + t97) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t98 = t94 - t95 + t96;
-        if (!((t93 + t98) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t99 = t94 + t95 - t96;
-        if (!((t93 + t99) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t100 = BICYCLE_PAPER_TOL_PARAMETER*(t92*t92);
-        const real_t t101 = t97*t98;
-        if (!((t100 + t101) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!((t100 - t91 + (t97*t99)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!((t100 + (t98*t99)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_PAPER_TOL_PARAMETER*(t92*t92*t92)) + (t101*t99) - (t91*t98)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        const real_t t77 = p_I1xx*p_I1yy;
+        if (!((t77) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((-(p_I1yy*(p_I1zx*p_I1zx)) + (p_I1zz*t77)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_PAPER_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_m2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I2xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t102 = (p_I2xx*p_I2xx);
-        if (!((t102) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!((p_I2zz*t102) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t103 = (2.0*p_I2xx) + p_I2zz;
-        const real_t t104 = BICYCLE_PAPER_TOL_PARAMETER*t103;
-        if (!((t104 + t75) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t105 = p_I2xx - t75;
-        if (!((t104 + t105) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t106 = (0.25)*(p_I2zz*p_I2zz);
-        const real_t t107 = BICYCLE_PAPER_TOL_PARAMETER*(t103*t103);
-        if (!((t106 + t107) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((t105*t75) + t107) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_PAPER_TOL_PARAMETER*(t103*t103*t103)) + (t105*t106)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        const real_t t78 = (p_I2xx*p_I2xx);
+        if (!((t78) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((p_I2zz*t78) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_m3) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I3xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t108 = (p_I3xx*p_I3xx);
-        if (!((t108) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!((p_I3zz*t108) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t109 = (2.0*p_I3xx) + p_I3zz;
-        const real_t t110 = BICYCLE_PAPER_TOL_PARAMETER*t109;
-        if (!((t110 + t76) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t111 = p_I3xx - t76;
-        if (!((t110 + t111) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t112 = (0.25)*(p_I3zz*p_I3zz);
-        const real_t t113 = BICYCLE_PAPER_TOL_PARAMETER*(t109*t109);
-        if (!((t112 + t113) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((t111*t76) + t113) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_PAPER_TOL_PARAMETER*(t109*t109*t109)) + (t111*t112)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        const real_t t79 = (p_I3xx*p_I3xx);
+        if (!((t79) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
+        if (!((p_I3zz*t79) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_h2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_h3) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_PAPER_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }

@@ -53,7 +53,7 @@ typedef double bicycle_paper_real;
 #define BICYCLE_PAPER_ERR_NEWTON 5  /* the projection on the holonomic contact constraints did not converge */
 #define BICYCLE_PAPER_ERR_STATE 6  /* the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4)) */
 #define BICYCLE_PAPER_ERR_ARGUMENT 7  /* an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed */
-#define BICYCLE_PAPER_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
+#define BICYCLE_PAPER_ERR_PARAMETER 8  /* the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set */
 #define BICYCLE_PAPER_ERR_STEPSIZE 9  /* the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy) */
 #define BICYCLE_PAPER_UNDERACTUATED 10  /* from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same */
 
@@ -455,7 +455,7 @@ void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP]);
  * depends on them alone, so the per-step functions never recompute them. */
 
 /* Parameter workspace: the parameters and every subexpression of them.
- * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 318. */
+ * Implements the parameter-only part of all functions, evaluated once per parameter set. Operations after CSE: 271. */
 int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW]);
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.

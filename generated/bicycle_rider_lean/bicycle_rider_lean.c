@@ -111,7 +111,7 @@ const char *bicycle_rider_lean_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -174,7 +174,7 @@ static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], c
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 328 before CSE, 253 after. */
+ * Operations: 328 before CSE, 187 after. */
 int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[BICYCLE_RIDER_LEAN_NPW])
 {
     const real_t p_g = p[BICYCLE_RIDER_LEAN_P_G];
@@ -375,115 +375,36 @@ int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[
         const real_t pc_56 = t53;
         const real_t pc_57 = p_g*t53;
         const real_t pc_58 = (0.5)*p_front_wheel_ixx;
-        const real_t t54 = (0.5)*p_front_wheel_iyy;
-        const real_t pc_59 = t54;
+        const real_t pc_59 = (0.5)*p_front_wheel_iyy;
         const real_t pc_60 = (0.5)*p_front_wheel_mass;
         const real_t pc_61 = (0.5)*p_pelvis_mass;
         const real_t pc_62 = (0.5)*p_rear_wheel_ixx;
-        const real_t t55 = (0.5)*p_rear_wheel_iyy;
-        const real_t pc_63 = t55;
+        const real_t pc_63 = (0.5)*p_rear_wheel_iyy;
         const real_t pc_64 = (0.5)*p_rear_wheel_mass;
         const real_t pc_65 = (0.5)*p_seat_k;
         const real_t pc_66 = p_front_wheel_mass*p_g;
         const real_t pc_67 = -p_g*p_rear_wheel_mass;
-        const real_t t56 = p_rear_frame_ixx*p_rear_frame_iyy;
-        if (!((t56) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t57 = (p_rear_frame_izx*p_rear_frame_izx);
-        if (!((-(p_rear_frame_iyy*t57) + (p_rear_frame_izz*t56)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t58 = p_rear_frame_ixx + p_rear_frame_iyy + p_rear_frame_izz;
-        const real_t t59 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*t58;
-        const real_t t60 = (0.5)*p_rear_frame_ixx;
-        const real_t t61 = (0.5)*p_rear_frame_iyy;
-        const real_t t62 = (0.5)*p_rear_frame_izz;
-        const real_t t63 = -t60 + t61 + t62;
-        if (!((t59 + t63) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t64 = t60 - t61 + t62;
-        if (!((t59 + t64) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t65 = t60 + t61 - t62;
-        if (!((t59 + t65) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t66 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t58*t58);
-        const real_t t67 = t63*t64;
-        if (!((t66 + t67) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!((-t57 + (t63*t65) + t66) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((t64*t65) + t66) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t58*t58*t58)) - (t57*t64) + (t65*t67)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        const real_t t54 = p_rear_frame_ixx*p_rear_frame_iyy;
+        if (!((t54) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((-(p_rear_frame_iyy*(p_rear_frame_izx*p_rear_frame_izx)) + (p_rear_frame_izz*t54)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_ixx) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_ixx*p_rear_wheel_iyy) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!(((p_rear_wheel_ixx*p_rear_wheel_ixx)*p_rear_wheel_iyy) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t68 = (2.0*p_rear_wheel_ixx) + p_rear_wheel_iyy;
-        const real_t t69 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*t68;
-        if (!((t55 + t69) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t70 = p_rear_wheel_ixx - t55;
-        if (!((t69 + t70) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t71 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t68*t68);
-        if (!(((t55*t70) + t71) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t72 = (0.25)*(p_rear_wheel_iyy*p_rear_wheel_iyy);
-        if (!((t71 + t72) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t68*t68*t68)) + (t70*t72)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_RIDER_LEAN_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_body_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_ixx) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t73 = p_front_frame_ixx*p_front_frame_iyy;
-        if (!((t73) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t74 = (p_front_frame_izx*p_front_frame_izx);
-        if (!((-(p_front_frame_iyy*t74) + (p_front_frame_izz*t73)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t75 = p_front_frame_ixx + p_front_frame_iyy + p_front_frame_izz;
-        const real_t t76 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*t75;
-        const real_t t77 = (0.5)*p_front_frame_ixx;
-        const real_t t78 = (0.5)*p_front_frame_iyy;
-        const real_t t79 = (0.5)*p_front_frame_izz;
-        const real_t t80 = -t77 + t78 + t79;
-        if (!((t76 + t80) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t81 = t77 - t78 + t79;
-        if (!((t76 + t81) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t82 = t77 + t78 - t79;
-        if (!((t76 + t82) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t83 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t75*t75);
-        const real_t t84 = t80*t81;
-        if (!((t83 + t84) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!((-t74 + (t80*t82) + t83) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((t81*t82) + t83) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t75*t75*t75)) - (t74*t81) + (t82*t84)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        const real_t t55 = p_front_frame_ixx*p_front_frame_iyy;
+        if (!((t55) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!((-(p_front_frame_iyy*(p_front_frame_izx*p_front_frame_izx)) + (p_front_frame_izz*t55)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_ixx) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_ixx*p_front_wheel_iyy) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!(((p_front_wheel_ixx*p_front_wheel_ixx)*p_front_wheel_iyy) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t85 = (2.0*p_front_wheel_ixx) + p_front_wheel_iyy;
-        const real_t t86 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*t85;
-        if (!((t54 + t86) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t87 = p_front_wheel_ixx - t54;
-        if (!((t86 + t87) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t88 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t85*t85);
-        if (!(((t54*t87) + t88) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t89 = (0.25)*(p_front_wheel_iyy*p_front_wheel_iyy);
-        if (!((t88 + t89) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t85*t85*t85)) + (t87*t89)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_pelvis_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_pelvis_ixx) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t90 = -(p_pelvis_ixy*p_pelvis_ixy);
-        if (!(((p_pelvis_ixx*p_pelvis_iyy) + t90) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t91 = p_pelvis_ixy*p_pelvis_iyz;
-        const real_t t92 = (p_pelvis_iyz*p_pelvis_iyz);
-        const real_t t93 = -t92;
-        const real_t t94 = p_pelvis_iyz*p_pelvis_izx;
-        if (!(((p_pelvis_ixx*((p_pelvis_iyy*p_pelvis_izz) + t93)) - (p_pelvis_ixy*((p_pelvis_ixy*p_pelvis_izz) - t94)) + (p_pelvis_izx*(-(p_pelvis_iyy*p_pelvis_izx) + t91))) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t97 = (0.5)*p_pelvis_ixx;
-        const real_t t98 = (0.5)*p_pelvis_iyy;
-        const real_t t99 = (0.5)*p_pelvis_izz;
-        const real_t t100 = -t97 + t98 + t99;
-        const real_t t95 = p_pelvis_ixx + p_pelvis_iyy + p_pelvis_izz;
-        const real_t t96 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*t95;
-        if (!((t100 + t96) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t101 = t97 - t98 + t99;
-        if (!((t101 + t96) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t102 = t97 + t98 - t99;
-        if (!((t102 + t96) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t103 = BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t95*t95);
-        if (!(((t100*t101) + t103 + t90) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!((-(p_pelvis_izx*p_pelvis_izx) + (t100*t102) + t103) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((t101*t102) + t103 + t93) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_RIDER_LEAN_TOL_PARAMETER*(t95*t95*t95)) + (p_pelvis_ixy*(-(p_pelvis_ixy*t102) - t94)) - (p_pelvis_izx*((p_pelvis_izx*t101) + t91)) + (t100*((t101*t102) - t92))) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!(((p_pelvis_ixx*p_pelvis_iyy) - (p_pelvis_ixy*p_pelvis_ixy)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
+        if (!(((p_pelvis_ixx*((p_pelvis_iyy*p_pelvis_izz) - (p_pelvis_iyz*p_pelvis_iyz))) - (p_pelvis_ixy*((p_pelvis_ixy*p_pelvis_izz) - (p_pelvis_iyz*p_pelvis_izx))) + (p_pelvis_izx*((p_pelvis_ixy*p_pelvis_iyz) - (p_pelvis_iyy*p_pelvis_izx)))) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_RIDER_LEAN_TOL_PARAMETER + p_seat_k) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_RIDER_LEAN_TOL_PARAMETER + p_seat_c) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_r) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }

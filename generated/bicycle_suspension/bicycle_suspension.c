@@ -111,7 +111,7 @@ const char *bicycle_suspension_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -162,7 +162,7 @@ static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], c
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 219 before CSE, 187 after. */
+ * Operations: 219 before CSE, 139 after. */
 int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[BICYCLE_SUSPENSION_NPW])
 {
     const real_t p_g = p[BICYCLE_SUSPENSION_P_G];
@@ -297,91 +297,33 @@ int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[
         const real_t pc_31 = t34;
         const real_t pc_32 = p_g*t34;
         const real_t pc_33 = (0.5)*p_front_wheel_ixx;
-        const real_t t35 = (0.5)*p_front_wheel_iyy;
-        const real_t pc_34 = t35;
+        const real_t pc_34 = (0.5)*p_front_wheel_iyy;
         const real_t pc_35 = (0.5)*p_front_wheel_mass;
         const real_t pc_36 = (0.5)*p_rear_wheel_ixx;
-        const real_t t36 = (0.5)*p_rear_wheel_iyy;
-        const real_t pc_37 = t36;
+        const real_t pc_37 = (0.5)*p_rear_wheel_iyy;
         const real_t pc_38 = (0.5)*p_rear_wheel_mass;
         const real_t pc_39 = (0.5)*p_front_frame_k;
         const real_t pc_40 = t30;
         const real_t pc_41 = -p_g*p_rear_wheel_mass;
-        const real_t t37 = p_rear_frame_ixx*p_rear_frame_iyy;
-        if (!((t37) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t38 = (p_rear_frame_izx*p_rear_frame_izx);
-        if (!((-(p_rear_frame_iyy*t38) + (p_rear_frame_izz*t37)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t39 = p_rear_frame_ixx + p_rear_frame_iyy + p_rear_frame_izz;
-        const real_t t40 = BICYCLE_SUSPENSION_TOL_PARAMETER*t39;
-        const real_t t41 = (0.5)*p_rear_frame_ixx;
-        const real_t t42 = (0.5)*p_rear_frame_iyy;
-        const real_t t43 = (0.5)*p_rear_frame_izz;
-        const real_t t44 = -t41 + t42 + t43;
-        if (!((t40 + t44) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t45 = t41 - t42 + t43;
-        if (!((t40 + t45) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t46 = t41 + t42 - t43;
-        if (!((t40 + t46) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t47 = BICYCLE_SUSPENSION_TOL_PARAMETER*(t39*t39);
-        const real_t t48 = t44*t45;
-        if (!((t47 + t48) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!((-t38 + (t44*t46) + t47) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!(((t45*t46) + t47) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_SUSPENSION_TOL_PARAMETER*(t39*t39*t39)) - (t38*t45) + (t46*t48)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        const real_t t35 = p_rear_frame_ixx*p_rear_frame_iyy;
+        if (!((t35) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((-(p_rear_frame_iyy*(p_rear_frame_izx*p_rear_frame_izx)) + (p_rear_frame_izz*t35)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_mass) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_ixx) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_ixx*p_rear_wheel_iyy) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!(((p_rear_wheel_ixx*p_rear_wheel_ixx)*p_rear_wheel_iyy) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t49 = (2.0*p_rear_wheel_ixx) + p_rear_wheel_iyy;
-        const real_t t50 = BICYCLE_SUSPENSION_TOL_PARAMETER*t49;
-        if (!((t36 + t50) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t51 = p_rear_wheel_ixx - t36;
-        if (!((t50 + t51) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t52 = BICYCLE_SUSPENSION_TOL_PARAMETER*(t49*t49);
-        if (!(((t36*t51) + t52) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t53 = (0.25)*(p_rear_wheel_iyy*p_rear_wheel_iyy);
-        if (!((t52 + t53) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_SUSPENSION_TOL_PARAMETER*(t49*t49*t49)) + (t51*t53)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_body_mass) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_ixx) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t54 = p_front_frame_ixx*p_front_frame_iyy;
-        if (!((t54) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t55 = (p_front_frame_izx*p_front_frame_izx);
-        if (!((-(p_front_frame_iyy*t55) + (p_front_frame_izz*t54)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t56 = p_front_frame_ixx + p_front_frame_iyy + p_front_frame_izz;
-        const real_t t57 = BICYCLE_SUSPENSION_TOL_PARAMETER*t56;
-        const real_t t58 = (0.5)*p_front_frame_ixx;
-        const real_t t59 = (0.5)*p_front_frame_iyy;
-        const real_t t60 = (0.5)*p_front_frame_izz;
-        const real_t t61 = -t58 + t59 + t60;
-        if (!((t57 + t61) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t62 = t58 - t59 + t60;
-        if (!((t57 + t62) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t63 = t58 + t59 - t60;
-        if (!((t57 + t63) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t64 = BICYCLE_SUSPENSION_TOL_PARAMETER*(t56*t56);
-        const real_t t65 = t61*t62;
-        if (!((t64 + t65) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!((-t55 + (t61*t63) + t64) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!(((t62*t63) + t64) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_SUSPENSION_TOL_PARAMETER*(t56*t56*t56)) - (t55*t62) + (t63*t65)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        const real_t t36 = p_front_frame_ixx*p_front_frame_iyy;
+        if (!((t36) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
+        if (!((-(p_front_frame_iyy*(p_front_frame_izx*p_front_frame_izx)) + (p_front_frame_izz*t36)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER + p_front_frame_k) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER + p_front_frame_c) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_mass) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_ixx) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_ixx*p_front_wheel_iyy) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!(((p_front_wheel_ixx*p_front_wheel_ixx)*p_front_wheel_iyy) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t66 = (2.0*p_front_wheel_ixx) + p_front_wheel_iyy;
-        const real_t t67 = BICYCLE_SUSPENSION_TOL_PARAMETER*t66;
-        if (!((t35 + t67) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t68 = p_front_wheel_ixx - t35;
-        if (!((t67 + t68) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t69 = BICYCLE_SUSPENSION_TOL_PARAMETER*(t66*t66);
-        if (!(((t35*t68) + t69) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t70 = (0.25)*(p_front_wheel_iyy*p_front_wheel_iyy);
-        if (!((t69 + t70) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        if (!(((BICYCLE_SUSPENSION_TOL_PARAMETER*(t66*t66*t66)) + (t68*t70)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_r) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_r) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER + p_g) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }

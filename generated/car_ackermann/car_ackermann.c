@@ -111,7 +111,7 @@ const char *car_ackermann_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -151,7 +151,7 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 261 before CSE, 153 after. */
+ * Operations: 261 before CSE, 127 after. */
 int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
 {
     const real_t p_mc = p[CAR_ACKERMANN_P_MC];
@@ -295,61 +295,27 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
         const real_t pc_27 = -t35;
         const real_t pc_28 = t35;
         const real_t pc_29 = -t33;
-        const real_t t36 = (0.5)*p_Ik;
-        const real_t pc_30 = t36;
-        const real_t t37 = (0.5)*p_Iwa;
-        const real_t pc_31 = t37;
+        const real_t pc_30 = (0.5)*p_Ik;
+        const real_t pc_31 = (0.5)*p_Iwa;
         const real_t pc_32 = (0.5)*p_Iwd;
         const real_t pc_33 = (0.5)*p_mk;
         const real_t pc_34 = (0.5)*p_mw;
         const real_t pc_35 = (0.5)*p_ks;
         const real_t pc_36 = p_g*p_mk;
         const real_t pc_37 = p_g*p_mw;
-        const real_t t38 = p_Icx*p_Icy;
-        if (!((t38) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!((p_Icz*t38) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t39 = p_Icx + p_Icy + p_Icz;
-        const real_t t40 = CAR_ACKERMANN_TOL_PARAMETER*t39;
-        const real_t t41 = (0.5)*p_Icx;
-        const real_t t42 = (0.5)*p_Icy;
-        const real_t t43 = (0.5)*p_Icz;
-        const real_t t44 = -t41 + t42 + t43;
-        if (!((t40 + t44) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t45 = t41 - t42 + t43;
-        if (!((t40 + t45) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t46 = t41 + t42 - t43;
-        if (!((t40 + t46) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t47 = CAR_ACKERMANN_TOL_PARAMETER*(t39*t39);
-        const real_t t48 = t44*t45;
-        if (!((t47 + t48) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((t44*t46) + t47) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((t45*t46) + t47) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((CAR_ACKERMANN_TOL_PARAMETER*(t39*t39*t39)) + (t46*t48)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        const real_t t36 = p_Icx*p_Icy;
+        if (!((t36) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((p_Icz*t36) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t49 = (p_Iwd*p_Iwd);
-        if (!((t49) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwa*t49) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t50 = p_Iwa + (2.0*p_Iwd);
-        const real_t t51 = CAR_ACKERMANN_TOL_PARAMETER*t50;
-        if (!((t37 + t51) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwd - t37 + t51) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t52 = (0.25)*(p_Iwa*p_Iwa);
-        const real_t t53 = CAR_ACKERMANN_TOL_PARAMETER*(t50*t50);
-        if (!((t52 + t53) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t54 = p_Iwd - t37;
-        if (!(((t37*t54) + t53) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((CAR_ACKERMANN_TOL_PARAMETER*(t50*t50*t50)) + (t52*t54)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        const real_t t37 = (p_Iwd*p_Iwd);
+        if (!((t37) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwa*t37) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((CAR_ACKERMANN_TOL_PARAMETER) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_mk) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_Ik) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t55 = (p_Ik*p_Ik);
-        if (!((t55) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t56 = (p_Ik*p_Ik*p_Ik);
-        if (!((t56) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((3.0*p_Ik*CAR_ACKERMANN_TOL_PARAMETER) + t36) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((9.0*CAR_ACKERMANN_TOL_PARAMETER*t55) + ((0.25)*t55)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        if (!(((27.0*CAR_ACKERMANN_TOL_PARAMETER*t56) + ((0.125)*t56)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!(((p_Ik*p_Ik)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
+        if (!(((p_Ik*p_Ik*p_Ik)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((CAR_ACKERMANN_TOL_PARAMETER + p_ks) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((CAR_ACKERMANN_TOL_PARAMETER + p_cs) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }

@@ -111,7 +111,7 @@ const char *cart4_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -155,7 +155,7 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 280 before CSE, 152 after. */
+ * Operations: 280 before CSE, 127 after. */
 int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
 {
     const real_t p_mc = p[CART4_P_MC];
@@ -314,14 +314,11 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         const real_t t40 = c0_1_hy*p_g;
         const real_t pc_37 = t40;
         const real_t pc_38 = -t40;
-        const real_t t41 = (0.5)*p_Ip;
-        const real_t pc_39 = t41;
-        const real_t t42 = (0.5)*p_Iwa;
-        const real_t pc_40 = t42;
+        const real_t pc_39 = (0.5)*p_Ip;
+        const real_t pc_40 = (0.5)*p_Iwa;
         const real_t pc_41 = (0.5)*p_mp;
         const real_t pc_42 = (0.5)*p_mw;
-        const real_t t43 = 2.0*p_Iwd;
-        const real_t pc_43 = t43;
+        const real_t pc_43 = 2.0*p_Iwd;
         const real_t pc_44 = p_g*p_mw;
         const real_t pc_45 = t0;
         const real_t pc_46 = (0.5)*p_kp;
@@ -329,51 +326,19 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
         const real_t incline_c = t0;
         const real_t incline_s = t1;
-        const real_t t44 = p_Icx*p_Icy;
-        if (!((t44) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!((p_Icz*t44) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t45 = p_Icx + p_Icy + p_Icz;
-        const real_t t46 = CART4_TOL_PARAMETER*t45;
-        const real_t t47 = (0.5)*p_Icx;
-        const real_t t48 = (0.5)*p_Icy;
-        const real_t t49 = (0.5)*p_Icz;
-        const real_t t50 = -t47 + t48 + t49;
-        if (!((t46 + t50) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t51 = t47 - t48 + t49;
-        if (!((t46 + t51) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t52 = t47 + t48 - t49;
-        if (!((t46 + t52) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t53 = CART4_TOL_PARAMETER*(t45*t45);
-        const real_t t54 = t50*t51;
-        if (!((t53 + t54) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((t50*t52) + t53) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((t51*t52) + t53) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((CART4_TOL_PARAMETER*(t45*t45*t45)) + (t52*t54)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        const real_t t41 = p_Icx*p_Icy;
+        if (!((t41) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((p_Icz*t41) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t55 = (p_Iwd*p_Iwd);
-        if (!((t55) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwa*t55) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t56 = p_Iwa + t43;
-        const real_t t57 = CART4_TOL_PARAMETER*t56;
-        if (!((t42 + t57) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwd - t42 + t57) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t58 = (0.25)*(p_Iwa*p_Iwa);
-        const real_t t59 = CART4_TOL_PARAMETER*(t56*t56);
-        if (!((t58 + t59) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t60 = p_Iwd - t42;
-        if (!(((t42*t60) + t59) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((CART4_TOL_PARAMETER*(t56*t56*t56)) + (t58*t60)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        const real_t t42 = (p_Iwd*p_Iwd);
+        if (!((t42) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwa*t42) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((CART4_TOL_PARAMETER) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_mp) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_Ip) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t61 = (p_Ip*p_Ip);
-        if (!((t61) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t62 = (p_Ip*p_Ip*p_Ip);
-        if (!((t62) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((3.0*p_Ip*CART4_TOL_PARAMETER) + t41) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((9.0*CART4_TOL_PARAMETER*t61) + ((0.25)*t61)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        if (!(((27.0*CART4_TOL_PARAMETER*t62) + ((0.125)*t62)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!(((p_Ip*p_Ip)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
+        if (!(((p_Ip*p_Ip*p_Ip)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((CART4_TOL_PARAMETER + p_kp) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((CART4_TOL_PARAMETER + p_cp) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }

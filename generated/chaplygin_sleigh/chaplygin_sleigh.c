@@ -111,7 +111,7 @@ const char *chaplygin_sleigh_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -141,7 +141,7 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 51 before CSE, 48 after. */
+ * Operations: 51 before CSE, 33 after. */
 int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
 {
     const real_t p_m = p[CHAPLYGIN_SLEIGH_P_M];
@@ -195,23 +195,6 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
         const real_t t12 = p_Ixx*p_Iyy;
         if (!((t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((p_Izz*t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t13 = p_Ixx + p_Iyy + p_Izz;
-        const real_t t14 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*t13;
-        const real_t t15 = (0.5)*p_Ixx;
-        const real_t t16 = (0.5)*p_Iyy;
-        const real_t t17 = (0.5)*p_Izz;
-        const real_t t18 = -t15 + t16 + t17;
-        if (!((t14 + t18) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t19 = t15 - t16 + t17;
-        if (!((t14 + t19) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t20 = t15 + t16 - t17;
-        if (!((t14 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t21 = CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t13*t13);
-        const real_t t22 = t18*t19;
-        if (!((t21 + t22) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        if (!(((t18*t20) + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        if (!(((t19*t20) + t21) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        if (!(((CHAPLYGIN_SLEIGH_TOL_PARAMETER*(t13*t13*t13)) + (t20*t22)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_m)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_a)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }

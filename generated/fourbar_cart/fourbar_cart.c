@@ -111,7 +111,7 @@ const char *fourbar_cart_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -159,7 +159,7 @@ static int fourbar_cart_unreduced(const real_t x[FOURBAR_CART_NX], const real_t 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 394 before CSE, 231 after. */
+ * Operations: 394 before CSE, 189 after. */
 int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART_NPW])
 {
     const real_t p_mc = p[FOURBAR_CART_P_MC];
@@ -393,93 +393,34 @@ int fourbar_cart_prepare(const real_t p[FOURBAR_CART_NP], real_t pw[FOURBAR_CART
         const real_t t67 = c0_1_hy*p_g;
         const real_t pc_64 = t67;
         const real_t pc_65 = -t67;
-        const real_t t68 = (0.5)*p_Ia;
-        const real_t pc_66 = t68;
-        const real_t t69 = (0.5)*p_Iwa;
-        const real_t pc_67 = t69;
+        const real_t pc_66 = (0.5)*p_Ia;
+        const real_t pc_67 = (0.5)*p_Iwa;
         const real_t pc_68 = t9;
         const real_t pc_69 = t11;
         const real_t pc_70 = t13;
         const real_t pc_71 = (0.5)*p_mw;
-        const real_t t70 = 2.0*p_Iwd;
-        const real_t pc_72 = t70;
+        const real_t pc_72 = 2.0*p_Iwd;
         const real_t pc_73 = p_g*p_mw;
-        const real_t t71 = p_Icx*p_Icy;
-        if (!((t71) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((p_Icz*t71) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t72 = p_Icx + p_Icy + p_Icz;
-        const real_t t73 = FOURBAR_CART_TOL_PARAMETER*t72;
-        const real_t t74 = (0.5)*p_Icx;
-        const real_t t75 = (0.5)*p_Icy;
-        const real_t t76 = (0.5)*p_Icz;
-        const real_t t77 = -t74 + t75 + t76;
-        if (!((t73 + t77) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t78 = t74 - t75 + t76;
-        if (!((t73 + t78) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t79 = t74 + t75 - t76;
-        if (!((t73 + t79) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t80 = FOURBAR_CART_TOL_PARAMETER*(t72*t72);
-        const real_t t81 = t77*t78;
-        if (!((t80 + t81) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((t77*t79) + t80) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((t78*t79) + t80) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((FOURBAR_CART_TOL_PARAMETER*(t72*t72*t72)) + (t79*t81)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        const real_t t68 = p_Icx*p_Icy;
+        if (!((t68) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((p_Icz*t68) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t82 = (p_Iwd*p_Iwd);
-        if (!((t82) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwa*t82) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t83 = p_Iwa + t70;
-        const real_t t84 = FOURBAR_CART_TOL_PARAMETER*t83;
-        if (!((t69 + t84) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwd - t69 + t84) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t85 = (0.25)*(p_Iwa*p_Iwa);
-        const real_t t86 = FOURBAR_CART_TOL_PARAMETER*(t83*t83);
-        if (!((t85 + t86) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t87 = p_Iwd - t69;
-        if (!(((t69*t87) + t86) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((FOURBAR_CART_TOL_PARAMETER*(t83*t83*t83)) + (t85*t87)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        const real_t t69 = (p_Iwd*p_Iwd);
+        if (!((t69) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwa*t69) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((FOURBAR_CART_TOL_PARAMETER) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_m1) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((d_I1*p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!(((d_I1*d_I1)*p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t88 = (2.0*d_I1) + p_Ia;
-        const real_t t89 = FOURBAR_CART_TOL_PARAMETER*t88;
-        const real_t t90 = -t68;
-        const real_t t91 = d_I1 + t90;
-        if (!((t89 + t91) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((t68 + t89) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t92 = FOURBAR_CART_TOL_PARAMETER*(t88*t88);
-        if (!(((t68*t91) + t92) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t93 = (0.25)*(p_Ia*p_Ia);
-        if (!((t92 + t93) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((FOURBAR_CART_TOL_PARAMETER*(t88*t88*t88)) + (t91*t93)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((FOURBAR_CART_TOL_PARAMETER + p_c1) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_m2) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((d_I2*p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!(((d_I2*d_I2)*p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t94 = (2.0*d_I2) + p_Ia;
-        const real_t t95 = FOURBAR_CART_TOL_PARAMETER*t94;
-        const real_t t96 = d_I2 + t90;
-        if (!((t95 + t96) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((t68 + t95) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t97 = FOURBAR_CART_TOL_PARAMETER*(t94*t94);
-        if (!(((t68*t96) + t97) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((t93 + t97) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((FOURBAR_CART_TOL_PARAMETER*(t94*t94*t94)) + (t93*t96)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_m3) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((d_I3*p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!(((d_I3*d_I3)*p_Ia) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t100 = d_I3 + t90;
-        const real_t t98 = (2.0*d_I3) + p_Ia;
-        const real_t t99 = FOURBAR_CART_TOL_PARAMETER*t98;
-        if (!((t100 + t99) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((t68 + t99) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        const real_t t101 = FOURBAR_CART_TOL_PARAMETER*(t98*t98);
-        if (!(((t100*t68) + t101) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!((t101 + t93) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
-        if (!(((FOURBAR_CART_TOL_PARAMETER*(t98*t98*t98)) + (t100*t93)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((FOURBAR_CART_TOL_PARAMETER + p_g) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - FOURBAR_CART_FABS(p_mc)) > 0.0)) { st_ = FOURBAR_CART_ERR_PARAMETER; goto done_; }

@@ -111,7 +111,7 @@ const char *rolling_disc_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -137,7 +137,7 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 14 before CSE, 25 after. */
+ * Operations: 14 before CSE, 9 after. */
 int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC_NPW])
 {
     const real_t p_r = p[ROLLING_DISC_P_R];
@@ -150,37 +150,26 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
     {
         if (!((p_m) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         const real_t t0 = (p_r*p_r);
-        const real_t t1 = p_m*t0;
-        const real_t t2 = (0.25)*t1;
-        if (!((t2) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_I00 = t2;
-        const real_t b0_I11 = t2;
-        const real_t t3 = (0.5)*p_m;
-        const real_t b0_I22 = t0*t3;
-        /* parameter-only subexpressions */
-        const real_t pc = p_g*p_m;
-        const real_t pc_0 = (0.5)*b0_I00;
-        const real_t pc_1 = (0.5)*b0_I11;
-        const real_t pc_2 = (0.5)*b0_I22;
-        const real_t pc_3 = t3;
-        const real_t t4 = (p_m*p_m)*(p_r*p_r*p_r*p_r);
-        const real_t t5 = (0.0625)*t4;
-        if (!((t5) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        const real_t t6 = (p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r);
-        if (!(((0.03125)*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        const real_t t7 = ROLLING_DISC_TOL_PARAMETER*t1;
-        if (!((t2 + t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        if (!((t7) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        const real_t t8 = ROLLING_DISC_TOL_PARAMETER*t4;
-        if (!((t5 + t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        if (!((t8) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        if (!((ROLLING_DISC_TOL_PARAMETER*t6) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        const real_t t1 = (0.25)*p_m*t0;
+        if (!((t1) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!(((0.0625)*(p_m*p_m)*(p_r*p_r*p_r*p_r)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        if (!(((0.03125)*(p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((ROLLING_DISC_TOL_PARAMETER + p_g) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - ROLLING_DISC_FABS(p_r)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - ROLLING_DISC_FABS(p_m)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - ROLLING_DISC_FABS(p_g)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
+        /* body inertias at the frame origins (eq. 7) */
+        const real_t b0_I00 = t1;
+        const real_t b0_I11 = t1;
+        const real_t t2 = (0.5)*p_m;
+        const real_t b0_I22 = t0*t2;
+        /* parameter-only subexpressions */
+        const real_t pc = p_g*p_m;
+        const real_t pc_0 = (0.5)*b0_I00;
+        const real_t pc_1 = (0.5)*b0_I11;
+        const real_t pc_2 = (0.5)*b0_I22;
+        const real_t pc_3 = t2;
         const real_t out0_ = p_r;  /* r */
         const real_t out1_ = p_m;  /* m */
         const real_t out2_ = p_g;  /* g */

@@ -111,7 +111,7 @@ const char *snakeboard_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -150,7 +150,7 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 112 before CSE, 95 after. */
+ * Operations: 112 before CSE, 67 after. */
 int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
 {
     const real_t p_mb = p[SNAKEBOARD_P_MB];
@@ -239,16 +239,11 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         const real_t t19 = c0_2_hx*p_g;
         const real_t pc_14 = -t19;
         const real_t pc_15 = t19;
-        const real_t t20 = (0.5)*p_Ibx;
-        const real_t pc_16 = t20;
-        const real_t t21 = (0.5)*p_Iby;
-        const real_t pc_17 = t21;
-        const real_t t22 = (0.5)*p_Ibz;
-        const real_t pc_18 = t22;
-        const real_t t23 = (0.5)*p_Jr;
-        const real_t pc_19 = t23;
-        const real_t t24 = (0.5)*p_Jw;
-        const real_t pc_20 = t24;
+        const real_t pc_16 = (0.5)*p_Ibx;
+        const real_t pc_17 = (0.5)*p_Iby;
+        const real_t pc_18 = (0.5)*p_Ibz;
+        const real_t pc_19 = (0.5)*p_Jr;
+        const real_t pc_20 = (0.5)*p_Jw;
         const real_t pc_21 = (0.5)*p_Jwd;
         const real_t pc_22 = (0.5)*p_mb;
         const real_t pc_23 = (0.5)*p_mr;
@@ -256,54 +251,20 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         const real_t pc_25 = (0.5)*p_kw;
         const real_t pc_26 = p_g*p_mb;
         const real_t pc_27 = p_g*p_mw;
-        const real_t t25 = p_Ibx*p_Iby;
-        if (!((t25) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!((p_Ibz*t25) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t26 = p_Ibx + p_Iby + p_Ibz;
-        const real_t t27 = SNAKEBOARD_TOL_PARAMETER*t26;
-        const real_t t28 = -t20 + t21 + t22;
-        if (!((t27 + t28) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t29 = t20 - t21 + t22;
-        if (!((t27 + t29) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t30 = t20 + t21 - t22;
-        if (!((t27 + t30) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t31 = SNAKEBOARD_TOL_PARAMETER*(t26*t26);
-        const real_t t32 = t28*t29;
-        if (!((t31 + t32) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!(((t28*t30) + t31) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!(((t29*t30) + t31) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!(((SNAKEBOARD_TOL_PARAMETER*(t26*t26*t26)) + (t30*t32)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        const real_t t20 = p_Ibx*p_Iby;
+        if (!((t20) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((p_Ibz*t20) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_mr) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Jrd) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t33 = (p_Jrd*p_Jrd);
-        if (!((t33) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!((p_Jr*t33) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t34 = p_Jr + (2.0*p_Jrd);
-        const real_t t35 = SNAKEBOARD_TOL_PARAMETER*t34;
-        if (!((t23 + t35) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!((p_Jrd - t23 + t35) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t36 = (0.25)*(p_Jr*p_Jr);
-        const real_t t37 = SNAKEBOARD_TOL_PARAMETER*(t34*t34);
-        if (!((t36 + t37) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t38 = p_Jrd - t23;
-        if (!(((t23*t38) + t37) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!(((SNAKEBOARD_TOL_PARAMETER*(t34*t34*t34)) + (t36*t38)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        const real_t t21 = (p_Jrd*p_Jrd);
+        if (!((t21) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((p_Jr*t21) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Jwd) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t39 = (p_Jwd*p_Jwd);
-        if (!((t39) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!((p_Jw*t39) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t40 = p_Jw + (2.0*p_Jwd);
-        const real_t t41 = SNAKEBOARD_TOL_PARAMETER*t40;
-        if (!((t24 + t41) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!((p_Jwd - t24 + t41) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t42 = (0.25)*(p_Jw*p_Jw);
-        const real_t t43 = SNAKEBOARD_TOL_PARAMETER*(t40*t40);
-        if (!((t42 + t43) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t44 = p_Jwd - t24;
-        if (!(((t24*t44) + t43) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        if (!(((SNAKEBOARD_TOL_PARAMETER*(t40*t40*t40)) + (t42*t44)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        const real_t t22 = (p_Jwd*p_Jwd);
+        if (!((t22) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
+        if (!((p_Jw*t22) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER + p_kw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER + p_g) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - SNAKEBOARD_FABS(p_mb)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }

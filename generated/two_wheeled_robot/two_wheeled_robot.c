@@ -111,7 +111,7 @@ const char *two_wheeled_robot_status_text(int status)
         "the projection on the holonomic contact constraints did not converge",
         "the orientation quaternion is far from unit norm (|q|^2 outside (0.25, 4))",
         "an argument outside its documented range (a stepper other than 0 or 1, a negative step count, a step or time that is not finite); nothing was computed",
-        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
+        "the parameters are not physical (a mass, radius or principal inertia that is not positive, an inertia that breaks the triangle inequality in a model with strict_inertia, negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every parameter set",
         "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked (the motion is too fast or singular there for that accuracy)",
         "from <prefix>_inverse_dynamics: the joint torques cannot produce the accelerations asked (an under-actuated vehicle); the least-squares torques and the acceleration they leave are written all the same",
     };
@@ -145,7 +145,7 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
- * Operations: 123 before CSE, 73 after. */
+ * Operations: 123 before CSE, 51 after. */
 int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
 {
     const real_t p_mb = p[TWO_WHEELED_ROBOT_P_MB];
@@ -227,47 +227,19 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
         const real_t pc_11 = -t17;
         const real_t pc_12 = t17;
         const real_t pc_13 = -t16;
-        const real_t t18 = (0.5)*p_Ibz;
-        const real_t pc_14 = t18;
-        const real_t t19 = (0.5)*p_Iwa;
-        const real_t pc_15 = t19;
+        const real_t pc_14 = (0.5)*p_Ibz;
+        const real_t pc_15 = (0.5)*p_Iwa;
         const real_t pc_16 = (0.5)*p_mb;
         const real_t pc_17 = (0.5)*p_mw;
         const real_t pc_18 = p_g*p_mw;
-        const real_t t20 = p_Ibx*p_Iby;
-        if (!((t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!((p_Ibz*t20) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t21 = p_Ibx + p_Iby + p_Ibz;
-        const real_t t22 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t21;
-        const real_t t23 = (0.5)*p_Ibx;
-        const real_t t24 = (0.5)*p_Iby;
-        const real_t t25 = t18 - t23 + t24;
-        if (!((t22 + t25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t26 = t18 + t23 - t24;
-        if (!((t22 + t26) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t27 = -t18 + t23 + t24;
-        if (!((t22 + t27) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t28 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t21*t21);
-        const real_t t29 = t25*t26;
-        if (!((t28 + t29) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((t25*t27) + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((t26*t27) + t28) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((TWO_WHEELED_ROBOT_TOL_PARAMETER*(t21*t21*t21)) + (t27*t29)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t18 = p_Ibx*p_Iby;
+        if (!((t18) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Ibz*t18) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t30 = (p_Iwd*p_Iwd);
-        if (!((t30) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwa*t30) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t31 = p_Iwa + (2.0*p_Iwd);
-        const real_t t32 = TWO_WHEELED_ROBOT_TOL_PARAMETER*t31;
-        if (!((t19 + t32) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!((p_Iwd - t19 + t32) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t33 = (0.25)*(p_Iwa*p_Iwa);
-        const real_t t34 = TWO_WHEELED_ROBOT_TOL_PARAMETER*(t31*t31);
-        if (!((t33 + t34) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t35 = p_Iwd - t19;
-        if (!(((t19*t35) + t34) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        if (!(((TWO_WHEELED_ROBOT_TOL_PARAMETER*(t31*t31*t31)) + (t33*t35)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        const real_t t19 = (p_Iwd*p_Iwd);
+        if (!((t19) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
+        if (!((p_Iwa*t19) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_r) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER + p_g) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }

@@ -6,6 +6,7 @@
 - :class:`FileProblem`: a path mmsgen cannot or must not use (exit status 2);
 - :class:`StatusError` and :class:`RunFailed`: a status other than OK from the generated C, said
   in the user's terms (:func:`status_text`; exit status 3);
+- :class:`ModelWarning`: a model file accepted with a doubt (a located warning);
 - :class:`ValidityWarning`: a run that went on where the persistent-contact model is no longer
   physics (a warning, never silence).
 """
@@ -79,6 +80,15 @@ class RunFailed(StatusError):
     def __init__(self, function, status, t, xs, message=None):
         super().__init__(function, status, message)
         self.t, self.xs = t, xs
+
+
+class ModelWarning(UserWarning):
+    """Something in a model file that is accepted but probably wrong (an inertia that breaks the
+    triangle inequality), located as a :class:`ModelError` is; the CLI says it on one line."""
+
+    def __init__(self, error: ModelError):
+        self.error = error
+        super().__init__(str(error))
 
 
 class ValidityWarning(UserWarning):

@@ -33,8 +33,8 @@ STATUS_DOC = {
     "MMS_ERR_ARGUMENT": "an argument outside its documented range (a stepper other than 0 or 1, a negative step "
                         "count, a step or time that is not finite); nothing was computed",
     "MMS_ERR_PARAMETER": "the parameters are not physical (a mass, radius or principal inertia that is not "
-                         "positive, an inertia that breaks the triangle inequality, negative gravity, spring or "
-                         "damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every "
+                         "positive, an inertia that breaks the triangle inequality in a model with strict_inertia, "
+                         "negative gravity, spring or damping, a value beyond 1e6 in magnitude): the loader's checks, made by prepare for every "
                          "parameter set",
     "MMS_ERR_STEPSIZE": "the error-controlled integrator needed a step below TOL_STEP to meet the tolerances asked "
                         "(the motion is too fast or singular there for that accuracy)",

@@ -257,6 +257,10 @@ def velocity_split(model: Model, C: np.ndarray) -> tuple[list, list]:
         _, _, perm = scipy.linalg.qr(C, pivoting=True)
         dep = sorted(perm[:C.shape[0]])
         indep = [i for i in range(len(names)) if i not in dep]
+    if model.speed is not None and names.index(model.speed) not in indep:
+        raise model.error(("speed",), f"the speed {model.speed!r} is not an independent velocity: the constraints "
+                                      f"determine it from {', '.join(names[i] for i in indep)}; name one of these, "
+                                      f"or declare independent_velocities with {model.speed!r} among them")
     dep = [i for i in range(len(names)) if i not in indep]
     CD = C[:, dep]
     cond = np.linalg.cond(CD) if CD.size else 1.0

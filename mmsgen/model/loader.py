@@ -13,6 +13,7 @@ import hashlib
 import os
 import math
 import re
+import warnings
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -23,7 +24,7 @@ import yaml
 from mmsgen.model.contact_types import AXLE, CONTACT_TYPES, CROWN, LENGTH, POINT
 from mmsgen.model import schemas
 from mmsgen.model.configuration import (CouplingError, LoopError, default_solve_for, fd_column, generic_joint_angles, loop_chain, loop_functions, onto_closures)
-from mmsgen.core.errors import ModelError
+from mmsgen.core.errors import ModelError, ModelWarning
 from mmsgen.core.interface import DERIVED_GROUP, MACRO_GROUPS, macro_key
 from mmsgen.model.errors import field_name
 from mmsgen.core import layout
@@ -73,12 +74,15 @@ class _Doc:
             path = path[:-1]
         return self.marks.get(path, (None, None))
 
-    def fail(self, path, message, node=None):
+    def error(self, path, message, node=None) -> ModelError:
         if node is not None:
             line, col = node.start_mark.line + 1, node.start_mark.column + 1
         else:
             line, col = self.where(tuple(path))
-        raise ModelError(self.file, line, col, field_name(path), message)
+        return ModelError(self.file, line, col, field_name(path), message)
+
+    def fail(self, path, message, node=None):
+        raise self.error(path, message, node)
 
 
 MAX_FIELD = MAX_VALUE   # a field's largest magnitude at the defaults (validity.MAX_VALUE: a 9e16 kg mass is a typo or a 1/0)
@@ -169,12 +173,17 @@ def read_yaml(path: str | os.PathLike) -> tuple[_Doc, Any, bytes]:
 class _Reader:
     """Typed access to the YAML data with located errors."""
 
-    def __init__(self, doc: _Doc, symbols: dict):
+    def __init__(self, doc: _Doc, symbols: dict, strict_inertia: bool = False):
         self.doc = doc
         self.symbols = symbols
+        self.strict_inertia = strict_inertia      # the triangle inequality an error, not a warning
 
     def fail(self, path, message):
         self.doc.fail(path, message)
+
+    def warn(self, path, message):
+        """A located warning (:class:`ModelWarning`): the file is accepted."""
+        warnings.warn(ModelWarning(self.doc.error(path, message)), stacklevel=2)
 
     def mapping(self, value, path, allowed):
         """Keys that the schema cannot know (e.g. the model's own coordinate names)."""
@@ -283,7 +292,7 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
     if isinstance(data, dict) and "model" in data and "bodies" not in data:
         _Reader(doc, {}).fail(("model",), "this is a scenario file, not a model file: run it with `mmsgen run`")
     schemas.check(doc, data, schemas.MODEL)
-    rd = _Reader(doc, {})
+    rd = _Reader(doc, {}, strict_inertia=data.get("strict_inertia", False))
     name = rd.name(data["name"], ("name",), "model name")
     parameters, defaults = read_parameters(rd, data, parameters or {})
     derived = read_derived(rd, data, defaults)
@@ -299,7 +308,7 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
     check_carriers(rd, tree, bodies, num)
     independent = read_independent(rd, data, tree.velocity_names)
     speed, speed_scale = read_speed(rd, data, tree.velocity_names, independent, num)
-    rd_out = _Reader(doc, {**rd.symbols, **tree.coordinates})     # outputs and couplings may use the joints
+    rd_out = _Reader(doc, {**rd.symbols, **tree.coordinates}, rd.strict_inertia)     # outputs and couplings may use the joints
     outputs = read_outputs(rd_out, data, tree)
     nominal = read_nominal(rd, data, tree, num)
     couplings = read_couplings(rd_out, data.get("couplings") or [], tree.coordinates, constraint_names, num,
@@ -311,7 +320,7 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
         gravity=gravity, ground=ground, reference=reference,
         velocity_names=tuple(tree.velocity_names), independent=independent, speed=speed,
         outputs=tuple(outputs), nominal=nominal, couplings=couplings, loops=tuple(loops), speed_scale=speed_scale,
-        derived=tuple(derived),
+        derived=tuple(derived), strict_inertia=rd.strict_inertia,
         locations=dict(doc.marks),
     )
     model = complete_loops(rd, model)
@@ -857,8 +866,12 @@ def _check_inertia(rd: _Reader, inertia, path, num):
         rd.fail(path, f"inertia tensor must be positive definite (principal moments {', '.join(f'{v:g}' for v in w)})")
     tol = 1e-12 * w[-1]
     if w[0] + w[1] < w[2] - tol:
-        rd.fail(path, f"principal moments {', '.join(f'{v:g}' for v in w)} violate the triangle inequality "
-                      "(I1 + I2 >= I3)")
+        said = (f"principal moments {', '.join(f'{v:g}' for v in w)} violate the triangle inequality "
+                "(I1 + I2 >= I3)")
+        if rd.strict_inertia:
+            rd.fail(path, said)
+        rd.warn(path, said + ": no rigid body has them, though the dynamics only need a positive-definite "
+                      "inertia (a measurement's error?); strict_inertia: true refuses them")
     for i, row in enumerate(inertia):
         for k, c in enumerate(row[i + 1:], start=i + 1):
             other = inertia[k][i]

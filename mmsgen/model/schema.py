@@ -158,6 +158,7 @@ class Model:
     loops: tuple[Loop, ...] = field(default_factory=tuple)   # loop closures between bodies
     speed_scale: object = 1                # forward speed = speed_scale * (the speed velocity)
     derived: tuple[Derived, ...] = field(default_factory=tuple)   # in definition (dependency) order
+    strict_inertia: bool = False        # the triangle inequality refused (loader and <prefix>_prepare), not warned
     locations: dict = field(default_factory=dict, compare=False, repr=False)   # field path -> (line, column)
 
     def error(self, path: tuple, message: str) -> ModelError:

@@ -106,6 +106,7 @@ MODEL = {
                   "expected": "a velocity name or {velocity: NAME, scale: EXPR}"},
         "outputs": _table(_quantity("expr")),
         "nominal": _table(EXPR),
+        "strict_inertia": {"type": "boolean", "expected": "true or false"},
     },
 }
 

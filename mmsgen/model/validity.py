@@ -49,7 +49,8 @@ def conditions(model: Model) -> list[sp.Expr]:
         # I1 + I2 >= I3 for the principal moments: Sigma = tr(I)/2 E - I (the second moment of the
         # mass, int r r^T dm) is positive semi-definite
         S = [[(trace / 2 if i == j else 0) - I[i][j] for j in range(3)] for i in range(3)]
-        out += [m + TOL * trace ** order for m, order in _minors(S)]
+        if model.strict_inertia:        # otherwise the loader's warning: the dynamics need only det I > 0
+            out += [m + TOL * trace ** order for m, order in _minors(S)]
         if b.joint is not None:                                     # springs and dampers are not negative
             out += [sp.sympify(b.joint.stiffness) + TOL, sp.sympify(b.joint.damping) + TOL]
     for c in model.contacts:
