@@ -432,7 +432,8 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
         return
     click.echo(f"eigenvalues of the reduced linear dynamics (speed = {speed_label(model)}):")
     for v, ev in zip(grid, evs):
-        click.echo(f"  {v:8.4f}  " + "  ".join(f"{e.real:+.10f}{e.imag:+.10f}i" for e in ev))
+        click.echo(f"  {v:8.4f}  " + ("  ".join(f"{e.real:+.10f}{e.imag:+.10f}i" for e in ev) if len(ev) else
+                                       "(none: every eigenvalue is a deflated zero, the motion neutral here)"))
     for b in bounds:
         click.echo(f"stability changes at {b['speed']:.14f} ({b['kind']}; {b['above']} above)")
     for a, b in ranges:
@@ -503,8 +504,9 @@ def linearize(model_path, speed, params, outputs, as_json, dt, stepper, quiet):
             Ar, Br, rn, _ = linear.restricted_state_space(cm, speed, p, outs)
             result["restricted"] = {"states": rn, "inputs": inputs, "A": Ar.tolist(), "B": Br.tolist()}
         except (ValueError, np.linalg.LinAlgError) as exc:
-            if not as_json:
-                click.echo(f"(no restricted form: {exc})", err=True)
+            if outputs is not None and not as_json:     # by default it is offered only where it fits
+                click.echo(f"mmsgen: note: no restricted form in ({', '.join(outs)}) and their rates: {exc}",
+                           err=True)
     if as_json:
         click.echo(json.dumps(result))
         return

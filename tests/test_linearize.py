@@ -120,3 +120,37 @@ def test_models_without_a_lean_mode_get_clean_output(tmp_path):
                              text=True, cwd=ROOT)
         assert res.returncode == 0 and "internal error" not in res.stderr, res.stderr
         assert "summary:" in res.stdout or "none: every coordinate is a deflated one" in res.stdout, res.stdout
+
+
+def test_a_mode_that_vanishes_at_rest_changes_stability_at_rest():
+    """Issue 36, item 6: the car's steer mode is -V/2.6 (every mode of its reduced block at rest is a
+    deflated zero). The change of stability is at V = 0 itself -- bisection had said 8.7e-9, where
+    |lambda| met the neutral threshold -- and on either side of rest as well, the sign of V deciding."""
+    cm = compiled("car_ackermann")
+    evs, bounds, ranges, neutral = linear.stability(cm, [0.0, 1.0, 2.0])
+    assert len(evs[0]) == 0 and abs(evs[1][0].real / evs[2][0].real - 0.5) < 1e-12   # linear in V through 0
+    assert [(bd["speed"], bd["above"]) for bd in bounds] == [(0.0, "stable")]
+    assert ranges == [[0.0, 2.0]] and all(a == b for a, b in neutral)
+    _, bounds, ranges, _ = linear.stability(cm, [-2.0, -1.0, 0.0, 1.0, 2.0])
+    assert [bd["speed"] for bd in bounds] == [0.0, 0.0] and ranges == [[0.0, 2.0]]
+
+
+def test_eig_and_linearize_say_what_an_empty_block_is():
+    """Issue 36, item 6: the row at rest says why it has no eigenvalue, and linearize gives the
+    restricted (roll, steer) form's note only when --outputs asks for it."""
+    import subprocess
+    import sys
+    path = MODELS / "car_ackermann.yaml"
+
+    def run(*args):
+        res = subprocess.run([sys.executable, "-m", "mmsgen.cli", *map(str, args), "-q"], capture_output=True,
+                             text=True, cwd=ROOT)
+        assert res.returncode == 0, res.stderr
+        return res.stdout, res.stderr
+    out, _ = run("eig", path, "--speed", "0:1:1")
+    assert "0.0000  (none: every eigenvalue is a deflated zero" in out
+    assert "stability changes at 0.00000000000000 (real; stable above)" in out and "neutral for" not in out
+    _, err = run("linearize", path, "--speed", "2")
+    assert err == ""
+    _, err = run("linearize", path, "--speed", "2", "--outputs", "roll,yaw")
+    assert "no restricted form in (roll, yaw)" in err and "has 1 (dFLdot)" in err

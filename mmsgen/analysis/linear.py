@@ -264,7 +264,8 @@ def restricted_state_space(cm, speed, p=None, outputs=("roll", "steer")):
     lin = analyse(cm, speed, p, with_inputs=True)
     A, B = lin.reduced, lin.B
     if A.shape[0] != 2 * len(outputs):
-        raise ValueError(f"the reduced block has {A.shape[0]} states, not {2 * len(outputs)}")
+        raise ValueError(f"it needs {2 * len(outputs)} reduced states, and this model's reduced block about "
+                         f"this motion has {A.shape[0]} ({', '.join(lin.reduced_names) or 'none'})")
     C = output_map(cm, lin, list(outputs), p)
     T = np.vstack([C, C @ A])
     Ti = np.linalg.inv(T)
@@ -399,6 +400,19 @@ def _boundary(cm, a, b, sa, sb, p):
     return 0.5 * (a + b)
 
 
+def _at_neutral_end(cm, root, a, b, sa, p) -> float:
+    """``root``, or the end of (a, b) with the neutral status when the change found there is a mode
+    whose eigenvalue is zero at that end and grows linearly from it (a car's yaw mode, -v/L: it is
+    deflated at rest). Bisection stops where |lambda| reaches the NEUTRAL threshold, a few 1e-9 from
+    the end, and said "stability changes at 0.0000000087"; the change is at the end itself."""
+    edge = a if sa == "neutral" else b
+    d = root - edge
+    if d == 0 or abs(d) > 1e-6 * max(1.0, abs(b - a)) or not a <= edge + 4 * d <= b:
+        return root
+    g1, g2 = (_growth(cm, edge + k * d, p) for k in (2, 4))     # the deciding mode's real part
+    return edge if g1 != 0 and abs(g2 / g1 - 2.0) < 0.1 else root
+
+
 def _matched(ea, eb):
     """The eigenvalues eb reordered to follow ea (the assignment of least total distance)."""
     from scipy.optimize import linear_sum_assignment
@@ -439,7 +453,7 @@ def refined_grid(cm, speeds, evs, p):
     grid, out = [speeds[0]], [evs[0]]
     for k in range(len(speeds) - 1):
         a, b = speeds[k], speeds[k + 1]
-        crossings = _mode_crossings(cm, a, b, evs[k], evs[k + 1], p) if len(evs[k]) else []
+        crossings = _mode_crossings(cm, a, b, evs[k], evs[k + 1], p) if len(evs[k]) and len(evs[k + 1]) else []
         for c0, c1 in zip(crossings[:-1], crossings[1:]):
             m = 0.5 * (c0 + c1)
             if a < m < b:
@@ -463,10 +477,15 @@ def stability(cm, speeds, p=None):
     for k in range(len(speeds) - 1):
         if status[k] != status[k + 1]:
             root = _boundary(cm, speeds[k], speeds[k + 1], status[k], status[k + 1], p)
+            if "neutral" in (status[k], status[k + 1]):
+                root = _at_neutral_end(cm, root, speeds[k], speeds[k + 1], status[k], p)
             # the mode that turns unstable, seen just on its unstable side: a complex pair (weave)
             # or a real eigenvalue (capsize; or a real pair that meets at zero, as a disc's does)
             side = -1.0 if status[k] == "unstable" else 1.0 if status[k + 1] == "unstable" else 0.0
-            ev = eigenvalues(cm, root + side * 1e-6 * max(1.0, abs(root)), p)
+            # between stable and neutral: seen on the stable side if the neutral one is an end where
+            # every mode is deflated (the car's yaw at rest), else at the change itself
+            probe = side or (0.0 if len(eigenvalues(cm, root, p)) else 1.0 if status[k] == "neutral" else -1.0)
+            ev = eigenvalues(cm, root + probe * 1e-6 * max(1.0, abs(root)), p)
             crit = ev[np.argmax(ev.real)] if side else ev[np.argmin(np.abs(ev.real))]
             kind = "oscillatory" if abs(crit.imag) > 1e-6 else "real"
             boundaries.append({"speed": root, "kind": kind, "above": status[k + 1]})
