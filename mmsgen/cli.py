@@ -107,6 +107,13 @@ def params_option(help_text="Override a parameter (repeatable)."):
     return click.option("-p", "--param", "params", multiple=True, metavar="NAME=VALUE", help=help_text)
 
 
+def current_spellings(command, names) -> list:
+    """Click's suggestions for a misspelled option with each old spelling replaced by the current one
+    (``--sped`` suggested the old ``--speeds`` beside ``--speed``)."""
+    old = OLD_SPELLINGS.get(command, {})
+    return list(dict.fromkeys(old.get(n, n) for n in names))
+
+
 def _note_old_spellings(argv) -> None:
     """One line on stderr for each old option spelling used: it still works, for one release."""
     old = OLD_SPELLINGS.get(argv[0], {}) if argv else {}
@@ -203,7 +210,7 @@ def casadi(model_path, out, prefix, reduction, no_cse, force, quiet):
 
 @cli.command()
 @click.argument("model_path", metavar="MODEL.yaml", type=click.Path(dir_okay=False))
-@click.argument("directory", metavar="DIR", type=click.Path(file_okay=False, exists=True))
+@click.argument("directory", metavar="DIR", type=click.Path(file_okay=False))
 @click.option("--prefix", default=None, help="Prefix the files were generated with (default: the model name).")
 @click.option("--real", type=click.Choice(["double", "float"]), default="double", show_default=True,
               help="Real type the files were generated with (generate --real).")
@@ -212,8 +219,11 @@ def check(model_path, directory, prefix, real):
     import difflib
     from pathlib import Path
     from mmsgen import api
-    from mmsgen.core.files import read_bounded
+    from mmsgen.core.files import FileProblem, read_bounded
     model = api.load(model_path)
+    if not Path(directory).is_dir():        # the message of every file mmsgen cannot read
+        raise FileProblem(directory, "cannot read directory: " + ("not a directory" if Path(directory).exists()
+                                                                  else "No such file or directory"))
     gen = api.generate(model, prefix=prefix, real=real)
     stale = False
     for ext in ("h", "c"):
@@ -668,7 +678,7 @@ def run(scenario_path, out_dir, no_plots, with_view, force, quiet):
 
 
 @cli.command()
-@click.argument("csv_path", metavar="OUT.csv", type=click.Path(dir_okay=False, exists=True))
+@click.argument("csv_path", metavar="RUN.csv", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", "out_dir", default=None, type=click.Path(file_okay=False),
               help="Directory for the figures (default: next to the CSV).")
 def plot(csv_path, out_dir):
@@ -830,6 +840,8 @@ def main(argv=None):
         say(f"mmsgen: error: {exc}")
         sys.exit(2)
     except (UsageError, ViewError, click.UsageError, click.BadParameter) as exc:
+        if isinstance(exc, click.NoSuchOption) and exc.ctx is not None and exc.possibilities:
+            exc.possibilities = current_spellings(exc.ctx.info_name, exc.possibilities)
         msg = exc.format_message() if isinstance(exc, click.ClickException) else str(exc)
         say(f"mmsgen: error: {' '.join(msg.split())}")
         sys.exit(2)

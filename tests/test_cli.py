@@ -163,3 +163,25 @@ def test_an_angle_given_in_degrees_is_warned_of():
     assert "0.314159 rad" in err
     code, _, err = _mmsgen("linearize", MODELS / "bicycle_benchmark.yaml", "--speed", "5", "-p", "lambda=0.3", "-q")
     assert code == 0 and "warning" not in err, err
+
+
+def test_a_misspelled_flag_is_offered_the_current_spelling():
+    """Issue 36, item 8: --sped suggested the old --speeds beside --speed."""
+    code, _, err = _mmsgen("eig", MODELS / "rolling_disc.yaml", "--sped", "1")
+    assert code == 2 and "--speeds" not in err and "'--speed'" in err, err
+
+
+def test_a_missing_file_gets_one_message_whatever_the_command(tmp_path):
+    """Issue 36, item 8: plot said "Invalid value for 'OUT.csv'", view "cannot read file"; both now
+    say the second, plot calls its argument RUN.csv as view does, and check's missing DIR the same."""
+    missing = tmp_path / "nothing.csv"
+    said = set()
+    for args in (["plot", missing], ["view", missing, "-o", tmp_path / "v.html"]):
+        code, _, err = _mmsgen(*args)
+        assert code == 2 and len(err.strip().splitlines()) == 1, err
+        said.add(err.strip())
+    assert said == {f"mmsgen: error: {missing}: cannot read file: No such file or directory"}
+    code, _, err = _mmsgen("check", MODELS / "rolling_disc.yaml", tmp_path / "none")
+    assert code == 2 and err.strip() == f"mmsgen: error: {tmp_path / 'none'}: cannot read directory: No such file or directory"
+    code, out, _ = _mmsgen("plot", "--help")
+    assert code == 0 and "RUN.csv" in out and "OUT.csv" not in out
