@@ -71,9 +71,19 @@ def test_fmpy_validates_the_fmu_of_every_shipped_model(fmus, stem):
         assert by_name[n].causality == "input"
     for n in gen.meta["outputs"] + gen.meta["lambdas"] + [f"normal_{c.name}" for c in model.contacts]:
         assert by_name[n].causality == "output"
-    states = [v for v in md.modelVariables if v.name.startswith("x.")]
-    assert [v.name for v in states] == [f"x.{n}" for n in gen.meta["states"]]
+    states = [v for v in md.modelVariables if v.name.startswith("state.")]
+    assert [v.name for v in states] == [f"state.{n}" for n in gen.meta["states"]]
     assert len(md.derivatives) == len(states)
+    # issue 36, item 18: structured names, so no scalar is also a record (the output x and x.pos_x)
+    records = {v.name.removeprefix("der(").split(".")[0] for v in md.modelVariables if "." in v.name}
+    assert not records & set(by_name), records & set(by_name)
+    # item 19: the model's own descriptions and units, and the multipliers' units
+    for o in model.outputs:
+        assert by_name[o.name].description == o.description and (by_name[o.name].unit or "") == (o.unit or "")
+    assert all(by_name[n].description for n in gen.meta["outputs"])
+    for n, doc in zip(gen.meta["lambdas"], gen.meta["lambda_doc"]):
+        unit = by_name[n].unit or ""
+        assert unit == ("" if "coupling" in doc else "N m" if doc.startswith("moment") else "N"), (n, unit, doc)
     assert md.modelExchange is not None and md.coSimulation is not None
     # both interfaces run in FMPy's own loops
     for kind in ("ModelExchange", "CoSimulation"):
@@ -90,7 +100,7 @@ def run_csv(tmp_path, *extra):
 
 
 def states_of(result, names):
-    return np.column_stack([result[f"x.{n}"] for n in names])
+    return np.column_stack([result[f"state.{n}"] for n in names])
 
 
 @pytest.mark.slow
@@ -99,7 +109,7 @@ def test_cosimulation_follows_mmsgen_simulate_on_the_free_bicycle(fmus, bike_mod
     names = api.generate(bike_model).meta["states"]
     csv = run_csv(tmp_path, "--stepper", stepper)
     r = simulate_fmu(str(fmus("bicycle_benchmark")), fmi_type="CoSimulation", stop_time=10.0, output_interval=0.005,
-                     start_values={**START, "solver.stepper": code}, output=[f"x.{n}" for n in names])
+                     start_values={**START, "solver.stepper": code}, output=[f"state.{n}" for n in names])
     assert np.allclose(r["time"], csv["t"], rtol=0, atol=1e-12)
     diff = np.max(np.abs(states_of(r, names) - np.column_stack([csv[n] for n in names])))
     assert diff < tol, diff
@@ -111,7 +121,7 @@ def test_both_interfaces_agree_with_error_controlled_mmsgen_and_a_parameter_chan
     names = api.generate(bike_model).meta["states"]
     csv = run_csv(tmp_path, "--rtol", "1e-12", "-p", "mR=3")
     ref = np.column_stack([csv[n] for n in names])
-    outputs = [f"x.{n}" for n in names] + ["energy", "normal_rear", "normal_front", "roll"]
+    outputs = [f"state.{n}" for n in names] + ["energy", "normal_rear", "normal_front", "roll"]
     me = simulate_fmu(str(fmus("bicycle_benchmark")), fmi_type="ModelExchange", stop_time=10.0,
                       output_interval=0.005, relative_tolerance=1e-12, start_values={**START, "mR": 3.0},
                       output=outputs)
@@ -268,7 +278,7 @@ def test_directional_derivatives_of_an_fmu_with_jacobians(stem, tmp_path):
     assert md.modelExchange.providesDirectionalDerivative
     assert validate_fmu(str(path)) == []
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    states = [v.valueReference for v in md.modelVariables if v.name.startswith("x.")]
+    states = [v.valueReference for v in md.modelVariables if v.name.startswith("state.")]
     inputs = [v.valueReference for v in md.modelVariables if v.causality == "input"]
     outputs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
     ders = [v.valueReference for v in md.modelVariables if v.name.startswith("der(")]

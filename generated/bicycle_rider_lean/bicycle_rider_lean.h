@@ -394,16 +394,16 @@ const char *bicycle_rider_lean_status_text(int status);
  *    14  front_y              m        contact point of 'front' along the ground's left axis
  *    15  front_hx                      heading of 'front' on the ground, forward component
  *    16  front_hy                      heading of 'front' on the ground, left component
- *    17  V0x                  m/s      full velocity
- *    18  V0y                  m/s      full velocity
- *    19  V0z                  m/s      full velocity
- *    20  Omega0x              rad/s    full velocity
- *    21  Omega0y              rad/s    full velocity
- *    22  Omega0z              rad/s    full velocity
- *    23  bike_u6              rad/s    full velocity
- *    24  bike_u7              rad/s    full velocity
- *    25  bike_u8              rad/s    full velocity
- *    26  seat_u               rad/s    full velocity
+ *    17  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    18  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    19  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    20  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    21  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    22  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
+ *    23  bike_u6              rad/s    velocity bike_u6 (eta_0, then the joint rates)
+ *    24  bike_u7              rad/s    velocity bike_u7 (eta_0, then the joint rates)
+ *    25  bike_u8              rad/s    velocity bike_u8 (eta_0, then the joint rates)
+ *    26  seat_u               rad/s    velocity seat_u (eta_0, then the joint rates)
  */
 #define BICYCLE_RIDER_LEAN_Y_YAW 0
 #define BICYCLE_RIDER_LEAN_Y_ROLL 1

@@ -356,15 +356,15 @@ const char *bicycle_toroidal_status_text(int status);
  *    13  rear_y               m        contact point of 'rear' along the ground's left axis
  *    14  rear_hx                       heading of 'rear' on the ground, forward component
  *    15  rear_hy                       heading of 'rear' on the ground, left component
- *    16  V0x                  m/s      full velocity
- *    17  V0y                  m/s      full velocity
- *    18  V0z                  m/s      full velocity
- *    19  Omega0x              rad/s    full velocity
- *    20  Omega0y              rad/s    full velocity
- *    21  Omega0z              rad/s    full velocity
- *    22  r1dot                rad/s    full velocity
- *    23  r2dot                rad/s    full velocity
- *    24  r3dot                rad/s    full velocity
+ *    16  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    17  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    18  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    19  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    20  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    21  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
+ *    22  r1dot                rad/s    velocity r1dot (eta_0, then the joint rates)
+ *    23  r2dot                rad/s    velocity r2dot (eta_0, then the joint rates)
+ *    24  r3dot                rad/s    velocity r3dot (eta_0, then the joint rates)
  */
 #define BICYCLE_TOROIDAL_Y_YAW 0
 #define BICYCLE_TOROIDAL_Y_ROLL 1

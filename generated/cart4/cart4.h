@@ -352,17 +352,17 @@ const char *cart4_status_text(int status);
  *    22  fr_y                 m        contact point of 'fr' along the ground's left axis
  *    23  fr_hx                         heading of 'fr' on the ground, forward component
  *    24  fr_hy                         heading of 'fr' on the ground, left component
- *    25  V0x                  m/s      full velocity
- *    26  V0y                  m/s      full velocity
- *    27  V0z                  m/s      full velocity
- *    28  Omega0x              rad/s    full velocity
- *    29  Omega0y              rad/s    full velocity
- *    30  Omega0z              rad/s    full velocity
- *    31  rRLdot               rad/s    full velocity
- *    32  rRRdot               rad/s    full velocity
- *    33  rFLdot               rad/s    full velocity
- *    34  rFRdot               rad/s    full velocity
- *    35  rpdot                rad/s    full velocity
+ *    25  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    26  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    27  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    28  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    29  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    30  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
+ *    31  rRLdot               rad/s    velocity rRLdot (eta_0, then the joint rates)
+ *    32  rRRdot               rad/s    velocity rRRdot (eta_0, then the joint rates)
+ *    33  rFLdot               rad/s    velocity rFLdot (eta_0, then the joint rates)
+ *    34  rFRdot               rad/s    velocity rFRdot (eta_0, then the joint rates)
+ *    35  rpdot                rad/s    velocity rpdot (eta_0, then the joint rates)
  */
 #define CART4_Y_YAW 0
 #define CART4_Y_ROLL 1

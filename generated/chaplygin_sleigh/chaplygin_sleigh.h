@@ -186,12 +186,12 @@ const char *chaplygin_sleigh_status_text(int status);
  *     8  left_y               m        contact point of 'left' along the ground's left axis
  *     9  right_x              m        contact point of 'right' along the ground's forward axis
  *    10  right_y              m        contact point of 'right' along the ground's left axis
- *    11  V0x                  m/s      full velocity
- *    12  V0y                  m/s      full velocity
- *    13  V0z                  m/s      full velocity
- *    14  Omega0x              rad/s    full velocity
- *    15  Omega0y              rad/s    full velocity
- *    16  Omega0z              rad/s    full velocity
+ *    11  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    12  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    13  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    14  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    15  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    16  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
  */
 #define CHAPLYGIN_SLEIGH_Y_YAW 0
 #define CHAPLYGIN_SLEIGH_Y_ROLL 1

@@ -424,19 +424,19 @@ const char *fourbar_cart_status_text(int status);
  *    23  fr_y                 m        contact point of 'fr' along the ground's left axis
  *    24  fr_hx                         heading of 'fr' on the ground, forward component
  *    25  fr_hy                         heading of 'fr' on the ground, left component
- *    26  V0x                  m/s      full velocity
- *    27  V0y                  m/s      full velocity
- *    28  V0z                  m/s      full velocity
- *    29  Omega0x              rad/s    full velocity
- *    30  Omega0y              rad/s    full velocity
- *    31  Omega0z              rad/s    full velocity
- *    32  rRLdot               rad/s    full velocity
- *    33  rRRdot               rad/s    full velocity
- *    34  rFLdot               rad/s    full velocity
- *    35  rFRdot               rad/s    full velocity
- *    36  th1dot               rad/s    full velocity
- *    37  th2dot               rad/s    full velocity
- *    38  th3dot               rad/s    full velocity
+ *    26  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    27  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    28  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    29  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    30  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    31  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
+ *    32  rRLdot               rad/s    velocity rRLdot (eta_0, then the joint rates)
+ *    33  rRRdot               rad/s    velocity rRRdot (eta_0, then the joint rates)
+ *    34  rFLdot               rad/s    velocity rFLdot (eta_0, then the joint rates)
+ *    35  rFRdot               rad/s    velocity rFRdot (eta_0, then the joint rates)
+ *    36  th1dot               rad/s    velocity th1dot (eta_0, then the joint rates)
+ *    37  th2dot               rad/s    velocity th2dot (eta_0, then the joint rates)
+ *    38  th3dot               rad/s    velocity th3dot (eta_0, then the joint rates)
  */
 #define FOURBAR_CART_Y_YAW 0
 #define FOURBAR_CART_Y_ROLL 1

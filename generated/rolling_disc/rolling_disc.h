@@ -155,12 +155,12 @@ const char *rolling_disc_status_text(int status);
  *     7  rim_y                m        contact point of 'rim' along the ground's left axis
  *     8  rim_hx                        heading of 'rim' on the ground, forward component
  *     9  rim_hy                        heading of 'rim' on the ground, left component
- *    10  V0x                  m/s      full velocity
- *    11  V0y                  m/s      full velocity
- *    12  V0z                  m/s      full velocity
- *    13  Omega0x              rad/s    full velocity
- *    14  Omega0y              rad/s    full velocity
- *    15  Omega0z              rad/s    full velocity
+ *    10  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    11  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    12  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    13  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    14  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    15  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
  */
 #define ROLLING_DISC_Y_YAW 0
 #define ROLLING_DISC_Y_ROLL 1

@@ -266,15 +266,15 @@ const char *snakeboard_status_text(int status);
  *    10  back_skate_y         m        contact point of 'back_skate' along the ground's left axis
  *    11  back_side_x          m        contact point of 'back_side' along the ground's forward axis
  *    12  back_side_y          m        contact point of 'back_side' along the ground's left axis
- *    13  V0x                  m/s      full velocity
- *    14  V0y                  m/s      full velocity
- *    15  V0z                  m/s      full velocity
- *    16  Omega0x              rad/s    full velocity
- *    17  Omega0y              rad/s    full velocity
- *    18  Omega0z              rad/s    full velocity
- *    19  psidot               rad/s    full velocity
- *    20  phifdot              rad/s    full velocity
- *    21  phibdot              rad/s    full velocity
+ *    13  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    14  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    15  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    16  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    17  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    18  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
+ *    19  psidot               rad/s    velocity psidot (eta_0, then the joint rates)
+ *    20  phifdot              rad/s    velocity phifdot (eta_0, then the joint rates)
+ *    21  phibdot              rad/s    velocity phibdot (eta_0, then the joint rates)
  */
 #define SNAKEBOARD_Y_YAW 0
 #define SNAKEBOARD_Y_ROLL 1

@@ -231,14 +231,14 @@ const char *two_wheeled_robot_status_text(int status);
  *    12  right_y              m        contact point of 'right' along the ground's left axis
  *    13  right_hx                      heading of 'right' on the ground, forward component
  *    14  right_hy                      heading of 'right' on the ground, left component
- *    15  V0x                  m/s      full velocity
- *    16  V0y                  m/s      full velocity
- *    17  V0z                  m/s      full velocity
- *    18  Omega0x              rad/s    full velocity
- *    19  Omega0y              rad/s    full velocity
- *    20  Omega0z              rad/s    full velocity
- *    21  rLdot                rad/s    full velocity
- *    22  rRdot                rad/s    full velocity
+ *    15  V0x                  m/s      velocity V0x (eta_0, then the joint rates)
+ *    16  V0y                  m/s      velocity V0y (eta_0, then the joint rates)
+ *    17  V0z                  m/s      velocity V0z (eta_0, then the joint rates)
+ *    18  Omega0x              rad/s    velocity Omega0x (eta_0, then the joint rates)
+ *    19  Omega0y              rad/s    velocity Omega0y (eta_0, then the joint rates)
+ *    20  Omega0z              rad/s    velocity Omega0z (eta_0, then the joint rates)
+ *    21  rLdot                rad/s    velocity rLdot (eta_0, then the joint rates)
+ *    22  rRdot                rad/s    velocity rRdot (eta_0, then the joint rates)
  */
 #define TWO_WHEELED_ROBOT_Y_YAW 0
 #define TWO_WHEELED_ROBOT_Y_ROLL 1

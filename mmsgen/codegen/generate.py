@@ -96,6 +96,7 @@ def _meta(dyn, rendered, prefix) -> dict:
         "states": [q.name for q in dyn.states], "state_units": [q.unit for q in dyn.states], "inputs": [q.name for q in dyn.inputs],
         "params": [[p.name, p.default, p.unit] for p in model.parameters],
         "lambdas": [q.name for q in dyn.lambdas], "lambda_doc": [q.doc for q in dyn.lambdas],
+        "lambda_units": [q.unit for q in dyn.lambdas], "output_doc": [q.doc for q in dyn.outputs],
         "holonomic": [q.name for q in dyn.holonomic], "velocity_rows": [q.name for q in dyn.velocity_rows],
         "outputs": [q.name for q in dyn.outputs], "output_units": [q.unit for q in dyn.outputs],
         "independent": [model.velocity_names[i] for i in dyn.independent],

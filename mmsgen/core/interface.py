@@ -120,10 +120,12 @@ class Interface:
     params: tuple                  # (name, default, unit) of each parameter
     lambdas: tuple
     lambda_doc: tuple
+    lambda_units: tuple            # N for a force, N m for a moment, '' for a coupling's multiplier
     holonomic: tuple
     velocity_rows: tuple
     outputs: tuple
     output_units: tuple
+    output_doc: tuple              # each named output's description (the model file's own, or what it is)
     independent: tuple             # the independent velocities nu
     dependent: tuple               # the dependent velocities v_D
     velocity_names: tuple          # the model's velocities in the model's order (eta0, rdot)
@@ -191,7 +193,7 @@ class Interface:
         return self.has_function("motion_terms")
 
 
-DEFAULTS = {"real": "double", "fold_parameters": False, "state_units": (), "output_units": (), "lambda_doc": (),
+DEFAULTS = {"real": "double", "fold_parameters": False, "state_units": (), "output_units": (), "lambda_doc": (), "lambda_units": (), "output_doc": (),
             "speed_scale": "1", "derived": (), "has_inputs": False, "redundant_rows": (), "batched": (),
             "section_ops": {}, "timings": {}, "ops_before_cse": {}, "reference_left": (0.0, 1.0, 0.0),
             "reference_forward": (1.0, 0.0, 0.0), "speed": None}

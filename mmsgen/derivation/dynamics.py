@@ -302,7 +302,7 @@ def named_outputs(scope, model, base, cons: Constraints, sy: Symbols) -> tuple[l
                       Quantity(f"{k.name}_hy", "", f"heading of '{k.name}' on the ground, left component")]
     for i, nm in enumerate(model.velocity_names):
         out_e.append(v[i])
-        out_q.append(Quantity(nm, "m/s" if i < 3 else "rad/s", "full velocity"))
+        out_q.append(Quantity(nm, "m/s" if i < 3 else "rad/s", f"velocity {nm} (eta_0, then the joint rates)"))
     return out_e, out_q
 
 

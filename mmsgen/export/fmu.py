@@ -12,7 +12,8 @@ for this platform under ``binaries/<platform>/<prefix>.so``. The description lis
   ``solver.rtol`` and ``solver.atol``,
 * the joint torques as inputs; the named outputs, the energy, the Lagrange multipliers and each
   contact's normal force as outputs, under the names of ``mmsgen simulate``'s CSV columns,
-* the state as ``x.<name>`` and its derivative ``der(x.<name>)``.
+* the state as ``state.<name>`` and its derivative ``der(state.<name>)`` (not ``x.``: the
+  structured naming convention would make the output ``x`` clash with that record).
 
 Everything in the archive but the binary is the same byte for byte on every build; entries are
 stored in a fixed order with a fixed date, and the GUID is a hash of the description and sources.
@@ -102,22 +103,22 @@ def variables(gen: Generated, model, start: dict, stepper: int = 0, rtol: float 
                          start=rtol, description="co-simulation: absolute tolerance of the error-controlled stepper")])
     add("U0", [dict(name=n, causality="input", variability="continuous", start=0.0, unit="N m",
                     description="joint torque") for n in meta.inputs])
-    add("Y0", [dict(name=n, causality="output", variability="continuous", unit=u or "",
-                    description="named output of the model")
-               for n, u in zip(meta.outputs, meta.output_units)])
+    docs = meta.output_doc or ("",) * len(meta.outputs)
+    add("Y0", [dict(name=n, causality="output", variability="continuous", unit=u or "", description=d)
+               for n, u, d in zip(meta.outputs, meta.output_units, docs)])
     add("ENERGY0", [dict(name=n, causality="output", variability="continuous", unit="J", description=d)
                     for n, d in (("kinetic", "kinetic energy"), ("potential", "potential energy"),
                                  ("energy", "total energy"))])
-    add("LAMBDA0", [dict(name=n, causality="output", variability="continuous", description=d)
-                    for n, d in zip(meta.lambdas, meta.lambda_doc)])
+    add("LAMBDA0", [dict(name=n, causality="output", variability="continuous", unit=u, description=d)
+                    for n, d, u in zip(meta.lambdas, meta.lambda_doc, meta.lambda_units or ("",) * len(meta.lambdas))])
     add("NORMAL0", [dict(name=f"normal_{c.name}", causality="output", variability="continuous", unit="N",
                          description=f"normal force of the ground on contact '{c.name}' (below zero: lift-off)")
                     for c in model.contacts])
     first_state = len(out) + 1
-    add("X0", [dict(name=f"x.{n}", causality="local", variability="continuous", initial="calculated",
+    add("X0", [dict(name=f"state.{n}", causality="local", variability="continuous", initial="calculated",
                     unit=state_units.get(n, ""), description="state of eq. (14)") for n in meta.states])
-    add("DER0", [dict(name=f"der(x.{n})", causality="local", variability="continuous", initial="calculated",
-                      derivative=first_state + i, description=f"derivative of x.{n}")
+    add("DER0", [dict(name=f"der(state.{n})", causality="local", variability="continuous", initial="calculated",
+                      derivative=first_state + i, description=f"derivative of state.{n}")
                  for i, n in enumerate(meta.states)])
     ranges["END"] = len(out)
     out.append(Variable(name="solver.stepper", vr=len(out), causality="parameter", variability="fixed",
@@ -129,6 +130,11 @@ def variables(gen: Generated, model, start: dict, stepper: int = 0, rtol: float 
     if twice:
         raise UsageError(f"the FMU would have two variables named {', '.join(twice)}: rename the output or "
                          "parameter in the model")
+    records = {n.removeprefix("der(").split(".")[0] for n in names if "." in n}
+    clash = sorted(records & set(names))      # structured naming: a scalar may not be a record's name
+    if clash:
+        raise UsageError(f"the FMU's variable {clash[0]} would clash with its record {clash[0]}.* "
+                         "(variableNamingConvention structured): rename the output or parameter in the model")
     return out, ranges
 
 
@@ -211,7 +217,7 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
     index = {v.name: i + 1 for i, v in enumerate(vs)}
     outputs = [index[v.name] for v in vs if v.causality == "output"]
     ders = [index[v.name] for v in vs if v.derivative is not None]
-    states = [index[v.name] for v in vs if v.name.startswith("x.")]
+    states = [index[v.name] for v in vs if v.name.startswith("state.")]
     for tag, items in (("Outputs", outputs), ("Derivatives", ders), ("InitialUnknowns", sorted(outputs + ders + states))):
         if items:
             el = _element(ms, tag)
