@@ -98,7 +98,7 @@ def test_header_documents_every_index():
     for forbidden in ("malloc", "printf", "time("):
         assert forbidden not in c
     # no hidden state: a static variable that is not const (static functions and tables are fine)
-    assert not re.search(r"\bstatic\s+(?!const\b)(?:inline\s+)?(?:real_t|double|float|int|long)\s+\w+\s*(?:=|;|\[)", c)
+    assert not re.search(r"\bstatic\s+(?!const\b)(?:inline\s+)?(?:\w+_real|double|float|int|long)\s+\w+\s*(?:=|;|\[)", c)
 
 
 def test_fold_parameters_matches_runtime_parameters(bike):

@@ -22,8 +22,8 @@ from .conftest import compiled
 
 ROOT = Path(__file__).resolve().parents[1]
 GENERATED = sorted((ROOT / "generated").glob("*/*.c"))
-SIGNATURE = re.compile(r"^(?:static )?(?:inline )?(?:int|void|real_t) ([A-Za-z_0-9]+)\(")
-ALIAS = re.compile(r"^const real_t \w+ = (x|u|pw|p)\[[A-Z0-9_]+\];$")
+SIGNATURE = re.compile(r"^(?:static )?(?:inline )?(?:int|void|\w+_real) ([A-Za-z_0-9]+)\(")
+ALIAS = re.compile(r"^const \w+_real \w+ = (x|u|pw|p)\[[A-Z0-9_]+\];$")
 
 
 def function_bodies(text: str) -> dict:

@@ -48,6 +48,17 @@ def test_the_jacobians_and_the_steps_derivatives_break_no_required_rule(stem, tm
     assert misra.unexplained(counts) == {}, counts
 
 
+@needs_cppcheck
+def test_two_models_in_one_firmware_break_no_required_rule(tmp_path):
+    """Issue 36, item 14b: two models linked together (what --prefix is for) are checked as one
+    program. Each .c declared `typedef <prefix>_real real_t;`, one typedef name in two translation
+    units (rule 5.6, required); the C now uses the prefixed type itself."""
+    sources = [misra.emit(ROOT / "models" / f"{stem}.yaml", "double", tmp_path / stem)
+               for stem in ("rolling_disc", "chaplygin_sleigh")]
+    counts = misra.findings(*sources)
+    assert misra.unexplained(counts) == {}, counts
+
+
 def test_deviations_are_advisory_and_explained():
     assert set(misra.DEVIATIONS) <= misra.ADVISORY
     assert all(len(reason) > 40 for reason in misra.DEVIATIONS.values())

@@ -43,12 +43,15 @@ def cppcheck() -> str | None:
     return shutil.which("cppcheck")
 
 
-def findings(c_file: Path) -> Counter:
+def findings(c_file: Path, *others: Path) -> Counter:
     """Rule -> number of findings of cppcheck's MISRA addon on ``c_file`` (one configuration: the
     header's defaults). cppcheck's own style checkers are not run: the addon reads the dump, which
-    they do not change, and they cost a sixth of the time)."""
-    proc = subprocess.run([cppcheck(), "--addon=misra", "--std=c99", "--max-configs=1", "-q",
-                           c_file.name], cwd=c_file.parent, capture_output=True, text=True)
+    they do not change, and they cost a sixth of the time). With ``others``, the files are checked
+    as one program, as a firmware links them: the rules across translation units (5.6, a typedef
+    name unique; 5.8, an external identifier unique) see them all."""
+    files = [c_file.name] if not others else [str(f.resolve()) for f in (c_file, *others)]
+    proc = subprocess.run([cppcheck(), "--addon=misra", "--std=c99", "--max-configs=1", "-q", *files],
+                          cwd=c_file.parent, capture_output=True, text=True)
     out = Counter()
     for line in proc.stderr.splitlines():
         m = FINDING.match(line)

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef bicycle_paper_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DBICYCLE_PAPER_SIN=my_sin). */
 #ifndef BICYCLE_PAPER_ACOS
@@ -54,7 +52,7 @@ typedef bicycle_paper_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t bicycle_paper_sqrt(real_t x)
+static inline bicycle_paper_real bicycle_paper_sqrt(bicycle_paper_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *bicycle_paper_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
+void bicycle_paper_default_parameters(bicycle_paper_real p[BICYCLE_PAPER_NP])
 {
     p[BICYCLE_PAPER_P_W] = 1.02;
     p[BICYCLE_PAPER_P_C] = 0.08;
@@ -152,8 +150,8 @@ void bicycle_paper_default_parameters(real_t p[BICYCLE_PAPER_NP])
 static const int bicycle_paper_independent_[BICYCLE_PAPER_NV] = { 1, 4, 6 };
 static const int bicycle_paper_dependent_[BICYCLE_PAPER_ND] = { 0, 2, 3, 5, 7, 8 };
 
-static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW],
-                 real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA]);
+static int bicycle_paper_unreduced(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                 bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define BICYCLE_PAPER_LEAVE_CHART_ (-1)
@@ -161,34 +159,34 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 847 before CSE, 271 after. */
-int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PAPER_NPW])
+int bicycle_paper_prepare(const bicycle_paper_real p[BICYCLE_PAPER_NP], bicycle_paper_real pw[BICYCLE_PAPER_NPW])
 {
-    const real_t p_w = p[BICYCLE_PAPER_P_W];
-    const real_t p_c = p[BICYCLE_PAPER_P_C];
-    const real_t p_theta = p[BICYCLE_PAPER_P_THETA];
-    const real_t p_g = p[BICYCLE_PAPER_P_G];
-    const real_t p_h2 = p[BICYCLE_PAPER_P_H2];
-    const real_t p_h3 = p[BICYCLE_PAPER_P_H3];
-    const real_t p_x0 = p[BICYCLE_PAPER_P_X0];
-    const real_t p_y0 = p[BICYCLE_PAPER_P_Y0];
-    const real_t p_x1 = p[BICYCLE_PAPER_P_X1];
-    const real_t p_z1 = p[BICYCLE_PAPER_P_Z1];
-    const real_t p_m0 = p[BICYCLE_PAPER_P_M0];
-    const real_t p_m1 = p[BICYCLE_PAPER_P_M1];
-    const real_t p_m2 = p[BICYCLE_PAPER_P_M2];
-    const real_t p_m3 = p[BICYCLE_PAPER_P_M3];
-    const real_t p_I0xx = p[BICYCLE_PAPER_P_I0XX];
-    const real_t p_I0yy = p[BICYCLE_PAPER_P_I0YY];
-    const real_t p_I0zz = p[BICYCLE_PAPER_P_I0ZZ];
-    const real_t p_I0xy = p[BICYCLE_PAPER_P_I0XY];
-    const real_t p_I1xx = p[BICYCLE_PAPER_P_I1XX];
-    const real_t p_I1yy = p[BICYCLE_PAPER_P_I1YY];
-    const real_t p_I1zz = p[BICYCLE_PAPER_P_I1ZZ];
-    const real_t p_I1zx = p[BICYCLE_PAPER_P_I1ZX];
-    const real_t p_I2xx = p[BICYCLE_PAPER_P_I2XX];
-    const real_t p_I2zz = p[BICYCLE_PAPER_P_I2ZZ];
-    const real_t p_I3xx = p[BICYCLE_PAPER_P_I3XX];
-    const real_t p_I3zz = p[BICYCLE_PAPER_P_I3ZZ];
+    const bicycle_paper_real p_w = p[BICYCLE_PAPER_P_W];
+    const bicycle_paper_real p_c = p[BICYCLE_PAPER_P_C];
+    const bicycle_paper_real p_theta = p[BICYCLE_PAPER_P_THETA];
+    const bicycle_paper_real p_g = p[BICYCLE_PAPER_P_G];
+    const bicycle_paper_real p_h2 = p[BICYCLE_PAPER_P_H2];
+    const bicycle_paper_real p_h3 = p[BICYCLE_PAPER_P_H3];
+    const bicycle_paper_real p_x0 = p[BICYCLE_PAPER_P_X0];
+    const bicycle_paper_real p_y0 = p[BICYCLE_PAPER_P_Y0];
+    const bicycle_paper_real p_x1 = p[BICYCLE_PAPER_P_X1];
+    const bicycle_paper_real p_z1 = p[BICYCLE_PAPER_P_Z1];
+    const bicycle_paper_real p_m0 = p[BICYCLE_PAPER_P_M0];
+    const bicycle_paper_real p_m1 = p[BICYCLE_PAPER_P_M1];
+    const bicycle_paper_real p_m2 = p[BICYCLE_PAPER_P_M2];
+    const bicycle_paper_real p_m3 = p[BICYCLE_PAPER_P_M3];
+    const bicycle_paper_real p_I0xx = p[BICYCLE_PAPER_P_I0XX];
+    const bicycle_paper_real p_I0yy = p[BICYCLE_PAPER_P_I0YY];
+    const bicycle_paper_real p_I0zz = p[BICYCLE_PAPER_P_I0ZZ];
+    const bicycle_paper_real p_I0xy = p[BICYCLE_PAPER_P_I0XY];
+    const bicycle_paper_real p_I1xx = p[BICYCLE_PAPER_P_I1XX];
+    const bicycle_paper_real p_I1yy = p[BICYCLE_PAPER_P_I1YY];
+    const bicycle_paper_real p_I1zz = p[BICYCLE_PAPER_P_I1ZZ];
+    const bicycle_paper_real p_I1zx = p[BICYCLE_PAPER_P_I1ZX];
+    const bicycle_paper_real p_I2xx = p[BICYCLE_PAPER_P_I2XX];
+    const bicycle_paper_real p_I2zz = p[BICYCLE_PAPER_P_I2ZZ];
+    const bicycle_paper_real p_I3xx = p[BICYCLE_PAPER_P_I3XX];
+    const bicycle_paper_real p_I3zz = p[BICYCLE_PAPER_P_I3ZZ];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -196,223 +194,223 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
     {
         if (!((p_m0) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I0xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t0 = BICYCLE_PAPER_COS(p_theta);
-        const real_t t1 = BICYCLE_PAPER_SIN(p_theta);
+        const bicycle_paper_real t0 = BICYCLE_PAPER_COS(p_theta);
+        const bicycle_paper_real t1 = BICYCLE_PAPER_SIN(p_theta);
         /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
-        const real_t b1_R002 = t0;
-        const real_t t12 = -t1;
-        const real_t b1_R012 = t12;
+        const bicycle_paper_real b1_R002 = t0;
+        const bicycle_paper_real t12 = -t1;
+        const bicycle_paper_real b1_R012 = t12;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J2_0 = t0;
-        const real_t b1_J2_1 = t12;
-        const real_t b1_J5_3 = t0;
-        const real_t b1_J5_4 = t12;
-        const real_t t9 = p_m0*p_x0;
+        const bicycle_paper_real b1_J2_0 = t0;
+        const bicycle_paper_real b1_J2_1 = t12;
+        const bicycle_paper_real b1_J5_3 = t0;
+        const bicycle_paper_real b1_J5_4 = t12;
+        const bicycle_paper_real t9 = p_m0*p_x0;
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hx = t9;
-        const real_t b0_hy = p_m0*p_y0;
-        const real_t t10 = (p_y0*p_y0);
-        const real_t b0_I00 = p_I0xx + (p_m0*t10);
-        const real_t b0_I01 = p_I0xy - (t9*p_y0);
-        const real_t t11 = (p_x0*p_x0);
-        const real_t b0_I11 = p_I0yy + (p_m0*t11);
-        const real_t b0_I22 = p_I0zz + (p_m0*(t10 + t11));
-        const real_t t13 = p_m1*p_x1;
-        const real_t b1_hx = t13;
-        const real_t b1_hz = p_m1*p_z1;
-        const real_t t14 = (p_z1*p_z1);
-        const real_t b1_I00 = p_I1xx + (p_m1*t14);
-        const real_t b1_I02 = p_I1zx - (t13*p_z1);
-        const real_t t15 = (p_x1*p_x1);
-        const real_t b1_I11 = p_I1yy + (p_m1*(t14 + t15));
-        const real_t b1_I22 = p_I1zz + (p_m1*t15);
-        const real_t t17 = p_I2xx + b1_I00;
+        const bicycle_paper_real b0_hx = t9;
+        const bicycle_paper_real b0_hy = p_m0*p_y0;
+        const bicycle_paper_real t10 = (p_y0*p_y0);
+        const bicycle_paper_real b0_I00 = p_I0xx + (p_m0*t10);
+        const bicycle_paper_real b0_I01 = p_I0xy - (t9*p_y0);
+        const bicycle_paper_real t11 = (p_x0*p_x0);
+        const bicycle_paper_real b0_I11 = p_I0yy + (p_m0*t11);
+        const bicycle_paper_real b0_I22 = p_I0zz + (p_m0*(t10 + t11));
+        const bicycle_paper_real t13 = p_m1*p_x1;
+        const bicycle_paper_real b1_hx = t13;
+        const bicycle_paper_real b1_hz = p_m1*p_z1;
+        const bicycle_paper_real t14 = (p_z1*p_z1);
+        const bicycle_paper_real b1_I00 = p_I1xx + (p_m1*t14);
+        const bicycle_paper_real b1_I02 = p_I1zx - (t13*p_z1);
+        const bicycle_paper_real t15 = (p_x1*p_x1);
+        const bicycle_paper_real b1_I11 = p_I1yy + (p_m1*(t14 + t15));
+        const bicycle_paper_real b1_I22 = p_I1zz + (p_m1*t15);
+        const bicycle_paper_real t17 = p_I2xx + b1_I00;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b1_2_I00 = t17;
-        const real_t t21 = p_I3xx + b0_I00;
-        const real_t b0_3_I00 = t21;
-        const real_t t22 = p_I3xx + b0_I11;
-        const real_t b0_3_I11 = t22;
-        const real_t t23 = p_I3zz + b0_I22;
-        const real_t b0_3_I22 = t23;
+        const bicycle_paper_real b1_2_I00 = t17;
+        const bicycle_paper_real t21 = p_I3xx + b0_I00;
+        const bicycle_paper_real b0_3_I00 = t21;
+        const bicycle_paper_real t22 = p_I3xx + b0_I11;
+        const bicycle_paper_real b0_3_I11 = t22;
+        const bicycle_paper_real t23 = p_I3zz + b0_I22;
+        const bicycle_paper_real b0_3_I22 = t23;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_I00 = t21;
-        const real_t c0_3_I11 = t22;
-        const real_t c0_3_I22 = t23;
-        const real_t c1_2_I00 = t17;
-        const real_t t2 = p_h2*t0;
-        const real_t t3 = (p_c*t1) + t2;
-        const real_t t4 = -p_h3 + (t0*t3);
-        const real_t t5 = t1*t3;
-        const real_t t6 = p_c - t5 + p_w;
-        const real_t t7 = (p_c*t0) - (p_h2*t1);
-        const real_t t8 = -t7;
+        const bicycle_paper_real c0_3_I00 = t21;
+        const bicycle_paper_real c0_3_I11 = t22;
+        const bicycle_paper_real c0_3_I22 = t23;
+        const bicycle_paper_real c1_2_I00 = t17;
+        const bicycle_paper_real t2 = p_h2*t0;
+        const bicycle_paper_real t3 = (p_c*t1) + t2;
+        const bicycle_paper_real t4 = -p_h3 + (t0*t3);
+        const bicycle_paper_real t5 = t1*t3;
+        const bicycle_paper_real t6 = p_c - t5 + p_w;
+        const bicycle_paper_real t7 = (p_c*t0) - (p_h2*t1);
+        const bicycle_paper_real t8 = -t7;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = (1.9999992266767161*(p_h3*p_h3)) + 1.0;
-        const real_t t24 = (t1*t1);
-        const real_t t25 = (t0*t0);
-        const real_t t26 = (0.000603147051021685*t0) + (0.9699683854880906*t1) + 0.016660389520465103;
-        const real_t t27 = (0.9974420464570493*t0) - (0.0006202307599776822*t1);
-        const real_t t28 = (t27*t27);
-        const real_t t29 = (t26*t26);
-        const real_t t30 = t28 + t29;
-        const real_t t31 = (1.0/BICYCLE_PAPER_SQRT(t30));
-        const real_t t32 = p_h2*t31;
-        const real_t t33 = t1*t6;
-        const real_t t34 = t27*t32;
-        const real_t t35 = t0*t3;
-        const real_t t36 = t27*t31;
-        const real_t t37 = t2*t36;
-        const real_t t38 = p_h2*t1;
-        const real_t t39 = t26*t31;
-        const real_t t40 = t38*t39;
-        const real_t t41 = 0.9724558824579873*t38;
-        const real_t t42 = t2*t39;
-        const real_t lu_row3 = (0.05432955667285725*t24) + (0.05432955667285725*t25) + ((-(t26*t32) - t7)*(-(t26*t32) - t7)) + ((-(0.2330870152386384*t0*t4) + (0.2330870152386384*t33) + (0.2330870152386384*t34))*(-(0.2330870152386384*t0*t4) + (0.2330870152386384*t33) + (0.2330870152386384*t34))) + (((0.9724558824579873*p_h3) - (t1*t8) - (0.9724558824579873*t35) + (0.9724558824579873*t37) + t40)*((0.9724558824579873*p_h3) - (t1*t8) - (0.9724558824579873*t35) + (0.9724558824579873*t37) + t40)) + (((0.9724558824579873*p_c) + (t0*t8) + (t36*t41) - t42 - (0.9724558824579873*t5) + (0.9724558824579873*p_w))*((0.9724558824579873*p_c) + (t0*t8) + (t36*t41) - t42 - (0.9724558824579873*t5) + (0.9724558824579873*p_w))) + 0.9456704433271428;
-        const real_t t43 = (p_h2*p_h2)/t30;
-        const real_t lu_row4 = t24 + t25 + (t29*t43) + (((0.2330870152386384*t0*t8) - (0.2330870152386384*t42))*((0.2330870152386384*t0*t8) - (0.2330870152386384*t42))) + (((0.2330870152386384*t1*t8) - (0.2330870152386384*t40))*((0.2330870152386384*t1*t8) - (0.2330870152386384*t40))) + (((0.9724558824579873*p_h2*t26*t31) + (t0*((0.9724558824579873*p_c) - t6)) - (t1*t4) - t41)*((0.9724558824579873*p_h2*t26*t31) + (t0*((0.9724558824579873*p_c) - t6)) - (t1*t4) - t41));
-        const real_t lu_row5 = (0.9456704433271428*t24) + (0.9456704433271428*t25) + (t28*t43) + (((0.2330870152386384*p_h3) - (0.2330870152386384*t35) + (0.2330870152386384*t37))*((0.2330870152386384*p_h3) - (0.2330870152386384*t35) + (0.2330870152386384*t37))) + (((0.9724558824579873*t0*t4) - (0.9724558824579873*t33) - (0.9724558824579873*t34))*((0.9724558824579873*t0*t4) - (0.9724558824579873*t33) - (0.9724558824579873*t34))) + (((0.2330870152386384*p_c) + (0.2330870152386384*t36*t38) - (0.2330870152386384*t5) + (0.2330870152386384*p_w))*((0.2330870152386384*p_c) + (0.2330870152386384*t36*t38) - (0.2330870152386384*t5) + (0.2330870152386384*p_w))) + 0.05432955667285725;
+        const bicycle_paper_real lu_row0 = (1.9999992266767161*(p_h3*p_h3)) + 1.0;
+        const bicycle_paper_real t24 = (t1*t1);
+        const bicycle_paper_real t25 = (t0*t0);
+        const bicycle_paper_real t26 = (0.000603147051021685*t0) + (0.9699683854880906*t1) + 0.016660389520465103;
+        const bicycle_paper_real t27 = (0.9974420464570493*t0) - (0.0006202307599776822*t1);
+        const bicycle_paper_real t28 = (t27*t27);
+        const bicycle_paper_real t29 = (t26*t26);
+        const bicycle_paper_real t30 = t28 + t29;
+        const bicycle_paper_real t31 = (1.0/BICYCLE_PAPER_SQRT(t30));
+        const bicycle_paper_real t32 = p_h2*t31;
+        const bicycle_paper_real t33 = t1*t6;
+        const bicycle_paper_real t34 = t27*t32;
+        const bicycle_paper_real t35 = t0*t3;
+        const bicycle_paper_real t36 = t27*t31;
+        const bicycle_paper_real t37 = t2*t36;
+        const bicycle_paper_real t38 = p_h2*t1;
+        const bicycle_paper_real t39 = t26*t31;
+        const bicycle_paper_real t40 = t38*t39;
+        const bicycle_paper_real t41 = 0.9724558824579873*t38;
+        const bicycle_paper_real t42 = t2*t39;
+        const bicycle_paper_real lu_row3 = (0.05432955667285725*t24) + (0.05432955667285725*t25) + ((-(t26*t32) - t7)*(-(t26*t32) - t7)) + ((-(0.2330870152386384*t0*t4) + (0.2330870152386384*t33) + (0.2330870152386384*t34))*(-(0.2330870152386384*t0*t4) + (0.2330870152386384*t33) + (0.2330870152386384*t34))) + (((0.9724558824579873*p_h3) - (t1*t8) - (0.9724558824579873*t35) + (0.9724558824579873*t37) + t40)*((0.9724558824579873*p_h3) - (t1*t8) - (0.9724558824579873*t35) + (0.9724558824579873*t37) + t40)) + (((0.9724558824579873*p_c) + (t0*t8) + (t36*t41) - t42 - (0.9724558824579873*t5) + (0.9724558824579873*p_w))*((0.9724558824579873*p_c) + (t0*t8) + (t36*t41) - t42 - (0.9724558824579873*t5) + (0.9724558824579873*p_w))) + 0.9456704433271428;
+        const bicycle_paper_real t43 = (p_h2*p_h2)/t30;
+        const bicycle_paper_real lu_row4 = t24 + t25 + (t29*t43) + (((0.2330870152386384*t0*t8) - (0.2330870152386384*t42))*((0.2330870152386384*t0*t8) - (0.2330870152386384*t42))) + (((0.2330870152386384*t1*t8) - (0.2330870152386384*t40))*((0.2330870152386384*t1*t8) - (0.2330870152386384*t40))) + (((0.9724558824579873*p_h2*t26*t31) + (t0*((0.9724558824579873*p_c) - t6)) - (t1*t4) - t41)*((0.9724558824579873*p_h2*t26*t31) + (t0*((0.9724558824579873*p_c) - t6)) - (t1*t4) - t41));
+        const bicycle_paper_real lu_row5 = (0.9456704433271428*t24) + (0.9456704433271428*t25) + (t28*t43) + (((0.2330870152386384*p_h3) - (0.2330870152386384*t35) + (0.2330870152386384*t37))*((0.2330870152386384*p_h3) - (0.2330870152386384*t35) + (0.2330870152386384*t37))) + (((0.9724558824579873*t0*t4) - (0.9724558824579873*t33) - (0.9724558824579873*t34))*((0.9724558824579873*t0*t4) - (0.9724558824579873*t33) - (0.9724558824579873*t34))) + (((0.2330870152386384*p_c) + (0.2330870152386384*t36*t38) - (0.2330870152386384*t5) + (0.2330870152386384*p_w))*((0.2330870152386384*p_c) + (0.2330870152386384*t36*t38) - (0.2330870152386384*t5) + (0.2330870152386384*p_w))) + 0.05432955667285725;
         /* parameter-only subexpressions */
-        const real_t d_O1s = t4;
-        const real_t d_O1n = t6;
+        const bicycle_paper_real d_O1s = t4;
+        const bicycle_paper_real d_O1n = t6;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J2_5 = -(d_O1n*t0) - (d_O1s*t1);
+        const bicycle_paper_real b1_J2_5 = -(d_O1n*t0) - (d_O1s*t1);
         /* parameter-only subexpressions */
-        const real_t d_fo = t8;
-        const real_t t16 = b1_hx + (d_fo*p_m2);
+        const bicycle_paper_real d_fo = t8;
+        const bicycle_paper_real t16 = b1_hx + (d_fo*p_m2);
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b1_2_hx = t16;
-        const real_t t18 = (d_fo*d_fo)*p_m2;
-        const real_t t19 = p_I2zz + b1_I11 + t18;
-        const real_t b1_2_I11 = t19;
-        const real_t t20 = p_I2xx + b1_I22 + t18;
-        const real_t b1_2_I22 = t20;
+        const bicycle_paper_real b1_2_hx = t16;
+        const bicycle_paper_real t18 = (d_fo*d_fo)*p_m2;
+        const bicycle_paper_real t19 = p_I2zz + b1_I11 + t18;
+        const bicycle_paper_real b1_2_I11 = t19;
+        const bicycle_paper_real t20 = p_I2xx + b1_I22 + t18;
+        const bicycle_paper_real b1_2_I22 = t20;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c1_2_hx = t16;
-        const real_t c1_2_I11 = t19;
-        const real_t c1_2_I22 = t20;
+        const bicycle_paper_real c1_2_hx = t16;
+        const bicycle_paper_real c1_2_I11 = t19;
+        const bicycle_paper_real c1_2_I22 = t20;
         /* parameter-only subexpressions */
-        const real_t pc = t1;
-        const real_t pc_0 = t12;
-        const real_t pc_1 = t0;
-        const real_t pc_2 = -t0;
-        const real_t pc_3 = -d_O1n;
-        const real_t pc_4 = -d_O1s;
-        const real_t t44 = d_O1n*t1;
-        const real_t t45 = -(d_O1s*t0) + t44;
-        const real_t pc_5 = -t45;
-        const real_t pc_6 = t45;
-        const real_t pc_7 = -d_fo;
-        const real_t pc_8 = b1_J5_3*d_fo;
-        const real_t pc_9 = b1_J5_4*d_fo;
-        const real_t t46 = p_m0 + p_m3;
-        const real_t t47 = (1.0/t46);
-        const real_t t48 = b0_hy*t47;
-        const real_t pc_10 = t48;
-        const real_t t49 = b0_hx*t47;
-        const real_t pc_11 = -t49;
-        const real_t pc_12 = t49;
-        const real_t pc_13 = t46;
-        const real_t pc_14 = -t48;
-        const real_t pc_15 = b0_I01 + (b0_hx*t48);
-        const real_t t50 = (b0_hx*b0_hx);
-        const real_t pc_16 = b0_3_I11 - (t47*t50);
-        const real_t t51 = (1.0/(t46*t46));
-        const real_t t52 = (b0_hy*b0_hy);
-        const real_t t53 = b0_3_I22 - (t46*t51*(t50 + t52));
-        const real_t pc_17 = t53;
-        const real_t pc_18 = b0_3_I00 - (t47*t52);
-        const real_t pc_19 = -t53;
-        const real_t t54 = p_m1 + p_m2;
-        const real_t t55 = (1.0/t54);
-        const real_t t56 = b1_2_hx*t55;
-        const real_t pc_20 = -t56;
-        const real_t pc_21 = t56;
-        const real_t t57 = b1_hz*t55;
-        const real_t pc_22 = -t57;
-        const real_t pc_23 = t57;
-        const real_t pc_24 = t54;
-        const real_t pc_25 = b1_I02 + (b1_hz*t56);
-        const real_t t58 = (b1_2_hx*b1_2_hx);
-        const real_t pc_26 = b1_2_I22 - (t55*t58);
-        const real_t t59 = (b1_hz*b1_hz);
-        const real_t pc_27 = b1_2_I00 - (t55*t59);
-        const real_t t60 = (1.0/(t54*t54));
-        const real_t t61 = b1_2_I11 - (t54*t60*(t58 + t59));
-        const real_t pc_28 = -t61;
-        const real_t pc_29 = t61;
-        const real_t pc_30 = -p_I2zz*t1;
-        const real_t pc_31 = -p_I2zz*t0;
-        const real_t pc_32 = c1_2_hx*p_g;
-        const real_t t62 = c1_2_hx*t1;
-        const real_t pc_33 = -t62;
-        const real_t t63 = c1_2_hx*t0;
-        const real_t pc_34 = -t63;
-        const real_t t64 = d_O1n*c1_2_hx;
-        const real_t pc_35 = t64;
-        const real_t t65 = b1_I02*t1;
-        const real_t pc_36 = t65;
-        const real_t pc_37 = c1_2_I22*t0;
-        const real_t pc_38 = b1_I02*t0;
-        const real_t pc_39 = -d_O1s*c1_2_hx;
-        const real_t pc_40 = -c1_2_I22*t1;
-        const real_t pc_41 = c1_2_hx*t44;
-        const real_t pc_42 = -d_O1s*c1_2_hx*t0;
-        const real_t pc_43 = t62;
-        const real_t t66 = b1_hz*t0;
-        const real_t t67 = d_O1s*t54;
-        const real_t pc_44 = b0_hx + t66 + t67;
-        const real_t pc_45 = t63;
-        const real_t t68 = b1_hz*t1;
-        const real_t t69 = -t68;
-        const real_t pc_46 = (d_O1n*t54) + b0_hy + t69;
-        const real_t pc_47 = t68;
-        const real_t t70 = 2.0*d_O1n;
-        const real_t pc_48 = -t70;
-        const real_t t71 = (d_O1n*d_O1n);
-        const real_t pc_49 = c0_3_I00 + (t54*t71);
-        const real_t pc_50 = t66;
-        const real_t pc_51 = -(d_O1n*t67) + b0_I01;
-        const real_t pc_52 = -t65;
-        const real_t t72 = 2.0*d_O1s;
-        const real_t pc_53 = t72;
-        const real_t t73 = (d_O1s*d_O1s);
-        const real_t pc_54 = c0_3_I11 + (t54*t73);
-        const real_t pc_55 = -t64;
-        const real_t pc_56 = -t66;
-        const real_t pc_57 = -t72;
-        const real_t pc_58 = t69;
-        const real_t pc_59 = t70;
-        const real_t pc_60 = c0_3_I22 - (t54*(-t71 - t73));
-        const real_t t74 = t46 + t54;
-        const real_t pc_61 = t74;
-        const real_t pc_62 = p_g*t74;
-        const real_t pc_63 = (0.5)*p_I2xx;
-        const real_t pc_64 = (0.5)*p_I2zz;
-        const real_t pc_65 = (0.5)*p_I3xx;
-        const real_t pc_66 = (0.5)*p_I3zz;
-        const real_t pc_67 = (0.5)*p_m2;
-        const real_t pc_68 = (0.5)*p_m3;
-        const real_t pc_69 = p_g*p_m2;
-        const real_t pc_70 = p_g*p_m3;
-        const real_t t75 = p_I0xx*p_I0yy;
-        const real_t t76 = (p_I0xy*p_I0xy);
+        const bicycle_paper_real pc = t1;
+        const bicycle_paper_real pc_0 = t12;
+        const bicycle_paper_real pc_1 = t0;
+        const bicycle_paper_real pc_2 = -t0;
+        const bicycle_paper_real pc_3 = -d_O1n;
+        const bicycle_paper_real pc_4 = -d_O1s;
+        const bicycle_paper_real t44 = d_O1n*t1;
+        const bicycle_paper_real t45 = -(d_O1s*t0) + t44;
+        const bicycle_paper_real pc_5 = -t45;
+        const bicycle_paper_real pc_6 = t45;
+        const bicycle_paper_real pc_7 = -d_fo;
+        const bicycle_paper_real pc_8 = b1_J5_3*d_fo;
+        const bicycle_paper_real pc_9 = b1_J5_4*d_fo;
+        const bicycle_paper_real t46 = p_m0 + p_m3;
+        const bicycle_paper_real t47 = (1.0/t46);
+        const bicycle_paper_real t48 = b0_hy*t47;
+        const bicycle_paper_real pc_10 = t48;
+        const bicycle_paper_real t49 = b0_hx*t47;
+        const bicycle_paper_real pc_11 = -t49;
+        const bicycle_paper_real pc_12 = t49;
+        const bicycle_paper_real pc_13 = t46;
+        const bicycle_paper_real pc_14 = -t48;
+        const bicycle_paper_real pc_15 = b0_I01 + (b0_hx*t48);
+        const bicycle_paper_real t50 = (b0_hx*b0_hx);
+        const bicycle_paper_real pc_16 = b0_3_I11 - (t47*t50);
+        const bicycle_paper_real t51 = (1.0/(t46*t46));
+        const bicycle_paper_real t52 = (b0_hy*b0_hy);
+        const bicycle_paper_real t53 = b0_3_I22 - (t46*t51*(t50 + t52));
+        const bicycle_paper_real pc_17 = t53;
+        const bicycle_paper_real pc_18 = b0_3_I00 - (t47*t52);
+        const bicycle_paper_real pc_19 = -t53;
+        const bicycle_paper_real t54 = p_m1 + p_m2;
+        const bicycle_paper_real t55 = (1.0/t54);
+        const bicycle_paper_real t56 = b1_2_hx*t55;
+        const bicycle_paper_real pc_20 = -t56;
+        const bicycle_paper_real pc_21 = t56;
+        const bicycle_paper_real t57 = b1_hz*t55;
+        const bicycle_paper_real pc_22 = -t57;
+        const bicycle_paper_real pc_23 = t57;
+        const bicycle_paper_real pc_24 = t54;
+        const bicycle_paper_real pc_25 = b1_I02 + (b1_hz*t56);
+        const bicycle_paper_real t58 = (b1_2_hx*b1_2_hx);
+        const bicycle_paper_real pc_26 = b1_2_I22 - (t55*t58);
+        const bicycle_paper_real t59 = (b1_hz*b1_hz);
+        const bicycle_paper_real pc_27 = b1_2_I00 - (t55*t59);
+        const bicycle_paper_real t60 = (1.0/(t54*t54));
+        const bicycle_paper_real t61 = b1_2_I11 - (t54*t60*(t58 + t59));
+        const bicycle_paper_real pc_28 = -t61;
+        const bicycle_paper_real pc_29 = t61;
+        const bicycle_paper_real pc_30 = -p_I2zz*t1;
+        const bicycle_paper_real pc_31 = -p_I2zz*t0;
+        const bicycle_paper_real pc_32 = c1_2_hx*p_g;
+        const bicycle_paper_real t62 = c1_2_hx*t1;
+        const bicycle_paper_real pc_33 = -t62;
+        const bicycle_paper_real t63 = c1_2_hx*t0;
+        const bicycle_paper_real pc_34 = -t63;
+        const bicycle_paper_real t64 = d_O1n*c1_2_hx;
+        const bicycle_paper_real pc_35 = t64;
+        const bicycle_paper_real t65 = b1_I02*t1;
+        const bicycle_paper_real pc_36 = t65;
+        const bicycle_paper_real pc_37 = c1_2_I22*t0;
+        const bicycle_paper_real pc_38 = b1_I02*t0;
+        const bicycle_paper_real pc_39 = -d_O1s*c1_2_hx;
+        const bicycle_paper_real pc_40 = -c1_2_I22*t1;
+        const bicycle_paper_real pc_41 = c1_2_hx*t44;
+        const bicycle_paper_real pc_42 = -d_O1s*c1_2_hx*t0;
+        const bicycle_paper_real pc_43 = t62;
+        const bicycle_paper_real t66 = b1_hz*t0;
+        const bicycle_paper_real t67 = d_O1s*t54;
+        const bicycle_paper_real pc_44 = b0_hx + t66 + t67;
+        const bicycle_paper_real pc_45 = t63;
+        const bicycle_paper_real t68 = b1_hz*t1;
+        const bicycle_paper_real t69 = -t68;
+        const bicycle_paper_real pc_46 = (d_O1n*t54) + b0_hy + t69;
+        const bicycle_paper_real pc_47 = t68;
+        const bicycle_paper_real t70 = 2.0*d_O1n;
+        const bicycle_paper_real pc_48 = -t70;
+        const bicycle_paper_real t71 = (d_O1n*d_O1n);
+        const bicycle_paper_real pc_49 = c0_3_I00 + (t54*t71);
+        const bicycle_paper_real pc_50 = t66;
+        const bicycle_paper_real pc_51 = -(d_O1n*t67) + b0_I01;
+        const bicycle_paper_real pc_52 = -t65;
+        const bicycle_paper_real t72 = 2.0*d_O1s;
+        const bicycle_paper_real pc_53 = t72;
+        const bicycle_paper_real t73 = (d_O1s*d_O1s);
+        const bicycle_paper_real pc_54 = c0_3_I11 + (t54*t73);
+        const bicycle_paper_real pc_55 = -t64;
+        const bicycle_paper_real pc_56 = -t66;
+        const bicycle_paper_real pc_57 = -t72;
+        const bicycle_paper_real pc_58 = t69;
+        const bicycle_paper_real pc_59 = t70;
+        const bicycle_paper_real pc_60 = c0_3_I22 - (t54*(-t71 - t73));
+        const bicycle_paper_real t74 = t46 + t54;
+        const bicycle_paper_real pc_61 = t74;
+        const bicycle_paper_real pc_62 = p_g*t74;
+        const bicycle_paper_real pc_63 = (0.5)*p_I2xx;
+        const bicycle_paper_real pc_64 = (0.5)*p_I2zz;
+        const bicycle_paper_real pc_65 = (0.5)*p_I3xx;
+        const bicycle_paper_real pc_66 = (0.5)*p_I3zz;
+        const bicycle_paper_real pc_67 = (0.5)*p_m2;
+        const bicycle_paper_real pc_68 = (0.5)*p_m3;
+        const bicycle_paper_real pc_69 = p_g*p_m2;
+        const bicycle_paper_real pc_70 = p_g*p_m3;
+        const bicycle_paper_real t75 = p_I0xx*p_I0yy;
+        const bicycle_paper_real t76 = (p_I0xy*p_I0xy);
         if (!((t75 - t76) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!(((p_I0zz*t75) - (p_I0zz*t76)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_m1) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I1xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t77 = p_I1xx*p_I1yy;
+        const bicycle_paper_real t77 = p_I1xx*p_I1yy;
         if (!((t77) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((-(p_I1yy*(p_I1zx*p_I1zx)) + (p_I1zz*t77)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_PAPER_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_m2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I2xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t78 = (p_I2xx*p_I2xx);
+        const bicycle_paper_real t78 = (p_I2xx*p_I2xx);
         if (!((t78) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I2zz*t78) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_m3) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I3xx) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t t79 = (p_I3xx*p_I3xx);
+        const bicycle_paper_real t79 = (p_I3xx*p_I3xx);
         if (!((t79) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_I3zz*t79) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((p_h2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
@@ -444,137 +442,137 @@ int bicycle_paper_prepare(const real_t p[BICYCLE_PAPER_NP], real_t pw[BICYCLE_PA
         if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I2zz)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I3xx)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - BICYCLE_PAPER_FABS(p_I3zz)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_w;  /* w */
-        const real_t out1_ = p_c;  /* c */
-        const real_t out2_ = p_theta;  /* theta */
-        const real_t out3_ = p_g;  /* g */
-        const real_t out4_ = p_h2;  /* h2 */
-        const real_t out5_ = p_h3;  /* h3 */
-        const real_t out6_ = p_x0;  /* x0 */
-        const real_t out7_ = p_y0;  /* y0 */
-        const real_t out8_ = p_x1;  /* x1 */
-        const real_t out9_ = p_z1;  /* z1 */
-        const real_t out10_ = p_m0;  /* m0 */
-        const real_t out11_ = p_m1;  /* m1 */
-        const real_t out12_ = p_m2;  /* m2 */
-        const real_t out13_ = p_m3;  /* m3 */
-        const real_t out14_ = p_I0xx;  /* I0xx */
-        const real_t out15_ = p_I0yy;  /* I0yy */
-        const real_t out16_ = p_I0zz;  /* I0zz */
-        const real_t out17_ = p_I0xy;  /* I0xy */
-        const real_t out18_ = p_I1xx;  /* I1xx */
-        const real_t out19_ = p_I1yy;  /* I1yy */
-        const real_t out20_ = p_I1zz;  /* I1zz */
-        const real_t out21_ = p_I1zx;  /* I1zx */
-        const real_t out22_ = p_I2xx;  /* I2xx */
-        const real_t out23_ = p_I2zz;  /* I2zz */
-        const real_t out24_ = p_I3xx;  /* I3xx */
-        const real_t out25_ = p_I3zz;  /* I3zz */
-        const real_t out26_ = d_O1s;  /* O1s */
-        const real_t out27_ = d_O1n;  /* O1n */
-        const real_t out28_ = d_fo;  /* fo */
-        const real_t out29_ = b0_hx;  /* b0_hx */
-        const real_t out30_ = b0_hy;  /* b0_hy */
-        const real_t out31_ = b0_I00;  /* b0_I00 */
-        const real_t out32_ = b0_I01;  /* b0_I01 */
-        const real_t out33_ = b0_I11;  /* b0_I11 */
-        const real_t out34_ = b0_I22;  /* b0_I22 */
-        const real_t out35_ = b1_R002;  /* b1_R002 */
-        const real_t out36_ = b1_R012;  /* b1_R012 */
-        const real_t out37_ = b1_J2_0;  /* b1_J2_0 */
-        const real_t out38_ = b1_J2_1;  /* b1_J2_1 */
-        const real_t out39_ = b1_J5_3;  /* b1_J5_3 */
-        const real_t out40_ = b1_J5_4;  /* b1_J5_4 */
-        const real_t out41_ = b1_J2_5;  /* b1_J2_5 */
-        const real_t out42_ = b1_hx;  /* b1_hx */
-        const real_t out43_ = b1_hz;  /* b1_hz */
-        const real_t out44_ = b1_I00;  /* b1_I00 */
-        const real_t out45_ = b1_I02;  /* b1_I02 */
-        const real_t out46_ = b1_I11;  /* b1_I11 */
-        const real_t out47_ = b1_I22;  /* b1_I22 */
-        const real_t out48_ = b1_2_hx;  /* b1_2_hx */
-        const real_t out49_ = c1_2_hx;  /* c1_2_hx */
-        const real_t out50_ = c1_2_I00;  /* c1_2_I00 */
-        const real_t out51_ = c1_2_I11;  /* c1_2_I11 */
-        const real_t out52_ = c1_2_I22;  /* c1_2_I22 */
-        const real_t out53_ = lu_row0;  /* lu_row0 */
-        const real_t out54_ = lu_row3;  /* lu_row3 */
-        const real_t out55_ = lu_row4;  /* lu_row4 */
-        const real_t out56_ = lu_row5;  /* lu_row5 */
-        const real_t out57_ = pc;  /* pc */
-        const real_t out58_ = pc_0;  /* pc_0 */
-        const real_t out59_ = pc_1;  /* pc_1 */
-        const real_t out60_ = pc_2;  /* pc_2 */
-        const real_t out61_ = pc_3;  /* pc_3 */
-        const real_t out62_ = pc_4;  /* pc_4 */
-        const real_t out63_ = pc_5;  /* pc_5 */
-        const real_t out64_ = pc_6;  /* pc_6 */
-        const real_t out65_ = pc_7;  /* pc_7 */
-        const real_t out66_ = pc_8;  /* pc_8 */
-        const real_t out67_ = pc_9;  /* pc_9 */
-        const real_t out68_ = pc_10;  /* pc_10 */
-        const real_t out69_ = pc_11;  /* pc_11 */
-        const real_t out70_ = pc_12;  /* pc_12 */
-        const real_t out71_ = pc_13;  /* pc_13 */
-        const real_t out72_ = pc_14;  /* pc_14 */
-        const real_t out73_ = pc_15;  /* pc_15 */
-        const real_t out74_ = pc_16;  /* pc_16 */
-        const real_t out75_ = pc_17;  /* pc_17 */
-        const real_t out76_ = pc_18;  /* pc_18 */
-        const real_t out77_ = pc_19;  /* pc_19 */
-        const real_t out78_ = pc_20;  /* pc_20 */
-        const real_t out79_ = pc_21;  /* pc_21 */
-        const real_t out80_ = pc_22;  /* pc_22 */
-        const real_t out81_ = pc_23;  /* pc_23 */
-        const real_t out82_ = pc_24;  /* pc_24 */
-        const real_t out83_ = pc_25;  /* pc_25 */
-        const real_t out84_ = pc_26;  /* pc_26 */
-        const real_t out85_ = pc_27;  /* pc_27 */
-        const real_t out86_ = pc_28;  /* pc_28 */
-        const real_t out87_ = pc_29;  /* pc_29 */
-        const real_t out88_ = pc_30;  /* pc_30 */
-        const real_t out89_ = pc_31;  /* pc_31 */
-        const real_t out90_ = pc_32;  /* pc_32 */
-        const real_t out91_ = pc_33;  /* pc_33 */
-        const real_t out92_ = pc_34;  /* pc_34 */
-        const real_t out93_ = pc_35;  /* pc_35 */
-        const real_t out94_ = pc_36;  /* pc_36 */
-        const real_t out95_ = pc_37;  /* pc_37 */
-        const real_t out96_ = pc_38;  /* pc_38 */
-        const real_t out97_ = pc_39;  /* pc_39 */
-        const real_t out98_ = pc_40;  /* pc_40 */
-        const real_t out99_ = pc_41;  /* pc_41 */
-        const real_t out100_ = pc_42;  /* pc_42 */
-        const real_t out101_ = pc_43;  /* pc_43 */
-        const real_t out102_ = pc_44;  /* pc_44 */
-        const real_t out103_ = pc_45;  /* pc_45 */
-        const real_t out104_ = pc_46;  /* pc_46 */
-        const real_t out105_ = pc_47;  /* pc_47 */
-        const real_t out106_ = pc_48;  /* pc_48 */
-        const real_t out107_ = pc_49;  /* pc_49 */
-        const real_t out108_ = pc_50;  /* pc_50 */
-        const real_t out109_ = pc_51;  /* pc_51 */
-        const real_t out110_ = pc_52;  /* pc_52 */
-        const real_t out111_ = pc_53;  /* pc_53 */
-        const real_t out112_ = pc_54;  /* pc_54 */
-        const real_t out113_ = pc_55;  /* pc_55 */
-        const real_t out114_ = pc_56;  /* pc_56 */
-        const real_t out115_ = pc_57;  /* pc_57 */
-        const real_t out116_ = pc_58;  /* pc_58 */
-        const real_t out117_ = pc_59;  /* pc_59 */
-        const real_t out118_ = pc_60;  /* pc_60 */
-        const real_t out119_ = pc_61;  /* pc_61 */
-        const real_t out120_ = pc_62;  /* pc_62 */
-        const real_t out121_ = pc_63;  /* pc_63 */
-        const real_t out122_ = pc_64;  /* pc_64 */
-        const real_t out123_ = pc_65;  /* pc_65 */
-        const real_t out124_ = pc_66;  /* pc_66 */
-        const real_t out125_ = pc_67;  /* pc_67 */
-        const real_t out126_ = pc_68;  /* pc_68 */
-        const real_t out127_ = pc_69;  /* pc_69 */
-        const real_t out128_ = pc_70;  /* pc_70 */
+        const bicycle_paper_real out0_ = p_w;  /* w */
+        const bicycle_paper_real out1_ = p_c;  /* c */
+        const bicycle_paper_real out2_ = p_theta;  /* theta */
+        const bicycle_paper_real out3_ = p_g;  /* g */
+        const bicycle_paper_real out4_ = p_h2;  /* h2 */
+        const bicycle_paper_real out5_ = p_h3;  /* h3 */
+        const bicycle_paper_real out6_ = p_x0;  /* x0 */
+        const bicycle_paper_real out7_ = p_y0;  /* y0 */
+        const bicycle_paper_real out8_ = p_x1;  /* x1 */
+        const bicycle_paper_real out9_ = p_z1;  /* z1 */
+        const bicycle_paper_real out10_ = p_m0;  /* m0 */
+        const bicycle_paper_real out11_ = p_m1;  /* m1 */
+        const bicycle_paper_real out12_ = p_m2;  /* m2 */
+        const bicycle_paper_real out13_ = p_m3;  /* m3 */
+        const bicycle_paper_real out14_ = p_I0xx;  /* I0xx */
+        const bicycle_paper_real out15_ = p_I0yy;  /* I0yy */
+        const bicycle_paper_real out16_ = p_I0zz;  /* I0zz */
+        const bicycle_paper_real out17_ = p_I0xy;  /* I0xy */
+        const bicycle_paper_real out18_ = p_I1xx;  /* I1xx */
+        const bicycle_paper_real out19_ = p_I1yy;  /* I1yy */
+        const bicycle_paper_real out20_ = p_I1zz;  /* I1zz */
+        const bicycle_paper_real out21_ = p_I1zx;  /* I1zx */
+        const bicycle_paper_real out22_ = p_I2xx;  /* I2xx */
+        const bicycle_paper_real out23_ = p_I2zz;  /* I2zz */
+        const bicycle_paper_real out24_ = p_I3xx;  /* I3xx */
+        const bicycle_paper_real out25_ = p_I3zz;  /* I3zz */
+        const bicycle_paper_real out26_ = d_O1s;  /* O1s */
+        const bicycle_paper_real out27_ = d_O1n;  /* O1n */
+        const bicycle_paper_real out28_ = d_fo;  /* fo */
+        const bicycle_paper_real out29_ = b0_hx;  /* b0_hx */
+        const bicycle_paper_real out30_ = b0_hy;  /* b0_hy */
+        const bicycle_paper_real out31_ = b0_I00;  /* b0_I00 */
+        const bicycle_paper_real out32_ = b0_I01;  /* b0_I01 */
+        const bicycle_paper_real out33_ = b0_I11;  /* b0_I11 */
+        const bicycle_paper_real out34_ = b0_I22;  /* b0_I22 */
+        const bicycle_paper_real out35_ = b1_R002;  /* b1_R002 */
+        const bicycle_paper_real out36_ = b1_R012;  /* b1_R012 */
+        const bicycle_paper_real out37_ = b1_J2_0;  /* b1_J2_0 */
+        const bicycle_paper_real out38_ = b1_J2_1;  /* b1_J2_1 */
+        const bicycle_paper_real out39_ = b1_J5_3;  /* b1_J5_3 */
+        const bicycle_paper_real out40_ = b1_J5_4;  /* b1_J5_4 */
+        const bicycle_paper_real out41_ = b1_J2_5;  /* b1_J2_5 */
+        const bicycle_paper_real out42_ = b1_hx;  /* b1_hx */
+        const bicycle_paper_real out43_ = b1_hz;  /* b1_hz */
+        const bicycle_paper_real out44_ = b1_I00;  /* b1_I00 */
+        const bicycle_paper_real out45_ = b1_I02;  /* b1_I02 */
+        const bicycle_paper_real out46_ = b1_I11;  /* b1_I11 */
+        const bicycle_paper_real out47_ = b1_I22;  /* b1_I22 */
+        const bicycle_paper_real out48_ = b1_2_hx;  /* b1_2_hx */
+        const bicycle_paper_real out49_ = c1_2_hx;  /* c1_2_hx */
+        const bicycle_paper_real out50_ = c1_2_I00;  /* c1_2_I00 */
+        const bicycle_paper_real out51_ = c1_2_I11;  /* c1_2_I11 */
+        const bicycle_paper_real out52_ = c1_2_I22;  /* c1_2_I22 */
+        const bicycle_paper_real out53_ = lu_row0;  /* lu_row0 */
+        const bicycle_paper_real out54_ = lu_row3;  /* lu_row3 */
+        const bicycle_paper_real out55_ = lu_row4;  /* lu_row4 */
+        const bicycle_paper_real out56_ = lu_row5;  /* lu_row5 */
+        const bicycle_paper_real out57_ = pc;  /* pc */
+        const bicycle_paper_real out58_ = pc_0;  /* pc_0 */
+        const bicycle_paper_real out59_ = pc_1;  /* pc_1 */
+        const bicycle_paper_real out60_ = pc_2;  /* pc_2 */
+        const bicycle_paper_real out61_ = pc_3;  /* pc_3 */
+        const bicycle_paper_real out62_ = pc_4;  /* pc_4 */
+        const bicycle_paper_real out63_ = pc_5;  /* pc_5 */
+        const bicycle_paper_real out64_ = pc_6;  /* pc_6 */
+        const bicycle_paper_real out65_ = pc_7;  /* pc_7 */
+        const bicycle_paper_real out66_ = pc_8;  /* pc_8 */
+        const bicycle_paper_real out67_ = pc_9;  /* pc_9 */
+        const bicycle_paper_real out68_ = pc_10;  /* pc_10 */
+        const bicycle_paper_real out69_ = pc_11;  /* pc_11 */
+        const bicycle_paper_real out70_ = pc_12;  /* pc_12 */
+        const bicycle_paper_real out71_ = pc_13;  /* pc_13 */
+        const bicycle_paper_real out72_ = pc_14;  /* pc_14 */
+        const bicycle_paper_real out73_ = pc_15;  /* pc_15 */
+        const bicycle_paper_real out74_ = pc_16;  /* pc_16 */
+        const bicycle_paper_real out75_ = pc_17;  /* pc_17 */
+        const bicycle_paper_real out76_ = pc_18;  /* pc_18 */
+        const bicycle_paper_real out77_ = pc_19;  /* pc_19 */
+        const bicycle_paper_real out78_ = pc_20;  /* pc_20 */
+        const bicycle_paper_real out79_ = pc_21;  /* pc_21 */
+        const bicycle_paper_real out80_ = pc_22;  /* pc_22 */
+        const bicycle_paper_real out81_ = pc_23;  /* pc_23 */
+        const bicycle_paper_real out82_ = pc_24;  /* pc_24 */
+        const bicycle_paper_real out83_ = pc_25;  /* pc_25 */
+        const bicycle_paper_real out84_ = pc_26;  /* pc_26 */
+        const bicycle_paper_real out85_ = pc_27;  /* pc_27 */
+        const bicycle_paper_real out86_ = pc_28;  /* pc_28 */
+        const bicycle_paper_real out87_ = pc_29;  /* pc_29 */
+        const bicycle_paper_real out88_ = pc_30;  /* pc_30 */
+        const bicycle_paper_real out89_ = pc_31;  /* pc_31 */
+        const bicycle_paper_real out90_ = pc_32;  /* pc_32 */
+        const bicycle_paper_real out91_ = pc_33;  /* pc_33 */
+        const bicycle_paper_real out92_ = pc_34;  /* pc_34 */
+        const bicycle_paper_real out93_ = pc_35;  /* pc_35 */
+        const bicycle_paper_real out94_ = pc_36;  /* pc_36 */
+        const bicycle_paper_real out95_ = pc_37;  /* pc_37 */
+        const bicycle_paper_real out96_ = pc_38;  /* pc_38 */
+        const bicycle_paper_real out97_ = pc_39;  /* pc_39 */
+        const bicycle_paper_real out98_ = pc_40;  /* pc_40 */
+        const bicycle_paper_real out99_ = pc_41;  /* pc_41 */
+        const bicycle_paper_real out100_ = pc_42;  /* pc_42 */
+        const bicycle_paper_real out101_ = pc_43;  /* pc_43 */
+        const bicycle_paper_real out102_ = pc_44;  /* pc_44 */
+        const bicycle_paper_real out103_ = pc_45;  /* pc_45 */
+        const bicycle_paper_real out104_ = pc_46;  /* pc_46 */
+        const bicycle_paper_real out105_ = pc_47;  /* pc_47 */
+        const bicycle_paper_real out106_ = pc_48;  /* pc_48 */
+        const bicycle_paper_real out107_ = pc_49;  /* pc_49 */
+        const bicycle_paper_real out108_ = pc_50;  /* pc_50 */
+        const bicycle_paper_real out109_ = pc_51;  /* pc_51 */
+        const bicycle_paper_real out110_ = pc_52;  /* pc_52 */
+        const bicycle_paper_real out111_ = pc_53;  /* pc_53 */
+        const bicycle_paper_real out112_ = pc_54;  /* pc_54 */
+        const bicycle_paper_real out113_ = pc_55;  /* pc_55 */
+        const bicycle_paper_real out114_ = pc_56;  /* pc_56 */
+        const bicycle_paper_real out115_ = pc_57;  /* pc_57 */
+        const bicycle_paper_real out116_ = pc_58;  /* pc_58 */
+        const bicycle_paper_real out117_ = pc_59;  /* pc_59 */
+        const bicycle_paper_real out118_ = pc_60;  /* pc_60 */
+        const bicycle_paper_real out119_ = pc_61;  /* pc_61 */
+        const bicycle_paper_real out120_ = pc_62;  /* pc_62 */
+        const bicycle_paper_real out121_ = pc_63;  /* pc_63 */
+        const bicycle_paper_real out122_ = pc_64;  /* pc_64 */
+        const bicycle_paper_real out123_ = pc_65;  /* pc_65 */
+        const bicycle_paper_real out124_ = pc_66;  /* pc_66 */
+        const bicycle_paper_real out125_ = pc_67;  /* pc_67 */
+        const bicycle_paper_real out126_ = pc_68;  /* pc_68 */
+        const bicycle_paper_real out127_ = pc_69;  /* pc_69 */
+        const bicycle_paper_real out128_ = pc_70;  /* pc_70 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -726,7 +724,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: bicycle_paper_dynamics, which computes it, leaving out what it does not return. */
-int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX])
+int bicycle_paper_rhs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX])
 {
     return bicycle_paper_dynamics(x, u, pw, xdot, NULL);
 }
@@ -736,511 +734,511 @@ int bicycle_paper_rhs(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_P
  * Operations: 1260 before CSE, 998 after (884 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_paper_unreduced. */
-static int bicycle_paper_dynamics_chart(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
+static int bicycle_paper_dynamics_chart(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t u_tau_r1 = u[BICYCLE_PAPER_U_TAU_R1];
-    const real_t u_tau_r2 = u[BICYCLE_PAPER_U_TAU_R2];
-    const real_t u_tau_r3 = u[BICYCLE_PAPER_U_TAU_R3];
-    const real_t p_g = pw[BICYCLE_PAPER_PW_P_G];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
-    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
-    const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
-    const real_t b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
-    const real_t b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
-    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
-    const real_t b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
-    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
-    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
-    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
-    const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
-    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
-    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
-    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
-    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
-    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
-    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
-    const real_t pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const bicycle_paper_real x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const bicycle_paper_real x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const bicycle_paper_real x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const bicycle_paper_real x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const bicycle_paper_real x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const bicycle_paper_real u_tau_r1 = u[BICYCLE_PAPER_U_TAU_R1];
+    const bicycle_paper_real u_tau_r2 = u[BICYCLE_PAPER_U_TAU_R2];
+    const bicycle_paper_real u_tau_r3 = u[BICYCLE_PAPER_U_TAU_R3];
+    const bicycle_paper_real p_g = pw[BICYCLE_PAPER_PW_P_G];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
+    const bicycle_paper_real p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
+    const bicycle_paper_real b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
+    const bicycle_paper_real b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
+    const bicycle_paper_real b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
+    const bicycle_paper_real b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const bicycle_paper_real b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const bicycle_paper_real b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const bicycle_paper_real b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const bicycle_paper_real b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const bicycle_paper_real b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
+    const bicycle_paper_real b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const bicycle_paper_real b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
+    const bicycle_paper_real c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
+    const bicycle_paper_real c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
+    const bicycle_paper_real c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
+    const bicycle_paper_real c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
+    const bicycle_paper_real lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const bicycle_paper_real lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const bicycle_paper_real lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const bicycle_paper_real lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const bicycle_paper_real pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const bicycle_paper_real pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const bicycle_paper_real pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
+    const bicycle_paper_real pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
+    const bicycle_paper_real pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
+    const bicycle_paper_real pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
+    const bicycle_paper_real pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
+    const bicycle_paper_real pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
+    const bicycle_paper_real pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
+    const bicycle_paper_real pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
+    const bicycle_paper_real pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
+    const bicycle_paper_real pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
+    const bicycle_paper_real pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
+    const bicycle_paper_real pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
+    const bicycle_paper_real pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
+    const bicycle_paper_real pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
+    const bicycle_paper_real pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
+    const bicycle_paper_real pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
+    const bicycle_paper_real pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
+    const bicycle_paper_real pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
+    const bicycle_paper_real pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
+    const bicycle_paper_real pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
+    const bicycle_paper_real pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
+    const bicycle_paper_real pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
+    const bicycle_paper_real pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
+    const bicycle_paper_real pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
+    const bicycle_paper_real pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
+    const bicycle_paper_real pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
+    const bicycle_paper_real pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
+    const bicycle_paper_real pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
+    const bicycle_paper_real pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
+    const bicycle_paper_real pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
+    const bicycle_paper_real pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
+    const bicycle_paper_real pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
+    const bicycle_paper_real pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
+    const bicycle_paper_real pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
+    const bicycle_paper_real pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
+    const bicycle_paper_real pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
+    const bicycle_paper_real pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
+    const bicycle_paper_real pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
+    const bicycle_paper_real pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
+    const bicycle_paper_real pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
+    const bicycle_paper_real pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
+    const bicycle_paper_real pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
+    const bicycle_paper_real pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
+    const bicycle_paper_real pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
+    const bicycle_paper_real pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
+    const bicycle_paper_real pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
+    const bicycle_paper_real pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
+    const bicycle_paper_real pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
+    const bicycle_paper_real pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
+    const bicycle_paper_real pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
+    const bicycle_paper_real pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
+    const bicycle_paper_real pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
+    const bicycle_paper_real pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = 2.0*t0;
-        const real_t t2 = (x_quat_z*x_quat_z);
-        const real_t t3 = (2.0*t2) - 1.0;
-        const real_t t4 = -t1 - t3;
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = 2.0*t0;
+        const bicycle_paper_real t2 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t3 = (2.0*t2) - 1.0;
+        const bicycle_paper_real t4 = -t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = 2.0*x_quat_w;
-        const real_t t6 = x_quat_z*t5;
-        const real_t t7 = (2.0*x_quat_x*x_quat_y) - t6;
-        const real_t up0_y = t7;
-        const real_t t8 = x_quat_y*t5;
-        const real_t t9 = 2.0*x_quat_x;
-        const real_t t10 = (x_quat_z*t9) + t8;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_x*x_quat_x);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+        const bicycle_paper_real up0_x = t4;
+        const bicycle_paper_real t5 = 2.0*x_quat_w;
+        const bicycle_paper_real t6 = x_quat_z*t5;
+        const bicycle_paper_real t7 = (2.0*x_quat_x*x_quat_y) - t6;
+        const bicycle_paper_real up0_y = t7;
+        const bicycle_paper_real t8 = x_quat_y*t5;
+        const bicycle_paper_real t9 = 2.0*x_quat_x;
+        const bicycle_paper_real t10 = (x_quat_z*t9) + t8;
+        const bicycle_paper_real up0_z = t10;
+        const bicycle_paper_real t11 = (x_quat_x*x_quat_x);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t17 = c1*pc;
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t17 = c1*pc;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t17;
-        const real_t t18 = pc_0*s1;
-        const real_t b1_J1_0 = t18;
-        const real_t t19 = c1*pc_1;
-        const real_t b1_J0_1 = t19;
-        const real_t t20 = pc_2*s1;
-        const real_t b1_J1_1 = t20;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t17;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t18;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t19;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t20;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
-        const real_t t21 = (pc*up0_x) + (pc_1*up0_y);
+        const bicycle_paper_real b1_J0_0 = t17;
+        const bicycle_paper_real t18 = pc_0*s1;
+        const bicycle_paper_real b1_J1_0 = t18;
+        const bicycle_paper_real t19 = c1*pc_1;
+        const bicycle_paper_real b1_J0_1 = t19;
+        const bicycle_paper_real t20 = pc_2*s1;
+        const bicycle_paper_real b1_J1_1 = t20;
+        const bicycle_paper_real b1_J0_3 = d_O1n*s1;
+        const bicycle_paper_real b1_J3_3 = t17;
+        const bicycle_paper_real b1_J1_3 = d_O1n*c1;
+        const bicycle_paper_real b1_J4_3 = t18;
+        const bicycle_paper_real b1_J0_4 = pc_4*s1;
+        const bicycle_paper_real b1_J3_4 = t19;
+        const bicycle_paper_real b1_J1_4 = c1*pc_4;
+        const bicycle_paper_real b1_J4_4 = t20;
+        const bicycle_paper_real b1_J0_5 = c1*pc_5;
+        const bicycle_paper_real b1_J1_5 = pc_6*s1;
+        const bicycle_paper_real b2_J0_3 = b1_J4_3*pc_7;
+        const bicycle_paper_real b2_J2_3 = b1_J1_3 + pc_8;
+        const bicycle_paper_real b2_J0_4 = b1_J4_4*pc_7;
+        const bicycle_paper_real b2_J2_4 = b1_J1_4 + pc_9;
+        const bicycle_paper_real b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const bicycle_paper_real t21 = (pc*up0_x) + (pc_1*up0_y);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*t21) + (s1*up0_z);
-        const real_t b1_upy = (c1*up0_z) - (s1*t21);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t t40 = (c1*pc_36) + pc_37;
-        const real_t t41 = c1*pc_38;
-        const real_t t42 = pc_40 + t41;
-        const real_t t43 = c1*pc_43;
+        const bicycle_paper_real b1_upx = (c1*t21) + (s1*up0_z);
+        const bicycle_paper_real b1_upy = (c1*up0_z) - (s1*t21);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real t40 = (c1*pc_36) + pc_37;
+        const bicycle_paper_real t41 = c1*pc_38;
+        const bicycle_paper_real t42 = pc_40 + t41;
+        const bicycle_paper_real t43 = c1*pc_43;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_1_hx = pc_44 + t43;
-        const real_t t44 = c1*pc_45;
-        const real_t c0_1_hy = pc_46 + t44;
-        const real_t c0_1_hz = c1_2_hx*s1;
-        const real_t t45 = (c1*pc_34) + pc_47;
-        const real_t t46 = (c1*c1);
-        const real_t t47 = (s1*s1);
-        const real_t t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
-        const real_t t49 = (pc*t48) + t41;
-        const real_t c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_48*t45) + pc_49;
-        const real_t t50 = pc_50 + t43;
-        const real_t c0_1_I01 = (d_O1s*t45) + (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + pc_51;
-        const real_t t51 = c1*s1;
-        const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
-        const real_t c0_1_I02 = (pc*t52) + (s1*(pc_38 + pc_39));
-        const real_t c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_52) + (pc_1*t48))) + (pc_53*t50) + pc_54;
-        const real_t c0_1_I12 = (pc_1*t52) + (s1*(pc_52 + pc_55));
-        const real_t c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t44)) + pc_60;
+        const bicycle_paper_real c0_1_hx = pc_44 + t43;
+        const bicycle_paper_real t44 = c1*pc_45;
+        const bicycle_paper_real c0_1_hy = pc_46 + t44;
+        const bicycle_paper_real c0_1_hz = c1_2_hx*s1;
+        const bicycle_paper_real t45 = (c1*pc_34) + pc_47;
+        const bicycle_paper_real t46 = (c1*c1);
+        const bicycle_paper_real t47 = (s1*s1);
+        const bicycle_paper_real t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
+        const bicycle_paper_real t49 = (pc*t48) + t41;
+        const bicycle_paper_real c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_48*t45) + pc_49;
+        const bicycle_paper_real t50 = pc_50 + t43;
+        const bicycle_paper_real c0_1_I01 = (d_O1s*t45) + (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + pc_51;
+        const bicycle_paper_real t51 = c1*s1;
+        const bicycle_paper_real t52 = t51*(c1_2_I00 - c1_2_I11);
+        const bicycle_paper_real c0_1_I02 = (pc*t52) + (s1*(pc_38 + pc_39));
+        const bicycle_paper_real c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_52) + (pc_1*t48))) + (pc_53*t50) + pc_54;
+        const bicycle_paper_real c0_1_I12 = (pc_1*t52) + (s1*(pc_52 + pc_55));
+        const bicycle_paper_real c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t44)) + pc_60;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w2_0wx = pc_30*s1;
-        const real_t w2_0wy = pc_31*s1;
-        const real_t w2_0wz = p_I2zz*c1;
-        const real_t w1_0vx = pc_33*s1;
-        const real_t w1_0vy = pc_34*s1;
-        const real_t w1_0vz = c1*c1_2_hx;
-        const real_t w1_0wx = (c1*pc_35) + t40;
-        const real_t w1_0wy = (c1*pc_39) + t42;
-        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
+        const bicycle_paper_real w2_0wx = pc_30*s1;
+        const bicycle_paper_real w2_0wy = pc_31*s1;
+        const bicycle_paper_real w2_0wz = p_I2zz*c1;
+        const bicycle_paper_real w1_0vx = pc_33*s1;
+        const bicycle_paper_real w1_0vy = pc_34*s1;
+        const bicycle_paper_real w1_0vz = c1*c1_2_hx;
+        const bicycle_paper_real w1_0wx = (c1*pc_35) + t40;
+        const bicycle_paper_real w1_0wy = (c1*pc_39) + t42;
+        const bicycle_paper_real w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
+        const bicycle_paper_real front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const bicycle_paper_real front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const bicycle_paper_real front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const bicycle_paper_real front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const bicycle_paper_real front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const bicycle_paper_real front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const bicycle_paper_real front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const bicycle_paper_real front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const bicycle_paper_real front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const bicycle_paper_real front_C2_6 = d_fo + front_Py;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/rear_Px);
-        const real_t lu_L2_0 = -lu_inv0*rear_Py;
-        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
+        const bicycle_paper_real lu_inv0 = (1.0/rear_Px);
+        const bicycle_paper_real lu_L2_0 = -lu_inv0*rear_Py;
+        const bicycle_paper_real lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t lu_L4_3 = front_C0_3*lu_inv3;
-        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
+        const bicycle_paper_real lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
+        const bicycle_paper_real lu_inv3 = (1.0/lu_a3_3_1);
+        const bicycle_paper_real lu_L4_3 = front_C0_3*lu_inv3;
+        const bicycle_paper_real lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
+        const bicycle_paper_real lu_L5_3 = lu_a5_3_1*lu_inv3;
+        const bicycle_paper_real lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
+        const bicycle_paper_real lu_inv4 = (1.0/lu_a4_4_3);
+        const bicycle_paper_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_paper_real lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_paper_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
-        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
-        const real_t H0_z1 = -H0_z3*rear_Py;
-        const real_t H0_z0 = -H0_z4 - lu_inv0;
-        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
-        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
-        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
-        const real_t H2_y4 = front_C2_6*lu_L4_3;
-        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
-        const real_t H2_z1 = -H2_z3*rear_Py;
-        const real_t t12 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
-        const real_t t13 = (x_Omega0z*pc_3) + x_V0x;
-        const real_t t14 = (d_O1s*x_Omega0z) + x_V0y;
-        const real_t t15 = (pc*t13) + (pc_1*t14);
+        const bicycle_paper_real H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
+        const bicycle_paper_real H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
+        const bicycle_paper_real H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
+        const bicycle_paper_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_paper_real H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
+        const bicycle_paper_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
+        const bicycle_paper_real H0_z1 = -H0_z3*rear_Py;
+        const bicycle_paper_real H0_z0 = -H0_z4 - lu_inv0;
+        const bicycle_paper_real H1_y3 = -(c1*rear_Px) - front_C2_4;
+        const bicycle_paper_real H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
+        const bicycle_paper_real H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
+        const bicycle_paper_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_paper_real H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
+        const bicycle_paper_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
+        const bicycle_paper_real H1_z1 = -(H1_z3*rear_Py) + rear_Px;
+        const bicycle_paper_real H2_y4 = front_C2_6*lu_L4_3;
+        const bicycle_paper_real H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
+        const bicycle_paper_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_paper_real H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
+        const bicycle_paper_real H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
+        const bicycle_paper_real H2_z1 = -H2_z3*rear_Py;
+        const bicycle_paper_real t12 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
+        const bicycle_paper_real t13 = (x_Omega0z*pc_3) + x_V0x;
+        const bicycle_paper_real t14 = (d_O1s*x_Omega0z) + x_V0y;
+        const bicycle_paper_real t15 = (pc*t13) + (pc_1*t14);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = (c1*t15) + (s1*t12);
-        const real_t b1_Vpy = (c1*t12) - (s1*t15);
-        const real_t b1_Vpz = (pc_0*t14) + (pc_1*t13);
-        const real_t t16 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
-        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t16);
-        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t16);
-        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
-        const real_t b1_Wz = b1_Wpz + x_r1dot;
-        const real_t b2_Wz = b1_Wpy + x_r2dot;
-        const real_t b3_Wz = x_Omega0z + x_r3dot;
+        const bicycle_paper_real b1_Vpx = (c1*t15) + (s1*t12);
+        const bicycle_paper_real b1_Vpy = (c1*t12) - (s1*t15);
+        const bicycle_paper_real b1_Vpz = (pc_0*t14) + (pc_1*t13);
+        const bicycle_paper_real t16 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+        const bicycle_paper_real b1_Wpx = (x_Omega0z*s1) + (c1*t16);
+        const bicycle_paper_real b1_Wpy = (x_Omega0z*c1) - (s1*t16);
+        const bicycle_paper_real b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
+        const bicycle_paper_real b1_Wz = b1_Wpz + x_r1dot;
+        const bicycle_paper_real b2_Wz = b1_Wpy + x_r2dot;
+        const bicycle_paper_real b3_Wz = x_Omega0z + x_r3dot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b1_kvx = b1_Vpy*x_r1dot;
-        const real_t b1_kvy = -b1_Vpx*x_r1dot;
-        const real_t b1_kwx = b1_Wpy*x_r1dot;
-        const real_t b1_kwy = -b1_Wpx*x_r1dot;
-        const real_t b2_kvx = b1_kwy*pc_7;
-        const real_t t22 = (x_Omega0z*pc_12) + x_V0y;
-        const real_t t23 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
-        const real_t t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
+        const bicycle_paper_real b1_kvx = b1_Vpy*x_r1dot;
+        const bicycle_paper_real b1_kvy = -b1_Vpx*x_r1dot;
+        const bicycle_paper_real b1_kwx = b1_Wpy*x_r1dot;
+        const bicycle_paper_real b1_kwy = -b1_Wpx*x_r1dot;
+        const bicycle_paper_real b2_kvx = b1_kwy*pc_7;
+        const bicycle_paper_real t22 = (x_Omega0z*pc_12) + x_V0y;
+        const bicycle_paper_real t23 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
+        const bicycle_paper_real t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_13*t24;
-        const real_t t25 = (x_Omega0z*pc_14) + x_V0x;
-        const real_t t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
-        const real_t b0_fvy = pc_13*t26;
-        const real_t t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
-        const real_t b0_fvz = pc_13*t27;
-        const real_t t28 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
-        const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t28)) + (b0_hy*t27);
-        const real_t t29 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
-        const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t29)) - (b0_hx*t27);
-        const real_t b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
-        const real_t t30 = b1_Vpz + (b1_Wpy*pc_20);
-        const real_t t31 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
-        const real_t t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_23);
-        const real_t b1_fvx = pc_24*t32;
-        const real_t t33 = b1_Vpx + (b1_Wpy*pc_23);
-        const real_t t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_22);
-        const real_t b1_fvy = pc_24*t34;
-        const real_t t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_20);
-        const real_t b1_fvz = pc_24*t35;
-        const real_t t36 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
-        const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t36)) - (b1_hz*t34) + (b1_kwx*pc_27);
-        const real_t t37 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
-        const real_t b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_29);
-        const real_t b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_29) - t37)) + (b1_kwx*pc_25);
-        const real_t t38 = p_I2zz*x_r2dot;
-        const real_t b2_fwx = b1_Wpx*t38;
-        const real_t b2_fwy = -b1_Wz*t38;
-        const real_t t39 = p_I3zz*x_r3dot;
-        const real_t b3_fwx = x_Omega0y*t39;
-        const real_t b3_fwy = -x_Omega0x*t39;
+        const bicycle_paper_real b0_fvx = pc_13*t24;
+        const bicycle_paper_real t25 = (x_Omega0z*pc_14) + x_V0x;
+        const bicycle_paper_real t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
+        const bicycle_paper_real b0_fvy = pc_13*t26;
+        const bicycle_paper_real t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
+        const bicycle_paper_real b0_fvz = pc_13*t27;
+        const bicycle_paper_real t28 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
+        const bicycle_paper_real b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t28)) + (b0_hy*t27);
+        const bicycle_paper_real t29 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
+        const bicycle_paper_real b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t29)) - (b0_hx*t27);
+        const bicycle_paper_real b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
+        const bicycle_paper_real t30 = b1_Vpz + (b1_Wpy*pc_20);
+        const bicycle_paper_real t31 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
+        const bicycle_paper_real t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_23);
+        const bicycle_paper_real b1_fvx = pc_24*t32;
+        const bicycle_paper_real t33 = b1_Vpx + (b1_Wpy*pc_23);
+        const bicycle_paper_real t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_22);
+        const bicycle_paper_real b1_fvy = pc_24*t34;
+        const bicycle_paper_real t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_20);
+        const bicycle_paper_real b1_fvz = pc_24*t35;
+        const bicycle_paper_real t36 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
+        const bicycle_paper_real b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t36)) - (b1_hz*t34) + (b1_kwx*pc_27);
+        const bicycle_paper_real t37 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
+        const bicycle_paper_real b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_29);
+        const bicycle_paper_real b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_29) - t37)) + (b1_kwx*pc_25);
+        const bicycle_paper_real t38 = p_I2zz*x_r2dot;
+        const bicycle_paper_real b2_fwx = b1_Wpx*t38;
+        const bicycle_paper_real b2_fwy = -b1_Wz*t38;
+        const bicycle_paper_real t39 = p_I3zz*x_r3dot;
+        const bicycle_paper_real b3_fwx = x_Omega0y*t39;
+        const bicycle_paper_real b3_fwy = -x_Omega0x*t39;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fwx = b0_fwx + b3_fwx;
-        const real_t c0_3_fwy = b0_fwy + b3_fwy;
-        const real_t Q2 = p_I2zz*b1_kwy;
-        const real_t c1_2_fwx = b1_fwx + b2_fwy;
-        const real_t c1_2_fwz = b1_fwz + b2_fwx;
-        const real_t Q1 = (b1_upy*pc_32) + c1_2_fwz;
-        const real_t t53 = (b1_fvx*c1) - (b1_fvy*s1);
-        const real_t t54 = (b1_fvz*pc_1) + (pc*t53);
-        const real_t c0_1_fvx = b0_fvx + t54;
-        const real_t t55 = (b1_fvz*pc_0) + (pc_1*t53);
-        const real_t c0_1_fvy = b0_fvy + t55;
-        const real_t t56 = (b1_fvx*s1) + (b1_fvy*c1);
-        const real_t c0_1_fvz = b0_fvz + t56;
-        const real_t t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
-        const real_t c0_1_fwx = (d_O1n*t56) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57);
-        const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_4*t56);
-        const real_t c0_1_fwz = (d_O1s*t55) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54);
-        const real_t t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
-        const real_t t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
+        const bicycle_paper_real c0_3_fwx = b0_fwx + b3_fwx;
+        const bicycle_paper_real c0_3_fwy = b0_fwy + b3_fwy;
+        const bicycle_paper_real Q2 = p_I2zz*b1_kwy;
+        const bicycle_paper_real c1_2_fwx = b1_fwx + b2_fwy;
+        const bicycle_paper_real c1_2_fwz = b1_fwz + b2_fwx;
+        const bicycle_paper_real Q1 = (b1_upy*pc_32) + c1_2_fwz;
+        const bicycle_paper_real t53 = (b1_fvx*c1) - (b1_fvy*s1);
+        const bicycle_paper_real t54 = (b1_fvz*pc_1) + (pc*t53);
+        const bicycle_paper_real c0_1_fvx = b0_fvx + t54;
+        const bicycle_paper_real t55 = (b1_fvz*pc_0) + (pc_1*t53);
+        const bicycle_paper_real c0_1_fvy = b0_fvy + t55;
+        const bicycle_paper_real t56 = (b1_fvx*s1) + (b1_fvy*c1);
+        const bicycle_paper_real c0_1_fvz = b0_fvz + t56;
+        const bicycle_paper_real t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+        const bicycle_paper_real c0_1_fwx = (d_O1n*t56) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57);
+        const bicycle_paper_real c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_4*t56);
+        const bicycle_paper_real c0_1_fwz = (d_O1s*t55) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54);
+        const bicycle_paper_real t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+        const bicycle_paper_real t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
-        const real_t dt_front_k = dt_front_inv*p_h2;
-        const real_t dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t58);
-        const real_t dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
-        const real_t dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t59);
-        const real_t dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
-        const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
-        const real_t t60 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t61 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t60*up0_x) + (t61*up0_y));
-        const real_t dt_rear_k = dt_rear_inv*p_h3;
-        const real_t dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t61);
-        const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t60);
-        const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
-        const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
+        const bicycle_paper_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
+        const bicycle_paper_real dt_front_k = dt_front_inv*p_h2;
+        const bicycle_paper_real dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t58);
+        const bicycle_paper_real dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+        const bicycle_paper_real dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t59);
+        const bicycle_paper_real dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+        const bicycle_paper_real dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+        const bicycle_paper_real t60 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_paper_real t61 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const bicycle_paper_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t60*up0_x) + (t61*up0_y));
+        const bicycle_paper_real dt_rear_k = dt_rear_inv*p_h3;
+        const bicycle_paper_real dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t61);
+        const bicycle_paper_real dt_rear_vPx = -b3_Wz*dt_rear_Py;
+        const bicycle_paper_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t60);
+        const bicycle_paper_real dt_rear_vPy = b3_Wz*dt_rear_Px;
+        const bicycle_paper_real dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y2 = -dt_rear_vPx + (dt_rear_vPy*lu_L2_0);
-        const real_t Hd_y3 = -(Hd_y2*b1_J1_0) + (c1*dt_rear_vPz) - dt_front_vPz;
-        const real_t Hd_y4 = -(Hd_y2*b1_J2_0) - (Hd_y3*lu_L4_3) - dt_front_vPx;
-        const real_t Hd_y5 = -(Hd_y2*b1_J0_0) - (Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) - dt_front_vPy + (dt_rear_vPz*s1);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Py));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*front_C2_5));
-        const real_t Hd_z1 = -(Hd_z3*rear_Py) - dt_rear_vPz;
-        const real_t Hd_z0 = -Hd_z4 - (dt_rear_vPy*lu_inv0);
+        const bicycle_paper_real Hd_y2 = -dt_rear_vPx + (dt_rear_vPy*lu_L2_0);
+        const bicycle_paper_real Hd_y3 = -(Hd_y2*b1_J1_0) + (c1*dt_rear_vPz) - dt_front_vPz;
+        const bicycle_paper_real Hd_y4 = -(Hd_y2*b1_J2_0) - (Hd_y3*lu_L4_3) - dt_front_vPx;
+        const bicycle_paper_real Hd_y5 = -(Hd_y2*b1_J0_0) - (Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) - dt_front_vPy + (dt_rear_vPz*s1);
+        const bicycle_paper_real Hd_z5 = Hd_y5*lu_inv5;
+        const bicycle_paper_real Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Py));
+        const bicycle_paper_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*front_C2_5));
+        const bicycle_paper_real Hd_z1 = -(Hd_z3*rear_Py) - dt_rear_vPz;
+        const bicycle_paper_real Hd_z0 = -Hd_z4 - (dt_rear_vPy*lu_inv0);
         /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
-        const real_t t62 = -c0_1_hz;
-        const real_t MH0_1 = -(H1_z4*c0_1_hy) - t62;
-        const real_t MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
-        const real_t MH1_0 = -(H0_z3*c0_1_hz) + (H0_z4*c0_1_hx) + pc_61;
-        const real_t MH1_1 = -(H1_z3*c0_1_hz) + (H1_z4*c0_1_hx);
-        const real_t MH1_2 = -(H2_z3*c0_1_hz) + (H2_z4*c0_1_hx) + w1_0vy;
-        const real_t MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
-        const real_t MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
-        const real_t MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
-        const real_t MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t62;
-        const real_t MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
-        const real_t MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
-        const real_t MH4_1 = -(H1_z1*c0_1_hx) + (H1_z3*c0_1_I01) + (H1_z4*c0_1_I12) + (H1_z5*w2_0wy) + c0_1_I11;
-        const real_t MH4_2 = -(H2_z1*c0_1_hx) + (H2_z3*c0_1_I01) + (H2_z4*c0_1_I12) + (H2_z5*w2_0wy) + w1_0wy;
-        const real_t t63 = H0_z0*p_I3zz;
-        const real_t MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t63;
-        const real_t MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
-        const real_t MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
-        const real_t MH6_2 = (H2_z1*w1_0vz) + (H2_z3*w1_0wx) + (H2_z4*w1_0wz) + c1_2_I22;
-        const real_t MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
-        const real_t MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
-        const real_t MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
-        const real_t MH8_0 = (H0_z4*p_I3zz) + t63;
-        const real_t g0 = c0_1_fvx + (pc_62*up0_x);
-        const real_t g1 = c0_1_fvy + (pc_62*up0_y);
-        const real_t g2 = c0_1_fvz + (pc_62*up0_z);
-        const real_t t64 = p_g*up0_z;
-        const real_t t65 = c0_1_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_1_hy*t64) - (t65*up0_y);
-        const real_t g4 = c0_1_fwy - (c0_1_hx*t64) + (t65*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
-        const real_t g6 = Q1 - u_tau_r1;
-        const real_t g7 = Q2 - u_tau_r2;
+        const bicycle_paper_real MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
+        const bicycle_paper_real t62 = -c0_1_hz;
+        const bicycle_paper_real MH0_1 = -(H1_z4*c0_1_hy) - t62;
+        const bicycle_paper_real MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
+        const bicycle_paper_real MH1_0 = -(H0_z3*c0_1_hz) + (H0_z4*c0_1_hx) + pc_61;
+        const bicycle_paper_real MH1_1 = -(H1_z3*c0_1_hz) + (H1_z4*c0_1_hx);
+        const bicycle_paper_real MH1_2 = -(H2_z3*c0_1_hz) + (H2_z4*c0_1_hx) + w1_0vy;
+        const bicycle_paper_real MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
+        const bicycle_paper_real MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
+        const bicycle_paper_real MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
+        const bicycle_paper_real MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t62;
+        const bicycle_paper_real MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
+        const bicycle_paper_real MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
+        const bicycle_paper_real MH4_1 = -(H1_z1*c0_1_hx) + (H1_z3*c0_1_I01) + (H1_z4*c0_1_I12) + (H1_z5*w2_0wy) + c0_1_I11;
+        const bicycle_paper_real MH4_2 = -(H2_z1*c0_1_hx) + (H2_z3*c0_1_I01) + (H2_z4*c0_1_I12) + (H2_z5*w2_0wy) + w1_0wy;
+        const bicycle_paper_real t63 = H0_z0*p_I3zz;
+        const bicycle_paper_real MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t63;
+        const bicycle_paper_real MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
+        const bicycle_paper_real MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
+        const bicycle_paper_real MH6_2 = (H2_z1*w1_0vz) + (H2_z3*w1_0wx) + (H2_z4*w1_0wz) + c1_2_I22;
+        const bicycle_paper_real MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
+        const bicycle_paper_real MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
+        const bicycle_paper_real MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
+        const bicycle_paper_real MH8_0 = (H0_z4*p_I3zz) + t63;
+        const bicycle_paper_real g0 = c0_1_fvx + (pc_62*up0_x);
+        const bicycle_paper_real g1 = c0_1_fvy + (pc_62*up0_y);
+        const bicycle_paper_real g2 = c0_1_fvz + (pc_62*up0_z);
+        const bicycle_paper_real t64 = p_g*up0_z;
+        const bicycle_paper_real t65 = c0_1_hz*p_g;
+        const bicycle_paper_real g3 = c0_1_fwx + (c0_1_hy*t64) - (t65*up0_y);
+        const bicycle_paper_real g4 = c0_1_fwy - (c0_1_hx*t64) + (t65*up0_x);
+        const bicycle_paper_real g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
+        const bicycle_paper_real g6 = Q1 - u_tau_r1;
+        const bicycle_paper_real g7 = Q2 - u_tau_r2;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
+        const bicycle_paper_real Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
         if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
-        const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
-        const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
-        const real_t Mr1_2 = (H1_z1*MH2_2) + (H1_z3*MH3_2) + (H1_z4*MH5_2) + (H1_z5*MH7_2) + MH4_2;
-        const real_t Mr2_2 = (H2_z1*MH2_2) + (H2_z3*MH3_2) + (H2_z4*MH5_2) + (H2_z5*MH7_2) + MH6_2;
-        const real_t fr0 = -(H0_z0*u_tau_r3) + (H0_z1*g2) + (H0_z3*g3) + (H0_z4*g5) + (H0_z5*g7) + (Hd_y2*MH0_0) + (Hd_z0*MH8_0) + (Hd_z1*MH2_0) + (Hd_z3*MH3_0) + (Hd_z4*MH5_0) + (Hd_z5*MH7_0) + (g0*lu_L2_0) + g1;
-        const real_t fr1 = (H1_z1*g2) + (H1_z3*g3) + (H1_z4*(g5 + u_tau_r3)) + (H1_z5*g7) + (Hd_y2*MH0_1) + (Hd_z1*MH2_1) + (Hd_z3*MH3_1) + (Hd_z4*MH5_1) + (Hd_z5*MH7_1) + g4;
-        const real_t fr2 = (H2_z1*g2) + (H2_z3*g3) + (H2_z4*(g5 + u_tau_r3)) + (H2_z5*g7) + (Hd_y2*MH0_2) + (Hd_z1*MH2_2) + (Hd_z3*MH3_2) + (Hd_z4*MH5_2) + (Hd_z5*MH7_2) + g6;
+        const bicycle_paper_real Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
+        const bicycle_paper_real Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
+        const bicycle_paper_real Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
+        const bicycle_paper_real Mr1_2 = (H1_z1*MH2_2) + (H1_z3*MH3_2) + (H1_z4*MH5_2) + (H1_z5*MH7_2) + MH4_2;
+        const bicycle_paper_real Mr2_2 = (H2_z1*MH2_2) + (H2_z3*MH3_2) + (H2_z4*MH5_2) + (H2_z5*MH7_2) + MH6_2;
+        const bicycle_paper_real fr0 = -(H0_z0*u_tau_r3) + (H0_z1*g2) + (H0_z3*g3) + (H0_z4*g5) + (H0_z5*g7) + (Hd_y2*MH0_0) + (Hd_z0*MH8_0) + (Hd_z1*MH2_0) + (Hd_z3*MH3_0) + (Hd_z4*MH5_0) + (Hd_z5*MH7_0) + (g0*lu_L2_0) + g1;
+        const bicycle_paper_real fr1 = (H1_z1*g2) + (H1_z3*g3) + (H1_z4*(g5 + u_tau_r3)) + (H1_z5*g7) + (Hd_y2*MH0_1) + (Hd_z1*MH2_1) + (Hd_z3*MH3_1) + (Hd_z4*MH5_1) + (Hd_z5*MH7_1) + g4;
+        const bicycle_paper_real fr2 = (H2_z1*g2) + (H2_z3*g3) + (H2_z4*(g5 + u_tau_r3)) + (H2_z5*g7) + (Hd_y2*MH0_2) + (Hd_z1*MH2_2) + (Hd_z3*MH3_2) + (Hd_z4*MH5_2) + (Hd_z5*MH7_2) + g6;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const bicycle_paper_real nud_Dinv0 = (1.0/Mr0_0);
+        const bicycle_paper_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const bicycle_paper_real nud_L2_0 = Mr0_2*nud_Dinv0;
+        const bicycle_paper_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
         if (!((nud_D1) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        const bicycle_paper_real nud_Dinv1 = (1.0/nud_D1);
+        const bicycle_paper_real nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
+        const bicycle_paper_real nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const bicycle_paper_real nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
         if (!((nud_D2) > 0.0)) { st_ = BICYCLE_PAPER_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_x2 = nud_Dinv2*nud_y2;
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
+        const bicycle_paper_real nud_Dinv2 = (1.0/nud_D2);
+        const bicycle_paper_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const bicycle_paper_real nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const bicycle_paper_real nud_x2 = nud_Dinv2*nud_y2;
+        const bicycle_paper_real nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+        const bicycle_paper_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = Hd_y2 + (lu_L2_0*nud_x0);
-        const real_t aD1 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
-        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-        const real_t t66 = H1_z4*nud_x1;
-        const real_t t67 = H2_z4*nud_x2;
-        const real_t aD3 = (H0_z4*nud_x0) + Hd_z4 + t66 + t67;
-        const real_t aD4 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
-        const real_t aD5 = (H0_z0*nud_x0) + Hd_z0 - t66 - t67;
+        const bicycle_paper_real aD0 = Hd_y2 + (lu_L2_0*nud_x0);
+        const bicycle_paper_real aD1 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+        const bicycle_paper_real aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+        const bicycle_paper_real t66 = H1_z4*nud_x1;
+        const bicycle_paper_real t67 = H2_z4*nud_x2;
+        const bicycle_paper_real aD3 = (H0_z4*nud_x0) + Hd_z4 + t66 + t67;
+        const bicycle_paper_real aD4 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
+        const bicycle_paper_real aD5 = (H0_z0*nud_x0) + Hd_z0 - t66 - t67;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t68 = x_quat_x*t5;
-        const real_t t69 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);  /* pos_x */
-        const real_t out5_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t69)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t68));  /* pos_y */
-        const real_t out6_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t68)) + (x_V0z*(-t1 - t69 + 1.0));  /* pos_z */
-        const real_t out7_ = x_r1dot;  /* r1 */
-        const real_t out8_ = x_r2dot;  /* r2 */
-        const real_t out9_ = x_r3dot;  /* r3 */
-        const real_t out10_ = nud_x0;  /* V0y */
-        const real_t out11_ = nud_x1;  /* Omega0y */
-        const real_t out12_ = nud_x2;  /* r1dot */
-        const real_t out13_ = aD0;  /* V0x */
-        const real_t out14_ = aD1;  /* V0z */
-        const real_t out15_ = aD2;  /* Omega0x */
-        const real_t out16_ = aD3;  /* Omega0z */
-        const real_t out17_ = aD4;  /* r2dot */
-        const real_t out18_ = aD5;  /* r3dot */
+        const bicycle_paper_real half_Omega0x = (0.5)*x_Omega0x;
+        const bicycle_paper_real half_Omega0y = (0.5)*x_Omega0y;
+        const bicycle_paper_real half_Omega0z = (0.5)*x_Omega0z;
+        const bicycle_paper_real t68 = x_quat_x*t5;
+        const bicycle_paper_real t69 = 2.0*t11;
+        const bicycle_paper_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const bicycle_paper_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const bicycle_paper_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const bicycle_paper_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const bicycle_paper_real out4_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);  /* pos_x */
+        const bicycle_paper_real out5_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t69)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t68));  /* pos_y */
+        const bicycle_paper_real out6_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t68)) + (x_V0z*(-t1 - t69 + 1.0));  /* pos_z */
+        const bicycle_paper_real out7_ = x_r1dot;  /* r1 */
+        const bicycle_paper_real out8_ = x_r2dot;  /* r2 */
+        const bicycle_paper_real out9_ = x_r3dot;  /* r3 */
+        const bicycle_paper_real out10_ = nud_x0;  /* V0y */
+        const bicycle_paper_real out11_ = nud_x1;  /* Omega0y */
+        const bicycle_paper_real out12_ = nud_x2;  /* r1dot */
+        const bicycle_paper_real out13_ = aD0;  /* V0x */
+        const bicycle_paper_real out14_ = aD1;  /* V0z */
+        const bicycle_paper_real out15_ = aD2;  /* Omega0x */
+        const bicycle_paper_real out16_ = aD3;  /* Omega0z */
+        const bicycle_paper_real out17_ = aD4;  /* r2dot */
+        const bicycle_paper_real out18_ = aD5;  /* r3dot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
-            const real_t b1_R000 = c1*pc;
-            const real_t b1_R001 = pc_0*s1;
-            const real_t b1_R010 = c1*pc_1;
-            const real_t b1_R011 = pc_2*s1;
+            const bicycle_paper_real b1_R000 = c1*pc;
+            const bicycle_paper_real b1_R001 = pc_0*s1;
+            const bicycle_paper_real b1_R010 = c1*pc_1;
+            const bicycle_paper_real b1_R011 = pc_2*s1;
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_61) - (aD3*c0_1_hy) + c0_1_fvx + (c0_1_hz*nud_x1) + (nud_x2*w1_0vx) + (pc_62*up0_x);
-            const real_t res1 = (aD1*pc_61) + (aD2*c0_1_hy) + c0_1_fvz - (c0_1_hx*nud_x1) + (nud_x2*w1_0vz) + (pc_62*up0_z);
-            const real_t t70 = c0_1_hy*p_g;
-            const real_t t71 = p_g*up0_y;
-            const real_t res2 = (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_1_I02) + (aD4*w2_0wx) + (c0_1_I01*nud_x1) + c0_1_fwx + (c0_1_hz*(-nud_x0 - t71)) + (nud_x2*w1_0wx) + (t70*up0_z);
-            const real_t t72 = p_I3zz*aD5;
-            const real_t res3 = -(aD0*c0_1_hy) + (aD2*c0_1_I02) + (aD3*c0_1_I22) + (aD4*w2_0wz) + (c0_1_I12*nud_x1) + c0_1_fwz + (c0_1_hx*(nud_x0 + t71)) + (nud_x2*w1_0wz) - (t70*up0_x) + t72;
-            const real_t res4 = (p_I2zz*aD4) + Q2 + (aD2*w2_0wx) + (aD3*w2_0wz) + (nud_x1*w2_0wy) - u_tau_r2;
-            const real_t res5 = (p_I3zz*aD3) + t72 - u_tau_r3;
-            const real_t lam_w0 = lu_inv0*res5;
-            const real_t lam_w3 = lu_inv3*(-(rear_Py*res1) + res2);
-            const real_t lam_w4 = lu_inv4*(-(front_C2_5*lam_w3) - (lam_w0*rear_Px) + res3);
-            const real_t lam_w5 = lu_inv5*((front_Py*lam_w4) + res4);
-            const real_t lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
-            const real_t lam_u3 = -(lam_u4*lu_L4_3) + lam_w3 - (lam_w5*lu_L5_3);
-            const real_t lam_u2 = -(b1_J0_0*lam_w5) - (b1_J1_0*lam_u3) - (b1_J2_0*lam_u4) + res0;
-            const real_t t73 = (c1*lam_u3) + (lam_w5*s1);
-            const real_t lam_u1 = res1 - t73;
-            const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0;
-            const real_t lambdaF0_1 = (b1_R000*lam_w5) + (b1_R001*lam_u3) + (b1_R002*lam_u4);
-            const real_t lambdaF0_2 = (b1_R010*lam_w5) + (b1_R011*lam_u3) + (b1_R012*lam_u4);
-            const real_t lambdaF0_3 = t73;
-            const real_t out19_ = lambdaF0_1;  /* lambda1 */
-            const real_t out20_ = lambdaF0_2;  /* lambda2 */
-            const real_t out21_ = lambdaF0_3;  /* lambda3 */
-            const real_t out22_ = lam_u2;  /* lambda4 */
-            const real_t out23_ = lam_u0;  /* lambda5 */
-            const real_t out24_ = lam_u1;  /* lambda6 */
+            const bicycle_paper_real res0 = (aD0*pc_61) - (aD3*c0_1_hy) + c0_1_fvx + (c0_1_hz*nud_x1) + (nud_x2*w1_0vx) + (pc_62*up0_x);
+            const bicycle_paper_real res1 = (aD1*pc_61) + (aD2*c0_1_hy) + c0_1_fvz - (c0_1_hx*nud_x1) + (nud_x2*w1_0vz) + (pc_62*up0_z);
+            const bicycle_paper_real t70 = c0_1_hy*p_g;
+            const bicycle_paper_real t71 = p_g*up0_y;
+            const bicycle_paper_real res2 = (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_1_I02) + (aD4*w2_0wx) + (c0_1_I01*nud_x1) + c0_1_fwx + (c0_1_hz*(-nud_x0 - t71)) + (nud_x2*w1_0wx) + (t70*up0_z);
+            const bicycle_paper_real t72 = p_I3zz*aD5;
+            const bicycle_paper_real res3 = -(aD0*c0_1_hy) + (aD2*c0_1_I02) + (aD3*c0_1_I22) + (aD4*w2_0wz) + (c0_1_I12*nud_x1) + c0_1_fwz + (c0_1_hx*(nud_x0 + t71)) + (nud_x2*w1_0wz) - (t70*up0_x) + t72;
+            const bicycle_paper_real res4 = (p_I2zz*aD4) + Q2 + (aD2*w2_0wx) + (aD3*w2_0wz) + (nud_x1*w2_0wy) - u_tau_r2;
+            const bicycle_paper_real res5 = (p_I3zz*aD3) + t72 - u_tau_r3;
+            const bicycle_paper_real lam_w0 = lu_inv0*res5;
+            const bicycle_paper_real lam_w3 = lu_inv3*(-(rear_Py*res1) + res2);
+            const bicycle_paper_real lam_w4 = lu_inv4*(-(front_C2_5*lam_w3) - (lam_w0*rear_Px) + res3);
+            const bicycle_paper_real lam_w5 = lu_inv5*((front_Py*lam_w4) + res4);
+            const bicycle_paper_real lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
+            const bicycle_paper_real lam_u3 = -(lam_u4*lu_L4_3) + lam_w3 - (lam_w5*lu_L5_3);
+            const bicycle_paper_real lam_u2 = -(b1_J0_0*lam_w5) - (b1_J1_0*lam_u3) - (b1_J2_0*lam_u4) + res0;
+            const bicycle_paper_real t73 = (c1*lam_u3) + (lam_w5*s1);
+            const bicycle_paper_real lam_u1 = res1 - t73;
+            const bicycle_paper_real lam_u0 = -(lam_u2*lu_L2_0) + lam_w0;
+            const bicycle_paper_real lambdaF0_1 = (b1_R000*lam_w5) + (b1_R001*lam_u3) + (b1_R002*lam_u4);
+            const bicycle_paper_real lambdaF0_2 = (b1_R010*lam_w5) + (b1_R011*lam_u3) + (b1_R012*lam_u4);
+            const bicycle_paper_real lambdaF0_3 = t73;
+            const bicycle_paper_real out19_ = lambdaF0_1;  /* lambda1 */
+            const bicycle_paper_real out20_ = lambdaF0_2;  /* lambda2 */
+            const bicycle_paper_real out21_ = lambdaF0_3;  /* lambda3 */
+            const bicycle_paper_real out22_ = lam_u2;  /* lambda4 */
+            const bicycle_paper_real out23_ = lam_u0;  /* lambda5 */
+            const bicycle_paper_real out24_ = lam_u1;  /* lambda6 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out19_ + out20_ + (out21_ + out22_) + (out23_ + out24_);
+            const bicycle_paper_real sum_lambda_ = out19_ + out20_ + (out21_ + out22_) + (out23_ + out24_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
             lambda[BICYCLE_PAPER_LAMBDA_FRONT_X] = out19_;
             lambda[BICYCLE_PAPER_LAMBDA_FRONT_Y] = out20_;
@@ -1274,7 +1272,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
+int bicycle_paper_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA])
 {
     const int st = bicycle_paper_dynamics_chart(x, u, pw, xdot, lambda);
     return st == BICYCLE_PAPER_LEAVE_CHART_ ? bicycle_paper_unreduced(x, u, pw, xdot, lambda) : st;
@@ -1283,103 +1281,103 @@ int bicycle_paper_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICY
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 239 before CSE, 211 after. */
-int bicycle_paper_energy(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t energy[3])
+int bicycle_paper_energy(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real energy[3])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_pos_x = x[BICYCLE_PAPER_X_POS_X];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t p_g = pw[BICYCLE_PAPER_PW_P_G];
-    const real_t p_m0 = pw[BICYCLE_PAPER_PW_P_M0];
-    const real_t p_m1 = pw[BICYCLE_PAPER_PW_P_M1];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
-    const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
-    const real_t b0_I00 = pw[BICYCLE_PAPER_PW_B0_I00];
-    const real_t b0_I01 = pw[BICYCLE_PAPER_PW_B0_I01];
-    const real_t b0_I11 = pw[BICYCLE_PAPER_PW_B0_I11];
-    const real_t b0_I22 = pw[BICYCLE_PAPER_PW_B0_I22];
-    const real_t b1_hx = pw[BICYCLE_PAPER_PW_B1_HX];
-    const real_t b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
-    const real_t b1_I00 = pw[BICYCLE_PAPER_PW_B1_I00];
-    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
-    const real_t b1_I11 = pw[BICYCLE_PAPER_PW_B1_I11];
-    const real_t b1_I22 = pw[BICYCLE_PAPER_PW_B1_I22];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
-    const real_t pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
-    const real_t pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
-    const real_t pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
-    const real_t pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
-    const real_t pc_69 = pw[BICYCLE_PAPER_PW_PC_69];
-    const real_t pc_70 = pw[BICYCLE_PAPER_PW_PC_70];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_pos_x = x[BICYCLE_PAPER_X_POS_X];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const bicycle_paper_real x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const bicycle_paper_real x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const bicycle_paper_real x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const bicycle_paper_real x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const bicycle_paper_real x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const bicycle_paper_real p_g = pw[BICYCLE_PAPER_PW_P_G];
+    const bicycle_paper_real p_m0 = pw[BICYCLE_PAPER_PW_P_M0];
+    const bicycle_paper_real p_m1 = pw[BICYCLE_PAPER_PW_P_M1];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
+    const bicycle_paper_real b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
+    const bicycle_paper_real b0_I00 = pw[BICYCLE_PAPER_PW_B0_I00];
+    const bicycle_paper_real b0_I01 = pw[BICYCLE_PAPER_PW_B0_I01];
+    const bicycle_paper_real b0_I11 = pw[BICYCLE_PAPER_PW_B0_I11];
+    const bicycle_paper_real b0_I22 = pw[BICYCLE_PAPER_PW_B0_I22];
+    const bicycle_paper_real b1_hx = pw[BICYCLE_PAPER_PW_B1_HX];
+    const bicycle_paper_real b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
+    const bicycle_paper_real b1_I00 = pw[BICYCLE_PAPER_PW_B1_I00];
+    const bicycle_paper_real b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const bicycle_paper_real b1_I11 = pw[BICYCLE_PAPER_PW_B1_I11];
+    const bicycle_paper_real b1_I22 = pw[BICYCLE_PAPER_PW_B1_I22];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_63 = pw[BICYCLE_PAPER_PW_PC_63];
+    const bicycle_paper_real pc_64 = pw[BICYCLE_PAPER_PW_PC_64];
+    const bicycle_paper_real pc_65 = pw[BICYCLE_PAPER_PW_PC_65];
+    const bicycle_paper_real pc_66 = pw[BICYCLE_PAPER_PW_PC_66];
+    const bicycle_paper_real pc_67 = pw[BICYCLE_PAPER_PW_PC_67];
+    const bicycle_paper_real pc_68 = pw[BICYCLE_PAPER_PW_PC_68];
+    const bicycle_paper_real pc_69 = pw[BICYCLE_PAPER_PW_PC_69];
+    const bicycle_paper_real pc_70 = pw[BICYCLE_PAPER_PW_PC_70];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t b1_z = (d_O1n*up0_y) + (d_O1s*up0_x);
-        const real_t b2_z = (b1_upx*d_fo) + b1_z;
-        const real_t t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
-        const real_t t4 = (x_Omega0z*pc_3) + x_V0x;
-        const real_t t5 = (d_O1s*x_Omega0z) + x_V0y;
-        const real_t t6 = (pc*t4) + (pc_1*t5);
+        const bicycle_paper_real b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real b1_z = (d_O1n*up0_y) + (d_O1s*up0_x);
+        const bicycle_paper_real b2_z = (b1_upx*d_fo) + b1_z;
+        const bicycle_paper_real t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
+        const bicycle_paper_real t4 = (x_Omega0z*pc_3) + x_V0x;
+        const bicycle_paper_real t5 = (d_O1s*x_Omega0z) + x_V0y;
+        const bicycle_paper_real t6 = (pc*t4) + (pc_1*t5);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = (c1*t6) + (s1*t3);
-        const real_t b1_Vpy = (c1*t3) - (s1*t6);
-        const real_t b1_Vpz = (pc_0*t5) + (pc_1*t4);
-        const real_t t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
-        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t7);
-        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t7);
-        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
-        const real_t b1_Wz = b1_Wpz + x_r1dot;
-        const real_t b2_Vpx = b1_Vpz + (b1_Wpy*pc_7);
-        const real_t b2_Vpz = b1_Vpy + (b1_Wz*d_fo);
-        const real_t b2_Wz = b1_Wpy + x_r2dot;
-        const real_t b3_Wz = x_Omega0z + x_r3dot;
+        const bicycle_paper_real b1_Vpx = (c1*t6) + (s1*t3);
+        const bicycle_paper_real b1_Vpy = (c1*t3) - (s1*t6);
+        const bicycle_paper_real b1_Vpz = (pc_0*t5) + (pc_1*t4);
+        const bicycle_paper_real t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+        const bicycle_paper_real b1_Wpx = (x_Omega0z*s1) + (c1*t7);
+        const bicycle_paper_real b1_Wpy = (x_Omega0z*c1) - (s1*t7);
+        const bicycle_paper_real b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
+        const bicycle_paper_real b1_Wz = b1_Wpz + x_r1dot;
+        const bicycle_paper_real b2_Vpx = b1_Vpz + (b1_Wpy*pc_7);
+        const bicycle_paper_real b2_Vpz = b1_Vpy + (b1_Wz*d_fo);
+        const bicycle_paper_real b2_Wz = b1_Wpy + x_r2dot;
+        const bicycle_paper_real b3_Wz = x_Omega0z + x_r3dot;
         /* energy */
-        const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0y*b0_I01) + (x_V0z*b0_hy))) + ((0.5)*x_Omega0y*((x_Omega0x*b0_I01) + (x_Omega0y*b0_I11) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0z*b0_I22) - (x_V0x*b0_hy) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*(-(x_Omega0z*b0_hy) + (x_V0x*p_m0))) + ((0.5)*x_V0y*((x_Omega0z*b0_hx) + (x_V0y*p_m0))) + ((0.5)*x_V0z*((x_Omega0x*b0_hy) - (x_Omega0y*b0_hx) + (x_V0z*p_m0))) + ((0.5)*b1_Vpx*((b1_Vpx*p_m1) + (b1_Wpy*b1_hz))) + ((0.5)*b1_Vpy*((b1_Vpy*p_m1) - (b1_Wpx*b1_hz) + (b1_Wz*b1_hx))) + ((0.5)*b1_Vpz*((b1_Vpz*p_m1) - (b1_Wpy*b1_hx))) + ((0.5)*b1_Wpx*((b1_I00*b1_Wpx) + (b1_I02*b1_Wz) - (b1_Vpy*b1_hz))) + ((0.5)*b1_Wpy*((b1_I11*b1_Wpy) + (b1_Vpx*b1_hz) - (b1_Vpz*b1_hx))) + ((0.5)*b1_Wz*((b1_I02*b1_Wpx) + (b1_I22*b1_Wz) + (b1_Vpy*b1_hx))) + ((b2_Wz*b2_Wz)*pc_64) + ((b3_Wz*b3_Wz)*pc_66) + (pc_63*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz))) + (pc_65*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y))) + (pc_67*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz))) + (pc_68*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
-        const real_t V = (p_g*((b0_hx*up0_x) + (b0_hy*up0_y) + (b1_hx*b1_upx) + (b1_hz*b1_upz) + (p_m0*x_pos_x) + (p_m1*(b1_z + x_pos_x)))) + (pc_69*(b2_z + x_pos_x)) + (pc_70*x_pos_x);
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const bicycle_paper_real T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0y*b0_I01) + (x_V0z*b0_hy))) + ((0.5)*x_Omega0y*((x_Omega0x*b0_I01) + (x_Omega0y*b0_I11) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0z*b0_I22) - (x_V0x*b0_hy) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*(-(x_Omega0z*b0_hy) + (x_V0x*p_m0))) + ((0.5)*x_V0y*((x_Omega0z*b0_hx) + (x_V0y*p_m0))) + ((0.5)*x_V0z*((x_Omega0x*b0_hy) - (x_Omega0y*b0_hx) + (x_V0z*p_m0))) + ((0.5)*b1_Vpx*((b1_Vpx*p_m1) + (b1_Wpy*b1_hz))) + ((0.5)*b1_Vpy*((b1_Vpy*p_m1) - (b1_Wpx*b1_hz) + (b1_Wz*b1_hx))) + ((0.5)*b1_Vpz*((b1_Vpz*p_m1) - (b1_Wpy*b1_hx))) + ((0.5)*b1_Wpx*((b1_I00*b1_Wpx) + (b1_I02*b1_Wz) - (b1_Vpy*b1_hz))) + ((0.5)*b1_Wpy*((b1_I11*b1_Wpy) + (b1_Vpx*b1_hz) - (b1_Vpz*b1_hx))) + ((0.5)*b1_Wz*((b1_I02*b1_Wpx) + (b1_I22*b1_Wz) + (b1_Vpy*b1_hx))) + ((b2_Wz*b2_Wz)*pc_64) + ((b3_Wz*b3_Wz)*pc_66) + (pc_63*((b1_Wpx*b1_Wpx) + (b1_Wz*b1_Wz))) + (pc_65*((x_Omega0x*x_Omega0x) + (x_Omega0y*x_Omega0y))) + (pc_67*((b1_Vpx*b1_Vpx) + (b2_Vpx*b2_Vpx) + (b2_Vpz*b2_Vpz))) + (pc_68*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
+        const bicycle_paper_real V = (p_g*((b0_hx*up0_x) + (b0_hy*up0_y) + (b1_hx*b1_upx) + (b1_hz*b1_upz) + (p_m0*x_pos_x) + (p_m1*(b1_z + x_pos_x)))) + (pc_69*(b2_z + x_pos_x)) + (pc_70*x_pos_x);
+        const bicycle_paper_real out0_ = T;  /* T */
+        const bicycle_paper_real out1_ = V;  /* V */
+        const bicycle_paper_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const bicycle_paper_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         energy[BICYCLE_PAPER_ENERGY_T] = out0_;
         energy[BICYCLE_PAPER_ENERGY_V] = out1_;
@@ -1392,106 +1390,106 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 137 before CSE, 116 after. */
-int bicycle_paper_residuals(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t velocity[BICYCLE_PAPER_NLAMBDA])
+int bicycle_paper_residuals(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real velocity[BICYCLE_PAPER_NLAMBDA])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_pos_x = x[BICYCLE_PAPER_X_POS_X];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_pos_x = x[BICYCLE_PAPER_X_POS_X];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const bicycle_paper_real x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const bicycle_paper_real x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const bicycle_paper_real x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const bicycle_paper_real x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const bicycle_paper_real x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t b1_z = (d_O1n*up0_y) + (d_O1s*up0_x);
-        const real_t b2_z = (b1_upx*d_fo) + b1_z;
+        const bicycle_paper_real b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real b1_z = (d_O1n*up0_y) + (d_O1s*up0_x);
+        const bicycle_paper_real b2_z = (b1_upx*d_fo) + b1_z;
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Py = -rear_k*up0_y;
-        const real_t t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
-        const real_t t4 = (x_Omega0z*pc_3) + x_V0x;
-        const real_t t5 = (d_O1s*x_Omega0z) + x_V0y;
-        const real_t t6 = (pc*t4) + (pc_1*t5);
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
+        const bicycle_paper_real t4 = (x_Omega0z*pc_3) + x_V0x;
+        const bicycle_paper_real t5 = (d_O1s*x_Omega0z) + x_V0y;
+        const bicycle_paper_real t6 = (pc*t4) + (pc_1*t5);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = (c1*t6) + (s1*t3);
-        const real_t b1_Vpy = (c1*t3) - (s1*t6);
-        const real_t b1_Vpz = (pc_0*t5) + (pc_1*t4);
-        const real_t t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
-        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t7);
-        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t7);
-        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
-        const real_t b1_Wz = b1_Wpz + x_r1dot;
-        const real_t b2_Vpx = b1_Vpz + (b1_Wpy*pc_7);
-        const real_t b2_Vpz = b1_Vpy + (b1_Wz*d_fo);
-        const real_t b2_Wz = b1_Wpy + x_r2dot;
-        const real_t b3_Wz = x_Omega0z + x_r3dot;
+        const bicycle_paper_real b1_Vpx = (c1*t6) + (s1*t3);
+        const bicycle_paper_real b1_Vpy = (c1*t3) - (s1*t6);
+        const bicycle_paper_real b1_Vpz = (pc_0*t5) + (pc_1*t4);
+        const bicycle_paper_real t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+        const bicycle_paper_real b1_Wpx = (x_Omega0z*s1) + (c1*t7);
+        const bicycle_paper_real b1_Wpy = (x_Omega0z*c1) - (s1*t7);
+        const bicycle_paper_real b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
+        const bicycle_paper_real b1_Wz = b1_Wpz + x_r1dot;
+        const bicycle_paper_real b2_Vpx = b1_Vpz + (b1_Wpy*pc_7);
+        const bicycle_paper_real b2_Vpz = b1_Vpy + (b1_Wz*d_fo);
+        const bicycle_paper_real b2_Wz = b1_Wpy + x_r2dot;
+        const bicycle_paper_real b3_Wz = x_Omega0z + x_r3dot;
         /* contact point velocities and heights */
-        const real_t front_vPx = b2_Vpx - (b2_Wz*front_Py);
-        const real_t front_vPy = b1_Vpx + (b2_Wz*front_Px);
-        const real_t front_vPz = -(b1_Wpx*front_Px) + (b1_Wz*front_Py) + b2_Vpz;
-        const real_t front_height = (b1_upx*front_Py) + (b1_upz*front_Px) + b2_z + x_pos_x;
-        const real_t rear_vPx = x_V0x - (b3_Wz*rear_Py);
-        const real_t rear_vPy = x_V0y + (b3_Wz*rear_Px);
-        const real_t rear_vPz = (x_Omega0x*rear_Py) - (x_Omega0y*rear_Px) + x_V0z;
-        const real_t rear_height = x_pos_x + (rear_Px*up0_x) + (rear_Py*up0_y);
-        const real_t out0_ = front_height;  /* height_front */
-        const real_t out1_ = rear_height;  /* height_rear */
-        const real_t out2_ = front_vPx;  /* cv_front_x */
-        const real_t out3_ = front_vPy;  /* cv_front_y */
-        const real_t out4_ = front_vPz;  /* cv_front_z */
-        const real_t out5_ = rear_vPx;  /* cv_rear_x */
-        const real_t out6_ = rear_vPy;  /* cv_rear_y */
-        const real_t out7_ = rear_vPz;  /* cv_rear_z */
+        const bicycle_paper_real front_vPx = b2_Vpx - (b2_Wz*front_Py);
+        const bicycle_paper_real front_vPy = b1_Vpx + (b2_Wz*front_Px);
+        const bicycle_paper_real front_vPz = -(b1_Wpx*front_Px) + (b1_Wz*front_Py) + b2_Vpz;
+        const bicycle_paper_real front_height = (b1_upx*front_Py) + (b1_upz*front_Px) + b2_z + x_pos_x;
+        const bicycle_paper_real rear_vPx = x_V0x - (b3_Wz*rear_Py);
+        const bicycle_paper_real rear_vPy = x_V0y + (b3_Wz*rear_Px);
+        const bicycle_paper_real rear_vPz = (x_Omega0x*rear_Py) - (x_Omega0y*rear_Px) + x_V0z;
+        const bicycle_paper_real rear_height = x_pos_x + (rear_Px*up0_x) + (rear_Py*up0_y);
+        const bicycle_paper_real out0_ = front_height;  /* height_front */
+        const bicycle_paper_real out1_ = rear_height;  /* height_rear */
+        const bicycle_paper_real out2_ = front_vPx;  /* cv_front_x */
+        const bicycle_paper_real out3_ = front_vPy;  /* cv_front_y */
+        const bicycle_paper_real out4_ = front_vPz;  /* cv_front_z */
+        const bicycle_paper_real out5_ = rear_vPx;  /* cv_rear_x */
+        const bicycle_paper_real out6_ = rear_vPy;  /* cv_rear_y */
+        const bicycle_paper_real out7_ = rear_vPz;  /* cv_rear_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         holonomic[BICYCLE_PAPER_HOL_HEIGHT_FRONT] = out0_;
         holonomic[BICYCLE_PAPER_HOL_HEIGHT_REAR] = out1_;
@@ -1509,87 +1507,87 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
  * Operations: 107 before CSE, 96 after. */
-int bicycle_paper_holonomic_jacobian(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t holonomic[BICYCLE_PAPER_NHOL], real_t jacobian[BICYCLE_PAPER_NHOL_JAC])
+int bicycle_paper_holonomic_jacobian(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real holonomic[BICYCLE_PAPER_NHOL], bicycle_paper_real jacobian[BICYCLE_PAPER_NHOL_JAC])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_pos_x = x[BICYCLE_PAPER_X_POS_X];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_pos_x = x[BICYCLE_PAPER_X_POS_X];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t3 = (pc*up0_x) + (pc_1*up0_y);
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t3 = (pc*up0_x) + (pc_1*up0_y);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*t3) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t b1_z = (d_O1n*up0_y) + (d_O1s*up0_x);
-        const real_t b2_z = (b1_upx*d_fo) + b1_z;
+        const bicycle_paper_real b1_upx = (c1*t3) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real b1_z = (d_O1n*up0_y) + (d_O1s*up0_x);
+        const bicycle_paper_real b2_z = (b1_upx*d_fo) + b1_z;
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t t4 = rear_k*up0_x;
-        const real_t rear_Px = -t4;
-        const real_t t5 = -rear_k*up0_y;
-        const real_t rear_Py = t5;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real t4 = rear_k*up0_x;
+        const bicycle_paper_real rear_Px = -t4;
+        const bicycle_paper_real t5 = -rear_k*up0_y;
+        const bicycle_paper_real rear_Py = t5;
         /* contact point velocities and heights */
-        const real_t front_height = (b1_upx*front_Py) + (b1_upz*front_Px) + b2_z + x_pos_x;
-        const real_t rear_height = x_pos_x + (rear_Px*up0_x) + (rear_Py*up0_y);
+        const bicycle_paper_real front_height = (b1_upx*front_Py) + (b1_upz*front_Px) + b2_z + x_pos_x;
+        const bicycle_paper_real rear_height = x_pos_x + (rear_Px*up0_x) + (rear_Py*up0_y);
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_b1_upx = c1*((pc*up0_y) + (pc_2*up0_x));
-        const real_t dpitch_b1_upz = t3;
-        const real_t dpitch_b1_z = (d_O1s*up0_y) + (pc_3*up0_x);
-        const real_t dpitch_b2_z = (dpitch_b1_upx*d_fo) + dpitch_b1_z;
-        const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*dpitch_b1_upx) + (b1_upz*dpitch_b1_upz));
-        const real_t dpitch_front_k = dpitch_front_inv*p_h2;
-        const real_t dpitch_front_Px = -(b1_upz*dpitch_front_k) - (dpitch_b1_upz*front_k);
-        const real_t dpitch_front_Py = -(b1_upx*dpitch_front_k) - (dpitch_b1_upx*front_k);
-        const real_t dpitch_front_height = (b1_upx*dpitch_front_Py) + (b1_upz*dpitch_front_Px) + (dpitch_b1_upx*front_Py) + (dpitch_b1_upz*front_Px) + dpitch_b2_z;
-        const real_t dpitch_rear_Px = t5;
-        const real_t dpitch_rear_Py = t4;
-        const real_t dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Py)) + (up0_y*(dpitch_rear_Py + rear_Px));
-        const real_t out0_ = front_height;  /* height_front */
-        const real_t out1_ = rear_height;  /* height_rear */
-        const real_t out2_ = 1.0;
-        const real_t out3_ = dpitch_front_height;
-        const real_t out4_ = 1.0;
-        const real_t out5_ = dpitch_rear_height;
+        const bicycle_paper_real dpitch_b1_upx = c1*((pc*up0_y) + (pc_2*up0_x));
+        const bicycle_paper_real dpitch_b1_upz = t3;
+        const bicycle_paper_real dpitch_b1_z = (d_O1s*up0_y) + (pc_3*up0_x);
+        const bicycle_paper_real dpitch_b2_z = (dpitch_b1_upx*d_fo) + dpitch_b1_z;
+        const bicycle_paper_real dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*dpitch_b1_upx) + (b1_upz*dpitch_b1_upz));
+        const bicycle_paper_real dpitch_front_k = dpitch_front_inv*p_h2;
+        const bicycle_paper_real dpitch_front_Px = -(b1_upz*dpitch_front_k) - (dpitch_b1_upz*front_k);
+        const bicycle_paper_real dpitch_front_Py = -(b1_upx*dpitch_front_k) - (dpitch_b1_upx*front_k);
+        const bicycle_paper_real dpitch_front_height = (b1_upx*dpitch_front_Py) + (b1_upz*dpitch_front_Px) + (dpitch_b1_upx*front_Py) + (dpitch_b1_upz*front_Px) + dpitch_b2_z;
+        const bicycle_paper_real dpitch_rear_Px = t5;
+        const bicycle_paper_real dpitch_rear_Py = t4;
+        const bicycle_paper_real dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Py)) + (up0_y*(dpitch_rear_Py + rear_Px));
+        const bicycle_paper_real out0_ = front_height;  /* height_front */
+        const bicycle_paper_real out1_ = rear_height;  /* height_rear */
+        const bicycle_paper_real out2_ = 1.0;
+        const bicycle_paper_real out3_ = dpitch_front_height;
+        const bicycle_paper_real out4_ = 1.0;
+        const bicycle_paper_real out5_ = dpitch_rear_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         holonomic[BICYCLE_PAPER_HOL_HEIGHT_FRONT] = out0_;
         holonomic[BICYCLE_PAPER_HOL_HEIGHT_REAR] = out1_;
@@ -1605,136 +1603,136 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 369 before CSE, 135 after. */
-int bicycle_paper_outputs(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t y[BICYCLE_PAPER_NY])
+int bicycle_paper_outputs(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real y[BICYCLE_PAPER_NY])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_pos_y = x[BICYCLE_PAPER_X_POS_Y];
-    const real_t x_pos_z = x[BICYCLE_PAPER_X_POS_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
-    const real_t b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_pos_y = x[BICYCLE_PAPER_X_POS_Y];
+    const bicycle_paper_real x_pos_z = x[BICYCLE_PAPER_X_POS_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const bicycle_paper_real x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const bicycle_paper_real x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const bicycle_paper_real x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const bicycle_paper_real x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const bicycle_paper_real x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
+    const bicycle_paper_real b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_z*x_quat_z);
-        const real_t t1 = 2.0*t0;
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t t3 = (2.0*t2) - 1.0;
-        const real_t t4 = -t1 - t3;
+        const bicycle_paper_real t0 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t1 = 2.0*t0;
+        const bicycle_paper_real t2 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t3 = (2.0*t2) - 1.0;
+        const bicycle_paper_real t4 = -t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = 2.0*x_quat_w;
-        const real_t t6 = x_quat_z*t5;
-        const real_t t7 = -(2.0*x_quat_x*x_quat_y) + t6;
-        const real_t up0_y = -t7;
-        const real_t t8 = x_quat_y*t5;
-        const real_t t9 = 2.0*x_quat_x;
-        const real_t t10 = (x_quat_z*t9) + t8;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_x*x_quat_x);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+        const bicycle_paper_real up0_x = t4;
+        const bicycle_paper_real t5 = 2.0*x_quat_w;
+        const bicycle_paper_real t6 = x_quat_z*t5;
+        const bicycle_paper_real t7 = -(2.0*x_quat_x*x_quat_y) + t6;
+        const bicycle_paper_real up0_y = -t7;
+        const bicycle_paper_real t8 = x_quat_y*t5;
+        const bicycle_paper_real t9 = 2.0*x_quat_x;
+        const bicycle_paper_real t10 = (x_quat_z*t9) + t8;
+        const bicycle_paper_real up0_z = t10;
+        const bicycle_paper_real t11 = (x_quat_x*x_quat_x);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
         /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
-        const real_t b1_R000 = c1*pc;
-        const real_t b1_R001 = pc_0*s1;
-        const real_t b1_R010 = c1*pc_1;
-        const real_t b1_R011 = pc_2*s1;
+        const bicycle_paper_real b1_R000 = c1*pc;
+        const bicycle_paper_real b1_R001 = pc_0*s1;
+        const bicycle_paper_real b1_R010 = c1*pc_1;
+        const bicycle_paper_real b1_R011 = pc_2*s1;
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t b2_O0x = d_O1s + (b1_R000*d_fo);
-        const real_t b2_O0y = d_O1n + (b1_R010*d_fo);
-        const real_t b2_O0z = d_fo*s1;
+        const bicycle_paper_real b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real b2_O0x = d_O1s + (b1_R000*d_fo);
+        const bicycle_paper_real b2_O0y = d_O1n + (b1_R010*d_fo);
+        const bicycle_paper_real b2_O0z = d_fo*s1;
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Py = -rear_k*up0_y;
-        const real_t t12 = x_quat_x*t5;
-        const real_t t13 = 2.0*x_quat_y*x_quat_z;
-        const real_t t14 = t12 - t13;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real t12 = x_quat_x*t5;
+        const bicycle_paper_real t13 = 2.0*x_quat_y*x_quat_z;
+        const bicycle_paper_real t14 = t12 - t13;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t14;
-        const real_t t15 = 2.0*t11;
-        const real_t t16 = -t15 - t3;
-        const real_t Rsae11 = t16;
-        const real_t Rsae20 = t7;
-        const real_t Rsae21 = t10;
-        const real_t Rsae22 = t4;
-        const real_t t17 = b2_O0z + (front_Py*s1);
-        const real_t t18 = -t14;
-        const real_t t19 = (b1_R000*front_Py) + (b1_R002*front_Px) + b2_O0x;
-        const real_t t20 = (x_quat_y*t9) + t6;
-        const real_t t21 = (b1_R010*front_Py) + (b1_R012*front_Px) + b2_O0y;
-        const real_t t22 = -t1 - t15 + 1.0;
-        const real_t t23 = t12 + t13;
-        const real_t t24 = (2.0*x_quat_x*x_quat_z) - t8;
-        const real_t t25 = (b1_R001*t24) + (b1_R011*t23) + (c1*t16);
-        const real_t t26 = -(b1_R001*t20) - (b1_R011*t22) - (c1*t18);
-        const real_t t27 = (1.0/BICYCLE_PAPER_SQRT((t25*t25) + (t26*t26)));
-        const real_t t28 = (1.0/BICYCLE_PAPER_SQRT((t14*t14) + (t16*t16)));
-        const real_t out0_ = BICYCLE_PAPER_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = BICYCLE_PAPER_ATAN2(Rsae21, BICYCLE_PAPER_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = BICYCLE_PAPER_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = -x_r1;  /* steer */
-        const real_t out4_ = BICYCLE_PAPER_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
-        const real_t out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, -rear_Px) + 3.141592653589793;  /* psi3 */
-        const real_t out6_ = x_pos_y;  /* x */
-        const real_t out7_ = x_pos_z;  /* y */
-        const real_t out8_ = x_pos_y + (t17*t18) + (t19*t20) + (t21*t22);  /* front_x */
-        const real_t out9_ = x_pos_z + (t16*t17) + (t19*t24) + (t21*t23);  /* front_y */
-        const real_t out10_ = t25*t27;  /* front_hx */
-        const real_t out11_ = t26*t27;  /* front_hy */
-        const real_t out12_ = x_pos_y + (rear_Px*t20) + (rear_Py*t22);  /* rear_x */
-        const real_t out13_ = x_pos_z + (rear_Px*t24) + (rear_Py*t23);  /* rear_y */
-        const real_t out14_ = t16*t28;  /* rear_hx */
-        const real_t out15_ = t14*t28;  /* rear_hy */
-        const real_t out16_ = x_V0x;  /* V0x */
-        const real_t out17_ = x_V0y;  /* V0y */
-        const real_t out18_ = x_V0z;  /* V0z */
-        const real_t out19_ = x_Omega0x;  /* Omega0x */
-        const real_t out20_ = x_Omega0y;  /* Omega0y */
-        const real_t out21_ = x_Omega0z;  /* Omega0z */
-        const real_t out22_ = x_r1dot;  /* r1dot */
-        const real_t out23_ = x_r2dot;  /* r2dot */
-        const real_t out24_ = x_r3dot;  /* r3dot */
+        const bicycle_paper_real Rsae01 = t14;
+        const bicycle_paper_real t15 = 2.0*t11;
+        const bicycle_paper_real t16 = -t15 - t3;
+        const bicycle_paper_real Rsae11 = t16;
+        const bicycle_paper_real Rsae20 = t7;
+        const bicycle_paper_real Rsae21 = t10;
+        const bicycle_paper_real Rsae22 = t4;
+        const bicycle_paper_real t17 = b2_O0z + (front_Py*s1);
+        const bicycle_paper_real t18 = -t14;
+        const bicycle_paper_real t19 = (b1_R000*front_Py) + (b1_R002*front_Px) + b2_O0x;
+        const bicycle_paper_real t20 = (x_quat_y*t9) + t6;
+        const bicycle_paper_real t21 = (b1_R010*front_Py) + (b1_R012*front_Px) + b2_O0y;
+        const bicycle_paper_real t22 = -t1 - t15 + 1.0;
+        const bicycle_paper_real t23 = t12 + t13;
+        const bicycle_paper_real t24 = (2.0*x_quat_x*x_quat_z) - t8;
+        const bicycle_paper_real t25 = (b1_R001*t24) + (b1_R011*t23) + (c1*t16);
+        const bicycle_paper_real t26 = -(b1_R001*t20) - (b1_R011*t22) - (c1*t18);
+        const bicycle_paper_real t27 = (1.0/BICYCLE_PAPER_SQRT((t25*t25) + (t26*t26)));
+        const bicycle_paper_real t28 = (1.0/BICYCLE_PAPER_SQRT((t14*t14) + (t16*t16)));
+        const bicycle_paper_real out0_ = BICYCLE_PAPER_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const bicycle_paper_real out1_ = BICYCLE_PAPER_ATAN2(Rsae21, BICYCLE_PAPER_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const bicycle_paper_real out2_ = BICYCLE_PAPER_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const bicycle_paper_real out3_ = -x_r1;  /* steer */
+        const bicycle_paper_real out4_ = BICYCLE_PAPER_ATAN2(-front_Py, -front_Px) + 3.141592653589793;  /* psi2 */
+        const bicycle_paper_real out5_ = BICYCLE_PAPER_ATAN2(-rear_Py, -rear_Px) + 3.141592653589793;  /* psi3 */
+        const bicycle_paper_real out6_ = x_pos_y;  /* x */
+        const bicycle_paper_real out7_ = x_pos_z;  /* y */
+        const bicycle_paper_real out8_ = x_pos_y + (t17*t18) + (t19*t20) + (t21*t22);  /* front_x */
+        const bicycle_paper_real out9_ = x_pos_z + (t16*t17) + (t19*t24) + (t21*t23);  /* front_y */
+        const bicycle_paper_real out10_ = t25*t27;  /* front_hx */
+        const bicycle_paper_real out11_ = t26*t27;  /* front_hy */
+        const bicycle_paper_real out12_ = x_pos_y + (rear_Px*t20) + (rear_Py*t22);  /* rear_x */
+        const bicycle_paper_real out13_ = x_pos_z + (rear_Px*t24) + (rear_Py*t23);  /* rear_y */
+        const bicycle_paper_real out14_ = t16*t28;  /* rear_hx */
+        const bicycle_paper_real out15_ = t14*t28;  /* rear_hy */
+        const bicycle_paper_real out16_ = x_V0x;  /* V0x */
+        const bicycle_paper_real out17_ = x_V0y;  /* V0y */
+        const bicycle_paper_real out18_ = x_V0z;  /* V0z */
+        const bicycle_paper_real out19_ = x_Omega0x;  /* Omega0x */
+        const bicycle_paper_real out20_ = x_Omega0y;  /* Omega0y */
+        const bicycle_paper_real out21_ = x_Omega0z;  /* Omega0z */
+        const bicycle_paper_real out22_ = x_r1dot;  /* r1dot */
+        const bicycle_paper_real out23_ = x_r2dot;  /* r2dot */
+        const bicycle_paper_real out24_ = x_r3dot;  /* r3dot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
@@ -1771,176 +1769,176 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 189 before CSE, 179 after (179 without B). */
-static int bicycle_paper_velocity_completion(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t vD[BICYCLE_PAPER_ND], real_t B[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN])
+static int bicycle_paper_velocity_completion(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real vD[BICYCLE_PAPER_ND], bicycle_paper_real B[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
-    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const bicycle_paper_real b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const bicycle_paper_real b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const bicycle_paper_real b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const bicycle_paper_real b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const bicycle_paper_real lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const bicycle_paper_real lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const bicycle_paper_real lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const bicycle_paper_real lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const bicycle_paper_real pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const bicycle_paper_real pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t3 = c1*pc;
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t3 = c1*pc;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t3;
-        const real_t t4 = pc_0*s1;
-        const real_t b1_J1_0 = t4;
-        const real_t t5 = c1*pc_1;
-        const real_t b1_J0_1 = t5;
-        const real_t t6 = pc_2*s1;
-        const real_t b1_J1_1 = t6;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t3;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t4;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t5;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t6;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const bicycle_paper_real b1_J0_0 = t3;
+        const bicycle_paper_real t4 = pc_0*s1;
+        const bicycle_paper_real b1_J1_0 = t4;
+        const bicycle_paper_real t5 = c1*pc_1;
+        const bicycle_paper_real b1_J0_1 = t5;
+        const bicycle_paper_real t6 = pc_2*s1;
+        const bicycle_paper_real b1_J1_1 = t6;
+        const bicycle_paper_real b1_J0_3 = d_O1n*s1;
+        const bicycle_paper_real b1_J3_3 = t3;
+        const bicycle_paper_real b1_J1_3 = d_O1n*c1;
+        const bicycle_paper_real b1_J4_3 = t4;
+        const bicycle_paper_real b1_J0_4 = pc_4*s1;
+        const bicycle_paper_real b1_J3_4 = t5;
+        const bicycle_paper_real b1_J1_4 = c1*pc_4;
+        const bicycle_paper_real b1_J4_4 = t6;
+        const bicycle_paper_real b1_J0_5 = c1*pc_5;
+        const bicycle_paper_real b1_J1_5 = pc_6*s1;
+        const bicycle_paper_real b2_J0_3 = b1_J4_3*pc_7;
+        const bicycle_paper_real b2_J2_3 = b1_J1_3 + pc_8;
+        const bicycle_paper_real b2_J0_4 = b1_J4_4*pc_7;
+        const bicycle_paper_real b2_J2_4 = b1_J1_4 + pc_9;
+        const bicycle_paper_real b2_J0_5 = b1_J2_5 + (c1*pc_7);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
+        const bicycle_paper_real front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const bicycle_paper_real front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const bicycle_paper_real front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const bicycle_paper_real front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const bicycle_paper_real front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const bicycle_paper_real front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const bicycle_paper_real front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const bicycle_paper_real front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const bicycle_paper_real front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const bicycle_paper_real front_C2_6 = d_fo + front_Py;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/rear_Px);
-        const real_t lu_L2_0 = -lu_inv0*rear_Py;
-        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
+        const bicycle_paper_real lu_inv0 = (1.0/rear_Px);
+        const bicycle_paper_real lu_L2_0 = -lu_inv0*rear_Py;
+        const bicycle_paper_real lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t lu_L4_3 = front_C0_3*lu_inv3;
-        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
+        const bicycle_paper_real lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
+        const bicycle_paper_real lu_inv3 = (1.0/lu_a3_3_1);
+        const bicycle_paper_real lu_L4_3 = front_C0_3*lu_inv3;
+        const bicycle_paper_real lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
+        const bicycle_paper_real lu_L5_3 = lu_a5_3_1*lu_inv3;
+        const bicycle_paper_real lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
+        const bicycle_paper_real lu_inv4 = (1.0/lu_a4_4_3);
+        const bicycle_paper_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_paper_real lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_paper_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
-        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
-        const real_t H0_z1 = -H0_z3*rear_Py;
-        const real_t H0_z0 = -H0_z4 - lu_inv0;
-        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
-        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
-        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
-        const real_t H2_y4 = front_C2_6*lu_L4_3;
-        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
-        const real_t H2_z1 = -H2_z3*rear_Py;
-        const real_t vD0 = x_V0y*lu_L2_0;
-        const real_t vD1 = (H0_z1*x_V0y) + (H1_z1*x_Omega0y) + (H2_z1*x_r1dot);
-        const real_t vD2 = (H0_z3*x_V0y) + (H1_z3*x_Omega0y) + (H2_z3*x_r1dot);
-        const real_t t7 = (H1_z4*x_Omega0y) + (H2_z4*x_r1dot);
-        const real_t vD3 = (H0_z4*x_V0y) + t7;
-        const real_t vD4 = (H0_z5*x_V0y) + (H1_z5*x_Omega0y) + (H2_z5*x_r1dot);
-        const real_t vD5 = (H0_z0*x_V0y) - t7;
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
-        const real_t out5_ = vD5;
+        const bicycle_paper_real H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
+        const bicycle_paper_real H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
+        const bicycle_paper_real H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
+        const bicycle_paper_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_paper_real H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
+        const bicycle_paper_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
+        const bicycle_paper_real H0_z1 = -H0_z3*rear_Py;
+        const bicycle_paper_real H0_z0 = -H0_z4 - lu_inv0;
+        const bicycle_paper_real H1_y3 = -(c1*rear_Px) - front_C2_4;
+        const bicycle_paper_real H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
+        const bicycle_paper_real H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
+        const bicycle_paper_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_paper_real H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
+        const bicycle_paper_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
+        const bicycle_paper_real H1_z1 = -(H1_z3*rear_Py) + rear_Px;
+        const bicycle_paper_real H2_y4 = front_C2_6*lu_L4_3;
+        const bicycle_paper_real H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
+        const bicycle_paper_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_paper_real H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
+        const bicycle_paper_real H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
+        const bicycle_paper_real H2_z1 = -H2_z3*rear_Py;
+        const bicycle_paper_real vD0 = x_V0y*lu_L2_0;
+        const bicycle_paper_real vD1 = (H0_z1*x_V0y) + (H1_z1*x_Omega0y) + (H2_z1*x_r1dot);
+        const bicycle_paper_real vD2 = (H0_z3*x_V0y) + (H1_z3*x_Omega0y) + (H2_z3*x_r1dot);
+        const bicycle_paper_real t7 = (H1_z4*x_Omega0y) + (H2_z4*x_r1dot);
+        const bicycle_paper_real vD3 = (H0_z4*x_V0y) + t7;
+        const bicycle_paper_real vD4 = (H0_z5*x_V0y) + (H1_z5*x_Omega0y) + (H2_z5*x_r1dot);
+        const bicycle_paper_real vD5 = (H0_z0*x_V0y) - t7;
+        const bicycle_paper_real out0_ = vD0;
+        const bicycle_paper_real out1_ = vD1;
+        const bicycle_paper_real out2_ = vD2;
+        const bicycle_paper_real out3_ = vD3;
+        const bicycle_paper_real out4_ = vD4;
+        const bicycle_paper_real out5_ = vD5;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out6_ = 0.0;
-            const real_t out7_ = H0_z5;
-            const real_t out8_ = H0_z0;
-            const real_t out9_ = 0.0;
-            const real_t out10_ = H1_z5;
-            const real_t out11_ = -H1_z4;
-            const real_t out12_ = 1.0;
-            const real_t out13_ = H2_z5;
-            const real_t out14_ = -H2_z4;
+            const bicycle_paper_real out6_ = 0.0;
+            const bicycle_paper_real out7_ = H0_z5;
+            const bicycle_paper_real out8_ = H0_z0;
+            const bicycle_paper_real out9_ = 0.0;
+            const bicycle_paper_real out10_ = H1_z5;
+            const bicycle_paper_real out11_ = -H1_z4;
+            const bicycle_paper_real out12_ = 1.0;
+            const bicycle_paper_real out13_ = H2_z5;
+            const bicycle_paper_real out14_ = -H2_z4;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + out14_;
+            const bicycle_paper_real sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + out14_;
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
             B[0] = out6_;
             B[1] = out7_;
@@ -1966,158 +1964,158 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 93 before CSE, 86 after. */
-static int bicycle_paper_constraint_matrix(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL])
+static int bicycle_paper_constraint_matrix(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const bicycle_paper_real b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const bicycle_paper_real b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const bicycle_paper_real b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const bicycle_paper_real b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const bicycle_paper_real pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const bicycle_paper_real pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t3 = c1*pc;
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t3 = c1*pc;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t3;
-        const real_t t4 = pc_0*s1;
-        const real_t b1_J1_0 = t4;
-        const real_t t5 = c1*pc_1;
-        const real_t b1_J0_1 = t5;
-        const real_t t6 = pc_2*s1;
-        const real_t b1_J1_1 = t6;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t3;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t4;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t5;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t6;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const bicycle_paper_real b1_J0_0 = t3;
+        const bicycle_paper_real t4 = pc_0*s1;
+        const bicycle_paper_real b1_J1_0 = t4;
+        const bicycle_paper_real t5 = c1*pc_1;
+        const bicycle_paper_real b1_J0_1 = t5;
+        const bicycle_paper_real t6 = pc_2*s1;
+        const bicycle_paper_real b1_J1_1 = t6;
+        const bicycle_paper_real b1_J0_3 = d_O1n*s1;
+        const bicycle_paper_real b1_J3_3 = t3;
+        const bicycle_paper_real b1_J1_3 = d_O1n*c1;
+        const bicycle_paper_real b1_J4_3 = t4;
+        const bicycle_paper_real b1_J0_4 = pc_4*s1;
+        const bicycle_paper_real b1_J3_4 = t5;
+        const bicycle_paper_real b1_J1_4 = c1*pc_4;
+        const bicycle_paper_real b1_J4_4 = t6;
+        const bicycle_paper_real b1_J0_5 = c1*pc_5;
+        const bicycle_paper_real b1_J1_5 = pc_6*s1;
+        const bicycle_paper_real b2_J0_3 = b1_J4_3*pc_7;
+        const bicycle_paper_real b2_J2_3 = b1_J1_3 + pc_8;
+        const bicycle_paper_real b2_J0_4 = b1_J4_4*pc_7;
+        const bicycle_paper_real b2_J2_4 = b1_J1_4 + pc_9;
+        const bicycle_paper_real b2_J0_5 = b1_J2_5 + (c1*pc_7);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
-        const real_t t7 = -rear_Py;
-        const real_t out0_ = b1_J2_0;
-        const real_t out1_ = b1_J2_1;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = front_C0_3;
-        const real_t out4_ = front_C0_4;
-        const real_t out5_ = front_C0_5;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = -front_Py;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = b1_J0_0;
-        const real_t out10_ = b1_J0_1;
-        const real_t out11_ = s1;
-        const real_t out12_ = front_C1_3;
-        const real_t out13_ = front_C1_4;
-        const real_t out14_ = front_C1_5;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = front_Px;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = b1_J1_0;
-        const real_t out19_ = b1_J1_1;
-        const real_t out20_ = c1;
-        const real_t out21_ = front_C2_3;
-        const real_t out22_ = front_C2_4;
-        const real_t out23_ = front_C2_5;
-        const real_t out24_ = front_C2_6;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 1.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = t7;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = t7;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = 1.0;
-        const real_t out38_ = 0.0;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = 0.0;
-        const real_t out41_ = rear_Px;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = rear_Px;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = 1.0;
-        const real_t out48_ = rear_Py;
-        const real_t out49_ = -rear_Px;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = 0.0;
+        const bicycle_paper_real front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const bicycle_paper_real front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const bicycle_paper_real front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const bicycle_paper_real front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const bicycle_paper_real front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const bicycle_paper_real front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const bicycle_paper_real front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const bicycle_paper_real front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const bicycle_paper_real front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const bicycle_paper_real front_C2_6 = d_fo + front_Py;
+        const bicycle_paper_real t7 = -rear_Py;
+        const bicycle_paper_real out0_ = b1_J2_0;
+        const bicycle_paper_real out1_ = b1_J2_1;
+        const bicycle_paper_real out2_ = 0.0;
+        const bicycle_paper_real out3_ = front_C0_3;
+        const bicycle_paper_real out4_ = front_C0_4;
+        const bicycle_paper_real out5_ = front_C0_5;
+        const bicycle_paper_real out6_ = 0.0;
+        const bicycle_paper_real out7_ = -front_Py;
+        const bicycle_paper_real out8_ = 0.0;
+        const bicycle_paper_real out9_ = b1_J0_0;
+        const bicycle_paper_real out10_ = b1_J0_1;
+        const bicycle_paper_real out11_ = s1;
+        const bicycle_paper_real out12_ = front_C1_3;
+        const bicycle_paper_real out13_ = front_C1_4;
+        const bicycle_paper_real out14_ = front_C1_5;
+        const bicycle_paper_real out15_ = 0.0;
+        const bicycle_paper_real out16_ = front_Px;
+        const bicycle_paper_real out17_ = 0.0;
+        const bicycle_paper_real out18_ = b1_J1_0;
+        const bicycle_paper_real out19_ = b1_J1_1;
+        const bicycle_paper_real out20_ = c1;
+        const bicycle_paper_real out21_ = front_C2_3;
+        const bicycle_paper_real out22_ = front_C2_4;
+        const bicycle_paper_real out23_ = front_C2_5;
+        const bicycle_paper_real out24_ = front_C2_6;
+        const bicycle_paper_real out25_ = 0.0;
+        const bicycle_paper_real out26_ = 0.0;
+        const bicycle_paper_real out27_ = 1.0;
+        const bicycle_paper_real out28_ = 0.0;
+        const bicycle_paper_real out29_ = 0.0;
+        const bicycle_paper_real out30_ = 0.0;
+        const bicycle_paper_real out31_ = 0.0;
+        const bicycle_paper_real out32_ = t7;
+        const bicycle_paper_real out33_ = 0.0;
+        const bicycle_paper_real out34_ = 0.0;
+        const bicycle_paper_real out35_ = t7;
+        const bicycle_paper_real out36_ = 0.0;
+        const bicycle_paper_real out37_ = 1.0;
+        const bicycle_paper_real out38_ = 0.0;
+        const bicycle_paper_real out39_ = 0.0;
+        const bicycle_paper_real out40_ = 0.0;
+        const bicycle_paper_real out41_ = rear_Px;
+        const bicycle_paper_real out42_ = 0.0;
+        const bicycle_paper_real out43_ = 0.0;
+        const bicycle_paper_real out44_ = rear_Px;
+        const bicycle_paper_real out45_ = 0.0;
+        const bicycle_paper_real out46_ = 0.0;
+        const bicycle_paper_real out47_ = 1.0;
+        const bicycle_paper_real out48_ = rear_Py;
+        const bicycle_paper_real out49_ = -rear_Px;
+        const bicycle_paper_real out50_ = 0.0;
+        const bicycle_paper_real out51_ = 0.0;
+        const bicycle_paper_real out52_ = 0.0;
+        const bicycle_paper_real out53_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2187,500 +2185,500 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 738 before CSE, 491 after. */
-static int bicycle_paper_motion_terms(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW], real_t M[BICYCLE_PAPER_NVEL * BICYCLE_PAPER_NVEL], real_t g[BICYCLE_PAPER_NVEL], real_t C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL], real_t cdv[BICYCLE_PAPER_ND], real_t rates[BICYCLE_PAPER_NQ])
+static int bicycle_paper_motion_terms(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real M[BICYCLE_PAPER_NVEL * BICYCLE_PAPER_NVEL], bicycle_paper_real g[BICYCLE_PAPER_NVEL], bicycle_paper_real C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL], bicycle_paper_real cdv[BICYCLE_PAPER_ND], bicycle_paper_real rates[BICYCLE_PAPER_NQ])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t u_tau_r1 = u[BICYCLE_PAPER_U_TAU_R1];
-    const real_t u_tau_r2 = u[BICYCLE_PAPER_U_TAU_R2];
-    const real_t u_tau_r3 = u[BICYCLE_PAPER_U_TAU_R3];
-    const real_t p_g = pw[BICYCLE_PAPER_PW_P_G];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
-    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
-    const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
-    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
-    const real_t b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
-    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
-    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
-    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
-    const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
-    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
-    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
-    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
-    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
-    const real_t pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const bicycle_paper_real x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const bicycle_paper_real x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const bicycle_paper_real x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const bicycle_paper_real x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const bicycle_paper_real x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const bicycle_paper_real u_tau_r1 = u[BICYCLE_PAPER_U_TAU_R1];
+    const bicycle_paper_real u_tau_r2 = u[BICYCLE_PAPER_U_TAU_R2];
+    const bicycle_paper_real u_tau_r3 = u[BICYCLE_PAPER_U_TAU_R3];
+    const bicycle_paper_real p_g = pw[BICYCLE_PAPER_PW_P_G];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
+    const bicycle_paper_real p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
+    const bicycle_paper_real b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
+    const bicycle_paper_real b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const bicycle_paper_real b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const bicycle_paper_real b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const bicycle_paper_real b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const bicycle_paper_real b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const bicycle_paper_real b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
+    const bicycle_paper_real b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const bicycle_paper_real b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
+    const bicycle_paper_real c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
+    const bicycle_paper_real c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
+    const bicycle_paper_real c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
+    const bicycle_paper_real c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const bicycle_paper_real pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const bicycle_paper_real pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const bicycle_paper_real pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
+    const bicycle_paper_real pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
+    const bicycle_paper_real pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
+    const bicycle_paper_real pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
+    const bicycle_paper_real pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
+    const bicycle_paper_real pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
+    const bicycle_paper_real pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
+    const bicycle_paper_real pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
+    const bicycle_paper_real pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
+    const bicycle_paper_real pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
+    const bicycle_paper_real pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
+    const bicycle_paper_real pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
+    const bicycle_paper_real pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
+    const bicycle_paper_real pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
+    const bicycle_paper_real pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
+    const bicycle_paper_real pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
+    const bicycle_paper_real pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
+    const bicycle_paper_real pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
+    const bicycle_paper_real pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
+    const bicycle_paper_real pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
+    const bicycle_paper_real pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
+    const bicycle_paper_real pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
+    const bicycle_paper_real pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
+    const bicycle_paper_real pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
+    const bicycle_paper_real pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
+    const bicycle_paper_real pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
+    const bicycle_paper_real pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
+    const bicycle_paper_real pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
+    const bicycle_paper_real pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
+    const bicycle_paper_real pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
+    const bicycle_paper_real pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
+    const bicycle_paper_real pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
+    const bicycle_paper_real pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
+    const bicycle_paper_real pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
+    const bicycle_paper_real pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
+    const bicycle_paper_real pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
+    const bicycle_paper_real pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
+    const bicycle_paper_real pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
+    const bicycle_paper_real pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
+    const bicycle_paper_real pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
+    const bicycle_paper_real pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
+    const bicycle_paper_real pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
+    const bicycle_paper_real pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
+    const bicycle_paper_real pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
+    const bicycle_paper_real pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
+    const bicycle_paper_real pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
+    const bicycle_paper_real pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
+    const bicycle_paper_real pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
+    const bicycle_paper_real pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
+    const bicycle_paper_real pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
+    const bicycle_paper_real pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
+    const bicycle_paper_real pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
+    const bicycle_paper_real pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = 2.0*t0;
-        const real_t t2 = (x_quat_z*x_quat_z);
-        const real_t t3 = (2.0*t2) - 1.0;
-        const real_t t4 = -t1 - t3;
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = 2.0*t0;
+        const bicycle_paper_real t2 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t3 = (2.0*t2) - 1.0;
+        const bicycle_paper_real t4 = -t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = 2.0*x_quat_w;
-        const real_t t6 = x_quat_z*t5;
-        const real_t t7 = (2.0*x_quat_x*x_quat_y) - t6;
-        const real_t up0_y = t7;
-        const real_t t8 = x_quat_y*t5;
-        const real_t t9 = 2.0*x_quat_x;
-        const real_t t10 = (x_quat_z*t9) + t8;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_x*x_quat_x);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
+        const bicycle_paper_real up0_x = t4;
+        const bicycle_paper_real t5 = 2.0*x_quat_w;
+        const bicycle_paper_real t6 = x_quat_z*t5;
+        const bicycle_paper_real t7 = (2.0*x_quat_x*x_quat_y) - t6;
+        const bicycle_paper_real up0_y = t7;
+        const bicycle_paper_real t8 = x_quat_y*t5;
+        const bicycle_paper_real t9 = 2.0*x_quat_x;
+        const bicycle_paper_real t10 = (x_quat_z*t9) + t8;
+        const bicycle_paper_real up0_z = t10;
+        const bicycle_paper_real t11 = (x_quat_x*x_quat_x);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + t0 + t11 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t17 = c1*pc;
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t17 = c1*pc;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t17;
-        const real_t t18 = pc_0*s1;
-        const real_t b1_J1_0 = t18;
-        const real_t t19 = c1*pc_1;
-        const real_t b1_J0_1 = t19;
-        const real_t t20 = pc_2*s1;
-        const real_t b1_J1_1 = t20;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t17;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t18;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t19;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t20;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
-        const real_t t21 = (pc*up0_x) + (pc_1*up0_y);
+        const bicycle_paper_real b1_J0_0 = t17;
+        const bicycle_paper_real t18 = pc_0*s1;
+        const bicycle_paper_real b1_J1_0 = t18;
+        const bicycle_paper_real t19 = c1*pc_1;
+        const bicycle_paper_real b1_J0_1 = t19;
+        const bicycle_paper_real t20 = pc_2*s1;
+        const bicycle_paper_real b1_J1_1 = t20;
+        const bicycle_paper_real b1_J0_3 = d_O1n*s1;
+        const bicycle_paper_real b1_J3_3 = t17;
+        const bicycle_paper_real b1_J1_3 = d_O1n*c1;
+        const bicycle_paper_real b1_J4_3 = t18;
+        const bicycle_paper_real b1_J0_4 = pc_4*s1;
+        const bicycle_paper_real b1_J3_4 = t19;
+        const bicycle_paper_real b1_J1_4 = c1*pc_4;
+        const bicycle_paper_real b1_J4_4 = t20;
+        const bicycle_paper_real b1_J0_5 = c1*pc_5;
+        const bicycle_paper_real b1_J1_5 = pc_6*s1;
+        const bicycle_paper_real b2_J0_3 = b1_J4_3*pc_7;
+        const bicycle_paper_real b2_J2_3 = b1_J1_3 + pc_8;
+        const bicycle_paper_real b2_J0_4 = b1_J4_4*pc_7;
+        const bicycle_paper_real b2_J2_4 = b1_J1_4 + pc_9;
+        const bicycle_paper_real b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const bicycle_paper_real t21 = (pc*up0_x) + (pc_1*up0_y);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*t21) + (s1*up0_z);
-        const real_t b1_upy = (c1*up0_z) - (s1*t21);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t t40 = (c1*pc_36) + pc_37;
-        const real_t t41 = c1*pc_38;
-        const real_t t42 = pc_40 + t41;
-        const real_t t43 = c1*pc_43;
+        const bicycle_paper_real b1_upx = (c1*t21) + (s1*up0_z);
+        const bicycle_paper_real b1_upy = (c1*up0_z) - (s1*t21);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real t40 = (c1*pc_36) + pc_37;
+        const bicycle_paper_real t41 = c1*pc_38;
+        const bicycle_paper_real t42 = pc_40 + t41;
+        const bicycle_paper_real t43 = c1*pc_43;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_1_hx = pc_44 + t43;
-        const real_t t44 = c1*pc_45;
-        const real_t c0_1_hy = pc_46 + t44;
-        const real_t c0_1_hz = c1_2_hx*s1;
-        const real_t t45 = (c1*pc_34) + pc_47;
-        const real_t t46 = (c1*c1);
-        const real_t t47 = (s1*s1);
-        const real_t t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
-        const real_t t49 = (pc*t48) + t41;
-        const real_t c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_48*t45) + pc_49;
-        const real_t t50 = pc_50 + t43;
-        const real_t c0_1_I01 = (d_O1s*t45) + (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + pc_51;
-        const real_t t51 = c1*s1;
-        const real_t t52 = t51*(c1_2_I00 - c1_2_I11);
-        const real_t c0_1_I02 = (pc*t52) + (s1*(pc_38 + pc_39));
-        const real_t c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_52) + (pc_1*t48))) + (pc_53*t50) + pc_54;
-        const real_t c0_1_I12 = (pc_1*t52) + (s1*(pc_52 + pc_55));
-        const real_t c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t44)) + pc_60;
+        const bicycle_paper_real c0_1_hx = pc_44 + t43;
+        const bicycle_paper_real t44 = c1*pc_45;
+        const bicycle_paper_real c0_1_hy = pc_46 + t44;
+        const bicycle_paper_real c0_1_hz = c1_2_hx*s1;
+        const bicycle_paper_real t45 = (c1*pc_34) + pc_47;
+        const bicycle_paper_real t46 = (c1*c1);
+        const bicycle_paper_real t47 = (s1*s1);
+        const bicycle_paper_real t48 = (c1_2_I00*t46) + (c1_2_I11*t47);
+        const bicycle_paper_real t49 = (pc*t48) + t41;
+        const bicycle_paper_real c0_1_I00 = (pc*t49) + (pc_1*t40) + (pc_48*t45) + pc_49;
+        const bicycle_paper_real t50 = pc_50 + t43;
+        const bicycle_paper_real c0_1_I01 = (d_O1s*t45) + (pc_0*t40) + (pc_1*t49) + (pc_3*t50) + pc_51;
+        const bicycle_paper_real t51 = c1*s1;
+        const bicycle_paper_real t52 = t51*(c1_2_I00 - c1_2_I11);
+        const bicycle_paper_real c0_1_I02 = (pc*t52) + (s1*(pc_38 + pc_39));
+        const bicycle_paper_real c0_1_I11 = (pc_0*t42) + (pc_1*((c1*pc_52) + (pc_1*t48))) + (pc_53*t50) + pc_54;
+        const bicycle_paper_real c0_1_I12 = (pc_1*t52) + (s1*(pc_52 + pc_55));
+        const bicycle_paper_real c0_1_I22 = (c1_2_I00*t47) + (c1_2_I11*t46) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t44)) + pc_60;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w2_0wx = pc_30*s1;
-        const real_t w2_0wy = pc_31*s1;
-        const real_t w2_0wz = p_I2zz*c1;
-        const real_t w1_0vx = pc_33*s1;
-        const real_t w1_0vy = pc_34*s1;
-        const real_t w1_0vz = c1*c1_2_hx;
-        const real_t w1_0wx = (c1*pc_35) + t40;
-        const real_t w1_0wy = (c1*pc_39) + t42;
-        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
+        const bicycle_paper_real w2_0wx = pc_30*s1;
+        const bicycle_paper_real w2_0wy = pc_31*s1;
+        const bicycle_paper_real w2_0wz = p_I2zz*c1;
+        const bicycle_paper_real w1_0vx = pc_33*s1;
+        const bicycle_paper_real w1_0vy = pc_34*s1;
+        const bicycle_paper_real w1_0vz = c1*c1_2_hx;
+        const bicycle_paper_real w1_0wx = (c1*pc_35) + t40;
+        const bicycle_paper_real w1_0wy = (c1*pc_39) + t42;
+        const bicycle_paper_real w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
-        const real_t t12 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
-        const real_t t13 = (x_Omega0z*pc_3) + x_V0x;
-        const real_t t14 = (d_O1s*x_Omega0z) + x_V0y;
-        const real_t t15 = (pc*t13) + (pc_1*t14);
+        const bicycle_paper_real front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const bicycle_paper_real front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const bicycle_paper_real front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const bicycle_paper_real front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const bicycle_paper_real front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const bicycle_paper_real front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const bicycle_paper_real front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const bicycle_paper_real front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const bicycle_paper_real front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const bicycle_paper_real front_C2_6 = d_fo + front_Py;
+        const bicycle_paper_real t12 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
+        const bicycle_paper_real t13 = (x_Omega0z*pc_3) + x_V0x;
+        const bicycle_paper_real t14 = (d_O1s*x_Omega0z) + x_V0y;
+        const bicycle_paper_real t15 = (pc*t13) + (pc_1*t14);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = (c1*t15) + (s1*t12);
-        const real_t b1_Vpy = (c1*t12) - (s1*t15);
-        const real_t b1_Vpz = (pc_0*t14) + (pc_1*t13);
-        const real_t t16 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
-        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t16);
-        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t16);
-        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
-        const real_t b1_Wz = b1_Wpz + x_r1dot;
-        const real_t b2_Wz = b1_Wpy + x_r2dot;
-        const real_t b3_Wz = x_Omega0z + x_r3dot;
+        const bicycle_paper_real b1_Vpx = (c1*t15) + (s1*t12);
+        const bicycle_paper_real b1_Vpy = (c1*t12) - (s1*t15);
+        const bicycle_paper_real b1_Vpz = (pc_0*t14) + (pc_1*t13);
+        const bicycle_paper_real t16 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+        const bicycle_paper_real b1_Wpx = (x_Omega0z*s1) + (c1*t16);
+        const bicycle_paper_real b1_Wpy = (x_Omega0z*c1) - (s1*t16);
+        const bicycle_paper_real b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
+        const bicycle_paper_real b1_Wz = b1_Wpz + x_r1dot;
+        const bicycle_paper_real b2_Wz = b1_Wpy + x_r2dot;
+        const bicycle_paper_real b3_Wz = x_Omega0z + x_r3dot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b1_kvx = b1_Vpy*x_r1dot;
-        const real_t b1_kvy = -b1_Vpx*x_r1dot;
-        const real_t b1_kwx = b1_Wpy*x_r1dot;
-        const real_t b1_kwy = -b1_Wpx*x_r1dot;
-        const real_t b2_kvx = b1_kwy*pc_7;
-        const real_t t22 = (x_Omega0z*pc_12) + x_V0y;
-        const real_t t23 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
-        const real_t t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
+        const bicycle_paper_real b1_kvx = b1_Vpy*x_r1dot;
+        const bicycle_paper_real b1_kvy = -b1_Vpx*x_r1dot;
+        const bicycle_paper_real b1_kwx = b1_Wpy*x_r1dot;
+        const bicycle_paper_real b1_kwy = -b1_Wpx*x_r1dot;
+        const bicycle_paper_real b2_kvx = b1_kwy*pc_7;
+        const bicycle_paper_real t22 = (x_Omega0z*pc_12) + x_V0y;
+        const bicycle_paper_real t23 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
+        const bicycle_paper_real t24 = (x_Omega0y*t23) - (x_Omega0z*t22);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_13*t24;
-        const real_t t25 = (x_Omega0z*pc_14) + x_V0x;
-        const real_t t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
-        const real_t b0_fvy = pc_13*t26;
-        const real_t t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
-        const real_t b0_fvz = pc_13*t27;
-        const real_t t28 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
-        const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t28)) + (b0_hy*t27);
-        const real_t t29 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
-        const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t29)) - (b0_hx*t27);
-        const real_t b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
-        const real_t t30 = b1_Vpz + (b1_Wpy*pc_20);
-        const real_t t31 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
-        const real_t t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_23);
-        const real_t b1_fvx = pc_24*t32;
-        const real_t t33 = b1_Vpx + (b1_Wpy*pc_23);
-        const real_t t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_22);
-        const real_t b1_fvy = pc_24*t34;
-        const real_t t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_20);
-        const real_t b1_fvz = pc_24*t35;
-        const real_t t36 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
-        const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t36)) - (b1_hz*t34) + (b1_kwx*pc_27);
-        const real_t t37 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
-        const real_t b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_29);
-        const real_t b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_29) - t37)) + (b1_kwx*pc_25);
-        const real_t t38 = p_I2zz*x_r2dot;
-        const real_t b2_fwx = b1_Wpx*t38;
-        const real_t b2_fwy = -b1_Wz*t38;
-        const real_t t39 = p_I3zz*x_r3dot;
-        const real_t b3_fwx = x_Omega0y*t39;
-        const real_t b3_fwy = -x_Omega0x*t39;
+        const bicycle_paper_real b0_fvx = pc_13*t24;
+        const bicycle_paper_real t25 = (x_Omega0z*pc_14) + x_V0x;
+        const bicycle_paper_real t26 = -(x_Omega0x*t23) + (x_Omega0z*t25);
+        const bicycle_paper_real b0_fvy = pc_13*t26;
+        const bicycle_paper_real t27 = (x_Omega0x*t22) - (x_Omega0y*t25);
+        const bicycle_paper_real b0_fvz = pc_13*t27;
+        const bicycle_paper_real t28 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
+        const bicycle_paper_real b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t28)) + (b0_hy*t27);
+        const bicycle_paper_real t29 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
+        const bicycle_paper_real b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t29)) - (b0_hx*t27);
+        const bicycle_paper_real b0_fwz = (x_Omega0x*t28) - (x_Omega0y*t29) + (b0_hx*t26) - (b0_hy*t24);
+        const bicycle_paper_real t30 = b1_Vpz + (b1_Wpy*pc_20);
+        const bicycle_paper_real t31 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
+        const bicycle_paper_real t32 = (b1_Wpy*t30) - (b1_Wz*t31) + b1_kvx + (b1_kwy*pc_23);
+        const bicycle_paper_real b1_fvx = pc_24*t32;
+        const bicycle_paper_real t33 = b1_Vpx + (b1_Wpy*pc_23);
+        const bicycle_paper_real t34 = -(b1_Wpx*t30) + (b1_Wz*t33) + b1_kvy + (b1_kwx*pc_22);
+        const bicycle_paper_real b1_fvy = pc_24*t34;
+        const bicycle_paper_real t35 = (b1_Wpx*t31) - (b1_Wpy*t33) + (b1_kwy*pc_20);
+        const bicycle_paper_real b1_fvz = pc_24*t35;
+        const bicycle_paper_real t36 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
+        const bicycle_paper_real b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t36)) - (b1_hz*t34) + (b1_kwx*pc_27);
+        const bicycle_paper_real t37 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
+        const bicycle_paper_real b1_fwy = -(b1_2_hx*t35) - (b1_Wpx*t36) + (b1_Wz*t37) + (b1_hz*t32) + (b1_kwy*pc_29);
+        const bicycle_paper_real b1_fwz = (b1_2_hx*t34) + (b1_Wpy*((b1_Wpx*pc_29) - t37)) + (b1_kwx*pc_25);
+        const bicycle_paper_real t38 = p_I2zz*x_r2dot;
+        const bicycle_paper_real b2_fwx = b1_Wpx*t38;
+        const bicycle_paper_real b2_fwy = -b1_Wz*t38;
+        const bicycle_paper_real t39 = p_I3zz*x_r3dot;
+        const bicycle_paper_real b3_fwx = x_Omega0y*t39;
+        const bicycle_paper_real b3_fwy = -x_Omega0x*t39;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fwx = b0_fwx + b3_fwx;
-        const real_t c0_3_fwy = b0_fwy + b3_fwy;
-        const real_t Q2 = p_I2zz*b1_kwy;
-        const real_t c1_2_fwx = b1_fwx + b2_fwy;
-        const real_t c1_2_fwz = b1_fwz + b2_fwx;
-        const real_t Q1 = (b1_upy*pc_32) + c1_2_fwz;
-        const real_t t53 = (b1_fvx*c1) - (b1_fvy*s1);
-        const real_t t54 = (b1_fvz*pc_1) + (pc*t53);
-        const real_t c0_1_fvx = b0_fvx + t54;
-        const real_t t55 = (b1_fvz*pc_0) + (pc_1*t53);
-        const real_t c0_1_fvy = b0_fvy + t55;
-        const real_t t56 = (b1_fvx*s1) + (b1_fvy*c1);
-        const real_t c0_1_fvz = b0_fvz + t56;
-        const real_t t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
-        const real_t c0_1_fwx = (d_O1n*t56) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57);
-        const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_4*t56);
-        const real_t c0_1_fwz = (d_O1s*t55) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54);
-        const real_t t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
-        const real_t t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
+        const bicycle_paper_real c0_3_fwx = b0_fwx + b3_fwx;
+        const bicycle_paper_real c0_3_fwy = b0_fwy + b3_fwy;
+        const bicycle_paper_real Q2 = p_I2zz*b1_kwy;
+        const bicycle_paper_real c1_2_fwx = b1_fwx + b2_fwy;
+        const bicycle_paper_real c1_2_fwz = b1_fwz + b2_fwx;
+        const bicycle_paper_real Q1 = (b1_upy*pc_32) + c1_2_fwz;
+        const bicycle_paper_real t53 = (b1_fvx*c1) - (b1_fvy*s1);
+        const bicycle_paper_real t54 = (b1_fvz*pc_1) + (pc*t53);
+        const bicycle_paper_real c0_1_fvx = b0_fvx + t54;
+        const bicycle_paper_real t55 = (b1_fvz*pc_0) + (pc_1*t53);
+        const bicycle_paper_real c0_1_fvy = b0_fvy + t55;
+        const bicycle_paper_real t56 = (b1_fvx*s1) + (b1_fvy*c1);
+        const bicycle_paper_real c0_1_fvz = b0_fvz + t56;
+        const bicycle_paper_real t57 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+        const bicycle_paper_real c0_1_fwx = (d_O1n*t56) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t57);
+        const bicycle_paper_real c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t57) + (pc_4*t56);
+        const bicycle_paper_real c0_1_fwz = (d_O1s*t55) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t54);
+        const bicycle_paper_real t58 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+        const bicycle_paper_real t59 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
-        const real_t dt_front_k = dt_front_inv*p_h2;
-        const real_t dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t58);
-        const real_t dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
-        const real_t dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t59);
-        const real_t dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
-        const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
-        const real_t t60 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t61 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t60*up0_x) + (t61*up0_y));
-        const real_t dt_rear_k = dt_rear_inv*p_h3;
-        const real_t dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t61);
-        const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t60);
-        const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
-        const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
+        const bicycle_paper_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t58) + (b1_upz*t59));
+        const bicycle_paper_real dt_front_k = dt_front_inv*p_h2;
+        const bicycle_paper_real dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t58);
+        const bicycle_paper_real dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+        const bicycle_paper_real dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t59);
+        const bicycle_paper_real dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+        const bicycle_paper_real dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+        const bicycle_paper_real t60 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_paper_real t61 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const bicycle_paper_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t60*up0_x) + (t61*up0_y));
+        const bicycle_paper_real dt_rear_k = dt_rear_inv*p_h3;
+        const bicycle_paper_real dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t61);
+        const bicycle_paper_real dt_rear_vPx = -b3_Wz*dt_rear_Py;
+        const bicycle_paper_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t60);
+        const bicycle_paper_real dt_rear_vPy = b3_Wz*dt_rear_Px;
+        const bicycle_paper_real dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
         /* M H and F - tau */
-        const real_t g0 = c0_1_fvx + (pc_62*up0_x);
-        const real_t g1 = c0_1_fvy + (pc_62*up0_y);
-        const real_t g2 = c0_1_fvz + (pc_62*up0_z);
-        const real_t t62 = p_g*up0_z;
-        const real_t t63 = c0_1_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_1_hy*t62) - (t63*up0_y);
-        const real_t g4 = c0_1_fwy - (c0_1_hx*t62) + (t63*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
-        const real_t g6 = Q1 - u_tau_r1;
-        const real_t g7 = Q2 - u_tau_r2;
+        const bicycle_paper_real g0 = c0_1_fvx + (pc_62*up0_x);
+        const bicycle_paper_real g1 = c0_1_fvy + (pc_62*up0_y);
+        const bicycle_paper_real g2 = c0_1_fvz + (pc_62*up0_z);
+        const bicycle_paper_real t62 = p_g*up0_z;
+        const bicycle_paper_real t63 = c0_1_hz*p_g;
+        const bicycle_paper_real g3 = c0_1_fwx + (c0_1_hy*t62) - (t63*up0_y);
+        const bicycle_paper_real g4 = c0_1_fwy - (c0_1_hx*t62) + (t63*up0_x);
+        const bicycle_paper_real g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
+        const bicycle_paper_real g6 = Q1 - u_tau_r1;
+        const bicycle_paper_real g7 = Q2 - u_tau_r2;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t64 = -c0_1_hy;
-        const real_t t65 = -c0_1_hz;
-        const real_t t66 = -c0_1_hx;
-        const real_t t67 = -rear_Py;
-        const real_t t68 = x_quat_x*t5;
-        const real_t t69 = 2.0*t11;
-        const real_t out0_ = pc_61;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = c0_1_hz;
-        const real_t out5_ = t64;
-        const real_t out6_ = w1_0vx;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = pc_61;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = t65;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = c0_1_hx;
-        const real_t out15_ = w1_0vy;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = pc_61;
-        const real_t out21_ = c0_1_hy;
-        const real_t out22_ = t66;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = w1_0vz;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = t65;
-        const real_t out29_ = c0_1_hy;
-        const real_t out30_ = c0_1_I00;
-        const real_t out31_ = c0_1_I01;
-        const real_t out32_ = c0_1_I02;
-        const real_t out33_ = w1_0wx;
-        const real_t out34_ = w2_0wx;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = c0_1_hz;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = t66;
-        const real_t out39_ = c0_1_I01;
-        const real_t out40_ = c0_1_I11;
-        const real_t out41_ = c0_1_I12;
-        const real_t out42_ = w1_0wy;
-        const real_t out43_ = w2_0wy;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = t64;
-        const real_t out46_ = c0_1_hx;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = c0_1_I02;
-        const real_t out49_ = c0_1_I12;
-        const real_t out50_ = c0_1_I22;
-        const real_t out51_ = w1_0wz;
-        const real_t out52_ = w2_0wz;
-        const real_t out53_ = p_I3zz;
-        const real_t out54_ = w1_0vx;
-        const real_t out55_ = w1_0vy;
-        const real_t out56_ = w1_0vz;
-        const real_t out57_ = w1_0wx;
-        const real_t out58_ = w1_0wy;
-        const real_t out59_ = w1_0wz;
-        const real_t out60_ = c1_2_I22;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = w2_0wx;
-        const real_t out67_ = w2_0wy;
-        const real_t out68_ = w2_0wz;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = p_I2zz;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = p_I3zz;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = p_I3zz;
-        const real_t out81_ = g0;
-        const real_t out82_ = g1;
-        const real_t out83_ = g2;
-        const real_t out84_ = g3;
-        const real_t out85_ = g4;
-        const real_t out86_ = g5;
-        const real_t out87_ = g6;
-        const real_t out88_ = g7;
-        const real_t out89_ = -u_tau_r3;
-        const real_t out90_ = b1_J2_0;
-        const real_t out91_ = b1_J2_1;
-        const real_t out92_ = 0.0;
-        const real_t out93_ = front_C0_3;
-        const real_t out94_ = front_C0_4;
-        const real_t out95_ = front_C0_5;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = -front_Py;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = b1_J0_0;
-        const real_t out100_ = b1_J0_1;
-        const real_t out101_ = s1;
-        const real_t out102_ = front_C1_3;
-        const real_t out103_ = front_C1_4;
-        const real_t out104_ = front_C1_5;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = front_Px;
-        const real_t out107_ = 0.0;
-        const real_t out108_ = b1_J1_0;
-        const real_t out109_ = b1_J1_1;
-        const real_t out110_ = c1;
-        const real_t out111_ = front_C2_3;
-        const real_t out112_ = front_C2_4;
-        const real_t out113_ = front_C2_5;
-        const real_t out114_ = front_C2_6;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = 0.0;
-        const real_t out117_ = 1.0;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
-        const real_t out120_ = 0.0;
-        const real_t out121_ = 0.0;
-        const real_t out122_ = t67;
-        const real_t out123_ = 0.0;
-        const real_t out124_ = 0.0;
-        const real_t out125_ = t67;
-        const real_t out126_ = 0.0;
-        const real_t out127_ = 1.0;
-        const real_t out128_ = 0.0;
-        const real_t out129_ = 0.0;
-        const real_t out130_ = 0.0;
-        const real_t out131_ = rear_Px;
-        const real_t out132_ = 0.0;
-        const real_t out133_ = 0.0;
-        const real_t out134_ = rear_Px;
-        const real_t out135_ = 0.0;
-        const real_t out136_ = 0.0;
-        const real_t out137_ = 1.0;
-        const real_t out138_ = rear_Py;
-        const real_t out139_ = -rear_Px;
-        const real_t out140_ = 0.0;
-        const real_t out141_ = 0.0;
-        const real_t out142_ = 0.0;
-        const real_t out143_ = 0.0;
-        const real_t out144_ = dt_front_vPx;
-        const real_t out145_ = dt_front_vPy;
-        const real_t out146_ = dt_front_vPz;
-        const real_t out147_ = dt_rear_vPx;
-        const real_t out148_ = dt_rear_vPy;
-        const real_t out149_ = dt_rear_vPz;
-        const real_t out150_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out151_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out152_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out153_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out154_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);
-        const real_t out155_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t69)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t68));
-        const real_t out156_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t68)) + (x_V0z*(-t1 - t69 + 1.0));
-        const real_t out157_ = x_r1dot;
-        const real_t out158_ = x_r2dot;
-        const real_t out159_ = x_r3dot;
+        const bicycle_paper_real half_Omega0x = (0.5)*x_Omega0x;
+        const bicycle_paper_real half_Omega0y = (0.5)*x_Omega0y;
+        const bicycle_paper_real half_Omega0z = (0.5)*x_Omega0z;
+        const bicycle_paper_real t64 = -c0_1_hy;
+        const bicycle_paper_real t65 = -c0_1_hz;
+        const bicycle_paper_real t66 = -c0_1_hx;
+        const bicycle_paper_real t67 = -rear_Py;
+        const bicycle_paper_real t68 = x_quat_x*t5;
+        const bicycle_paper_real t69 = 2.0*t11;
+        const bicycle_paper_real out0_ = pc_61;
+        const bicycle_paper_real out1_ = 0.0;
+        const bicycle_paper_real out2_ = 0.0;
+        const bicycle_paper_real out3_ = 0.0;
+        const bicycle_paper_real out4_ = c0_1_hz;
+        const bicycle_paper_real out5_ = t64;
+        const bicycle_paper_real out6_ = w1_0vx;
+        const bicycle_paper_real out7_ = 0.0;
+        const bicycle_paper_real out8_ = 0.0;
+        const bicycle_paper_real out9_ = 0.0;
+        const bicycle_paper_real out10_ = pc_61;
+        const bicycle_paper_real out11_ = 0.0;
+        const bicycle_paper_real out12_ = t65;
+        const bicycle_paper_real out13_ = 0.0;
+        const bicycle_paper_real out14_ = c0_1_hx;
+        const bicycle_paper_real out15_ = w1_0vy;
+        const bicycle_paper_real out16_ = 0.0;
+        const bicycle_paper_real out17_ = 0.0;
+        const bicycle_paper_real out18_ = 0.0;
+        const bicycle_paper_real out19_ = 0.0;
+        const bicycle_paper_real out20_ = pc_61;
+        const bicycle_paper_real out21_ = c0_1_hy;
+        const bicycle_paper_real out22_ = t66;
+        const bicycle_paper_real out23_ = 0.0;
+        const bicycle_paper_real out24_ = w1_0vz;
+        const bicycle_paper_real out25_ = 0.0;
+        const bicycle_paper_real out26_ = 0.0;
+        const bicycle_paper_real out27_ = 0.0;
+        const bicycle_paper_real out28_ = t65;
+        const bicycle_paper_real out29_ = c0_1_hy;
+        const bicycle_paper_real out30_ = c0_1_I00;
+        const bicycle_paper_real out31_ = c0_1_I01;
+        const bicycle_paper_real out32_ = c0_1_I02;
+        const bicycle_paper_real out33_ = w1_0wx;
+        const bicycle_paper_real out34_ = w2_0wx;
+        const bicycle_paper_real out35_ = 0.0;
+        const bicycle_paper_real out36_ = c0_1_hz;
+        const bicycle_paper_real out37_ = 0.0;
+        const bicycle_paper_real out38_ = t66;
+        const bicycle_paper_real out39_ = c0_1_I01;
+        const bicycle_paper_real out40_ = c0_1_I11;
+        const bicycle_paper_real out41_ = c0_1_I12;
+        const bicycle_paper_real out42_ = w1_0wy;
+        const bicycle_paper_real out43_ = w2_0wy;
+        const bicycle_paper_real out44_ = 0.0;
+        const bicycle_paper_real out45_ = t64;
+        const bicycle_paper_real out46_ = c0_1_hx;
+        const bicycle_paper_real out47_ = 0.0;
+        const bicycle_paper_real out48_ = c0_1_I02;
+        const bicycle_paper_real out49_ = c0_1_I12;
+        const bicycle_paper_real out50_ = c0_1_I22;
+        const bicycle_paper_real out51_ = w1_0wz;
+        const bicycle_paper_real out52_ = w2_0wz;
+        const bicycle_paper_real out53_ = p_I3zz;
+        const bicycle_paper_real out54_ = w1_0vx;
+        const bicycle_paper_real out55_ = w1_0vy;
+        const bicycle_paper_real out56_ = w1_0vz;
+        const bicycle_paper_real out57_ = w1_0wx;
+        const bicycle_paper_real out58_ = w1_0wy;
+        const bicycle_paper_real out59_ = w1_0wz;
+        const bicycle_paper_real out60_ = c1_2_I22;
+        const bicycle_paper_real out61_ = 0.0;
+        const bicycle_paper_real out62_ = 0.0;
+        const bicycle_paper_real out63_ = 0.0;
+        const bicycle_paper_real out64_ = 0.0;
+        const bicycle_paper_real out65_ = 0.0;
+        const bicycle_paper_real out66_ = w2_0wx;
+        const bicycle_paper_real out67_ = w2_0wy;
+        const bicycle_paper_real out68_ = w2_0wz;
+        const bicycle_paper_real out69_ = 0.0;
+        const bicycle_paper_real out70_ = p_I2zz;
+        const bicycle_paper_real out71_ = 0.0;
+        const bicycle_paper_real out72_ = 0.0;
+        const bicycle_paper_real out73_ = 0.0;
+        const bicycle_paper_real out74_ = 0.0;
+        const bicycle_paper_real out75_ = 0.0;
+        const bicycle_paper_real out76_ = 0.0;
+        const bicycle_paper_real out77_ = p_I3zz;
+        const bicycle_paper_real out78_ = 0.0;
+        const bicycle_paper_real out79_ = 0.0;
+        const bicycle_paper_real out80_ = p_I3zz;
+        const bicycle_paper_real out81_ = g0;
+        const bicycle_paper_real out82_ = g1;
+        const bicycle_paper_real out83_ = g2;
+        const bicycle_paper_real out84_ = g3;
+        const bicycle_paper_real out85_ = g4;
+        const bicycle_paper_real out86_ = g5;
+        const bicycle_paper_real out87_ = g6;
+        const bicycle_paper_real out88_ = g7;
+        const bicycle_paper_real out89_ = -u_tau_r3;
+        const bicycle_paper_real out90_ = b1_J2_0;
+        const bicycle_paper_real out91_ = b1_J2_1;
+        const bicycle_paper_real out92_ = 0.0;
+        const bicycle_paper_real out93_ = front_C0_3;
+        const bicycle_paper_real out94_ = front_C0_4;
+        const bicycle_paper_real out95_ = front_C0_5;
+        const bicycle_paper_real out96_ = 0.0;
+        const bicycle_paper_real out97_ = -front_Py;
+        const bicycle_paper_real out98_ = 0.0;
+        const bicycle_paper_real out99_ = b1_J0_0;
+        const bicycle_paper_real out100_ = b1_J0_1;
+        const bicycle_paper_real out101_ = s1;
+        const bicycle_paper_real out102_ = front_C1_3;
+        const bicycle_paper_real out103_ = front_C1_4;
+        const bicycle_paper_real out104_ = front_C1_5;
+        const bicycle_paper_real out105_ = 0.0;
+        const bicycle_paper_real out106_ = front_Px;
+        const bicycle_paper_real out107_ = 0.0;
+        const bicycle_paper_real out108_ = b1_J1_0;
+        const bicycle_paper_real out109_ = b1_J1_1;
+        const bicycle_paper_real out110_ = c1;
+        const bicycle_paper_real out111_ = front_C2_3;
+        const bicycle_paper_real out112_ = front_C2_4;
+        const bicycle_paper_real out113_ = front_C2_5;
+        const bicycle_paper_real out114_ = front_C2_6;
+        const bicycle_paper_real out115_ = 0.0;
+        const bicycle_paper_real out116_ = 0.0;
+        const bicycle_paper_real out117_ = 1.0;
+        const bicycle_paper_real out118_ = 0.0;
+        const bicycle_paper_real out119_ = 0.0;
+        const bicycle_paper_real out120_ = 0.0;
+        const bicycle_paper_real out121_ = 0.0;
+        const bicycle_paper_real out122_ = t67;
+        const bicycle_paper_real out123_ = 0.0;
+        const bicycle_paper_real out124_ = 0.0;
+        const bicycle_paper_real out125_ = t67;
+        const bicycle_paper_real out126_ = 0.0;
+        const bicycle_paper_real out127_ = 1.0;
+        const bicycle_paper_real out128_ = 0.0;
+        const bicycle_paper_real out129_ = 0.0;
+        const bicycle_paper_real out130_ = 0.0;
+        const bicycle_paper_real out131_ = rear_Px;
+        const bicycle_paper_real out132_ = 0.0;
+        const bicycle_paper_real out133_ = 0.0;
+        const bicycle_paper_real out134_ = rear_Px;
+        const bicycle_paper_real out135_ = 0.0;
+        const bicycle_paper_real out136_ = 0.0;
+        const bicycle_paper_real out137_ = 1.0;
+        const bicycle_paper_real out138_ = rear_Py;
+        const bicycle_paper_real out139_ = -rear_Px;
+        const bicycle_paper_real out140_ = 0.0;
+        const bicycle_paper_real out141_ = 0.0;
+        const bicycle_paper_real out142_ = 0.0;
+        const bicycle_paper_real out143_ = 0.0;
+        const bicycle_paper_real out144_ = dt_front_vPx;
+        const bicycle_paper_real out145_ = dt_front_vPy;
+        const bicycle_paper_real out146_ = dt_front_vPz;
+        const bicycle_paper_real out147_ = dt_rear_vPx;
+        const bicycle_paper_real out148_ = dt_rear_vPy;
+        const bicycle_paper_real out149_ = dt_rear_vPz;
+        const bicycle_paper_real out150_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const bicycle_paper_real out151_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const bicycle_paper_real out152_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const bicycle_paper_real out153_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const bicycle_paper_real out154_ = (x_V0x*t4) + (x_V0y*t7) + (x_V0z*t10);
+        const bicycle_paper_real out155_ = (x_V0x*((x_quat_y*t9) + t6)) + (x_V0y*(-t3 - t69)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t68));
+        const bicycle_paper_real out156_ = (x_V0x*((2.0*x_quat_x*x_quat_z) - t8)) + (x_V0y*((2.0*x_quat_y*x_quat_z) + t68)) + (x_V0z*(-t1 - t69 + 1.0));
+        const bicycle_paper_real out157_ = x_r1dot;
+        const bicycle_paper_real out158_ = x_r2dot;
+        const bicycle_paper_real out159_ = x_r3dot;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2868,74 +2866,74 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 13 before CSE, 13 after. */
-static int bicycle_paper_multiplier_map(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t T[BICYCLE_PAPER_NLAMBDA * BICYCLE_PAPER_ND])
+static int bicycle_paper_multiplier_map(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real T[BICYCLE_PAPER_NLAMBDA * BICYCLE_PAPER_ND])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
-    const real_t b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real b1_R002 = pw[BICYCLE_PAPER_PW_B1_R002];
+    const bicycle_paper_real b1_R012 = pw[BICYCLE_PAPER_PW_B1_R012];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
         /* orientation of each frame in F0: 0R_j = 0R_i iR_j (eq. 1) */
-        const real_t b1_R000 = c1*pc;
-        const real_t b1_R001 = pc_0*s1;
-        const real_t b1_R010 = c1*pc_1;
-        const real_t b1_R011 = pc_2*s1;
-        const real_t out0_ = b1_R002;
-        const real_t out1_ = b1_R000;
-        const real_t out2_ = b1_R001;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = b1_R012;
-        const real_t out7_ = b1_R010;
-        const real_t out8_ = b1_R011;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = s1;
-        const real_t out14_ = c1;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 1.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 1.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 1.0;
+        const bicycle_paper_real b1_R000 = c1*pc;
+        const bicycle_paper_real b1_R001 = pc_0*s1;
+        const bicycle_paper_real b1_R010 = c1*pc_1;
+        const bicycle_paper_real b1_R011 = pc_2*s1;
+        const bicycle_paper_real out0_ = b1_R002;
+        const bicycle_paper_real out1_ = b1_R000;
+        const bicycle_paper_real out2_ = b1_R001;
+        const bicycle_paper_real out3_ = 0.0;
+        const bicycle_paper_real out4_ = 0.0;
+        const bicycle_paper_real out5_ = 0.0;
+        const bicycle_paper_real out6_ = b1_R012;
+        const bicycle_paper_real out7_ = b1_R010;
+        const bicycle_paper_real out8_ = b1_R011;
+        const bicycle_paper_real out9_ = 0.0;
+        const bicycle_paper_real out10_ = 0.0;
+        const bicycle_paper_real out11_ = 0.0;
+        const bicycle_paper_real out12_ = 0.0;
+        const bicycle_paper_real out13_ = s1;
+        const bicycle_paper_real out14_ = c1;
+        const bicycle_paper_real out15_ = 0.0;
+        const bicycle_paper_real out16_ = 0.0;
+        const bicycle_paper_real out17_ = 0.0;
+        const bicycle_paper_real out18_ = 0.0;
+        const bicycle_paper_real out19_ = 0.0;
+        const bicycle_paper_real out20_ = 0.0;
+        const bicycle_paper_real out21_ = 1.0;
+        const bicycle_paper_real out22_ = 0.0;
+        const bicycle_paper_real out23_ = 0.0;
+        const bicycle_paper_real out24_ = 0.0;
+        const bicycle_paper_real out25_ = 0.0;
+        const bicycle_paper_real out26_ = 0.0;
+        const bicycle_paper_real out27_ = 0.0;
+        const bicycle_paper_real out28_ = 1.0;
+        const bicycle_paper_real out29_ = 0.0;
+        const bicycle_paper_real out30_ = 0.0;
+        const bicycle_paper_real out31_ = 0.0;
+        const bicycle_paper_real out32_ = 0.0;
+        const bicycle_paper_real out33_ = 0.0;
+        const bicycle_paper_real out34_ = 0.0;
+        const bicycle_paper_real out35_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
@@ -2983,271 +2981,271 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): bicycle_paper_velocity_completion, which computes it with the rest, unwanted here. */
-int bicycle_paper_input_map(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t B[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN])
+int bicycle_paper_input_map(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real B[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN])
 {
-    real_t vD_[BICYCLE_PAPER_ND];     /* computed on the way, not returned */
+    bicycle_paper_real vD_[BICYCLE_PAPER_ND];     /* computed on the way, not returned */
     return bicycle_paper_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 455 before CSE, 406 after. */
-int bicycle_paper_mass_matrix(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV])
+int bicycle_paper_mass_matrix(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
-    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
-    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
-    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
-    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
-    const real_t c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
-    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
-    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
-    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
-    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
-    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
-    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
-    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
-    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
+    const bicycle_paper_real p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const bicycle_paper_real b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const bicycle_paper_real b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const bicycle_paper_real b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const bicycle_paper_real b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const bicycle_paper_real b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const bicycle_paper_real c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
+    const bicycle_paper_real c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
+    const bicycle_paper_real c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
+    const bicycle_paper_real c1_2_I22 = pw[BICYCLE_PAPER_PW_C1_2_I22];
+    const bicycle_paper_real lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const bicycle_paper_real lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const bicycle_paper_real lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const bicycle_paper_real lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const bicycle_paper_real pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const bicycle_paper_real pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const bicycle_paper_real pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
+    const bicycle_paper_real pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
+    const bicycle_paper_real pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
+    const bicycle_paper_real pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
+    const bicycle_paper_real pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
+    const bicycle_paper_real pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
+    const bicycle_paper_real pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
+    const bicycle_paper_real pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
+    const bicycle_paper_real pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
+    const bicycle_paper_real pc_40 = pw[BICYCLE_PAPER_PW_PC_40];
+    const bicycle_paper_real pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
+    const bicycle_paper_real pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
+    const bicycle_paper_real pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
+    const bicycle_paper_real pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
+    const bicycle_paper_real pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
+    const bicycle_paper_real pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
+    const bicycle_paper_real pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
+    const bicycle_paper_real pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
+    const bicycle_paper_real pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
+    const bicycle_paper_real pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
+    const bicycle_paper_real pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
+    const bicycle_paper_real pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
+    const bicycle_paper_real pc_53 = pw[BICYCLE_PAPER_PW_PC_53];
+    const bicycle_paper_real pc_54 = pw[BICYCLE_PAPER_PW_PC_54];
+    const bicycle_paper_real pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
+    const bicycle_paper_real pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
+    const bicycle_paper_real pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
+    const bicycle_paper_real pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
+    const bicycle_paper_real pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
+    const bicycle_paper_real pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
+    const bicycle_paper_real pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t3 = c1*pc;
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t3 = c1*pc;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t3;
-        const real_t t4 = pc_0*s1;
-        const real_t b1_J1_0 = t4;
-        const real_t t5 = c1*pc_1;
-        const real_t b1_J0_1 = t5;
-        const real_t t6 = pc_2*s1;
-        const real_t b1_J1_1 = t6;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t3;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t4;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t5;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t6;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const bicycle_paper_real b1_J0_0 = t3;
+        const bicycle_paper_real t4 = pc_0*s1;
+        const bicycle_paper_real b1_J1_0 = t4;
+        const bicycle_paper_real t5 = c1*pc_1;
+        const bicycle_paper_real b1_J0_1 = t5;
+        const bicycle_paper_real t6 = pc_2*s1;
+        const bicycle_paper_real b1_J1_1 = t6;
+        const bicycle_paper_real b1_J0_3 = d_O1n*s1;
+        const bicycle_paper_real b1_J3_3 = t3;
+        const bicycle_paper_real b1_J1_3 = d_O1n*c1;
+        const bicycle_paper_real b1_J4_3 = t4;
+        const bicycle_paper_real b1_J0_4 = pc_4*s1;
+        const bicycle_paper_real b1_J3_4 = t5;
+        const bicycle_paper_real b1_J1_4 = c1*pc_4;
+        const bicycle_paper_real b1_J4_4 = t6;
+        const bicycle_paper_real b1_J0_5 = c1*pc_5;
+        const bicycle_paper_real b1_J1_5 = pc_6*s1;
+        const bicycle_paper_real b2_J0_3 = b1_J4_3*pc_7;
+        const bicycle_paper_real b2_J2_3 = b1_J1_3 + pc_8;
+        const bicycle_paper_real b2_J0_4 = b1_J4_4*pc_7;
+        const bicycle_paper_real b2_J2_4 = b1_J1_4 + pc_9;
+        const bicycle_paper_real b2_J0_5 = b1_J2_5 + (c1*pc_7);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t t7 = (c1*pc_36) + pc_37;
-        const real_t t8 = c1*pc_38;
-        const real_t t9 = pc_40 + t8;
-        const real_t t10 = c1*pc_43;
+        const bicycle_paper_real b1_upx = (c1*((pc*up0_x) + (pc_1*up0_y))) + (s1*up0_z);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real t7 = (c1*pc_36) + pc_37;
+        const bicycle_paper_real t8 = c1*pc_38;
+        const bicycle_paper_real t9 = pc_40 + t8;
+        const bicycle_paper_real t10 = c1*pc_43;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_1_hx = pc_44 + t10;
-        const real_t t11 = c1*pc_45;
-        const real_t c0_1_hy = pc_46 + t11;
-        const real_t c0_1_hz = c1_2_hx*s1;
-        const real_t t12 = (c1*pc_34) + pc_47;
-        const real_t t13 = (c1*c1);
-        const real_t t14 = (s1*s1);
-        const real_t t15 = (c1_2_I00*t13) + (c1_2_I11*t14);
-        const real_t t16 = (pc*t15) + t8;
-        const real_t c0_1_I00 = (pc*t16) + (pc_1*t7) + (pc_48*t12) + pc_49;
-        const real_t t17 = pc_50 + t10;
-        const real_t c0_1_I01 = (d_O1s*t12) + (pc_0*t7) + (pc_1*t16) + (pc_3*t17) + pc_51;
-        const real_t t18 = c1*s1;
-        const real_t t19 = t18*(c1_2_I00 - c1_2_I11);
-        const real_t c0_1_I02 = (pc*t19) + (s1*(pc_38 + pc_39));
-        const real_t c0_1_I11 = (pc_0*t9) + (pc_1*((c1*pc_52) + (pc_1*t15))) + (pc_53*t17) + pc_54;
-        const real_t c0_1_I12 = (pc_1*t19) + (s1*(pc_52 + pc_55));
-        const real_t c0_1_I22 = (c1_2_I00*t14) + (c1_2_I11*t13) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t11)) + pc_60;
+        const bicycle_paper_real c0_1_hx = pc_44 + t10;
+        const bicycle_paper_real t11 = c1*pc_45;
+        const bicycle_paper_real c0_1_hy = pc_46 + t11;
+        const bicycle_paper_real c0_1_hz = c1_2_hx*s1;
+        const bicycle_paper_real t12 = (c1*pc_34) + pc_47;
+        const bicycle_paper_real t13 = (c1*c1);
+        const bicycle_paper_real t14 = (s1*s1);
+        const bicycle_paper_real t15 = (c1_2_I00*t13) + (c1_2_I11*t14);
+        const bicycle_paper_real t16 = (pc*t15) + t8;
+        const bicycle_paper_real c0_1_I00 = (pc*t16) + (pc_1*t7) + (pc_48*t12) + pc_49;
+        const bicycle_paper_real t17 = pc_50 + t10;
+        const bicycle_paper_real c0_1_I01 = (d_O1s*t12) + (pc_0*t7) + (pc_1*t16) + (pc_3*t17) + pc_51;
+        const bicycle_paper_real t18 = c1*s1;
+        const bicycle_paper_real t19 = t18*(c1_2_I00 - c1_2_I11);
+        const bicycle_paper_real c0_1_I02 = (pc*t19) + (s1*(pc_38 + pc_39));
+        const bicycle_paper_real c0_1_I11 = (pc_0*t9) + (pc_1*((c1*pc_52) + (pc_1*t15))) + (pc_53*t17) + pc_54;
+        const bicycle_paper_real c0_1_I12 = (pc_1*t19) + (s1*(pc_52 + pc_55));
+        const bicycle_paper_real c0_1_I22 = (c1_2_I00*t14) + (c1_2_I11*t13) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t11)) + pc_60;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w2_0wx = pc_30*s1;
-        const real_t w2_0wy = pc_31*s1;
-        const real_t w2_0wz = p_I2zz*c1;
-        const real_t w1_0vx = pc_33*s1;
-        const real_t w1_0vy = pc_34*s1;
-        const real_t w1_0vz = c1*c1_2_hx;
-        const real_t w1_0wx = (c1*pc_35) + t7;
-        const real_t w1_0wy = (c1*pc_39) + t9;
-        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
+        const bicycle_paper_real w2_0wx = pc_30*s1;
+        const bicycle_paper_real w2_0wy = pc_31*s1;
+        const bicycle_paper_real w2_0wz = p_I2zz*c1;
+        const bicycle_paper_real w1_0vx = pc_33*s1;
+        const bicycle_paper_real w1_0vy = pc_34*s1;
+        const bicycle_paper_real w1_0vz = c1*c1_2_hx;
+        const bicycle_paper_real w1_0wx = (c1*pc_35) + t7;
+        const bicycle_paper_real w1_0wy = (c1*pc_39) + t9;
+        const bicycle_paper_real w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
+        const bicycle_paper_real front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const bicycle_paper_real front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const bicycle_paper_real front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const bicycle_paper_real front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const bicycle_paper_real front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const bicycle_paper_real front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const bicycle_paper_real front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const bicycle_paper_real front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const bicycle_paper_real front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const bicycle_paper_real front_C2_6 = d_fo + front_Py;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/rear_Px);
-        const real_t lu_L2_0 = -lu_inv0*rear_Py;
-        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
+        const bicycle_paper_real lu_inv0 = (1.0/rear_Px);
+        const bicycle_paper_real lu_L2_0 = -lu_inv0*rear_Py;
+        const bicycle_paper_real lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t lu_L4_3 = front_C0_3*lu_inv3;
-        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
+        const bicycle_paper_real lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
+        const bicycle_paper_real lu_inv3 = (1.0/lu_a3_3_1);
+        const bicycle_paper_real lu_L4_3 = front_C0_3*lu_inv3;
+        const bicycle_paper_real lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
+        const bicycle_paper_real lu_L5_3 = lu_a5_3_1*lu_inv3;
+        const bicycle_paper_real lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
+        const bicycle_paper_real lu_inv4 = (1.0/lu_a4_4_3);
+        const bicycle_paper_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_paper_real lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_paper_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
-        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
-        const real_t H0_z1 = -H0_z3*rear_Py;
-        const real_t H0_z0 = -H0_z4 - lu_inv0;
-        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
-        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
-        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
-        const real_t H2_y4 = front_C2_6*lu_L4_3;
-        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
-        const real_t H2_z1 = -H2_z3*rear_Py;
+        const bicycle_paper_real H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
+        const bicycle_paper_real H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
+        const bicycle_paper_real H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
+        const bicycle_paper_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_paper_real H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
+        const bicycle_paper_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
+        const bicycle_paper_real H0_z1 = -H0_z3*rear_Py;
+        const bicycle_paper_real H0_z0 = -H0_z4 - lu_inv0;
+        const bicycle_paper_real H1_y3 = -(c1*rear_Px) - front_C2_4;
+        const bicycle_paper_real H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
+        const bicycle_paper_real H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
+        const bicycle_paper_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_paper_real H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
+        const bicycle_paper_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
+        const bicycle_paper_real H1_z1 = -(H1_z3*rear_Py) + rear_Px;
+        const bicycle_paper_real H2_y4 = front_C2_6*lu_L4_3;
+        const bicycle_paper_real H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
+        const bicycle_paper_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_paper_real H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
+        const bicycle_paper_real H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
+        const bicycle_paper_real H2_z1 = -H2_z3*rear_Py;
         /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
-        const real_t t20 = -c0_1_hz;
-        const real_t MH0_1 = -(H1_z4*c0_1_hy) - t20;
-        const real_t MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
-        const real_t MH1_0 = -(H0_z3*c0_1_hz) + (H0_z4*c0_1_hx) + pc_61;
-        const real_t MH1_1 = -(H1_z3*c0_1_hz) + (H1_z4*c0_1_hx);
-        const real_t MH1_2 = -(H2_z3*c0_1_hz) + (H2_z4*c0_1_hx) + w1_0vy;
-        const real_t MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
-        const real_t MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
-        const real_t MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
-        const real_t MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t20;
-        const real_t MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
-        const real_t MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
-        const real_t MH4_1 = -(H1_z1*c0_1_hx) + (H1_z3*c0_1_I01) + (H1_z4*c0_1_I12) + (H1_z5*w2_0wy) + c0_1_I11;
-        const real_t MH4_2 = -(H2_z1*c0_1_hx) + (H2_z3*c0_1_I01) + (H2_z4*c0_1_I12) + (H2_z5*w2_0wy) + w1_0wy;
-        const real_t t21 = H0_z0*p_I3zz;
-        const real_t MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t21;
-        const real_t MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
-        const real_t MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
-        const real_t MH6_2 = (H2_z1*w1_0vz) + (H2_z3*w1_0wx) + (H2_z4*w1_0wz) + c1_2_I22;
-        const real_t MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
-        const real_t MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
-        const real_t MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
-        const real_t MH8_0 = (H0_z4*p_I3zz) + t21;
+        const bicycle_paper_real MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
+        const bicycle_paper_real t20 = -c0_1_hz;
+        const bicycle_paper_real MH0_1 = -(H1_z4*c0_1_hy) - t20;
+        const bicycle_paper_real MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
+        const bicycle_paper_real MH1_0 = -(H0_z3*c0_1_hz) + (H0_z4*c0_1_hx) + pc_61;
+        const bicycle_paper_real MH1_1 = -(H1_z3*c0_1_hz) + (H1_z4*c0_1_hx);
+        const bicycle_paper_real MH1_2 = -(H2_z3*c0_1_hz) + (H2_z4*c0_1_hx) + w1_0vy;
+        const bicycle_paper_real MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
+        const bicycle_paper_real MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
+        const bicycle_paper_real MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
+        const bicycle_paper_real MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t20;
+        const bicycle_paper_real MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
+        const bicycle_paper_real MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
+        const bicycle_paper_real MH4_1 = -(H1_z1*c0_1_hx) + (H1_z3*c0_1_I01) + (H1_z4*c0_1_I12) + (H1_z5*w2_0wy) + c0_1_I11;
+        const bicycle_paper_real MH4_2 = -(H2_z1*c0_1_hx) + (H2_z3*c0_1_I01) + (H2_z4*c0_1_I12) + (H2_z5*w2_0wy) + w1_0wy;
+        const bicycle_paper_real t21 = H0_z0*p_I3zz;
+        const bicycle_paper_real MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t21;
+        const bicycle_paper_real MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
+        const bicycle_paper_real MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
+        const bicycle_paper_real MH6_2 = (H2_z1*w1_0vz) + (H2_z3*w1_0wx) + (H2_z4*w1_0wz) + c1_2_I22;
+        const bicycle_paper_real MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
+        const bicycle_paper_real MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
+        const bicycle_paper_real MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
+        const bicycle_paper_real MH8_0 = (H0_z4*p_I3zz) + t21;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
+        const bicycle_paper_real Mr0_0 = (H0_z0*MH8_0) + (H0_z1*MH2_0) + (H0_z3*MH3_0) + (H0_z4*MH5_0) + (H0_z5*MH7_0) + (MH0_0*lu_L2_0) + MH1_0;
         if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_PAPER_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
-        const real_t Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
-        const real_t Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
-        const real_t Mr1_2 = (H1_z1*MH2_2) + (H1_z3*MH3_2) + (H1_z4*MH5_2) + (H1_z5*MH7_2) + MH4_2;
-        const real_t Mr2_2 = (H2_z1*MH2_2) + (H2_z3*MH3_2) + (H2_z4*MH5_2) + (H2_z5*MH7_2) + MH6_2;
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_2;
-        const real_t out3_ = Mr0_1;
-        const real_t out4_ = Mr1_1;
-        const real_t out5_ = Mr1_2;
-        const real_t out6_ = Mr0_2;
-        const real_t out7_ = Mr1_2;
-        const real_t out8_ = Mr2_2;
+        const bicycle_paper_real Mr0_1 = (H0_z1*MH2_1) + (H0_z3*MH3_1) + (H0_z4*MH5_1) + (H0_z5*MH7_1) + (MH0_1*lu_L2_0) + MH1_1;
+        const bicycle_paper_real Mr0_2 = (H0_z1*MH2_2) + (H0_z3*MH3_2) + (H0_z4*MH5_2) + (H0_z5*MH7_2) + (MH0_2*lu_L2_0) + MH1_2;
+        const bicycle_paper_real Mr1_1 = (H1_z1*MH2_1) + (H1_z3*MH3_1) + (H1_z4*MH5_1) + (H1_z5*MH7_1) + MH4_1;
+        const bicycle_paper_real Mr1_2 = (H1_z1*MH2_2) + (H1_z3*MH3_2) + (H1_z4*MH5_2) + (H1_z5*MH7_2) + MH4_2;
+        const bicycle_paper_real Mr2_2 = (H2_z1*MH2_2) + (H2_z3*MH3_2) + (H2_z4*MH5_2) + (H2_z5*MH7_2) + MH6_2;
+        const bicycle_paper_real out0_ = Mr0_0;
+        const bicycle_paper_real out1_ = Mr0_1;
+        const bicycle_paper_real out2_ = Mr0_2;
+        const bicycle_paper_real out3_ = Mr0_1;
+        const bicycle_paper_real out4_ = Mr1_1;
+        const bicycle_paper_real out5_ = Mr1_2;
+        const bicycle_paper_real out6_ = Mr0_2;
+        const bicycle_paper_real out7_ = Mr1_2;
+        const bicycle_paper_real out8_ = Mr2_2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        const bicycle_paper_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
         M[1] = out1_;
@@ -3266,384 +3264,384 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 871 before CSE, 663 after. */
-int bicycle_paper_bias(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t f[BICYCLE_PAPER_NV])
+int bicycle_paper_bias(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real f[BICYCLE_PAPER_NV])
 {
-    const real_t x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
-    const real_t x_r1 = x[BICYCLE_PAPER_X_R1];
-    const real_t x_V0y = x[BICYCLE_PAPER_X_V0Y];
-    const real_t x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
-    const real_t x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
-    const real_t x_V0x = x[BICYCLE_PAPER_X_V0X];
-    const real_t x_V0z = x[BICYCLE_PAPER_X_V0Z];
-    const real_t x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
-    const real_t x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
-    const real_t x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
-    const real_t x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
-    const real_t p_g = pw[BICYCLE_PAPER_PW_P_G];
-    const real_t p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
-    const real_t p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
-    const real_t p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
-    const real_t p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
-    const real_t d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
-    const real_t d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
-    const real_t d_fo = pw[BICYCLE_PAPER_PW_D_FO];
-    const real_t b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
-    const real_t b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
-    const real_t b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
-    const real_t b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
-    const real_t b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
-    const real_t b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
-    const real_t b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
-    const real_t b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
-    const real_t b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
-    const real_t b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
-    const real_t c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
-    const real_t c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
-    const real_t c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
-    const real_t lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
-    const real_t lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_PAPER_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
-    const real_t pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
-    const real_t pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
-    const real_t pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
-    const real_t pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
-    const real_t pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
-    const real_t pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
-    const real_t pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
+    const bicycle_paper_real x_quat_w = x[BICYCLE_PAPER_X_QUAT_W];
+    const bicycle_paper_real x_quat_x = x[BICYCLE_PAPER_X_QUAT_X];
+    const bicycle_paper_real x_quat_y = x[BICYCLE_PAPER_X_QUAT_Y];
+    const bicycle_paper_real x_quat_z = x[BICYCLE_PAPER_X_QUAT_Z];
+    const bicycle_paper_real x_r1 = x[BICYCLE_PAPER_X_R1];
+    const bicycle_paper_real x_V0y = x[BICYCLE_PAPER_X_V0Y];
+    const bicycle_paper_real x_Omega0y = x[BICYCLE_PAPER_X_OMEGA0Y];
+    const bicycle_paper_real x_r1dot = x[BICYCLE_PAPER_X_R1DOT];
+    const bicycle_paper_real x_V0x = x[BICYCLE_PAPER_X_V0X];
+    const bicycle_paper_real x_V0z = x[BICYCLE_PAPER_X_V0Z];
+    const bicycle_paper_real x_Omega0x = x[BICYCLE_PAPER_X_OMEGA0X];
+    const bicycle_paper_real x_Omega0z = x[BICYCLE_PAPER_X_OMEGA0Z];
+    const bicycle_paper_real x_r2dot = x[BICYCLE_PAPER_X_R2DOT];
+    const bicycle_paper_real x_r3dot = x[BICYCLE_PAPER_X_R3DOT];
+    const bicycle_paper_real p_g = pw[BICYCLE_PAPER_PW_P_G];
+    const bicycle_paper_real p_h2 = pw[BICYCLE_PAPER_PW_P_H2];
+    const bicycle_paper_real p_h3 = pw[BICYCLE_PAPER_PW_P_H3];
+    const bicycle_paper_real p_I2zz = pw[BICYCLE_PAPER_PW_P_I2ZZ];
+    const bicycle_paper_real p_I3zz = pw[BICYCLE_PAPER_PW_P_I3ZZ];
+    const bicycle_paper_real d_O1s = pw[BICYCLE_PAPER_PW_D_O1S];
+    const bicycle_paper_real d_O1n = pw[BICYCLE_PAPER_PW_D_O1N];
+    const bicycle_paper_real d_fo = pw[BICYCLE_PAPER_PW_D_FO];
+    const bicycle_paper_real b0_hx = pw[BICYCLE_PAPER_PW_B0_HX];
+    const bicycle_paper_real b0_hy = pw[BICYCLE_PAPER_PW_B0_HY];
+    const bicycle_paper_real b1_J2_0 = pw[BICYCLE_PAPER_PW_B1_J2_0];
+    const bicycle_paper_real b1_J2_1 = pw[BICYCLE_PAPER_PW_B1_J2_1];
+    const bicycle_paper_real b1_J5_3 = pw[BICYCLE_PAPER_PW_B1_J5_3];
+    const bicycle_paper_real b1_J5_4 = pw[BICYCLE_PAPER_PW_B1_J5_4];
+    const bicycle_paper_real b1_J2_5 = pw[BICYCLE_PAPER_PW_B1_J2_5];
+    const bicycle_paper_real b1_hz = pw[BICYCLE_PAPER_PW_B1_HZ];
+    const bicycle_paper_real b1_I02 = pw[BICYCLE_PAPER_PW_B1_I02];
+    const bicycle_paper_real b1_2_hx = pw[BICYCLE_PAPER_PW_B1_2_HX];
+    const bicycle_paper_real c1_2_hx = pw[BICYCLE_PAPER_PW_C1_2_HX];
+    const bicycle_paper_real c1_2_I00 = pw[BICYCLE_PAPER_PW_C1_2_I00];
+    const bicycle_paper_real c1_2_I11 = pw[BICYCLE_PAPER_PW_C1_2_I11];
+    const bicycle_paper_real lu_row0 = pw[BICYCLE_PAPER_PW_LU_ROW0];
+    const bicycle_paper_real lu_row3 = pw[BICYCLE_PAPER_PW_LU_ROW3];
+    const bicycle_paper_real lu_row4 = pw[BICYCLE_PAPER_PW_LU_ROW4];
+    const bicycle_paper_real lu_row5 = pw[BICYCLE_PAPER_PW_LU_ROW5];
+    const bicycle_paper_real pc = pw[BICYCLE_PAPER_PW_PC];
+    const bicycle_paper_real pc_0 = pw[BICYCLE_PAPER_PW_PC_0];
+    const bicycle_paper_real pc_1 = pw[BICYCLE_PAPER_PW_PC_1];
+    const bicycle_paper_real pc_2 = pw[BICYCLE_PAPER_PW_PC_2];
+    const bicycle_paper_real pc_3 = pw[BICYCLE_PAPER_PW_PC_3];
+    const bicycle_paper_real pc_4 = pw[BICYCLE_PAPER_PW_PC_4];
+    const bicycle_paper_real pc_5 = pw[BICYCLE_PAPER_PW_PC_5];
+    const bicycle_paper_real pc_6 = pw[BICYCLE_PAPER_PW_PC_6];
+    const bicycle_paper_real pc_7 = pw[BICYCLE_PAPER_PW_PC_7];
+    const bicycle_paper_real pc_8 = pw[BICYCLE_PAPER_PW_PC_8];
+    const bicycle_paper_real pc_9 = pw[BICYCLE_PAPER_PW_PC_9];
+    const bicycle_paper_real pc_10 = pw[BICYCLE_PAPER_PW_PC_10];
+    const bicycle_paper_real pc_11 = pw[BICYCLE_PAPER_PW_PC_11];
+    const bicycle_paper_real pc_12 = pw[BICYCLE_PAPER_PW_PC_12];
+    const bicycle_paper_real pc_13 = pw[BICYCLE_PAPER_PW_PC_13];
+    const bicycle_paper_real pc_14 = pw[BICYCLE_PAPER_PW_PC_14];
+    const bicycle_paper_real pc_15 = pw[BICYCLE_PAPER_PW_PC_15];
+    const bicycle_paper_real pc_16 = pw[BICYCLE_PAPER_PW_PC_16];
+    const bicycle_paper_real pc_17 = pw[BICYCLE_PAPER_PW_PC_17];
+    const bicycle_paper_real pc_18 = pw[BICYCLE_PAPER_PW_PC_18];
+    const bicycle_paper_real pc_19 = pw[BICYCLE_PAPER_PW_PC_19];
+    const bicycle_paper_real pc_20 = pw[BICYCLE_PAPER_PW_PC_20];
+    const bicycle_paper_real pc_21 = pw[BICYCLE_PAPER_PW_PC_21];
+    const bicycle_paper_real pc_22 = pw[BICYCLE_PAPER_PW_PC_22];
+    const bicycle_paper_real pc_23 = pw[BICYCLE_PAPER_PW_PC_23];
+    const bicycle_paper_real pc_24 = pw[BICYCLE_PAPER_PW_PC_24];
+    const bicycle_paper_real pc_25 = pw[BICYCLE_PAPER_PW_PC_25];
+    const bicycle_paper_real pc_26 = pw[BICYCLE_PAPER_PW_PC_26];
+    const bicycle_paper_real pc_27 = pw[BICYCLE_PAPER_PW_PC_27];
+    const bicycle_paper_real pc_28 = pw[BICYCLE_PAPER_PW_PC_28];
+    const bicycle_paper_real pc_29 = pw[BICYCLE_PAPER_PW_PC_29];
+    const bicycle_paper_real pc_30 = pw[BICYCLE_PAPER_PW_PC_30];
+    const bicycle_paper_real pc_31 = pw[BICYCLE_PAPER_PW_PC_31];
+    const bicycle_paper_real pc_32 = pw[BICYCLE_PAPER_PW_PC_32];
+    const bicycle_paper_real pc_33 = pw[BICYCLE_PAPER_PW_PC_33];
+    const bicycle_paper_real pc_34 = pw[BICYCLE_PAPER_PW_PC_34];
+    const bicycle_paper_real pc_35 = pw[BICYCLE_PAPER_PW_PC_35];
+    const bicycle_paper_real pc_36 = pw[BICYCLE_PAPER_PW_PC_36];
+    const bicycle_paper_real pc_37 = pw[BICYCLE_PAPER_PW_PC_37];
+    const bicycle_paper_real pc_38 = pw[BICYCLE_PAPER_PW_PC_38];
+    const bicycle_paper_real pc_39 = pw[BICYCLE_PAPER_PW_PC_39];
+    const bicycle_paper_real pc_41 = pw[BICYCLE_PAPER_PW_PC_41];
+    const bicycle_paper_real pc_42 = pw[BICYCLE_PAPER_PW_PC_42];
+    const bicycle_paper_real pc_43 = pw[BICYCLE_PAPER_PW_PC_43];
+    const bicycle_paper_real pc_44 = pw[BICYCLE_PAPER_PW_PC_44];
+    const bicycle_paper_real pc_45 = pw[BICYCLE_PAPER_PW_PC_45];
+    const bicycle_paper_real pc_46 = pw[BICYCLE_PAPER_PW_PC_46];
+    const bicycle_paper_real pc_47 = pw[BICYCLE_PAPER_PW_PC_47];
+    const bicycle_paper_real pc_48 = pw[BICYCLE_PAPER_PW_PC_48];
+    const bicycle_paper_real pc_49 = pw[BICYCLE_PAPER_PW_PC_49];
+    const bicycle_paper_real pc_50 = pw[BICYCLE_PAPER_PW_PC_50];
+    const bicycle_paper_real pc_51 = pw[BICYCLE_PAPER_PW_PC_51];
+    const bicycle_paper_real pc_52 = pw[BICYCLE_PAPER_PW_PC_52];
+    const bicycle_paper_real pc_55 = pw[BICYCLE_PAPER_PW_PC_55];
+    const bicycle_paper_real pc_56 = pw[BICYCLE_PAPER_PW_PC_56];
+    const bicycle_paper_real pc_57 = pw[BICYCLE_PAPER_PW_PC_57];
+    const bicycle_paper_real pc_58 = pw[BICYCLE_PAPER_PW_PC_58];
+    const bicycle_paper_real pc_59 = pw[BICYCLE_PAPER_PW_PC_59];
+    const bicycle_paper_real pc_60 = pw[BICYCLE_PAPER_PW_PC_60];
+    const bicycle_paper_real pc_61 = pw[BICYCLE_PAPER_PW_PC_61];
+    const bicycle_paper_real pc_62 = pw[BICYCLE_PAPER_PW_PC_62];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_PAPER_OK;
     {
-        const real_t t0 = (x_quat_y*x_quat_y);
-        const real_t t1 = (x_quat_z*x_quat_z);
+        const bicycle_paper_real t0 = (x_quat_y*x_quat_y);
+        const bicycle_paper_real t1 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t t2 = 2.0*x_quat_w;
-        const real_t up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
-        const real_t up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
+        const bicycle_paper_real up0_x = -(2.0*t0) - (2.0*t1) + 1.0;
+        const bicycle_paper_real t2 = 2.0*x_quat_w;
+        const bicycle_paper_real up0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t2);
+        const bicycle_paper_real up0_z = (2.0*x_quat_x*x_quat_z) + (x_quat_y*t2);
+        const bicycle_paper_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c1 = BICYCLE_PAPER_COS(x_r1);
-        const real_t s1 = BICYCLE_PAPER_SIN(x_r1);
-        const real_t t8 = c1*pc;
+        const bicycle_paper_real c1 = BICYCLE_PAPER_COS(x_r1);
+        const bicycle_paper_real s1 = BICYCLE_PAPER_SIN(x_r1);
+        const bicycle_paper_real t8 = c1*pc;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b1_J0_0 = t8;
-        const real_t t9 = pc_0*s1;
-        const real_t b1_J1_0 = t9;
-        const real_t t10 = c1*pc_1;
-        const real_t b1_J0_1 = t10;
-        const real_t t11 = pc_2*s1;
-        const real_t b1_J1_1 = t11;
-        const real_t b1_J0_3 = d_O1n*s1;
-        const real_t b1_J3_3 = t8;
-        const real_t b1_J1_3 = d_O1n*c1;
-        const real_t b1_J4_3 = t9;
-        const real_t b1_J0_4 = pc_4*s1;
-        const real_t b1_J3_4 = t10;
-        const real_t b1_J1_4 = c1*pc_4;
-        const real_t b1_J4_4 = t11;
-        const real_t b1_J0_5 = c1*pc_5;
-        const real_t b1_J1_5 = pc_6*s1;
-        const real_t b2_J0_3 = b1_J4_3*pc_7;
-        const real_t b2_J2_3 = b1_J1_3 + pc_8;
-        const real_t b2_J0_4 = b1_J4_4*pc_7;
-        const real_t b2_J2_4 = b1_J1_4 + pc_9;
-        const real_t b2_J0_5 = b1_J2_5 + (c1*pc_7);
-        const real_t t12 = (pc*up0_x) + (pc_1*up0_y);
+        const bicycle_paper_real b1_J0_0 = t8;
+        const bicycle_paper_real t9 = pc_0*s1;
+        const bicycle_paper_real b1_J1_0 = t9;
+        const bicycle_paper_real t10 = c1*pc_1;
+        const bicycle_paper_real b1_J0_1 = t10;
+        const bicycle_paper_real t11 = pc_2*s1;
+        const bicycle_paper_real b1_J1_1 = t11;
+        const bicycle_paper_real b1_J0_3 = d_O1n*s1;
+        const bicycle_paper_real b1_J3_3 = t8;
+        const bicycle_paper_real b1_J1_3 = d_O1n*c1;
+        const bicycle_paper_real b1_J4_3 = t9;
+        const bicycle_paper_real b1_J0_4 = pc_4*s1;
+        const bicycle_paper_real b1_J3_4 = t10;
+        const bicycle_paper_real b1_J1_4 = c1*pc_4;
+        const bicycle_paper_real b1_J4_4 = t11;
+        const bicycle_paper_real b1_J0_5 = c1*pc_5;
+        const bicycle_paper_real b1_J1_5 = pc_6*s1;
+        const bicycle_paper_real b2_J0_3 = b1_J4_3*pc_7;
+        const bicycle_paper_real b2_J2_3 = b1_J1_3 + pc_8;
+        const bicycle_paper_real b2_J0_4 = b1_J4_4*pc_7;
+        const bicycle_paper_real b2_J2_4 = b1_J1_4 + pc_9;
+        const bicycle_paper_real b2_J0_5 = b1_J2_5 + (c1*pc_7);
+        const bicycle_paper_real t12 = (pc*up0_x) + (pc_1*up0_y);
         /* vertical, height and origin of each frame */
-        const real_t b1_upx = (c1*t12) + (s1*up0_z);
-        const real_t b1_upy = (c1*up0_z) - (s1*t12);
-        const real_t b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
-        const real_t t31 = (c1*pc_36) + pc_37;
-        const real_t t32 = c1*pc_43;
+        const bicycle_paper_real b1_upx = (c1*t12) + (s1*up0_z);
+        const bicycle_paper_real b1_upy = (c1*up0_z) - (s1*t12);
+        const bicycle_paper_real b1_upz = (pc_0*up0_y) + (pc_1*up0_x);
+        const bicycle_paper_real t31 = (c1*pc_36) + pc_37;
+        const bicycle_paper_real t32 = c1*pc_43;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_1_hx = pc_44 + t32;
-        const real_t t33 = c1*pc_45;
-        const real_t c0_1_hy = pc_46 + t33;
-        const real_t c0_1_hz = c1_2_hx*s1;
-        const real_t t34 = (c1*pc_34) + pc_47;
-        const real_t t35 = (c1*c1);
-        const real_t t36 = (s1*s1);
-        const real_t t37 = (c1*pc_38) + (pc*((c1_2_I00*t35) + (c1_2_I11*t36)));
-        const real_t c0_1_I00 = (pc*t37) + (pc_1*t31) + (pc_48*t34) + pc_49;
-        const real_t c0_1_I01 = (d_O1s*t34) + (pc_0*t31) + (pc_1*t37) + (pc_3*(pc_50 + t32)) + pc_51;
-        const real_t t38 = c1*s1;
-        const real_t t39 = t38*(c1_2_I00 - c1_2_I11);
-        const real_t c0_1_I02 = (pc*t39) + (s1*(pc_38 + pc_39));
-        const real_t c0_1_I12 = (pc_1*t39) + (s1*(pc_52 + pc_55));
-        const real_t c0_1_I22 = (c1_2_I00*t36) + (c1_2_I11*t35) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t33)) + pc_60;
+        const bicycle_paper_real c0_1_hx = pc_44 + t32;
+        const bicycle_paper_real t33 = c1*pc_45;
+        const bicycle_paper_real c0_1_hy = pc_46 + t33;
+        const bicycle_paper_real c0_1_hz = c1_2_hx*s1;
+        const bicycle_paper_real t34 = (c1*pc_34) + pc_47;
+        const bicycle_paper_real t35 = (c1*c1);
+        const bicycle_paper_real t36 = (s1*s1);
+        const bicycle_paper_real t37 = (c1*pc_38) + (pc*((c1_2_I00*t35) + (c1_2_I11*t36)));
+        const bicycle_paper_real c0_1_I00 = (pc*t37) + (pc_1*t31) + (pc_48*t34) + pc_49;
+        const bicycle_paper_real c0_1_I01 = (d_O1s*t34) + (pc_0*t31) + (pc_1*t37) + (pc_3*(pc_50 + t32)) + pc_51;
+        const bicycle_paper_real t38 = c1*s1;
+        const bicycle_paper_real t39 = t38*(c1_2_I00 - c1_2_I11);
+        const bicycle_paper_real c0_1_I02 = (pc*t39) + (s1*(pc_38 + pc_39));
+        const bicycle_paper_real c0_1_I12 = (pc_1*t39) + (s1*(pc_52 + pc_55));
+        const bicycle_paper_real c0_1_I22 = (c1_2_I00*t36) + (c1_2_I11*t35) + (pc_57*((c1*pc_33) + pc_56)) + (pc_59*(pc_58 + t33)) + pc_60;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w2_0wx = pc_30*s1;
-        const real_t w2_0wy = pc_31*s1;
-        const real_t w2_0wz = p_I2zz*c1;
-        const real_t w1_0vx = pc_33*s1;
-        const real_t w1_0vz = c1*c1_2_hx;
-        const real_t w1_0wx = (c1*pc_35) + t31;
-        const real_t w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
+        const bicycle_paper_real w2_0wx = pc_30*s1;
+        const bicycle_paper_real w2_0wy = pc_31*s1;
+        const bicycle_paper_real w2_0wz = p_I2zz*c1;
+        const bicycle_paper_real w1_0vx = pc_33*s1;
+        const bicycle_paper_real w1_0vz = c1*c1_2_hx;
+        const bicycle_paper_real w1_0wx = (c1*pc_35) + t31;
+        const bicycle_paper_real w1_0wz = s1*(b1_I02 + pc_41 + pc_42);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
+        const bicycle_paper_real front_d2 = (b1_upx*b1_upx) + (b1_upz*b1_upz);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
-        const real_t front_k = front_inv*p_h2;
-        const real_t front_Px = -b1_upz*front_k;
-        const real_t front_Py = -b1_upx*front_k;
-        const real_t rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const bicycle_paper_real front_inv = (1.0/BICYCLE_PAPER_SQRT(front_d2));
+        const bicycle_paper_real front_k = front_inv*p_h2;
+        const bicycle_paper_real front_Px = -b1_upz*front_k;
+        const bicycle_paper_real front_Py = -b1_upx*front_k;
+        const bicycle_paper_real rear_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-BICYCLE_PAPER_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_PAPER_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
-        const real_t rear_k = p_h3*rear_inv;
-        const real_t rear_Px = -rear_k*up0_x;
+        const bicycle_paper_real rear_inv = (1.0/BICYCLE_PAPER_SQRT(rear_d2));
+        const bicycle_paper_real rear_k = p_h3*rear_inv;
+        const bicycle_paper_real rear_Px = -rear_k*up0_x;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row0) + (rear_Px*rear_Px)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t rear_Py = -rear_k*up0_y;
+        const bicycle_paper_real rear_Py = -rear_k*up0_y;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
-        const real_t front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
-        const real_t front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
-        const real_t front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
-        const real_t front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
-        const real_t front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
-        const real_t front_C0_5 = b2_J0_5 - (c1*front_Py);
-        const real_t front_C1_5 = b1_J0_5 + (c1*front_Px);
-        const real_t front_C2_5 = b1_J1_5 - (front_Px*s1);
-        const real_t front_C2_6 = d_fo + front_Py;
+        const bicycle_paper_real front_C0_3 = -(b1_J4_3*front_Py) + b2_J0_3;
+        const bicycle_paper_real front_C1_3 = b1_J0_3 + (b1_J4_3*front_Px);
+        const bicycle_paper_real front_C2_3 = -(b1_J3_3*front_Px) + (b1_J5_3*front_Py) + b2_J2_3;
+        const bicycle_paper_real front_C0_4 = -(b1_J4_4*front_Py) + b2_J0_4;
+        const bicycle_paper_real front_C1_4 = b1_J0_4 + (b1_J4_4*front_Px);
+        const bicycle_paper_real front_C2_4 = -(b1_J3_4*front_Px) + (b1_J5_4*front_Py) + b2_J2_4;
+        const bicycle_paper_real front_C0_5 = b2_J0_5 - (c1*front_Py);
+        const bicycle_paper_real front_C1_5 = b1_J0_5 + (c1*front_Px);
+        const bicycle_paper_real front_C2_5 = b1_J1_5 - (front_Px*s1);
+        const bicycle_paper_real front_C2_6 = d_fo + front_Py;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/rear_Px);
-        const real_t lu_L2_0 = -lu_inv0*rear_Py;
-        const real_t lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
+        const bicycle_paper_real lu_inv0 = (1.0/rear_Px);
+        const bicycle_paper_real lu_L2_0 = -lu_inv0*rear_Py;
+        const bicycle_paper_real lu_a3_3_1 = -(c1*rear_Py) + front_C2_3;
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t lu_L4_3 = front_C0_3*lu_inv3;
-        const real_t lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
+        const bicycle_paper_real lu_a5_3_1 = front_C1_3 - (rear_Py*s1);
+        const bicycle_paper_real lu_inv3 = (1.0/lu_a3_3_1);
+        const bicycle_paper_real lu_L4_3 = front_C0_3*lu_inv3;
+        const bicycle_paper_real lu_a4_4_3 = front_C0_5 - (front_C2_5*lu_L4_3);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_L5_3 = lu_a5_3_1*lu_inv3;
-        const real_t lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
+        const bicycle_paper_real lu_L5_3 = lu_a5_3_1*lu_inv3;
+        const bicycle_paper_real lu_a5_4_3 = front_C1_5 - (front_C2_5*lu_L5_3);
+        const bicycle_paper_real lu_inv4 = (1.0/lu_a4_4_3);
+        const bicycle_paper_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_paper_real lu_a5_5_4 = front_Px + (front_Py*lu_L5_4);
         if (!((-(BICYCLE_PAPER_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_PAPER_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_paper_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
-        const real_t H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
-        const real_t H0_z1 = -H0_z3*rear_Py;
-        const real_t H0_z0 = -H0_z4 - lu_inv0;
-        const real_t H1_y3 = -(c1*rear_Px) - front_C2_4;
-        const real_t H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
-        const real_t H1_z1 = -(H1_z3*rear_Py) + rear_Px;
-        const real_t H2_y4 = front_C2_6*lu_L4_3;
-        const real_t H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
-        const real_t H2_z1 = -H2_z3*rear_Py;
-        const real_t t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
-        const real_t t4 = (x_Omega0z*pc_3) + x_V0x;
-        const real_t t5 = (d_O1s*x_Omega0z) + x_V0y;
-        const real_t t6 = (pc*t4) + (pc_1*t5);
+        const bicycle_paper_real H0_y3 = -(b1_J1_0*lu_L2_0) - b1_J1_1;
+        const bicycle_paper_real H0_y4 = -(H0_y3*lu_L4_3) - (b1_J2_0*lu_L2_0) - b1_J2_1;
+        const bicycle_paper_real H0_y5 = -(H0_y3*lu_L5_3) - (H0_y4*lu_L5_4) - (b1_J0_0*lu_L2_0) - b1_J0_1;
+        const bicycle_paper_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_paper_real H0_z4 = lu_inv4*(H0_y4 + (H0_z5*front_Py));
+        const bicycle_paper_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*front_C2_5));
+        const bicycle_paper_real H0_z1 = -H0_z3*rear_Py;
+        const bicycle_paper_real H0_z0 = -H0_z4 - lu_inv0;
+        const bicycle_paper_real H1_y3 = -(c1*rear_Px) - front_C2_4;
+        const bicycle_paper_real H1_y4 = -(H1_y3*lu_L4_3) - front_C0_4;
+        const bicycle_paper_real H1_y5 = -(H1_y3*lu_L5_3) - (H1_y4*lu_L5_4) - front_C1_4 - (rear_Px*s1);
+        const bicycle_paper_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_paper_real H1_z4 = lu_inv4*(H1_y4 + (H1_z5*front_Py));
+        const bicycle_paper_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*front_C2_5));
+        const bicycle_paper_real H1_z1 = -(H1_z3*rear_Py) + rear_Px;
+        const bicycle_paper_real H2_y4 = front_C2_6*lu_L4_3;
+        const bicycle_paper_real H2_y5 = -(H2_y4*lu_L5_4) + (front_C2_6*lu_L5_3);
+        const bicycle_paper_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_paper_real H2_z4 = lu_inv4*(H2_y4 + (H2_z5*front_Py));
+        const bicycle_paper_real H2_z3 = lu_inv3*(-(H2_z4*front_C2_5) - front_C2_6);
+        const bicycle_paper_real H2_z1 = -H2_z3*rear_Py;
+        const bicycle_paper_real t3 = (d_O1n*x_Omega0x) + (x_Omega0y*pc_4) + x_V0z;
+        const bicycle_paper_real t4 = (x_Omega0z*pc_3) + x_V0x;
+        const bicycle_paper_real t5 = (d_O1s*x_Omega0z) + x_V0y;
+        const bicycle_paper_real t6 = (pc*t4) + (pc_1*t5);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = (c1*t6) + (s1*t3);
-        const real_t b1_Vpy = (c1*t3) - (s1*t6);
-        const real_t b1_Vpz = (pc_0*t5) + (pc_1*t4);
-        const real_t t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
-        const real_t b1_Wpx = (x_Omega0z*s1) + (c1*t7);
-        const real_t b1_Wpy = (x_Omega0z*c1) - (s1*t7);
-        const real_t b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
-        const real_t b1_Wz = b1_Wpz + x_r1dot;
-        const real_t b2_Wz = b1_Wpy + x_r2dot;
-        const real_t b3_Wz = x_Omega0z + x_r3dot;
+        const bicycle_paper_real b1_Vpx = (c1*t6) + (s1*t3);
+        const bicycle_paper_real b1_Vpy = (c1*t3) - (s1*t6);
+        const bicycle_paper_real b1_Vpz = (pc_0*t5) + (pc_1*t4);
+        const bicycle_paper_real t7 = (x_Omega0x*pc) + (x_Omega0y*pc_1);
+        const bicycle_paper_real b1_Wpx = (x_Omega0z*s1) + (c1*t7);
+        const bicycle_paper_real b1_Wpy = (x_Omega0z*c1) - (s1*t7);
+        const bicycle_paper_real b1_Wpz = (x_Omega0x*pc_1) + (x_Omega0y*pc_0);
+        const bicycle_paper_real b1_Wz = b1_Wpz + x_r1dot;
+        const bicycle_paper_real b2_Wz = b1_Wpy + x_r2dot;
+        const bicycle_paper_real b3_Wz = x_Omega0z + x_r3dot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b1_kvx = b1_Vpy*x_r1dot;
-        const real_t b1_kvy = -b1_Vpx*x_r1dot;
-        const real_t b1_kwx = b1_Wpy*x_r1dot;
-        const real_t b1_kwy = -b1_Wpx*x_r1dot;
-        const real_t b2_kvx = b1_kwy*pc_7;
-        const real_t t13 = (x_Omega0z*pc_12) + x_V0y;
-        const real_t t14 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
-        const real_t t15 = (x_Omega0y*t14) - (x_Omega0z*t13);
+        const bicycle_paper_real b1_kvx = b1_Vpy*x_r1dot;
+        const bicycle_paper_real b1_kvy = -b1_Vpx*x_r1dot;
+        const bicycle_paper_real b1_kwx = b1_Wpy*x_r1dot;
+        const bicycle_paper_real b1_kwy = -b1_Wpx*x_r1dot;
+        const bicycle_paper_real b2_kvx = b1_kwy*pc_7;
+        const bicycle_paper_real t13 = (x_Omega0z*pc_12) + x_V0y;
+        const bicycle_paper_real t14 = (x_Omega0x*pc_10) + (x_Omega0y*pc_11) + x_V0z;
+        const bicycle_paper_real t15 = (x_Omega0y*t14) - (x_Omega0z*t13);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_13*t15;
-        const real_t t16 = (x_Omega0z*pc_14) + x_V0x;
-        const real_t t17 = -(x_Omega0x*t14) + (x_Omega0z*t16);
-        const real_t b0_fvy = pc_13*t17;
-        const real_t t18 = (x_Omega0x*t13) - (x_Omega0y*t16);
-        const real_t b0_fvz = pc_13*t18;
-        const real_t t19 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
-        const real_t b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t19)) + (b0_hy*t18);
-        const real_t t20 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
-        const real_t b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t20)) - (b0_hx*t18);
-        const real_t b0_fwz = (x_Omega0x*t19) - (x_Omega0y*t20) + (b0_hx*t17) - (b0_hy*t15);
-        const real_t t21 = b1_Vpz + (b1_Wpy*pc_20);
-        const real_t t22 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
-        const real_t t23 = (b1_Wpy*t21) - (b1_Wz*t22) + b1_kvx + (b1_kwy*pc_23);
-        const real_t b1_fvx = pc_24*t23;
-        const real_t t24 = b1_Vpx + (b1_Wpy*pc_23);
-        const real_t t25 = -(b1_Wpx*t21) + (b1_Wz*t24) + b1_kvy + (b1_kwx*pc_22);
-        const real_t b1_fvy = pc_24*t25;
-        const real_t t26 = (b1_Wpx*t22) - (b1_Wpy*t24) + (b1_kwy*pc_20);
-        const real_t b1_fvz = pc_24*t26;
-        const real_t t27 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
-        const real_t b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t27)) - (b1_hz*t25) + (b1_kwx*pc_27);
-        const real_t t28 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
-        const real_t b1_fwy = -(b1_2_hx*t26) - (b1_Wpx*t27) + (b1_Wz*t28) + (b1_hz*t23) + (b1_kwy*pc_29);
-        const real_t b1_fwz = (b1_2_hx*t25) + (b1_Wpy*((b1_Wpx*pc_29) - t28)) + (b1_kwx*pc_25);
-        const real_t t29 = p_I2zz*x_r2dot;
-        const real_t b2_fwx = b1_Wpx*t29;
-        const real_t b2_fwy = -b1_Wz*t29;
-        const real_t t30 = p_I3zz*x_r3dot;
-        const real_t b3_fwx = x_Omega0y*t30;
-        const real_t b3_fwy = -x_Omega0x*t30;
+        const bicycle_paper_real b0_fvx = pc_13*t15;
+        const bicycle_paper_real t16 = (x_Omega0z*pc_14) + x_V0x;
+        const bicycle_paper_real t17 = -(x_Omega0x*t14) + (x_Omega0z*t16);
+        const bicycle_paper_real b0_fvy = pc_13*t17;
+        const bicycle_paper_real t18 = (x_Omega0x*t13) - (x_Omega0y*t16);
+        const bicycle_paper_real b0_fvz = pc_13*t18;
+        const bicycle_paper_real t19 = (x_Omega0x*pc_15) + (x_Omega0y*pc_16);
+        const bicycle_paper_real b0_fwx = (x_Omega0z*((x_Omega0y*pc_17) - t19)) + (b0_hy*t18);
+        const bicycle_paper_real t20 = (x_Omega0x*pc_18) + (x_Omega0y*pc_15);
+        const bicycle_paper_real b0_fwy = (x_Omega0z*((x_Omega0x*pc_19) + t20)) - (b0_hx*t18);
+        const bicycle_paper_real b0_fwz = (x_Omega0x*t19) - (x_Omega0y*t20) + (b0_hx*t17) - (b0_hy*t15);
+        const bicycle_paper_real t21 = b1_Vpz + (b1_Wpy*pc_20);
+        const bicycle_paper_real t22 = b1_Vpy + (b1_Wpx*pc_22) + (b1_Wz*pc_21);
+        const bicycle_paper_real t23 = (b1_Wpy*t21) - (b1_Wz*t22) + b1_kvx + (b1_kwy*pc_23);
+        const bicycle_paper_real b1_fvx = pc_24*t23;
+        const bicycle_paper_real t24 = b1_Vpx + (b1_Wpy*pc_23);
+        const bicycle_paper_real t25 = -(b1_Wpx*t21) + (b1_Wz*t24) + b1_kvy + (b1_kwx*pc_22);
+        const bicycle_paper_real b1_fvy = pc_24*t25;
+        const bicycle_paper_real t26 = (b1_Wpx*t22) - (b1_Wpy*t24) + (b1_kwy*pc_20);
+        const bicycle_paper_real b1_fvz = pc_24*t26;
+        const bicycle_paper_real t27 = (b1_Wpx*pc_25) + (b1_Wz*pc_26);
+        const bicycle_paper_real b1_fwx = (b1_Wpy*((b1_Wz*pc_28) + t27)) - (b1_hz*t25) + (b1_kwx*pc_27);
+        const bicycle_paper_real t28 = (b1_Wpx*pc_27) + (b1_Wz*pc_25);
+        const bicycle_paper_real b1_fwy = -(b1_2_hx*t26) - (b1_Wpx*t27) + (b1_Wz*t28) + (b1_hz*t23) + (b1_kwy*pc_29);
+        const bicycle_paper_real b1_fwz = (b1_2_hx*t25) + (b1_Wpy*((b1_Wpx*pc_29) - t28)) + (b1_kwx*pc_25);
+        const bicycle_paper_real t29 = p_I2zz*x_r2dot;
+        const bicycle_paper_real b2_fwx = b1_Wpx*t29;
+        const bicycle_paper_real b2_fwy = -b1_Wz*t29;
+        const bicycle_paper_real t30 = p_I3zz*x_r3dot;
+        const bicycle_paper_real b3_fwx = x_Omega0y*t30;
+        const bicycle_paper_real b3_fwy = -x_Omega0x*t30;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fwx = b0_fwx + b3_fwx;
-        const real_t c0_3_fwy = b0_fwy + b3_fwy;
-        const real_t Q2 = p_I2zz*b1_kwy;
-        const real_t c1_2_fwx = b1_fwx + b2_fwy;
-        const real_t c1_2_fwz = b1_fwz + b2_fwx;
-        const real_t Q1 = (b1_upy*pc_32) + c1_2_fwz;
-        const real_t t40 = (b1_fvx*c1) - (b1_fvy*s1);
-        const real_t t41 = (b1_fvz*pc_1) + (pc*t40);
-        const real_t c0_1_fvx = b0_fvx + t41;
-        const real_t t42 = (b1_fvz*pc_0) + (pc_1*t40);
-        const real_t c0_1_fvy = b0_fvy + t42;
-        const real_t t43 = (b1_fvx*s1) + (b1_fvy*c1);
-        const real_t c0_1_fvz = b0_fvz + t43;
-        const real_t t44 = -(b1_fwy*s1) + (c1*c1_2_fwx);
-        const real_t c0_1_fwx = (d_O1n*t43) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t44);
-        const real_t c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t44) + (pc_4*t43);
-        const real_t c0_1_fwz = (d_O1s*t42) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t41);
-        const real_t t45 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
-        const real_t t46 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
+        const bicycle_paper_real c0_3_fwx = b0_fwx + b3_fwx;
+        const bicycle_paper_real c0_3_fwy = b0_fwy + b3_fwy;
+        const bicycle_paper_real Q2 = p_I2zz*b1_kwy;
+        const bicycle_paper_real c1_2_fwx = b1_fwx + b2_fwy;
+        const bicycle_paper_real c1_2_fwz = b1_fwz + b2_fwx;
+        const bicycle_paper_real Q1 = (b1_upy*pc_32) + c1_2_fwz;
+        const bicycle_paper_real t40 = (b1_fvx*c1) - (b1_fvy*s1);
+        const bicycle_paper_real t41 = (b1_fvz*pc_1) + (pc*t40);
+        const bicycle_paper_real c0_1_fvx = b0_fvx + t41;
+        const bicycle_paper_real t42 = (b1_fvz*pc_0) + (pc_1*t40);
+        const bicycle_paper_real c0_1_fvy = b0_fvy + t42;
+        const bicycle_paper_real t43 = (b1_fvx*s1) + (b1_fvy*c1);
+        const bicycle_paper_real c0_1_fvz = b0_fvz + t43;
+        const bicycle_paper_real t44 = -(b1_fwy*s1) + (c1*c1_2_fwx);
+        const bicycle_paper_real c0_1_fwx = (d_O1n*t43) + c0_3_fwx + (c1_2_fwz*pc_1) + (pc*t44);
+        const bicycle_paper_real c0_1_fwy = c0_3_fwy + (c1_2_fwz*pc_0) + (pc_1*t44) + (pc_4*t43);
+        const bicycle_paper_real c0_1_fwz = (d_O1s*t42) + b0_fwz + (b1_fwy*c1) + (c1_2_fwx*s1) + (pc_3*t41);
+        const bicycle_paper_real t45 = -(b1_Wpy*b1_upz) + (b1_Wz*b1_upy);
+        const bicycle_paper_real t46 = -(b1_Wpx*b1_upy) + (b1_Wpy*b1_upx);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t45) + (b1_upz*t46));
-        const real_t dt_front_k = dt_front_inv*p_h2;
-        const real_t dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t45);
-        const real_t dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
-        const real_t dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t46);
-        const real_t dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
-        const real_t dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
-        const real_t t47 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t48 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t47*up0_x) + (t48*up0_y));
-        const real_t dt_rear_k = dt_rear_inv*p_h3;
-        const real_t dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t48);
-        const real_t dt_rear_vPx = -b3_Wz*dt_rear_Py;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t47);
-        const real_t dt_rear_vPy = b3_Wz*dt_rear_Px;
-        const real_t dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
+        const bicycle_paper_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b1_upx*t45) + (b1_upz*t46));
+        const bicycle_paper_real dt_front_k = dt_front_inv*p_h2;
+        const bicycle_paper_real dt_front_Py = -(b1_upx*dt_front_k) - (front_k*t45);
+        const bicycle_paper_real dt_front_vPx = -(b1_kwy*front_Py) - (b2_Wz*dt_front_Py) + b2_kvx;
+        const bicycle_paper_real dt_front_Px = -(b1_upz*dt_front_k) - (front_k*t46);
+        const bicycle_paper_real dt_front_vPy = b1_kvx + (b1_kwy*front_Px) + (b2_Wz*dt_front_Px);
+        const bicycle_paper_real dt_front_vPz = -(b1_Wpx*dt_front_Px) + (b1_Wz*dt_front_Py) + b1_kvy - (b1_kwx*front_Px);
+        const bicycle_paper_real t47 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_paper_real t48 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const bicycle_paper_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t47*up0_x) + (t48*up0_y));
+        const bicycle_paper_real dt_rear_k = dt_rear_inv*p_h3;
+        const bicycle_paper_real dt_rear_Py = -(dt_rear_k*up0_y) - (rear_k*t48);
+        const bicycle_paper_real dt_rear_vPx = -b3_Wz*dt_rear_Py;
+        const bicycle_paper_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t47);
+        const bicycle_paper_real dt_rear_vPy = b3_Wz*dt_rear_Px;
+        const bicycle_paper_real dt_rear_vPz = (x_Omega0x*dt_rear_Py) - (x_Omega0y*dt_rear_Px);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y2 = -dt_rear_vPx + (dt_rear_vPy*lu_L2_0);
-        const real_t Hd_y3 = -(Hd_y2*b1_J1_0) + (c1*dt_rear_vPz) - dt_front_vPz;
-        const real_t Hd_y4 = -(Hd_y2*b1_J2_0) - (Hd_y3*lu_L4_3) - dt_front_vPx;
-        const real_t Hd_y5 = -(Hd_y2*b1_J0_0) - (Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) - dt_front_vPy + (dt_rear_vPz*s1);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Py));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*front_C2_5));
-        const real_t Hd_z1 = -(Hd_z3*rear_Py) - dt_rear_vPz;
-        const real_t Hd_z0 = -Hd_z4 - (dt_rear_vPy*lu_inv0);
+        const bicycle_paper_real Hd_y2 = -dt_rear_vPx + (dt_rear_vPy*lu_L2_0);
+        const bicycle_paper_real Hd_y3 = -(Hd_y2*b1_J1_0) + (c1*dt_rear_vPz) - dt_front_vPz;
+        const bicycle_paper_real Hd_y4 = -(Hd_y2*b1_J2_0) - (Hd_y3*lu_L4_3) - dt_front_vPx;
+        const bicycle_paper_real Hd_y5 = -(Hd_y2*b1_J0_0) - (Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) - dt_front_vPy + (dt_rear_vPz*s1);
+        const bicycle_paper_real Hd_z5 = Hd_y5*lu_inv5;
+        const bicycle_paper_real Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Py));
+        const bicycle_paper_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*front_C2_5));
+        const bicycle_paper_real Hd_z1 = -(Hd_z3*rear_Py) - dt_rear_vPz;
+        const bicycle_paper_real Hd_z0 = -Hd_z4 - (dt_rear_vPy*lu_inv0);
         /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
-        const real_t t49 = -c0_1_hz;
-        const real_t MH0_1 = -(H1_z4*c0_1_hy) - t49;
-        const real_t MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
-        const real_t MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
-        const real_t MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
-        const real_t MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
-        const real_t MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t49;
-        const real_t MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
-        const real_t MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
-        const real_t t50 = H0_z0*p_I3zz;
-        const real_t MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t50;
-        const real_t MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
-        const real_t MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
-        const real_t MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
-        const real_t MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
-        const real_t MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
-        const real_t MH8_0 = (H0_z4*p_I3zz) + t50;
-        const real_t g0 = c0_1_fvx + (pc_62*up0_x);
-        const real_t g1 = c0_1_fvy + (pc_62*up0_y);
-        const real_t g2 = c0_1_fvz + (pc_62*up0_z);
-        const real_t t51 = p_g*up0_z;
-        const real_t t52 = c0_1_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_1_hy*t51) - (t52*up0_y);
-        const real_t g4 = c0_1_fwy - (c0_1_hx*t51) + (t52*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
+        const bicycle_paper_real MH0_0 = -(H0_z4*c0_1_hy) + (lu_L2_0*pc_61);
+        const bicycle_paper_real t49 = -c0_1_hz;
+        const bicycle_paper_real MH0_1 = -(H1_z4*c0_1_hy) - t49;
+        const bicycle_paper_real MH0_2 = -(H2_z4*c0_1_hy) + w1_0vx;
+        const bicycle_paper_real MH2_0 = (H0_z1*pc_61) + (H0_z3*c0_1_hy);
+        const bicycle_paper_real MH2_1 = (H1_z1*pc_61) + (H1_z3*c0_1_hy) - c0_1_hx;
+        const bicycle_paper_real MH2_2 = (H2_z1*pc_61) + (H2_z3*c0_1_hy) + w1_0vz;
+        const bicycle_paper_real MH3_0 = (H0_z1*c0_1_hy) + (H0_z3*c0_1_I00) + (H0_z4*c0_1_I02) + (H0_z5*w2_0wx) + t49;
+        const bicycle_paper_real MH3_1 = (H1_z1*c0_1_hy) + (H1_z3*c0_1_I00) + (H1_z4*c0_1_I02) + (H1_z5*w2_0wx) + c0_1_I01;
+        const bicycle_paper_real MH3_2 = (H2_z1*c0_1_hy) + (H2_z3*c0_1_I00) + (H2_z4*c0_1_I02) + (H2_z5*w2_0wx) + w1_0wx;
+        const bicycle_paper_real t50 = H0_z0*p_I3zz;
+        const bicycle_paper_real MH5_0 = (H0_z3*c0_1_I02) + (H0_z4*c0_1_I22) + (H0_z5*w2_0wz) + c0_1_hx - (c0_1_hy*lu_L2_0) + t50;
+        const bicycle_paper_real MH5_1 = (H1_z3*c0_1_I02) + (H1_z4*(-p_I3zz + c0_1_I22)) + (H1_z5*w2_0wz) + c0_1_I12;
+        const bicycle_paper_real MH5_2 = (H2_z3*c0_1_I02) + (H2_z4*(-p_I3zz + c0_1_I22)) + (H2_z5*w2_0wz) + w1_0wz;
+        const bicycle_paper_real MH7_0 = (H0_z3*w2_0wx) + (H0_z4*w2_0wz) + (H0_z5*p_I2zz);
+        const bicycle_paper_real MH7_1 = (H1_z3*w2_0wx) + (H1_z4*w2_0wz) + (H1_z5*p_I2zz) + w2_0wy;
+        const bicycle_paper_real MH7_2 = (H2_z3*w2_0wx) + (H2_z4*w2_0wz) + (H2_z5*p_I2zz);
+        const bicycle_paper_real MH8_0 = (H0_z4*p_I3zz) + t50;
+        const bicycle_paper_real g0 = c0_1_fvx + (pc_62*up0_x);
+        const bicycle_paper_real g1 = c0_1_fvy + (pc_62*up0_y);
+        const bicycle_paper_real g2 = c0_1_fvz + (pc_62*up0_z);
+        const bicycle_paper_real t51 = p_g*up0_z;
+        const bicycle_paper_real t52 = c0_1_hz*p_g;
+        const bicycle_paper_real g3 = c0_1_fwx + (c0_1_hy*t51) - (t52*up0_y);
+        const bicycle_paper_real g4 = c0_1_fwy - (c0_1_hx*t51) + (t52*up0_x);
+        const bicycle_paper_real g5 = c0_1_fwz + (p_g*((c0_1_hx*up0_y) - (c0_1_hy*up0_x)));
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t u0_fr0 = (H0_z1*g2) + (H0_z3*g3) + (H0_z4*g5) + (H0_z5*Q2) + (Hd_y2*MH0_0) + (Hd_z0*MH8_0) + (Hd_z1*MH2_0) + (Hd_z3*MH3_0) + (Hd_z4*MH5_0) + (Hd_z5*MH7_0) + (g0*lu_L2_0) + g1;
-        const real_t u0_fr1 = (H1_z1*g2) + (H1_z3*g3) + (H1_z4*g5) + (H1_z5*Q2) + (Hd_y2*MH0_1) + (Hd_z1*MH2_1) + (Hd_z3*MH3_1) + (Hd_z4*MH5_1) + (Hd_z5*MH7_1) + g4;
-        const real_t u0_fr2 = (H2_z1*g2) + (H2_z3*g3) + (H2_z4*g5) + (H2_z5*Q2) + (Hd_y2*MH0_2) + (Hd_z1*MH2_2) + (Hd_z3*MH3_2) + (Hd_z4*MH5_2) + (Hd_z5*MH7_2) + Q1;
-        const real_t out0_ = -u0_fr0;
-        const real_t out1_ = -u0_fr1;
-        const real_t out2_ = -u0_fr2;
+        const bicycle_paper_real u0_fr0 = (H0_z1*g2) + (H0_z3*g3) + (H0_z4*g5) + (H0_z5*Q2) + (Hd_y2*MH0_0) + (Hd_z0*MH8_0) + (Hd_z1*MH2_0) + (Hd_z3*MH3_0) + (Hd_z4*MH5_0) + (Hd_z5*MH7_0) + (g0*lu_L2_0) + g1;
+        const bicycle_paper_real u0_fr1 = (H1_z1*g2) + (H1_z3*g3) + (H1_z4*g5) + (H1_z5*Q2) + (Hd_y2*MH0_1) + (Hd_z1*MH2_1) + (Hd_z3*MH3_1) + (Hd_z4*MH5_1) + (Hd_z5*MH7_1) + g4;
+        const bicycle_paper_real u0_fr2 = (H2_z1*g2) + (H2_z3*g3) + (H2_z4*g5) + (H2_z5*Q2) + (Hd_y2*MH0_2) + (Hd_z1*MH2_2) + (Hd_z3*MH3_2) + (Hd_z4*MH5_2) + (Hd_z5*MH7_2) + Q1;
+        const bicycle_paper_real out0_ = -u0_fr0;
+        const bicycle_paper_real out1_ = -u0_fr1;
+        const bicycle_paper_real out2_ = -u0_fr2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const bicycle_paper_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_PAPER_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -3656,7 +3654,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_PAPER_OK. */
-int bicycle_paper_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int bicycle_paper_rhs_batch(int n, const bicycle_paper_real *x, int x_stride, const bicycle_paper_real *u, int u_stride, const bicycle_paper_real *pw, int pw_stride, bicycle_paper_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -3674,7 +3672,7 @@ int bicycle_paper_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_PAPER_OK. */
-int bicycle_paper_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int bicycle_paper_residuals_batch(int n, const bicycle_paper_real *x, int x_stride, const bicycle_paper_real *pw, int pw_stride, bicycle_paper_real *holonomic, bicycle_paper_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -3692,7 +3690,7 @@ int bicycle_paper_residuals_batch(int n, const real_t *x, int x_stride, const re
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_PAPER_OK. */
-int bicycle_paper_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int bicycle_paper_outputs_batch(int n, const bicycle_paper_real *x, int x_stride, const bicycle_paper_real *pw, int pw_stride, bicycle_paper_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -3709,7 +3707,7 @@ int bicycle_paper_outputs_batch(int n, const real_t *x, int x_stride, const real
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int bicycle_paper_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int bicycle_paper_solve_small(int n, bicycle_paper_real A[], bicycle_paper_real b[], bicycle_paper_real tol)
 {
     int i;
     int j;
@@ -3722,18 +3720,18 @@ static int bicycle_paper_solve_small(int n, real_t A[], real_t b[], real_t tol)
         if (!(BICYCLE_PAPER_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                bicycle_paper_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { bicycle_paper_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            bicycle_paper_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        bicycle_paper_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -3742,19 +3740,19 @@ static int bicycle_paper_solve_small(int n, real_t A[], real_t b[], real_t tol)
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int bicycle_paper_cholesky(int n, real_t A[], real_t tol)
+static int bicycle_paper_cholesky(int n, bicycle_paper_real A[], bicycle_paper_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        bicycle_paper_real d = A[(j * n) + j];
+        const bicycle_paper_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = BICYCLE_PAPER_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            bicycle_paper_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -3763,7 +3761,7 @@ static int bicycle_paper_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of bicycle_paper_cholesky. */
-static void bicycle_paper_cholesky_solve(int n, const real_t L[], real_t b[])
+static void bicycle_paper_cholesky_solve(int n, const bicycle_paper_real L[], bicycle_paper_real b[])
 {
     int i;
     int k;
@@ -3785,19 +3783,19 @@ static void bicycle_paper_cholesky_solve(int n, const real_t L[], real_t b[])
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int bicycle_paper_unreduced_solve(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW],
-                 real_t out[BICYCLE_PAPER_NX], real_t mu[BICYCLE_PAPER_ND])
+static int bicycle_paper_unreduced_solve(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                 bicycle_paper_real out[BICYCLE_PAPER_NX], bicycle_paper_real mu[BICYCLE_PAPER_ND])
 {
-    real_t M[BICYCLE_PAPER_NVEL * BICYCLE_PAPER_NVEL];
-    real_t g[BICYCLE_PAPER_NVEL];
-    real_t C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL];
-    real_t cdv[BICYCLE_PAPER_ND];
-    real_t rates[BICYCLE_PAPER_NQ];
-    real_t S[BICYCLE_PAPER_ND * BICYCLE_PAPER_ND];
-    real_t s[BICYCLE_PAPER_NVEL + BICYCLE_PAPER_ND];
-    real_t a0[BICYCLE_PAPER_NVEL];
-    real_t z[BICYCLE_PAPER_NVEL];
-    real_t m[BICYCLE_PAPER_ND];
+    bicycle_paper_real M[BICYCLE_PAPER_NVEL * BICYCLE_PAPER_NVEL];
+    bicycle_paper_real g[BICYCLE_PAPER_NVEL];
+    bicycle_paper_real C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL];
+    bicycle_paper_real cdv[BICYCLE_PAPER_ND];
+    bicycle_paper_real rates[BICYCLE_PAPER_NQ];
+    bicycle_paper_real S[BICYCLE_PAPER_ND * BICYCLE_PAPER_ND];
+    bicycle_paper_real s[BICYCLE_PAPER_NVEL + BICYCLE_PAPER_ND];
+    bicycle_paper_real a0[BICYCLE_PAPER_NVEL];
+    bicycle_paper_real z[BICYCLE_PAPER_NVEL];
+    bicycle_paper_real m[BICYCLE_PAPER_ND];
     int i;
     int j;
     int k;
@@ -3813,7 +3811,7 @@ static int bicycle_paper_unreduced_solve(const real_t x[BICYCLE_PAPER_NX], const
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_PAPER_ND; ++k) {
-        real_t n2 = 0.0;
+        bicycle_paper_real n2 = 0.0;
         for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) {
             C[(k * BICYCLE_PAPER_NVEL) + j] *= s[j];
             n2 += C[(k * BICYCLE_PAPER_NVEL) + j] * C[(k * BICYCLE_PAPER_NVEL) + j];
@@ -3829,7 +3827,7 @@ static int bicycle_paper_unreduced_solve(const real_t x[BICYCLE_PAPER_NX], const
         for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { z[j] = C[(k * BICYCLE_PAPER_NVEL) + j]; }
         bicycle_paper_cholesky_solve(BICYCLE_PAPER_NVEL, M, z);
         for (i = 0; i < BICYCLE_PAPER_ND; ++i) {
-            real_t e = 0.0;
+            bicycle_paper_real e = 0.0;
             for (j = 0; j < BICYCLE_PAPER_NVEL; ++j) { e += C[(i * BICYCLE_PAPER_NVEL) + j] * z[j]; }
             S[(i * BICYCLE_PAPER_ND) + k] = e;
         }
@@ -3858,13 +3856,13 @@ static int bicycle_paper_unreduced_solve(const real_t x[BICYCLE_PAPER_NX], const
 }
 
 /* xdot (and lambda, unless 0) from bicycle_paper_unreduced_solve, written only if all are finite. */
-static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW],
-                 real_t xdot[BICYCLE_PAPER_NX], real_t lambda[BICYCLE_PAPER_NLAMBDA])
+static int bicycle_paper_unreduced(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                 bicycle_paper_real xdot[BICYCLE_PAPER_NX], bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA])
 {
-    real_t out[BICYCLE_PAPER_NX];
-    real_t mu[BICYCLE_PAPER_ND];
-    real_t lam[BICYCLE_PAPER_NLAMBDA];
-    real_t sum = 0.0;
+    bicycle_paper_real out[BICYCLE_PAPER_NX];
+    bicycle_paper_real mu[BICYCLE_PAPER_ND];
+    bicycle_paper_real lam[BICYCLE_PAPER_NLAMBDA];
+    bicycle_paper_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -3872,7 +3870,7 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
     if (st != BICYCLE_PAPER_OK) { return st; }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[BICYCLE_PAPER_NLAMBDA * BICYCLE_PAPER_ND];
+        bicycle_paper_real T[BICYCLE_PAPER_NLAMBDA * BICYCLE_PAPER_ND];
         st = bicycle_paper_multiplier_map(x, pw, T);
         if (st != BICYCLE_PAPER_OK) { return st; }
         for (i = 0; i < BICYCLE_PAPER_NLAMBDA; ++i) {
@@ -3894,20 +3892,20 @@ static int bicycle_paper_unreduced(const real_t x[BICYCLE_PAPER_NX], const real_
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_t nud[BICYCLE_PAPER_NV], const real_t pw[BICYCLE_PAPER_NPW],
-                   real_t u[BICYCLE_PAPER_NIN], real_t residual[BICYCLE_PAPER_NV])
+int bicycle_paper_inverse_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real nud[BICYCLE_PAPER_NV], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                   bicycle_paper_real u[BICYCLE_PAPER_NIN], bicycle_paper_real residual[BICYCLE_PAPER_NV])
 {
-    real_t M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV];
-    real_t f[BICYCLE_PAPER_NV];
-    real_t Bm[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];      /* B */
-    real_t A[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];       /* B, then its QR factors */
-    real_t b[BICYCLE_PAPER_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[BICYCLE_PAPER_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[BICYCLE_PAPER_NIN];
+    bicycle_paper_real M[BICYCLE_PAPER_NV * BICYCLE_PAPER_NV];
+    bicycle_paper_real f[BICYCLE_PAPER_NV];
+    bicycle_paper_real Bm[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];      /* B */
+    bicycle_paper_real A[BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN];       /* B, then its QR factors */
+    bicycle_paper_real b[BICYCLE_PAPER_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    bicycle_paper_real e[BICYCLE_PAPER_NV];                 /* M nud - f - B u: what the torques leave */
+    bicycle_paper_real z[BICYCLE_PAPER_NIN];
     int perm[BICYCLE_PAPER_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    bicycle_paper_real want = 0.0;
+    bicycle_paper_real left = 0.0;
+    bicycle_paper_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -3921,7 +3919,7 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
     for (i = 0; i < (BICYCLE_PAPER_NV * BICYCLE_PAPER_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_PAPER_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
-        real_t s = -f[i];
+        bicycle_paper_real s = -f[i];
         for (j = 0; j < BICYCLE_PAPER_NV; ++j) { s += M[((i * BICYCLE_PAPER_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -3932,9 +3930,9 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
     for (k = 0; (k < BICYCLE_PAPER_NV) && (k < BICYCLE_PAPER_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        bicycle_paper_real top = -1.0;
         for (j = k; j < BICYCLE_PAPER_NIN; ++j) {
-            real_t n2 = 0.0;
+            bicycle_paper_real n2 = 0.0;
             for (i = k; i < BICYCLE_PAPER_NV; ++i) { n2 += A[(i * BICYCLE_PAPER_NIN) + j] * A[(i * BICYCLE_PAPER_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -3945,29 +3943,29 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < BICYCLE_PAPER_NV; ++i) {
-                const real_t a = A[(i * BICYCLE_PAPER_NIN) + k];
+                const bicycle_paper_real a = A[(i * BICYCLE_PAPER_NIN) + k];
                 A[(i * BICYCLE_PAPER_NIN) + k] = A[(i * BICYCLE_PAPER_NIN) + best];
                 A[(i * BICYCLE_PAPER_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[BICYCLE_PAPER_NV];
-            const real_t norm = BICYCLE_PAPER_SQRT(top);
-            const real_t alpha = (A[(k * BICYCLE_PAPER_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            bicycle_paper_real v[BICYCLE_PAPER_NV];
+            const bicycle_paper_real norm = BICYCLE_PAPER_SQRT(top);
+            const bicycle_paper_real alpha = (A[(k * BICYCLE_PAPER_NIN) + k] >= 0.0) ? -norm : norm;
+            bicycle_paper_real v2 = 0.0;
             for (i = k; i < BICYCLE_PAPER_NV; ++i) { v[i] = A[(i * BICYCLE_PAPER_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < BICYCLE_PAPER_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < BICYCLE_PAPER_NIN; ++j) {
-                    real_t s = 0.0;
+                    bicycle_paper_real s = 0.0;
                     for (i = k; i < BICYCLE_PAPER_NV; ++i) { s += v[i] * A[(i * BICYCLE_PAPER_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < BICYCLE_PAPER_NV; ++i) { A[(i * BICYCLE_PAPER_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    bicycle_paper_real s = 0.0;
                     for (i = k; i < BICYCLE_PAPER_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < BICYCLE_PAPER_NV; ++i) { b[i] -= s * v[i]; }
@@ -3977,7 +3975,7 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        bicycle_paper_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_PAPER_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_PAPER_NIN) + i];
     }
@@ -3995,9 +3993,9 @@ int bicycle_paper_inverse_dynamics(const real_t x[BICYCLE_PAPER_NX], const real_
     return (left <= (BICYCLE_PAPER_TOL_ACTUATION * BICYCLE_PAPER_TOL_ACTUATION * want)) ? BICYCLE_PAPER_OK : BICYCLE_PAPER_UNDERACTUATED;
 }
 
-int bicycle_paper_complete(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t x_out[BICYCLE_PAPER_NX])
+int bicycle_paper_complete(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real x_out[BICYCLE_PAPER_NX])
 {
-    real_t vD[BICYCLE_PAPER_ND];
+    bicycle_paper_real vD[BICYCLE_PAPER_ND];
     int i;
     int st;
     for (i = 0; i < (BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -4012,13 +4010,13 @@ int bicycle_paper_complete(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BIC
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int bicycle_paper_project_velocity(real_t xw[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW])
+static int bicycle_paper_project_velocity(bicycle_paper_real xw[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW])
 {
-    real_t C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL];
-    real_t v[BICYCLE_PAPER_NVEL];
-    real_t y[BICYCLE_PAPER_ND];
-    real_t A[BICYCLE_PAPER_ND * BICYCLE_PAPER_ND];
-    real_t scale = 0.0;
+    bicycle_paper_real C[BICYCLE_PAPER_ND * BICYCLE_PAPER_NVEL];
+    bicycle_paper_real v[BICYCLE_PAPER_NVEL];
+    bicycle_paper_real y[BICYCLE_PAPER_ND];
+    bicycle_paper_real A[BICYCLE_PAPER_ND * BICYCLE_PAPER_ND];
+    bicycle_paper_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -4046,7 +4044,7 @@ static int bicycle_paper_project_velocity(real_t xw[BICYCLE_PAPER_NX], const rea
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void bicycle_paper_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void bicycle_paper_quat_mul(const bicycle_paper_real a[4], const bicycle_paper_real b[4], bicycle_paper_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -4056,26 +4054,26 @@ static void bicycle_paper_quat_mul(const real_t a[4], const real_t b[4], real_t 
 
 /* q <- q (BICYCLE_PAPER_COS(a/2), BICYCLE_PAPER_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), BICYCLE_PAPER_X_QUAT_W to BICYCLE_PAPER_X_QUAT_Z, which are 0 to 3. */
-static void bicycle_paper_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void bicycle_paper_rotate_body(bicycle_paper_real q[4], const bicycle_paper_real e[3], bicycle_paper_real angle)
 {
-    const real_t s = BICYCLE_PAPER_SIN(0.5 * angle);
-    const real_t b[4] = { BICYCLE_PAPER_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const bicycle_paper_real s = BICYCLE_PAPER_SIN(0.5 * angle);
+    const bicycle_paper_real b[4] = { BICYCLE_PAPER_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    bicycle_paper_real r[4];
     int i;
     bicycle_paper_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void bicycle_paper_normalise(real_t x[BICYCLE_PAPER_NX])
+static void bicycle_paper_normalise(bicycle_paper_real x[BICYCLE_PAPER_NX])
 {
-    const real_t n2 = (x[BICYCLE_PAPER_X_QUAT_W] * x[BICYCLE_PAPER_X_QUAT_W]) + (x[BICYCLE_PAPER_X_QUAT_X] * x[BICYCLE_PAPER_X_QUAT_X]) + (x[BICYCLE_PAPER_X_QUAT_Y] * x[BICYCLE_PAPER_X_QUAT_Y]) + (x[BICYCLE_PAPER_X_QUAT_Z] * x[BICYCLE_PAPER_X_QUAT_Z]);
-    const real_t k = 1.0 / BICYCLE_PAPER_SQRT(n2);
+    const bicycle_paper_real n2 = (x[BICYCLE_PAPER_X_QUAT_W] * x[BICYCLE_PAPER_X_QUAT_W]) + (x[BICYCLE_PAPER_X_QUAT_X] * x[BICYCLE_PAPER_X_QUAT_X]) + (x[BICYCLE_PAPER_X_QUAT_Y] * x[BICYCLE_PAPER_X_QUAT_Y]) + (x[BICYCLE_PAPER_X_QUAT_Z] * x[BICYCLE_PAPER_X_QUAT_Z]);
+    const bicycle_paper_real k = 1.0 / BICYCLE_PAPER_SQRT(n2);
     x[BICYCLE_PAPER_X_QUAT_W] *= k; x[BICYCLE_PAPER_X_QUAT_X] *= k; x[BICYCLE_PAPER_X_QUAT_Y] *= k; x[BICYCLE_PAPER_X_QUAT_Z] *= k;
 }
 
-int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW], real_t x_out[BICYCLE_PAPER_NX])
+int bicycle_paper_project(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real x_out[BICYCLE_PAPER_NX])
 {
-    real_t xw[BICYCLE_PAPER_NX];     /* the state being projected: x_out is written only on success */
+    bicycle_paper_real xw[BICYCLE_PAPER_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -4084,17 +4082,17 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[BICYCLE_PAPER_X_QUAT_W] * xw[BICYCLE_PAPER_X_QUAT_W]) + (xw[BICYCLE_PAPER_X_QUAT_X] * xw[BICYCLE_PAPER_X_QUAT_X])
+        const bicycle_paper_real n2 = (xw[BICYCLE_PAPER_X_QUAT_W] * xw[BICYCLE_PAPER_X_QUAT_W]) + (xw[BICYCLE_PAPER_X_QUAT_X] * xw[BICYCLE_PAPER_X_QUAT_X])
                           + (xw[BICYCLE_PAPER_X_QUAT_Y] * xw[BICYCLE_PAPER_X_QUAT_Y]) + (xw[BICYCLE_PAPER_X_QUAT_Z] * xw[BICYCLE_PAPER_X_QUAT_Z]);
         if (!(n2 > BICYCLE_PAPER_TOL_QUAT)) { return BICYCLE_PAPER_ERR_NONFINITE; }
     }
     bicycle_paper_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[BICYCLE_PAPER_NHOL];
-        real_t jac[BICYCLE_PAPER_NHOL_JAC];
-        real_t A[(BICYCLE_PAPER_NFREE * BICYCLE_PAPER_NFREE)];
-        real_t d[BICYCLE_PAPER_NFREE];
-        real_t worst = 0.0;
+        bicycle_paper_real hol[BICYCLE_PAPER_NHOL];
+        bicycle_paper_real jac[BICYCLE_PAPER_NHOL_JAC];
+        bicycle_paper_real A[(BICYCLE_PAPER_NFREE * BICYCLE_PAPER_NFREE)];
+        bicycle_paper_real d[BICYCLE_PAPER_NFREE];
+        bicycle_paper_real worst = 0.0;
         int j;
         int k;
         int st = bicycle_paper_holonomic_jacobian(xw, pw, hol, jac);
@@ -4122,14 +4120,14 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
         xw[BICYCLE_PAPER_X_POS_Y] += d[0] * 0.0;
         xw[BICYCLE_PAPER_X_POS_Z] += d[0] * 0.0;
         {
-            static const real_t axis[3] = { 0.0, 0.0, 1.0 };  /* pitch */
+            static const bicycle_paper_real axis[3] = { 0.0, 0.0, 1.0 };  /* pitch */
             bicycle_paper_rotate_body(xw, axis, d[1]);
             bicycle_paper_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[BICYCLE_PAPER_NHOL];
-        real_t vel[BICYCLE_PAPER_NLAMBDA];
+        bicycle_paper_real hol[BICYCLE_PAPER_NHOL];
+        bicycle_paper_real vel[BICYCLE_PAPER_NLAMBDA];
         int st = bicycle_paper_residuals(xw, pw, hol, vel);
         if (st != BICYCLE_PAPER_OK) { return st; }
         for (i = 0; i < BICYCLE_PAPER_NHOL; ++i) {
@@ -4139,7 +4137,7 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[BICYCLE_PAPER_ND];
+        bicycle_paper_real vD[BICYCLE_PAPER_ND];
         int st = bicycle_paper_velocity_completion(xw, pw, vD, NULL);
         if (st == BICYCLE_PAPER_OK) {
             for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xw[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
@@ -4154,21 +4152,21 @@ int bicycle_paper_project(const real_t x[BICYCLE_PAPER_NX], const real_t pw[BICY
     return BICYCLE_PAPER_OK;
 }
 
-int bicycle_paper_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int bicycle_paper_quat_from_attitude(const bicycle_paper_real attitude[3], bicycle_paper_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = BICYCLE_PAPER_COS(0.5 * attitude[0]);
-    const real_t sy = BICYCLE_PAPER_SIN(0.5 * attitude[0]);
-    const real_t cr = BICYCLE_PAPER_COS(0.5 * attitude[1]);
-    const real_t sr = BICYCLE_PAPER_SIN(0.5 * attitude[1]);
-    const real_t cp = BICYCLE_PAPER_COS(0.5 * attitude[2]);
-    const real_t sp = BICYCLE_PAPER_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, -(sy), 0.0, 0.0 };   /* about -up */
-    const real_t qr[4] = { cr, 0.0, sr, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, 0.0, -(sp) };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const bicycle_paper_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const bicycle_paper_real cy = BICYCLE_PAPER_COS(0.5 * attitude[0]);
+    const bicycle_paper_real sy = BICYCLE_PAPER_SIN(0.5 * attitude[0]);
+    const bicycle_paper_real cr = BICYCLE_PAPER_COS(0.5 * attitude[1]);
+    const bicycle_paper_real sr = BICYCLE_PAPER_SIN(0.5 * attitude[1]);
+    const bicycle_paper_real cp = BICYCLE_PAPER_COS(0.5 * attitude[2]);
+    const bicycle_paper_real sp = BICYCLE_PAPER_SIN(0.5 * attitude[2]);
+    const bicycle_paper_real qy[4] = { cy, -(sy), 0.0, 0.0 };   /* about -up */
+    const bicycle_paper_real qr[4] = { cr, 0.0, sr, 0.0 };   /* about forward */
+    const bicycle_paper_real qp[4] = { cp, 0.0, 0.0, -(sp) };   /* about -left */
+    bicycle_paper_real a[4];
+    bicycle_paper_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -4181,20 +4179,20 @@ int bicycle_paper_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return BICYCLE_PAPER_OK;
 }
 
-int bicycle_paper_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int bicycle_paper_attitude_from_quat(const bicycle_paper_real q[4], bicycle_paper_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const bicycle_paper_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const bicycle_paper_real B[3][3] = {
         { 0.0, -0.0, -1.0 },
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    bicycle_paper_real r[4];
+    bicycle_paper_real R[3][3];
+    bicycle_paper_real RB[3][3];
+    bicycle_paper_real M[3][3];
+    bicycle_paper_real n2;
+    bicycle_paper_real s;
     int i;
     int j;
     int k;
@@ -4230,7 +4228,7 @@ int bicycle_paper_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return BICYCLE_PAPER_OK;
 }
 
-void bicycle_paper_initial_defaults(real_t init[BICYCLE_PAPER_NINIT])
+void bicycle_paper_initial_defaults(bicycle_paper_real init[BICYCLE_PAPER_NINIT])
 {
     init[BICYCLE_PAPER_INIT_X] = 0.0;
     init[BICYCLE_PAPER_INIT_Y] = 0.0;
@@ -4245,9 +4243,9 @@ void bicycle_paper_initial_defaults(real_t init[BICYCLE_PAPER_NINIT])
     init[BICYCLE_PAPER_INIT_R1DOT] = 0.0;
 }
 
-int bicycle_paper_initial_state(const real_t init[BICYCLE_PAPER_NINIT], const real_t pw[BICYCLE_PAPER_NPW], real_t x_out[BICYCLE_PAPER_NX])
+int bicycle_paper_initial_state(const bicycle_paper_real init[BICYCLE_PAPER_NINIT], const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real x_out[BICYCLE_PAPER_NX])
 {
-    real_t x[BICYCLE_PAPER_NX];
+    bicycle_paper_real x[BICYCLE_PAPER_NX];
     int i;
     int st;
     for (i = 0; i < BICYCLE_PAPER_NINIT; ++i) {
@@ -4267,9 +4265,9 @@ int bicycle_paper_initial_state(const real_t init[BICYCLE_PAPER_NINIT], const re
     x[BICYCLE_PAPER_X_R1DOT] = init[BICYCLE_PAPER_INIT_R1DOT];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[BICYCLE_PAPER_NHOL];
-        real_t vel[BICYCLE_PAPER_NLAMBDA];
-        real_t mean = 0.0;
+        bicycle_paper_real hol[BICYCLE_PAPER_NHOL];
+        bicycle_paper_real vel[BICYCLE_PAPER_NLAMBDA];
+        bicycle_paper_real mean = 0.0;
         st = bicycle_paper_residuals(x, pw, hol, vel);
         if (st != BICYCLE_PAPER_OK) { return st; }
         for (i = 0; i < 2; ++i) { mean += hol[i]; }
@@ -4289,23 +4287,23 @@ int bicycle_paper_initial_state(const real_t init[BICYCLE_PAPER_NINIT], const re
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void bicycle_paper_stage(real_t xt[BICYCLE_PAPER_NX], const real_t pw[BICYCLE_PAPER_NPW])
+static void bicycle_paper_stage(bicycle_paper_real xt[BICYCLE_PAPER_NX], const bicycle_paper_real pw[BICYCLE_PAPER_NPW])
 {
-    real_t vD[BICYCLE_PAPER_ND];
+    bicycle_paper_real vD[BICYCLE_PAPER_ND];
     int i;
     if (bicycle_paper_velocity_completion(xt, pw, vD, NULL) == BICYCLE_PAPER_OK) {
         for (i = 0; i < BICYCLE_PAPER_ND; ++i) { xt[(BICYCLE_PAPER_NQ + BICYCLE_PAPER_NV) + i] = vD[i]; }
     }
 }
 
-int bicycle_paper_rk4_step(const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW],
-                real_t h, real_t x_next[BICYCLE_PAPER_NX])
+int bicycle_paper_rk4_step(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX])
 {
-    real_t k1[BICYCLE_PAPER_NX];
-    real_t k2[BICYCLE_PAPER_NX];
-    real_t k3[BICYCLE_PAPER_NX];
-    real_t k4[BICYCLE_PAPER_NX];
-    real_t xt[BICYCLE_PAPER_NX];
+    bicycle_paper_real k1[BICYCLE_PAPER_NX];
+    bicycle_paper_real k2[BICYCLE_PAPER_NX];
+    bicycle_paper_real k3[BICYCLE_PAPER_NX];
+    bicycle_paper_real k4[BICYCLE_PAPER_NX];
+    bicycle_paper_real xt[BICYCLE_PAPER_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return BICYCLE_PAPER_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -4335,7 +4333,7 @@ void bicycle_paper_abm_init(bicycle_paper_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void bicycle_paper_abm_push(bicycle_paper_abm_state *s, const real_t fn[BICYCLE_PAPER_NX], real_t h, int count)
+static void bicycle_paper_abm_push(bicycle_paper_abm_state *s, const bicycle_paper_real fn[BICYCLE_PAPER_NX], bicycle_paper_real h, int count)
 {
     int i;
     int j;
@@ -4347,12 +4345,12 @@ static void bicycle_paper_abm_push(bicycle_paper_abm_state *s, const real_t fn[B
     s->count = count;
 }
 
-int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
-                const real_t pw[BICYCLE_PAPER_NPW], real_t h, real_t x_next[BICYCLE_PAPER_NX])
+int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN],
+                const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real h, bicycle_paper_real x_next[BICYCLE_PAPER_NX])
 {
-    real_t fn[BICYCLE_PAPER_NX];
-    real_t xt[BICYCLE_PAPER_NX];
-    real_t fp[BICYCLE_PAPER_NX];
+    bicycle_paper_real fn[BICYCLE_PAPER_NX];
+    bicycle_paper_real xt[BICYCLE_PAPER_NX];
+    bicycle_paper_real fp[BICYCLE_PAPER_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -4385,8 +4383,8 @@ int bicycle_paper_abm_step(bicycle_paper_abm_state *s, const real_t x[BICYCLE_PA
     return BICYCLE_PAPER_OK;
 }
 
-int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN],
-                  const real_t pw[BICYCLE_PAPER_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int bicycle_paper_integrate(bicycle_paper_abm_state *s, const bicycle_paper_real x0[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN],
+                  const bicycle_paper_real pw[BICYCLE_PAPER_NPW], bicycle_paper_real h, int steps, int stepper, bicycle_paper_real *xs, int *done)
 {
     int i;
     int k;
@@ -4399,8 +4397,8 @@ int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_
     }
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * BICYCLE_PAPER_NX];
-        real_t *x_next = &xs[((long)k + 1L) * BICYCLE_PAPER_NX];
+        const bicycle_paper_real *x = &xs[(long)k * BICYCLE_PAPER_NX];
+        bicycle_paper_real *x_next = &xs[((long)k + 1L) * BICYCLE_PAPER_NX];
         st = stepper ? bicycle_paper_abm_step(s, x, u, pw, h, x_next) : bicycle_paper_rk4_step(x, u, pw, h, x_next);
         if (st != BICYCLE_PAPER_OK) { return st; }
         *done = k + 1;
@@ -4410,74 +4408,74 @@ int bicycle_paper_integrate(bicycle_paper_abm_state *s, const real_t x0[BICYCLE_
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t bicycle_paper_error_norm(const real_t e[BICYCLE_PAPER_NX], const real_t x[BICYCLE_PAPER_NX],
-                                      const real_t y[BICYCLE_PAPER_NX], real_t rtol, real_t atol)
+static bicycle_paper_real bicycle_paper_error_norm(const bicycle_paper_real e[BICYCLE_PAPER_NX], const bicycle_paper_real x[BICYCLE_PAPER_NX],
+                                      const bicycle_paper_real y[BICYCLE_PAPER_NX], bicycle_paper_real rtol, bicycle_paper_real atol)
 {
-    real_t s = 0.0;
+    bicycle_paper_real s = 0.0;
     int i;
     for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-        const real_t ax = BICYCLE_PAPER_FABS(x[i]);
-        const real_t ay = BICYCLE_PAPER_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const bicycle_paper_real ax = BICYCLE_PAPER_FABS(x[i]);
+        const bicycle_paper_real ay = BICYCLE_PAPER_FABS(y[i]);
+        const bicycle_paper_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const bicycle_paper_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return BICYCLE_PAPER_SQRT(s / (real_t)BICYCLE_PAPER_NX);
+    return BICYCLE_PAPER_SQRT(s / (bicycle_paper_real)BICYCLE_PAPER_NX);
 }
 
-int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BICYCLE_PAPER_NIN], const real_t pw[BICYCLE_PAPER_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int bicycle_paper_adaptive(const bicycle_paper_real x0[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                 bicycle_paper_real t0, bicycle_paper_real dt_out, int n_out, bicycle_paper_real rtol, bicycle_paper_real atol, bicycle_paper_real *h,
+                 bicycle_paper_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[BICYCLE_PAPER_NX];
-    real_t y[BICYCLE_PAPER_NX];
-    real_t k1[BICYCLE_PAPER_NX];
-    real_t k2[BICYCLE_PAPER_NX];
-    real_t k3[BICYCLE_PAPER_NX];
-    real_t k4[BICYCLE_PAPER_NX];
-    real_t k5[BICYCLE_PAPER_NX];
-    real_t k6[BICYCLE_PAPER_NX];
-    real_t k7[BICYCLE_PAPER_NX];
-    real_t xt[BICYCLE_PAPER_NX];
-    real_t r5[BICYCLE_PAPER_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const bicycle_paper_real A21 = 0.2;
+    static const bicycle_paper_real A31 = 0.075;
+    static const bicycle_paper_real A32 = 0.225;
+    static const bicycle_paper_real A41 = 0.9777777777777777;
+    static const bicycle_paper_real A42 = -3.7333333333333334;
+    static const bicycle_paper_real A43 = 3.5555555555555554;
+    static const bicycle_paper_real A51 = 2.9525986892242035;
+    static const bicycle_paper_real A52 = -11.595793324188385;
+    static const bicycle_paper_real A53 = 9.822892851699436;
+    static const bicycle_paper_real A54 = -0.2908093278463649;
+    static const bicycle_paper_real A61 = 2.8462752525252526;
+    static const bicycle_paper_real A62 = -10.757575757575758;
+    static const bicycle_paper_real A63 = 8.906422717743473;
+    static const bicycle_paper_real A64 = 0.2784090909090909;
+    static const bicycle_paper_real A65 = -0.2735313036020583;
+    static const bicycle_paper_real B1 = 0.09114583333333333;
+    static const bicycle_paper_real B3 = 0.44923629829290207;
+    static const bicycle_paper_real B4 = 0.6510416666666666;
+    static const bicycle_paper_real B5 = -0.322376179245283;
+    static const bicycle_paper_real B6 = 0.13095238095238096;
+    static const bicycle_paper_real E1 = 0.0012326388888888888;
+    static const bicycle_paper_real E3 = -0.0042527702905061394;
+    static const bicycle_paper_real E4 = 0.03697916666666667;
+    static const bicycle_paper_real E5 = -0.05086379716981132;
+    static const bicycle_paper_real E6 = 0.0419047619047619;
+    static const bicycle_paper_real E7 = -0.025;
+    static const bicycle_paper_real D1 = -1.1270175653862835;
+    static const bicycle_paper_real D3 = 2.675424484351598;
+    static const bicycle_paper_real D4 = -5.685526961588504;
+    static const bicycle_paper_real D5 = 3.5219323679207912;
+    static const bicycle_paper_real D6 = -1.7672812570757455;
+    static const bicycle_paper_real D7 = 2.382468931778144;
+    bicycle_paper_real x[BICYCLE_PAPER_NX];
+    bicycle_paper_real y[BICYCLE_PAPER_NX];
+    bicycle_paper_real k1[BICYCLE_PAPER_NX];
+    bicycle_paper_real k2[BICYCLE_PAPER_NX];
+    bicycle_paper_real k3[BICYCLE_PAPER_NX];
+    bicycle_paper_real k4[BICYCLE_PAPER_NX];
+    bicycle_paper_real k5[BICYCLE_PAPER_NX];
+    bicycle_paper_real k6[BICYCLE_PAPER_NX];
+    bicycle_paper_real k7[BICYCLE_PAPER_NX];
+    bicycle_paper_real xt[BICYCLE_PAPER_NX];
+    bicycle_paper_real r5[BICYCLE_PAPER_NX];
+    bicycle_paper_real t;
+    bicycle_paper_real hh;
+    bicycle_paper_real t_end;
     int i;
     int st;
     int next = 1;
@@ -4497,26 +4495,26 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (bicycle_paper_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        bicycle_paper_real d0 = 0.0;
+        bicycle_paper_real d1 = 0.0;
         for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-            const real_t sc = atol + (rtol * BICYCLE_PAPER_FABS(x[i]));
+            const bicycle_paper_real sc = atol + (rtol * BICYCLE_PAPER_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * BICYCLE_PAPER_SQRT(d0 / d1);
+            const bicycle_paper_real h0 = 0.01 * BICYCLE_PAPER_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = BICYCLE_PAPER_TOL_STEP * ((BICYCLE_PAPER_FABS(t) > 1.0) ? BICYCLE_PAPER_FABS(t) : 1.0);
+        bicycle_paper_real err;
+        const bicycle_paper_real left = t_end - t;
+        const bicycle_paper_real floor = BICYCLE_PAPER_TOL_STEP * ((BICYCLE_PAPER_FABS(t) > 1.0) ? BICYCLE_PAPER_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -4556,15 +4554,15 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const bicycle_paper_real t_out = (next == n_out) ? t_end : (t0 + ((bicycle_paper_real)next * dt_out));
+                bicycle_paper_real th;
+                bicycle_paper_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_PAPER_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const bicycle_paper_real d = y[i] - x[i];
+                    const bicycle_paper_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = bicycle_paper_project(xt, pw, &xs[(long)next * BICYCLE_PAPER_NX]);
@@ -4587,7 +4585,7 @@ int bicycle_paper_adaptive(const real_t x0[BICYCLE_PAPER_NX], const real_t u[BIC
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * BICYCLE_PAPER_POW(err, -0.2)) : 5.0;
+            bicycle_paper_real f = (err > 0.0) ? (0.9 * BICYCLE_PAPER_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef bicycle_rider_lean_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DBICYCLE_RIDER_LEAN_SIN=my_sin). */
 #ifndef BICYCLE_RIDER_LEAN_ACOS
@@ -54,7 +52,7 @@ typedef bicycle_rider_lean_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t bicycle_rider_lean_sqrt(real_t x)
+static inline bicycle_rider_lean_real bicycle_rider_lean_sqrt(bicycle_rider_lean_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *bicycle_rider_lean_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void bicycle_rider_lean_default_parameters(real_t p[BICYCLE_RIDER_LEAN_NP])
+void bicycle_rider_lean_default_parameters(bicycle_rider_lean_real p[BICYCLE_RIDER_LEAN_NP])
 {
     p[BICYCLE_RIDER_LEAN_P_G] = 9.81;
     p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_R] = 0.3;
@@ -166,8 +164,8 @@ void bicycle_rider_lean_default_parameters(real_t p[BICYCLE_RIDER_LEAN_NP])
 static const int bicycle_rider_lean_independent_[BICYCLE_RIDER_LEAN_NV] = { 6, 3, 7, 9 };
 static const int bicycle_rider_lean_dependent_[BICYCLE_RIDER_LEAN_ND] = { 0, 1, 2, 4, 5, 8 };
 
-static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
-                 real_t xdot[BICYCLE_RIDER_LEAN_NX], real_t lambda[BICYCLE_RIDER_LEAN_NLAMBDA]);
+static int bicycle_rider_lean_unreduced(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                 bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define BICYCLE_RIDER_LEAN_LEAVE_CHART_ (-1)
@@ -175,48 +173,48 @@ static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], c
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 328 before CSE, 187 after. */
-int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[BICYCLE_RIDER_LEAN_NPW])
+int bicycle_rider_lean_prepare(const bicycle_rider_lean_real p[BICYCLE_RIDER_LEAN_NP], bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW])
 {
-    const real_t p_g = p[BICYCLE_RIDER_LEAN_P_G];
-    const real_t p_rear_wheel_r = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_mass = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_MASS];
-    const real_t p_rear_wheel_ixx = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_ixx = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_IXX];
-    const real_t p_front_wheel_iyy = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_l1 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_L1];
-    const real_t p_rear_frame_l2 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_L2];
-    const real_t p_rear_frame_d4 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_D4];
-    const real_t p_rear_frame_d5 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_D5];
-    const real_t p_rear_frame_body_mass = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_BODY_MASS];
-    const real_t p_rear_frame_ixx = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IXX];
-    const real_t p_rear_frame_iyy = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IYY];
-    const real_t p_rear_frame_izz = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IZZ];
-    const real_t p_rear_frame_izx = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IZX];
-    const real_t p_front_frame_d2 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_l3 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_L3];
-    const real_t p_front_frame_l4 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_L4];
-    const real_t p_front_frame_body_mass = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_BODY_MASS];
-    const real_t p_front_frame_ixx = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IXX];
-    const real_t p_front_frame_iyy = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IYY];
-    const real_t p_front_frame_izz = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IZZ];
-    const real_t p_front_frame_izx = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IZX];
-    const real_t p_pelvis_mass = p[BICYCLE_RIDER_LEAN_P_PELVIS_MASS];
-    const real_t p_pelvis_com_height = p[BICYCLE_RIDER_LEAN_P_PELVIS_COM_HEIGHT];
-    const real_t p_pelvis_ixx = p[BICYCLE_RIDER_LEAN_P_PELVIS_IXX];
-    const real_t p_pelvis_iyy = p[BICYCLE_RIDER_LEAN_P_PELVIS_IYY];
-    const real_t p_pelvis_izz = p[BICYCLE_RIDER_LEAN_P_PELVIS_IZZ];
-    const real_t p_pelvis_ixy = p[BICYCLE_RIDER_LEAN_P_PELVIS_IXY];
-    const real_t p_pelvis_iyz = p[BICYCLE_RIDER_LEAN_P_PELVIS_IYZ];
-    const real_t p_pelvis_izx = p[BICYCLE_RIDER_LEAN_P_PELVIS_IZX];
-    const real_t p_seat_alpha = p[BICYCLE_RIDER_LEAN_P_SEAT_ALPHA];
-    const real_t p_seat_k = p[BICYCLE_RIDER_LEAN_P_SEAT_K];
-    const real_t p_seat_c = p[BICYCLE_RIDER_LEAN_P_SEAT_C];
-    const real_t p_seat_q_ref = p[BICYCLE_RIDER_LEAN_P_SEAT_Q_REF];
+    const bicycle_rider_lean_real p_g = p[BICYCLE_RIDER_LEAN_P_G];
+    const bicycle_rider_lean_real p_rear_wheel_r = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_wheel_mass = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_MASS];
+    const bicycle_rider_lean_real p_rear_wheel_ixx = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_IXX];
+    const bicycle_rider_lean_real p_rear_wheel_iyy = p[BICYCLE_RIDER_LEAN_P_REAR_WHEEL_IYY];
+    const bicycle_rider_lean_real p_front_wheel_r = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_mass = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_MASS];
+    const bicycle_rider_lean_real p_front_wheel_ixx = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_IXX];
+    const bicycle_rider_lean_real p_front_wheel_iyy = p[BICYCLE_RIDER_LEAN_P_FRONT_WHEEL_IYY];
+    const bicycle_rider_lean_real p_rear_frame_d1 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_rear_frame_l1 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_L1];
+    const bicycle_rider_lean_real p_rear_frame_l2 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_L2];
+    const bicycle_rider_lean_real p_rear_frame_d4 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_D4];
+    const bicycle_rider_lean_real p_rear_frame_d5 = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_D5];
+    const bicycle_rider_lean_real p_rear_frame_body_mass = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_BODY_MASS];
+    const bicycle_rider_lean_real p_rear_frame_ixx = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IXX];
+    const bicycle_rider_lean_real p_rear_frame_iyy = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IYY];
+    const bicycle_rider_lean_real p_rear_frame_izz = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IZZ];
+    const bicycle_rider_lean_real p_rear_frame_izx = p[BICYCLE_RIDER_LEAN_P_REAR_FRAME_IZX];
+    const bicycle_rider_lean_real p_front_frame_d2 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real p_front_frame_l3 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_L3];
+    const bicycle_rider_lean_real p_front_frame_l4 = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_L4];
+    const bicycle_rider_lean_real p_front_frame_body_mass = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_rider_lean_real p_front_frame_ixx = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IXX];
+    const bicycle_rider_lean_real p_front_frame_iyy = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IYY];
+    const bicycle_rider_lean_real p_front_frame_izz = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IZZ];
+    const bicycle_rider_lean_real p_front_frame_izx = p[BICYCLE_RIDER_LEAN_P_FRONT_FRAME_IZX];
+    const bicycle_rider_lean_real p_pelvis_mass = p[BICYCLE_RIDER_LEAN_P_PELVIS_MASS];
+    const bicycle_rider_lean_real p_pelvis_com_height = p[BICYCLE_RIDER_LEAN_P_PELVIS_COM_HEIGHT];
+    const bicycle_rider_lean_real p_pelvis_ixx = p[BICYCLE_RIDER_LEAN_P_PELVIS_IXX];
+    const bicycle_rider_lean_real p_pelvis_iyy = p[BICYCLE_RIDER_LEAN_P_PELVIS_IYY];
+    const bicycle_rider_lean_real p_pelvis_izz = p[BICYCLE_RIDER_LEAN_P_PELVIS_IZZ];
+    const bicycle_rider_lean_real p_pelvis_ixy = p[BICYCLE_RIDER_LEAN_P_PELVIS_IXY];
+    const bicycle_rider_lean_real p_pelvis_iyz = p[BICYCLE_RIDER_LEAN_P_PELVIS_IYZ];
+    const bicycle_rider_lean_real p_pelvis_izx = p[BICYCLE_RIDER_LEAN_P_PELVIS_IZX];
+    const bicycle_rider_lean_real p_seat_alpha = p[BICYCLE_RIDER_LEAN_P_SEAT_ALPHA];
+    const bicycle_rider_lean_real p_seat_k = p[BICYCLE_RIDER_LEAN_P_SEAT_K];
+    const bicycle_rider_lean_real p_seat_c = p[BICYCLE_RIDER_LEAN_P_SEAT_C];
+    const bicycle_rider_lean_real p_seat_q_ref = p[BICYCLE_RIDER_LEAN_P_SEAT_Q_REF];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -224,167 +222,167 @@ int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[
     {
         if (!((p_rear_frame_body_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_rear_frame_ixx) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t0 = p_rear_frame_body_mass*p_rear_frame_l1;
+        const bicycle_rider_lean_real t0 = p_rear_frame_body_mass*p_rear_frame_l1;
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hx = t0;
-        const real_t b0_hz = p_rear_frame_body_mass*p_rear_frame_l2;
-        const real_t t1 = (p_rear_frame_l2*p_rear_frame_l2);
-        const real_t b0_I00 = (p_rear_frame_body_mass*t1) + p_rear_frame_ixx;
-        const real_t b0_I02 = p_rear_frame_izx - (p_rear_frame_l2*t0);
-        const real_t t2 = (p_rear_frame_l1*p_rear_frame_l1);
-        const real_t b0_I11 = (p_rear_frame_body_mass*(t1 + t2)) + p_rear_frame_iyy;
-        const real_t b0_I22 = (p_rear_frame_body_mass*t2) + p_rear_frame_izz;
-        const real_t t3 = p_front_frame_d3 + p_front_frame_l3;
-        const real_t t4 = p_front_frame_body_mass*t3;
-        const real_t b2_hx = t4;
-        const real_t t5 = p_front_frame_d2 + p_front_frame_l4;
-        const real_t b2_hz = p_front_frame_body_mass*t5;
-        const real_t t6 = (t5*t5);
-        const real_t b2_I00 = (p_front_frame_body_mass*t6) + p_front_frame_ixx;
-        const real_t b2_I02 = p_front_frame_izx - (t4*t5);
-        const real_t t7 = (t3*t3);
-        const real_t b2_I11 = (p_front_frame_body_mass*(t6 + t7)) + p_front_frame_iyy;
-        const real_t b2_I22 = (p_front_frame_body_mass*t7) + p_front_frame_izz;
-        const real_t b4_hz = -p_pelvis_com_height*p_pelvis_mass;
-        const real_t t8 = (p_pelvis_com_height*p_pelvis_com_height)*p_pelvis_mass;
-        const real_t b4_I00 = p_pelvis_ixx + t8;
-        const real_t b4_I11 = p_pelvis_iyy + t8;
+        const bicycle_rider_lean_real b0_hx = t0;
+        const bicycle_rider_lean_real b0_hz = p_rear_frame_body_mass*p_rear_frame_l2;
+        const bicycle_rider_lean_real t1 = (p_rear_frame_l2*p_rear_frame_l2);
+        const bicycle_rider_lean_real b0_I00 = (p_rear_frame_body_mass*t1) + p_rear_frame_ixx;
+        const bicycle_rider_lean_real b0_I02 = p_rear_frame_izx - (p_rear_frame_l2*t0);
+        const bicycle_rider_lean_real t2 = (p_rear_frame_l1*p_rear_frame_l1);
+        const bicycle_rider_lean_real b0_I11 = (p_rear_frame_body_mass*(t1 + t2)) + p_rear_frame_iyy;
+        const bicycle_rider_lean_real b0_I22 = (p_rear_frame_body_mass*t2) + p_rear_frame_izz;
+        const bicycle_rider_lean_real t3 = p_front_frame_d3 + p_front_frame_l3;
+        const bicycle_rider_lean_real t4 = p_front_frame_body_mass*t3;
+        const bicycle_rider_lean_real b2_hx = t4;
+        const bicycle_rider_lean_real t5 = p_front_frame_d2 + p_front_frame_l4;
+        const bicycle_rider_lean_real b2_hz = p_front_frame_body_mass*t5;
+        const bicycle_rider_lean_real t6 = (t5*t5);
+        const bicycle_rider_lean_real b2_I00 = (p_front_frame_body_mass*t6) + p_front_frame_ixx;
+        const bicycle_rider_lean_real b2_I02 = p_front_frame_izx - (t4*t5);
+        const bicycle_rider_lean_real t7 = (t3*t3);
+        const bicycle_rider_lean_real b2_I11 = (p_front_frame_body_mass*(t6 + t7)) + p_front_frame_iyy;
+        const bicycle_rider_lean_real b2_I22 = (p_front_frame_body_mass*t7) + p_front_frame_izz;
+        const bicycle_rider_lean_real b4_hz = -p_pelvis_com_height*p_pelvis_mass;
+        const bicycle_rider_lean_real t8 = (p_pelvis_com_height*p_pelvis_com_height)*p_pelvis_mass;
+        const bicycle_rider_lean_real b4_I00 = p_pelvis_ixx + t8;
+        const bicycle_rider_lean_real b4_I11 = p_pelvis_iyy + t8;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b0_1_I00 = b0_I00 + p_rear_wheel_ixx;
-        const real_t b0_1_I11 = b0_I11 + p_rear_wheel_iyy;
-        const real_t b0_1_I22 = b0_I22 + p_rear_wheel_ixx;
-        const real_t t9 = p_front_frame_d3*p_front_wheel_mass;
-        const real_t t10 = b2_hx + t9;
-        const real_t b2_3_hx = t10;
-        const real_t t11 = b2_hz + (p_front_frame_d2*p_front_wheel_mass);
-        const real_t b2_3_hz = t11;
-        const real_t t12 = (p_front_frame_d2*p_front_frame_d2);
-        const real_t t13 = b2_I00 + p_front_wheel_ixx + (p_front_wheel_mass*t12);
-        const real_t b2_3_I00 = t13;
-        const real_t t14 = b2_I02 - (p_front_frame_d2*t9);
-        const real_t b2_3_I02 = t14;
-        const real_t t15 = (p_front_frame_d3*p_front_frame_d3);
-        const real_t t16 = b2_I11 + p_front_wheel_iyy - (p_front_wheel_mass*(-t12 - t15));
-        const real_t b2_3_I11 = t16;
-        const real_t t17 = b2_I22 + p_front_wheel_ixx + (p_front_wheel_mass*t15);
-        const real_t b2_3_I22 = t17;
+        const bicycle_rider_lean_real b0_1_I00 = b0_I00 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real b0_1_I11 = b0_I11 + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real b0_1_I22 = b0_I22 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real t9 = p_front_frame_d3*p_front_wheel_mass;
+        const bicycle_rider_lean_real t10 = b2_hx + t9;
+        const bicycle_rider_lean_real b2_3_hx = t10;
+        const bicycle_rider_lean_real t11 = b2_hz + (p_front_frame_d2*p_front_wheel_mass);
+        const bicycle_rider_lean_real b2_3_hz = t11;
+        const bicycle_rider_lean_real t12 = (p_front_frame_d2*p_front_frame_d2);
+        const bicycle_rider_lean_real t13 = b2_I00 + p_front_wheel_ixx + (p_front_wheel_mass*t12);
+        const bicycle_rider_lean_real b2_3_I00 = t13;
+        const bicycle_rider_lean_real t14 = b2_I02 - (p_front_frame_d2*t9);
+        const bicycle_rider_lean_real b2_3_I02 = t14;
+        const bicycle_rider_lean_real t15 = (p_front_frame_d3*p_front_frame_d3);
+        const bicycle_rider_lean_real t16 = b2_I11 + p_front_wheel_iyy - (p_front_wheel_mass*(-t12 - t15));
+        const bicycle_rider_lean_real b2_3_I11 = t16;
+        const bicycle_rider_lean_real t17 = b2_I22 + p_front_wheel_ixx + (p_front_wheel_mass*t15);
+        const bicycle_rider_lean_real b2_3_I22 = t17;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hx = t10;
-        const real_t c2_3_hz = t11;
-        const real_t c2_3_I00 = t13;
-        const real_t c2_3_I02 = t14;
-        const real_t c2_3_I11 = t16;
-        const real_t c2_3_I22 = t17;
-        const real_t t18 = (p_front_wheel_r*p_front_wheel_r);
+        const bicycle_rider_lean_real c2_3_hx = t10;
+        const bicycle_rider_lean_real c2_3_hz = t11;
+        const bicycle_rider_lean_real c2_3_I00 = t13;
+        const bicycle_rider_lean_real c2_3_I02 = t14;
+        const bicycle_rider_lean_real c2_3_I11 = t16;
+        const bicycle_rider_lean_real c2_3_I22 = t17;
+        const bicycle_rider_lean_real t18 = (p_front_wheel_r*p_front_wheel_r);
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row1 = (0.08811461844493118*t18) + (((0.17727992882377483*p_front_frame_d3) - (0.05262396304675441*p_front_wheel_r))*((0.17727992882377483*p_front_frame_d3) - (0.05262396304675441*p_front_wheel_r))) + ((-(0.9841604680316302*p_front_frame_d3) + (0.2921392424139301*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680316302*p_front_frame_d3) + (0.2921392424139301*p_front_wheel_r) - p_rear_frame_d1)) + 1.0;
-        const real_t t19 = (0.9841604680316302*p_front_frame_d2) + (0.9398013034030397*p_front_wheel_r);
-        const real_t t20 = (p_rear_frame_d1*p_rear_frame_d1);
-        const real_t t21 = ((-(0.17727992882377483*p_front_frame_d2) - (0.16928937260506488*p_front_wheel_r))*(-(0.17727992882377483*p_front_frame_d2) - (0.16928937260506488*p_front_wheel_r))) + 1.0;
-        const real_t lu_row3 = (0.9118853815550687*t18) + (t19*t19) + (0.03142817316376267*t20) + t21;
-        const real_t t22 = p_front_frame_d3 - (0.29684106596785287*p_front_wheel_r);
-        const real_t lu_row5 = (t19*t19) + t21 + (t22*t22) + (((0.9841604680316302*p_rear_frame_d1) + t22)*((0.9841604680316302*p_rear_frame_d1) + t22));
-        const real_t t23 = BICYCLE_RIDER_LEAN_SIN(p_seat_alpha);
+        const bicycle_rider_lean_real lu_row1 = (0.08811461844493118*t18) + (((0.17727992882377483*p_front_frame_d3) - (0.05262396304675441*p_front_wheel_r))*((0.17727992882377483*p_front_frame_d3) - (0.05262396304675441*p_front_wheel_r))) + ((-(0.9841604680316302*p_front_frame_d3) + (0.2921392424139301*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680316302*p_front_frame_d3) + (0.2921392424139301*p_front_wheel_r) - p_rear_frame_d1)) + 1.0;
+        const bicycle_rider_lean_real t19 = (0.9841604680316302*p_front_frame_d2) + (0.9398013034030397*p_front_wheel_r);
+        const bicycle_rider_lean_real t20 = (p_rear_frame_d1*p_rear_frame_d1);
+        const bicycle_rider_lean_real t21 = ((-(0.17727992882377483*p_front_frame_d2) - (0.16928937260506488*p_front_wheel_r))*(-(0.17727992882377483*p_front_frame_d2) - (0.16928937260506488*p_front_wheel_r))) + 1.0;
+        const bicycle_rider_lean_real lu_row3 = (0.9118853815550687*t18) + (t19*t19) + (0.03142817316376267*t20) + t21;
+        const bicycle_rider_lean_real t22 = p_front_frame_d3 - (0.29684106596785287*p_front_wheel_r);
+        const bicycle_rider_lean_real lu_row5 = (t19*t19) + t21 + (t22*t22) + (((0.9841604680316302*p_rear_frame_d1) + t22)*((0.9841604680316302*p_rear_frame_d1) + t22));
+        const bicycle_rider_lean_real t23 = BICYCLE_RIDER_LEAN_SIN(p_seat_alpha);
         /* parameter-only subexpressions */
-        const real_t pc = t23;
-        const real_t t24 = BICYCLE_RIDER_LEAN_COS(p_seat_alpha);
-        const real_t pc_0 = t24;
-        const real_t pc_1 = -t23;
-        const real_t t25 = p_rear_frame_body_mass + p_rear_wheel_mass;
-        const real_t t26 = (1.0/t25);
-        const real_t t27 = b0_hx*t26;
-        const real_t pc_3 = -t27;
-        const real_t pc_4 = t27;
-        const real_t t28 = b0_hz*t26;
-        const real_t pc_5 = -t28;
-        const real_t pc_6 = t25;
-        const real_t pc_7 = t28;
-        const real_t pc_8 = b0_I02 + (b0_hz*t27);
-        const real_t t29 = (b0_hx*b0_hx);
-        const real_t pc_9 = b0_1_I22 - (t26*t29);
-        const real_t t30 = (1.0/(t25*t25));
-        const real_t t31 = (b0_hz*b0_hz);
-        const real_t t32 = b0_1_I11 - (t25*t30*(t29 + t31));
-        const real_t pc_10 = -t32;
-        const real_t pc_11 = b0_1_I00 - (t26*t31);
-        const real_t pc_12 = t32;
-        const real_t t33 = p_front_frame_body_mass + p_front_wheel_mass;
-        const real_t t34 = (1.0/t33);
-        const real_t t35 = b2_3_hx*t34;
-        const real_t pc_13 = -t35;
-        const real_t pc_14 = t35;
-        const real_t t36 = b2_3_hz*t34;
-        const real_t pc_15 = -t36;
-        const real_t pc_16 = t36;
-        const real_t pc_17 = t33;
-        const real_t pc_18 = b2_3_I02 + (b2_3_hz*t35);
-        const real_t t37 = (b2_3_hx*b2_3_hx);
-        const real_t pc_19 = b2_3_I22 - (t34*t37);
-        const real_t t38 = (b2_3_hz*b2_3_hz);
-        const real_t pc_20 = b2_3_I00 - (t34*t38);
-        const real_t t39 = (1.0/(t33*t33));
-        const real_t t40 = b2_3_I11 - (t33*t39*(t37 + t38));
-        const real_t pc_21 = -t40;
-        const real_t pc_22 = t40;
-        const real_t t41 = (1.0/p_pelvis_mass);
-        const real_t t42 = b4_hz*t41;
-        const real_t pc_23 = -t42;
-        const real_t pc_24 = t42;
-        const real_t t43 = -(b4_hz*b4_hz)*t41;
-        const real_t pc_25 = b4_I11 + t43;
-        const real_t pc_26 = b4_I00 + t43;
-        const real_t pc_27 = -b4_hz*p_g;
-        const real_t t44 = b4_hz*t23;
-        const real_t pc_28 = -t44;
-        const real_t t45 = b4_hz*t24;
-        const real_t pc_29 = -t45;
-        const real_t pc_30 = b4_hz*p_rear_frame_d5;
-        const real_t pc_31 = b4_I00*t24;
-        const real_t t46 = p_rear_frame_d4*t45;
-        const real_t pc_32 = t46;
-        const real_t pc_33 = -p_rear_frame_d5*t44;
-        const real_t t47 = b4_hz*p_rear_frame_d4;
-        const real_t pc_34 = -t47;
-        const real_t pc_35 = -b4_I00*t23;
-        const real_t pc_36 = t44;
-        const real_t t48 = p_pelvis_mass*p_rear_frame_d4;
-        const real_t pc_37 = b0_hx + t48;
-        const real_t pc_38 = t45;
-        const real_t pc_39 = b0_hz + (p_pelvis_mass*p_rear_frame_d5);
-        const real_t pc_40 = 2.0*p_rear_frame_d5*t45;
-        const real_t t49 = (p_rear_frame_d5*p_rear_frame_d5);
-        const real_t pc_41 = b0_I00 + (p_pelvis_mass*t49);
-        const real_t pc_42 = t47;
-        const real_t pc_43 = -t46;
-        const real_t pc_44 = b0_I02 - (p_rear_frame_d5*t48);
-        const real_t pc_45 = 2.0*p_rear_frame_d4*t44;
-        const real_t t50 = (p_rear_frame_d4*p_rear_frame_d4);
-        const real_t pc_46 = b0_I11 - (p_pelvis_mass*(-t49 - t50));
-        const real_t pc_47 = b0_I22 + (p_pelvis_mass*t50);
-        const real_t pc_48 = c2_3_hx*p_g;
-        const real_t t51 = c2_3_hx*p_rear_frame_d1;
-        const real_t pc_49 = t51;
-        const real_t pc_50 = p_rear_frame_d1*t33;
-        const real_t pc_51 = -t51;
-        const real_t pc_52 = -c2_3_hz*p_rear_frame_d1;
-        const real_t pc_53 = 2.0*t51;
-        const real_t t52 = t20*t33;
-        const real_t pc_54 = t52;
-        const real_t pc_55 = c2_3_I22 + t52;
-        const real_t t53 = p_pelvis_mass + t25 + t33;
-        const real_t pc_56 = t53;
-        const real_t pc_57 = p_g*t53;
-        const real_t pc_58 = (0.5)*p_front_wheel_ixx;
-        const real_t pc_59 = (0.5)*p_front_wheel_iyy;
-        const real_t pc_60 = (0.5)*p_front_wheel_mass;
-        const real_t pc_61 = (0.5)*p_pelvis_mass;
-        const real_t pc_62 = (0.5)*p_rear_wheel_ixx;
-        const real_t pc_63 = (0.5)*p_rear_wheel_iyy;
-        const real_t pc_64 = (0.5)*p_rear_wheel_mass;
-        const real_t pc_65 = (0.5)*p_seat_k;
-        const real_t pc_66 = p_front_wheel_mass*p_g;
-        const real_t pc_67 = -p_g*p_rear_wheel_mass;
-        const real_t t54 = p_rear_frame_ixx*p_rear_frame_iyy;
+        const bicycle_rider_lean_real pc = t23;
+        const bicycle_rider_lean_real t24 = BICYCLE_RIDER_LEAN_COS(p_seat_alpha);
+        const bicycle_rider_lean_real pc_0 = t24;
+        const bicycle_rider_lean_real pc_1 = -t23;
+        const bicycle_rider_lean_real t25 = p_rear_frame_body_mass + p_rear_wheel_mass;
+        const bicycle_rider_lean_real t26 = (1.0/t25);
+        const bicycle_rider_lean_real t27 = b0_hx*t26;
+        const bicycle_rider_lean_real pc_3 = -t27;
+        const bicycle_rider_lean_real pc_4 = t27;
+        const bicycle_rider_lean_real t28 = b0_hz*t26;
+        const bicycle_rider_lean_real pc_5 = -t28;
+        const bicycle_rider_lean_real pc_6 = t25;
+        const bicycle_rider_lean_real pc_7 = t28;
+        const bicycle_rider_lean_real pc_8 = b0_I02 + (b0_hz*t27);
+        const bicycle_rider_lean_real t29 = (b0_hx*b0_hx);
+        const bicycle_rider_lean_real pc_9 = b0_1_I22 - (t26*t29);
+        const bicycle_rider_lean_real t30 = (1.0/(t25*t25));
+        const bicycle_rider_lean_real t31 = (b0_hz*b0_hz);
+        const bicycle_rider_lean_real t32 = b0_1_I11 - (t25*t30*(t29 + t31));
+        const bicycle_rider_lean_real pc_10 = -t32;
+        const bicycle_rider_lean_real pc_11 = b0_1_I00 - (t26*t31);
+        const bicycle_rider_lean_real pc_12 = t32;
+        const bicycle_rider_lean_real t33 = p_front_frame_body_mass + p_front_wheel_mass;
+        const bicycle_rider_lean_real t34 = (1.0/t33);
+        const bicycle_rider_lean_real t35 = b2_3_hx*t34;
+        const bicycle_rider_lean_real pc_13 = -t35;
+        const bicycle_rider_lean_real pc_14 = t35;
+        const bicycle_rider_lean_real t36 = b2_3_hz*t34;
+        const bicycle_rider_lean_real pc_15 = -t36;
+        const bicycle_rider_lean_real pc_16 = t36;
+        const bicycle_rider_lean_real pc_17 = t33;
+        const bicycle_rider_lean_real pc_18 = b2_3_I02 + (b2_3_hz*t35);
+        const bicycle_rider_lean_real t37 = (b2_3_hx*b2_3_hx);
+        const bicycle_rider_lean_real pc_19 = b2_3_I22 - (t34*t37);
+        const bicycle_rider_lean_real t38 = (b2_3_hz*b2_3_hz);
+        const bicycle_rider_lean_real pc_20 = b2_3_I00 - (t34*t38);
+        const bicycle_rider_lean_real t39 = (1.0/(t33*t33));
+        const bicycle_rider_lean_real t40 = b2_3_I11 - (t33*t39*(t37 + t38));
+        const bicycle_rider_lean_real pc_21 = -t40;
+        const bicycle_rider_lean_real pc_22 = t40;
+        const bicycle_rider_lean_real t41 = (1.0/p_pelvis_mass);
+        const bicycle_rider_lean_real t42 = b4_hz*t41;
+        const bicycle_rider_lean_real pc_23 = -t42;
+        const bicycle_rider_lean_real pc_24 = t42;
+        const bicycle_rider_lean_real t43 = -(b4_hz*b4_hz)*t41;
+        const bicycle_rider_lean_real pc_25 = b4_I11 + t43;
+        const bicycle_rider_lean_real pc_26 = b4_I00 + t43;
+        const bicycle_rider_lean_real pc_27 = -b4_hz*p_g;
+        const bicycle_rider_lean_real t44 = b4_hz*t23;
+        const bicycle_rider_lean_real pc_28 = -t44;
+        const bicycle_rider_lean_real t45 = b4_hz*t24;
+        const bicycle_rider_lean_real pc_29 = -t45;
+        const bicycle_rider_lean_real pc_30 = b4_hz*p_rear_frame_d5;
+        const bicycle_rider_lean_real pc_31 = b4_I00*t24;
+        const bicycle_rider_lean_real t46 = p_rear_frame_d4*t45;
+        const bicycle_rider_lean_real pc_32 = t46;
+        const bicycle_rider_lean_real pc_33 = -p_rear_frame_d5*t44;
+        const bicycle_rider_lean_real t47 = b4_hz*p_rear_frame_d4;
+        const bicycle_rider_lean_real pc_34 = -t47;
+        const bicycle_rider_lean_real pc_35 = -b4_I00*t23;
+        const bicycle_rider_lean_real pc_36 = t44;
+        const bicycle_rider_lean_real t48 = p_pelvis_mass*p_rear_frame_d4;
+        const bicycle_rider_lean_real pc_37 = b0_hx + t48;
+        const bicycle_rider_lean_real pc_38 = t45;
+        const bicycle_rider_lean_real pc_39 = b0_hz + (p_pelvis_mass*p_rear_frame_d5);
+        const bicycle_rider_lean_real pc_40 = 2.0*p_rear_frame_d5*t45;
+        const bicycle_rider_lean_real t49 = (p_rear_frame_d5*p_rear_frame_d5);
+        const bicycle_rider_lean_real pc_41 = b0_I00 + (p_pelvis_mass*t49);
+        const bicycle_rider_lean_real pc_42 = t47;
+        const bicycle_rider_lean_real pc_43 = -t46;
+        const bicycle_rider_lean_real pc_44 = b0_I02 - (p_rear_frame_d5*t48);
+        const bicycle_rider_lean_real pc_45 = 2.0*p_rear_frame_d4*t44;
+        const bicycle_rider_lean_real t50 = (p_rear_frame_d4*p_rear_frame_d4);
+        const bicycle_rider_lean_real pc_46 = b0_I11 - (p_pelvis_mass*(-t49 - t50));
+        const bicycle_rider_lean_real pc_47 = b0_I22 + (p_pelvis_mass*t50);
+        const bicycle_rider_lean_real pc_48 = c2_3_hx*p_g;
+        const bicycle_rider_lean_real t51 = c2_3_hx*p_rear_frame_d1;
+        const bicycle_rider_lean_real pc_49 = t51;
+        const bicycle_rider_lean_real pc_50 = p_rear_frame_d1*t33;
+        const bicycle_rider_lean_real pc_51 = -t51;
+        const bicycle_rider_lean_real pc_52 = -c2_3_hz*p_rear_frame_d1;
+        const bicycle_rider_lean_real pc_53 = 2.0*t51;
+        const bicycle_rider_lean_real t52 = t20*t33;
+        const bicycle_rider_lean_real pc_54 = t52;
+        const bicycle_rider_lean_real pc_55 = c2_3_I22 + t52;
+        const bicycle_rider_lean_real t53 = p_pelvis_mass + t25 + t33;
+        const bicycle_rider_lean_real pc_56 = t53;
+        const bicycle_rider_lean_real pc_57 = p_g*t53;
+        const bicycle_rider_lean_real pc_58 = (0.5)*p_front_wheel_ixx;
+        const bicycle_rider_lean_real pc_59 = (0.5)*p_front_wheel_iyy;
+        const bicycle_rider_lean_real pc_60 = (0.5)*p_front_wheel_mass;
+        const bicycle_rider_lean_real pc_61 = (0.5)*p_pelvis_mass;
+        const bicycle_rider_lean_real pc_62 = (0.5)*p_rear_wheel_ixx;
+        const bicycle_rider_lean_real pc_63 = (0.5)*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real pc_64 = (0.5)*p_rear_wheel_mass;
+        const bicycle_rider_lean_real pc_65 = (0.5)*p_seat_k;
+        const bicycle_rider_lean_real pc_66 = p_front_wheel_mass*p_g;
+        const bicycle_rider_lean_real pc_67 = -p_g*p_rear_wheel_mass;
+        const bicycle_rider_lean_real t54 = p_rear_frame_ixx*p_rear_frame_iyy;
         if (!((t54) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((-(p_rear_frame_iyy*(p_rear_frame_izx*p_rear_frame_izx)) + (p_rear_frame_izz*t54)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
@@ -394,7 +392,7 @@ int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[
         if (!((BICYCLE_RIDER_LEAN_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_body_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_ixx) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t t55 = p_front_frame_ixx*p_front_frame_iyy;
+        const bicycle_rider_lean_real t55 = p_front_frame_ixx*p_front_frame_iyy;
         if (!((t55) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((-(p_front_frame_iyy*(p_front_frame_izx*p_front_frame_izx)) + (p_front_frame_izz*t55)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((p_front_wheel_mass) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
@@ -450,142 +448,142 @@ int bicycle_rider_lean_prepare(const real_t p[BICYCLE_RIDER_LEAN_NP], real_t pw[
         if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_k)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_c)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - BICYCLE_RIDER_LEAN_FABS(p_seat_q_ref)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_g;  /* g */
-        const real_t out1_ = p_rear_wheel_r;  /* rear_wheel_r */
-        const real_t out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
-        const real_t out3_ = p_rear_wheel_ixx;  /* rear_wheel_ixx */
-        const real_t out4_ = p_rear_wheel_iyy;  /* rear_wheel_iyy */
-        const real_t out5_ = p_front_wheel_r;  /* front_wheel_r */
-        const real_t out6_ = p_front_wheel_mass;  /* front_wheel_mass */
-        const real_t out7_ = p_front_wheel_ixx;  /* front_wheel_ixx */
-        const real_t out8_ = p_front_wheel_iyy;  /* front_wheel_iyy */
-        const real_t out9_ = p_rear_frame_d1;  /* rear_frame_d1 */
-        const real_t out10_ = p_rear_frame_l1;  /* rear_frame_l1 */
-        const real_t out11_ = p_rear_frame_l2;  /* rear_frame_l2 */
-        const real_t out12_ = p_rear_frame_d4;  /* rear_frame_d4 */
-        const real_t out13_ = p_rear_frame_d5;  /* rear_frame_d5 */
-        const real_t out14_ = p_rear_frame_body_mass;  /* rear_frame_body_mass */
-        const real_t out15_ = p_rear_frame_ixx;  /* rear_frame_ixx */
-        const real_t out16_ = p_rear_frame_iyy;  /* rear_frame_iyy */
-        const real_t out17_ = p_rear_frame_izz;  /* rear_frame_izz */
-        const real_t out18_ = p_rear_frame_izx;  /* rear_frame_izx */
-        const real_t out19_ = p_front_frame_d2;  /* front_frame_d2 */
-        const real_t out20_ = p_front_frame_d3;  /* front_frame_d3 */
-        const real_t out21_ = p_front_frame_l3;  /* front_frame_l3 */
-        const real_t out22_ = p_front_frame_l4;  /* front_frame_l4 */
-        const real_t out23_ = p_front_frame_body_mass;  /* front_frame_body_mass */
-        const real_t out24_ = p_front_frame_ixx;  /* front_frame_ixx */
-        const real_t out25_ = p_front_frame_iyy;  /* front_frame_iyy */
-        const real_t out26_ = p_front_frame_izz;  /* front_frame_izz */
-        const real_t out27_ = p_front_frame_izx;  /* front_frame_izx */
-        const real_t out28_ = p_pelvis_mass;  /* pelvis_mass */
-        const real_t out29_ = p_pelvis_com_height;  /* pelvis_com_height */
-        const real_t out30_ = p_pelvis_ixx;  /* pelvis_ixx */
-        const real_t out31_ = p_pelvis_iyy;  /* pelvis_iyy */
-        const real_t out32_ = p_pelvis_izz;  /* pelvis_izz */
-        const real_t out33_ = p_pelvis_ixy;  /* pelvis_ixy */
-        const real_t out34_ = p_pelvis_iyz;  /* pelvis_iyz */
-        const real_t out35_ = p_pelvis_izx;  /* pelvis_izx */
-        const real_t out36_ = p_seat_alpha;  /* seat_alpha */
-        const real_t out37_ = p_seat_k;  /* seat_k */
-        const real_t out38_ = p_seat_c;  /* seat_c */
-        const real_t out39_ = p_seat_q_ref;  /* seat_q_ref */
-        const real_t out40_ = b0_hx;  /* b0_hx */
-        const real_t out41_ = b0_hz;  /* b0_hz */
-        const real_t out42_ = b0_I00;  /* b0_I00 */
-        const real_t out43_ = b0_I02;  /* b0_I02 */
-        const real_t out44_ = b0_I11;  /* b0_I11 */
-        const real_t out45_ = b0_I22;  /* b0_I22 */
-        const real_t out46_ = b2_hx;  /* b2_hx */
-        const real_t out47_ = b2_hz;  /* b2_hz */
-        const real_t out48_ = b2_I00;  /* b2_I00 */
-        const real_t out49_ = b2_I02;  /* b2_I02 */
-        const real_t out50_ = b2_I11;  /* b2_I11 */
-        const real_t out51_ = b2_I22;  /* b2_I22 */
-        const real_t out52_ = b4_hz;  /* b4_hz */
-        const real_t out53_ = b4_I00;  /* b4_I00 */
-        const real_t out54_ = b4_I11;  /* b4_I11 */
-        const real_t out55_ = b2_3_hx;  /* b2_3_hx */
-        const real_t out56_ = b2_3_hz;  /* b2_3_hz */
-        const real_t out57_ = c2_3_hx;  /* c2_3_hx */
-        const real_t out58_ = c2_3_hz;  /* c2_3_hz */
-        const real_t out59_ = c2_3_I00;  /* c2_3_I00 */
-        const real_t out60_ = c2_3_I02;  /* c2_3_I02 */
-        const real_t out61_ = c2_3_I11;  /* c2_3_I11 */
-        const real_t out62_ = c2_3_I22;  /* c2_3_I22 */
-        const real_t out63_ = lu_row1;  /* lu_row1 */
-        const real_t out64_ = lu_row3;  /* lu_row3 */
-        const real_t out65_ = lu_row5;  /* lu_row5 */
-        const real_t out66_ = pc;  /* pc */
-        const real_t out67_ = pc_0;  /* pc_0 */
-        const real_t out68_ = pc_1;  /* pc_1 */
-        const real_t out69_ = pc_3;  /* pc_3 */
-        const real_t out70_ = pc_4;  /* pc_4 */
-        const real_t out71_ = pc_5;  /* pc_5 */
-        const real_t out72_ = pc_6;  /* pc_6 */
-        const real_t out73_ = pc_7;  /* pc_7 */
-        const real_t out74_ = pc_8;  /* pc_8 */
-        const real_t out75_ = pc_9;  /* pc_9 */
-        const real_t out76_ = pc_10;  /* pc_10 */
-        const real_t out77_ = pc_11;  /* pc_11 */
-        const real_t out78_ = pc_12;  /* pc_12 */
-        const real_t out79_ = pc_13;  /* pc_13 */
-        const real_t out80_ = pc_14;  /* pc_14 */
-        const real_t out81_ = pc_15;  /* pc_15 */
-        const real_t out82_ = pc_16;  /* pc_16 */
-        const real_t out83_ = pc_17;  /* pc_17 */
-        const real_t out84_ = pc_18;  /* pc_18 */
-        const real_t out85_ = pc_19;  /* pc_19 */
-        const real_t out86_ = pc_20;  /* pc_20 */
-        const real_t out87_ = pc_21;  /* pc_21 */
-        const real_t out88_ = pc_22;  /* pc_22 */
-        const real_t out89_ = pc_23;  /* pc_23 */
-        const real_t out90_ = pc_24;  /* pc_24 */
-        const real_t out91_ = pc_25;  /* pc_25 */
-        const real_t out92_ = pc_26;  /* pc_26 */
-        const real_t out93_ = pc_27;  /* pc_27 */
-        const real_t out94_ = pc_28;  /* pc_28 */
-        const real_t out95_ = pc_29;  /* pc_29 */
-        const real_t out96_ = pc_30;  /* pc_30 */
-        const real_t out97_ = pc_31;  /* pc_31 */
-        const real_t out98_ = pc_32;  /* pc_32 */
-        const real_t out99_ = pc_33;  /* pc_33 */
-        const real_t out100_ = pc_34;  /* pc_34 */
-        const real_t out101_ = pc_35;  /* pc_35 */
-        const real_t out102_ = pc_36;  /* pc_36 */
-        const real_t out103_ = pc_37;  /* pc_37 */
-        const real_t out104_ = pc_38;  /* pc_38 */
-        const real_t out105_ = pc_39;  /* pc_39 */
-        const real_t out106_ = pc_40;  /* pc_40 */
-        const real_t out107_ = pc_41;  /* pc_41 */
-        const real_t out108_ = pc_42;  /* pc_42 */
-        const real_t out109_ = pc_43;  /* pc_43 */
-        const real_t out110_ = pc_44;  /* pc_44 */
-        const real_t out111_ = pc_45;  /* pc_45 */
-        const real_t out112_ = pc_46;  /* pc_46 */
-        const real_t out113_ = pc_47;  /* pc_47 */
-        const real_t out114_ = pc_48;  /* pc_48 */
-        const real_t out115_ = pc_49;  /* pc_49 */
-        const real_t out116_ = pc_50;  /* pc_50 */
-        const real_t out117_ = pc_51;  /* pc_51 */
-        const real_t out118_ = pc_52;  /* pc_52 */
-        const real_t out119_ = pc_53;  /* pc_53 */
-        const real_t out120_ = pc_54;  /* pc_54 */
-        const real_t out121_ = pc_55;  /* pc_55 */
-        const real_t out122_ = pc_56;  /* pc_56 */
-        const real_t out123_ = pc_57;  /* pc_57 */
-        const real_t out124_ = pc_58;  /* pc_58 */
-        const real_t out125_ = pc_59;  /* pc_59 */
-        const real_t out126_ = pc_60;  /* pc_60 */
-        const real_t out127_ = pc_61;  /* pc_61 */
-        const real_t out128_ = pc_62;  /* pc_62 */
-        const real_t out129_ = pc_63;  /* pc_63 */
-        const real_t out130_ = pc_64;  /* pc_64 */
-        const real_t out131_ = pc_65;  /* pc_65 */
-        const real_t out132_ = pc_66;  /* pc_66 */
-        const real_t out133_ = pc_67;  /* pc_67 */
+        const bicycle_rider_lean_real out0_ = p_g;  /* g */
+        const bicycle_rider_lean_real out1_ = p_rear_wheel_r;  /* rear_wheel_r */
+        const bicycle_rider_lean_real out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
+        const bicycle_rider_lean_real out3_ = p_rear_wheel_ixx;  /* rear_wheel_ixx */
+        const bicycle_rider_lean_real out4_ = p_rear_wheel_iyy;  /* rear_wheel_iyy */
+        const bicycle_rider_lean_real out5_ = p_front_wheel_r;  /* front_wheel_r */
+        const bicycle_rider_lean_real out6_ = p_front_wheel_mass;  /* front_wheel_mass */
+        const bicycle_rider_lean_real out7_ = p_front_wheel_ixx;  /* front_wheel_ixx */
+        const bicycle_rider_lean_real out8_ = p_front_wheel_iyy;  /* front_wheel_iyy */
+        const bicycle_rider_lean_real out9_ = p_rear_frame_d1;  /* rear_frame_d1 */
+        const bicycle_rider_lean_real out10_ = p_rear_frame_l1;  /* rear_frame_l1 */
+        const bicycle_rider_lean_real out11_ = p_rear_frame_l2;  /* rear_frame_l2 */
+        const bicycle_rider_lean_real out12_ = p_rear_frame_d4;  /* rear_frame_d4 */
+        const bicycle_rider_lean_real out13_ = p_rear_frame_d5;  /* rear_frame_d5 */
+        const bicycle_rider_lean_real out14_ = p_rear_frame_body_mass;  /* rear_frame_body_mass */
+        const bicycle_rider_lean_real out15_ = p_rear_frame_ixx;  /* rear_frame_ixx */
+        const bicycle_rider_lean_real out16_ = p_rear_frame_iyy;  /* rear_frame_iyy */
+        const bicycle_rider_lean_real out17_ = p_rear_frame_izz;  /* rear_frame_izz */
+        const bicycle_rider_lean_real out18_ = p_rear_frame_izx;  /* rear_frame_izx */
+        const bicycle_rider_lean_real out19_ = p_front_frame_d2;  /* front_frame_d2 */
+        const bicycle_rider_lean_real out20_ = p_front_frame_d3;  /* front_frame_d3 */
+        const bicycle_rider_lean_real out21_ = p_front_frame_l3;  /* front_frame_l3 */
+        const bicycle_rider_lean_real out22_ = p_front_frame_l4;  /* front_frame_l4 */
+        const bicycle_rider_lean_real out23_ = p_front_frame_body_mass;  /* front_frame_body_mass */
+        const bicycle_rider_lean_real out24_ = p_front_frame_ixx;  /* front_frame_ixx */
+        const bicycle_rider_lean_real out25_ = p_front_frame_iyy;  /* front_frame_iyy */
+        const bicycle_rider_lean_real out26_ = p_front_frame_izz;  /* front_frame_izz */
+        const bicycle_rider_lean_real out27_ = p_front_frame_izx;  /* front_frame_izx */
+        const bicycle_rider_lean_real out28_ = p_pelvis_mass;  /* pelvis_mass */
+        const bicycle_rider_lean_real out29_ = p_pelvis_com_height;  /* pelvis_com_height */
+        const bicycle_rider_lean_real out30_ = p_pelvis_ixx;  /* pelvis_ixx */
+        const bicycle_rider_lean_real out31_ = p_pelvis_iyy;  /* pelvis_iyy */
+        const bicycle_rider_lean_real out32_ = p_pelvis_izz;  /* pelvis_izz */
+        const bicycle_rider_lean_real out33_ = p_pelvis_ixy;  /* pelvis_ixy */
+        const bicycle_rider_lean_real out34_ = p_pelvis_iyz;  /* pelvis_iyz */
+        const bicycle_rider_lean_real out35_ = p_pelvis_izx;  /* pelvis_izx */
+        const bicycle_rider_lean_real out36_ = p_seat_alpha;  /* seat_alpha */
+        const bicycle_rider_lean_real out37_ = p_seat_k;  /* seat_k */
+        const bicycle_rider_lean_real out38_ = p_seat_c;  /* seat_c */
+        const bicycle_rider_lean_real out39_ = p_seat_q_ref;  /* seat_q_ref */
+        const bicycle_rider_lean_real out40_ = b0_hx;  /* b0_hx */
+        const bicycle_rider_lean_real out41_ = b0_hz;  /* b0_hz */
+        const bicycle_rider_lean_real out42_ = b0_I00;  /* b0_I00 */
+        const bicycle_rider_lean_real out43_ = b0_I02;  /* b0_I02 */
+        const bicycle_rider_lean_real out44_ = b0_I11;  /* b0_I11 */
+        const bicycle_rider_lean_real out45_ = b0_I22;  /* b0_I22 */
+        const bicycle_rider_lean_real out46_ = b2_hx;  /* b2_hx */
+        const bicycle_rider_lean_real out47_ = b2_hz;  /* b2_hz */
+        const bicycle_rider_lean_real out48_ = b2_I00;  /* b2_I00 */
+        const bicycle_rider_lean_real out49_ = b2_I02;  /* b2_I02 */
+        const bicycle_rider_lean_real out50_ = b2_I11;  /* b2_I11 */
+        const bicycle_rider_lean_real out51_ = b2_I22;  /* b2_I22 */
+        const bicycle_rider_lean_real out52_ = b4_hz;  /* b4_hz */
+        const bicycle_rider_lean_real out53_ = b4_I00;  /* b4_I00 */
+        const bicycle_rider_lean_real out54_ = b4_I11;  /* b4_I11 */
+        const bicycle_rider_lean_real out55_ = b2_3_hx;  /* b2_3_hx */
+        const bicycle_rider_lean_real out56_ = b2_3_hz;  /* b2_3_hz */
+        const bicycle_rider_lean_real out57_ = c2_3_hx;  /* c2_3_hx */
+        const bicycle_rider_lean_real out58_ = c2_3_hz;  /* c2_3_hz */
+        const bicycle_rider_lean_real out59_ = c2_3_I00;  /* c2_3_I00 */
+        const bicycle_rider_lean_real out60_ = c2_3_I02;  /* c2_3_I02 */
+        const bicycle_rider_lean_real out61_ = c2_3_I11;  /* c2_3_I11 */
+        const bicycle_rider_lean_real out62_ = c2_3_I22;  /* c2_3_I22 */
+        const bicycle_rider_lean_real out63_ = lu_row1;  /* lu_row1 */
+        const bicycle_rider_lean_real out64_ = lu_row3;  /* lu_row3 */
+        const bicycle_rider_lean_real out65_ = lu_row5;  /* lu_row5 */
+        const bicycle_rider_lean_real out66_ = pc;  /* pc */
+        const bicycle_rider_lean_real out67_ = pc_0;  /* pc_0 */
+        const bicycle_rider_lean_real out68_ = pc_1;  /* pc_1 */
+        const bicycle_rider_lean_real out69_ = pc_3;  /* pc_3 */
+        const bicycle_rider_lean_real out70_ = pc_4;  /* pc_4 */
+        const bicycle_rider_lean_real out71_ = pc_5;  /* pc_5 */
+        const bicycle_rider_lean_real out72_ = pc_6;  /* pc_6 */
+        const bicycle_rider_lean_real out73_ = pc_7;  /* pc_7 */
+        const bicycle_rider_lean_real out74_ = pc_8;  /* pc_8 */
+        const bicycle_rider_lean_real out75_ = pc_9;  /* pc_9 */
+        const bicycle_rider_lean_real out76_ = pc_10;  /* pc_10 */
+        const bicycle_rider_lean_real out77_ = pc_11;  /* pc_11 */
+        const bicycle_rider_lean_real out78_ = pc_12;  /* pc_12 */
+        const bicycle_rider_lean_real out79_ = pc_13;  /* pc_13 */
+        const bicycle_rider_lean_real out80_ = pc_14;  /* pc_14 */
+        const bicycle_rider_lean_real out81_ = pc_15;  /* pc_15 */
+        const bicycle_rider_lean_real out82_ = pc_16;  /* pc_16 */
+        const bicycle_rider_lean_real out83_ = pc_17;  /* pc_17 */
+        const bicycle_rider_lean_real out84_ = pc_18;  /* pc_18 */
+        const bicycle_rider_lean_real out85_ = pc_19;  /* pc_19 */
+        const bicycle_rider_lean_real out86_ = pc_20;  /* pc_20 */
+        const bicycle_rider_lean_real out87_ = pc_21;  /* pc_21 */
+        const bicycle_rider_lean_real out88_ = pc_22;  /* pc_22 */
+        const bicycle_rider_lean_real out89_ = pc_23;  /* pc_23 */
+        const bicycle_rider_lean_real out90_ = pc_24;  /* pc_24 */
+        const bicycle_rider_lean_real out91_ = pc_25;  /* pc_25 */
+        const bicycle_rider_lean_real out92_ = pc_26;  /* pc_26 */
+        const bicycle_rider_lean_real out93_ = pc_27;  /* pc_27 */
+        const bicycle_rider_lean_real out94_ = pc_28;  /* pc_28 */
+        const bicycle_rider_lean_real out95_ = pc_29;  /* pc_29 */
+        const bicycle_rider_lean_real out96_ = pc_30;  /* pc_30 */
+        const bicycle_rider_lean_real out97_ = pc_31;  /* pc_31 */
+        const bicycle_rider_lean_real out98_ = pc_32;  /* pc_32 */
+        const bicycle_rider_lean_real out99_ = pc_33;  /* pc_33 */
+        const bicycle_rider_lean_real out100_ = pc_34;  /* pc_34 */
+        const bicycle_rider_lean_real out101_ = pc_35;  /* pc_35 */
+        const bicycle_rider_lean_real out102_ = pc_36;  /* pc_36 */
+        const bicycle_rider_lean_real out103_ = pc_37;  /* pc_37 */
+        const bicycle_rider_lean_real out104_ = pc_38;  /* pc_38 */
+        const bicycle_rider_lean_real out105_ = pc_39;  /* pc_39 */
+        const bicycle_rider_lean_real out106_ = pc_40;  /* pc_40 */
+        const bicycle_rider_lean_real out107_ = pc_41;  /* pc_41 */
+        const bicycle_rider_lean_real out108_ = pc_42;  /* pc_42 */
+        const bicycle_rider_lean_real out109_ = pc_43;  /* pc_43 */
+        const bicycle_rider_lean_real out110_ = pc_44;  /* pc_44 */
+        const bicycle_rider_lean_real out111_ = pc_45;  /* pc_45 */
+        const bicycle_rider_lean_real out112_ = pc_46;  /* pc_46 */
+        const bicycle_rider_lean_real out113_ = pc_47;  /* pc_47 */
+        const bicycle_rider_lean_real out114_ = pc_48;  /* pc_48 */
+        const bicycle_rider_lean_real out115_ = pc_49;  /* pc_49 */
+        const bicycle_rider_lean_real out116_ = pc_50;  /* pc_50 */
+        const bicycle_rider_lean_real out117_ = pc_51;  /* pc_51 */
+        const bicycle_rider_lean_real out118_ = pc_52;  /* pc_52 */
+        const bicycle_rider_lean_real out119_ = pc_53;  /* pc_53 */
+        const bicycle_rider_lean_real out120_ = pc_54;  /* pc_54 */
+        const bicycle_rider_lean_real out121_ = pc_55;  /* pc_55 */
+        const bicycle_rider_lean_real out122_ = pc_56;  /* pc_56 */
+        const bicycle_rider_lean_real out123_ = pc_57;  /* pc_57 */
+        const bicycle_rider_lean_real out124_ = pc_58;  /* pc_58 */
+        const bicycle_rider_lean_real out125_ = pc_59;  /* pc_59 */
+        const bicycle_rider_lean_real out126_ = pc_60;  /* pc_60 */
+        const bicycle_rider_lean_real out127_ = pc_61;  /* pc_61 */
+        const bicycle_rider_lean_real out128_ = pc_62;  /* pc_62 */
+        const bicycle_rider_lean_real out129_ = pc_63;  /* pc_63 */
+        const bicycle_rider_lean_real out130_ = pc_64;  /* pc_64 */
+        const bicycle_rider_lean_real out131_ = pc_65;  /* pc_65 */
+        const bicycle_rider_lean_real out132_ = pc_66;  /* pc_66 */
+        const bicycle_rider_lean_real out133_ = pc_67;  /* pc_67 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -743,7 +741,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: bicycle_rider_lean_dynamics, which computes it, leaving out what it does not return. */
-int bicycle_rider_lean_rhs(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t xdot[BICYCLE_RIDER_LEAN_NX])
+int bicycle_rider_lean_rhs(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX])
 {
     return bicycle_rider_lean_dynamics(x, u, pw, xdot, NULL);
 }
@@ -753,580 +751,580 @@ int bicycle_rider_lean_rhs(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u
  * Operations: 1577 before CSE, 1236 after (1125 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_rider_lean_unreduced. */
-static int bicycle_rider_lean_dynamics_chart(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t xdot[BICYCLE_RIDER_LEAN_NX], real_t lambda[BICYCLE_RIDER_LEAN_NLAMBDA])
+static int bicycle_rider_lean_dynamics_chart(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
-    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
-    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
-    const real_t u_tau_bike_q6 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q6];
-    const real_t u_tau_bike_q7 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q7];
-    const real_t u_tau_bike_q8 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q8];
-    const real_t u_tau_seat_q = u[BICYCLE_RIDER_LEAN_U_TAU_SEAT_Q];
-    const real_t p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
-    const real_t p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
-    const real_t p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
-    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
-    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
-    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
-    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
-    const real_t p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
-    const real_t p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
-    const real_t p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
-    const real_t b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
-    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
-    const real_t b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
-    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
-    const real_t b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
-    const real_t b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
-    const real_t c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
-    const real_t c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
-    const real_t c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
-    const real_t c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
-    const real_t c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
-    const real_t c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
-    const real_t lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
-    const real_t lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
-    const real_t lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
-    const real_t pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
+    const bicycle_rider_lean_real x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const bicycle_rider_lean_real x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const bicycle_rider_lean_real x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const bicycle_rider_lean_real x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const bicycle_rider_lean_real x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const bicycle_rider_lean_real x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const bicycle_rider_lean_real u_tau_bike_q6 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q6];
+    const bicycle_rider_lean_real u_tau_bike_q7 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q7];
+    const bicycle_rider_lean_real u_tau_bike_q8 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q8];
+    const bicycle_rider_lean_real u_tau_seat_q = u[BICYCLE_RIDER_LEAN_U_TAU_SEAT_Q];
+    const bicycle_rider_lean_real p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
+    const bicycle_rider_lean_real p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
+    const bicycle_rider_lean_real p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
+    const bicycle_rider_lean_real p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const bicycle_rider_lean_real p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const bicycle_rider_lean_real p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const bicycle_rider_lean_real p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const bicycle_rider_lean_real p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
+    const bicycle_rider_lean_real p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
+    const bicycle_rider_lean_real p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
+    const bicycle_rider_lean_real b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
+    const bicycle_rider_lean_real b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
+    const bicycle_rider_lean_real b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const bicycle_rider_lean_real b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
+    const bicycle_rider_lean_real b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const bicycle_rider_lean_real b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
+    const bicycle_rider_lean_real b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
+    const bicycle_rider_lean_real c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
+    const bicycle_rider_lean_real c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
+    const bicycle_rider_lean_real c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
+    const bicycle_rider_lean_real c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
+    const bicycle_rider_lean_real c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
+    const bicycle_rider_lean_real c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
+    const bicycle_rider_lean_real lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
+    const bicycle_rider_lean_real lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
+    const bicycle_rider_lean_real lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
+    const bicycle_rider_lean_real pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const bicycle_rider_lean_real pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const bicycle_rider_lean_real pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const bicycle_rider_lean_real pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
+    const bicycle_rider_lean_real pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
+    const bicycle_rider_lean_real pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
+    const bicycle_rider_lean_real pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
+    const bicycle_rider_lean_real pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
+    const bicycle_rider_lean_real pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
+    const bicycle_rider_lean_real pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
+    const bicycle_rider_lean_real pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
+    const bicycle_rider_lean_real pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
+    const bicycle_rider_lean_real pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
+    const bicycle_rider_lean_real pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
+    const bicycle_rider_lean_real pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
+    const bicycle_rider_lean_real pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
+    const bicycle_rider_lean_real pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
+    const bicycle_rider_lean_real pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
+    const bicycle_rider_lean_real pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
+    const bicycle_rider_lean_real pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
+    const bicycle_rider_lean_real pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
+    const bicycle_rider_lean_real pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
+    const bicycle_rider_lean_real pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
+    const bicycle_rider_lean_real pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
+    const bicycle_rider_lean_real pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
+    const bicycle_rider_lean_real pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
+    const bicycle_rider_lean_real pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
+    const bicycle_rider_lean_real pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
+    const bicycle_rider_lean_real pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
+    const bicycle_rider_lean_real pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
+    const bicycle_rider_lean_real pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
+    const bicycle_rider_lean_real pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
+    const bicycle_rider_lean_real pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
+    const bicycle_rider_lean_real pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
+    const bicycle_rider_lean_real pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
+    const bicycle_rider_lean_real pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
+    const bicycle_rider_lean_real pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
+    const bicycle_rider_lean_real pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
+    const bicycle_rider_lean_real pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
+    const bicycle_rider_lean_real pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
+    const bicycle_rider_lean_real pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
+    const bicycle_rider_lean_real pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
+    const bicycle_rider_lean_real pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
+    const bicycle_rider_lean_real pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
+    const bicycle_rider_lean_real pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
+    const bicycle_rider_lean_real pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
+    const bicycle_rider_lean_real pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
+    const bicycle_rider_lean_real pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
+    const bicycle_rider_lean_real pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
+    const bicycle_rider_lean_real pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
+    const bicycle_rider_lean_real pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
+    const bicycle_rider_lean_real pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
+    const bicycle_rider_lean_real pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
+    const bicycle_rider_lean_real pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
+    const bicycle_rider_lean_real pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
+    const bicycle_rider_lean_real pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
+    const bicycle_rider_lean_real pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
+    const bicycle_rider_lean_real pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = x_quat_w*t0;
+        const bicycle_rider_lean_real t2 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t3 = x_quat_z*t2;
+        const bicycle_rider_lean_real t4 = t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_y*x_quat_y);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
+        const bicycle_rider_lean_real up0_x = t4;
+        const bicycle_rider_lean_real t5 = x_quat_w*t2;
+        const bicycle_rider_lean_real t6 = x_quat_z*t0;
+        const bicycle_rider_lean_real t7 = t5 + t6;
+        const bicycle_rider_lean_real up0_y = -t7;
+        const bicycle_rider_lean_real t10 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real t11 = (2.0*t10) - 1.0;
+        const bicycle_rider_lean_real t8 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t9 = 2.0*t8;
+        const bicycle_rider_lean_real t12 = t11 + t9;
+        const bicycle_rider_lean_real up0_z = t12;
+        const bicycle_rider_lean_real t13 = (x_quat_z*x_quat_z);
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
-        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
-        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const bicycle_rider_lean_real s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t16 = -p_front_frame_d2*s2;
-        const real_t b3_J0_3 = t16;
-        const real_t t17 = c2*p_front_frame_d2;
-        const real_t b3_J1_3 = -t17;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t17;
-        const real_t b3_J1_4 = t16;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_rider_lean_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_rider_lean_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_rider_lean_real t16 = -p_front_frame_d2*s2;
+        const bicycle_rider_lean_real b3_J0_3 = t16;
+        const bicycle_rider_lean_real t17 = c2*p_front_frame_d2;
+        const bicycle_rider_lean_real b3_J1_3 = -t17;
+        const bicycle_rider_lean_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real b3_J0_4 = t17;
+        const bicycle_rider_lean_real b3_J1_4 = t16;
+        const bicycle_rider_lean_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
-        const real_t t48 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
-        const real_t t49 = (pc*t48) + pc_31;
-        const real_t t50 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
-        const real_t t51 = pc_0*t48;
-        const real_t t52 = pc_35 + t51;
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const bicycle_rider_lean_real b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
+        const bicycle_rider_lean_real t48 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
+        const bicycle_rider_lean_real t49 = (pc*t48) + pc_31;
+        const bicycle_rider_lean_real t50 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
+        const bicycle_rider_lean_real t51 = pc_0*t48;
+        const bicycle_rider_lean_real t52 = pc_35 + t51;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_hx = (c4*pc_36) + pc_37;
-        const real_t c0_4_hy = -b4_hz*s4;
-        const real_t c0_4_hz = (c4*pc_38) + pc_39;
-        const real_t t53 = c4*pc_40;
-        const real_t t54 = p_pelvis_iyz*s4;
-        const real_t t55 = (c4*p_pelvis_izz) + t54;
-        const real_t t56 = c4*p_pelvis_iyz;
-        const real_t t57 = (b4_I11*s4) + t56;
-        const real_t t58 = (c4*t55) + (s4*t57);
-        const real_t t59 = (pc*t58) + t51;
-        const real_t c0_4_I00 = (pc*t59) + (pc_0*t49) + pc_41 + t53;
-        const real_t c0_4_I01 = (pc*((c4*t57) - (s4*t55))) + (pc_0*t50) + (pc_42*s4);
-        const real_t c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t59) + (pc_1*t49) + pc_44;
-        const real_t t60 = c4*pc_45;
-        const real_t t61 = (b4_I11*c4) - t54;
-        const real_t t62 = -(p_pelvis_izz*s4) + t56;
-        const real_t c0_4_I11 = (c4*t61) + pc_46 - (s4*t62) + t53 + t60;
-        const real_t c0_4_I12 = (pc_0*((c4*t62) + (s4*t61))) + (pc_1*t50) + (pc_30*s4);
-        const real_t c0_4_I22 = (pc_0*((pc_0*t58) + (pc_1*t48))) + (pc_1*t52) + pc_47 + t60;
-        const real_t t68 = c2_3_hx*s2;
-        const real_t t69 = c2*c2_3_hx;
-        const real_t t70 = c2*c2_3_I02;
-        const real_t t71 = c2_3_I02*s2;
-        const real_t c0_2_hx = c0_4_hx + pc_50 + t69;
-        const real_t c0_2_hy = c0_4_hy + t68;
-        const real_t c0_2_hz = c0_4_hz + c2_3_hz;
-        const real_t t72 = (c2*c2);
-        const real_t t73 = (s2*s2);
-        const real_t c0_2_I00 = c0_4_I00 + (c2_3_I00*t72) + (c2_3_I11*t73);
-        const real_t t74 = c2*s2;
-        const real_t c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t74*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = c0_4_I02 + pc_52 + t70;
-        const real_t t75 = c2*pc_53;
-        const real_t c0_2_I11 = c0_4_I11 + (c2_3_I00*t73) + (c2_3_I11*t72) + pc_54 + t75;
-        const real_t c0_2_I12 = c0_4_I12 + t71;
-        const real_t c0_2_I22 = c0_4_I22 + pc_55 + t75;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_4_hx = (c4*pc_36) + pc_37;
+        const bicycle_rider_lean_real c0_4_hy = -b4_hz*s4;
+        const bicycle_rider_lean_real c0_4_hz = (c4*pc_38) + pc_39;
+        const bicycle_rider_lean_real t53 = c4*pc_40;
+        const bicycle_rider_lean_real t54 = p_pelvis_iyz*s4;
+        const bicycle_rider_lean_real t55 = (c4*p_pelvis_izz) + t54;
+        const bicycle_rider_lean_real t56 = c4*p_pelvis_iyz;
+        const bicycle_rider_lean_real t57 = (b4_I11*s4) + t56;
+        const bicycle_rider_lean_real t58 = (c4*t55) + (s4*t57);
+        const bicycle_rider_lean_real t59 = (pc*t58) + t51;
+        const bicycle_rider_lean_real c0_4_I00 = (pc*t59) + (pc_0*t49) + pc_41 + t53;
+        const bicycle_rider_lean_real c0_4_I01 = (pc*((c4*t57) - (s4*t55))) + (pc_0*t50) + (pc_42*s4);
+        const bicycle_rider_lean_real c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t59) + (pc_1*t49) + pc_44;
+        const bicycle_rider_lean_real t60 = c4*pc_45;
+        const bicycle_rider_lean_real t61 = (b4_I11*c4) - t54;
+        const bicycle_rider_lean_real t62 = -(p_pelvis_izz*s4) + t56;
+        const bicycle_rider_lean_real c0_4_I11 = (c4*t61) + pc_46 - (s4*t62) + t53 + t60;
+        const bicycle_rider_lean_real c0_4_I12 = (pc_0*((c4*t62) + (s4*t61))) + (pc_1*t50) + (pc_30*s4);
+        const bicycle_rider_lean_real c0_4_I22 = (pc_0*((pc_0*t58) + (pc_1*t48))) + (pc_1*t52) + pc_47 + t60;
+        const bicycle_rider_lean_real t68 = c2_3_hx*s2;
+        const bicycle_rider_lean_real t69 = c2*c2_3_hx;
+        const bicycle_rider_lean_real t70 = c2*c2_3_I02;
+        const bicycle_rider_lean_real t71 = c2_3_I02*s2;
+        const bicycle_rider_lean_real c0_2_hx = c0_4_hx + pc_50 + t69;
+        const bicycle_rider_lean_real c0_2_hy = c0_4_hy + t68;
+        const bicycle_rider_lean_real c0_2_hz = c0_4_hz + c2_3_hz;
+        const bicycle_rider_lean_real t72 = (c2*c2);
+        const bicycle_rider_lean_real t73 = (s2*s2);
+        const bicycle_rider_lean_real c0_2_I00 = c0_4_I00 + (c2_3_I00*t72) + (c2_3_I11*t73);
+        const bicycle_rider_lean_real t74 = c2*s2;
+        const bicycle_rider_lean_real c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t74*(c2_3_I00 - c2_3_I11));
+        const bicycle_rider_lean_real c0_2_I02 = c0_4_I02 + pc_52 + t70;
+        const bicycle_rider_lean_real t75 = c2*pc_53;
+        const bicycle_rider_lean_real c0_2_I11 = c0_4_I11 + (c2_3_I00*t73) + (c2_3_I11*t72) + pc_54 + t75;
+        const bicycle_rider_lean_real c0_2_I12 = c0_4_I12 + t71;
+        const bicycle_rider_lean_real c0_2_I22 = c0_4_I22 + pc_55 + t75;
+        const bicycle_rider_lean_real c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0vx = pc_28*s4;
-        const real_t w4_0vy = -b4_hz*c4;
-        const real_t w4_0vz = pc_29*s4;
-        const real_t w4_0wx = (c4*pc_30) + t49;
-        const real_t w4_0wy = (s4*(pc_32 + pc_33)) + t50;
-        const real_t w4_0wz = (c4*pc_34) + t52;
-        const real_t w3_0wx = -p_front_wheel_iyy*s2;
-        const real_t w3_0wy = c2*p_front_wheel_iyy;
-        const real_t w2_0vx = -t68;
-        const real_t w2_0vy = t69;
-        const real_t w2_0wx = t70;
-        const real_t w2_0wy = t71;
-        const real_t w2_0wz = (c2*pc_49) + c2_3_I22;
-        const real_t t77 = (up0_z*up0_z);
+        const bicycle_rider_lean_real w4_0vx = pc_28*s4;
+        const bicycle_rider_lean_real w4_0vy = -b4_hz*c4;
+        const bicycle_rider_lean_real w4_0vz = pc_29*s4;
+        const bicycle_rider_lean_real w4_0wx = (c4*pc_30) + t49;
+        const bicycle_rider_lean_real w4_0wy = (s4*(pc_32 + pc_33)) + t50;
+        const bicycle_rider_lean_real w4_0wz = (c4*pc_34) + t52;
+        const bicycle_rider_lean_real w3_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_rider_lean_real w3_0wy = c2*p_front_wheel_iyy;
+        const bicycle_rider_lean_real w2_0vx = -t68;
+        const bicycle_rider_lean_real w2_0vy = t69;
+        const bicycle_rider_lean_real w2_0wx = t70;
+        const bicycle_rider_lean_real w2_0wy = t71;
+        const bicycle_rider_lean_real w2_0wz = (c2*pc_49) + c2_3_I22;
+        const bicycle_rider_lean_real t77 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t77 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t77 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t77;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t77;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row1) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t78 = -front_Pz*s2;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t78 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t78;
-        const real_t t79 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t79;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t79;
-        const real_t front_C1_4 = b3_J1_4 + t78;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_rider_lean_real front_C0_3 = b3_J0_3 + t78;
+        const bicycle_rider_lean_real t79 = c2*front_Pz;
+        const bicycle_rider_lean_real front_C1_3 = b3_J1_3 - t79;
+        const bicycle_rider_lean_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_rider_lean_real front_C0_4 = b3_J0_4 + t79;
+        const bicycle_rider_lean_real front_C1_4 = b3_J1_4 + t78;
+        const bicycle_rider_lean_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_rider_lean_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_rider_lean_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a1_3_0 = front_C2_4 + rear_Px;
-        const real_t lu_inv1 = -1.0/front_Px;
-        const real_t lu_L3_1 = front_Pz*lu_inv1;
-        const real_t lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
-        const real_t t80 = c2*rear_Pz;
-        const real_t lu_a3_3_2 = lu_a3_3_1 - t80;
+        const bicycle_rider_lean_real lu_a1_3_0 = front_C2_4 + rear_Px;
+        const bicycle_rider_lean_real lu_inv1 = -1.0/front_Px;
+        const bicycle_rider_lean_real lu_L3_1 = front_Pz*lu_inv1;
+        const bicycle_rider_lean_real lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
+        const bicycle_rider_lean_real t80 = c2*rear_Pz;
+        const bicycle_rider_lean_real lu_a3_3_2 = lu_a3_3_1 - t80;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t t81 = rear_Pz*s2;
-        const real_t lu_a5_3_2 = front_C1_4 + t81;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = c2 - (lu_L5_3*s2);
-        const real_t lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
-        const real_t lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
+        const bicycle_rider_lean_real t81 = rear_Pz*s2;
+        const bicycle_rider_lean_real lu_a5_3_2 = front_C1_4 + t81;
+        const bicycle_rider_lean_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_rider_lean_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_rider_lean_real lu_a5_4_3 = c2 - (lu_L5_3*s2);
+        const bicycle_rider_lean_real lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
+        const bicycle_rider_lean_real lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_rider_lean_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = (lu_L3_1*rear_Px) + t80;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - t81;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = -H0_z5*rear_Px;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
-        const real_t H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
-        const real_t H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
-        const real_t H0_z0 = (H0_z3*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
-        const real_t H1_z2 = -H1_z3*rear_Pz;
-        const real_t H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
-        const real_t H1_z0 = H1_z3*rear_Px;
-        const real_t H2_z5 = -front_C1_7*lu_inv5;
-        const real_t H2_z4 = -H2_z5*rear_Px;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
-        const real_t H2_z2 = -H2_z3*rear_Pz;
-        const real_t H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
-        const real_t H2_z0 = H2_z3*rear_Px;
+        const bicycle_rider_lean_real H0_y3 = (lu_L3_1*rear_Px) + t80;
+        const bicycle_rider_lean_real H0_y5 = -(H0_y3*lu_L5_3) - t81;
+        const bicycle_rider_lean_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_rider_lean_real H0_z4 = -H0_z5*rear_Px;
+        const bicycle_rider_lean_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
+        const bicycle_rider_lean_real H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
+        const bicycle_rider_lean_real H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
+        const bicycle_rider_lean_real H0_z0 = (H0_z3*rear_Px) + rear_Px;
+        const bicycle_rider_lean_real H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
+        const bicycle_rider_lean_real H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
+        const bicycle_rider_lean_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_rider_lean_real H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
+        const bicycle_rider_lean_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
+        const bicycle_rider_lean_real H1_z2 = -H1_z3*rear_Pz;
+        const bicycle_rider_lean_real H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
+        const bicycle_rider_lean_real H1_z0 = H1_z3*rear_Px;
+        const bicycle_rider_lean_real H2_z5 = -front_C1_7*lu_inv5;
+        const bicycle_rider_lean_real H2_z4 = -H2_z5*rear_Px;
+        const bicycle_rider_lean_real H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
+        const bicycle_rider_lean_real H2_z2 = -H2_z3*rear_Pz;
+        const bicycle_rider_lean_real H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
+        const bicycle_rider_lean_real H2_z0 = H2_z3*rear_Px;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t14);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t14);
-        const real_t t15 = -x_V0z;
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t15;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Wy = b2_Wpy + x_bike_u8;
-        const real_t t18 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
-        const real_t t19 = -(x_Omega0y*p_rear_frame_d4) - t15;
-        const real_t b4_Vpx = (pc_0*t18) + (pc_1*t19);
-        const real_t t20 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
-        const real_t t21 = (pc*t18) + (pc_0*t19);
-        const real_t b4_Vpy = (c4*t20) + (s4*t21);
-        const real_t b4_Vpz = (c4*t21) - (s4*t20);
-        const real_t b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
-        const real_t t22 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
-        const real_t b4_Wpy = (x_Omega0y*c4) + (s4*t22);
-        const real_t b4_Wpz = -(x_Omega0y*s4) + (c4*t22);
-        const real_t b4_Wx = b4_Wpx + x_seat_u;
+        const bicycle_rider_lean_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_rider_lean_real t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_rider_lean_real b2_Vpx = (x_V0x*c2) + (s2*t14);
+        const bicycle_rider_lean_real b2_Vpy = -(x_V0x*s2) + (c2*t14);
+        const bicycle_rider_lean_real t15 = -x_V0z;
+        const bicycle_rider_lean_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t15;
+        const bicycle_rider_lean_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_rider_lean_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_rider_lean_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_rider_lean_real b3_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_rider_lean_real t18 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
+        const bicycle_rider_lean_real t19 = -(x_Omega0y*p_rear_frame_d4) - t15;
+        const bicycle_rider_lean_real b4_Vpx = (pc_0*t18) + (pc_1*t19);
+        const bicycle_rider_lean_real t20 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
+        const bicycle_rider_lean_real t21 = (pc*t18) + (pc_0*t19);
+        const bicycle_rider_lean_real b4_Vpy = (c4*t20) + (s4*t21);
+        const bicycle_rider_lean_real b4_Vpz = (c4*t21) - (s4*t20);
+        const bicycle_rider_lean_real b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
+        const bicycle_rider_lean_real t22 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
+        const bicycle_rider_lean_real b4_Wpy = (x_Omega0y*c4) + (s4*t22);
+        const bicycle_rider_lean_real b4_Wpz = -(x_Omega0y*s4) + (c4*t22);
+        const bicycle_rider_lean_real b4_Wx = b4_Wpx + x_seat_u;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
-        const real_t b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t b4_kvy = b4_Vpz*x_seat_u;
-        const real_t b4_kvz = -b4_Vpy*x_seat_u;
-        const real_t b4_kwy = b4_Wpz*x_seat_u;
-        const real_t b4_kwz = -b4_Wpy*x_seat_u;
-        const real_t t23 = (x_Omega0y*pc_3) + x_V0z;
-        const real_t t24 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
-        const real_t t25 = (x_Omega0y*t23) - (x_Omega0z*t24);
+        const bicycle_rider_lean_real b2_kvx = b2_Vpy*x_bike_u7;
+        const bicycle_rider_lean_real b2_kvy = -b2_Vpx*x_bike_u7;
+        const bicycle_rider_lean_real b2_kwx = b2_Wpy*x_bike_u7;
+        const bicycle_rider_lean_real b2_kwy = -b2_Wpx*x_bike_u7;
+        const bicycle_rider_lean_real b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_kvz = -b2_kwy*p_front_frame_d3;
+        const bicycle_rider_lean_real b4_kvy = b4_Vpz*x_seat_u;
+        const bicycle_rider_lean_real b4_kvz = -b4_Vpy*x_seat_u;
+        const bicycle_rider_lean_real b4_kwy = b4_Wpz*x_seat_u;
+        const bicycle_rider_lean_real b4_kwz = -b4_Wpy*x_seat_u;
+        const bicycle_rider_lean_real t23 = (x_Omega0y*pc_3) + x_V0z;
+        const bicycle_rider_lean_real t24 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
+        const bicycle_rider_lean_real t25 = (x_Omega0y*t23) - (x_Omega0z*t24);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_6*t25;
-        const real_t t26 = (x_Omega0y*pc_7) + x_V0x;
-        const real_t t27 = -(x_Omega0x*t23) + (x_Omega0z*t26);
-        const real_t b0_fvy = pc_6*t27;
-        const real_t t28 = (x_Omega0x*t24) - (x_Omega0y*t26);
-        const real_t b0_fvz = pc_6*t28;
-        const real_t t29 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t29)) - (b0_hz*t27);
-        const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
-        const real_t b0_fwy = -(x_Omega0x*t29) + (x_Omega0z*t30) - (b0_hx*t28) + (b0_hz*t25);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t30)) + (b0_hx*t27);
-        const real_t t31 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t31;
-        const real_t b1_fwz = x_Omega0x*t31;
-        const real_t t32 = b2_Vpz + (b2_Wpy*pc_13);
-        const real_t t33 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
-        const real_t t34 = (b2_Wpy*t32) - (b2_Wz*t33) + b2_kvx + (b2_kwy*pc_16);
-        const real_t b2_fvx = pc_17*t34;
-        const real_t t35 = b2_Vpx + (b2_Wpy*pc_16);
-        const real_t t36 = -(b2_Wpx*t32) + (b2_Wz*t35) + b2_kvy + (b2_kwx*pc_15);
-        const real_t b2_fvy = pc_17*t36;
-        const real_t t37 = (b2_Wpx*t33) - (b2_Wpy*t35) + (b2_kwy*pc_13);
-        const real_t b2_fvz = pc_17*t37;
-        const real_t t38 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
-        const real_t b2_fwx = -(b2_3_hz*t36) + (b2_Wpy*((b2_Wz*pc_21) + t38)) + (b2_kwx*pc_20);
-        const real_t t39 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
-        const real_t b2_fwy = -(b2_3_hx*t37) + (b2_3_hz*t34) - (b2_Wpx*t38) + (b2_Wz*t39) + (b2_kwy*pc_22);
-        const real_t b2_fwz = (b2_3_hx*t36) + (b2_Wpy*((b2_Wpx*pc_22) - t39)) + (b2_kwx*pc_18);
-        const real_t t40 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b3_fwx = -b2_Wz*t40;
-        const real_t b3_fwz = b2_Wpx*t40;
-        const real_t t41 = b4_Vpy + (b4_Wx*pc_23);
-        const real_t t42 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t41) + (b4_kwy*pc_24);
-        const real_t b4_fvx = p_pelvis_mass*t42;
-        const real_t t43 = b4_Vpx + (b4_Wpy*pc_24);
-        const real_t t44 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t43) + b4_kvy;
-        const real_t b4_fvy = p_pelvis_mass*t44;
-        const real_t b4_fvz = p_pelvis_mass*(-(b4_Wpy*t43) + (b4_Wx*t41) + b4_kvz);
-        const real_t t45 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
-        const real_t t46 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
-        const real_t b4_fwx = (b4_Wpy*t45) - (b4_Wpz*t46) - (b4_hz*t44) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
-        const real_t t47 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
-        const real_t b4_fwy = (b4_Wpz*t47) - (b4_Wx*t45) + (b4_hz*t42) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
-        const real_t b4_fwz = -(b4_Wpy*t47) + (b4_Wx*t46) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
+        const bicycle_rider_lean_real b0_fvx = pc_6*t25;
+        const bicycle_rider_lean_real t26 = (x_Omega0y*pc_7) + x_V0x;
+        const bicycle_rider_lean_real t27 = -(x_Omega0x*t23) + (x_Omega0z*t26);
+        const bicycle_rider_lean_real b0_fvy = pc_6*t27;
+        const bicycle_rider_lean_real t28 = (x_Omega0x*t24) - (x_Omega0y*t26);
+        const bicycle_rider_lean_real b0_fvz = pc_6*t28;
+        const bicycle_rider_lean_real t29 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
+        const bicycle_rider_lean_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t29)) - (b0_hz*t27);
+        const bicycle_rider_lean_real t30 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
+        const bicycle_rider_lean_real b0_fwy = -(x_Omega0x*t29) + (x_Omega0z*t30) - (b0_hx*t28) + (b0_hz*t25);
+        const bicycle_rider_lean_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t30)) + (b0_hx*t27);
+        const bicycle_rider_lean_real t31 = x_bike_u6*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real b1_fwx = -x_Omega0z*t31;
+        const bicycle_rider_lean_real b1_fwz = x_Omega0x*t31;
+        const bicycle_rider_lean_real t32 = b2_Vpz + (b2_Wpy*pc_13);
+        const bicycle_rider_lean_real t33 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
+        const bicycle_rider_lean_real t34 = (b2_Wpy*t32) - (b2_Wz*t33) + b2_kvx + (b2_kwy*pc_16);
+        const bicycle_rider_lean_real b2_fvx = pc_17*t34;
+        const bicycle_rider_lean_real t35 = b2_Vpx + (b2_Wpy*pc_16);
+        const bicycle_rider_lean_real t36 = -(b2_Wpx*t32) + (b2_Wz*t35) + b2_kvy + (b2_kwx*pc_15);
+        const bicycle_rider_lean_real b2_fvy = pc_17*t36;
+        const bicycle_rider_lean_real t37 = (b2_Wpx*t33) - (b2_Wpy*t35) + (b2_kwy*pc_13);
+        const bicycle_rider_lean_real b2_fvz = pc_17*t37;
+        const bicycle_rider_lean_real t38 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
+        const bicycle_rider_lean_real b2_fwx = -(b2_3_hz*t36) + (b2_Wpy*((b2_Wz*pc_21) + t38)) + (b2_kwx*pc_20);
+        const bicycle_rider_lean_real t39 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
+        const bicycle_rider_lean_real b2_fwy = -(b2_3_hx*t37) + (b2_3_hz*t34) - (b2_Wpx*t38) + (b2_Wz*t39) + (b2_kwy*pc_22);
+        const bicycle_rider_lean_real b2_fwz = (b2_3_hx*t36) + (b2_Wpy*((b2_Wpx*pc_22) - t39)) + (b2_kwx*pc_18);
+        const bicycle_rider_lean_real t40 = x_bike_u8*p_front_wheel_iyy;
+        const bicycle_rider_lean_real b3_fwx = -b2_Wz*t40;
+        const bicycle_rider_lean_real b3_fwz = b2_Wpx*t40;
+        const bicycle_rider_lean_real t41 = b4_Vpy + (b4_Wx*pc_23);
+        const bicycle_rider_lean_real t42 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t41) + (b4_kwy*pc_24);
+        const bicycle_rider_lean_real b4_fvx = p_pelvis_mass*t42;
+        const bicycle_rider_lean_real t43 = b4_Vpx + (b4_Wpy*pc_24);
+        const bicycle_rider_lean_real t44 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t43) + b4_kvy;
+        const bicycle_rider_lean_real b4_fvy = p_pelvis_mass*t44;
+        const bicycle_rider_lean_real b4_fvz = p_pelvis_mass*(-(b4_Wpy*t43) + (b4_Wx*t41) + b4_kvz);
+        const bicycle_rider_lean_real t45 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
+        const bicycle_rider_lean_real t46 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
+        const bicycle_rider_lean_real b4_fwx = (b4_Wpy*t45) - (b4_Wpz*t46) - (b4_hz*t44) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
+        const bicycle_rider_lean_real t47 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
+        const bicycle_rider_lean_real b4_fwy = (b4_Wpz*t47) - (b4_Wx*t45) + (b4_hz*t42) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
+        const bicycle_rider_lean_real b4_fwz = -(b4_Wpy*t47) + (b4_Wx*t46) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = b4_fwx + (b4_upy*pc_27);
-        const real_t t63 = (b4_fvy*s4) + (b4_fvz*c4);
-        const real_t t64 = (b4_fvx*pc_0) + (pc*t63);
-        const real_t c0_4_fvx = b0_fvx + t64;
-        const real_t t65 = (b4_fvy*c4) - (b4_fvz*s4);
-        const real_t c0_4_fvy = b0_fvy + t65;
-        const real_t t66 = (b4_fvx*pc_1) + (pc_0*t63);
-        const real_t c0_4_fvz = b0_fvz + t66;
-        const real_t t67 = (b4_fwy*s4) + (b4_fwz*c4);
-        const real_t c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t67) - (p_rear_frame_d5*t65);
-        const real_t c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t66) + (p_rear_frame_d5*t64);
-        const real_t c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t67) + (p_rear_frame_d4*t65);
-        const real_t Q3 = b2_kwy*p_front_wheel_iyy;
-        const real_t c2_3_fwx = b2_fwx + b3_fwx;
-        const real_t c2_3_fwz = b2_fwz + b3_fwz;
-        const real_t Q2 = (b2_upy*pc_48) + c2_3_fwz;
-        const real_t c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
-        const real_t t76 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_4_fvy + t76;
-        const real_t c0_2_fvz = b2_fvz + c0_4_fvz;
-        const real_t c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
-        const real_t c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t76);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t82 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t83 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t84 = t83*up0_z;
+        const bicycle_rider_lean_real Q4 = b4_fwx + (b4_upy*pc_27);
+        const bicycle_rider_lean_real t63 = (b4_fvy*s4) + (b4_fvz*c4);
+        const bicycle_rider_lean_real t64 = (b4_fvx*pc_0) + (pc*t63);
+        const bicycle_rider_lean_real c0_4_fvx = b0_fvx + t64;
+        const bicycle_rider_lean_real t65 = (b4_fvy*c4) - (b4_fvz*s4);
+        const bicycle_rider_lean_real c0_4_fvy = b0_fvy + t65;
+        const bicycle_rider_lean_real t66 = (b4_fvx*pc_1) + (pc_0*t63);
+        const bicycle_rider_lean_real c0_4_fvz = b0_fvz + t66;
+        const bicycle_rider_lean_real t67 = (b4_fwy*s4) + (b4_fwz*c4);
+        const bicycle_rider_lean_real c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t67) - (p_rear_frame_d5*t65);
+        const bicycle_rider_lean_real c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t66) + (p_rear_frame_d5*t64);
+        const bicycle_rider_lean_real c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t67) + (p_rear_frame_d4*t65);
+        const bicycle_rider_lean_real Q3 = b2_kwy*p_front_wheel_iyy;
+        const bicycle_rider_lean_real c2_3_fwx = b2_fwx + b3_fwx;
+        const bicycle_rider_lean_real c2_3_fwz = b2_fwz + b3_fwz;
+        const bicycle_rider_lean_real Q2 = (b2_upy*pc_48) + c2_3_fwz;
+        const bicycle_rider_lean_real c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
+        const bicycle_rider_lean_real t76 = (b2_fvx*s2) + (b2_fvy*c2);
+        const bicycle_rider_lean_real c0_2_fvy = c0_4_fvy + t76;
+        const bicycle_rider_lean_real c0_2_fvz = b2_fvz + c0_4_fvz;
+        const bicycle_rider_lean_real c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
+        const bicycle_rider_lean_real c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
+        const bicycle_rider_lean_real c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t76);
+        const bicycle_rider_lean_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const bicycle_rider_lean_real c0_1_fwz = b1_fwz + c0_2_fwz;
+        const bicycle_rider_lean_real t82 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_rider_lean_real t83 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const bicycle_rider_lean_real t84 = t83*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t82*up0_x) + t84);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t83);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t82);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t85 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t85) + t84);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t83);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t85);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
-        const real_t t86 = -dt_rear_vPz;
+        const bicycle_rider_lean_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t82*up0_x) + t84);
+        const bicycle_rider_lean_real dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t83);
+        const bicycle_rider_lean_real dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const bicycle_rider_lean_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t82);
+        const bicycle_rider_lean_real dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const bicycle_rider_lean_real dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const bicycle_rider_lean_real t85 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const bicycle_rider_lean_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t85) + t84);
+        const bicycle_rider_lean_real dt_front_k = dt_front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t83);
+        const bicycle_rider_lean_real dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
+        const bicycle_rider_lean_real dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t85);
+        const bicycle_rider_lean_real dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const bicycle_rider_lean_real dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
+        const bicycle_rider_lean_real t86 = -dt_rear_vPz;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = -dt_front_vPz - t86;
-        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) + (c2*dt_rear_vPx) - dt_front_vPx;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_front_vPy - (dt_rear_vPx*s2) + (dt_rear_vPy*lu_a5_4_3);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = -(Hd_z5*rear_Px) - dt_rear_vPy;
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*s2) - (Hd_z5*b2_J0_5));
-        const real_t Hd_z2 = -(Hd_z3*rear_Pz) - dt_rear_vPx;
-        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z3*lu_a1_3_0));
-        const real_t Hd_z0 = (Hd_z3*rear_Px) + t86;
+        const bicycle_rider_lean_real Hd_y1 = -dt_front_vPz - t86;
+        const bicycle_rider_lean_real Hd_y3 = -(Hd_y1*lu_L3_1) + (c2*dt_rear_vPx) - dt_front_vPx;
+        const bicycle_rider_lean_real Hd_y5 = -(Hd_y3*lu_L5_3) - dt_front_vPy - (dt_rear_vPx*s2) + (dt_rear_vPy*lu_a5_4_3);
+        const bicycle_rider_lean_real Hd_z5 = Hd_y5*lu_inv5;
+        const bicycle_rider_lean_real Hd_z4 = -(Hd_z5*rear_Px) - dt_rear_vPy;
+        const bicycle_rider_lean_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*s2) - (Hd_z5*b2_J0_5));
+        const bicycle_rider_lean_real Hd_z2 = -(Hd_z3*rear_Pz) - dt_rear_vPx;
+        const bicycle_rider_lean_real Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z3*lu_a1_3_0));
+        const bicycle_rider_lean_real Hd_z0 = (Hd_z3*rear_Px) + t86;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
-        const real_t MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
-        const real_t MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
-        const real_t MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
-        const real_t MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
-        const real_t MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
-        const real_t MH3_1 = (H1_z0*c0_2_hy) + (H1_z1*w3_0wx) + (H1_z3*c0_2_I01) - (H1_z4*c0_2_hz) + (H1_z5*c0_2_I02) + c0_1_I00;
-        const real_t MH3_2 = (H2_z0*c0_2_hy) + (H2_z1*w3_0wx) + (H2_z3*c0_2_I01) - (H2_z4*c0_2_hz) + (H2_z5*c0_2_I02) + w2_0wx;
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
-        const real_t MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
-        const real_t MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
-        const real_t MH6_0 = (H0_z3*p_rear_wheel_iyy) + p_rear_wheel_iyy;
-        const real_t MH6_1 = H1_z3*p_rear_wheel_iyy;
-        const real_t MH6_2 = H2_z3*p_rear_wheel_iyy;
-        const real_t MH7_2 = (H2_z2*w2_0vx) + (H2_z3*w2_0wy) + (H2_z4*w2_0vy) + (H2_z5*w2_0wz) + c2_3_I22;
-        const real_t MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
-        const real_t MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
-        const real_t MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
-        const real_t g0 = c0_2_fvx + (pc_57*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_57*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_57*up0_z);
-        const real_t t87 = p_g*up0_z;
-        const real_t t88 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t87) - (t88*up0_y);
-        const real_t g4 = c0_2_fwy - (c0_2_hx*t87) + (t88*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t g7 = Q2 - u_tau_bike_q7;
-        const real_t g8 = Q3 - u_tau_bike_q8;
-        const real_t g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref)) - u_tau_seat_q;
+        const bicycle_rider_lean_real MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
+        const bicycle_rider_lean_real MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
+        const bicycle_rider_lean_real MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
+        const bicycle_rider_lean_real MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
+        const bicycle_rider_lean_real MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
+        const bicycle_rider_lean_real MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
+        const bicycle_rider_lean_real MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
+        const bicycle_rider_lean_real MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
+        const bicycle_rider_lean_real MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
+        const bicycle_rider_lean_real MH3_1 = (H1_z0*c0_2_hy) + (H1_z1*w3_0wx) + (H1_z3*c0_2_I01) - (H1_z4*c0_2_hz) + (H1_z5*c0_2_I02) + c0_1_I00;
+        const bicycle_rider_lean_real MH3_2 = (H2_z0*c0_2_hy) + (H2_z1*w3_0wx) + (H2_z3*c0_2_I01) - (H2_z4*c0_2_hz) + (H2_z5*c0_2_I02) + w2_0wx;
+        const bicycle_rider_lean_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
+        const bicycle_rider_lean_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
+        const bicycle_rider_lean_real MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
+        const bicycle_rider_lean_real MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
+        const bicycle_rider_lean_real MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
+        const bicycle_rider_lean_real MH6_0 = (H0_z3*p_rear_wheel_iyy) + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH6_1 = H1_z3*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH6_2 = H2_z3*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH7_2 = (H2_z2*w2_0vx) + (H2_z3*w2_0wy) + (H2_z4*w2_0vy) + (H2_z5*w2_0wz) + c2_3_I22;
+        const bicycle_rider_lean_real MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
+        const bicycle_rider_lean_real MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
+        const bicycle_rider_lean_real MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
+        const bicycle_rider_lean_real g0 = c0_2_fvx + (pc_57*up0_x);
+        const bicycle_rider_lean_real g1 = c0_2_fvy + (pc_57*up0_y);
+        const bicycle_rider_lean_real g2 = c0_2_fvz + (pc_57*up0_z);
+        const bicycle_rider_lean_real t87 = p_g*up0_z;
+        const bicycle_rider_lean_real t88 = c0_2_hz*p_g;
+        const bicycle_rider_lean_real g3 = c0_1_fwx + (c0_2_hy*t87) - (t88*up0_y);
+        const bicycle_rider_lean_real g4 = c0_2_fwy - (c0_2_hx*t87) + (t88*up0_x);
+        const bicycle_rider_lean_real g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const bicycle_rider_lean_real g7 = Q2 - u_tau_bike_q7;
+        const bicycle_rider_lean_real g8 = Q3 - u_tau_bike_q8;
+        const bicycle_rider_lean_real g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref)) - u_tau_seat_q;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH0_0) + (H0_z3*MH4_0) + (H0_z4*MH1_0) + (H0_z5*MH5_0) + MH6_0;
+        const bicycle_rider_lean_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH0_0) + (H0_z3*MH4_0) + (H0_z4*MH1_0) + (H0_z5*MH5_0) + MH6_0;
         if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH0_1) + (H0_z3*MH4_1) + (H0_z4*MH1_1) + (H0_z5*MH5_1) + MH6_1;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH0_2) + (H0_z3*MH4_2) + (H0_z4*MH1_2) + (H0_z5*MH5_2) + MH6_2;
-        const real_t Mr0_3 = (H0_z0*w4_0vz) + (H0_z2*w4_0vx) + (H0_z3*w4_0wy) + (H0_z4*w4_0vy) + (H0_z5*w4_0wz);
-        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH0_1) + (H1_z3*MH4_1) + (H1_z4*MH1_1) + (H1_z5*MH5_1) + MH3_1;
-        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH0_2) + (H1_z3*MH4_2) + (H1_z4*MH1_2) + (H1_z5*MH5_2) + MH3_2;
-        const real_t Mr1_3 = (H1_z0*w4_0vz) + (H1_z2*w4_0vx) + (H1_z3*w4_0wy) + (H1_z4*w4_0vy) + (H1_z5*w4_0wz) + w4_0wx;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH0_2) + (H2_z3*MH4_2) + (H2_z4*MH1_2) + (H2_z5*MH5_2) + MH7_2;
-        const real_t Mr2_3 = (H2_z0*w4_0vz) + (H2_z2*w4_0vx) + (H2_z3*w4_0wy) + (H2_z4*w4_0vy) + (H2_z5*w4_0wz);
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g8) + (H0_z2*g0) + (H0_z3*g4) + (H0_z4*g1) + (H0_z5*g5) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH0_0) + (Hd_z3*MH4_0) + (Hd_z4*MH1_0) + (Hd_z5*MH5_0) - u_tau_bike_q6;
-        const real_t fr1 = (H1_z0*g2) + (H1_z1*g8) + (H1_z2*g0) + (H1_z3*g4) + (H1_z4*g1) + (H1_z5*g5) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH0_1) + (Hd_z3*MH4_1) + (Hd_z4*MH1_1) + (Hd_z5*MH5_1) + g3;
-        const real_t fr2 = (H2_z0*g2) + (H2_z1*g8) + (H2_z2*g0) + (H2_z3*g4) + (H2_z4*g1) + (H2_z5*g5) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH0_2) + (Hd_z3*MH4_2) + (Hd_z4*MH1_2) + (Hd_z5*MH5_2) + g7;
-        const real_t fr3 = (Hd_z0*w4_0vz) + (Hd_z2*w4_0vx) + (Hd_z3*w4_0wy) + (Hd_z4*w4_0vy) + (Hd_z5*w4_0wz) + g9;
+        const bicycle_rider_lean_real Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH0_1) + (H0_z3*MH4_1) + (H0_z4*MH1_1) + (H0_z5*MH5_1) + MH6_1;
+        const bicycle_rider_lean_real Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH0_2) + (H0_z3*MH4_2) + (H0_z4*MH1_2) + (H0_z5*MH5_2) + MH6_2;
+        const bicycle_rider_lean_real Mr0_3 = (H0_z0*w4_0vz) + (H0_z2*w4_0vx) + (H0_z3*w4_0wy) + (H0_z4*w4_0vy) + (H0_z5*w4_0wz);
+        const bicycle_rider_lean_real Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH0_1) + (H1_z3*MH4_1) + (H1_z4*MH1_1) + (H1_z5*MH5_1) + MH3_1;
+        const bicycle_rider_lean_real Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH0_2) + (H1_z3*MH4_2) + (H1_z4*MH1_2) + (H1_z5*MH5_2) + MH3_2;
+        const bicycle_rider_lean_real Mr1_3 = (H1_z0*w4_0vz) + (H1_z2*w4_0vx) + (H1_z3*w4_0wy) + (H1_z4*w4_0vy) + (H1_z5*w4_0wz) + w4_0wx;
+        const bicycle_rider_lean_real Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH0_2) + (H2_z3*MH4_2) + (H2_z4*MH1_2) + (H2_z5*MH5_2) + MH7_2;
+        const bicycle_rider_lean_real Mr2_3 = (H2_z0*w4_0vz) + (H2_z2*w4_0vx) + (H2_z3*w4_0wy) + (H2_z4*w4_0vy) + (H2_z5*w4_0wz);
+        const bicycle_rider_lean_real fr0 = (H0_z0*g2) + (H0_z1*g8) + (H0_z2*g0) + (H0_z3*g4) + (H0_z4*g1) + (H0_z5*g5) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH0_0) + (Hd_z3*MH4_0) + (Hd_z4*MH1_0) + (Hd_z5*MH5_0) - u_tau_bike_q6;
+        const bicycle_rider_lean_real fr1 = (H1_z0*g2) + (H1_z1*g8) + (H1_z2*g0) + (H1_z3*g4) + (H1_z4*g1) + (H1_z5*g5) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH0_1) + (Hd_z3*MH4_1) + (Hd_z4*MH1_1) + (Hd_z5*MH5_1) + g3;
+        const bicycle_rider_lean_real fr2 = (H2_z0*g2) + (H2_z1*g8) + (H2_z2*g0) + (H2_z3*g4) + (H2_z4*g1) + (H2_z5*g5) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH0_2) + (Hd_z3*MH4_2) + (Hd_z4*MH1_2) + (Hd_z5*MH5_2) + g7;
+        const bicycle_rider_lean_real fr3 = (Hd_z0*w4_0vz) + (Hd_z2*w4_0vx) + (Hd_z3*w4_0wy) + (Hd_z4*w4_0vy) + (Hd_z5*w4_0wz) + g9;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const bicycle_rider_lean_real nud_Dinv0 = (1.0/Mr0_0);
+        const bicycle_rider_lean_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const bicycle_rider_lean_real nud_L2_0 = Mr0_2*nud_Dinv0;
+        const bicycle_rider_lean_real nud_L3_0 = Mr0_3*nud_Dinv0;
+        const bicycle_rider_lean_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
         if (!((nud_D1) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_E3_1 = -(Mr0_3*nud_L1_0) + Mr1_3;
-        const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        const bicycle_rider_lean_real nud_Dinv1 = (1.0/nud_D1);
+        const bicycle_rider_lean_real nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
+        const bicycle_rider_lean_real nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const bicycle_rider_lean_real nud_E3_1 = -(Mr0_3*nud_L1_0) + Mr1_3;
+        const bicycle_rider_lean_real nud_L3_1 = nud_Dinv1*nud_E3_1;
+        const bicycle_rider_lean_real nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
         if (!((nud_D2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
-        const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-        const real_t nud_D3 = -(Mr0_3*nud_L3_0) + b4_I00 - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
+        const bicycle_rider_lean_real nud_Dinv2 = (1.0/nud_D2);
+        const bicycle_rider_lean_real nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
+        const bicycle_rider_lean_real nud_L3_2 = nud_Dinv2*nud_E3_2;
+        const bicycle_rider_lean_real nud_D3 = -(Mr0_3*nud_L3_0) + b4_I00 - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
         if (!((nud_D3) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv3 = (1.0/nud_D3);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
-        const real_t nud_x3 = nud_Dinv3*nud_y3;
-        const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
+        const bicycle_rider_lean_real nud_Dinv3 = (1.0/nud_D3);
+        const bicycle_rider_lean_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const bicycle_rider_lean_real nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const bicycle_rider_lean_real nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
+        const bicycle_rider_lean_real nud_x3 = nud_Dinv3*nud_y3;
+        const bicycle_rider_lean_real nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
+        const bicycle_rider_lean_real nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
+        const bicycle_rider_lean_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
-        const real_t aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
-        const real_t aD2 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
-        const real_t aD3 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-        const real_t aD4 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
-        const real_t aD5 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+        const bicycle_rider_lean_real aD0 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
+        const bicycle_rider_lean_real aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+        const bicycle_rider_lean_real aD2 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+        const bicycle_rider_lean_real aD3 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+        const bicycle_rider_lean_real aD4 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + Hd_z5;
+        const bicycle_rider_lean_real aD5 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t89 = 2.0*x_quat_w*x_quat_z;
-        const real_t t90 = 2.0*t13;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t11 - t90)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t89)) + (x_V0z*(t1 + t3));  /* pos_x */
-        const real_t out5_ = (x_V0x*((x_quat_y*t2) + t89)) + (x_V0y*(-t9 - t90 + 1.0)) + (x_V0z*(-t5 + t6));  /* pos_y */
-        const real_t out6_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);  /* pos_z */
-        const real_t out7_ = x_bike_u6;  /* bike_q6 */
-        const real_t out8_ = x_bike_u7;  /* bike_q7 */
-        const real_t out9_ = x_bike_u8;  /* bike_q8 */
-        const real_t out10_ = x_seat_u;  /* seat_q */
-        const real_t out11_ = nud_x0;  /* bike_u6 */
-        const real_t out12_ = nud_x1;  /* Omega0x */
-        const real_t out13_ = nud_x2;  /* bike_u7 */
-        const real_t out14_ = nud_x3;  /* seat_u */
-        const real_t out15_ = aD0;  /* V0x */
-        const real_t out16_ = aD1;  /* V0y */
-        const real_t out17_ = aD2;  /* V0z */
-        const real_t out18_ = aD3;  /* Omega0y */
-        const real_t out19_ = aD4;  /* Omega0z */
-        const real_t out20_ = aD5;  /* bike_u8 */
+        const bicycle_rider_lean_real half_Omega0x = (0.5)*x_Omega0x;
+        const bicycle_rider_lean_real half_Omega0y = (0.5)*x_Omega0y;
+        const bicycle_rider_lean_real half_Omega0z = (0.5)*x_Omega0z;
+        const bicycle_rider_lean_real t89 = 2.0*x_quat_w*x_quat_z;
+        const bicycle_rider_lean_real t90 = 2.0*t13;
+        const bicycle_rider_lean_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const bicycle_rider_lean_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const bicycle_rider_lean_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const bicycle_rider_lean_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const bicycle_rider_lean_real out4_ = (x_V0x*(-t11 - t90)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t89)) + (x_V0z*(t1 + t3));  /* pos_x */
+        const bicycle_rider_lean_real out5_ = (x_V0x*((x_quat_y*t2) + t89)) + (x_V0y*(-t9 - t90 + 1.0)) + (x_V0z*(-t5 + t6));  /* pos_y */
+        const bicycle_rider_lean_real out6_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);  /* pos_z */
+        const bicycle_rider_lean_real out7_ = x_bike_u6;  /* bike_q6 */
+        const bicycle_rider_lean_real out8_ = x_bike_u7;  /* bike_q7 */
+        const bicycle_rider_lean_real out9_ = x_bike_u8;  /* bike_q8 */
+        const bicycle_rider_lean_real out10_ = x_seat_u;  /* seat_q */
+        const bicycle_rider_lean_real out11_ = nud_x0;  /* bike_u6 */
+        const bicycle_rider_lean_real out12_ = nud_x1;  /* Omega0x */
+        const bicycle_rider_lean_real out13_ = nud_x2;  /* bike_u7 */
+        const bicycle_rider_lean_real out14_ = nud_x3;  /* seat_u */
+        const bicycle_rider_lean_real out15_ = aD0;  /* V0x */
+        const bicycle_rider_lean_real out16_ = aD1;  /* V0y */
+        const bicycle_rider_lean_real out17_ = aD2;  /* V0z */
+        const bicycle_rider_lean_real out18_ = aD3;  /* Omega0y */
+        const bicycle_rider_lean_real out19_ = aD4;  /* Omega0z */
+        const bicycle_rider_lean_real out20_ = aD5;  /* bike_u8 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + out20_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_56) + (aD3*c0_2_hz) - (aD4*c0_2_hy) + c0_2_fvx + (nud_x2*w2_0vx) + (nud_x3*w4_0vx) + (pc_57*up0_x);
-            const real_t res1 = (aD1*pc_56) + (aD4*c0_2_hx) + c0_2_fvy - (c0_2_hz*nud_x1) + (nud_x2*w2_0vy) + (nud_x3*w4_0vy) + (pc_57*up0_y);
-            const real_t res2 = (aD2*pc_56) - (aD3*c0_2_hx) + c0_2_fvz + (c0_2_hy*nud_x1) + (nud_x3*w4_0vz) + (pc_57*up0_z);
-            const real_t t91 = p_g*up0_x;
-            const real_t t92 = c0_2_hx*p_g;
-            const real_t res3 = -(aD2*c0_2_hx) + (aD3*c0_1_I11) + (aD4*c0_2_I12) + (aD5*w3_0wy) + (c0_2_I01*nud_x1) + c0_2_fwy + (c0_2_hz*(aD0 + t91)) + (nud_x0*p_rear_wheel_iyy) + (nud_x2*w2_0wy) + (nud_x3*w4_0wy) - (t92*up0_z);
-            const real_t res4 = (aD1*c0_2_hx) + (aD3*c0_2_I12) + (aD4*c0_1_I22) + c0_1_fwz + (c0_2_I02*nud_x1) + (c0_2_hy*(-aD0 - t91)) + (nud_x2*w2_0wz) + (nud_x3*w4_0wz) + (t92*up0_y);
-            const real_t res5 = Q3 + (aD3*w3_0wy) + (aD5*p_front_wheel_iyy) + (nud_x1*w3_0wx) - u_tau_bike_q8;
-            const real_t lam_w1 = lu_inv1*res5;
-            const real_t lam_w3 = lu_inv3*(-(lam_w1*lu_a1_3_0) + (rear_Px*res2) - (rear_Pz*res0) + res3);
-            const real_t lam_w4 = -(lam_w3*s2) + res1;
-            const real_t lam_w5 = lu_inv5*(-(b2_J0_5*lam_w3) - (lam_w4*rear_Px) + res4);
-            const real_t lam_u4 = lam_w4 - (lam_w5*lu_a5_4_3);
-            const real_t lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
-            const real_t t93 = lam_w5*s2;
-            const real_t t94 = c2*lam_u3;
-            const real_t lam_u2 = res0 + t93 - t94;
-            const real_t lam_u1 = -(lam_u3*lu_L3_1) + lam_w1;
-            const real_t lam_u0 = -lam_u1 + res2;
-            const real_t lambdaF0_4 = -t93 + t94;
-            const real_t lambdaF0_5 = (c2*lam_w5) + (lam_u3*s2);
-            const real_t out21_ = lam_u2;  /* lambda1 */
-            const real_t out22_ = lam_u4;  /* lambda2 */
-            const real_t out23_ = lam_u0;  /* lambda3 */
-            const real_t out24_ = lambdaF0_4;  /* lambda4 */
-            const real_t out25_ = lambdaF0_5;  /* lambda5 */
-            const real_t out26_ = lam_u1;  /* lambda6 */
+            const bicycle_rider_lean_real res0 = (aD0*pc_56) + (aD3*c0_2_hz) - (aD4*c0_2_hy) + c0_2_fvx + (nud_x2*w2_0vx) + (nud_x3*w4_0vx) + (pc_57*up0_x);
+            const bicycle_rider_lean_real res1 = (aD1*pc_56) + (aD4*c0_2_hx) + c0_2_fvy - (c0_2_hz*nud_x1) + (nud_x2*w2_0vy) + (nud_x3*w4_0vy) + (pc_57*up0_y);
+            const bicycle_rider_lean_real res2 = (aD2*pc_56) - (aD3*c0_2_hx) + c0_2_fvz + (c0_2_hy*nud_x1) + (nud_x3*w4_0vz) + (pc_57*up0_z);
+            const bicycle_rider_lean_real t91 = p_g*up0_x;
+            const bicycle_rider_lean_real t92 = c0_2_hx*p_g;
+            const bicycle_rider_lean_real res3 = -(aD2*c0_2_hx) + (aD3*c0_1_I11) + (aD4*c0_2_I12) + (aD5*w3_0wy) + (c0_2_I01*nud_x1) + c0_2_fwy + (c0_2_hz*(aD0 + t91)) + (nud_x0*p_rear_wheel_iyy) + (nud_x2*w2_0wy) + (nud_x3*w4_0wy) - (t92*up0_z);
+            const bicycle_rider_lean_real res4 = (aD1*c0_2_hx) + (aD3*c0_2_I12) + (aD4*c0_1_I22) + c0_1_fwz + (c0_2_I02*nud_x1) + (c0_2_hy*(-aD0 - t91)) + (nud_x2*w2_0wz) + (nud_x3*w4_0wz) + (t92*up0_y);
+            const bicycle_rider_lean_real res5 = Q3 + (aD3*w3_0wy) + (aD5*p_front_wheel_iyy) + (nud_x1*w3_0wx) - u_tau_bike_q8;
+            const bicycle_rider_lean_real lam_w1 = lu_inv1*res5;
+            const bicycle_rider_lean_real lam_w3 = lu_inv3*(-(lam_w1*lu_a1_3_0) + (rear_Px*res2) - (rear_Pz*res0) + res3);
+            const bicycle_rider_lean_real lam_w4 = -(lam_w3*s2) + res1;
+            const bicycle_rider_lean_real lam_w5 = lu_inv5*(-(b2_J0_5*lam_w3) - (lam_w4*rear_Px) + res4);
+            const bicycle_rider_lean_real lam_u4 = lam_w4 - (lam_w5*lu_a5_4_3);
+            const bicycle_rider_lean_real lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
+            const bicycle_rider_lean_real t93 = lam_w5*s2;
+            const bicycle_rider_lean_real t94 = c2*lam_u3;
+            const bicycle_rider_lean_real lam_u2 = res0 + t93 - t94;
+            const bicycle_rider_lean_real lam_u1 = -(lam_u3*lu_L3_1) + lam_w1;
+            const bicycle_rider_lean_real lam_u0 = -lam_u1 + res2;
+            const bicycle_rider_lean_real lambdaF0_4 = -t93 + t94;
+            const bicycle_rider_lean_real lambdaF0_5 = (c2*lam_w5) + (lam_u3*s2);
+            const bicycle_rider_lean_real out21_ = lam_u2;  /* lambda1 */
+            const bicycle_rider_lean_real out22_ = lam_u4;  /* lambda2 */
+            const bicycle_rider_lean_real out23_ = lam_u0;  /* lambda3 */
+            const bicycle_rider_lean_real out24_ = lambdaF0_4;  /* lambda4 */
+            const bicycle_rider_lean_real out25_ = lambdaF0_5;  /* lambda5 */
+            const bicycle_rider_lean_real out26_ = lam_u1;  /* lambda6 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out21_ + out22_ + (out23_ + out24_) + (out25_ + out26_);
+            const bicycle_rider_lean_real sum_lambda_ = out21_ + out22_ + (out23_ + out24_) + (out25_ + out26_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
             lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_X] = out21_;
             lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_Y] = out22_;
@@ -1362,7 +1360,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int bicycle_rider_lean_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t xdot[BICYCLE_RIDER_LEAN_NX], real_t lambda[BICYCLE_RIDER_LEAN_NLAMBDA])
+int bicycle_rider_lean_dynamics(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA])
 {
     const int st = bicycle_rider_lean_dynamics_chart(x, u, pw, xdot, lambda);
     return st == BICYCLE_RIDER_LEAN_LEAVE_CHART_ ? bicycle_rider_lean_unreduced(x, u, pw, xdot, lambda) : st;
@@ -1371,129 +1369,129 @@ int bicycle_rider_lean_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], const rea
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 320 before CSE, 287 after. */
-int bicycle_rider_lean_energy(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t energy[3])
+int bicycle_rider_lean_energy(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real energy[3])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_pos_z = x[BICYCLE_RIDER_LEAN_X_POS_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
-    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
-    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
-    const real_t p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
-    const real_t p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
-    const real_t p_rear_frame_body_mass = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_BODY_MASS];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_body_mass = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_BODY_MASS];
-    const real_t p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
-    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
-    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
-    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
-    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
-    const real_t p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
-    const real_t b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
-    const real_t b0_I00 = pw[BICYCLE_RIDER_LEAN_PW_B0_I00];
-    const real_t b0_I02 = pw[BICYCLE_RIDER_LEAN_PW_B0_I02];
-    const real_t b0_I11 = pw[BICYCLE_RIDER_LEAN_PW_B0_I11];
-    const real_t b0_I22 = pw[BICYCLE_RIDER_LEAN_PW_B0_I22];
-    const real_t b2_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_HX];
-    const real_t b2_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_HZ];
-    const real_t b2_I00 = pw[BICYCLE_RIDER_LEAN_PW_B2_I00];
-    const real_t b2_I02 = pw[BICYCLE_RIDER_LEAN_PW_B2_I02];
-    const real_t b2_I11 = pw[BICYCLE_RIDER_LEAN_PW_B2_I11];
-    const real_t b2_I22 = pw[BICYCLE_RIDER_LEAN_PW_B2_I22];
-    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
-    const real_t b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
-    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
-    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
-    const real_t pc_58 = pw[BICYCLE_RIDER_LEAN_PW_PC_58];
-    const real_t pc_59 = pw[BICYCLE_RIDER_LEAN_PW_PC_59];
-    const real_t pc_60 = pw[BICYCLE_RIDER_LEAN_PW_PC_60];
-    const real_t pc_61 = pw[BICYCLE_RIDER_LEAN_PW_PC_61];
-    const real_t pc_62 = pw[BICYCLE_RIDER_LEAN_PW_PC_62];
-    const real_t pc_63 = pw[BICYCLE_RIDER_LEAN_PW_PC_63];
-    const real_t pc_64 = pw[BICYCLE_RIDER_LEAN_PW_PC_64];
-    const real_t pc_65 = pw[BICYCLE_RIDER_LEAN_PW_PC_65];
-    const real_t pc_66 = pw[BICYCLE_RIDER_LEAN_PW_PC_66];
-    const real_t pc_67 = pw[BICYCLE_RIDER_LEAN_PW_PC_67];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_pos_z = x[BICYCLE_RIDER_LEAN_X_POS_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
+    const bicycle_rider_lean_real x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const bicycle_rider_lean_real x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const bicycle_rider_lean_real x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const bicycle_rider_lean_real x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const bicycle_rider_lean_real x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const bicycle_rider_lean_real x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const bicycle_rider_lean_real p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
+    const bicycle_rider_lean_real p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
+    const bicycle_rider_lean_real p_rear_frame_body_mass = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_BODY_MASS];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real p_front_frame_body_mass = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_rider_lean_real p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
+    const bicycle_rider_lean_real p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const bicycle_rider_lean_real p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const bicycle_rider_lean_real p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const bicycle_rider_lean_real p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const bicycle_rider_lean_real p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
+    const bicycle_rider_lean_real b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
+    const bicycle_rider_lean_real b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
+    const bicycle_rider_lean_real b0_I00 = pw[BICYCLE_RIDER_LEAN_PW_B0_I00];
+    const bicycle_rider_lean_real b0_I02 = pw[BICYCLE_RIDER_LEAN_PW_B0_I02];
+    const bicycle_rider_lean_real b0_I11 = pw[BICYCLE_RIDER_LEAN_PW_B0_I11];
+    const bicycle_rider_lean_real b0_I22 = pw[BICYCLE_RIDER_LEAN_PW_B0_I22];
+    const bicycle_rider_lean_real b2_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_HX];
+    const bicycle_rider_lean_real b2_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_HZ];
+    const bicycle_rider_lean_real b2_I00 = pw[BICYCLE_RIDER_LEAN_PW_B2_I00];
+    const bicycle_rider_lean_real b2_I02 = pw[BICYCLE_RIDER_LEAN_PW_B2_I02];
+    const bicycle_rider_lean_real b2_I11 = pw[BICYCLE_RIDER_LEAN_PW_B2_I11];
+    const bicycle_rider_lean_real b2_I22 = pw[BICYCLE_RIDER_LEAN_PW_B2_I22];
+    const bicycle_rider_lean_real b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const bicycle_rider_lean_real b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
+    const bicycle_rider_lean_real b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const bicycle_rider_lean_real pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const bicycle_rider_lean_real pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const bicycle_rider_lean_real pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const bicycle_rider_lean_real pc_58 = pw[BICYCLE_RIDER_LEAN_PW_PC_58];
+    const bicycle_rider_lean_real pc_59 = pw[BICYCLE_RIDER_LEAN_PW_PC_59];
+    const bicycle_rider_lean_real pc_60 = pw[BICYCLE_RIDER_LEAN_PW_PC_60];
+    const bicycle_rider_lean_real pc_61 = pw[BICYCLE_RIDER_LEAN_PW_PC_61];
+    const bicycle_rider_lean_real pc_62 = pw[BICYCLE_RIDER_LEAN_PW_PC_62];
+    const bicycle_rider_lean_real pc_63 = pw[BICYCLE_RIDER_LEAN_PW_PC_63];
+    const bicycle_rider_lean_real pc_64 = pw[BICYCLE_RIDER_LEAN_PW_PC_64];
+    const bicycle_rider_lean_real pc_65 = pw[BICYCLE_RIDER_LEAN_PW_PC_65];
+    const bicycle_rider_lean_real pc_66 = pw[BICYCLE_RIDER_LEAN_PW_PC_66];
+    const bicycle_rider_lean_real pc_67 = pw[BICYCLE_RIDER_LEAN_PW_PC_67];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
-        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
-        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const bicycle_rider_lean_real s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_z = p_rear_frame_d1*up0_x;
-        const real_t b3_z = (b2_upx*p_front_frame_d3) + b2_z + (p_front_frame_d2*up0_z);
-        const real_t b4_upz = (c4*((pc*up0_x) + (pc_0*up0_z))) - (s4*up0_y);
-        const real_t b4_z = (p_rear_frame_d4*up0_x) + (p_rear_frame_d5*up0_z);
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b2_z = p_rear_frame_d1*up0_x;
+        const bicycle_rider_lean_real b3_z = (b2_upx*p_front_frame_d3) + b2_z + (p_front_frame_d2*up0_z);
+        const bicycle_rider_lean_real b4_upz = (c4*((pc*up0_x) + (pc_0*up0_z))) - (s4*up0_y);
+        const bicycle_rider_lean_real b4_z = (p_rear_frame_d4*up0_x) + (p_rear_frame_d5*up0_z);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
-        const real_t t5 = -x_V0z;
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t5;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*p_front_frame_d2);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*p_front_frame_d2) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Wy = b2_Wpy + x_bike_u8;
-        const real_t t6 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
-        const real_t t7 = -(x_Omega0y*p_rear_frame_d4) - t5;
-        const real_t b4_Vpx = (pc_0*t6) + (pc_1*t7);
-        const real_t t8 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
-        const real_t t9 = (pc*t6) + (pc_0*t7);
-        const real_t b4_Vpy = (c4*t8) + (s4*t9);
-        const real_t b4_Vpz = (c4*t9) - (s4*t8);
-        const real_t b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
-        const real_t t10 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
-        const real_t b4_Wpy = (x_Omega0y*c4) + (s4*t10);
-        const real_t b4_Wpz = -(x_Omega0y*s4) + (c4*t10);
-        const real_t b4_Wx = b4_Wpx + x_seat_u;
+        const bicycle_rider_lean_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_rider_lean_real t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_rider_lean_real b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const bicycle_rider_lean_real b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const bicycle_rider_lean_real t5 = -x_V0z;
+        const bicycle_rider_lean_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t5;
+        const bicycle_rider_lean_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_rider_lean_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_rider_lean_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_rider_lean_real b3_Vpx = b2_Vpx + (b2_Wpy*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_Vpy = b2_Vpy - (b2_Wpx*p_front_frame_d2) + (b2_Wz*p_front_frame_d3);
+        const bicycle_rider_lean_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_rider_lean_real b3_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_rider_lean_real t6 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
+        const bicycle_rider_lean_real t7 = -(x_Omega0y*p_rear_frame_d4) - t5;
+        const bicycle_rider_lean_real b4_Vpx = (pc_0*t6) + (pc_1*t7);
+        const bicycle_rider_lean_real t8 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
+        const bicycle_rider_lean_real t9 = (pc*t6) + (pc_0*t7);
+        const bicycle_rider_lean_real b4_Vpy = (c4*t8) + (s4*t9);
+        const bicycle_rider_lean_real b4_Vpz = (c4*t9) - (s4*t8);
+        const bicycle_rider_lean_real b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
+        const bicycle_rider_lean_real t10 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
+        const bicycle_rider_lean_real b4_Wpy = (x_Omega0y*c4) + (s4*t10);
+        const bicycle_rider_lean_real b4_Wpz = -(x_Omega0y*s4) + (c4*t10);
+        const bicycle_rider_lean_real b4_Wx = b4_Wpx + x_seat_u;
         /* energy */
-        const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_rear_frame_body_mass))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_rear_frame_body_mass))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_rear_frame_body_mass))) + ((b1_Wy*b1_Wy)*pc_63) + ((0.5)*b2_Vpx*((b2_Vpx*p_front_frame_body_mass) + (b2_Wpy*b2_hz))) + ((0.5)*b2_Vpy*((b2_Vpy*p_front_frame_body_mass) - (b2_Wpx*b2_hz) + (b2_Wz*b2_hx))) + ((0.5)*b2_Vpz*((b2_Vpz*p_front_frame_body_mass) - (b2_Wpy*b2_hx))) + ((0.5)*b2_Wpx*((b2_I00*b2_Wpx) + (b2_I02*b2_Wz) - (b2_Vpy*b2_hz))) + ((0.5)*b2_Wpy*((b2_I11*b2_Wpy) + (b2_Vpx*b2_hz) - (b2_Vpz*b2_hx))) + ((0.5)*b2_Wz*((b2_I02*b2_Wpx) + (b2_I22*b2_Wz) + (b2_Vpy*b2_hx))) + ((b3_Wy*b3_Wy)*pc_59) + ((0.5)*b4_Vpx*((b4_Vpx*p_pelvis_mass) + (b4_Wpy*b4_hz))) + ((0.5)*b4_Vpy*((b4_Vpy*p_pelvis_mass) - (b4_Wx*b4_hz))) + ((b4_Vpz*b4_Vpz)*pc_61) + ((0.5)*b4_Wpy*((b4_I11*b4_Wpy) + (b4_Vpx*b4_hz) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy))) + ((0.5)*b4_Wpz*((b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx))) + ((0.5)*b4_Wx*((b4_I00*b4_Wx) - (b4_Vpy*b4_hz) + (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx))) + (pc_58*((b2_Wpx*b2_Wpx) + (b2_Wz*b2_Wz))) + (pc_60*((b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz))) + (pc_62*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + (pc_64*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
-        const real_t t11 = -x_pos_z;
-        const real_t V = (p_g*((b0_hx*up0_x) + (b2_hx*b2_upx) + (b4_hz*b4_upz) + (p_front_frame_body_mass*(b2_z + t11)) + (p_pelvis_mass*(b4_z + t11)) - (x_pos_z*p_rear_frame_body_mass) + (up0_z*(b0_hz + b2_hz)))) + (pc_65*((x_seat_q - p_seat_q_ref)*(x_seat_q - p_seat_q_ref))) + (pc_66*(b3_z + t11)) + (pc_67*x_pos_z);
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const bicycle_rider_lean_real T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_rear_frame_body_mass))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_rear_frame_body_mass))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_rear_frame_body_mass))) + ((b1_Wy*b1_Wy)*pc_63) + ((0.5)*b2_Vpx*((b2_Vpx*p_front_frame_body_mass) + (b2_Wpy*b2_hz))) + ((0.5)*b2_Vpy*((b2_Vpy*p_front_frame_body_mass) - (b2_Wpx*b2_hz) + (b2_Wz*b2_hx))) + ((0.5)*b2_Vpz*((b2_Vpz*p_front_frame_body_mass) - (b2_Wpy*b2_hx))) + ((0.5)*b2_Wpx*((b2_I00*b2_Wpx) + (b2_I02*b2_Wz) - (b2_Vpy*b2_hz))) + ((0.5)*b2_Wpy*((b2_I11*b2_Wpy) + (b2_Vpx*b2_hz) - (b2_Vpz*b2_hx))) + ((0.5)*b2_Wz*((b2_I02*b2_Wpx) + (b2_I22*b2_Wz) + (b2_Vpy*b2_hx))) + ((b3_Wy*b3_Wy)*pc_59) + ((0.5)*b4_Vpx*((b4_Vpx*p_pelvis_mass) + (b4_Wpy*b4_hz))) + ((0.5)*b4_Vpy*((b4_Vpy*p_pelvis_mass) - (b4_Wx*b4_hz))) + ((b4_Vpz*b4_Vpz)*pc_61) + ((0.5)*b4_Wpy*((b4_I11*b4_Wpy) + (b4_Vpx*b4_hz) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy))) + ((0.5)*b4_Wpz*((b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx))) + ((0.5)*b4_Wx*((b4_I00*b4_Wx) - (b4_Vpy*b4_hz) + (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx))) + (pc_58*((b2_Wpx*b2_Wpx) + (b2_Wz*b2_Wz))) + (pc_60*((b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz))) + (pc_62*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + (pc_64*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
+        const bicycle_rider_lean_real t11 = -x_pos_z;
+        const bicycle_rider_lean_real V = (p_g*((b0_hx*up0_x) + (b2_hx*b2_upx) + (b4_hz*b4_upz) + (p_front_frame_body_mass*(b2_z + t11)) + (p_pelvis_mass*(b4_z + t11)) - (x_pos_z*p_rear_frame_body_mass) + (up0_z*(b0_hz + b2_hz)))) + (pc_65*((x_seat_q - p_seat_q_ref)*(x_seat_q - p_seat_q_ref))) + (pc_66*(b3_z + t11)) + (pc_67*x_pos_z);
+        const bicycle_rider_lean_real out0_ = T;  /* T */
+        const bicycle_rider_lean_real out1_ = V;  /* V */
+        const bicycle_rider_lean_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         energy[BICYCLE_RIDER_LEAN_ENERGY_T] = out0_;
         energy[BICYCLE_RIDER_LEAN_ENERGY_V] = out1_;
@@ -1506,98 +1504,98 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 103 before CSE, 96 after. */
-int bicycle_rider_lean_residuals(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t holonomic[BICYCLE_RIDER_LEAN_NHOL], real_t velocity[BICYCLE_RIDER_LEAN_NLAMBDA])
+int bicycle_rider_lean_residuals(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real holonomic[BICYCLE_RIDER_LEAN_NHOL], bicycle_rider_lean_real velocity[BICYCLE_RIDER_LEAN_NLAMBDA])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_pos_z = x[BICYCLE_RIDER_LEAN_X_POS_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
-    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_pos_z = x[BICYCLE_RIDER_LEAN_X_POS_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const bicycle_rider_lean_real x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const bicycle_rider_lean_real x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const bicycle_rider_lean_real x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const bicycle_rider_lean_real x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const bicycle_rider_lean_real x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_z = p_rear_frame_d1*up0_x;
-        const real_t b3_z = (b2_upx*p_front_frame_d3) + b2_z + (p_front_frame_d2*up0_z);
-        const real_t t5 = (up0_z*up0_z);
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b2_z = p_rear_frame_d1*up0_x;
+        const bicycle_rider_lean_real b3_z = (b2_upx*p_front_frame_d3) + b2_z + (p_front_frame_d2*up0_z);
+        const bicycle_rider_lean_real t5 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t5 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t5 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t5;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t5;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*p_front_frame_d2);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*p_front_frame_d2) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_rider_lean_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_rider_lean_real t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_rider_lean_real b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const bicycle_rider_lean_real b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const bicycle_rider_lean_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const bicycle_rider_lean_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_rider_lean_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_rider_lean_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_rider_lean_real b3_Vpx = b2_Vpx + (b2_Wpy*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_Vpy = b2_Vpy - (b2_Wpx*p_front_frame_d2) + (b2_Wz*p_front_frame_d3);
+        const bicycle_rider_lean_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_rider_lean_real b3_Wy = b2_Wpy + x_bike_u8;
         /* contact point velocities and heights */
-        const real_t rear_vPx = x_V0x + (b1_Wy*rear_Pz);
-        const real_t rear_vPy = -(x_Omega0x*rear_Pz) + (x_Omega0z*rear_Px) + x_V0y;
-        const real_t rear_vPz = x_V0z - (b1_Wy*rear_Px);
-        const real_t t6 = -x_pos_z;
-        const real_t rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t6;
-        const real_t front_vPx = b3_Vpx + (b3_Wy*front_Pz);
-        const real_t front_vPy = -(b2_Wpx*front_Pz) + (b2_Wz*front_Px) + b3_Vpy;
-        const real_t front_vPz = b3_Vpz - (b3_Wy*front_Px);
-        const real_t front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t6;
-        const real_t out0_ = rear_height;  /* height_rear */
-        const real_t out1_ = front_height;  /* height_front */
-        const real_t out2_ = rear_vPx;  /* cv_rear_x */
-        const real_t out3_ = rear_vPy;  /* cv_rear_y */
-        const real_t out4_ = rear_vPz;  /* cv_rear_z */
-        const real_t out5_ = front_vPx;  /* cv_front_x */
-        const real_t out6_ = front_vPy;  /* cv_front_y */
-        const real_t out7_ = front_vPz;  /* cv_front_z */
+        const bicycle_rider_lean_real rear_vPx = x_V0x + (b1_Wy*rear_Pz);
+        const bicycle_rider_lean_real rear_vPy = -(x_Omega0x*rear_Pz) + (x_Omega0z*rear_Px) + x_V0y;
+        const bicycle_rider_lean_real rear_vPz = x_V0z - (b1_Wy*rear_Px);
+        const bicycle_rider_lean_real t6 = -x_pos_z;
+        const bicycle_rider_lean_real rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t6;
+        const bicycle_rider_lean_real front_vPx = b3_Vpx + (b3_Wy*front_Pz);
+        const bicycle_rider_lean_real front_vPy = -(b2_Wpx*front_Pz) + (b2_Wz*front_Px) + b3_Vpy;
+        const bicycle_rider_lean_real front_vPz = b3_Vpz - (b3_Wy*front_Px);
+        const bicycle_rider_lean_real front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t6;
+        const bicycle_rider_lean_real out0_ = rear_height;  /* height_rear */
+        const bicycle_rider_lean_real out1_ = front_height;  /* height_front */
+        const bicycle_rider_lean_real out2_ = rear_vPx;  /* cv_rear_x */
+        const bicycle_rider_lean_real out3_ = rear_vPy;  /* cv_rear_y */
+        const bicycle_rider_lean_real out4_ = rear_vPz;  /* cv_rear_z */
+        const bicycle_rider_lean_real out5_ = front_vPx;  /* cv_front_x */
+        const bicycle_rider_lean_real out6_ = front_vPy;  /* cv_front_y */
+        const bicycle_rider_lean_real out7_ = front_vPz;  /* cv_front_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         holonomic[BICYCLE_RIDER_LEAN_HOL_HEIGHT_REAR] = out0_;
         holonomic[BICYCLE_RIDER_LEAN_HOL_HEIGHT_FRONT] = out1_;
@@ -1615,82 +1613,82 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
  * Operations: 94 before CSE, 85 after. */
-int bicycle_rider_lean_holonomic_jacobian(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t holonomic[BICYCLE_RIDER_LEAN_NHOL], real_t jacobian[BICYCLE_RIDER_LEAN_NHOL_JAC])
+int bicycle_rider_lean_holonomic_jacobian(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real holonomic[BICYCLE_RIDER_LEAN_NHOL], bicycle_rider_lean_real jacobian[BICYCLE_RIDER_LEAN_NHOL_JAC])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_pos_z = x[BICYCLE_RIDER_LEAN_X_POS_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_pos_z = x[BICYCLE_RIDER_LEAN_X_POS_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_z = p_rear_frame_d1*up0_x;
-        const real_t b3_z = (b2_upx*p_front_frame_d3) + b2_z + (p_front_frame_d2*up0_z);
-        const real_t t4 = (up0_z*up0_z);
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b2_z = p_rear_frame_d1*up0_x;
+        const bicycle_rider_lean_real b3_z = (b2_upx*p_front_frame_d3) + b2_z + (p_front_frame_d2*up0_z);
+        const bicycle_rider_lean_real t4 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t4 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t4 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t t5 = rear_k*up0_x;
-        const real_t rear_Px = -t5;
-        const real_t t6 = -rear_k*up0_z;
-        const real_t rear_Pz = t6;
-        const real_t front_d2 = (b2_upx*b2_upx) + t4;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real t5 = rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Px = -t5;
+        const bicycle_rider_lean_real t6 = -rear_k*up0_z;
+        const bicycle_rider_lean_real rear_Pz = t6;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t4;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t7 = -x_pos_z;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t7 = -x_pos_z;
         /* contact point velocities and heights */
-        const real_t rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t7;
-        const real_t front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t7;
+        const bicycle_rider_lean_real rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t7;
+        const bicycle_rider_lean_real front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t7;
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_rear_Px = t6;
-        const real_t dpitch_rear_Pz = t5;
-        const real_t dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Pz)) + (up0_z*(dpitch_rear_Pz + rear_Px));
-        const real_t dpitch_b2_upx = c2*up0_z;
-        const real_t dpitch_b2_z = p_rear_frame_d1*up0_z;
-        const real_t dpitch_b3_z = (dpitch_b2_upx*p_front_frame_d3) + dpitch_b2_z - (p_front_frame_d2*up0_x);
-        const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*dpitch_b2_upx) - (up0_x*up0_z));
-        const real_t dpitch_front_k = dpitch_front_inv*p_front_wheel_r;
-        const real_t dpitch_front_Px = -(b2_upx*dpitch_front_k) - (dpitch_b2_upx*front_k);
-        const real_t dpitch_front_Pz = -(dpitch_front_k*up0_z) + (front_k*up0_x);
-        const real_t dpitch_front_height = (b2_upx*dpitch_front_Px) + (dpitch_b2_upx*front_Px) + dpitch_b3_z + (dpitch_front_Pz*up0_z) - (front_Pz*up0_x);
-        const real_t out0_ = rear_height;  /* height_rear */
-        const real_t out1_ = front_height;  /* height_front */
-        const real_t out2_ = 1.0;
-        const real_t out3_ = dpitch_rear_height;
-        const real_t out4_ = 1.0;
-        const real_t out5_ = dpitch_front_height;
+        const bicycle_rider_lean_real dpitch_rear_Px = t6;
+        const bicycle_rider_lean_real dpitch_rear_Pz = t5;
+        const bicycle_rider_lean_real dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Pz)) + (up0_z*(dpitch_rear_Pz + rear_Px));
+        const bicycle_rider_lean_real dpitch_b2_upx = c2*up0_z;
+        const bicycle_rider_lean_real dpitch_b2_z = p_rear_frame_d1*up0_z;
+        const bicycle_rider_lean_real dpitch_b3_z = (dpitch_b2_upx*p_front_frame_d3) + dpitch_b2_z - (p_front_frame_d2*up0_x);
+        const bicycle_rider_lean_real dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*dpitch_b2_upx) - (up0_x*up0_z));
+        const bicycle_rider_lean_real dpitch_front_k = dpitch_front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real dpitch_front_Px = -(b2_upx*dpitch_front_k) - (dpitch_b2_upx*front_k);
+        const bicycle_rider_lean_real dpitch_front_Pz = -(dpitch_front_k*up0_z) + (front_k*up0_x);
+        const bicycle_rider_lean_real dpitch_front_height = (b2_upx*dpitch_front_Px) + (dpitch_b2_upx*front_Px) + dpitch_b3_z + (dpitch_front_Pz*up0_z) - (front_Pz*up0_x);
+        const bicycle_rider_lean_real out0_ = rear_height;  /* height_rear */
+        const bicycle_rider_lean_real out1_ = front_height;  /* height_front */
+        const bicycle_rider_lean_real out2_ = 1.0;
+        const bicycle_rider_lean_real out3_ = dpitch_rear_height;
+        const bicycle_rider_lean_real out4_ = 1.0;
+        const bicycle_rider_lean_real out5_ = dpitch_front_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         holonomic[BICYCLE_RIDER_LEAN_HOL_HEIGHT_REAR] = out0_;
         holonomic[BICYCLE_RIDER_LEAN_HOL_HEIGHT_FRONT] = out1_;
@@ -1706,130 +1704,130 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 305 before CSE, 111 after. */
-int bicycle_rider_lean_outputs(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t y[BICYCLE_RIDER_LEAN_NY])
+int bicycle_rider_lean_outputs(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real y[BICYCLE_RIDER_LEAN_NY])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_pos_x = x[BICYCLE_RIDER_LEAN_X_POS_X];
-    const real_t x_pos_y = x[BICYCLE_RIDER_LEAN_X_POS_Y];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
-    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
-    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_pos_x = x[BICYCLE_RIDER_LEAN_X_POS_X];
+    const bicycle_rider_lean_real x_pos_y = x[BICYCLE_RIDER_LEAN_X_POS_Y];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
+    const bicycle_rider_lean_real x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const bicycle_rider_lean_real x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const bicycle_rider_lean_real x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const bicycle_rider_lean_real x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const bicycle_rider_lean_real x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const bicycle_rider_lean_real x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = x_quat_w*t0;
+        const bicycle_rider_lean_real t2 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t3 = x_quat_z*t2;
+        const bicycle_rider_lean_real t4 = t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_x*x_quat_x);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
+        const bicycle_rider_lean_real up0_x = t4;
+        const bicycle_rider_lean_real t5 = x_quat_w*t2;
+        const bicycle_rider_lean_real t6 = x_quat_z*t0;
+        const bicycle_rider_lean_real t7 = t5 + t6;
+        const bicycle_rider_lean_real up0_y = -t7;
+        const bicycle_rider_lean_real t10 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t11 = (2.0*t10) - 1.0;
+        const bicycle_rider_lean_real t8 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real t9 = 2.0*t8;
+        const bicycle_rider_lean_real t12 = t11 + t9;
+        const bicycle_rider_lean_real up0_z = t12;
+        const bicycle_rider_lean_real t13 = (x_quat_z*x_quat_z);
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b3_O0x = (c2*p_front_frame_d3) + p_rear_frame_d1;
-        const real_t b3_O0y = p_front_frame_d3*s2;
-        const real_t t14 = (up0_z*up0_z);
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b3_O0x = (c2*p_front_frame_d3) + p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_O0y = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real t14 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t14 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t14 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t14;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t14;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t15 = 2.0*x_quat_w*x_quat_z;
-        const real_t t16 = -(2.0*x_quat_x*x_quat_y) + t15;
-        const real_t t17 = -t16;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t15 = 2.0*x_quat_w*x_quat_z;
+        const bicycle_rider_lean_real t16 = -(2.0*x_quat_x*x_quat_y) + t15;
+        const bicycle_rider_lean_real t17 = -t16;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t17;
-        const real_t t18 = 2.0*t13;
-        const real_t t19 = t11 + t18;
-        const real_t t20 = -t19;
-        const real_t Rsae11 = t20;
-        const real_t Rsae20 = -t4;
-        const real_t Rsae21 = t7;
-        const real_t Rsae22 = -t12;
-        const real_t t21 = t1 + t3;
-        const real_t t22 = -t18 - t9 + 1.0;
-        const real_t t23 = (x_quat_y*t2) + t15;
-        const real_t t24 = -t5 + t6;
-        const real_t t25 = (1.0/BICYCLE_RIDER_LEAN_SQRT((t16*t16) + (t19*t19)));
-        const real_t t26 = front_Pz + p_front_frame_d2;
-        const real_t t27 = b3_O0y + (front_Px*s2);
-        const real_t t28 = b3_O0x + (c2*front_Px);
-        const real_t t29 = -(c2*t20) + (s2*t23);
-        const real_t t30 = -(c2*t17) + (s2*t22);
-        const real_t t31 = (1.0/BICYCLE_RIDER_LEAN_SQRT((t29*t29) + (t30*t30)));
-        const real_t out0_ = BICYCLE_RIDER_LEAN_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = BICYCLE_RIDER_LEAN_ATAN2(Rsae21, BICYCLE_RIDER_LEAN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = BICYCLE_RIDER_LEAN_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = x_bike_q7;  /* steer */
-        const real_t out4_ = x_seat_q;  /* lean */
-        const real_t out5_ = BICYCLE_RIDER_LEAN_ATAN2(-rear_Px, -rear_Pz) + 3.141592653589793;  /* psi_rear */
-        const real_t out6_ = BICYCLE_RIDER_LEAN_ATAN2(-front_Px, -front_Pz) + 3.141592653589793;  /* psi_front */
-        const real_t out7_ = x_pos_x;  /* x */
-        const real_t out8_ = -x_pos_y;  /* y */
-        const real_t out9_ = x_pos_x + (rear_Px*t22) + (rear_Pz*t21);  /* rear_x */
-        const real_t out10_ = -x_pos_y - (rear_Px*t23) - (rear_Pz*t24);  /* rear_y */
-        const real_t out11_ = t19*t25;  /* rear_hx */
-        const real_t out12_ = t16*t25;  /* rear_hy */
-        const real_t out13_ = x_pos_x + (t17*t27) + (t21*t26) + (t22*t28);  /* front_x */
-        const real_t out14_ = -x_pos_y - (t20*t27) - (t23*t28) - (t24*t26);  /* front_y */
-        const real_t out15_ = t29*t31;  /* front_hx */
-        const real_t out16_ = t30*t31;  /* front_hy */
-        const real_t out17_ = x_V0x;  /* V0x */
-        const real_t out18_ = x_V0y;  /* V0y */
-        const real_t out19_ = x_V0z;  /* V0z */
-        const real_t out20_ = x_Omega0x;  /* Omega0x */
-        const real_t out21_ = x_Omega0y;  /* Omega0y */
-        const real_t out22_ = x_Omega0z;  /* Omega0z */
-        const real_t out23_ = x_bike_u6;  /* bike_u6 */
-        const real_t out24_ = x_bike_u7;  /* bike_u7 */
-        const real_t out25_ = x_bike_u8;  /* bike_u8 */
-        const real_t out26_ = x_seat_u;  /* seat_u */
+        const bicycle_rider_lean_real Rsae01 = t17;
+        const bicycle_rider_lean_real t18 = 2.0*t13;
+        const bicycle_rider_lean_real t19 = t11 + t18;
+        const bicycle_rider_lean_real t20 = -t19;
+        const bicycle_rider_lean_real Rsae11 = t20;
+        const bicycle_rider_lean_real Rsae20 = -t4;
+        const bicycle_rider_lean_real Rsae21 = t7;
+        const bicycle_rider_lean_real Rsae22 = -t12;
+        const bicycle_rider_lean_real t21 = t1 + t3;
+        const bicycle_rider_lean_real t22 = -t18 - t9 + 1.0;
+        const bicycle_rider_lean_real t23 = (x_quat_y*t2) + t15;
+        const bicycle_rider_lean_real t24 = -t5 + t6;
+        const bicycle_rider_lean_real t25 = (1.0/BICYCLE_RIDER_LEAN_SQRT((t16*t16) + (t19*t19)));
+        const bicycle_rider_lean_real t26 = front_Pz + p_front_frame_d2;
+        const bicycle_rider_lean_real t27 = b3_O0y + (front_Px*s2);
+        const bicycle_rider_lean_real t28 = b3_O0x + (c2*front_Px);
+        const bicycle_rider_lean_real t29 = -(c2*t20) + (s2*t23);
+        const bicycle_rider_lean_real t30 = -(c2*t17) + (s2*t22);
+        const bicycle_rider_lean_real t31 = (1.0/BICYCLE_RIDER_LEAN_SQRT((t29*t29) + (t30*t30)));
+        const bicycle_rider_lean_real out0_ = BICYCLE_RIDER_LEAN_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const bicycle_rider_lean_real out1_ = BICYCLE_RIDER_LEAN_ATAN2(Rsae21, BICYCLE_RIDER_LEAN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const bicycle_rider_lean_real out2_ = BICYCLE_RIDER_LEAN_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const bicycle_rider_lean_real out3_ = x_bike_q7;  /* steer */
+        const bicycle_rider_lean_real out4_ = x_seat_q;  /* lean */
+        const bicycle_rider_lean_real out5_ = BICYCLE_RIDER_LEAN_ATAN2(-rear_Px, -rear_Pz) + 3.141592653589793;  /* psi_rear */
+        const bicycle_rider_lean_real out6_ = BICYCLE_RIDER_LEAN_ATAN2(-front_Px, -front_Pz) + 3.141592653589793;  /* psi_front */
+        const bicycle_rider_lean_real out7_ = x_pos_x;  /* x */
+        const bicycle_rider_lean_real out8_ = -x_pos_y;  /* y */
+        const bicycle_rider_lean_real out9_ = x_pos_x + (rear_Px*t22) + (rear_Pz*t21);  /* rear_x */
+        const bicycle_rider_lean_real out10_ = -x_pos_y - (rear_Px*t23) - (rear_Pz*t24);  /* rear_y */
+        const bicycle_rider_lean_real out11_ = t19*t25;  /* rear_hx */
+        const bicycle_rider_lean_real out12_ = t16*t25;  /* rear_hy */
+        const bicycle_rider_lean_real out13_ = x_pos_x + (t17*t27) + (t21*t26) + (t22*t28);  /* front_x */
+        const bicycle_rider_lean_real out14_ = -x_pos_y - (t20*t27) - (t23*t28) - (t24*t26);  /* front_y */
+        const bicycle_rider_lean_real out15_ = t29*t31;  /* front_hx */
+        const bicycle_rider_lean_real out16_ = t30*t31;  /* front_hy */
+        const bicycle_rider_lean_real out17_ = x_V0x;  /* V0x */
+        const bicycle_rider_lean_real out18_ = x_V0y;  /* V0y */
+        const bicycle_rider_lean_real out19_ = x_V0z;  /* V0z */
+        const bicycle_rider_lean_real out20_ = x_Omega0x;  /* Omega0x */
+        const bicycle_rider_lean_real out21_ = x_Omega0y;  /* Omega0y */
+        const bicycle_rider_lean_real out22_ = x_Omega0z;  /* Omega0z */
+        const bicycle_rider_lean_real out23_ = x_bike_u6;  /* bike_u6 */
+        const bicycle_rider_lean_real out24_ = x_bike_u7;  /* bike_u7 */
+        const bicycle_rider_lean_real out25_ = x_bike_u8;  /* bike_u8 */
+        const bicycle_rider_lean_real out26_ = x_seat_u;  /* seat_u */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
@@ -1868,157 +1866,157 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 165 before CSE, 154 after (154 without B). */
-static int bicycle_rider_lean_velocity_completion(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t vD[BICYCLE_RIDER_LEAN_ND], real_t B[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN])
+static int bicycle_rider_lean_velocity_completion(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real vD[BICYCLE_RIDER_LEAN_ND], bicycle_rider_lean_real B[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
-    const real_t lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
-    const real_t lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
-    const real_t lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
+    const bicycle_rider_lean_real lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
+    const bicycle_rider_lean_real lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t4 = -p_front_frame_d2*s2;
-        const real_t b3_J0_3 = t4;
-        const real_t t5 = c2*p_front_frame_d2;
-        const real_t b3_J1_3 = -t5;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t5;
-        const real_t b3_J1_4 = t4;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_rider_lean_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_rider_lean_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_rider_lean_real t4 = -p_front_frame_d2*s2;
+        const bicycle_rider_lean_real b3_J0_3 = t4;
+        const bicycle_rider_lean_real t5 = c2*p_front_frame_d2;
+        const bicycle_rider_lean_real b3_J1_3 = -t5;
+        const bicycle_rider_lean_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real b3_J0_4 = t5;
+        const bicycle_rider_lean_real b3_J1_4 = t4;
+        const bicycle_rider_lean_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t t6 = (up0_z*up0_z);
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real t6 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t6 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t6 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t6;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t6;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row1) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t7 = -front_Pz*s2;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t7 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t7;
-        const real_t t8 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t8;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t8;
-        const real_t front_C1_4 = b3_J1_4 + t7;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_rider_lean_real front_C0_3 = b3_J0_3 + t7;
+        const bicycle_rider_lean_real t8 = c2*front_Pz;
+        const bicycle_rider_lean_real front_C1_3 = b3_J1_3 - t8;
+        const bicycle_rider_lean_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_rider_lean_real front_C0_4 = b3_J0_4 + t8;
+        const bicycle_rider_lean_real front_C1_4 = b3_J1_4 + t7;
+        const bicycle_rider_lean_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_rider_lean_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_rider_lean_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a1_3_0 = front_C2_4 + rear_Px;
-        const real_t lu_inv1 = -1.0/front_Px;
-        const real_t lu_L3_1 = front_Pz*lu_inv1;
-        const real_t lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
-        const real_t t9 = c2*rear_Pz;
-        const real_t lu_a3_3_2 = lu_a3_3_1 - t9;
+        const bicycle_rider_lean_real lu_a1_3_0 = front_C2_4 + rear_Px;
+        const bicycle_rider_lean_real lu_inv1 = -1.0/front_Px;
+        const bicycle_rider_lean_real lu_L3_1 = front_Pz*lu_inv1;
+        const bicycle_rider_lean_real lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
+        const bicycle_rider_lean_real t9 = c2*rear_Pz;
+        const bicycle_rider_lean_real lu_a3_3_2 = lu_a3_3_1 - t9;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t t10 = rear_Pz*s2;
-        const real_t lu_a5_3_2 = front_C1_4 + t10;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = c2 - (lu_L5_3*s2);
-        const real_t lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
-        const real_t lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
+        const bicycle_rider_lean_real t10 = rear_Pz*s2;
+        const bicycle_rider_lean_real lu_a5_3_2 = front_C1_4 + t10;
+        const bicycle_rider_lean_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_rider_lean_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_rider_lean_real lu_a5_4_3 = c2 - (lu_L5_3*s2);
+        const bicycle_rider_lean_real lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
+        const bicycle_rider_lean_real lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_rider_lean_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = (lu_L3_1*rear_Px) + t9;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - t10;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = -H0_z5*rear_Px;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
-        const real_t H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
-        const real_t H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
-        const real_t H0_z0 = (H0_z3*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
-        const real_t H1_z2 = -H1_z3*rear_Pz;
-        const real_t H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
-        const real_t H1_z0 = H1_z3*rear_Px;
-        const real_t H2_z5 = -front_C1_7*lu_inv5;
-        const real_t H2_z4 = -H2_z5*rear_Px;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
-        const real_t H2_z2 = -H2_z3*rear_Pz;
-        const real_t H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
-        const real_t H2_z0 = H2_z3*rear_Px;
-        const real_t vD0 = (H0_z2*x_bike_u6) + (H1_z2*x_Omega0x) + (H2_z2*x_bike_u7);
-        const real_t vD1 = (H0_z4*x_bike_u6) + (H1_z4*x_Omega0x) + (H2_z4*x_bike_u7);
-        const real_t vD2 = (H0_z0*x_bike_u6) + (H1_z0*x_Omega0x) + (H2_z0*x_bike_u7);
-        const real_t vD3 = (H0_z3*x_bike_u6) + (H1_z3*x_Omega0x) + (H2_z3*x_bike_u7);
-        const real_t vD4 = (H0_z5*x_bike_u6) + (H1_z5*x_Omega0x) + (H2_z5*x_bike_u7);
-        const real_t vD5 = (H0_z1*x_bike_u6) + (H1_z1*x_Omega0x) + (H2_z1*x_bike_u7);
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
-        const real_t out5_ = vD5;
+        const bicycle_rider_lean_real H0_y3 = (lu_L3_1*rear_Px) + t9;
+        const bicycle_rider_lean_real H0_y5 = -(H0_y3*lu_L5_3) - t10;
+        const bicycle_rider_lean_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_rider_lean_real H0_z4 = -H0_z5*rear_Px;
+        const bicycle_rider_lean_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
+        const bicycle_rider_lean_real H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
+        const bicycle_rider_lean_real H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
+        const bicycle_rider_lean_real H0_z0 = (H0_z3*rear_Px) + rear_Px;
+        const bicycle_rider_lean_real H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
+        const bicycle_rider_lean_real H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
+        const bicycle_rider_lean_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_rider_lean_real H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
+        const bicycle_rider_lean_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
+        const bicycle_rider_lean_real H1_z2 = -H1_z3*rear_Pz;
+        const bicycle_rider_lean_real H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
+        const bicycle_rider_lean_real H1_z0 = H1_z3*rear_Px;
+        const bicycle_rider_lean_real H2_z5 = -front_C1_7*lu_inv5;
+        const bicycle_rider_lean_real H2_z4 = -H2_z5*rear_Px;
+        const bicycle_rider_lean_real H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
+        const bicycle_rider_lean_real H2_z2 = -H2_z3*rear_Pz;
+        const bicycle_rider_lean_real H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
+        const bicycle_rider_lean_real H2_z0 = H2_z3*rear_Px;
+        const bicycle_rider_lean_real vD0 = (H0_z2*x_bike_u6) + (H1_z2*x_Omega0x) + (H2_z2*x_bike_u7);
+        const bicycle_rider_lean_real vD1 = (H0_z4*x_bike_u6) + (H1_z4*x_Omega0x) + (H2_z4*x_bike_u7);
+        const bicycle_rider_lean_real vD2 = (H0_z0*x_bike_u6) + (H1_z0*x_Omega0x) + (H2_z0*x_bike_u7);
+        const bicycle_rider_lean_real vD3 = (H0_z3*x_bike_u6) + (H1_z3*x_Omega0x) + (H2_z3*x_bike_u7);
+        const bicycle_rider_lean_real vD4 = (H0_z5*x_bike_u6) + (H1_z5*x_Omega0x) + (H2_z5*x_bike_u7);
+        const bicycle_rider_lean_real vD5 = (H0_z1*x_bike_u6) + (H1_z1*x_Omega0x) + (H2_z1*x_bike_u7);
+        const bicycle_rider_lean_real out0_ = vD0;
+        const bicycle_rider_lean_real out1_ = vD1;
+        const bicycle_rider_lean_real out2_ = vD2;
+        const bicycle_rider_lean_real out3_ = vD3;
+        const bicycle_rider_lean_real out4_ = vD4;
+        const bicycle_rider_lean_real out5_ = vD5;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out6_ = 1.0;
-            const real_t out7_ = 0.0;
-            const real_t out8_ = H0_z1;
-            const real_t out9_ = 0.0;
-            const real_t out10_ = 0.0;
-            const real_t out11_ = 0.0;
-            const real_t out12_ = H1_z1;
-            const real_t out13_ = 0.0;
-            const real_t out14_ = 0.0;
-            const real_t out15_ = 1.0;
-            const real_t out16_ = H2_z1;
-            const real_t out17_ = 0.0;
-            const real_t out18_ = 0.0;
-            const real_t out19_ = 0.0;
-            const real_t out20_ = 0.0;
-            const real_t out21_ = 1.0;
+            const bicycle_rider_lean_real out6_ = 1.0;
+            const bicycle_rider_lean_real out7_ = 0.0;
+            const bicycle_rider_lean_real out8_ = H0_z1;
+            const bicycle_rider_lean_real out9_ = 0.0;
+            const bicycle_rider_lean_real out10_ = 0.0;
+            const bicycle_rider_lean_real out11_ = 0.0;
+            const bicycle_rider_lean_real out12_ = H1_z1;
+            const bicycle_rider_lean_real out13_ = 0.0;
+            const bicycle_rider_lean_real out14_ = 0.0;
+            const bicycle_rider_lean_real out15_ = 1.0;
+            const bicycle_rider_lean_real out16_ = H2_z1;
+            const bicycle_rider_lean_real out17_ = 0.0;
+            const bicycle_rider_lean_real out18_ = 0.0;
+            const bicycle_rider_lean_real out19_ = 0.0;
+            const bicycle_rider_lean_real out20_ = 0.0;
+            const bicycle_rider_lean_real out21_ = 1.0;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + (out14_ +
+            const bicycle_rider_lean_real sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + (out14_ +
                 out15_ + (out16_ + out17_) + (out18_ + out19_ + (out20_ + out21_)));
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
             B[0] = out6_;
@@ -2052,139 +2050,139 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 68 before CSE, 59 after. */
-static int bicycle_rider_lean_constraint_matrix(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL])
+static int bicycle_rider_lean_constraint_matrix(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t4 = -p_front_frame_d2*s2;
-        const real_t b3_J0_3 = t4;
-        const real_t t5 = c2*p_front_frame_d2;
-        const real_t b3_J1_3 = -t5;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t5;
-        const real_t b3_J1_4 = t4;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_rider_lean_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_rider_lean_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_rider_lean_real t4 = -p_front_frame_d2*s2;
+        const bicycle_rider_lean_real b3_J0_3 = t4;
+        const bicycle_rider_lean_real t5 = c2*p_front_frame_d2;
+        const bicycle_rider_lean_real b3_J1_3 = -t5;
+        const bicycle_rider_lean_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real b3_J0_4 = t5;
+        const bicycle_rider_lean_real b3_J1_4 = t4;
+        const bicycle_rider_lean_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t t6 = (up0_z*up0_z);
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real t6 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t6 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t6 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t6;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t6;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t7 = -front_Pz*s2;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t7 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t7;
-        const real_t t8 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t8;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t8;
-        const real_t front_C1_4 = b3_J1_4 + t7;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
-        const real_t t9 = -rear_Px;
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = rear_Pz;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = rear_Pz;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 1.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = -rear_Pz;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = rear_Px;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 1.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = t9;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = t9;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = c2;
-        const real_t out31_ = s2;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = front_C0_3;
-        const real_t out34_ = front_C0_4;
-        const real_t out35_ = b2_J0_5;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = front_Pz;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = -s2;
-        const real_t out41_ = c2;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = front_C1_3;
-        const real_t out44_ = front_C1_4;
-        const real_t out45_ = front_C1_5;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = front_C1_7;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 1.0;
-        const real_t out53_ = front_C2_3;
-        const real_t out54_ = front_C2_4;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = -front_Px;
-        const real_t out59_ = 0.0;
+        const bicycle_rider_lean_real front_C0_3 = b3_J0_3 + t7;
+        const bicycle_rider_lean_real t8 = c2*front_Pz;
+        const bicycle_rider_lean_real front_C1_3 = b3_J1_3 - t8;
+        const bicycle_rider_lean_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_rider_lean_real front_C0_4 = b3_J0_4 + t8;
+        const bicycle_rider_lean_real front_C1_4 = b3_J1_4 + t7;
+        const bicycle_rider_lean_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_rider_lean_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_rider_lean_real front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_rider_lean_real t9 = -rear_Px;
+        const bicycle_rider_lean_real out0_ = 1.0;
+        const bicycle_rider_lean_real out1_ = 0.0;
+        const bicycle_rider_lean_real out2_ = 0.0;
+        const bicycle_rider_lean_real out3_ = 0.0;
+        const bicycle_rider_lean_real out4_ = rear_Pz;
+        const bicycle_rider_lean_real out5_ = 0.0;
+        const bicycle_rider_lean_real out6_ = rear_Pz;
+        const bicycle_rider_lean_real out7_ = 0.0;
+        const bicycle_rider_lean_real out8_ = 0.0;
+        const bicycle_rider_lean_real out9_ = 0.0;
+        const bicycle_rider_lean_real out10_ = 0.0;
+        const bicycle_rider_lean_real out11_ = 1.0;
+        const bicycle_rider_lean_real out12_ = 0.0;
+        const bicycle_rider_lean_real out13_ = -rear_Pz;
+        const bicycle_rider_lean_real out14_ = 0.0;
+        const bicycle_rider_lean_real out15_ = rear_Px;
+        const bicycle_rider_lean_real out16_ = 0.0;
+        const bicycle_rider_lean_real out17_ = 0.0;
+        const bicycle_rider_lean_real out18_ = 0.0;
+        const bicycle_rider_lean_real out19_ = 0.0;
+        const bicycle_rider_lean_real out20_ = 0.0;
+        const bicycle_rider_lean_real out21_ = 0.0;
+        const bicycle_rider_lean_real out22_ = 1.0;
+        const bicycle_rider_lean_real out23_ = 0.0;
+        const bicycle_rider_lean_real out24_ = t9;
+        const bicycle_rider_lean_real out25_ = 0.0;
+        const bicycle_rider_lean_real out26_ = t9;
+        const bicycle_rider_lean_real out27_ = 0.0;
+        const bicycle_rider_lean_real out28_ = 0.0;
+        const bicycle_rider_lean_real out29_ = 0.0;
+        const bicycle_rider_lean_real out30_ = c2;
+        const bicycle_rider_lean_real out31_ = s2;
+        const bicycle_rider_lean_real out32_ = 0.0;
+        const bicycle_rider_lean_real out33_ = front_C0_3;
+        const bicycle_rider_lean_real out34_ = front_C0_4;
+        const bicycle_rider_lean_real out35_ = b2_J0_5;
+        const bicycle_rider_lean_real out36_ = 0.0;
+        const bicycle_rider_lean_real out37_ = 0.0;
+        const bicycle_rider_lean_real out38_ = front_Pz;
+        const bicycle_rider_lean_real out39_ = 0.0;
+        const bicycle_rider_lean_real out40_ = -s2;
+        const bicycle_rider_lean_real out41_ = c2;
+        const bicycle_rider_lean_real out42_ = 0.0;
+        const bicycle_rider_lean_real out43_ = front_C1_3;
+        const bicycle_rider_lean_real out44_ = front_C1_4;
+        const bicycle_rider_lean_real out45_ = front_C1_5;
+        const bicycle_rider_lean_real out46_ = 0.0;
+        const bicycle_rider_lean_real out47_ = front_C1_7;
+        const bicycle_rider_lean_real out48_ = 0.0;
+        const bicycle_rider_lean_real out49_ = 0.0;
+        const bicycle_rider_lean_real out50_ = 0.0;
+        const bicycle_rider_lean_real out51_ = 0.0;
+        const bicycle_rider_lean_real out52_ = 1.0;
+        const bicycle_rider_lean_real out53_ = front_C2_3;
+        const bicycle_rider_lean_real out54_ = front_C2_4;
+        const bicycle_rider_lean_real out55_ = 0.0;
+        const bicycle_rider_lean_real out56_ = 0.0;
+        const bicycle_rider_lean_real out57_ = 0.0;
+        const bicycle_rider_lean_real out58_ = -front_Px;
+        const bicycle_rider_lean_real out59_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2260,588 +2258,588 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 959 before CSE, 626 after. */
-static int bicycle_rider_lean_motion_terms(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t M[BICYCLE_RIDER_LEAN_NVEL * BICYCLE_RIDER_LEAN_NVEL], real_t g[BICYCLE_RIDER_LEAN_NVEL], real_t C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL], real_t cdv[BICYCLE_RIDER_LEAN_ND], real_t rates[BICYCLE_RIDER_LEAN_NQ])
+static int bicycle_rider_lean_motion_terms(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real M[BICYCLE_RIDER_LEAN_NVEL * BICYCLE_RIDER_LEAN_NVEL], bicycle_rider_lean_real g[BICYCLE_RIDER_LEAN_NVEL], bicycle_rider_lean_real C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL], bicycle_rider_lean_real cdv[BICYCLE_RIDER_LEAN_ND], bicycle_rider_lean_real rates[BICYCLE_RIDER_LEAN_NQ])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
-    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
-    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
-    const real_t u_tau_bike_q6 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q6];
-    const real_t u_tau_bike_q7 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q7];
-    const real_t u_tau_bike_q8 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q8];
-    const real_t u_tau_seat_q = u[BICYCLE_RIDER_LEAN_U_TAU_SEAT_Q];
-    const real_t p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
-    const real_t p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
-    const real_t p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
-    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
-    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
-    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
-    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
-    const real_t p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
-    const real_t p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
-    const real_t p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
-    const real_t b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
-    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
-    const real_t b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
-    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
-    const real_t b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
-    const real_t b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
-    const real_t c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
-    const real_t c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
-    const real_t c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
-    const real_t c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
-    const real_t c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
-    const real_t c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
-    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
-    const real_t pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
+    const bicycle_rider_lean_real x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const bicycle_rider_lean_real x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const bicycle_rider_lean_real x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const bicycle_rider_lean_real x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const bicycle_rider_lean_real x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const bicycle_rider_lean_real x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const bicycle_rider_lean_real u_tau_bike_q6 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q6];
+    const bicycle_rider_lean_real u_tau_bike_q7 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q7];
+    const bicycle_rider_lean_real u_tau_bike_q8 = u[BICYCLE_RIDER_LEAN_U_TAU_BIKE_Q8];
+    const bicycle_rider_lean_real u_tau_seat_q = u[BICYCLE_RIDER_LEAN_U_TAU_SEAT_Q];
+    const bicycle_rider_lean_real p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
+    const bicycle_rider_lean_real p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
+    const bicycle_rider_lean_real p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
+    const bicycle_rider_lean_real p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const bicycle_rider_lean_real p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const bicycle_rider_lean_real p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const bicycle_rider_lean_real p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const bicycle_rider_lean_real p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
+    const bicycle_rider_lean_real p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
+    const bicycle_rider_lean_real p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
+    const bicycle_rider_lean_real b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
+    const bicycle_rider_lean_real b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
+    const bicycle_rider_lean_real b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const bicycle_rider_lean_real b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
+    const bicycle_rider_lean_real b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const bicycle_rider_lean_real b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
+    const bicycle_rider_lean_real b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
+    const bicycle_rider_lean_real c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
+    const bicycle_rider_lean_real c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
+    const bicycle_rider_lean_real c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
+    const bicycle_rider_lean_real c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
+    const bicycle_rider_lean_real c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
+    const bicycle_rider_lean_real c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
+    const bicycle_rider_lean_real pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const bicycle_rider_lean_real pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const bicycle_rider_lean_real pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const bicycle_rider_lean_real pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
+    const bicycle_rider_lean_real pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
+    const bicycle_rider_lean_real pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
+    const bicycle_rider_lean_real pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
+    const bicycle_rider_lean_real pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
+    const bicycle_rider_lean_real pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
+    const bicycle_rider_lean_real pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
+    const bicycle_rider_lean_real pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
+    const bicycle_rider_lean_real pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
+    const bicycle_rider_lean_real pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
+    const bicycle_rider_lean_real pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
+    const bicycle_rider_lean_real pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
+    const bicycle_rider_lean_real pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
+    const bicycle_rider_lean_real pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
+    const bicycle_rider_lean_real pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
+    const bicycle_rider_lean_real pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
+    const bicycle_rider_lean_real pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
+    const bicycle_rider_lean_real pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
+    const bicycle_rider_lean_real pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
+    const bicycle_rider_lean_real pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
+    const bicycle_rider_lean_real pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
+    const bicycle_rider_lean_real pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
+    const bicycle_rider_lean_real pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
+    const bicycle_rider_lean_real pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
+    const bicycle_rider_lean_real pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
+    const bicycle_rider_lean_real pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
+    const bicycle_rider_lean_real pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
+    const bicycle_rider_lean_real pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
+    const bicycle_rider_lean_real pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
+    const bicycle_rider_lean_real pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
+    const bicycle_rider_lean_real pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
+    const bicycle_rider_lean_real pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
+    const bicycle_rider_lean_real pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
+    const bicycle_rider_lean_real pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
+    const bicycle_rider_lean_real pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
+    const bicycle_rider_lean_real pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
+    const bicycle_rider_lean_real pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
+    const bicycle_rider_lean_real pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
+    const bicycle_rider_lean_real pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
+    const bicycle_rider_lean_real pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
+    const bicycle_rider_lean_real pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
+    const bicycle_rider_lean_real pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
+    const bicycle_rider_lean_real pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
+    const bicycle_rider_lean_real pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
+    const bicycle_rider_lean_real pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
+    const bicycle_rider_lean_real pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
+    const bicycle_rider_lean_real pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
+    const bicycle_rider_lean_real pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
+    const bicycle_rider_lean_real pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
+    const bicycle_rider_lean_real pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
+    const bicycle_rider_lean_real pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
+    const bicycle_rider_lean_real pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
+    const bicycle_rider_lean_real pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
+    const bicycle_rider_lean_real pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
+    const bicycle_rider_lean_real pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = x_quat_w*t0;
+        const bicycle_rider_lean_real t2 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t3 = x_quat_z*t2;
+        const bicycle_rider_lean_real t4 = t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_y*x_quat_y);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
+        const bicycle_rider_lean_real up0_x = t4;
+        const bicycle_rider_lean_real t5 = x_quat_w*t2;
+        const bicycle_rider_lean_real t6 = x_quat_z*t0;
+        const bicycle_rider_lean_real t7 = t5 + t6;
+        const bicycle_rider_lean_real up0_y = -t7;
+        const bicycle_rider_lean_real t10 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real t11 = (2.0*t10) - 1.0;
+        const bicycle_rider_lean_real t8 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t9 = 2.0*t8;
+        const bicycle_rider_lean_real t12 = t11 + t9;
+        const bicycle_rider_lean_real up0_z = t12;
+        const bicycle_rider_lean_real t13 = (x_quat_z*x_quat_z);
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
-        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
-        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const bicycle_rider_lean_real s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t16 = -p_front_frame_d2*s2;
-        const real_t b3_J0_3 = t16;
-        const real_t t17 = c2*p_front_frame_d2;
-        const real_t b3_J1_3 = -t17;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t17;
-        const real_t b3_J1_4 = t16;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_rider_lean_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_rider_lean_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_rider_lean_real t16 = -p_front_frame_d2*s2;
+        const bicycle_rider_lean_real b3_J0_3 = t16;
+        const bicycle_rider_lean_real t17 = c2*p_front_frame_d2;
+        const bicycle_rider_lean_real b3_J1_3 = -t17;
+        const bicycle_rider_lean_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real b3_J0_4 = t17;
+        const bicycle_rider_lean_real b3_J1_4 = t16;
+        const bicycle_rider_lean_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
-        const real_t t48 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
-        const real_t t49 = (pc*t48) + pc_31;
-        const real_t t50 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
-        const real_t t51 = pc_0*t48;
-        const real_t t52 = pc_35 + t51;
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const bicycle_rider_lean_real b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
+        const bicycle_rider_lean_real t48 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
+        const bicycle_rider_lean_real t49 = (pc*t48) + pc_31;
+        const bicycle_rider_lean_real t50 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
+        const bicycle_rider_lean_real t51 = pc_0*t48;
+        const bicycle_rider_lean_real t52 = pc_35 + t51;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_hx = (c4*pc_36) + pc_37;
-        const real_t c0_4_hy = -b4_hz*s4;
-        const real_t c0_4_hz = (c4*pc_38) + pc_39;
-        const real_t t53 = c4*pc_40;
-        const real_t t54 = p_pelvis_iyz*s4;
-        const real_t t55 = (c4*p_pelvis_izz) + t54;
-        const real_t t56 = c4*p_pelvis_iyz;
-        const real_t t57 = (b4_I11*s4) + t56;
-        const real_t t58 = (c4*t55) + (s4*t57);
-        const real_t t59 = (pc*t58) + t51;
-        const real_t c0_4_I00 = (pc*t59) + (pc_0*t49) + pc_41 + t53;
-        const real_t c0_4_I01 = (pc*((c4*t57) - (s4*t55))) + (pc_0*t50) + (pc_42*s4);
-        const real_t c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t59) + (pc_1*t49) + pc_44;
-        const real_t t60 = c4*pc_45;
-        const real_t t61 = (b4_I11*c4) - t54;
-        const real_t t62 = -(p_pelvis_izz*s4) + t56;
-        const real_t c0_4_I11 = (c4*t61) + pc_46 - (s4*t62) + t53 + t60;
-        const real_t c0_4_I12 = (pc_0*((c4*t62) + (s4*t61))) + (pc_1*t50) + (pc_30*s4);
-        const real_t c0_4_I22 = (pc_0*((pc_0*t58) + (pc_1*t48))) + (pc_1*t52) + pc_47 + t60;
-        const real_t t68 = c2_3_hx*s2;
-        const real_t t69 = c2*c2_3_hx;
-        const real_t t70 = c2*c2_3_I02;
-        const real_t t71 = c2_3_I02*s2;
-        const real_t c0_2_hx = c0_4_hx + pc_50 + t69;
-        const real_t c0_2_hy = c0_4_hy + t68;
-        const real_t c0_2_hz = c0_4_hz + c2_3_hz;
-        const real_t t72 = (c2*c2);
-        const real_t t73 = (s2*s2);
-        const real_t c0_2_I00 = c0_4_I00 + (c2_3_I00*t72) + (c2_3_I11*t73);
-        const real_t t74 = c2*s2;
-        const real_t c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t74*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = c0_4_I02 + pc_52 + t70;
-        const real_t t75 = c2*pc_53;
-        const real_t c0_2_I11 = c0_4_I11 + (c2_3_I00*t73) + (c2_3_I11*t72) + pc_54 + t75;
-        const real_t c0_2_I12 = c0_4_I12 + t71;
-        const real_t c0_2_I22 = c0_4_I22 + pc_55 + t75;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_4_hx = (c4*pc_36) + pc_37;
+        const bicycle_rider_lean_real c0_4_hy = -b4_hz*s4;
+        const bicycle_rider_lean_real c0_4_hz = (c4*pc_38) + pc_39;
+        const bicycle_rider_lean_real t53 = c4*pc_40;
+        const bicycle_rider_lean_real t54 = p_pelvis_iyz*s4;
+        const bicycle_rider_lean_real t55 = (c4*p_pelvis_izz) + t54;
+        const bicycle_rider_lean_real t56 = c4*p_pelvis_iyz;
+        const bicycle_rider_lean_real t57 = (b4_I11*s4) + t56;
+        const bicycle_rider_lean_real t58 = (c4*t55) + (s4*t57);
+        const bicycle_rider_lean_real t59 = (pc*t58) + t51;
+        const bicycle_rider_lean_real c0_4_I00 = (pc*t59) + (pc_0*t49) + pc_41 + t53;
+        const bicycle_rider_lean_real c0_4_I01 = (pc*((c4*t57) - (s4*t55))) + (pc_0*t50) + (pc_42*s4);
+        const bicycle_rider_lean_real c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t59) + (pc_1*t49) + pc_44;
+        const bicycle_rider_lean_real t60 = c4*pc_45;
+        const bicycle_rider_lean_real t61 = (b4_I11*c4) - t54;
+        const bicycle_rider_lean_real t62 = -(p_pelvis_izz*s4) + t56;
+        const bicycle_rider_lean_real c0_4_I11 = (c4*t61) + pc_46 - (s4*t62) + t53 + t60;
+        const bicycle_rider_lean_real c0_4_I12 = (pc_0*((c4*t62) + (s4*t61))) + (pc_1*t50) + (pc_30*s4);
+        const bicycle_rider_lean_real c0_4_I22 = (pc_0*((pc_0*t58) + (pc_1*t48))) + (pc_1*t52) + pc_47 + t60;
+        const bicycle_rider_lean_real t68 = c2_3_hx*s2;
+        const bicycle_rider_lean_real t69 = c2*c2_3_hx;
+        const bicycle_rider_lean_real t70 = c2*c2_3_I02;
+        const bicycle_rider_lean_real t71 = c2_3_I02*s2;
+        const bicycle_rider_lean_real c0_2_hx = c0_4_hx + pc_50 + t69;
+        const bicycle_rider_lean_real c0_2_hy = c0_4_hy + t68;
+        const bicycle_rider_lean_real c0_2_hz = c0_4_hz + c2_3_hz;
+        const bicycle_rider_lean_real t72 = (c2*c2);
+        const bicycle_rider_lean_real t73 = (s2*s2);
+        const bicycle_rider_lean_real c0_2_I00 = c0_4_I00 + (c2_3_I00*t72) + (c2_3_I11*t73);
+        const bicycle_rider_lean_real t74 = c2*s2;
+        const bicycle_rider_lean_real c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t74*(c2_3_I00 - c2_3_I11));
+        const bicycle_rider_lean_real c0_2_I02 = c0_4_I02 + pc_52 + t70;
+        const bicycle_rider_lean_real t75 = c2*pc_53;
+        const bicycle_rider_lean_real c0_2_I11 = c0_4_I11 + (c2_3_I00*t73) + (c2_3_I11*t72) + pc_54 + t75;
+        const bicycle_rider_lean_real c0_2_I12 = c0_4_I12 + t71;
+        const bicycle_rider_lean_real c0_2_I22 = c0_4_I22 + pc_55 + t75;
+        const bicycle_rider_lean_real c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0vx = pc_28*s4;
-        const real_t w4_0vy = -b4_hz*c4;
-        const real_t w4_0vz = pc_29*s4;
-        const real_t w4_0wx = (c4*pc_30) + t49;
-        const real_t w4_0wy = (s4*(pc_32 + pc_33)) + t50;
-        const real_t w4_0wz = (c4*pc_34) + t52;
-        const real_t w3_0wx = -p_front_wheel_iyy*s2;
-        const real_t w3_0wy = c2*p_front_wheel_iyy;
-        const real_t w2_0vx = -t68;
-        const real_t w2_0vy = t69;
-        const real_t w2_0wx = t70;
-        const real_t w2_0wy = t71;
-        const real_t w2_0wz = (c2*pc_49) + c2_3_I22;
-        const real_t t77 = (up0_z*up0_z);
+        const bicycle_rider_lean_real w4_0vx = pc_28*s4;
+        const bicycle_rider_lean_real w4_0vy = -b4_hz*c4;
+        const bicycle_rider_lean_real w4_0vz = pc_29*s4;
+        const bicycle_rider_lean_real w4_0wx = (c4*pc_30) + t49;
+        const bicycle_rider_lean_real w4_0wy = (s4*(pc_32 + pc_33)) + t50;
+        const bicycle_rider_lean_real w4_0wz = (c4*pc_34) + t52;
+        const bicycle_rider_lean_real w3_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_rider_lean_real w3_0wy = c2*p_front_wheel_iyy;
+        const bicycle_rider_lean_real w2_0vx = -t68;
+        const bicycle_rider_lean_real w2_0vy = t69;
+        const bicycle_rider_lean_real w2_0wx = t70;
+        const bicycle_rider_lean_real w2_0wy = t71;
+        const bicycle_rider_lean_real w2_0wz = (c2*pc_49) + c2_3_I22;
+        const bicycle_rider_lean_real t77 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t77 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t77 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t77;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t77;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t78 = -front_Pz*s2;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t78 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t78;
-        const real_t t79 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t79;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t79;
-        const real_t front_C1_4 = b3_J1_4 + t78;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_rider_lean_real front_C0_3 = b3_J0_3 + t78;
+        const bicycle_rider_lean_real t79 = c2*front_Pz;
+        const bicycle_rider_lean_real front_C1_3 = b3_J1_3 - t79;
+        const bicycle_rider_lean_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_rider_lean_real front_C0_4 = b3_J0_4 + t79;
+        const bicycle_rider_lean_real front_C1_4 = b3_J1_4 + t78;
+        const bicycle_rider_lean_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_rider_lean_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_rider_lean_real front_C1_7 = front_Px + p_front_frame_d3;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t14);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t14);
-        const real_t t15 = -x_V0z;
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t15;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Wy = b2_Wpy + x_bike_u8;
-        const real_t t18 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
-        const real_t t19 = -(x_Omega0y*p_rear_frame_d4) - t15;
-        const real_t b4_Vpx = (pc_0*t18) + (pc_1*t19);
-        const real_t t20 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
-        const real_t t21 = (pc*t18) + (pc_0*t19);
-        const real_t b4_Vpy = (c4*t20) + (s4*t21);
-        const real_t b4_Vpz = (c4*t21) - (s4*t20);
-        const real_t b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
-        const real_t t22 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
-        const real_t b4_Wpy = (x_Omega0y*c4) + (s4*t22);
-        const real_t b4_Wpz = -(x_Omega0y*s4) + (c4*t22);
-        const real_t b4_Wx = b4_Wpx + x_seat_u;
+        const bicycle_rider_lean_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_rider_lean_real t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_rider_lean_real b2_Vpx = (x_V0x*c2) + (s2*t14);
+        const bicycle_rider_lean_real b2_Vpy = -(x_V0x*s2) + (c2*t14);
+        const bicycle_rider_lean_real t15 = -x_V0z;
+        const bicycle_rider_lean_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t15;
+        const bicycle_rider_lean_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_rider_lean_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_rider_lean_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_rider_lean_real b3_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_rider_lean_real t18 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
+        const bicycle_rider_lean_real t19 = -(x_Omega0y*p_rear_frame_d4) - t15;
+        const bicycle_rider_lean_real b4_Vpx = (pc_0*t18) + (pc_1*t19);
+        const bicycle_rider_lean_real t20 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
+        const bicycle_rider_lean_real t21 = (pc*t18) + (pc_0*t19);
+        const bicycle_rider_lean_real b4_Vpy = (c4*t20) + (s4*t21);
+        const bicycle_rider_lean_real b4_Vpz = (c4*t21) - (s4*t20);
+        const bicycle_rider_lean_real b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
+        const bicycle_rider_lean_real t22 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
+        const bicycle_rider_lean_real b4_Wpy = (x_Omega0y*c4) + (s4*t22);
+        const bicycle_rider_lean_real b4_Wpz = -(x_Omega0y*s4) + (c4*t22);
+        const bicycle_rider_lean_real b4_Wx = b4_Wpx + x_seat_u;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
-        const real_t b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t b4_kvy = b4_Vpz*x_seat_u;
-        const real_t b4_kvz = -b4_Vpy*x_seat_u;
-        const real_t b4_kwy = b4_Wpz*x_seat_u;
-        const real_t b4_kwz = -b4_Wpy*x_seat_u;
-        const real_t t23 = (x_Omega0y*pc_3) + x_V0z;
-        const real_t t24 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
-        const real_t t25 = (x_Omega0y*t23) - (x_Omega0z*t24);
+        const bicycle_rider_lean_real b2_kvx = b2_Vpy*x_bike_u7;
+        const bicycle_rider_lean_real b2_kvy = -b2_Vpx*x_bike_u7;
+        const bicycle_rider_lean_real b2_kwx = b2_Wpy*x_bike_u7;
+        const bicycle_rider_lean_real b2_kwy = -b2_Wpx*x_bike_u7;
+        const bicycle_rider_lean_real b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_kvz = -b2_kwy*p_front_frame_d3;
+        const bicycle_rider_lean_real b4_kvy = b4_Vpz*x_seat_u;
+        const bicycle_rider_lean_real b4_kvz = -b4_Vpy*x_seat_u;
+        const bicycle_rider_lean_real b4_kwy = b4_Wpz*x_seat_u;
+        const bicycle_rider_lean_real b4_kwz = -b4_Wpy*x_seat_u;
+        const bicycle_rider_lean_real t23 = (x_Omega0y*pc_3) + x_V0z;
+        const bicycle_rider_lean_real t24 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
+        const bicycle_rider_lean_real t25 = (x_Omega0y*t23) - (x_Omega0z*t24);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_6*t25;
-        const real_t t26 = (x_Omega0y*pc_7) + x_V0x;
-        const real_t t27 = -(x_Omega0x*t23) + (x_Omega0z*t26);
-        const real_t b0_fvy = pc_6*t27;
-        const real_t t28 = (x_Omega0x*t24) - (x_Omega0y*t26);
-        const real_t b0_fvz = pc_6*t28;
-        const real_t t29 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t29)) - (b0_hz*t27);
-        const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
-        const real_t b0_fwy = -(x_Omega0x*t29) + (x_Omega0z*t30) - (b0_hx*t28) + (b0_hz*t25);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t30)) + (b0_hx*t27);
-        const real_t t31 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t31;
-        const real_t b1_fwz = x_Omega0x*t31;
-        const real_t t32 = b2_Vpz + (b2_Wpy*pc_13);
-        const real_t t33 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
-        const real_t t34 = (b2_Wpy*t32) - (b2_Wz*t33) + b2_kvx + (b2_kwy*pc_16);
-        const real_t b2_fvx = pc_17*t34;
-        const real_t t35 = b2_Vpx + (b2_Wpy*pc_16);
-        const real_t t36 = -(b2_Wpx*t32) + (b2_Wz*t35) + b2_kvy + (b2_kwx*pc_15);
-        const real_t b2_fvy = pc_17*t36;
-        const real_t t37 = (b2_Wpx*t33) - (b2_Wpy*t35) + (b2_kwy*pc_13);
-        const real_t b2_fvz = pc_17*t37;
-        const real_t t38 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
-        const real_t b2_fwx = -(b2_3_hz*t36) + (b2_Wpy*((b2_Wz*pc_21) + t38)) + (b2_kwx*pc_20);
-        const real_t t39 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
-        const real_t b2_fwy = -(b2_3_hx*t37) + (b2_3_hz*t34) - (b2_Wpx*t38) + (b2_Wz*t39) + (b2_kwy*pc_22);
-        const real_t b2_fwz = (b2_3_hx*t36) + (b2_Wpy*((b2_Wpx*pc_22) - t39)) + (b2_kwx*pc_18);
-        const real_t t40 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b3_fwx = -b2_Wz*t40;
-        const real_t b3_fwz = b2_Wpx*t40;
-        const real_t t41 = b4_Vpy + (b4_Wx*pc_23);
-        const real_t t42 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t41) + (b4_kwy*pc_24);
-        const real_t b4_fvx = p_pelvis_mass*t42;
-        const real_t t43 = b4_Vpx + (b4_Wpy*pc_24);
-        const real_t t44 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t43) + b4_kvy;
-        const real_t b4_fvy = p_pelvis_mass*t44;
-        const real_t b4_fvz = p_pelvis_mass*(-(b4_Wpy*t43) + (b4_Wx*t41) + b4_kvz);
-        const real_t t45 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
-        const real_t t46 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
-        const real_t b4_fwx = (b4_Wpy*t45) - (b4_Wpz*t46) - (b4_hz*t44) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
-        const real_t t47 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
-        const real_t b4_fwy = (b4_Wpz*t47) - (b4_Wx*t45) + (b4_hz*t42) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
-        const real_t b4_fwz = -(b4_Wpy*t47) + (b4_Wx*t46) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
+        const bicycle_rider_lean_real b0_fvx = pc_6*t25;
+        const bicycle_rider_lean_real t26 = (x_Omega0y*pc_7) + x_V0x;
+        const bicycle_rider_lean_real t27 = -(x_Omega0x*t23) + (x_Omega0z*t26);
+        const bicycle_rider_lean_real b0_fvy = pc_6*t27;
+        const bicycle_rider_lean_real t28 = (x_Omega0x*t24) - (x_Omega0y*t26);
+        const bicycle_rider_lean_real b0_fvz = pc_6*t28;
+        const bicycle_rider_lean_real t29 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
+        const bicycle_rider_lean_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t29)) - (b0_hz*t27);
+        const bicycle_rider_lean_real t30 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
+        const bicycle_rider_lean_real b0_fwy = -(x_Omega0x*t29) + (x_Omega0z*t30) - (b0_hx*t28) + (b0_hz*t25);
+        const bicycle_rider_lean_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t30)) + (b0_hx*t27);
+        const bicycle_rider_lean_real t31 = x_bike_u6*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real b1_fwx = -x_Omega0z*t31;
+        const bicycle_rider_lean_real b1_fwz = x_Omega0x*t31;
+        const bicycle_rider_lean_real t32 = b2_Vpz + (b2_Wpy*pc_13);
+        const bicycle_rider_lean_real t33 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
+        const bicycle_rider_lean_real t34 = (b2_Wpy*t32) - (b2_Wz*t33) + b2_kvx + (b2_kwy*pc_16);
+        const bicycle_rider_lean_real b2_fvx = pc_17*t34;
+        const bicycle_rider_lean_real t35 = b2_Vpx + (b2_Wpy*pc_16);
+        const bicycle_rider_lean_real t36 = -(b2_Wpx*t32) + (b2_Wz*t35) + b2_kvy + (b2_kwx*pc_15);
+        const bicycle_rider_lean_real b2_fvy = pc_17*t36;
+        const bicycle_rider_lean_real t37 = (b2_Wpx*t33) - (b2_Wpy*t35) + (b2_kwy*pc_13);
+        const bicycle_rider_lean_real b2_fvz = pc_17*t37;
+        const bicycle_rider_lean_real t38 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
+        const bicycle_rider_lean_real b2_fwx = -(b2_3_hz*t36) + (b2_Wpy*((b2_Wz*pc_21) + t38)) + (b2_kwx*pc_20);
+        const bicycle_rider_lean_real t39 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
+        const bicycle_rider_lean_real b2_fwy = -(b2_3_hx*t37) + (b2_3_hz*t34) - (b2_Wpx*t38) + (b2_Wz*t39) + (b2_kwy*pc_22);
+        const bicycle_rider_lean_real b2_fwz = (b2_3_hx*t36) + (b2_Wpy*((b2_Wpx*pc_22) - t39)) + (b2_kwx*pc_18);
+        const bicycle_rider_lean_real t40 = x_bike_u8*p_front_wheel_iyy;
+        const bicycle_rider_lean_real b3_fwx = -b2_Wz*t40;
+        const bicycle_rider_lean_real b3_fwz = b2_Wpx*t40;
+        const bicycle_rider_lean_real t41 = b4_Vpy + (b4_Wx*pc_23);
+        const bicycle_rider_lean_real t42 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t41) + (b4_kwy*pc_24);
+        const bicycle_rider_lean_real b4_fvx = p_pelvis_mass*t42;
+        const bicycle_rider_lean_real t43 = b4_Vpx + (b4_Wpy*pc_24);
+        const bicycle_rider_lean_real t44 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t43) + b4_kvy;
+        const bicycle_rider_lean_real b4_fvy = p_pelvis_mass*t44;
+        const bicycle_rider_lean_real b4_fvz = p_pelvis_mass*(-(b4_Wpy*t43) + (b4_Wx*t41) + b4_kvz);
+        const bicycle_rider_lean_real t45 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
+        const bicycle_rider_lean_real t46 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
+        const bicycle_rider_lean_real b4_fwx = (b4_Wpy*t45) - (b4_Wpz*t46) - (b4_hz*t44) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
+        const bicycle_rider_lean_real t47 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
+        const bicycle_rider_lean_real b4_fwy = (b4_Wpz*t47) - (b4_Wx*t45) + (b4_hz*t42) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
+        const bicycle_rider_lean_real b4_fwz = -(b4_Wpy*t47) + (b4_Wx*t46) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = b4_fwx + (b4_upy*pc_27);
-        const real_t t63 = (b4_fvy*s4) + (b4_fvz*c4);
-        const real_t t64 = (b4_fvx*pc_0) + (pc*t63);
-        const real_t c0_4_fvx = b0_fvx + t64;
-        const real_t t65 = (b4_fvy*c4) - (b4_fvz*s4);
-        const real_t c0_4_fvy = b0_fvy + t65;
-        const real_t t66 = (b4_fvx*pc_1) + (pc_0*t63);
-        const real_t c0_4_fvz = b0_fvz + t66;
-        const real_t t67 = (b4_fwy*s4) + (b4_fwz*c4);
-        const real_t c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t67) - (p_rear_frame_d5*t65);
-        const real_t c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t66) + (p_rear_frame_d5*t64);
-        const real_t c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t67) + (p_rear_frame_d4*t65);
-        const real_t Q3 = b2_kwy*p_front_wheel_iyy;
-        const real_t c2_3_fwx = b2_fwx + b3_fwx;
-        const real_t c2_3_fwz = b2_fwz + b3_fwz;
-        const real_t Q2 = (b2_upy*pc_48) + c2_3_fwz;
-        const real_t c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
-        const real_t t76 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_4_fvy + t76;
-        const real_t c0_2_fvz = b2_fvz + c0_4_fvz;
-        const real_t c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
-        const real_t c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t76);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t80 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t81 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t82 = t81*up0_z;
+        const bicycle_rider_lean_real Q4 = b4_fwx + (b4_upy*pc_27);
+        const bicycle_rider_lean_real t63 = (b4_fvy*s4) + (b4_fvz*c4);
+        const bicycle_rider_lean_real t64 = (b4_fvx*pc_0) + (pc*t63);
+        const bicycle_rider_lean_real c0_4_fvx = b0_fvx + t64;
+        const bicycle_rider_lean_real t65 = (b4_fvy*c4) - (b4_fvz*s4);
+        const bicycle_rider_lean_real c0_4_fvy = b0_fvy + t65;
+        const bicycle_rider_lean_real t66 = (b4_fvx*pc_1) + (pc_0*t63);
+        const bicycle_rider_lean_real c0_4_fvz = b0_fvz + t66;
+        const bicycle_rider_lean_real t67 = (b4_fwy*s4) + (b4_fwz*c4);
+        const bicycle_rider_lean_real c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t67) - (p_rear_frame_d5*t65);
+        const bicycle_rider_lean_real c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t66) + (p_rear_frame_d5*t64);
+        const bicycle_rider_lean_real c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t67) + (p_rear_frame_d4*t65);
+        const bicycle_rider_lean_real Q3 = b2_kwy*p_front_wheel_iyy;
+        const bicycle_rider_lean_real c2_3_fwx = b2_fwx + b3_fwx;
+        const bicycle_rider_lean_real c2_3_fwz = b2_fwz + b3_fwz;
+        const bicycle_rider_lean_real Q2 = (b2_upy*pc_48) + c2_3_fwz;
+        const bicycle_rider_lean_real c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
+        const bicycle_rider_lean_real t76 = (b2_fvx*s2) + (b2_fvy*c2);
+        const bicycle_rider_lean_real c0_2_fvy = c0_4_fvy + t76;
+        const bicycle_rider_lean_real c0_2_fvz = b2_fvz + c0_4_fvz;
+        const bicycle_rider_lean_real c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
+        const bicycle_rider_lean_real c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
+        const bicycle_rider_lean_real c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t76);
+        const bicycle_rider_lean_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const bicycle_rider_lean_real c0_1_fwz = b1_fwz + c0_2_fwz;
+        const bicycle_rider_lean_real t80 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_rider_lean_real t81 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const bicycle_rider_lean_real t82 = t81*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t80*up0_x) + t82);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t81);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t80);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t83 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t83) + t82);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t81);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t83);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
+        const bicycle_rider_lean_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t80*up0_x) + t82);
+        const bicycle_rider_lean_real dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t81);
+        const bicycle_rider_lean_real dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const bicycle_rider_lean_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t80);
+        const bicycle_rider_lean_real dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const bicycle_rider_lean_real dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const bicycle_rider_lean_real t83 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const bicycle_rider_lean_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t83) + t82);
+        const bicycle_rider_lean_real dt_front_k = dt_front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t81);
+        const bicycle_rider_lean_real dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
+        const bicycle_rider_lean_real dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t83);
+        const bicycle_rider_lean_real dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const bicycle_rider_lean_real dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
         /* M H and F - tau */
-        const real_t g0 = c0_2_fvx + (pc_57*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_57*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_57*up0_z);
-        const real_t t84 = p_g*up0_z;
-        const real_t t85 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t84) - (t85*up0_y);
-        const real_t g4 = c0_2_fwy - (c0_2_hx*t84) + (t85*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t g7 = Q2 - u_tau_bike_q7;
-        const real_t g8 = Q3 - u_tau_bike_q8;
-        const real_t g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref)) - u_tau_seat_q;
+        const bicycle_rider_lean_real g0 = c0_2_fvx + (pc_57*up0_x);
+        const bicycle_rider_lean_real g1 = c0_2_fvy + (pc_57*up0_y);
+        const bicycle_rider_lean_real g2 = c0_2_fvz + (pc_57*up0_z);
+        const bicycle_rider_lean_real t84 = p_g*up0_z;
+        const bicycle_rider_lean_real t85 = c0_2_hz*p_g;
+        const bicycle_rider_lean_real g3 = c0_1_fwx + (c0_2_hy*t84) - (t85*up0_y);
+        const bicycle_rider_lean_real g4 = c0_2_fwy - (c0_2_hx*t84) + (t85*up0_x);
+        const bicycle_rider_lean_real g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const bicycle_rider_lean_real g7 = Q2 - u_tau_bike_q7;
+        const bicycle_rider_lean_real g8 = Q3 - u_tau_bike_q8;
+        const bicycle_rider_lean_real g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref)) - u_tau_seat_q;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t86 = -c0_2_hy;
-        const real_t t87 = -c0_2_hz;
-        const real_t t88 = -c0_2_hx;
-        const real_t t89 = -rear_Px;
-        const real_t t90 = 2.0*x_quat_w*x_quat_z;
-        const real_t t91 = 2.0*t13;
-        const real_t out0_ = pc_56;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = c0_2_hz;
-        const real_t out5_ = t86;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = w2_0vx;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = w4_0vx;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = pc_56;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = t87;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = c0_2_hx;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = w2_0vy;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = w4_0vy;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = pc_56;
-        const real_t out23_ = c0_2_hy;
-        const real_t out24_ = t88;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = w4_0vz;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = t87;
-        const real_t out32_ = c0_2_hy;
-        const real_t out33_ = c0_1_I00;
-        const real_t out34_ = c0_2_I01;
-        const real_t out35_ = c0_2_I02;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = w2_0wx;
-        const real_t out38_ = w3_0wx;
-        const real_t out39_ = w4_0wx;
-        const real_t out40_ = c0_2_hz;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = t88;
-        const real_t out43_ = c0_2_I01;
-        const real_t out44_ = c0_1_I11;
-        const real_t out45_ = c0_2_I12;
-        const real_t out46_ = p_rear_wheel_iyy;
-        const real_t out47_ = w2_0wy;
-        const real_t out48_ = w3_0wy;
-        const real_t out49_ = w4_0wy;
-        const real_t out50_ = t86;
-        const real_t out51_ = c0_2_hx;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = c0_2_I02;
-        const real_t out54_ = c0_2_I12;
-        const real_t out55_ = c0_1_I22;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = w2_0wz;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = w4_0wz;
-        const real_t out60_ = 0.0;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = p_rear_wheel_iyy;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = p_rear_wheel_iyy;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = 0.0;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = w2_0vx;
-        const real_t out71_ = w2_0vy;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = w2_0wx;
-        const real_t out74_ = w2_0wy;
-        const real_t out75_ = w2_0wz;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = c2_3_I22;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = 0.0;
-        const real_t out83_ = w3_0wx;
-        const real_t out84_ = w3_0wy;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = p_front_wheel_iyy;
-        const real_t out89_ = 0.0;
-        const real_t out90_ = w4_0vx;
-        const real_t out91_ = w4_0vy;
-        const real_t out92_ = w4_0vz;
-        const real_t out93_ = w4_0wx;
-        const real_t out94_ = w4_0wy;
-        const real_t out95_ = w4_0wz;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = b4_I00;
-        const real_t out100_ = g0;
-        const real_t out101_ = g1;
-        const real_t out102_ = g2;
-        const real_t out103_ = g3;
-        const real_t out104_ = g4;
-        const real_t out105_ = g5;
-        const real_t out106_ = -u_tau_bike_q6;
-        const real_t out107_ = g7;
-        const real_t out108_ = g8;
-        const real_t out109_ = g9;
-        const real_t out110_ = 1.0;
-        const real_t out111_ = 0.0;
-        const real_t out112_ = 0.0;
-        const real_t out113_ = 0.0;
-        const real_t out114_ = rear_Pz;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = rear_Pz;
-        const real_t out117_ = 0.0;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
-        const real_t out120_ = 0.0;
-        const real_t out121_ = 1.0;
-        const real_t out122_ = 0.0;
-        const real_t out123_ = -rear_Pz;
-        const real_t out124_ = 0.0;
-        const real_t out125_ = rear_Px;
-        const real_t out126_ = 0.0;
-        const real_t out127_ = 0.0;
-        const real_t out128_ = 0.0;
-        const real_t out129_ = 0.0;
-        const real_t out130_ = 0.0;
-        const real_t out131_ = 0.0;
-        const real_t out132_ = 1.0;
-        const real_t out133_ = 0.0;
-        const real_t out134_ = t89;
-        const real_t out135_ = 0.0;
-        const real_t out136_ = t89;
-        const real_t out137_ = 0.0;
-        const real_t out138_ = 0.0;
-        const real_t out139_ = 0.0;
-        const real_t out140_ = c2;
-        const real_t out141_ = s2;
-        const real_t out142_ = 0.0;
-        const real_t out143_ = front_C0_3;
-        const real_t out144_ = front_C0_4;
-        const real_t out145_ = b2_J0_5;
-        const real_t out146_ = 0.0;
-        const real_t out147_ = 0.0;
-        const real_t out148_ = front_Pz;
-        const real_t out149_ = 0.0;
-        const real_t out150_ = -s2;
-        const real_t out151_ = c2;
-        const real_t out152_ = 0.0;
-        const real_t out153_ = front_C1_3;
-        const real_t out154_ = front_C1_4;
-        const real_t out155_ = front_C1_5;
-        const real_t out156_ = 0.0;
-        const real_t out157_ = front_C1_7;
-        const real_t out158_ = 0.0;
-        const real_t out159_ = 0.0;
-        const real_t out160_ = 0.0;
-        const real_t out161_ = 0.0;
-        const real_t out162_ = 1.0;
-        const real_t out163_ = front_C2_3;
-        const real_t out164_ = front_C2_4;
-        const real_t out165_ = 0.0;
-        const real_t out166_ = 0.0;
-        const real_t out167_ = 0.0;
-        const real_t out168_ = -front_Px;
-        const real_t out169_ = 0.0;
-        const real_t out170_ = dt_rear_vPx;
-        const real_t out171_ = dt_rear_vPy;
-        const real_t out172_ = dt_rear_vPz;
-        const real_t out173_ = dt_front_vPx;
-        const real_t out174_ = dt_front_vPy;
-        const real_t out175_ = dt_front_vPz;
-        const real_t out176_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out177_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out178_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out179_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out180_ = (x_V0x*(-t11 - t91)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t90)) + (x_V0z*(t1 + t3));
-        const real_t out181_ = (x_V0x*((x_quat_y*t2) + t90)) + (x_V0y*(-t9 - t91 + 1.0)) + (x_V0z*(-t5 + t6));
-        const real_t out182_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);
-        const real_t out183_ = x_bike_u6;
-        const real_t out184_ = x_bike_u7;
-        const real_t out185_ = x_bike_u8;
-        const real_t out186_ = x_seat_u;
+        const bicycle_rider_lean_real half_Omega0x = (0.5)*x_Omega0x;
+        const bicycle_rider_lean_real half_Omega0y = (0.5)*x_Omega0y;
+        const bicycle_rider_lean_real half_Omega0z = (0.5)*x_Omega0z;
+        const bicycle_rider_lean_real t86 = -c0_2_hy;
+        const bicycle_rider_lean_real t87 = -c0_2_hz;
+        const bicycle_rider_lean_real t88 = -c0_2_hx;
+        const bicycle_rider_lean_real t89 = -rear_Px;
+        const bicycle_rider_lean_real t90 = 2.0*x_quat_w*x_quat_z;
+        const bicycle_rider_lean_real t91 = 2.0*t13;
+        const bicycle_rider_lean_real out0_ = pc_56;
+        const bicycle_rider_lean_real out1_ = 0.0;
+        const bicycle_rider_lean_real out2_ = 0.0;
+        const bicycle_rider_lean_real out3_ = 0.0;
+        const bicycle_rider_lean_real out4_ = c0_2_hz;
+        const bicycle_rider_lean_real out5_ = t86;
+        const bicycle_rider_lean_real out6_ = 0.0;
+        const bicycle_rider_lean_real out7_ = w2_0vx;
+        const bicycle_rider_lean_real out8_ = 0.0;
+        const bicycle_rider_lean_real out9_ = w4_0vx;
+        const bicycle_rider_lean_real out10_ = 0.0;
+        const bicycle_rider_lean_real out11_ = pc_56;
+        const bicycle_rider_lean_real out12_ = 0.0;
+        const bicycle_rider_lean_real out13_ = t87;
+        const bicycle_rider_lean_real out14_ = 0.0;
+        const bicycle_rider_lean_real out15_ = c0_2_hx;
+        const bicycle_rider_lean_real out16_ = 0.0;
+        const bicycle_rider_lean_real out17_ = w2_0vy;
+        const bicycle_rider_lean_real out18_ = 0.0;
+        const bicycle_rider_lean_real out19_ = w4_0vy;
+        const bicycle_rider_lean_real out20_ = 0.0;
+        const bicycle_rider_lean_real out21_ = 0.0;
+        const bicycle_rider_lean_real out22_ = pc_56;
+        const bicycle_rider_lean_real out23_ = c0_2_hy;
+        const bicycle_rider_lean_real out24_ = t88;
+        const bicycle_rider_lean_real out25_ = 0.0;
+        const bicycle_rider_lean_real out26_ = 0.0;
+        const bicycle_rider_lean_real out27_ = 0.0;
+        const bicycle_rider_lean_real out28_ = 0.0;
+        const bicycle_rider_lean_real out29_ = w4_0vz;
+        const bicycle_rider_lean_real out30_ = 0.0;
+        const bicycle_rider_lean_real out31_ = t87;
+        const bicycle_rider_lean_real out32_ = c0_2_hy;
+        const bicycle_rider_lean_real out33_ = c0_1_I00;
+        const bicycle_rider_lean_real out34_ = c0_2_I01;
+        const bicycle_rider_lean_real out35_ = c0_2_I02;
+        const bicycle_rider_lean_real out36_ = 0.0;
+        const bicycle_rider_lean_real out37_ = w2_0wx;
+        const bicycle_rider_lean_real out38_ = w3_0wx;
+        const bicycle_rider_lean_real out39_ = w4_0wx;
+        const bicycle_rider_lean_real out40_ = c0_2_hz;
+        const bicycle_rider_lean_real out41_ = 0.0;
+        const bicycle_rider_lean_real out42_ = t88;
+        const bicycle_rider_lean_real out43_ = c0_2_I01;
+        const bicycle_rider_lean_real out44_ = c0_1_I11;
+        const bicycle_rider_lean_real out45_ = c0_2_I12;
+        const bicycle_rider_lean_real out46_ = p_rear_wheel_iyy;
+        const bicycle_rider_lean_real out47_ = w2_0wy;
+        const bicycle_rider_lean_real out48_ = w3_0wy;
+        const bicycle_rider_lean_real out49_ = w4_0wy;
+        const bicycle_rider_lean_real out50_ = t86;
+        const bicycle_rider_lean_real out51_ = c0_2_hx;
+        const bicycle_rider_lean_real out52_ = 0.0;
+        const bicycle_rider_lean_real out53_ = c0_2_I02;
+        const bicycle_rider_lean_real out54_ = c0_2_I12;
+        const bicycle_rider_lean_real out55_ = c0_1_I22;
+        const bicycle_rider_lean_real out56_ = 0.0;
+        const bicycle_rider_lean_real out57_ = w2_0wz;
+        const bicycle_rider_lean_real out58_ = 0.0;
+        const bicycle_rider_lean_real out59_ = w4_0wz;
+        const bicycle_rider_lean_real out60_ = 0.0;
+        const bicycle_rider_lean_real out61_ = 0.0;
+        const bicycle_rider_lean_real out62_ = 0.0;
+        const bicycle_rider_lean_real out63_ = 0.0;
+        const bicycle_rider_lean_real out64_ = p_rear_wheel_iyy;
+        const bicycle_rider_lean_real out65_ = 0.0;
+        const bicycle_rider_lean_real out66_ = p_rear_wheel_iyy;
+        const bicycle_rider_lean_real out67_ = 0.0;
+        const bicycle_rider_lean_real out68_ = 0.0;
+        const bicycle_rider_lean_real out69_ = 0.0;
+        const bicycle_rider_lean_real out70_ = w2_0vx;
+        const bicycle_rider_lean_real out71_ = w2_0vy;
+        const bicycle_rider_lean_real out72_ = 0.0;
+        const bicycle_rider_lean_real out73_ = w2_0wx;
+        const bicycle_rider_lean_real out74_ = w2_0wy;
+        const bicycle_rider_lean_real out75_ = w2_0wz;
+        const bicycle_rider_lean_real out76_ = 0.0;
+        const bicycle_rider_lean_real out77_ = c2_3_I22;
+        const bicycle_rider_lean_real out78_ = 0.0;
+        const bicycle_rider_lean_real out79_ = 0.0;
+        const bicycle_rider_lean_real out80_ = 0.0;
+        const bicycle_rider_lean_real out81_ = 0.0;
+        const bicycle_rider_lean_real out82_ = 0.0;
+        const bicycle_rider_lean_real out83_ = w3_0wx;
+        const bicycle_rider_lean_real out84_ = w3_0wy;
+        const bicycle_rider_lean_real out85_ = 0.0;
+        const bicycle_rider_lean_real out86_ = 0.0;
+        const bicycle_rider_lean_real out87_ = 0.0;
+        const bicycle_rider_lean_real out88_ = p_front_wheel_iyy;
+        const bicycle_rider_lean_real out89_ = 0.0;
+        const bicycle_rider_lean_real out90_ = w4_0vx;
+        const bicycle_rider_lean_real out91_ = w4_0vy;
+        const bicycle_rider_lean_real out92_ = w4_0vz;
+        const bicycle_rider_lean_real out93_ = w4_0wx;
+        const bicycle_rider_lean_real out94_ = w4_0wy;
+        const bicycle_rider_lean_real out95_ = w4_0wz;
+        const bicycle_rider_lean_real out96_ = 0.0;
+        const bicycle_rider_lean_real out97_ = 0.0;
+        const bicycle_rider_lean_real out98_ = 0.0;
+        const bicycle_rider_lean_real out99_ = b4_I00;
+        const bicycle_rider_lean_real out100_ = g0;
+        const bicycle_rider_lean_real out101_ = g1;
+        const bicycle_rider_lean_real out102_ = g2;
+        const bicycle_rider_lean_real out103_ = g3;
+        const bicycle_rider_lean_real out104_ = g4;
+        const bicycle_rider_lean_real out105_ = g5;
+        const bicycle_rider_lean_real out106_ = -u_tau_bike_q6;
+        const bicycle_rider_lean_real out107_ = g7;
+        const bicycle_rider_lean_real out108_ = g8;
+        const bicycle_rider_lean_real out109_ = g9;
+        const bicycle_rider_lean_real out110_ = 1.0;
+        const bicycle_rider_lean_real out111_ = 0.0;
+        const bicycle_rider_lean_real out112_ = 0.0;
+        const bicycle_rider_lean_real out113_ = 0.0;
+        const bicycle_rider_lean_real out114_ = rear_Pz;
+        const bicycle_rider_lean_real out115_ = 0.0;
+        const bicycle_rider_lean_real out116_ = rear_Pz;
+        const bicycle_rider_lean_real out117_ = 0.0;
+        const bicycle_rider_lean_real out118_ = 0.0;
+        const bicycle_rider_lean_real out119_ = 0.0;
+        const bicycle_rider_lean_real out120_ = 0.0;
+        const bicycle_rider_lean_real out121_ = 1.0;
+        const bicycle_rider_lean_real out122_ = 0.0;
+        const bicycle_rider_lean_real out123_ = -rear_Pz;
+        const bicycle_rider_lean_real out124_ = 0.0;
+        const bicycle_rider_lean_real out125_ = rear_Px;
+        const bicycle_rider_lean_real out126_ = 0.0;
+        const bicycle_rider_lean_real out127_ = 0.0;
+        const bicycle_rider_lean_real out128_ = 0.0;
+        const bicycle_rider_lean_real out129_ = 0.0;
+        const bicycle_rider_lean_real out130_ = 0.0;
+        const bicycle_rider_lean_real out131_ = 0.0;
+        const bicycle_rider_lean_real out132_ = 1.0;
+        const bicycle_rider_lean_real out133_ = 0.0;
+        const bicycle_rider_lean_real out134_ = t89;
+        const bicycle_rider_lean_real out135_ = 0.0;
+        const bicycle_rider_lean_real out136_ = t89;
+        const bicycle_rider_lean_real out137_ = 0.0;
+        const bicycle_rider_lean_real out138_ = 0.0;
+        const bicycle_rider_lean_real out139_ = 0.0;
+        const bicycle_rider_lean_real out140_ = c2;
+        const bicycle_rider_lean_real out141_ = s2;
+        const bicycle_rider_lean_real out142_ = 0.0;
+        const bicycle_rider_lean_real out143_ = front_C0_3;
+        const bicycle_rider_lean_real out144_ = front_C0_4;
+        const bicycle_rider_lean_real out145_ = b2_J0_5;
+        const bicycle_rider_lean_real out146_ = 0.0;
+        const bicycle_rider_lean_real out147_ = 0.0;
+        const bicycle_rider_lean_real out148_ = front_Pz;
+        const bicycle_rider_lean_real out149_ = 0.0;
+        const bicycle_rider_lean_real out150_ = -s2;
+        const bicycle_rider_lean_real out151_ = c2;
+        const bicycle_rider_lean_real out152_ = 0.0;
+        const bicycle_rider_lean_real out153_ = front_C1_3;
+        const bicycle_rider_lean_real out154_ = front_C1_4;
+        const bicycle_rider_lean_real out155_ = front_C1_5;
+        const bicycle_rider_lean_real out156_ = 0.0;
+        const bicycle_rider_lean_real out157_ = front_C1_7;
+        const bicycle_rider_lean_real out158_ = 0.0;
+        const bicycle_rider_lean_real out159_ = 0.0;
+        const bicycle_rider_lean_real out160_ = 0.0;
+        const bicycle_rider_lean_real out161_ = 0.0;
+        const bicycle_rider_lean_real out162_ = 1.0;
+        const bicycle_rider_lean_real out163_ = front_C2_3;
+        const bicycle_rider_lean_real out164_ = front_C2_4;
+        const bicycle_rider_lean_real out165_ = 0.0;
+        const bicycle_rider_lean_real out166_ = 0.0;
+        const bicycle_rider_lean_real out167_ = 0.0;
+        const bicycle_rider_lean_real out168_ = -front_Px;
+        const bicycle_rider_lean_real out169_ = 0.0;
+        const bicycle_rider_lean_real out170_ = dt_rear_vPx;
+        const bicycle_rider_lean_real out171_ = dt_rear_vPy;
+        const bicycle_rider_lean_real out172_ = dt_rear_vPz;
+        const bicycle_rider_lean_real out173_ = dt_front_vPx;
+        const bicycle_rider_lean_real out174_ = dt_front_vPy;
+        const bicycle_rider_lean_real out175_ = dt_front_vPz;
+        const bicycle_rider_lean_real out176_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const bicycle_rider_lean_real out177_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const bicycle_rider_lean_real out178_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const bicycle_rider_lean_real out179_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const bicycle_rider_lean_real out180_ = (x_V0x*(-t11 - t91)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t90)) + (x_V0z*(t1 + t3));
+        const bicycle_rider_lean_real out181_ = (x_V0x*((x_quat_y*t2) + t90)) + (x_V0y*(-t9 - t91 + 1.0)) + (x_V0z*(-t5 + t6));
+        const bicycle_rider_lean_real out182_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);
+        const bicycle_rider_lean_real out183_ = x_bike_u6;
+        const bicycle_rider_lean_real out184_ = x_bike_u7;
+        const bicycle_rider_lean_real out185_ = x_bike_u8;
+        const bicycle_rider_lean_real out186_ = x_seat_u;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -3060,13 +3058,13 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 9 before CSE, 9 after. */
-static int bicycle_rider_lean_multiplier_map(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t T[BICYCLE_RIDER_LEAN_NLAMBDA * BICYCLE_RIDER_LEAN_ND])
+static int bicycle_rider_lean_multiplier_map(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real T[BICYCLE_RIDER_LEAN_NLAMBDA * BICYCLE_RIDER_LEAN_ND])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -3074,50 +3072,50 @@ static int bicycle_rider_lean_multiplier_map(const real_t x[BICYCLE_RIDER_LEAN_N
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 1.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 1.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = c2;
-        const real_t out22_ = -s2;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = s2;
-        const real_t out28_ = c2;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 1.0;
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real out0_ = 1.0;
+        const bicycle_rider_lean_real out1_ = 0.0;
+        const bicycle_rider_lean_real out2_ = 0.0;
+        const bicycle_rider_lean_real out3_ = 0.0;
+        const bicycle_rider_lean_real out4_ = 0.0;
+        const bicycle_rider_lean_real out5_ = 0.0;
+        const bicycle_rider_lean_real out6_ = 0.0;
+        const bicycle_rider_lean_real out7_ = 1.0;
+        const bicycle_rider_lean_real out8_ = 0.0;
+        const bicycle_rider_lean_real out9_ = 0.0;
+        const bicycle_rider_lean_real out10_ = 0.0;
+        const bicycle_rider_lean_real out11_ = 0.0;
+        const bicycle_rider_lean_real out12_ = 0.0;
+        const bicycle_rider_lean_real out13_ = 0.0;
+        const bicycle_rider_lean_real out14_ = 1.0;
+        const bicycle_rider_lean_real out15_ = 0.0;
+        const bicycle_rider_lean_real out16_ = 0.0;
+        const bicycle_rider_lean_real out17_ = 0.0;
+        const bicycle_rider_lean_real out18_ = 0.0;
+        const bicycle_rider_lean_real out19_ = 0.0;
+        const bicycle_rider_lean_real out20_ = 0.0;
+        const bicycle_rider_lean_real out21_ = c2;
+        const bicycle_rider_lean_real out22_ = -s2;
+        const bicycle_rider_lean_real out23_ = 0.0;
+        const bicycle_rider_lean_real out24_ = 0.0;
+        const bicycle_rider_lean_real out25_ = 0.0;
+        const bicycle_rider_lean_real out26_ = 0.0;
+        const bicycle_rider_lean_real out27_ = s2;
+        const bicycle_rider_lean_real out28_ = c2;
+        const bicycle_rider_lean_real out29_ = 0.0;
+        const bicycle_rider_lean_real out30_ = 0.0;
+        const bicycle_rider_lean_real out31_ = 0.0;
+        const bicycle_rider_lean_real out32_ = 0.0;
+        const bicycle_rider_lean_real out33_ = 0.0;
+        const bicycle_rider_lean_real out34_ = 0.0;
+        const bicycle_rider_lean_real out35_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
@@ -3165,292 +3163,292 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): bicycle_rider_lean_velocity_completion, which computes it with the rest, unwanted here. */
-int bicycle_rider_lean_input_map(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t B[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN])
+int bicycle_rider_lean_input_map(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real B[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN])
 {
-    real_t vD_[BICYCLE_RIDER_LEAN_ND];     /* computed on the way, not returned */
+    bicycle_rider_lean_real vD_[BICYCLE_RIDER_LEAN_ND];     /* computed on the way, not returned */
     return bicycle_rider_lean_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 574 before CSE, 481 after. */
-int bicycle_rider_lean_mass_matrix(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV])
+int bicycle_rider_lean_mass_matrix(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
-    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
-    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
-    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
-    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
-    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
-    const real_t b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
-    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
-    const real_t c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
-    const real_t c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
-    const real_t c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
-    const real_t c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
-    const real_t c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
-    const real_t c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
-    const real_t lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
-    const real_t lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
-    const real_t lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
-    const real_t pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
-    const real_t pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
-    const real_t pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
+    const bicycle_rider_lean_real p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const bicycle_rider_lean_real p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const bicycle_rider_lean_real p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const bicycle_rider_lean_real p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const bicycle_rider_lean_real b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const bicycle_rider_lean_real b4_I00 = pw[BICYCLE_RIDER_LEAN_PW_B4_I00];
+    const bicycle_rider_lean_real b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const bicycle_rider_lean_real c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
+    const bicycle_rider_lean_real c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
+    const bicycle_rider_lean_real c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
+    const bicycle_rider_lean_real c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
+    const bicycle_rider_lean_real c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
+    const bicycle_rider_lean_real c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
+    const bicycle_rider_lean_real lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
+    const bicycle_rider_lean_real lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
+    const bicycle_rider_lean_real lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
+    const bicycle_rider_lean_real pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const bicycle_rider_lean_real pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const bicycle_rider_lean_real pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const bicycle_rider_lean_real pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
+    const bicycle_rider_lean_real pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
+    const bicycle_rider_lean_real pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
+    const bicycle_rider_lean_real pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
+    const bicycle_rider_lean_real pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
+    const bicycle_rider_lean_real pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
+    const bicycle_rider_lean_real pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
+    const bicycle_rider_lean_real pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
+    const bicycle_rider_lean_real pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
+    const bicycle_rider_lean_real pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
+    const bicycle_rider_lean_real pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
+    const bicycle_rider_lean_real pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
+    const bicycle_rider_lean_real pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
+    const bicycle_rider_lean_real pc_41 = pw[BICYCLE_RIDER_LEAN_PW_PC_41];
+    const bicycle_rider_lean_real pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
+    const bicycle_rider_lean_real pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
+    const bicycle_rider_lean_real pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
+    const bicycle_rider_lean_real pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
+    const bicycle_rider_lean_real pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
+    const bicycle_rider_lean_real pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
+    const bicycle_rider_lean_real pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
+    const bicycle_rider_lean_real pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
+    const bicycle_rider_lean_real pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
+    const bicycle_rider_lean_real pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
+    const bicycle_rider_lean_real pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
+    const bicycle_rider_lean_real pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
+    const bicycle_rider_lean_real pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
+    const bicycle_rider_lean_real pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
-        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
-        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const bicycle_rider_lean_real s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t4 = -p_front_frame_d2*s2;
-        const real_t b3_J0_3 = t4;
-        const real_t t5 = c2*p_front_frame_d2;
-        const real_t b3_J1_3 = -t5;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t5;
-        const real_t b3_J1_4 = t4;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_rider_lean_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_rider_lean_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_rider_lean_real t4 = -p_front_frame_d2*s2;
+        const bicycle_rider_lean_real b3_J0_3 = t4;
+        const bicycle_rider_lean_real t5 = c2*p_front_frame_d2;
+        const bicycle_rider_lean_real b3_J1_3 = -t5;
+        const bicycle_rider_lean_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real b3_J0_4 = t5;
+        const bicycle_rider_lean_real b3_J1_4 = t4;
+        const bicycle_rider_lean_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t t6 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
-        const real_t t7 = (pc*t6) + pc_31;
-        const real_t t8 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
-        const real_t t9 = pc_0*t6;
-        const real_t t10 = pc_35 + t9;
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real t6 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
+        const bicycle_rider_lean_real t7 = (pc*t6) + pc_31;
+        const bicycle_rider_lean_real t8 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
+        const bicycle_rider_lean_real t9 = pc_0*t6;
+        const bicycle_rider_lean_real t10 = pc_35 + t9;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_hx = (c4*pc_36) + pc_37;
-        const real_t c0_4_hy = -b4_hz*s4;
-        const real_t c0_4_hz = (c4*pc_38) + pc_39;
-        const real_t t11 = c4*pc_40;
-        const real_t t12 = p_pelvis_iyz*s4;
-        const real_t t13 = (c4*p_pelvis_izz) + t12;
-        const real_t t14 = c4*p_pelvis_iyz;
-        const real_t t15 = (b4_I11*s4) + t14;
-        const real_t t16 = (c4*t13) + (s4*t15);
-        const real_t t17 = (pc*t16) + t9;
-        const real_t c0_4_I00 = (pc*t17) + (pc_0*t7) + pc_41 + t11;
-        const real_t c0_4_I01 = (pc*((c4*t15) - (s4*t13))) + (pc_0*t8) + (pc_42*s4);
-        const real_t c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t17) + (pc_1*t7) + pc_44;
-        const real_t t18 = c4*pc_45;
-        const real_t t19 = (b4_I11*c4) - t12;
-        const real_t t20 = -(p_pelvis_izz*s4) + t14;
-        const real_t c0_4_I11 = (c4*t19) + pc_46 - (s4*t20) + t11 + t18;
-        const real_t c0_4_I12 = (pc_0*((c4*t20) + (s4*t19))) + (pc_1*t8) + (pc_30*s4);
-        const real_t c0_4_I22 = (pc_0*((pc_0*t16) + (pc_1*t6))) + (pc_1*t10) + pc_47 + t18;
-        const real_t t21 = c2_3_hx*s2;
-        const real_t t22 = c2*c2_3_hx;
-        const real_t t23 = c2*c2_3_I02;
-        const real_t t24 = c2_3_I02*s2;
-        const real_t c0_2_hx = c0_4_hx + pc_50 + t22;
-        const real_t c0_2_hy = c0_4_hy + t21;
-        const real_t c0_2_hz = c0_4_hz + c2_3_hz;
-        const real_t t25 = (c2*c2);
-        const real_t t26 = (s2*s2);
-        const real_t c0_2_I00 = c0_4_I00 + (c2_3_I00*t25) + (c2_3_I11*t26);
-        const real_t t27 = c2*s2;
-        const real_t c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t27*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = c0_4_I02 + pc_52 + t23;
-        const real_t t28 = c2*pc_53;
-        const real_t c0_2_I11 = c0_4_I11 + (c2_3_I00*t26) + (c2_3_I11*t25) + pc_54 + t28;
-        const real_t c0_2_I12 = c0_4_I12 + t24;
-        const real_t c0_2_I22 = c0_4_I22 + pc_55 + t28;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_4_hx = (c4*pc_36) + pc_37;
+        const bicycle_rider_lean_real c0_4_hy = -b4_hz*s4;
+        const bicycle_rider_lean_real c0_4_hz = (c4*pc_38) + pc_39;
+        const bicycle_rider_lean_real t11 = c4*pc_40;
+        const bicycle_rider_lean_real t12 = p_pelvis_iyz*s4;
+        const bicycle_rider_lean_real t13 = (c4*p_pelvis_izz) + t12;
+        const bicycle_rider_lean_real t14 = c4*p_pelvis_iyz;
+        const bicycle_rider_lean_real t15 = (b4_I11*s4) + t14;
+        const bicycle_rider_lean_real t16 = (c4*t13) + (s4*t15);
+        const bicycle_rider_lean_real t17 = (pc*t16) + t9;
+        const bicycle_rider_lean_real c0_4_I00 = (pc*t17) + (pc_0*t7) + pc_41 + t11;
+        const bicycle_rider_lean_real c0_4_I01 = (pc*((c4*t15) - (s4*t13))) + (pc_0*t8) + (pc_42*s4);
+        const bicycle_rider_lean_real c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*t17) + (pc_1*t7) + pc_44;
+        const bicycle_rider_lean_real t18 = c4*pc_45;
+        const bicycle_rider_lean_real t19 = (b4_I11*c4) - t12;
+        const bicycle_rider_lean_real t20 = -(p_pelvis_izz*s4) + t14;
+        const bicycle_rider_lean_real c0_4_I11 = (c4*t19) + pc_46 - (s4*t20) + t11 + t18;
+        const bicycle_rider_lean_real c0_4_I12 = (pc_0*((c4*t20) + (s4*t19))) + (pc_1*t8) + (pc_30*s4);
+        const bicycle_rider_lean_real c0_4_I22 = (pc_0*((pc_0*t16) + (pc_1*t6))) + (pc_1*t10) + pc_47 + t18;
+        const bicycle_rider_lean_real t21 = c2_3_hx*s2;
+        const bicycle_rider_lean_real t22 = c2*c2_3_hx;
+        const bicycle_rider_lean_real t23 = c2*c2_3_I02;
+        const bicycle_rider_lean_real t24 = c2_3_I02*s2;
+        const bicycle_rider_lean_real c0_2_hx = c0_4_hx + pc_50 + t22;
+        const bicycle_rider_lean_real c0_2_hy = c0_4_hy + t21;
+        const bicycle_rider_lean_real c0_2_hz = c0_4_hz + c2_3_hz;
+        const bicycle_rider_lean_real t25 = (c2*c2);
+        const bicycle_rider_lean_real t26 = (s2*s2);
+        const bicycle_rider_lean_real c0_2_I00 = c0_4_I00 + (c2_3_I00*t25) + (c2_3_I11*t26);
+        const bicycle_rider_lean_real t27 = c2*s2;
+        const bicycle_rider_lean_real c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t27*(c2_3_I00 - c2_3_I11));
+        const bicycle_rider_lean_real c0_2_I02 = c0_4_I02 + pc_52 + t23;
+        const bicycle_rider_lean_real t28 = c2*pc_53;
+        const bicycle_rider_lean_real c0_2_I11 = c0_4_I11 + (c2_3_I00*t26) + (c2_3_I11*t25) + pc_54 + t28;
+        const bicycle_rider_lean_real c0_2_I12 = c0_4_I12 + t24;
+        const bicycle_rider_lean_real c0_2_I22 = c0_4_I22 + pc_55 + t28;
+        const bicycle_rider_lean_real c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0vx = pc_28*s4;
-        const real_t w4_0vy = -b4_hz*c4;
-        const real_t w4_0vz = pc_29*s4;
-        const real_t w4_0wx = (c4*pc_30) + t7;
-        const real_t w4_0wy = (s4*(pc_32 + pc_33)) + t8;
-        const real_t w4_0wz = (c4*pc_34) + t10;
-        const real_t w3_0wx = -p_front_wheel_iyy*s2;
-        const real_t w3_0wy = c2*p_front_wheel_iyy;
-        const real_t w2_0vx = -t21;
-        const real_t w2_0vy = t22;
-        const real_t w2_0wx = t23;
-        const real_t w2_0wy = t24;
-        const real_t w2_0wz = (c2*pc_49) + c2_3_I22;
-        const real_t t29 = (up0_z*up0_z);
+        const bicycle_rider_lean_real w4_0vx = pc_28*s4;
+        const bicycle_rider_lean_real w4_0vy = -b4_hz*c4;
+        const bicycle_rider_lean_real w4_0vz = pc_29*s4;
+        const bicycle_rider_lean_real w4_0wx = (c4*pc_30) + t7;
+        const bicycle_rider_lean_real w4_0wy = (s4*(pc_32 + pc_33)) + t8;
+        const bicycle_rider_lean_real w4_0wz = (c4*pc_34) + t10;
+        const bicycle_rider_lean_real w3_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_rider_lean_real w3_0wy = c2*p_front_wheel_iyy;
+        const bicycle_rider_lean_real w2_0vx = -t21;
+        const bicycle_rider_lean_real w2_0vy = t22;
+        const bicycle_rider_lean_real w2_0wx = t23;
+        const bicycle_rider_lean_real w2_0wy = t24;
+        const bicycle_rider_lean_real w2_0wz = (c2*pc_49) + c2_3_I22;
+        const bicycle_rider_lean_real t29 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t29 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t29 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t29;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t29;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row1) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t30 = -front_Pz*s2;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t30 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t30;
-        const real_t t31 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t31;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t31;
-        const real_t front_C1_4 = b3_J1_4 + t30;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_rider_lean_real front_C0_3 = b3_J0_3 + t30;
+        const bicycle_rider_lean_real t31 = c2*front_Pz;
+        const bicycle_rider_lean_real front_C1_3 = b3_J1_3 - t31;
+        const bicycle_rider_lean_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_rider_lean_real front_C0_4 = b3_J0_4 + t31;
+        const bicycle_rider_lean_real front_C1_4 = b3_J1_4 + t30;
+        const bicycle_rider_lean_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_rider_lean_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_rider_lean_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a1_3_0 = front_C2_4 + rear_Px;
-        const real_t lu_inv1 = -1.0/front_Px;
-        const real_t lu_L3_1 = front_Pz*lu_inv1;
-        const real_t lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
-        const real_t t32 = c2*rear_Pz;
-        const real_t lu_a3_3_2 = lu_a3_3_1 - t32;
+        const bicycle_rider_lean_real lu_a1_3_0 = front_C2_4 + rear_Px;
+        const bicycle_rider_lean_real lu_inv1 = -1.0/front_Px;
+        const bicycle_rider_lean_real lu_L3_1 = front_Pz*lu_inv1;
+        const bicycle_rider_lean_real lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
+        const bicycle_rider_lean_real t32 = c2*rear_Pz;
+        const bicycle_rider_lean_real lu_a3_3_2 = lu_a3_3_1 - t32;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t t33 = rear_Pz*s2;
-        const real_t lu_a5_3_2 = front_C1_4 + t33;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = c2 - (lu_L5_3*s2);
-        const real_t lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
-        const real_t lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
+        const bicycle_rider_lean_real t33 = rear_Pz*s2;
+        const bicycle_rider_lean_real lu_a5_3_2 = front_C1_4 + t33;
+        const bicycle_rider_lean_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_rider_lean_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_rider_lean_real lu_a5_4_3 = c2 - (lu_L5_3*s2);
+        const bicycle_rider_lean_real lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
+        const bicycle_rider_lean_real lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_rider_lean_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = (lu_L3_1*rear_Px) + t32;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - t33;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = -H0_z5*rear_Px;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
-        const real_t H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
-        const real_t H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
-        const real_t H0_z0 = (H0_z3*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
-        const real_t H1_z2 = -H1_z3*rear_Pz;
-        const real_t H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
-        const real_t H1_z0 = H1_z3*rear_Px;
-        const real_t H2_z5 = -front_C1_7*lu_inv5;
-        const real_t H2_z4 = -H2_z5*rear_Px;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
-        const real_t H2_z2 = -H2_z3*rear_Pz;
-        const real_t H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
-        const real_t H2_z0 = H2_z3*rear_Px;
+        const bicycle_rider_lean_real H0_y3 = (lu_L3_1*rear_Px) + t32;
+        const bicycle_rider_lean_real H0_y5 = -(H0_y3*lu_L5_3) - t33;
+        const bicycle_rider_lean_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_rider_lean_real H0_z4 = -H0_z5*rear_Px;
+        const bicycle_rider_lean_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
+        const bicycle_rider_lean_real H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
+        const bicycle_rider_lean_real H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
+        const bicycle_rider_lean_real H0_z0 = (H0_z3*rear_Px) + rear_Px;
+        const bicycle_rider_lean_real H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
+        const bicycle_rider_lean_real H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
+        const bicycle_rider_lean_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_rider_lean_real H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
+        const bicycle_rider_lean_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
+        const bicycle_rider_lean_real H1_z2 = -H1_z3*rear_Pz;
+        const bicycle_rider_lean_real H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
+        const bicycle_rider_lean_real H1_z0 = H1_z3*rear_Px;
+        const bicycle_rider_lean_real H2_z5 = -front_C1_7*lu_inv5;
+        const bicycle_rider_lean_real H2_z4 = -H2_z5*rear_Px;
+        const bicycle_rider_lean_real H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
+        const bicycle_rider_lean_real H2_z2 = -H2_z3*rear_Pz;
+        const bicycle_rider_lean_real H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
+        const bicycle_rider_lean_real H2_z0 = H2_z3*rear_Px;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
-        const real_t MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
-        const real_t MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
-        const real_t MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
-        const real_t MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
-        const real_t MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
-        const real_t MH3_1 = (H1_z0*c0_2_hy) + (H1_z1*w3_0wx) + (H1_z3*c0_2_I01) - (H1_z4*c0_2_hz) + (H1_z5*c0_2_I02) + c0_1_I00;
-        const real_t MH3_2 = (H2_z0*c0_2_hy) + (H2_z1*w3_0wx) + (H2_z3*c0_2_I01) - (H2_z4*c0_2_hz) + (H2_z5*c0_2_I02) + w2_0wx;
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
-        const real_t MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
-        const real_t MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
-        const real_t MH6_0 = (H0_z3*p_rear_wheel_iyy) + p_rear_wheel_iyy;
-        const real_t MH6_1 = H1_z3*p_rear_wheel_iyy;
-        const real_t MH6_2 = H2_z3*p_rear_wheel_iyy;
-        const real_t MH7_2 = (H2_z2*w2_0vx) + (H2_z3*w2_0wy) + (H2_z4*w2_0vy) + (H2_z5*w2_0wz) + c2_3_I22;
-        const real_t MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
-        const real_t MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
-        const real_t MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
+        const bicycle_rider_lean_real MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
+        const bicycle_rider_lean_real MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
+        const bicycle_rider_lean_real MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
+        const bicycle_rider_lean_real MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
+        const bicycle_rider_lean_real MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
+        const bicycle_rider_lean_real MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
+        const bicycle_rider_lean_real MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
+        const bicycle_rider_lean_real MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
+        const bicycle_rider_lean_real MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
+        const bicycle_rider_lean_real MH3_1 = (H1_z0*c0_2_hy) + (H1_z1*w3_0wx) + (H1_z3*c0_2_I01) - (H1_z4*c0_2_hz) + (H1_z5*c0_2_I02) + c0_1_I00;
+        const bicycle_rider_lean_real MH3_2 = (H2_z0*c0_2_hy) + (H2_z1*w3_0wx) + (H2_z3*c0_2_I01) - (H2_z4*c0_2_hz) + (H2_z5*c0_2_I02) + w2_0wx;
+        const bicycle_rider_lean_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
+        const bicycle_rider_lean_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
+        const bicycle_rider_lean_real MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
+        const bicycle_rider_lean_real MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
+        const bicycle_rider_lean_real MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
+        const bicycle_rider_lean_real MH6_0 = (H0_z3*p_rear_wheel_iyy) + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH6_1 = H1_z3*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH6_2 = H2_z3*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH7_2 = (H2_z2*w2_0vx) + (H2_z3*w2_0wy) + (H2_z4*w2_0vy) + (H2_z5*w2_0wz) + c2_3_I22;
+        const bicycle_rider_lean_real MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
+        const bicycle_rider_lean_real MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
+        const bicycle_rider_lean_real MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH0_0) + (H0_z3*MH4_0) + (H0_z4*MH1_0) + (H0_z5*MH5_0) + MH6_0;
+        const bicycle_rider_lean_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH8_0) + (H0_z2*MH0_0) + (H0_z3*MH4_0) + (H0_z4*MH1_0) + (H0_z5*MH5_0) + MH6_0;
         if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH0_1) + (H0_z3*MH4_1) + (H0_z4*MH1_1) + (H0_z5*MH5_1) + MH6_1;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH0_2) + (H0_z3*MH4_2) + (H0_z4*MH1_2) + (H0_z5*MH5_2) + MH6_2;
-        const real_t Mr0_3 = (H0_z0*w4_0vz) + (H0_z2*w4_0vx) + (H0_z3*w4_0wy) + (H0_z4*w4_0vy) + (H0_z5*w4_0wz);
-        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH0_1) + (H1_z3*MH4_1) + (H1_z4*MH1_1) + (H1_z5*MH5_1) + MH3_1;
-        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH0_2) + (H1_z3*MH4_2) + (H1_z4*MH1_2) + (H1_z5*MH5_2) + MH3_2;
-        const real_t Mr1_3 = (H1_z0*w4_0vz) + (H1_z2*w4_0vx) + (H1_z3*w4_0wy) + (H1_z4*w4_0vy) + (H1_z5*w4_0wz) + w4_0wx;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH0_2) + (H2_z3*MH4_2) + (H2_z4*MH1_2) + (H2_z5*MH5_2) + MH7_2;
-        const real_t Mr2_3 = (H2_z0*w4_0vz) + (H2_z2*w4_0vx) + (H2_z3*w4_0wy) + (H2_z4*w4_0vy) + (H2_z5*w4_0wz);
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_2;
-        const real_t out3_ = Mr0_3;
-        const real_t out4_ = Mr0_1;
-        const real_t out5_ = Mr1_1;
-        const real_t out6_ = Mr1_2;
-        const real_t out7_ = Mr1_3;
-        const real_t out8_ = Mr0_2;
-        const real_t out9_ = Mr1_2;
-        const real_t out10_ = Mr2_2;
-        const real_t out11_ = Mr2_3;
-        const real_t out12_ = Mr0_3;
-        const real_t out13_ = Mr1_3;
-        const real_t out14_ = Mr2_3;
-        const real_t out15_ = b4_I00;
+        const bicycle_rider_lean_real Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH8_1) + (H0_z2*MH0_1) + (H0_z3*MH4_1) + (H0_z4*MH1_1) + (H0_z5*MH5_1) + MH6_1;
+        const bicycle_rider_lean_real Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH8_2) + (H0_z2*MH0_2) + (H0_z3*MH4_2) + (H0_z4*MH1_2) + (H0_z5*MH5_2) + MH6_2;
+        const bicycle_rider_lean_real Mr0_3 = (H0_z0*w4_0vz) + (H0_z2*w4_0vx) + (H0_z3*w4_0wy) + (H0_z4*w4_0vy) + (H0_z5*w4_0wz);
+        const bicycle_rider_lean_real Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH8_1) + (H1_z2*MH0_1) + (H1_z3*MH4_1) + (H1_z4*MH1_1) + (H1_z5*MH5_1) + MH3_1;
+        const bicycle_rider_lean_real Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH8_2) + (H1_z2*MH0_2) + (H1_z3*MH4_2) + (H1_z4*MH1_2) + (H1_z5*MH5_2) + MH3_2;
+        const bicycle_rider_lean_real Mr1_3 = (H1_z0*w4_0vz) + (H1_z2*w4_0vx) + (H1_z3*w4_0wy) + (H1_z4*w4_0vy) + (H1_z5*w4_0wz) + w4_0wx;
+        const bicycle_rider_lean_real Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH8_2) + (H2_z2*MH0_2) + (H2_z3*MH4_2) + (H2_z4*MH1_2) + (H2_z5*MH5_2) + MH7_2;
+        const bicycle_rider_lean_real Mr2_3 = (H2_z0*w4_0vz) + (H2_z2*w4_0vx) + (H2_z3*w4_0wy) + (H2_z4*w4_0vy) + (H2_z5*w4_0wz);
+        const bicycle_rider_lean_real out0_ = Mr0_0;
+        const bicycle_rider_lean_real out1_ = Mr0_1;
+        const bicycle_rider_lean_real out2_ = Mr0_2;
+        const bicycle_rider_lean_real out3_ = Mr0_3;
+        const bicycle_rider_lean_real out4_ = Mr0_1;
+        const bicycle_rider_lean_real out5_ = Mr1_1;
+        const bicycle_rider_lean_real out6_ = Mr1_2;
+        const bicycle_rider_lean_real out7_ = Mr1_3;
+        const bicycle_rider_lean_real out8_ = Mr0_2;
+        const bicycle_rider_lean_real out9_ = Mr1_2;
+        const bicycle_rider_lean_real out10_ = Mr2_2;
+        const bicycle_rider_lean_real out11_ = Mr2_3;
+        const bicycle_rider_lean_real out12_ = Mr0_3;
+        const bicycle_rider_lean_real out13_ = Mr1_3;
+        const bicycle_rider_lean_real out14_ = Mr2_3;
+        const bicycle_rider_lean_real out15_ = b4_I00;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
@@ -3477,444 +3475,444 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 1103 before CSE, 831 after. */
-int bicycle_rider_lean_bias(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t f[BICYCLE_RIDER_LEAN_NV])
+int bicycle_rider_lean_bias(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real f[BICYCLE_RIDER_LEAN_NV])
 {
-    const real_t x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
-    const real_t x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
-    const real_t x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
-    const real_t x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
-    const real_t x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
-    const real_t x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
-    const real_t p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
-    const real_t p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
-    const real_t p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
-    const real_t p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
-    const real_t p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
-    const real_t p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
-    const real_t p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
-    const real_t p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
-    const real_t p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
-    const real_t p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
-    const real_t p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
-    const real_t b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
-    const real_t b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
-    const real_t b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
-    const real_t b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
-    const real_t b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
-    const real_t c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
-    const real_t c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
-    const real_t c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
-    const real_t c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
-    const real_t c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
-    const real_t c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
-    const real_t lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
-    const real_t lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
-    const real_t lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
-    const real_t pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
-    const real_t pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
-    const real_t pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
-    const real_t pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
-    const real_t pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
-    const real_t pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
-    const real_t pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
-    const real_t pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
-    const real_t pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
-    const real_t pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
-    const real_t pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
-    const real_t pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
-    const real_t pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
-    const real_t pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
-    const real_t pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
-    const real_t pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
-    const real_t pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
-    const real_t pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
+    const bicycle_rider_lean_real x_quat_w = x[BICYCLE_RIDER_LEAN_X_QUAT_W];
+    const bicycle_rider_lean_real x_quat_x = x[BICYCLE_RIDER_LEAN_X_QUAT_X];
+    const bicycle_rider_lean_real x_quat_y = x[BICYCLE_RIDER_LEAN_X_QUAT_Y];
+    const bicycle_rider_lean_real x_quat_z = x[BICYCLE_RIDER_LEAN_X_QUAT_Z];
+    const bicycle_rider_lean_real x_bike_q7 = x[BICYCLE_RIDER_LEAN_X_BIKE_Q7];
+    const bicycle_rider_lean_real x_seat_q = x[BICYCLE_RIDER_LEAN_X_SEAT_Q];
+    const bicycle_rider_lean_real x_bike_u6 = x[BICYCLE_RIDER_LEAN_X_BIKE_U6];
+    const bicycle_rider_lean_real x_Omega0x = x[BICYCLE_RIDER_LEAN_X_OMEGA0X];
+    const bicycle_rider_lean_real x_bike_u7 = x[BICYCLE_RIDER_LEAN_X_BIKE_U7];
+    const bicycle_rider_lean_real x_seat_u = x[BICYCLE_RIDER_LEAN_X_SEAT_U];
+    const bicycle_rider_lean_real x_V0x = x[BICYCLE_RIDER_LEAN_X_V0X];
+    const bicycle_rider_lean_real x_V0y = x[BICYCLE_RIDER_LEAN_X_V0Y];
+    const bicycle_rider_lean_real x_V0z = x[BICYCLE_RIDER_LEAN_X_V0Z];
+    const bicycle_rider_lean_real x_Omega0y = x[BICYCLE_RIDER_LEAN_X_OMEGA0Y];
+    const bicycle_rider_lean_real x_Omega0z = x[BICYCLE_RIDER_LEAN_X_OMEGA0Z];
+    const bicycle_rider_lean_real x_bike_u8 = x[BICYCLE_RIDER_LEAN_X_BIKE_U8];
+    const bicycle_rider_lean_real p_g = pw[BICYCLE_RIDER_LEAN_PW_P_G];
+    const bicycle_rider_lean_real p_rear_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_R];
+    const bicycle_rider_lean_real p_rear_wheel_ixx = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IXX];
+    const bicycle_rider_lean_real p_rear_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_WHEEL_IYY];
+    const bicycle_rider_lean_real p_front_wheel_r = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_R];
+    const bicycle_rider_lean_real p_front_wheel_iyy = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_rider_lean_real p_rear_frame_d1 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D1];
+    const bicycle_rider_lean_real p_rear_frame_d4 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D4];
+    const bicycle_rider_lean_real p_rear_frame_d5 = pw[BICYCLE_RIDER_LEAN_PW_P_REAR_FRAME_D5];
+    const bicycle_rider_lean_real p_front_frame_d2 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D2];
+    const bicycle_rider_lean_real p_front_frame_d3 = pw[BICYCLE_RIDER_LEAN_PW_P_FRONT_FRAME_D3];
+    const bicycle_rider_lean_real p_pelvis_mass = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_MASS];
+    const bicycle_rider_lean_real p_pelvis_izz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZZ];
+    const bicycle_rider_lean_real p_pelvis_ixy = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IXY];
+    const bicycle_rider_lean_real p_pelvis_iyz = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IYZ];
+    const bicycle_rider_lean_real p_pelvis_izx = pw[BICYCLE_RIDER_LEAN_PW_P_PELVIS_IZX];
+    const bicycle_rider_lean_real p_seat_k = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_K];
+    const bicycle_rider_lean_real p_seat_c = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_C];
+    const bicycle_rider_lean_real p_seat_q_ref = pw[BICYCLE_RIDER_LEAN_PW_P_SEAT_Q_REF];
+    const bicycle_rider_lean_real b0_hx = pw[BICYCLE_RIDER_LEAN_PW_B0_HX];
+    const bicycle_rider_lean_real b0_hz = pw[BICYCLE_RIDER_LEAN_PW_B0_HZ];
+    const bicycle_rider_lean_real b4_hz = pw[BICYCLE_RIDER_LEAN_PW_B4_HZ];
+    const bicycle_rider_lean_real b4_I11 = pw[BICYCLE_RIDER_LEAN_PW_B4_I11];
+    const bicycle_rider_lean_real b2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HX];
+    const bicycle_rider_lean_real b2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_B2_3_HZ];
+    const bicycle_rider_lean_real c2_3_hx = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HX];
+    const bicycle_rider_lean_real c2_3_hz = pw[BICYCLE_RIDER_LEAN_PW_C2_3_HZ];
+    const bicycle_rider_lean_real c2_3_I00 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I00];
+    const bicycle_rider_lean_real c2_3_I02 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I02];
+    const bicycle_rider_lean_real c2_3_I11 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I11];
+    const bicycle_rider_lean_real c2_3_I22 = pw[BICYCLE_RIDER_LEAN_PW_C2_3_I22];
+    const bicycle_rider_lean_real lu_row1 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW1];
+    const bicycle_rider_lean_real lu_row3 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW3];
+    const bicycle_rider_lean_real lu_row5 = pw[BICYCLE_RIDER_LEAN_PW_LU_ROW5];
+    const bicycle_rider_lean_real pc = pw[BICYCLE_RIDER_LEAN_PW_PC];
+    const bicycle_rider_lean_real pc_0 = pw[BICYCLE_RIDER_LEAN_PW_PC_0];
+    const bicycle_rider_lean_real pc_1 = pw[BICYCLE_RIDER_LEAN_PW_PC_1];
+    const bicycle_rider_lean_real pc_3 = pw[BICYCLE_RIDER_LEAN_PW_PC_3];
+    const bicycle_rider_lean_real pc_4 = pw[BICYCLE_RIDER_LEAN_PW_PC_4];
+    const bicycle_rider_lean_real pc_5 = pw[BICYCLE_RIDER_LEAN_PW_PC_5];
+    const bicycle_rider_lean_real pc_6 = pw[BICYCLE_RIDER_LEAN_PW_PC_6];
+    const bicycle_rider_lean_real pc_7 = pw[BICYCLE_RIDER_LEAN_PW_PC_7];
+    const bicycle_rider_lean_real pc_8 = pw[BICYCLE_RIDER_LEAN_PW_PC_8];
+    const bicycle_rider_lean_real pc_9 = pw[BICYCLE_RIDER_LEAN_PW_PC_9];
+    const bicycle_rider_lean_real pc_10 = pw[BICYCLE_RIDER_LEAN_PW_PC_10];
+    const bicycle_rider_lean_real pc_11 = pw[BICYCLE_RIDER_LEAN_PW_PC_11];
+    const bicycle_rider_lean_real pc_12 = pw[BICYCLE_RIDER_LEAN_PW_PC_12];
+    const bicycle_rider_lean_real pc_13 = pw[BICYCLE_RIDER_LEAN_PW_PC_13];
+    const bicycle_rider_lean_real pc_14 = pw[BICYCLE_RIDER_LEAN_PW_PC_14];
+    const bicycle_rider_lean_real pc_15 = pw[BICYCLE_RIDER_LEAN_PW_PC_15];
+    const bicycle_rider_lean_real pc_16 = pw[BICYCLE_RIDER_LEAN_PW_PC_16];
+    const bicycle_rider_lean_real pc_17 = pw[BICYCLE_RIDER_LEAN_PW_PC_17];
+    const bicycle_rider_lean_real pc_18 = pw[BICYCLE_RIDER_LEAN_PW_PC_18];
+    const bicycle_rider_lean_real pc_19 = pw[BICYCLE_RIDER_LEAN_PW_PC_19];
+    const bicycle_rider_lean_real pc_20 = pw[BICYCLE_RIDER_LEAN_PW_PC_20];
+    const bicycle_rider_lean_real pc_21 = pw[BICYCLE_RIDER_LEAN_PW_PC_21];
+    const bicycle_rider_lean_real pc_22 = pw[BICYCLE_RIDER_LEAN_PW_PC_22];
+    const bicycle_rider_lean_real pc_23 = pw[BICYCLE_RIDER_LEAN_PW_PC_23];
+    const bicycle_rider_lean_real pc_24 = pw[BICYCLE_RIDER_LEAN_PW_PC_24];
+    const bicycle_rider_lean_real pc_25 = pw[BICYCLE_RIDER_LEAN_PW_PC_25];
+    const bicycle_rider_lean_real pc_26 = pw[BICYCLE_RIDER_LEAN_PW_PC_26];
+    const bicycle_rider_lean_real pc_27 = pw[BICYCLE_RIDER_LEAN_PW_PC_27];
+    const bicycle_rider_lean_real pc_28 = pw[BICYCLE_RIDER_LEAN_PW_PC_28];
+    const bicycle_rider_lean_real pc_29 = pw[BICYCLE_RIDER_LEAN_PW_PC_29];
+    const bicycle_rider_lean_real pc_30 = pw[BICYCLE_RIDER_LEAN_PW_PC_30];
+    const bicycle_rider_lean_real pc_31 = pw[BICYCLE_RIDER_LEAN_PW_PC_31];
+    const bicycle_rider_lean_real pc_32 = pw[BICYCLE_RIDER_LEAN_PW_PC_32];
+    const bicycle_rider_lean_real pc_33 = pw[BICYCLE_RIDER_LEAN_PW_PC_33];
+    const bicycle_rider_lean_real pc_34 = pw[BICYCLE_RIDER_LEAN_PW_PC_34];
+    const bicycle_rider_lean_real pc_35 = pw[BICYCLE_RIDER_LEAN_PW_PC_35];
+    const bicycle_rider_lean_real pc_36 = pw[BICYCLE_RIDER_LEAN_PW_PC_36];
+    const bicycle_rider_lean_real pc_37 = pw[BICYCLE_RIDER_LEAN_PW_PC_37];
+    const bicycle_rider_lean_real pc_38 = pw[BICYCLE_RIDER_LEAN_PW_PC_38];
+    const bicycle_rider_lean_real pc_39 = pw[BICYCLE_RIDER_LEAN_PW_PC_39];
+    const bicycle_rider_lean_real pc_40 = pw[BICYCLE_RIDER_LEAN_PW_PC_40];
+    const bicycle_rider_lean_real pc_42 = pw[BICYCLE_RIDER_LEAN_PW_PC_42];
+    const bicycle_rider_lean_real pc_43 = pw[BICYCLE_RIDER_LEAN_PW_PC_43];
+    const bicycle_rider_lean_real pc_44 = pw[BICYCLE_RIDER_LEAN_PW_PC_44];
+    const bicycle_rider_lean_real pc_45 = pw[BICYCLE_RIDER_LEAN_PW_PC_45];
+    const bicycle_rider_lean_real pc_46 = pw[BICYCLE_RIDER_LEAN_PW_PC_46];
+    const bicycle_rider_lean_real pc_47 = pw[BICYCLE_RIDER_LEAN_PW_PC_47];
+    const bicycle_rider_lean_real pc_48 = pw[BICYCLE_RIDER_LEAN_PW_PC_48];
+    const bicycle_rider_lean_real pc_49 = pw[BICYCLE_RIDER_LEAN_PW_PC_49];
+    const bicycle_rider_lean_real pc_50 = pw[BICYCLE_RIDER_LEAN_PW_PC_50];
+    const bicycle_rider_lean_real pc_51 = pw[BICYCLE_RIDER_LEAN_PW_PC_51];
+    const bicycle_rider_lean_real pc_52 = pw[BICYCLE_RIDER_LEAN_PW_PC_52];
+    const bicycle_rider_lean_real pc_53 = pw[BICYCLE_RIDER_LEAN_PW_PC_53];
+    const bicycle_rider_lean_real pc_54 = pw[BICYCLE_RIDER_LEAN_PW_PC_54];
+    const bicycle_rider_lean_real pc_55 = pw[BICYCLE_RIDER_LEAN_PW_PC_55];
+    const bicycle_rider_lean_real pc_56 = pw[BICYCLE_RIDER_LEAN_PW_PC_56];
+    const bicycle_rider_lean_real pc_57 = pw[BICYCLE_RIDER_LEAN_PW_PC_57];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_RIDER_LEAN_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_rider_lean_real t0 = 2.0*x_quat_y;
+        const bicycle_rider_lean_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_rider_lean_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_rider_lean_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_rider_lean_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_rider_lean_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_rider_lean_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_rider_lean_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
-        const real_t c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
-        const real_t s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
+        const bicycle_rider_lean_real c2 = BICYCLE_RIDER_LEAN_COS(x_bike_q7);
+        const bicycle_rider_lean_real s2 = BICYCLE_RIDER_LEAN_SIN(x_bike_q7);
+        const bicycle_rider_lean_real c4 = BICYCLE_RIDER_LEAN_COS(x_seat_q);
+        const bicycle_rider_lean_real s4 = BICYCLE_RIDER_LEAN_SIN(x_seat_q);
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t6 = -p_front_frame_d2*s2;
-        const real_t b3_J0_3 = t6;
-        const real_t t7 = c2*p_front_frame_d2;
-        const real_t b3_J1_3 = -t7;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t7;
-        const real_t b3_J1_4 = t6;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_rider_lean_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_rider_lean_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_rider_lean_real t6 = -p_front_frame_d2*s2;
+        const bicycle_rider_lean_real b3_J0_3 = t6;
+        const bicycle_rider_lean_real t7 = c2*p_front_frame_d2;
+        const bicycle_rider_lean_real b3_J1_3 = -t7;
+        const bicycle_rider_lean_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_rider_lean_real b3_J0_4 = t7;
+        const bicycle_rider_lean_real b3_J1_4 = t6;
+        const bicycle_rider_lean_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_rider_lean_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
-        const real_t t38 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
-        const real_t t39 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
-        const real_t t40 = pc_0*t39;
-        const real_t t41 = pc_35 + t40;
+        const bicycle_rider_lean_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_rider_lean_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const bicycle_rider_lean_real b4_upy = (c4*up0_y) + (s4*((pc*up0_x) + (pc_0*up0_z)));
+        const bicycle_rider_lean_real t38 = (c4*p_pelvis_ixy) - (p_pelvis_izx*s4);
+        const bicycle_rider_lean_real t39 = (c4*p_pelvis_izx) + (p_pelvis_ixy*s4);
+        const bicycle_rider_lean_real t40 = pc_0*t39;
+        const bicycle_rider_lean_real t41 = pc_35 + t40;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_hx = (c4*pc_36) + pc_37;
-        const real_t c0_4_hy = -b4_hz*s4;
-        const real_t c0_4_hz = (c4*pc_38) + pc_39;
-        const real_t t42 = c4*p_pelvis_iyz;
-        const real_t t43 = (b4_I11*s4) + t42;
-        const real_t t44 = p_pelvis_iyz*s4;
-        const real_t t45 = (c4*p_pelvis_izz) + t44;
-        const real_t c0_4_I01 = (pc*((c4*t43) - (s4*t45))) + (pc_0*t38) + (pc_42*s4);
-        const real_t t46 = (c4*t45) + (s4*t43);
-        const real_t c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*((pc*t46) + t40)) + (pc_1*((pc*t39) + pc_31)) + pc_44;
-        const real_t t47 = c4*pc_45;
-        const real_t t48 = (b4_I11*c4) - t44;
-        const real_t t49 = -(p_pelvis_izz*s4) + t42;
-        const real_t c0_4_I11 = (c4*(pc_40 + t48)) + pc_46 - (s4*t49) + t47;
-        const real_t c0_4_I12 = (pc_0*((c4*t49) + (s4*t48))) + (pc_1*t38) + (pc_30*s4);
-        const real_t c0_4_I22 = (pc_0*((pc_0*t46) + (pc_1*t39))) + (pc_1*t41) + pc_47 + t47;
-        const real_t t55 = c2_3_hx*s2;
-        const real_t t56 = c2*c2_3_hx;
-        const real_t t57 = c2_3_I02*s2;
-        const real_t c0_2_hx = c0_4_hx + pc_50 + t56;
-        const real_t c0_2_hy = c0_4_hy + t55;
-        const real_t c0_2_hz = c0_4_hz + c2_3_hz;
-        const real_t t58 = c2*s2;
-        const real_t c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t58*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = c0_4_I02 + (c2*c2_3_I02) + pc_52;
-        const real_t t59 = c2*pc_53;
-        const real_t c0_2_I11 = c0_4_I11 + ((c2*c2)*c2_3_I11) + (c2_3_I00*(s2*s2)) + pc_54 + t59;
-        const real_t c0_2_I12 = c0_4_I12 + t57;
-        const real_t c0_2_I22 = c0_4_I22 + pc_55 + t59;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_rider_lean_real c0_4_hx = (c4*pc_36) + pc_37;
+        const bicycle_rider_lean_real c0_4_hy = -b4_hz*s4;
+        const bicycle_rider_lean_real c0_4_hz = (c4*pc_38) + pc_39;
+        const bicycle_rider_lean_real t42 = c4*p_pelvis_iyz;
+        const bicycle_rider_lean_real t43 = (b4_I11*s4) + t42;
+        const bicycle_rider_lean_real t44 = p_pelvis_iyz*s4;
+        const bicycle_rider_lean_real t45 = (c4*p_pelvis_izz) + t44;
+        const bicycle_rider_lean_real c0_4_I01 = (pc*((c4*t43) - (s4*t45))) + (pc_0*t38) + (pc_42*s4);
+        const bicycle_rider_lean_real t46 = (c4*t45) + (s4*t43);
+        const bicycle_rider_lean_real c0_4_I02 = (c4*(pc_33 + pc_43)) + (pc_0*((pc*t46) + t40)) + (pc_1*((pc*t39) + pc_31)) + pc_44;
+        const bicycle_rider_lean_real t47 = c4*pc_45;
+        const bicycle_rider_lean_real t48 = (b4_I11*c4) - t44;
+        const bicycle_rider_lean_real t49 = -(p_pelvis_izz*s4) + t42;
+        const bicycle_rider_lean_real c0_4_I11 = (c4*(pc_40 + t48)) + pc_46 - (s4*t49) + t47;
+        const bicycle_rider_lean_real c0_4_I12 = (pc_0*((c4*t49) + (s4*t48))) + (pc_1*t38) + (pc_30*s4);
+        const bicycle_rider_lean_real c0_4_I22 = (pc_0*((pc_0*t46) + (pc_1*t39))) + (pc_1*t41) + pc_47 + t47;
+        const bicycle_rider_lean_real t55 = c2_3_hx*s2;
+        const bicycle_rider_lean_real t56 = c2*c2_3_hx;
+        const bicycle_rider_lean_real t57 = c2_3_I02*s2;
+        const bicycle_rider_lean_real c0_2_hx = c0_4_hx + pc_50 + t56;
+        const bicycle_rider_lean_real c0_2_hy = c0_4_hy + t55;
+        const bicycle_rider_lean_real c0_2_hz = c0_4_hz + c2_3_hz;
+        const bicycle_rider_lean_real t58 = c2*s2;
+        const bicycle_rider_lean_real c0_2_I01 = c0_4_I01 + (pc_51*s2) + (t58*(c2_3_I00 - c2_3_I11));
+        const bicycle_rider_lean_real c0_2_I02 = c0_4_I02 + (c2*c2_3_I02) + pc_52;
+        const bicycle_rider_lean_real t59 = c2*pc_53;
+        const bicycle_rider_lean_real c0_2_I11 = c0_4_I11 + ((c2*c2)*c2_3_I11) + (c2_3_I00*(s2*s2)) + pc_54 + t59;
+        const bicycle_rider_lean_real c0_2_I12 = c0_4_I12 + t57;
+        const bicycle_rider_lean_real c0_2_I22 = c0_4_I22 + pc_55 + t59;
+        const bicycle_rider_lean_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0vx = pc_28*s4;
-        const real_t w4_0vy = -b4_hz*c4;
-        const real_t w4_0vz = pc_29*s4;
-        const real_t w4_0wy = (s4*(pc_32 + pc_33)) + t38;
-        const real_t w4_0wz = (c4*pc_34) + t41;
-        const real_t w3_0wx = -p_front_wheel_iyy*s2;
-        const real_t w3_0wy = c2*p_front_wheel_iyy;
-        const real_t w2_0vx = -t55;
-        const real_t w2_0vy = t56;
-        const real_t w2_0wy = t57;
-        const real_t w2_0wz = (c2*pc_49) + c2_3_I22;
-        const real_t t61 = (up0_z*up0_z);
+        const bicycle_rider_lean_real w4_0vx = pc_28*s4;
+        const bicycle_rider_lean_real w4_0vy = -b4_hz*c4;
+        const bicycle_rider_lean_real w4_0vz = pc_29*s4;
+        const bicycle_rider_lean_real w4_0wy = (s4*(pc_32 + pc_33)) + t38;
+        const bicycle_rider_lean_real w4_0wz = (c4*pc_34) + t41;
+        const bicycle_rider_lean_real w3_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_rider_lean_real w3_0wy = c2*p_front_wheel_iyy;
+        const bicycle_rider_lean_real w2_0vx = -t55;
+        const bicycle_rider_lean_real w2_0vy = t56;
+        const bicycle_rider_lean_real w2_0wy = t57;
+        const bicycle_rider_lean_real w2_0wz = (c2*pc_49) + c2_3_I22;
+        const bicycle_rider_lean_real t61 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t61 + (up0_x*up0_x);
+        const bicycle_rider_lean_real rear_d2 = t61 + (up0_x*up0_x);
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t61;
+        const bicycle_rider_lean_real rear_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(rear_d2));
+        const bicycle_rider_lean_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real rear_Px = -rear_k*up0_x;
+        const bicycle_rider_lean_real rear_Pz = -rear_k*up0_z;
+        const bicycle_rider_lean_real front_d2 = (b2_upx*b2_upx) + t61;
         if (!((-BICYCLE_RIDER_LEAN_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
+        const bicycle_rider_lean_real front_inv = (1.0/BICYCLE_RIDER_LEAN_SQRT(front_d2));
+        const bicycle_rider_lean_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real front_Px = -b2_upx*front_k;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row1) + (front_Px*front_Px)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t62 = -front_Pz*s2;
+        const bicycle_rider_lean_real front_Pz = -front_k*up0_z;
+        const bicycle_rider_lean_real t62 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t62;
-        const real_t t63 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t63;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t63;
-        const real_t front_C1_4 = b3_J1_4 + t62;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_rider_lean_real front_C0_3 = b3_J0_3 + t62;
+        const bicycle_rider_lean_real t63 = c2*front_Pz;
+        const bicycle_rider_lean_real front_C1_3 = b3_J1_3 - t63;
+        const bicycle_rider_lean_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_rider_lean_real front_C0_4 = b3_J0_4 + t63;
+        const bicycle_rider_lean_real front_C1_4 = b3_J1_4 + t62;
+        const bicycle_rider_lean_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_rider_lean_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_rider_lean_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a1_3_0 = front_C2_4 + rear_Px;
-        const real_t lu_inv1 = -1.0/front_Px;
-        const real_t lu_L3_1 = front_Pz*lu_inv1;
-        const real_t lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
-        const real_t t64 = c2*rear_Pz;
-        const real_t lu_a3_3_2 = lu_a3_3_1 - t64;
+        const bicycle_rider_lean_real lu_a1_3_0 = front_C2_4 + rear_Px;
+        const bicycle_rider_lean_real lu_inv1 = -1.0/front_Px;
+        const bicycle_rider_lean_real lu_L3_1 = front_Pz*lu_inv1;
+        const bicycle_rider_lean_real lu_a3_3_1 = front_C0_4 - (lu_L3_1*lu_a1_3_0);
+        const bicycle_rider_lean_real t64 = c2*rear_Pz;
+        const bicycle_rider_lean_real lu_a3_3_2 = lu_a3_3_1 - t64;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t t65 = rear_Pz*s2;
-        const real_t lu_a5_3_2 = front_C1_4 + t65;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = c2 - (lu_L5_3*s2);
-        const real_t lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
-        const real_t lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
+        const bicycle_rider_lean_real t65 = rear_Pz*s2;
+        const bicycle_rider_lean_real lu_a5_3_2 = front_C1_4 + t65;
+        const bicycle_rider_lean_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_rider_lean_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_rider_lean_real lu_a5_4_3 = c2 - (lu_L5_3*s2);
+        const bicycle_rider_lean_real lu_a5_5_3 = -(b2_J0_5*lu_L5_3) + front_C1_5;
+        const bicycle_rider_lean_real lu_a5_5_4 = -(lu_a5_4_3*rear_Px) + lu_a5_5_3;
         if (!((-(BICYCLE_RIDER_LEAN_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_rider_lean_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = (lu_L3_1*rear_Px) + t64;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) - t65;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = -H0_z5*rear_Px;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
-        const real_t H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
-        const real_t H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
-        const real_t H0_z0 = (H0_z3*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
-        const real_t H1_z2 = -H1_z3*rear_Pz;
-        const real_t H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
-        const real_t H1_z0 = H1_z3*rear_Px;
-        const real_t H2_z5 = -front_C1_7*lu_inv5;
-        const real_t H2_z4 = -H2_z5*rear_Px;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
-        const real_t H2_z2 = -H2_z3*rear_Pz;
-        const real_t H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
-        const real_t H2_z0 = H2_z3*rear_Px;
+        const bicycle_rider_lean_real H0_y3 = (lu_L3_1*rear_Px) + t64;
+        const bicycle_rider_lean_real H0_y5 = -(H0_y3*lu_L5_3) - t65;
+        const bicycle_rider_lean_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_rider_lean_real H0_z4 = -H0_z5*rear_Px;
+        const bicycle_rider_lean_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*s2) - (H0_z5*b2_J0_5));
+        const bicycle_rider_lean_real H0_z2 = -(H0_z3*rear_Pz) - rear_Pz;
+        const bicycle_rider_lean_real H0_z1 = lu_inv1*(-(H0_z3*lu_a1_3_0) - rear_Px);
+        const bicycle_rider_lean_real H0_z0 = (H0_z3*rear_Px) + rear_Px;
+        const bicycle_rider_lean_real H1_y3 = -front_C0_3 + (front_C2_3*lu_L3_1);
+        const bicycle_rider_lean_real H1_y5 = -(H1_y3*lu_L5_3) - front_C1_3 - (lu_a5_4_3*rear_Pz);
+        const bicycle_rider_lean_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_rider_lean_real H1_z4 = -(H1_z5*rear_Px) + rear_Pz;
+        const bicycle_rider_lean_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*s2) - (H1_z5*b2_J0_5));
+        const bicycle_rider_lean_real H1_z2 = -H1_z3*rear_Pz;
+        const bicycle_rider_lean_real H1_z1 = lu_inv1*(-(H1_z3*lu_a1_3_0) - front_C2_3);
+        const bicycle_rider_lean_real H1_z0 = H1_z3*rear_Px;
+        const bicycle_rider_lean_real H2_z5 = -front_C1_7*lu_inv5;
+        const bicycle_rider_lean_real H2_z4 = -H2_z5*rear_Px;
+        const bicycle_rider_lean_real H2_z3 = lu_inv3*(-(H2_z4*s2) - (H2_z5*b2_J0_5));
+        const bicycle_rider_lean_real H2_z2 = -H2_z3*rear_Pz;
+        const bicycle_rider_lean_real H2_z1 = -H2_z3*lu_a1_3_0*lu_inv1;
+        const bicycle_rider_lean_real H2_z0 = H2_z3*rear_Px;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
-        const real_t t5 = -x_V0z;
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t5;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Wy = b2_Wpy + x_bike_u8;
-        const real_t t8 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
-        const real_t t9 = -(x_Omega0y*p_rear_frame_d4) - t5;
-        const real_t b4_Vpx = (pc_0*t8) + (pc_1*t9);
-        const real_t t10 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
-        const real_t t11 = (pc*t8) + (pc_0*t9);
-        const real_t b4_Vpy = (c4*t10) + (s4*t11);
-        const real_t b4_Vpz = (c4*t11) - (s4*t10);
-        const real_t b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
-        const real_t t12 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
-        const real_t b4_Wpy = (x_Omega0y*c4) + (s4*t12);
-        const real_t b4_Wpz = -(x_Omega0y*s4) + (c4*t12);
-        const real_t b4_Wx = b4_Wpx + x_seat_u;
+        const bicycle_rider_lean_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_rider_lean_real t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_rider_lean_real b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const bicycle_rider_lean_real b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const bicycle_rider_lean_real t5 = -x_V0z;
+        const bicycle_rider_lean_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) - t5;
+        const bicycle_rider_lean_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_rider_lean_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_rider_lean_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_rider_lean_real b3_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_rider_lean_real t8 = (x_Omega0y*p_rear_frame_d5) + x_V0x;
+        const bicycle_rider_lean_real t9 = -(x_Omega0y*p_rear_frame_d4) - t5;
+        const bicycle_rider_lean_real b4_Vpx = (pc_0*t8) + (pc_1*t9);
+        const bicycle_rider_lean_real t10 = -(x_Omega0x*p_rear_frame_d5) + (x_Omega0z*p_rear_frame_d4) + x_V0y;
+        const bicycle_rider_lean_real t11 = (pc*t8) + (pc_0*t9);
+        const bicycle_rider_lean_real b4_Vpy = (c4*t10) + (s4*t11);
+        const bicycle_rider_lean_real b4_Vpz = (c4*t11) - (s4*t10);
+        const bicycle_rider_lean_real b4_Wpx = (x_Omega0x*pc_0) + (x_Omega0z*pc_1);
+        const bicycle_rider_lean_real t12 = (x_Omega0x*pc) + (x_Omega0z*pc_0);
+        const bicycle_rider_lean_real b4_Wpy = (x_Omega0y*c4) + (s4*t12);
+        const bicycle_rider_lean_real b4_Wpz = -(x_Omega0y*s4) + (c4*t12);
+        const bicycle_rider_lean_real b4_Wx = b4_Wpx + x_seat_u;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
-        const real_t b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t b4_kvy = b4_Vpz*x_seat_u;
-        const real_t b4_kvz = -b4_Vpy*x_seat_u;
-        const real_t b4_kwy = b4_Wpz*x_seat_u;
-        const real_t b4_kwz = -b4_Wpy*x_seat_u;
-        const real_t t13 = (x_Omega0y*pc_3) + x_V0z;
-        const real_t t14 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
-        const real_t t15 = (x_Omega0y*t13) - (x_Omega0z*t14);
+        const bicycle_rider_lean_real b2_kvx = b2_Vpy*x_bike_u7;
+        const bicycle_rider_lean_real b2_kvy = -b2_Vpx*x_bike_u7;
+        const bicycle_rider_lean_real b2_kwx = b2_Wpy*x_bike_u7;
+        const bicycle_rider_lean_real b2_kwy = -b2_Wpx*x_bike_u7;
+        const bicycle_rider_lean_real b3_kvx = b2_kvx + (b2_kwy*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_kvy = b2_kvy - (b2_kwx*p_front_frame_d2);
+        const bicycle_rider_lean_real b3_kvz = -b2_kwy*p_front_frame_d3;
+        const bicycle_rider_lean_real b4_kvy = b4_Vpz*x_seat_u;
+        const bicycle_rider_lean_real b4_kvz = -b4_Vpy*x_seat_u;
+        const bicycle_rider_lean_real b4_kwy = b4_Wpz*x_seat_u;
+        const bicycle_rider_lean_real b4_kwz = -b4_Wpy*x_seat_u;
+        const bicycle_rider_lean_real t13 = (x_Omega0y*pc_3) + x_V0z;
+        const bicycle_rider_lean_real t14 = (x_Omega0x*pc_5) + (x_Omega0z*pc_4) + x_V0y;
+        const bicycle_rider_lean_real t15 = (x_Omega0y*t13) - (x_Omega0z*t14);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_6*t15;
-        const real_t t16 = (x_Omega0y*pc_7) + x_V0x;
-        const real_t t17 = -(x_Omega0x*t13) + (x_Omega0z*t16);
-        const real_t b0_fvy = pc_6*t17;
-        const real_t t18 = (x_Omega0x*t14) - (x_Omega0y*t16);
-        const real_t b0_fvz = pc_6*t18;
-        const real_t t19 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t19)) - (b0_hz*t17);
-        const real_t t20 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
-        const real_t b0_fwy = -(x_Omega0x*t19) + (x_Omega0z*t20) - (b0_hx*t18) + (b0_hz*t15);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t20)) + (b0_hx*t17);
-        const real_t t21 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t21;
-        const real_t b1_fwz = x_Omega0x*t21;
-        const real_t t22 = b2_Vpz + (b2_Wpy*pc_13);
-        const real_t t23 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
-        const real_t t24 = (b2_Wpy*t22) - (b2_Wz*t23) + b2_kvx + (b2_kwy*pc_16);
-        const real_t b2_fvx = pc_17*t24;
-        const real_t t25 = b2_Vpx + (b2_Wpy*pc_16);
-        const real_t t26 = -(b2_Wpx*t22) + (b2_Wz*t25) + b2_kvy + (b2_kwx*pc_15);
-        const real_t b2_fvy = pc_17*t26;
-        const real_t t27 = (b2_Wpx*t23) - (b2_Wpy*t25) + (b2_kwy*pc_13);
-        const real_t b2_fvz = pc_17*t27;
-        const real_t t28 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
-        const real_t b2_fwx = -(b2_3_hz*t26) + (b2_Wpy*((b2_Wz*pc_21) + t28)) + (b2_kwx*pc_20);
-        const real_t t29 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
-        const real_t b2_fwy = -(b2_3_hx*t27) + (b2_3_hz*t24) - (b2_Wpx*t28) + (b2_Wz*t29) + (b2_kwy*pc_22);
-        const real_t b2_fwz = (b2_3_hx*t26) + (b2_Wpy*((b2_Wpx*pc_22) - t29)) + (b2_kwx*pc_18);
-        const real_t t30 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b3_fwx = -b2_Wz*t30;
-        const real_t b3_fwz = b2_Wpx*t30;
-        const real_t t31 = b4_Vpy + (b4_Wx*pc_23);
-        const real_t t32 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t31) + (b4_kwy*pc_24);
-        const real_t b4_fvx = p_pelvis_mass*t32;
-        const real_t t33 = b4_Vpx + (b4_Wpy*pc_24);
-        const real_t t34 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t33) + b4_kvy;
-        const real_t b4_fvy = p_pelvis_mass*t34;
-        const real_t b4_fvz = p_pelvis_mass*(-(b4_Wpy*t33) + (b4_Wx*t31) + b4_kvz);
-        const real_t t35 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
-        const real_t t36 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
-        const real_t b4_fwx = (b4_Wpy*t35) - (b4_Wpz*t36) - (b4_hz*t34) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
-        const real_t t37 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
-        const real_t b4_fwy = (b4_Wpz*t37) - (b4_Wx*t35) + (b4_hz*t32) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
-        const real_t b4_fwz = -(b4_Wpy*t37) + (b4_Wx*t36) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
+        const bicycle_rider_lean_real b0_fvx = pc_6*t15;
+        const bicycle_rider_lean_real t16 = (x_Omega0y*pc_7) + x_V0x;
+        const bicycle_rider_lean_real t17 = -(x_Omega0x*t13) + (x_Omega0z*t16);
+        const bicycle_rider_lean_real b0_fvy = pc_6*t17;
+        const bicycle_rider_lean_real t18 = (x_Omega0x*t14) - (x_Omega0y*t16);
+        const bicycle_rider_lean_real b0_fvz = pc_6*t18;
+        const bicycle_rider_lean_real t19 = (x_Omega0x*pc_8) + (x_Omega0z*pc_9);
+        const bicycle_rider_lean_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_10) + t19)) - (b0_hz*t17);
+        const bicycle_rider_lean_real t20 = (x_Omega0x*pc_11) + (x_Omega0z*pc_8);
+        const bicycle_rider_lean_real b0_fwy = -(x_Omega0x*t19) + (x_Omega0z*t20) - (b0_hx*t18) + (b0_hz*t15);
+        const bicycle_rider_lean_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_12) - t20)) + (b0_hx*t17);
+        const bicycle_rider_lean_real t21 = x_bike_u6*p_rear_wheel_iyy;
+        const bicycle_rider_lean_real b1_fwx = -x_Omega0z*t21;
+        const bicycle_rider_lean_real b1_fwz = x_Omega0x*t21;
+        const bicycle_rider_lean_real t22 = b2_Vpz + (b2_Wpy*pc_13);
+        const bicycle_rider_lean_real t23 = b2_Vpy + (b2_Wpx*pc_15) + (b2_Wz*pc_14);
+        const bicycle_rider_lean_real t24 = (b2_Wpy*t22) - (b2_Wz*t23) + b2_kvx + (b2_kwy*pc_16);
+        const bicycle_rider_lean_real b2_fvx = pc_17*t24;
+        const bicycle_rider_lean_real t25 = b2_Vpx + (b2_Wpy*pc_16);
+        const bicycle_rider_lean_real t26 = -(b2_Wpx*t22) + (b2_Wz*t25) + b2_kvy + (b2_kwx*pc_15);
+        const bicycle_rider_lean_real b2_fvy = pc_17*t26;
+        const bicycle_rider_lean_real t27 = (b2_Wpx*t23) - (b2_Wpy*t25) + (b2_kwy*pc_13);
+        const bicycle_rider_lean_real b2_fvz = pc_17*t27;
+        const bicycle_rider_lean_real t28 = (b2_Wpx*pc_18) + (b2_Wz*pc_19);
+        const bicycle_rider_lean_real b2_fwx = -(b2_3_hz*t26) + (b2_Wpy*((b2_Wz*pc_21) + t28)) + (b2_kwx*pc_20);
+        const bicycle_rider_lean_real t29 = (b2_Wpx*pc_20) + (b2_Wz*pc_18);
+        const bicycle_rider_lean_real b2_fwy = -(b2_3_hx*t27) + (b2_3_hz*t24) - (b2_Wpx*t28) + (b2_Wz*t29) + (b2_kwy*pc_22);
+        const bicycle_rider_lean_real b2_fwz = (b2_3_hx*t26) + (b2_Wpy*((b2_Wpx*pc_22) - t29)) + (b2_kwx*pc_18);
+        const bicycle_rider_lean_real t30 = x_bike_u8*p_front_wheel_iyy;
+        const bicycle_rider_lean_real b3_fwx = -b2_Wz*t30;
+        const bicycle_rider_lean_real b3_fwz = b2_Wpx*t30;
+        const bicycle_rider_lean_real t31 = b4_Vpy + (b4_Wx*pc_23);
+        const bicycle_rider_lean_real t32 = (b4_Vpz*b4_Wpy) - (b4_Wpz*t31) + (b4_kwy*pc_24);
+        const bicycle_rider_lean_real b4_fvx = p_pelvis_mass*t32;
+        const bicycle_rider_lean_real t33 = b4_Vpx + (b4_Wpy*pc_24);
+        const bicycle_rider_lean_real t34 = -(b4_Vpz*b4_Wx) + (b4_Wpz*t33) + b4_kvy;
+        const bicycle_rider_lean_real b4_fvy = p_pelvis_mass*t34;
+        const bicycle_rider_lean_real b4_fvz = p_pelvis_mass*(-(b4_Wpy*t33) + (b4_Wx*t31) + b4_kvz);
+        const bicycle_rider_lean_real t35 = (b4_Wpy*p_pelvis_iyz) + (b4_Wpz*p_pelvis_izz) + (b4_Wx*p_pelvis_izx);
+        const bicycle_rider_lean_real t36 = (b4_Wpy*pc_25) + (b4_Wpz*p_pelvis_iyz) + (b4_Wx*p_pelvis_ixy);
+        const bicycle_rider_lean_real b4_fwx = (b4_Wpy*t35) - (b4_Wpz*t36) - (b4_hz*t34) + (b4_kwy*p_pelvis_ixy) + (b4_kwz*p_pelvis_izx);
+        const bicycle_rider_lean_real t37 = (b4_Wpy*p_pelvis_ixy) + (b4_Wpz*p_pelvis_izx) + (b4_Wx*pc_26);
+        const bicycle_rider_lean_real b4_fwy = (b4_Wpz*t37) - (b4_Wx*t35) + (b4_hz*t32) + (b4_kwy*pc_25) + (b4_kwz*p_pelvis_iyz);
+        const bicycle_rider_lean_real b4_fwz = -(b4_Wpy*t37) + (b4_Wx*t36) + (b4_kwy*p_pelvis_iyz) + (b4_kwz*p_pelvis_izz);
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = b4_fwx + (b4_upy*pc_27);
-        const real_t t50 = (b4_fvy*s4) + (b4_fvz*c4);
-        const real_t t51 = (b4_fvx*pc_0) + (pc*t50);
-        const real_t c0_4_fvx = b0_fvx + t51;
-        const real_t t52 = (b4_fvy*c4) - (b4_fvz*s4);
-        const real_t c0_4_fvy = b0_fvy + t52;
-        const real_t t53 = (b4_fvx*pc_1) + (pc_0*t50);
-        const real_t c0_4_fvz = b0_fvz + t53;
-        const real_t t54 = (b4_fwy*s4) + (b4_fwz*c4);
-        const real_t c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t54) - (p_rear_frame_d5*t52);
-        const real_t c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t53) + (p_rear_frame_d5*t51);
-        const real_t c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t54) + (p_rear_frame_d4*t52);
-        const real_t Q3 = b2_kwy*p_front_wheel_iyy;
-        const real_t c2_3_fwx = b2_fwx + b3_fwx;
-        const real_t c2_3_fwz = b2_fwz + b3_fwz;
-        const real_t Q2 = (b2_upy*pc_48) + c2_3_fwz;
-        const real_t c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
-        const real_t t60 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_4_fvy + t60;
-        const real_t c0_2_fvz = b2_fvz + c0_4_fvz;
-        const real_t c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
-        const real_t c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t60);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t66 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t67 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t68 = t67*up0_z;
+        const bicycle_rider_lean_real Q4 = b4_fwx + (b4_upy*pc_27);
+        const bicycle_rider_lean_real t50 = (b4_fvy*s4) + (b4_fvz*c4);
+        const bicycle_rider_lean_real t51 = (b4_fvx*pc_0) + (pc*t50);
+        const bicycle_rider_lean_real c0_4_fvx = b0_fvx + t51;
+        const bicycle_rider_lean_real t52 = (b4_fvy*c4) - (b4_fvz*s4);
+        const bicycle_rider_lean_real c0_4_fvy = b0_fvy + t52;
+        const bicycle_rider_lean_real t53 = (b4_fvx*pc_1) + (pc_0*t50);
+        const bicycle_rider_lean_real c0_4_fvz = b0_fvz + t53;
+        const bicycle_rider_lean_real t54 = (b4_fwy*s4) + (b4_fwz*c4);
+        const bicycle_rider_lean_real c0_4_fwx = b0_fwx + (b4_fwx*pc_0) + (pc*t54) - (p_rear_frame_d5*t52);
+        const bicycle_rider_lean_real c0_4_fwy = b0_fwy + (b4_fwy*c4) - (b4_fwz*s4) - (p_rear_frame_d4*t53) + (p_rear_frame_d5*t51);
+        const bicycle_rider_lean_real c0_4_fwz = b0_fwz + (b4_fwx*pc_1) + (pc_0*t54) + (p_rear_frame_d4*t52);
+        const bicycle_rider_lean_real Q3 = b2_kwy*p_front_wheel_iyy;
+        const bicycle_rider_lean_real c2_3_fwx = b2_fwx + b3_fwx;
+        const bicycle_rider_lean_real c2_3_fwz = b2_fwz + b3_fwz;
+        const bicycle_rider_lean_real Q2 = (b2_upy*pc_48) + c2_3_fwz;
+        const bicycle_rider_lean_real c0_2_fvx = (b2_fvx*c2) - (b2_fvy*s2) + c0_4_fvx;
+        const bicycle_rider_lean_real t60 = (b2_fvx*s2) + (b2_fvy*c2);
+        const bicycle_rider_lean_real c0_2_fvy = c0_4_fvy + t60;
+        const bicycle_rider_lean_real c0_2_fvz = b2_fvz + c0_4_fvz;
+        const bicycle_rider_lean_real c0_2_fwx = -(b2_fwy*s2) + c0_4_fwx + (c2*c2_3_fwx);
+        const bicycle_rider_lean_real c0_2_fwy = -(b2_fvz*p_rear_frame_d1) + (b2_fwy*c2) + c0_4_fwy + (c2_3_fwx*s2);
+        const bicycle_rider_lean_real c0_2_fwz = c0_4_fwz + c2_3_fwz + (p_rear_frame_d1*t60);
+        const bicycle_rider_lean_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const bicycle_rider_lean_real c0_1_fwz = b1_fwz + c0_2_fwz;
+        const bicycle_rider_lean_real t66 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_rider_lean_real t67 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const bicycle_rider_lean_real t68 = t67*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t66*up0_x) + t68);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t67);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t66);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t69 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t69) + t68);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t67);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t69);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
-        const real_t t70 = -dt_rear_vPz;
+        const bicycle_rider_lean_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t66*up0_x) + t68);
+        const bicycle_rider_lean_real dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const bicycle_rider_lean_real dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t67);
+        const bicycle_rider_lean_real dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const bicycle_rider_lean_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t66);
+        const bicycle_rider_lean_real dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const bicycle_rider_lean_real dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const bicycle_rider_lean_real t69 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const bicycle_rider_lean_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t69) + t68);
+        const bicycle_rider_lean_real dt_front_k = dt_front_inv*p_front_wheel_r;
+        const bicycle_rider_lean_real dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t67);
+        const bicycle_rider_lean_real dt_front_vPx = (b2_kwy*front_Pz) + (b3_Wy*dt_front_Pz) + b3_kvx;
+        const bicycle_rider_lean_real dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t69);
+        const bicycle_rider_lean_real dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const bicycle_rider_lean_real dt_front_vPz = -(b2_kwy*front_Px) - (b3_Wy*dt_front_Px) + b3_kvz;
+        const bicycle_rider_lean_real t70 = -dt_rear_vPz;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = -dt_front_vPz - t70;
-        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) + (c2*dt_rear_vPx) - dt_front_vPx;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_front_vPy - (dt_rear_vPx*s2) + (dt_rear_vPy*lu_a5_4_3);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = -(Hd_z5*rear_Px) - dt_rear_vPy;
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*s2) - (Hd_z5*b2_J0_5));
-        const real_t Hd_z2 = -(Hd_z3*rear_Pz) - dt_rear_vPx;
-        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z3*lu_a1_3_0));
-        const real_t Hd_z0 = (Hd_z3*rear_Px) + t70;
+        const bicycle_rider_lean_real Hd_y1 = -dt_front_vPz - t70;
+        const bicycle_rider_lean_real Hd_y3 = -(Hd_y1*lu_L3_1) + (c2*dt_rear_vPx) - dt_front_vPx;
+        const bicycle_rider_lean_real Hd_y5 = -(Hd_y3*lu_L5_3) - dt_front_vPy - (dt_rear_vPx*s2) + (dt_rear_vPy*lu_a5_4_3);
+        const bicycle_rider_lean_real Hd_z5 = Hd_y5*lu_inv5;
+        const bicycle_rider_lean_real Hd_z4 = -(Hd_z5*rear_Px) - dt_rear_vPy;
+        const bicycle_rider_lean_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*s2) - (Hd_z5*b2_J0_5));
+        const bicycle_rider_lean_real Hd_z2 = -(Hd_z3*rear_Pz) - dt_rear_vPx;
+        const bicycle_rider_lean_real Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z3*lu_a1_3_0));
+        const bicycle_rider_lean_real Hd_z0 = (Hd_z3*rear_Px) + t70;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
-        const real_t MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
-        const real_t MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
-        const real_t MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
-        const real_t MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
-        const real_t MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
-        const real_t MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
-        const real_t MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
-        const real_t MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
-        const real_t MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
-        const real_t MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
-        const real_t g0 = c0_2_fvx + (pc_57*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_57*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_57*up0_z);
-        const real_t t71 = p_g*up0_z;
-        const real_t t72 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t71) - (t72*up0_y);
-        const real_t g4 = c0_2_fwy - (c0_2_hx*t71) + (t72*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t u0_g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref));
+        const bicycle_rider_lean_real MH0_0 = (H0_z2*pc_56) + (H0_z3*c0_2_hz) - (H0_z5*c0_2_hy);
+        const bicycle_rider_lean_real MH0_1 = (H1_z2*pc_56) + (H1_z3*c0_2_hz) - (H1_z5*c0_2_hy);
+        const bicycle_rider_lean_real MH0_2 = (H2_z2*pc_56) + (H2_z3*c0_2_hz) - (H2_z5*c0_2_hy) + w2_0vx;
+        const bicycle_rider_lean_real MH1_0 = (H0_z4*pc_56) + (H0_z5*c0_2_hx);
+        const bicycle_rider_lean_real MH1_1 = (H1_z4*pc_56) + (H1_z5*c0_2_hx) - c0_2_hz;
+        const bicycle_rider_lean_real MH1_2 = (H2_z4*pc_56) + (H2_z5*c0_2_hx) + w2_0vy;
+        const bicycle_rider_lean_real MH2_0 = (H0_z0*pc_56) - (H0_z3*c0_2_hx);
+        const bicycle_rider_lean_real MH2_1 = (H1_z0*pc_56) - (H1_z3*c0_2_hx) + c0_2_hy;
+        const bicycle_rider_lean_real MH2_2 = (H2_z0*pc_56) - (H2_z3*c0_2_hx);
+        const bicycle_rider_lean_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*w3_0wy) + (H0_z2*c0_2_hz) + (H0_z3*c0_1_I11) + (H0_z5*c0_2_I12) + p_rear_wheel_iyy;
+        const bicycle_rider_lean_real MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*w3_0wy) + (H1_z2*c0_2_hz) + (H1_z3*c0_1_I11) + (H1_z5*c0_2_I12) + c0_2_I01;
+        const bicycle_rider_lean_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*w3_0wy) + (H2_z2*c0_2_hz) + (H2_z3*c0_1_I11) + (H2_z5*c0_2_I12) + w2_0wy;
+        const bicycle_rider_lean_real MH5_0 = -(H0_z2*c0_2_hy) + (H0_z3*c0_2_I12) + (H0_z4*c0_2_hx) + (H0_z5*c0_1_I22);
+        const bicycle_rider_lean_real MH5_1 = -(H1_z2*c0_2_hy) + (H1_z3*c0_2_I12) + (H1_z4*c0_2_hx) + (H1_z5*c0_1_I22) + c0_2_I02;
+        const bicycle_rider_lean_real MH5_2 = -(H2_z2*c0_2_hy) + (H2_z3*c0_2_I12) + (H2_z4*c0_2_hx) + (H2_z5*c0_1_I22) + w2_0wz;
+        const bicycle_rider_lean_real MH8_0 = (H0_z1*p_front_wheel_iyy) + (H0_z3*w3_0wy);
+        const bicycle_rider_lean_real MH8_1 = (H1_z1*p_front_wheel_iyy) + (H1_z3*w3_0wy) + w3_0wx;
+        const bicycle_rider_lean_real MH8_2 = (H2_z1*p_front_wheel_iyy) + (H2_z3*w3_0wy);
+        const bicycle_rider_lean_real g0 = c0_2_fvx + (pc_57*up0_x);
+        const bicycle_rider_lean_real g1 = c0_2_fvy + (pc_57*up0_y);
+        const bicycle_rider_lean_real g2 = c0_2_fvz + (pc_57*up0_z);
+        const bicycle_rider_lean_real t71 = p_g*up0_z;
+        const bicycle_rider_lean_real t72 = c0_2_hz*p_g;
+        const bicycle_rider_lean_real g3 = c0_1_fwx + (c0_2_hy*t71) - (t72*up0_y);
+        const bicycle_rider_lean_real g4 = c0_2_fwy - (c0_2_hx*t71) + (t72*up0_x);
+        const bicycle_rider_lean_real g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const bicycle_rider_lean_real u0_g9 = Q4 + (p_seat_c*x_seat_u) + (p_seat_k*(x_seat_q - p_seat_q_ref));
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t u0_fr0 = (H0_z0*g2) + (H0_z1*Q3) + (H0_z2*g0) + (H0_z3*g4) + (H0_z4*g1) + (H0_z5*g5) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH0_0) + (Hd_z3*MH4_0) + (Hd_z4*MH1_0) + (Hd_z5*MH5_0);
-        const real_t u0_fr1 = (H1_z0*g2) + (H1_z1*Q3) + (H1_z2*g0) + (H1_z3*g4) + (H1_z4*g1) + (H1_z5*g5) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH0_1) + (Hd_z3*MH4_1) + (Hd_z4*MH1_1) + (Hd_z5*MH5_1) + g3;
-        const real_t u0_fr2 = (H2_z0*g2) + (H2_z1*Q3) + (H2_z2*g0) + (H2_z3*g4) + (H2_z4*g1) + (H2_z5*g5) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH0_2) + (Hd_z3*MH4_2) + (Hd_z4*MH1_2) + (Hd_z5*MH5_2) + Q2;
-        const real_t u0_fr3 = (Hd_z0*w4_0vz) + (Hd_z2*w4_0vx) + (Hd_z3*w4_0wy) + (Hd_z4*w4_0vy) + (Hd_z5*w4_0wz) + u0_g9;
-        const real_t out0_ = -u0_fr0;
-        const real_t out1_ = -u0_fr1;
-        const real_t out2_ = -u0_fr2;
-        const real_t out3_ = -u0_fr3;
+        const bicycle_rider_lean_real u0_fr0 = (H0_z0*g2) + (H0_z1*Q3) + (H0_z2*g0) + (H0_z3*g4) + (H0_z4*g1) + (H0_z5*g5) + (Hd_z0*MH2_0) + (Hd_z1*MH8_0) + (Hd_z2*MH0_0) + (Hd_z3*MH4_0) + (Hd_z4*MH1_0) + (Hd_z5*MH5_0);
+        const bicycle_rider_lean_real u0_fr1 = (H1_z0*g2) + (H1_z1*Q3) + (H1_z2*g0) + (H1_z3*g4) + (H1_z4*g1) + (H1_z5*g5) + (Hd_z0*MH2_1) + (Hd_z1*MH8_1) + (Hd_z2*MH0_1) + (Hd_z3*MH4_1) + (Hd_z4*MH1_1) + (Hd_z5*MH5_1) + g3;
+        const bicycle_rider_lean_real u0_fr2 = (H2_z0*g2) + (H2_z1*Q3) + (H2_z2*g0) + (H2_z3*g4) + (H2_z4*g1) + (H2_z5*g5) + (Hd_z0*MH2_2) + (Hd_z1*MH8_2) + (Hd_z2*MH0_2) + (Hd_z3*MH4_2) + (Hd_z4*MH1_2) + (Hd_z5*MH5_2) + Q2;
+        const bicycle_rider_lean_real u0_fr3 = (Hd_z0*w4_0vz) + (Hd_z2*w4_0vx) + (Hd_z3*w4_0wy) + (Hd_z4*w4_0vy) + (Hd_z5*w4_0wz) + u0_g9;
+        const bicycle_rider_lean_real out0_ = -u0_fr0;
+        const bicycle_rider_lean_real out1_ = -u0_fr1;
+        const bicycle_rider_lean_real out2_ = -u0_fr2;
+        const bicycle_rider_lean_real out3_ = -u0_fr3;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const bicycle_rider_lean_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_RIDER_LEAN_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -3928,7 +3926,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_RIDER_LEAN_OK. */
-int bicycle_rider_lean_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int bicycle_rider_lean_rhs_batch(int n, const bicycle_rider_lean_real *x, int x_stride, const bicycle_rider_lean_real *u, int u_stride, const bicycle_rider_lean_real *pw, int pw_stride, bicycle_rider_lean_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -3946,7 +3944,7 @@ int bicycle_rider_lean_rhs_batch(int n, const real_t *x, int x_stride, const rea
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_RIDER_LEAN_OK. */
-int bicycle_rider_lean_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int bicycle_rider_lean_residuals_batch(int n, const bicycle_rider_lean_real *x, int x_stride, const bicycle_rider_lean_real *pw, int pw_stride, bicycle_rider_lean_real *holonomic, bicycle_rider_lean_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -3964,7 +3962,7 @@ int bicycle_rider_lean_residuals_batch(int n, const real_t *x, int x_stride, con
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_RIDER_LEAN_OK. */
-int bicycle_rider_lean_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int bicycle_rider_lean_outputs_batch(int n, const bicycle_rider_lean_real *x, int x_stride, const bicycle_rider_lean_real *pw, int pw_stride, bicycle_rider_lean_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -3981,7 +3979,7 @@ int bicycle_rider_lean_outputs_batch(int n, const real_t *x, int x_stride, const
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int bicycle_rider_lean_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int bicycle_rider_lean_solve_small(int n, bicycle_rider_lean_real A[], bicycle_rider_lean_real b[], bicycle_rider_lean_real tol)
 {
     int i;
     int j;
@@ -3994,18 +3992,18 @@ static int bicycle_rider_lean_solve_small(int n, real_t A[], real_t b[], real_t 
         if (!(BICYCLE_RIDER_LEAN_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                bicycle_rider_lean_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { bicycle_rider_lean_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            bicycle_rider_lean_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        bicycle_rider_lean_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -4014,19 +4012,19 @@ static int bicycle_rider_lean_solve_small(int n, real_t A[], real_t b[], real_t 
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int bicycle_rider_lean_cholesky(int n, real_t A[], real_t tol)
+static int bicycle_rider_lean_cholesky(int n, bicycle_rider_lean_real A[], bicycle_rider_lean_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        bicycle_rider_lean_real d = A[(j * n) + j];
+        const bicycle_rider_lean_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = BICYCLE_RIDER_LEAN_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            bicycle_rider_lean_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -4035,7 +4033,7 @@ static int bicycle_rider_lean_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of bicycle_rider_lean_cholesky. */
-static void bicycle_rider_lean_cholesky_solve(int n, const real_t L[], real_t b[])
+static void bicycle_rider_lean_cholesky_solve(int n, const bicycle_rider_lean_real L[], bicycle_rider_lean_real b[])
 {
     int i;
     int k;
@@ -4057,19 +4055,19 @@ static void bicycle_rider_lean_cholesky_solve(int n, const real_t L[], real_t b[
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int bicycle_rider_lean_unreduced_solve(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
-                 real_t out[BICYCLE_RIDER_LEAN_NX], real_t mu[BICYCLE_RIDER_LEAN_ND])
+static int bicycle_rider_lean_unreduced_solve(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                 bicycle_rider_lean_real out[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real mu[BICYCLE_RIDER_LEAN_ND])
 {
-    real_t M[BICYCLE_RIDER_LEAN_NVEL * BICYCLE_RIDER_LEAN_NVEL];
-    real_t g[BICYCLE_RIDER_LEAN_NVEL];
-    real_t C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL];
-    real_t cdv[BICYCLE_RIDER_LEAN_ND];
-    real_t rates[BICYCLE_RIDER_LEAN_NQ];
-    real_t S[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_ND];
-    real_t s[BICYCLE_RIDER_LEAN_NVEL + BICYCLE_RIDER_LEAN_ND];
-    real_t a0[BICYCLE_RIDER_LEAN_NVEL];
-    real_t z[BICYCLE_RIDER_LEAN_NVEL];
-    real_t m[BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real M[BICYCLE_RIDER_LEAN_NVEL * BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real g[BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real cdv[BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real rates[BICYCLE_RIDER_LEAN_NQ];
+    bicycle_rider_lean_real S[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real s[BICYCLE_RIDER_LEAN_NVEL + BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real a0[BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real z[BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real m[BICYCLE_RIDER_LEAN_ND];
     int i;
     int j;
     int k;
@@ -4085,7 +4083,7 @@ static int bicycle_rider_lean_unreduced_solve(const real_t x[BICYCLE_RIDER_LEAN_
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_RIDER_LEAN_ND; ++k) {
-        real_t n2 = 0.0;
+        bicycle_rider_lean_real n2 = 0.0;
         for (j = 0; j < BICYCLE_RIDER_LEAN_NVEL; ++j) {
             C[(k * BICYCLE_RIDER_LEAN_NVEL) + j] *= s[j];
             n2 += C[(k * BICYCLE_RIDER_LEAN_NVEL) + j] * C[(k * BICYCLE_RIDER_LEAN_NVEL) + j];
@@ -4101,7 +4099,7 @@ static int bicycle_rider_lean_unreduced_solve(const real_t x[BICYCLE_RIDER_LEAN_
         for (j = 0; j < BICYCLE_RIDER_LEAN_NVEL; ++j) { z[j] = C[(k * BICYCLE_RIDER_LEAN_NVEL) + j]; }
         bicycle_rider_lean_cholesky_solve(BICYCLE_RIDER_LEAN_NVEL, M, z);
         for (i = 0; i < BICYCLE_RIDER_LEAN_ND; ++i) {
-            real_t e = 0.0;
+            bicycle_rider_lean_real e = 0.0;
             for (j = 0; j < BICYCLE_RIDER_LEAN_NVEL; ++j) { e += C[(i * BICYCLE_RIDER_LEAN_NVEL) + j] * z[j]; }
             S[(i * BICYCLE_RIDER_LEAN_ND) + k] = e;
         }
@@ -4130,13 +4128,13 @@ static int bicycle_rider_lean_unreduced_solve(const real_t x[BICYCLE_RIDER_LEAN_
 }
 
 /* xdot (and lambda, unless 0) from bicycle_rider_lean_unreduced_solve, written only if all are finite. */
-static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
-                 real_t xdot[BICYCLE_RIDER_LEAN_NX], real_t lambda[BICYCLE_RIDER_LEAN_NLAMBDA])
+static int bicycle_rider_lean_unreduced(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                 bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA])
 {
-    real_t out[BICYCLE_RIDER_LEAN_NX];
-    real_t mu[BICYCLE_RIDER_LEAN_ND];
-    real_t lam[BICYCLE_RIDER_LEAN_NLAMBDA];
-    real_t sum = 0.0;
+    bicycle_rider_lean_real out[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real mu[BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real lam[BICYCLE_RIDER_LEAN_NLAMBDA];
+    bicycle_rider_lean_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -4144,7 +4142,7 @@ static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], c
     if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[BICYCLE_RIDER_LEAN_NLAMBDA * BICYCLE_RIDER_LEAN_ND];
+        bicycle_rider_lean_real T[BICYCLE_RIDER_LEAN_NLAMBDA * BICYCLE_RIDER_LEAN_ND];
         st = bicycle_rider_lean_multiplier_map(x, pw, T);
         if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
         for (i = 0; i < BICYCLE_RIDER_LEAN_NLAMBDA; ++i) {
@@ -4166,20 +4164,20 @@ static int bicycle_rider_lean_unreduced(const real_t x[BICYCLE_RIDER_LEAN_NX], c
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t nud[BICYCLE_RIDER_LEAN_NV], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
-                   real_t u[BICYCLE_RIDER_LEAN_NIN], real_t residual[BICYCLE_RIDER_LEAN_NV])
+int bicycle_rider_lean_inverse_dynamics(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real nud[BICYCLE_RIDER_LEAN_NV], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                   bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], bicycle_rider_lean_real residual[BICYCLE_RIDER_LEAN_NV])
 {
-    real_t M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV];
-    real_t f[BICYCLE_RIDER_LEAN_NV];
-    real_t Bm[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];      /* B */
-    real_t A[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];       /* B, then its QR factors */
-    real_t b[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[BICYCLE_RIDER_LEAN_NIN];
+    bicycle_rider_lean_real M[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NV];
+    bicycle_rider_lean_real f[BICYCLE_RIDER_LEAN_NV];
+    bicycle_rider_lean_real Bm[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];      /* B */
+    bicycle_rider_lean_real A[BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN];       /* B, then its QR factors */
+    bicycle_rider_lean_real b[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    bicycle_rider_lean_real e[BICYCLE_RIDER_LEAN_NV];                 /* M nud - f - B u: what the torques leave */
+    bicycle_rider_lean_real z[BICYCLE_RIDER_LEAN_NIN];
     int perm[BICYCLE_RIDER_LEAN_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    bicycle_rider_lean_real want = 0.0;
+    bicycle_rider_lean_real left = 0.0;
+    bicycle_rider_lean_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -4193,7 +4191,7 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
     for (i = 0; i < (BICYCLE_RIDER_LEAN_NV * BICYCLE_RIDER_LEAN_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
-        real_t s = -f[i];
+        bicycle_rider_lean_real s = -f[i];
         for (j = 0; j < BICYCLE_RIDER_LEAN_NV; ++j) { s += M[((i * BICYCLE_RIDER_LEAN_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -4204,9 +4202,9 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
     for (k = 0; (k < BICYCLE_RIDER_LEAN_NV) && (k < BICYCLE_RIDER_LEAN_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        bicycle_rider_lean_real top = -1.0;
         for (j = k; j < BICYCLE_RIDER_LEAN_NIN; ++j) {
-            real_t n2 = 0.0;
+            bicycle_rider_lean_real n2 = 0.0;
             for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { n2 += A[(i * BICYCLE_RIDER_LEAN_NIN) + j] * A[(i * BICYCLE_RIDER_LEAN_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -4217,29 +4215,29 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < BICYCLE_RIDER_LEAN_NV; ++i) {
-                const real_t a = A[(i * BICYCLE_RIDER_LEAN_NIN) + k];
+                const bicycle_rider_lean_real a = A[(i * BICYCLE_RIDER_LEAN_NIN) + k];
                 A[(i * BICYCLE_RIDER_LEAN_NIN) + k] = A[(i * BICYCLE_RIDER_LEAN_NIN) + best];
                 A[(i * BICYCLE_RIDER_LEAN_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[BICYCLE_RIDER_LEAN_NV];
-            const real_t norm = BICYCLE_RIDER_LEAN_SQRT(top);
-            const real_t alpha = (A[(k * BICYCLE_RIDER_LEAN_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            bicycle_rider_lean_real v[BICYCLE_RIDER_LEAN_NV];
+            const bicycle_rider_lean_real norm = BICYCLE_RIDER_LEAN_SQRT(top);
+            const bicycle_rider_lean_real alpha = (A[(k * BICYCLE_RIDER_LEAN_NIN) + k] >= 0.0) ? -norm : norm;
+            bicycle_rider_lean_real v2 = 0.0;
             for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { v[i] = A[(i * BICYCLE_RIDER_LEAN_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < BICYCLE_RIDER_LEAN_NIN; ++j) {
-                    real_t s = 0.0;
+                    bicycle_rider_lean_real s = 0.0;
                     for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { s += v[i] * A[(i * BICYCLE_RIDER_LEAN_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { A[(i * BICYCLE_RIDER_LEAN_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    bicycle_rider_lean_real s = 0.0;
                     for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < BICYCLE_RIDER_LEAN_NV; ++i) { b[i] -= s * v[i]; }
@@ -4249,7 +4247,7 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        bicycle_rider_lean_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_RIDER_LEAN_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_RIDER_LEAN_NIN) + i];
     }
@@ -4267,9 +4265,9 @@ int bicycle_rider_lean_inverse_dynamics(const real_t x[BICYCLE_RIDER_LEAN_NX], c
     return (left <= (BICYCLE_RIDER_LEAN_TOL_ACTUATION * BICYCLE_RIDER_LEAN_TOL_ACTUATION * want)) ? BICYCLE_RIDER_LEAN_OK : BICYCLE_RIDER_LEAN_UNDERACTUATED;
 }
 
-int bicycle_rider_lean_complete(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t x_out[BICYCLE_RIDER_LEAN_NX])
+int bicycle_rider_lean_complete(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real x_out[BICYCLE_RIDER_LEAN_NX])
 {
-    real_t vD[BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real vD[BICYCLE_RIDER_LEAN_ND];
     int i;
     int st;
     for (i = 0; i < (BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -4284,13 +4282,13 @@ int bicycle_rider_lean_complete(const real_t x[BICYCLE_RIDER_LEAN_NX], const rea
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int bicycle_rider_lean_project_velocity(real_t xw[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW])
+static int bicycle_rider_lean_project_velocity(bicycle_rider_lean_real xw[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW])
 {
-    real_t C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL];
-    real_t v[BICYCLE_RIDER_LEAN_NVEL];
-    real_t y[BICYCLE_RIDER_LEAN_ND];
-    real_t A[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_ND];
-    real_t scale = 0.0;
+    bicycle_rider_lean_real C[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real v[BICYCLE_RIDER_LEAN_NVEL];
+    bicycle_rider_lean_real y[BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real A[BICYCLE_RIDER_LEAN_ND * BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -4318,7 +4316,7 @@ static int bicycle_rider_lean_project_velocity(real_t xw[BICYCLE_RIDER_LEAN_NX],
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void bicycle_rider_lean_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void bicycle_rider_lean_quat_mul(const bicycle_rider_lean_real a[4], const bicycle_rider_lean_real b[4], bicycle_rider_lean_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -4328,26 +4326,26 @@ static void bicycle_rider_lean_quat_mul(const real_t a[4], const real_t b[4], re
 
 /* q <- q (BICYCLE_RIDER_LEAN_COS(a/2), BICYCLE_RIDER_LEAN_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), BICYCLE_RIDER_LEAN_X_QUAT_W to BICYCLE_RIDER_LEAN_X_QUAT_Z, which are 0 to 3. */
-static void bicycle_rider_lean_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void bicycle_rider_lean_rotate_body(bicycle_rider_lean_real q[4], const bicycle_rider_lean_real e[3], bicycle_rider_lean_real angle)
 {
-    const real_t s = BICYCLE_RIDER_LEAN_SIN(0.5 * angle);
-    const real_t b[4] = { BICYCLE_RIDER_LEAN_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const bicycle_rider_lean_real s = BICYCLE_RIDER_LEAN_SIN(0.5 * angle);
+    const bicycle_rider_lean_real b[4] = { BICYCLE_RIDER_LEAN_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    bicycle_rider_lean_real r[4];
     int i;
     bicycle_rider_lean_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void bicycle_rider_lean_normalise(real_t x[BICYCLE_RIDER_LEAN_NX])
+static void bicycle_rider_lean_normalise(bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX])
 {
-    const real_t n2 = (x[BICYCLE_RIDER_LEAN_X_QUAT_W] * x[BICYCLE_RIDER_LEAN_X_QUAT_W]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_X] * x[BICYCLE_RIDER_LEAN_X_QUAT_X]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_Y] * x[BICYCLE_RIDER_LEAN_X_QUAT_Y]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_Z] * x[BICYCLE_RIDER_LEAN_X_QUAT_Z]);
-    const real_t k = 1.0 / BICYCLE_RIDER_LEAN_SQRT(n2);
+    const bicycle_rider_lean_real n2 = (x[BICYCLE_RIDER_LEAN_X_QUAT_W] * x[BICYCLE_RIDER_LEAN_X_QUAT_W]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_X] * x[BICYCLE_RIDER_LEAN_X_QUAT_X]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_Y] * x[BICYCLE_RIDER_LEAN_X_QUAT_Y]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_Z] * x[BICYCLE_RIDER_LEAN_X_QUAT_Z]);
+    const bicycle_rider_lean_real k = 1.0 / BICYCLE_RIDER_LEAN_SQRT(n2);
     x[BICYCLE_RIDER_LEAN_X_QUAT_W] *= k; x[BICYCLE_RIDER_LEAN_X_QUAT_X] *= k; x[BICYCLE_RIDER_LEAN_X_QUAT_Y] *= k; x[BICYCLE_RIDER_LEAN_X_QUAT_Z] *= k;
 }
 
-int bicycle_rider_lean_project(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t x_out[BICYCLE_RIDER_LEAN_NX])
+int bicycle_rider_lean_project(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real x_out[BICYCLE_RIDER_LEAN_NX])
 {
-    real_t xw[BICYCLE_RIDER_LEAN_NX];     /* the state being projected: x_out is written only on success */
+    bicycle_rider_lean_real xw[BICYCLE_RIDER_LEAN_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -4356,17 +4354,17 @@ int bicycle_rider_lean_project(const real_t x[BICYCLE_RIDER_LEAN_NX], const real
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[BICYCLE_RIDER_LEAN_X_QUAT_W] * xw[BICYCLE_RIDER_LEAN_X_QUAT_W]) + (xw[BICYCLE_RIDER_LEAN_X_QUAT_X] * xw[BICYCLE_RIDER_LEAN_X_QUAT_X])
+        const bicycle_rider_lean_real n2 = (xw[BICYCLE_RIDER_LEAN_X_QUAT_W] * xw[BICYCLE_RIDER_LEAN_X_QUAT_W]) + (xw[BICYCLE_RIDER_LEAN_X_QUAT_X] * xw[BICYCLE_RIDER_LEAN_X_QUAT_X])
                           + (xw[BICYCLE_RIDER_LEAN_X_QUAT_Y] * xw[BICYCLE_RIDER_LEAN_X_QUAT_Y]) + (xw[BICYCLE_RIDER_LEAN_X_QUAT_Z] * xw[BICYCLE_RIDER_LEAN_X_QUAT_Z]);
         if (!(n2 > BICYCLE_RIDER_LEAN_TOL_QUAT)) { return BICYCLE_RIDER_LEAN_ERR_NONFINITE; }
     }
     bicycle_rider_lean_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[BICYCLE_RIDER_LEAN_NHOL];
-        real_t jac[BICYCLE_RIDER_LEAN_NHOL_JAC];
-        real_t A[(BICYCLE_RIDER_LEAN_NFREE * BICYCLE_RIDER_LEAN_NFREE)];
-        real_t d[BICYCLE_RIDER_LEAN_NFREE];
-        real_t worst = 0.0;
+        bicycle_rider_lean_real hol[BICYCLE_RIDER_LEAN_NHOL];
+        bicycle_rider_lean_real jac[BICYCLE_RIDER_LEAN_NHOL_JAC];
+        bicycle_rider_lean_real A[(BICYCLE_RIDER_LEAN_NFREE * BICYCLE_RIDER_LEAN_NFREE)];
+        bicycle_rider_lean_real d[BICYCLE_RIDER_LEAN_NFREE];
+        bicycle_rider_lean_real worst = 0.0;
         int j;
         int k;
         int st = bicycle_rider_lean_holonomic_jacobian(xw, pw, hol, jac);
@@ -4394,14 +4392,14 @@ int bicycle_rider_lean_project(const real_t x[BICYCLE_RIDER_LEAN_NX], const real
         xw[BICYCLE_RIDER_LEAN_X_POS_Y] += d[0] * 0.0;
         xw[BICYCLE_RIDER_LEAN_X_POS_Z] += d[0] * -1.0;
         {
-            static const real_t axis[3] = { 0.0, -1.0, 0.0 };  /* pitch */
+            static const bicycle_rider_lean_real axis[3] = { 0.0, -1.0, 0.0 };  /* pitch */
             bicycle_rider_lean_rotate_body(xw, axis, d[1]);
             bicycle_rider_lean_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[BICYCLE_RIDER_LEAN_NHOL];
-        real_t vel[BICYCLE_RIDER_LEAN_NLAMBDA];
+        bicycle_rider_lean_real hol[BICYCLE_RIDER_LEAN_NHOL];
+        bicycle_rider_lean_real vel[BICYCLE_RIDER_LEAN_NLAMBDA];
         int st = bicycle_rider_lean_residuals(xw, pw, hol, vel);
         if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
         for (i = 0; i < BICYCLE_RIDER_LEAN_NHOL; ++i) {
@@ -4411,7 +4409,7 @@ int bicycle_rider_lean_project(const real_t x[BICYCLE_RIDER_LEAN_NX], const real
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[BICYCLE_RIDER_LEAN_ND];
+        bicycle_rider_lean_real vD[BICYCLE_RIDER_LEAN_ND];
         int st = bicycle_rider_lean_velocity_completion(xw, pw, vD, NULL);
         if (st == BICYCLE_RIDER_LEAN_OK) {
             for (i = 0; i < BICYCLE_RIDER_LEAN_ND; ++i) { xw[(BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV) + i] = vD[i]; }
@@ -4426,21 +4424,21 @@ int bicycle_rider_lean_project(const real_t x[BICYCLE_RIDER_LEAN_NX], const real
     return BICYCLE_RIDER_LEAN_OK;
 }
 
-int bicycle_rider_lean_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int bicycle_rider_lean_quat_from_attitude(const bicycle_rider_lean_real attitude[3], bicycle_rider_lean_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = BICYCLE_RIDER_LEAN_COS(0.5 * attitude[0]);
-    const real_t sy = BICYCLE_RIDER_LEAN_SIN(0.5 * attitude[0]);
-    const real_t cr = BICYCLE_RIDER_LEAN_COS(0.5 * attitude[1]);
-    const real_t sr = BICYCLE_RIDER_LEAN_SIN(0.5 * attitude[1]);
-    const real_t cp = BICYCLE_RIDER_LEAN_COS(0.5 * attitude[2]);
-    const real_t sp = BICYCLE_RIDER_LEAN_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, sy };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, sp, 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const bicycle_rider_lean_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const bicycle_rider_lean_real cy = BICYCLE_RIDER_LEAN_COS(0.5 * attitude[0]);
+    const bicycle_rider_lean_real sy = BICYCLE_RIDER_LEAN_SIN(0.5 * attitude[0]);
+    const bicycle_rider_lean_real cr = BICYCLE_RIDER_LEAN_COS(0.5 * attitude[1]);
+    const bicycle_rider_lean_real sr = BICYCLE_RIDER_LEAN_SIN(0.5 * attitude[1]);
+    const bicycle_rider_lean_real cp = BICYCLE_RIDER_LEAN_COS(0.5 * attitude[2]);
+    const bicycle_rider_lean_real sp = BICYCLE_RIDER_LEAN_SIN(0.5 * attitude[2]);
+    const bicycle_rider_lean_real qy[4] = { cy, 0.0, 0.0, sy };   /* about -up */
+    const bicycle_rider_lean_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const bicycle_rider_lean_real qp[4] = { cp, 0.0, sp, 0.0 };   /* about -left */
+    bicycle_rider_lean_real a[4];
+    bicycle_rider_lean_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -4453,20 +4451,20 @@ int bicycle_rider_lean_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return BICYCLE_RIDER_LEAN_OK;
 }
 
-int bicycle_rider_lean_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int bicycle_rider_lean_attitude_from_quat(const bicycle_rider_lean_real q[4], bicycle_rider_lean_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const bicycle_rider_lean_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const bicycle_rider_lean_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, 1.0, -0.0 },
         { 0.0, -0.0, 1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    bicycle_rider_lean_real r[4];
+    bicycle_rider_lean_real R[3][3];
+    bicycle_rider_lean_real RB[3][3];
+    bicycle_rider_lean_real M[3][3];
+    bicycle_rider_lean_real n2;
+    bicycle_rider_lean_real s;
     int i;
     int j;
     int k;
@@ -4502,7 +4500,7 @@ int bicycle_rider_lean_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return BICYCLE_RIDER_LEAN_OK;
 }
 
-void bicycle_rider_lean_initial_defaults(real_t init[BICYCLE_RIDER_LEAN_NINIT])
+void bicycle_rider_lean_initial_defaults(bicycle_rider_lean_real init[BICYCLE_RIDER_LEAN_NINIT])
 {
     init[BICYCLE_RIDER_LEAN_INIT_X] = 0.0;
     init[BICYCLE_RIDER_LEAN_INIT_Y] = 0.0;
@@ -4519,9 +4517,9 @@ void bicycle_rider_lean_initial_defaults(real_t init[BICYCLE_RIDER_LEAN_NINIT])
     init[BICYCLE_RIDER_LEAN_INIT_SEAT_U] = 0.0;
 }
 
-int bicycle_rider_lean_initial_state(const real_t init[BICYCLE_RIDER_LEAN_NINIT], const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t x_out[BICYCLE_RIDER_LEAN_NX])
+int bicycle_rider_lean_initial_state(const bicycle_rider_lean_real init[BICYCLE_RIDER_LEAN_NINIT], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real x_out[BICYCLE_RIDER_LEAN_NX])
 {
-    real_t x[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX];
     int i;
     int st;
     for (i = 0; i < BICYCLE_RIDER_LEAN_NINIT; ++i) {
@@ -4543,9 +4541,9 @@ int bicycle_rider_lean_initial_state(const real_t init[BICYCLE_RIDER_LEAN_NINIT]
     x[BICYCLE_RIDER_LEAN_X_SEAT_U] = init[BICYCLE_RIDER_LEAN_INIT_SEAT_U];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[BICYCLE_RIDER_LEAN_NHOL];
-        real_t vel[BICYCLE_RIDER_LEAN_NLAMBDA];
-        real_t mean = 0.0;
+        bicycle_rider_lean_real hol[BICYCLE_RIDER_LEAN_NHOL];
+        bicycle_rider_lean_real vel[BICYCLE_RIDER_LEAN_NLAMBDA];
+        bicycle_rider_lean_real mean = 0.0;
         st = bicycle_rider_lean_residuals(x, pw, hol, vel);
         if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
         for (i = 0; i < 2; ++i) { mean += hol[i]; }
@@ -4566,23 +4564,23 @@ int bicycle_rider_lean_initial_state(const real_t init[BICYCLE_RIDER_LEAN_NINIT]
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void bicycle_rider_lean_stage(real_t xt[BICYCLE_RIDER_LEAN_NX], const real_t pw[BICYCLE_RIDER_LEAN_NPW])
+static void bicycle_rider_lean_stage(bicycle_rider_lean_real xt[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW])
 {
-    real_t vD[BICYCLE_RIDER_LEAN_ND];
+    bicycle_rider_lean_real vD[BICYCLE_RIDER_LEAN_ND];
     int i;
     if (bicycle_rider_lean_velocity_completion(xt, pw, vD, NULL) == BICYCLE_RIDER_LEAN_OK) {
         for (i = 0; i < BICYCLE_RIDER_LEAN_ND; ++i) { xt[(BICYCLE_RIDER_LEAN_NQ + BICYCLE_RIDER_LEAN_NV) + i] = vD[i]; }
     }
 }
 
-int bicycle_rider_lean_rk4_step(const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
-                real_t h, real_t x_next[BICYCLE_RIDER_LEAN_NX])
+int bicycle_rider_lean_rk4_step(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                bicycle_rider_lean_real h, bicycle_rider_lean_real x_next[BICYCLE_RIDER_LEAN_NX])
 {
-    real_t k1[BICYCLE_RIDER_LEAN_NX];
-    real_t k2[BICYCLE_RIDER_LEAN_NX];
-    real_t k3[BICYCLE_RIDER_LEAN_NX];
-    real_t k4[BICYCLE_RIDER_LEAN_NX];
-    real_t xt[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k1[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k2[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k3[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k4[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real xt[BICYCLE_RIDER_LEAN_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return BICYCLE_RIDER_LEAN_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -4612,7 +4610,7 @@ void bicycle_rider_lean_abm_init(bicycle_rider_lean_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void bicycle_rider_lean_abm_push(bicycle_rider_lean_abm_state *s, const real_t fn[BICYCLE_RIDER_LEAN_NX], real_t h, int count)
+static void bicycle_rider_lean_abm_push(bicycle_rider_lean_abm_state *s, const bicycle_rider_lean_real fn[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real h, int count)
 {
     int i;
     int j;
@@ -4624,12 +4622,12 @@ static void bicycle_rider_lean_abm_push(bicycle_rider_lean_abm_state *s, const r
     s->count = count;
 }
 
-int bicycle_rider_lean_abm_step(bicycle_rider_lean_abm_state *s, const real_t x[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN],
-                const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t h, real_t x_next[BICYCLE_RIDER_LEAN_NX])
+int bicycle_rider_lean_abm_step(bicycle_rider_lean_abm_state *s, const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN],
+                const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real h, bicycle_rider_lean_real x_next[BICYCLE_RIDER_LEAN_NX])
 {
-    real_t fn[BICYCLE_RIDER_LEAN_NX];
-    real_t xt[BICYCLE_RIDER_LEAN_NX];
-    real_t fp[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real fn[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real xt[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real fp[BICYCLE_RIDER_LEAN_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -4662,8 +4660,8 @@ int bicycle_rider_lean_abm_step(bicycle_rider_lean_abm_state *s, const real_t x[
     return BICYCLE_RIDER_LEAN_OK;
 }
 
-int bicycle_rider_lean_integrate(bicycle_rider_lean_abm_state *s, const real_t x0[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN],
-                  const real_t pw[BICYCLE_RIDER_LEAN_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int bicycle_rider_lean_integrate(bicycle_rider_lean_abm_state *s, const bicycle_rider_lean_real x0[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN],
+                  const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW], bicycle_rider_lean_real h, int steps, int stepper, bicycle_rider_lean_real *xs, int *done)
 {
     int i;
     int k;
@@ -4676,8 +4674,8 @@ int bicycle_rider_lean_integrate(bicycle_rider_lean_abm_state *s, const real_t x
     }
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * BICYCLE_RIDER_LEAN_NX];
-        real_t *x_next = &xs[((long)k + 1L) * BICYCLE_RIDER_LEAN_NX];
+        const bicycle_rider_lean_real *x = &xs[(long)k * BICYCLE_RIDER_LEAN_NX];
+        bicycle_rider_lean_real *x_next = &xs[((long)k + 1L) * BICYCLE_RIDER_LEAN_NX];
         st = stepper ? bicycle_rider_lean_abm_step(s, x, u, pw, h, x_next) : bicycle_rider_lean_rk4_step(x, u, pw, h, x_next);
         if (st != BICYCLE_RIDER_LEAN_OK) { return st; }
         *done = k + 1;
@@ -4687,74 +4685,74 @@ int bicycle_rider_lean_integrate(bicycle_rider_lean_abm_state *s, const real_t x
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t bicycle_rider_lean_error_norm(const real_t e[BICYCLE_RIDER_LEAN_NX], const real_t x[BICYCLE_RIDER_LEAN_NX],
-                                      const real_t y[BICYCLE_RIDER_LEAN_NX], real_t rtol, real_t atol)
+static bicycle_rider_lean_real bicycle_rider_lean_error_norm(const bicycle_rider_lean_real e[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX],
+                                      const bicycle_rider_lean_real y[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real rtol, bicycle_rider_lean_real atol)
 {
-    real_t s = 0.0;
+    bicycle_rider_lean_real s = 0.0;
     int i;
     for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) {
-        const real_t ax = BICYCLE_RIDER_LEAN_FABS(x[i]);
-        const real_t ay = BICYCLE_RIDER_LEAN_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const bicycle_rider_lean_real ax = BICYCLE_RIDER_LEAN_FABS(x[i]);
+        const bicycle_rider_lean_real ay = BICYCLE_RIDER_LEAN_FABS(y[i]);
+        const bicycle_rider_lean_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const bicycle_rider_lean_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return BICYCLE_RIDER_LEAN_SQRT(s / (real_t)BICYCLE_RIDER_LEAN_NX);
+    return BICYCLE_RIDER_LEAN_SQRT(s / (bicycle_rider_lean_real)BICYCLE_RIDER_LEAN_NX);
 }
 
-int bicycle_rider_lean_adaptive(const real_t x0[BICYCLE_RIDER_LEAN_NX], const real_t u[BICYCLE_RIDER_LEAN_NIN], const real_t pw[BICYCLE_RIDER_LEAN_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int bicycle_rider_lean_adaptive(const bicycle_rider_lean_real x0[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                 bicycle_rider_lean_real t0, bicycle_rider_lean_real dt_out, int n_out, bicycle_rider_lean_real rtol, bicycle_rider_lean_real atol, bicycle_rider_lean_real *h,
+                 bicycle_rider_lean_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[BICYCLE_RIDER_LEAN_NX];
-    real_t y[BICYCLE_RIDER_LEAN_NX];
-    real_t k1[BICYCLE_RIDER_LEAN_NX];
-    real_t k2[BICYCLE_RIDER_LEAN_NX];
-    real_t k3[BICYCLE_RIDER_LEAN_NX];
-    real_t k4[BICYCLE_RIDER_LEAN_NX];
-    real_t k5[BICYCLE_RIDER_LEAN_NX];
-    real_t k6[BICYCLE_RIDER_LEAN_NX];
-    real_t k7[BICYCLE_RIDER_LEAN_NX];
-    real_t xt[BICYCLE_RIDER_LEAN_NX];
-    real_t r5[BICYCLE_RIDER_LEAN_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const bicycle_rider_lean_real A21 = 0.2;
+    static const bicycle_rider_lean_real A31 = 0.075;
+    static const bicycle_rider_lean_real A32 = 0.225;
+    static const bicycle_rider_lean_real A41 = 0.9777777777777777;
+    static const bicycle_rider_lean_real A42 = -3.7333333333333334;
+    static const bicycle_rider_lean_real A43 = 3.5555555555555554;
+    static const bicycle_rider_lean_real A51 = 2.9525986892242035;
+    static const bicycle_rider_lean_real A52 = -11.595793324188385;
+    static const bicycle_rider_lean_real A53 = 9.822892851699436;
+    static const bicycle_rider_lean_real A54 = -0.2908093278463649;
+    static const bicycle_rider_lean_real A61 = 2.8462752525252526;
+    static const bicycle_rider_lean_real A62 = -10.757575757575758;
+    static const bicycle_rider_lean_real A63 = 8.906422717743473;
+    static const bicycle_rider_lean_real A64 = 0.2784090909090909;
+    static const bicycle_rider_lean_real A65 = -0.2735313036020583;
+    static const bicycle_rider_lean_real B1 = 0.09114583333333333;
+    static const bicycle_rider_lean_real B3 = 0.44923629829290207;
+    static const bicycle_rider_lean_real B4 = 0.6510416666666666;
+    static const bicycle_rider_lean_real B5 = -0.322376179245283;
+    static const bicycle_rider_lean_real B6 = 0.13095238095238096;
+    static const bicycle_rider_lean_real E1 = 0.0012326388888888888;
+    static const bicycle_rider_lean_real E3 = -0.0042527702905061394;
+    static const bicycle_rider_lean_real E4 = 0.03697916666666667;
+    static const bicycle_rider_lean_real E5 = -0.05086379716981132;
+    static const bicycle_rider_lean_real E6 = 0.0419047619047619;
+    static const bicycle_rider_lean_real E7 = -0.025;
+    static const bicycle_rider_lean_real D1 = -1.1270175653862835;
+    static const bicycle_rider_lean_real D3 = 2.675424484351598;
+    static const bicycle_rider_lean_real D4 = -5.685526961588504;
+    static const bicycle_rider_lean_real D5 = 3.5219323679207912;
+    static const bicycle_rider_lean_real D6 = -1.7672812570757455;
+    static const bicycle_rider_lean_real D7 = 2.382468931778144;
+    bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real y[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k1[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k2[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k3[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k4[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k5[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k6[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real k7[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real xt[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real r5[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real t;
+    bicycle_rider_lean_real hh;
+    bicycle_rider_lean_real t_end;
     int i;
     int st;
     int next = 1;
@@ -4774,26 +4772,26 @@ int bicycle_rider_lean_adaptive(const real_t x0[BICYCLE_RIDER_LEAN_NX], const re
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (bicycle_rider_lean_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        bicycle_rider_lean_real d0 = 0.0;
+        bicycle_rider_lean_real d1 = 0.0;
         for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) {
-            const real_t sc = atol + (rtol * BICYCLE_RIDER_LEAN_FABS(x[i]));
+            const bicycle_rider_lean_real sc = atol + (rtol * BICYCLE_RIDER_LEAN_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * BICYCLE_RIDER_LEAN_SQRT(d0 / d1);
+            const bicycle_rider_lean_real h0 = 0.01 * BICYCLE_RIDER_LEAN_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = BICYCLE_RIDER_LEAN_TOL_STEP * ((BICYCLE_RIDER_LEAN_FABS(t) > 1.0) ? BICYCLE_RIDER_LEAN_FABS(t) : 1.0);
+        bicycle_rider_lean_real err;
+        const bicycle_rider_lean_real left = t_end - t;
+        const bicycle_rider_lean_real floor = BICYCLE_RIDER_LEAN_TOL_STEP * ((BICYCLE_RIDER_LEAN_FABS(t) > 1.0) ? BICYCLE_RIDER_LEAN_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -4833,15 +4831,15 @@ int bicycle_rider_lean_adaptive(const real_t x0[BICYCLE_RIDER_LEAN_NX], const re
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const bicycle_rider_lean_real t_out = (next == n_out) ? t_end : (t0 + ((bicycle_rider_lean_real)next * dt_out));
+                bicycle_rider_lean_real th;
+                bicycle_rider_lean_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_RIDER_LEAN_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const bicycle_rider_lean_real d = y[i] - x[i];
+                    const bicycle_rider_lean_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = bicycle_rider_lean_project(xt, pw, &xs[(long)next * BICYCLE_RIDER_LEAN_NX]);
@@ -4864,7 +4862,7 @@ int bicycle_rider_lean_adaptive(const real_t x0[BICYCLE_RIDER_LEAN_NX], const re
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * BICYCLE_RIDER_LEAN_POW(err, -0.2)) : 5.0;
+            bicycle_rider_lean_real f = (err > 0.0) ? (0.9 * BICYCLE_RIDER_LEAN_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef bicycle_suspension_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DBICYCLE_SUSPENSION_SIN=my_sin). */
 #ifndef BICYCLE_SUSPENSION_ACOS
@@ -54,7 +52,7 @@ typedef bicycle_suspension_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t bicycle_suspension_sqrt(real_t x)
+static inline bicycle_suspension_real bicycle_suspension_sqrt(bicycle_suspension_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *bicycle_suspension_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void bicycle_suspension_default_parameters(real_t p[BICYCLE_SUSPENSION_NP])
+void bicycle_suspension_default_parameters(bicycle_suspension_real p[BICYCLE_SUSPENSION_NP])
 {
     p[BICYCLE_SUSPENSION_P_G] = 9.81;
     p[BICYCLE_SUSPENSION_P_REAR_WHEEL_R] = 0.3;
@@ -154,8 +152,8 @@ void bicycle_suspension_default_parameters(real_t p[BICYCLE_SUSPENSION_NP])
 static const int bicycle_suspension_independent_[BICYCLE_SUSPENSION_NV] = { 6, 3, 7, 8 };
 static const int bicycle_suspension_dependent_[BICYCLE_SUSPENSION_ND] = { 0, 1, 2, 4, 5, 9 };
 
-static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW],
-                 real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA]);
+static int bicycle_suspension_unreduced(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                 bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX], bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define BICYCLE_SUSPENSION_LEAVE_CHART_ (-1)
@@ -163,36 +161,36 @@ static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], c
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 219 before CSE, 139 after. */
-int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[BICYCLE_SUSPENSION_NPW])
+int bicycle_suspension_prepare(const bicycle_suspension_real p[BICYCLE_SUSPENSION_NP], bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW])
 {
-    const real_t p_g = p[BICYCLE_SUSPENSION_P_G];
-    const real_t p_rear_wheel_r = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_mass = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_MASS];
-    const real_t p_rear_wheel_ixx = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_ixx = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_IXX];
-    const real_t p_front_wheel_iyy = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = p[BICYCLE_SUSPENSION_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_l1 = p[BICYCLE_SUSPENSION_P_REAR_FRAME_L1];
-    const real_t p_rear_frame_l2 = p[BICYCLE_SUSPENSION_P_REAR_FRAME_L2];
-    const real_t p_rear_frame_body_mass = p[BICYCLE_SUSPENSION_P_REAR_FRAME_BODY_MASS];
-    const real_t p_rear_frame_ixx = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IXX];
-    const real_t p_rear_frame_iyy = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IYY];
-    const real_t p_rear_frame_izz = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IZZ];
-    const real_t p_rear_frame_izx = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IZX];
-    const real_t p_front_frame_d2 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_l3 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_L3];
-    const real_t p_front_frame_l4 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_L4];
-    const real_t p_front_frame_k = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_K];
-    const real_t p_front_frame_c = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_C];
-    const real_t p_front_frame_body_mass = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_BODY_MASS];
-    const real_t p_front_frame_ixx = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IXX];
-    const real_t p_front_frame_iyy = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IYY];
-    const real_t p_front_frame_izz = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IZZ];
-    const real_t p_front_frame_izx = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IZX];
+    const bicycle_suspension_real p_g = p[BICYCLE_SUSPENSION_P_G];
+    const bicycle_suspension_real p_rear_wheel_r = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_rear_wheel_mass = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_MASS];
+    const bicycle_suspension_real p_rear_wheel_ixx = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_IXX];
+    const bicycle_suspension_real p_rear_wheel_iyy = p[BICYCLE_SUSPENSION_P_REAR_WHEEL_IYY];
+    const bicycle_suspension_real p_front_wheel_r = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_mass = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_MASS];
+    const bicycle_suspension_real p_front_wheel_ixx = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_IXX];
+    const bicycle_suspension_real p_front_wheel_iyy = p[BICYCLE_SUSPENSION_P_FRONT_WHEEL_IYY];
+    const bicycle_suspension_real p_rear_frame_d1 = p[BICYCLE_SUSPENSION_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_rear_frame_l1 = p[BICYCLE_SUSPENSION_P_REAR_FRAME_L1];
+    const bicycle_suspension_real p_rear_frame_l2 = p[BICYCLE_SUSPENSION_P_REAR_FRAME_L2];
+    const bicycle_suspension_real p_rear_frame_body_mass = p[BICYCLE_SUSPENSION_P_REAR_FRAME_BODY_MASS];
+    const bicycle_suspension_real p_rear_frame_ixx = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IXX];
+    const bicycle_suspension_real p_rear_frame_iyy = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IYY];
+    const bicycle_suspension_real p_rear_frame_izz = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IZZ];
+    const bicycle_suspension_real p_rear_frame_izx = p[BICYCLE_SUSPENSION_P_REAR_FRAME_IZX];
+    const bicycle_suspension_real p_front_frame_d2 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real p_front_frame_l3 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_L3];
+    const bicycle_suspension_real p_front_frame_l4 = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_L4];
+    const bicycle_suspension_real p_front_frame_k = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_K];
+    const bicycle_suspension_real p_front_frame_c = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_C];
+    const bicycle_suspension_real p_front_frame_body_mass = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_suspension_real p_front_frame_ixx = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IXX];
+    const bicycle_suspension_real p_front_frame_iyy = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IYY];
+    const bicycle_suspension_real p_front_frame_izz = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IZZ];
+    const bicycle_suspension_real p_front_frame_izx = p[BICYCLE_SUSPENSION_P_FRONT_FRAME_IZX];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -200,112 +198,112 @@ int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[
     {
         if (!((p_rear_frame_body_mass) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_rear_frame_ixx) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t0 = p_rear_frame_body_mass*p_rear_frame_l1;
+        const bicycle_suspension_real t0 = p_rear_frame_body_mass*p_rear_frame_l1;
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hx = t0;
-        const real_t b0_hz = p_rear_frame_body_mass*p_rear_frame_l2;
-        const real_t t1 = (p_rear_frame_l2*p_rear_frame_l2);
-        const real_t b0_I00 = (p_rear_frame_body_mass*t1) + p_rear_frame_ixx;
-        const real_t b0_I02 = p_rear_frame_izx - (p_rear_frame_l2*t0);
-        const real_t t2 = (p_rear_frame_l1*p_rear_frame_l1);
-        const real_t b0_I11 = (p_rear_frame_body_mass*(t1 + t2)) + p_rear_frame_iyy;
-        const real_t b0_I22 = (p_rear_frame_body_mass*t2) + p_rear_frame_izz;
-        const real_t t3 = p_front_frame_d3 + p_front_frame_l3;
-        const real_t t4 = p_front_frame_body_mass*t3;
-        const real_t b2_hx = t4;
-        const real_t t5 = p_front_frame_d2 + p_front_frame_l4;
-        const real_t b2_hz = p_front_frame_body_mass*t5;
-        const real_t t6 = (t5*t5);
-        const real_t b2_I00 = (p_front_frame_body_mass*t6) + p_front_frame_ixx;
-        const real_t b2_I02 = p_front_frame_izx - (t4*t5);
-        const real_t t7 = (t3*t3);
-        const real_t b2_I11 = (p_front_frame_body_mass*(t6 + t7)) + p_front_frame_iyy;
-        const real_t b2_I22 = (p_front_frame_body_mass*t7) + p_front_frame_izz;
+        const bicycle_suspension_real b0_hx = t0;
+        const bicycle_suspension_real b0_hz = p_rear_frame_body_mass*p_rear_frame_l2;
+        const bicycle_suspension_real t1 = (p_rear_frame_l2*p_rear_frame_l2);
+        const bicycle_suspension_real b0_I00 = (p_rear_frame_body_mass*t1) + p_rear_frame_ixx;
+        const bicycle_suspension_real b0_I02 = p_rear_frame_izx - (p_rear_frame_l2*t0);
+        const bicycle_suspension_real t2 = (p_rear_frame_l1*p_rear_frame_l1);
+        const bicycle_suspension_real b0_I11 = (p_rear_frame_body_mass*(t1 + t2)) + p_rear_frame_iyy;
+        const bicycle_suspension_real b0_I22 = (p_rear_frame_body_mass*t2) + p_rear_frame_izz;
+        const bicycle_suspension_real t3 = p_front_frame_d3 + p_front_frame_l3;
+        const bicycle_suspension_real t4 = p_front_frame_body_mass*t3;
+        const bicycle_suspension_real b2_hx = t4;
+        const bicycle_suspension_real t5 = p_front_frame_d2 + p_front_frame_l4;
+        const bicycle_suspension_real b2_hz = p_front_frame_body_mass*t5;
+        const bicycle_suspension_real t6 = (t5*t5);
+        const bicycle_suspension_real b2_I00 = (p_front_frame_body_mass*t6) + p_front_frame_ixx;
+        const bicycle_suspension_real b2_I02 = p_front_frame_izx - (t4*t5);
+        const bicycle_suspension_real t7 = (t3*t3);
+        const bicycle_suspension_real b2_I11 = (p_front_frame_body_mass*(t6 + t7)) + p_front_frame_iyy;
+        const bicycle_suspension_real b2_I22 = (p_front_frame_body_mass*t7) + p_front_frame_izz;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b0_1_I00 = b0_I00 + p_rear_wheel_ixx;
-        const real_t b0_1_I11 = b0_I11 + p_rear_wheel_iyy;
-        const real_t b0_1_I22 = b0_I22 + p_rear_wheel_ixx;
-        const real_t t8 = p_front_frame_d3*p_front_wheel_mass;
+        const bicycle_suspension_real b0_1_I00 = b0_I00 + p_rear_wheel_ixx;
+        const bicycle_suspension_real b0_1_I11 = b0_I11 + p_rear_wheel_iyy;
+        const bicycle_suspension_real b0_1_I22 = b0_I22 + p_rear_wheel_ixx;
+        const bicycle_suspension_real t8 = p_front_frame_d3*p_front_wheel_mass;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hx = b2_hx + t8;
-        const real_t t9 = (p_front_frame_d3*p_front_frame_d3);
-        const real_t c2_3_I22 = b2_I22 + p_front_wheel_ixx + (p_front_wheel_mass*t9);
+        const bicycle_suspension_real c2_3_hx = b2_hx + t8;
+        const bicycle_suspension_real t9 = (p_front_frame_d3*p_front_frame_d3);
+        const bicycle_suspension_real c2_3_I22 = b2_I22 + p_front_wheel_ixx + (p_front_wheel_mass*t9);
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w3_2wy = t8;
-        const real_t t10 = p_front_frame_d3 - (0.12581099633368037*p_front_wheel_r);
-        const real_t t11 = (0.9841604680316302*p_front_frame_d2) + (0.9763405542880687*p_front_wheel_r) - 0.17742672299486587;
-        const real_t t12 = ((-(0.17727992882377483*p_front_frame_d2) - (0.17587130309972057*p_front_wheel_r) + 0.0319604351583796)*(-(0.17727992882377483*p_front_frame_d2) - (0.17587130309972057*p_front_wheel_r) + 0.0319604351583796)) + 1.0;
+        const bicycle_suspension_real w3_2wy = t8;
+        const bicycle_suspension_real t10 = p_front_frame_d3 - (0.12581099633368037*p_front_wheel_r);
+        const bicycle_suspension_real t11 = (0.9841604680316302*p_front_frame_d2) + (0.9763405542880687*p_front_wheel_r) - 0.17742672299486587;
+        const bicycle_suspension_real t12 = ((-(0.17727992882377483*p_front_frame_d2) - (0.17587130309972057*p_front_wheel_r) + 0.0319604351583796)*(-(0.17727992882377483*p_front_frame_d2) - (0.17587130309972057*p_front_wheel_r) + 0.0319604351583796)) + 1.0;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row3 = (t10*t10) + (t11*t11) + t12 + (((0.9841604680316302*p_rear_frame_d1) + t10)*((0.9841604680316302*p_rear_frame_d1) + t10));
-        const real_t t13 = (p_front_wheel_r*p_front_wheel_r);
-        const real_t lu_row4 = (0.015828406798473336*t13) + (((0.17727992882377483*p_front_frame_d3) - (0.022303764475283053*p_front_wheel_r))*((0.17727992882377483*p_front_frame_d3) - (0.022303764475283053*p_front_wheel_r))) + ((-(0.9841604680316302*p_front_frame_d3) + (0.12381820903528058*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680316302*p_front_frame_d3) + (0.12381820903528058*p_front_wheel_r) - p_rear_frame_d1)) + 2.0;
-        const real_t t14 = (p_rear_frame_d1*p_rear_frame_d1);
-        const real_t lu_row5 = (t11*t11) + t12 + (0.9841715932015269*t13) + (0.03142817316376267*t14);
-        const real_t t15 = p_rear_frame_body_mass + p_rear_wheel_mass;
-        const real_t t16 = (1.0/t15);
-        const real_t t17 = b0_hx*t16;
+        const bicycle_suspension_real lu_row3 = (t10*t10) + (t11*t11) + t12 + (((0.9841604680316302*p_rear_frame_d1) + t10)*((0.9841604680316302*p_rear_frame_d1) + t10));
+        const bicycle_suspension_real t13 = (p_front_wheel_r*p_front_wheel_r);
+        const bicycle_suspension_real lu_row4 = (0.015828406798473336*t13) + (((0.17727992882377483*p_front_frame_d3) - (0.022303764475283053*p_front_wheel_r))*((0.17727992882377483*p_front_frame_d3) - (0.022303764475283053*p_front_wheel_r))) + ((-(0.9841604680316302*p_front_frame_d3) + (0.12381820903528058*p_front_wheel_r) - p_rear_frame_d1)*(-(0.9841604680316302*p_front_frame_d3) + (0.12381820903528058*p_front_wheel_r) - p_rear_frame_d1)) + 2.0;
+        const bicycle_suspension_real t14 = (p_rear_frame_d1*p_rear_frame_d1);
+        const bicycle_suspension_real lu_row5 = (t11*t11) + t12 + (0.9841715932015269*t13) + (0.03142817316376267*t14);
+        const bicycle_suspension_real t15 = p_rear_frame_body_mass + p_rear_wheel_mass;
+        const bicycle_suspension_real t16 = (1.0/t15);
+        const bicycle_suspension_real t17 = b0_hx*t16;
         /* parameter-only subexpressions */
-        const real_t pc = -t17;
-        const real_t pc_0 = t17;
-        const real_t t18 = b0_hz*t16;
-        const real_t pc_1 = -t18;
-        const real_t pc_2 = t15;
-        const real_t pc_3 = t18;
-        const real_t pc_4 = b0_I02 + (b0_hz*t17);
-        const real_t t19 = (b0_hx*b0_hx);
-        const real_t pc_5 = b0_1_I22 - (t16*t19);
-        const real_t t20 = (1.0/(t15*t15));
-        const real_t t21 = (b0_hz*b0_hz);
-        const real_t t22 = b0_1_I11 - (t15*t20*(t19 + t21));
-        const real_t pc_6 = -t22;
-        const real_t pc_7 = b0_1_I00 - (t16*t21);
-        const real_t pc_8 = t22;
-        const real_t t23 = (1.0/p_front_frame_body_mass);
-        const real_t t24 = b2_hx*t23;
-        const real_t pc_9 = -t24;
-        const real_t pc_10 = t24;
-        const real_t t25 = b2_hz*t23;
-        const real_t pc_11 = -t25;
-        const real_t pc_12 = t25;
-        const real_t pc_13 = b2_I02 + (b2_hz*t24);
-        const real_t t26 = (b2_hx*b2_hx);
-        const real_t pc_14 = b2_I22 - (t23*t26);
-        const real_t t27 = (b2_hz*b2_hz);
-        const real_t pc_15 = b2_I00 - (t23*t27);
-        const real_t t28 = (1.0/(p_front_frame_body_mass*p_front_frame_body_mass));
-        const real_t t29 = b2_I11 - (p_front_frame_body_mass*t28*(t26 + t27));
-        const real_t pc_16 = -t29;
-        const real_t pc_17 = t29;
-        const real_t t30 = p_front_wheel_mass*p_g;
-        const real_t pc_18 = -t30;
-        const real_t pc_19 = p_front_wheel_mass*p_rear_frame_d1;
-        const real_t pc_20 = b2_I00 + p_front_wheel_ixx;
-        const real_t pc_21 = -t8;
-        const real_t pc_22 = -t9;
-        const real_t pc_23 = b2_I11 + p_front_wheel_iyy;
-        const real_t pc_24 = c2_3_hx*p_g;
-        const real_t t31 = c2_3_hx*p_rear_frame_d1;
-        const real_t pc_25 = t31;
-        const real_t t32 = p_front_frame_body_mass + p_front_wheel_mass;
-        const real_t pc_26 = b0_hx + (p_rear_frame_d1*t32);
-        const real_t pc_27 = -t31;
-        const real_t pc_28 = 2.0*t31;
-        const real_t t33 = t14*t32;
-        const real_t pc_29 = b0_I11 + t33;
-        const real_t pc_30 = b0_I22 + c2_3_I22 + t33;
-        const real_t t34 = t15 + t32;
-        const real_t pc_31 = t34;
-        const real_t pc_32 = p_g*t34;
-        const real_t pc_33 = (0.5)*p_front_wheel_ixx;
-        const real_t pc_34 = (0.5)*p_front_wheel_iyy;
-        const real_t pc_35 = (0.5)*p_front_wheel_mass;
-        const real_t pc_36 = (0.5)*p_rear_wheel_ixx;
-        const real_t pc_37 = (0.5)*p_rear_wheel_iyy;
-        const real_t pc_38 = (0.5)*p_rear_wheel_mass;
-        const real_t pc_39 = (0.5)*p_front_frame_k;
-        const real_t pc_40 = t30;
-        const real_t pc_41 = -p_g*p_rear_wheel_mass;
-        const real_t t35 = p_rear_frame_ixx*p_rear_frame_iyy;
+        const bicycle_suspension_real pc = -t17;
+        const bicycle_suspension_real pc_0 = t17;
+        const bicycle_suspension_real t18 = b0_hz*t16;
+        const bicycle_suspension_real pc_1 = -t18;
+        const bicycle_suspension_real pc_2 = t15;
+        const bicycle_suspension_real pc_3 = t18;
+        const bicycle_suspension_real pc_4 = b0_I02 + (b0_hz*t17);
+        const bicycle_suspension_real t19 = (b0_hx*b0_hx);
+        const bicycle_suspension_real pc_5 = b0_1_I22 - (t16*t19);
+        const bicycle_suspension_real t20 = (1.0/(t15*t15));
+        const bicycle_suspension_real t21 = (b0_hz*b0_hz);
+        const bicycle_suspension_real t22 = b0_1_I11 - (t15*t20*(t19 + t21));
+        const bicycle_suspension_real pc_6 = -t22;
+        const bicycle_suspension_real pc_7 = b0_1_I00 - (t16*t21);
+        const bicycle_suspension_real pc_8 = t22;
+        const bicycle_suspension_real t23 = (1.0/p_front_frame_body_mass);
+        const bicycle_suspension_real t24 = b2_hx*t23;
+        const bicycle_suspension_real pc_9 = -t24;
+        const bicycle_suspension_real pc_10 = t24;
+        const bicycle_suspension_real t25 = b2_hz*t23;
+        const bicycle_suspension_real pc_11 = -t25;
+        const bicycle_suspension_real pc_12 = t25;
+        const bicycle_suspension_real pc_13 = b2_I02 + (b2_hz*t24);
+        const bicycle_suspension_real t26 = (b2_hx*b2_hx);
+        const bicycle_suspension_real pc_14 = b2_I22 - (t23*t26);
+        const bicycle_suspension_real t27 = (b2_hz*b2_hz);
+        const bicycle_suspension_real pc_15 = b2_I00 - (t23*t27);
+        const bicycle_suspension_real t28 = (1.0/(p_front_frame_body_mass*p_front_frame_body_mass));
+        const bicycle_suspension_real t29 = b2_I11 - (p_front_frame_body_mass*t28*(t26 + t27));
+        const bicycle_suspension_real pc_16 = -t29;
+        const bicycle_suspension_real pc_17 = t29;
+        const bicycle_suspension_real t30 = p_front_wheel_mass*p_g;
+        const bicycle_suspension_real pc_18 = -t30;
+        const bicycle_suspension_real pc_19 = p_front_wheel_mass*p_rear_frame_d1;
+        const bicycle_suspension_real pc_20 = b2_I00 + p_front_wheel_ixx;
+        const bicycle_suspension_real pc_21 = -t8;
+        const bicycle_suspension_real pc_22 = -t9;
+        const bicycle_suspension_real pc_23 = b2_I11 + p_front_wheel_iyy;
+        const bicycle_suspension_real pc_24 = c2_3_hx*p_g;
+        const bicycle_suspension_real t31 = c2_3_hx*p_rear_frame_d1;
+        const bicycle_suspension_real pc_25 = t31;
+        const bicycle_suspension_real t32 = p_front_frame_body_mass + p_front_wheel_mass;
+        const bicycle_suspension_real pc_26 = b0_hx + (p_rear_frame_d1*t32);
+        const bicycle_suspension_real pc_27 = -t31;
+        const bicycle_suspension_real pc_28 = 2.0*t31;
+        const bicycle_suspension_real t33 = t14*t32;
+        const bicycle_suspension_real pc_29 = b0_I11 + t33;
+        const bicycle_suspension_real pc_30 = b0_I22 + c2_3_I22 + t33;
+        const bicycle_suspension_real t34 = t15 + t32;
+        const bicycle_suspension_real pc_31 = t34;
+        const bicycle_suspension_real pc_32 = p_g*t34;
+        const bicycle_suspension_real pc_33 = (0.5)*p_front_wheel_ixx;
+        const bicycle_suspension_real pc_34 = (0.5)*p_front_wheel_iyy;
+        const bicycle_suspension_real pc_35 = (0.5)*p_front_wheel_mass;
+        const bicycle_suspension_real pc_36 = (0.5)*p_rear_wheel_ixx;
+        const bicycle_suspension_real pc_37 = (0.5)*p_rear_wheel_iyy;
+        const bicycle_suspension_real pc_38 = (0.5)*p_rear_wheel_mass;
+        const bicycle_suspension_real pc_39 = (0.5)*p_front_frame_k;
+        const bicycle_suspension_real pc_40 = t30;
+        const bicycle_suspension_real pc_41 = -p_g*p_rear_wheel_mass;
+        const bicycle_suspension_real t35 = p_rear_frame_ixx*p_rear_frame_iyy;
         if (!((t35) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((-(p_rear_frame_iyy*(p_rear_frame_izx*p_rear_frame_izx)) + (p_rear_frame_izz*t35)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_rear_wheel_mass) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
@@ -315,7 +313,7 @@ int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_body_mass) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((p_front_frame_ixx) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t t36 = p_front_frame_ixx*p_front_frame_iyy;
+        const bicycle_suspension_real t36 = p_front_frame_ixx*p_front_frame_iyy;
         if (!((t36) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((-(p_front_frame_iyy*(p_front_frame_izx*p_front_frame_izx)) + (p_front_frame_izz*t36)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((BICYCLE_SUSPENSION_TOL_PARAMETER + p_front_frame_k) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
@@ -355,97 +353,97 @@ int bicycle_suspension_prepare(const real_t p[BICYCLE_SUSPENSION_NP], real_t pw[
         if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_iyy)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_izz)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - BICYCLE_SUSPENSION_FABS(p_front_frame_izx)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_g;  /* g */
-        const real_t out1_ = p_rear_wheel_r;  /* rear_wheel_r */
-        const real_t out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
-        const real_t out3_ = p_rear_wheel_ixx;  /* rear_wheel_ixx */
-        const real_t out4_ = p_rear_wheel_iyy;  /* rear_wheel_iyy */
-        const real_t out5_ = p_front_wheel_r;  /* front_wheel_r */
-        const real_t out6_ = p_front_wheel_mass;  /* front_wheel_mass */
-        const real_t out7_ = p_front_wheel_ixx;  /* front_wheel_ixx */
-        const real_t out8_ = p_front_wheel_iyy;  /* front_wheel_iyy */
-        const real_t out9_ = p_rear_frame_d1;  /* rear_frame_d1 */
-        const real_t out10_ = p_rear_frame_l1;  /* rear_frame_l1 */
-        const real_t out11_ = p_rear_frame_l2;  /* rear_frame_l2 */
-        const real_t out12_ = p_rear_frame_body_mass;  /* rear_frame_body_mass */
-        const real_t out13_ = p_rear_frame_ixx;  /* rear_frame_ixx */
-        const real_t out14_ = p_rear_frame_iyy;  /* rear_frame_iyy */
-        const real_t out15_ = p_rear_frame_izz;  /* rear_frame_izz */
-        const real_t out16_ = p_rear_frame_izx;  /* rear_frame_izx */
-        const real_t out17_ = p_front_frame_d2;  /* front_frame_d2 */
-        const real_t out18_ = p_front_frame_d3;  /* front_frame_d3 */
-        const real_t out19_ = p_front_frame_l3;  /* front_frame_l3 */
-        const real_t out20_ = p_front_frame_l4;  /* front_frame_l4 */
-        const real_t out21_ = p_front_frame_k;  /* front_frame_k */
-        const real_t out22_ = p_front_frame_c;  /* front_frame_c */
-        const real_t out23_ = p_front_frame_body_mass;  /* front_frame_body_mass */
-        const real_t out24_ = p_front_frame_ixx;  /* front_frame_ixx */
-        const real_t out25_ = p_front_frame_iyy;  /* front_frame_iyy */
-        const real_t out26_ = p_front_frame_izz;  /* front_frame_izz */
-        const real_t out27_ = p_front_frame_izx;  /* front_frame_izx */
-        const real_t out28_ = b0_hx;  /* b0_hx */
-        const real_t out29_ = b0_hz;  /* b0_hz */
-        const real_t out30_ = b0_I00;  /* b0_I00 */
-        const real_t out31_ = b0_I02;  /* b0_I02 */
-        const real_t out32_ = b0_I11;  /* b0_I11 */
-        const real_t out33_ = b0_I22;  /* b0_I22 */
-        const real_t out34_ = b2_hx;  /* b2_hx */
-        const real_t out35_ = b2_hz;  /* b2_hz */
-        const real_t out36_ = b2_I00;  /* b2_I00 */
-        const real_t out37_ = b2_I02;  /* b2_I02 */
-        const real_t out38_ = b2_I11;  /* b2_I11 */
-        const real_t out39_ = b2_I22;  /* b2_I22 */
-        const real_t out40_ = w3_2wy;  /* w3_2wy */
-        const real_t out41_ = c2_3_hx;  /* c2_3_hx */
-        const real_t out42_ = c2_3_I22;  /* c2_3_I22 */
-        const real_t out43_ = lu_row3;  /* lu_row3 */
-        const real_t out44_ = lu_row4;  /* lu_row4 */
-        const real_t out45_ = lu_row5;  /* lu_row5 */
-        const real_t out46_ = pc;  /* pc */
-        const real_t out47_ = pc_0;  /* pc_0 */
-        const real_t out48_ = pc_1;  /* pc_1 */
-        const real_t out49_ = pc_2;  /* pc_2 */
-        const real_t out50_ = pc_3;  /* pc_3 */
-        const real_t out51_ = pc_4;  /* pc_4 */
-        const real_t out52_ = pc_5;  /* pc_5 */
-        const real_t out53_ = pc_6;  /* pc_6 */
-        const real_t out54_ = pc_7;  /* pc_7 */
-        const real_t out55_ = pc_8;  /* pc_8 */
-        const real_t out56_ = pc_9;  /* pc_9 */
-        const real_t out57_ = pc_10;  /* pc_10 */
-        const real_t out58_ = pc_11;  /* pc_11 */
-        const real_t out59_ = pc_12;  /* pc_12 */
-        const real_t out60_ = pc_13;  /* pc_13 */
-        const real_t out61_ = pc_14;  /* pc_14 */
-        const real_t out62_ = pc_15;  /* pc_15 */
-        const real_t out63_ = pc_16;  /* pc_16 */
-        const real_t out64_ = pc_17;  /* pc_17 */
-        const real_t out65_ = pc_18;  /* pc_18 */
-        const real_t out66_ = pc_19;  /* pc_19 */
-        const real_t out67_ = pc_20;  /* pc_20 */
-        const real_t out68_ = pc_21;  /* pc_21 */
-        const real_t out69_ = pc_22;  /* pc_22 */
-        const real_t out70_ = pc_23;  /* pc_23 */
-        const real_t out71_ = pc_24;  /* pc_24 */
-        const real_t out72_ = pc_25;  /* pc_25 */
-        const real_t out73_ = pc_26;  /* pc_26 */
-        const real_t out74_ = pc_27;  /* pc_27 */
-        const real_t out75_ = pc_28;  /* pc_28 */
-        const real_t out76_ = pc_29;  /* pc_29 */
-        const real_t out77_ = pc_30;  /* pc_30 */
-        const real_t out78_ = pc_31;  /* pc_31 */
-        const real_t out79_ = pc_32;  /* pc_32 */
-        const real_t out80_ = pc_33;  /* pc_33 */
-        const real_t out81_ = pc_34;  /* pc_34 */
-        const real_t out82_ = pc_35;  /* pc_35 */
-        const real_t out83_ = pc_36;  /* pc_36 */
-        const real_t out84_ = pc_37;  /* pc_37 */
-        const real_t out85_ = pc_38;  /* pc_38 */
-        const real_t out86_ = pc_39;  /* pc_39 */
-        const real_t out87_ = pc_40;  /* pc_40 */
-        const real_t out88_ = pc_41;  /* pc_41 */
+        const bicycle_suspension_real out0_ = p_g;  /* g */
+        const bicycle_suspension_real out1_ = p_rear_wheel_r;  /* rear_wheel_r */
+        const bicycle_suspension_real out2_ = p_rear_wheel_mass;  /* rear_wheel_mass */
+        const bicycle_suspension_real out3_ = p_rear_wheel_ixx;  /* rear_wheel_ixx */
+        const bicycle_suspension_real out4_ = p_rear_wheel_iyy;  /* rear_wheel_iyy */
+        const bicycle_suspension_real out5_ = p_front_wheel_r;  /* front_wheel_r */
+        const bicycle_suspension_real out6_ = p_front_wheel_mass;  /* front_wheel_mass */
+        const bicycle_suspension_real out7_ = p_front_wheel_ixx;  /* front_wheel_ixx */
+        const bicycle_suspension_real out8_ = p_front_wheel_iyy;  /* front_wheel_iyy */
+        const bicycle_suspension_real out9_ = p_rear_frame_d1;  /* rear_frame_d1 */
+        const bicycle_suspension_real out10_ = p_rear_frame_l1;  /* rear_frame_l1 */
+        const bicycle_suspension_real out11_ = p_rear_frame_l2;  /* rear_frame_l2 */
+        const bicycle_suspension_real out12_ = p_rear_frame_body_mass;  /* rear_frame_body_mass */
+        const bicycle_suspension_real out13_ = p_rear_frame_ixx;  /* rear_frame_ixx */
+        const bicycle_suspension_real out14_ = p_rear_frame_iyy;  /* rear_frame_iyy */
+        const bicycle_suspension_real out15_ = p_rear_frame_izz;  /* rear_frame_izz */
+        const bicycle_suspension_real out16_ = p_rear_frame_izx;  /* rear_frame_izx */
+        const bicycle_suspension_real out17_ = p_front_frame_d2;  /* front_frame_d2 */
+        const bicycle_suspension_real out18_ = p_front_frame_d3;  /* front_frame_d3 */
+        const bicycle_suspension_real out19_ = p_front_frame_l3;  /* front_frame_l3 */
+        const bicycle_suspension_real out20_ = p_front_frame_l4;  /* front_frame_l4 */
+        const bicycle_suspension_real out21_ = p_front_frame_k;  /* front_frame_k */
+        const bicycle_suspension_real out22_ = p_front_frame_c;  /* front_frame_c */
+        const bicycle_suspension_real out23_ = p_front_frame_body_mass;  /* front_frame_body_mass */
+        const bicycle_suspension_real out24_ = p_front_frame_ixx;  /* front_frame_ixx */
+        const bicycle_suspension_real out25_ = p_front_frame_iyy;  /* front_frame_iyy */
+        const bicycle_suspension_real out26_ = p_front_frame_izz;  /* front_frame_izz */
+        const bicycle_suspension_real out27_ = p_front_frame_izx;  /* front_frame_izx */
+        const bicycle_suspension_real out28_ = b0_hx;  /* b0_hx */
+        const bicycle_suspension_real out29_ = b0_hz;  /* b0_hz */
+        const bicycle_suspension_real out30_ = b0_I00;  /* b0_I00 */
+        const bicycle_suspension_real out31_ = b0_I02;  /* b0_I02 */
+        const bicycle_suspension_real out32_ = b0_I11;  /* b0_I11 */
+        const bicycle_suspension_real out33_ = b0_I22;  /* b0_I22 */
+        const bicycle_suspension_real out34_ = b2_hx;  /* b2_hx */
+        const bicycle_suspension_real out35_ = b2_hz;  /* b2_hz */
+        const bicycle_suspension_real out36_ = b2_I00;  /* b2_I00 */
+        const bicycle_suspension_real out37_ = b2_I02;  /* b2_I02 */
+        const bicycle_suspension_real out38_ = b2_I11;  /* b2_I11 */
+        const bicycle_suspension_real out39_ = b2_I22;  /* b2_I22 */
+        const bicycle_suspension_real out40_ = w3_2wy;  /* w3_2wy */
+        const bicycle_suspension_real out41_ = c2_3_hx;  /* c2_3_hx */
+        const bicycle_suspension_real out42_ = c2_3_I22;  /* c2_3_I22 */
+        const bicycle_suspension_real out43_ = lu_row3;  /* lu_row3 */
+        const bicycle_suspension_real out44_ = lu_row4;  /* lu_row4 */
+        const bicycle_suspension_real out45_ = lu_row5;  /* lu_row5 */
+        const bicycle_suspension_real out46_ = pc;  /* pc */
+        const bicycle_suspension_real out47_ = pc_0;  /* pc_0 */
+        const bicycle_suspension_real out48_ = pc_1;  /* pc_1 */
+        const bicycle_suspension_real out49_ = pc_2;  /* pc_2 */
+        const bicycle_suspension_real out50_ = pc_3;  /* pc_3 */
+        const bicycle_suspension_real out51_ = pc_4;  /* pc_4 */
+        const bicycle_suspension_real out52_ = pc_5;  /* pc_5 */
+        const bicycle_suspension_real out53_ = pc_6;  /* pc_6 */
+        const bicycle_suspension_real out54_ = pc_7;  /* pc_7 */
+        const bicycle_suspension_real out55_ = pc_8;  /* pc_8 */
+        const bicycle_suspension_real out56_ = pc_9;  /* pc_9 */
+        const bicycle_suspension_real out57_ = pc_10;  /* pc_10 */
+        const bicycle_suspension_real out58_ = pc_11;  /* pc_11 */
+        const bicycle_suspension_real out59_ = pc_12;  /* pc_12 */
+        const bicycle_suspension_real out60_ = pc_13;  /* pc_13 */
+        const bicycle_suspension_real out61_ = pc_14;  /* pc_14 */
+        const bicycle_suspension_real out62_ = pc_15;  /* pc_15 */
+        const bicycle_suspension_real out63_ = pc_16;  /* pc_16 */
+        const bicycle_suspension_real out64_ = pc_17;  /* pc_17 */
+        const bicycle_suspension_real out65_ = pc_18;  /* pc_18 */
+        const bicycle_suspension_real out66_ = pc_19;  /* pc_19 */
+        const bicycle_suspension_real out67_ = pc_20;  /* pc_20 */
+        const bicycle_suspension_real out68_ = pc_21;  /* pc_21 */
+        const bicycle_suspension_real out69_ = pc_22;  /* pc_22 */
+        const bicycle_suspension_real out70_ = pc_23;  /* pc_23 */
+        const bicycle_suspension_real out71_ = pc_24;  /* pc_24 */
+        const bicycle_suspension_real out72_ = pc_25;  /* pc_25 */
+        const bicycle_suspension_real out73_ = pc_26;  /* pc_26 */
+        const bicycle_suspension_real out74_ = pc_27;  /* pc_27 */
+        const bicycle_suspension_real out75_ = pc_28;  /* pc_28 */
+        const bicycle_suspension_real out76_ = pc_29;  /* pc_29 */
+        const bicycle_suspension_real out77_ = pc_30;  /* pc_30 */
+        const bicycle_suspension_real out78_ = pc_31;  /* pc_31 */
+        const bicycle_suspension_real out79_ = pc_32;  /* pc_32 */
+        const bicycle_suspension_real out80_ = pc_33;  /* pc_33 */
+        const bicycle_suspension_real out81_ = pc_34;  /* pc_34 */
+        const bicycle_suspension_real out82_ = pc_35;  /* pc_35 */
+        const bicycle_suspension_real out83_ = pc_36;  /* pc_36 */
+        const bicycle_suspension_real out84_ = pc_37;  /* pc_37 */
+        const bicycle_suspension_real out85_ = pc_38;  /* pc_38 */
+        const bicycle_suspension_real out86_ = pc_39;  /* pc_39 */
+        const bicycle_suspension_real out87_ = pc_40;  /* pc_40 */
+        const bicycle_suspension_real out88_ = pc_41;  /* pc_41 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -553,7 +551,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: bicycle_suspension_dynamics, which computes it, leaving out what it does not return. */
-int bicycle_suspension_rhs(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX])
+int bicycle_suspension_rhs(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX])
 {
     return bicycle_suspension_dynamics(x, u, pw, xdot, NULL);
 }
@@ -563,520 +561,520 @@ int bicycle_suspension_rhs(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u
  * Operations: 1368 before CSE, 1165 after (1063 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: bicycle_suspension_unreduced. */
-static int bicycle_suspension_dynamics_chart(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA])
+static int bicycle_suspension_dynamics_chart(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX], bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t u_tau_bike_q6 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q6];
-    const real_t u_tau_bike_q7 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q7];
-    const real_t u_tau_front_frame_q = u[BICYCLE_SUSPENSION_U_TAU_FRONT_FRAME_Q];
-    const real_t u_tau_bike_q8 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q8];
-    const real_t p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
-    const real_t p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
-    const real_t p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
-    const real_t b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
-    const real_t b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
-    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
-    const real_t b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
-    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
-    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
-    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
-    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
-    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
-    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_SUSPENSION_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const bicycle_suspension_real x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const bicycle_suspension_real x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const bicycle_suspension_real x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const bicycle_suspension_real x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const bicycle_suspension_real x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const bicycle_suspension_real u_tau_bike_q6 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q6];
+    const bicycle_suspension_real u_tau_bike_q7 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q7];
+    const bicycle_suspension_real u_tau_front_frame_q = u[BICYCLE_SUSPENSION_U_TAU_FRONT_FRAME_Q];
+    const bicycle_suspension_real u_tau_bike_q8 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q8];
+    const bicycle_suspension_real p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
+    const bicycle_suspension_real p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
+    const bicycle_suspension_real p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
+    const bicycle_suspension_real p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
+    const bicycle_suspension_real p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
+    const bicycle_suspension_real p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_suspension_real b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
+    const bicycle_suspension_real b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const bicycle_suspension_real b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
+    const bicycle_suspension_real b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const bicycle_suspension_real b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
+    const bicycle_suspension_real b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const bicycle_suspension_real b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const bicycle_suspension_real w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
+    const bicycle_suspension_real c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
+    const bicycle_suspension_real c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
+    const bicycle_suspension_real lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
+    const bicycle_suspension_real lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
+    const bicycle_suspension_real lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
+    const bicycle_suspension_real pc = pw[BICYCLE_SUSPENSION_PW_PC];
+    const bicycle_suspension_real pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
+    const bicycle_suspension_real pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
+    const bicycle_suspension_real pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
+    const bicycle_suspension_real pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
+    const bicycle_suspension_real pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
+    const bicycle_suspension_real pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
+    const bicycle_suspension_real pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
+    const bicycle_suspension_real pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
+    const bicycle_suspension_real pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
+    const bicycle_suspension_real pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
+    const bicycle_suspension_real pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
+    const bicycle_suspension_real pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
+    const bicycle_suspension_real pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
+    const bicycle_suspension_real pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
+    const bicycle_suspension_real pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
+    const bicycle_suspension_real pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
+    const bicycle_suspension_real pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
+    const bicycle_suspension_real pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
+    const bicycle_suspension_real pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
+    const bicycle_suspension_real pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
+    const bicycle_suspension_real pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
+    const bicycle_suspension_real pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
+    const bicycle_suspension_real pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
+    const bicycle_suspension_real pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
+    const bicycle_suspension_real pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
+    const bicycle_suspension_real pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
+    const bicycle_suspension_real pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
+    const bicycle_suspension_real pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
+    const bicycle_suspension_real pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
+    const bicycle_suspension_real pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
+    const bicycle_suspension_real pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
+    const bicycle_suspension_real pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
+    const bicycle_suspension_real pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = x_quat_w*t0;
+        const bicycle_suspension_real t2 = 2.0*x_quat_x;
+        const bicycle_suspension_real t3 = x_quat_z*t2;
+        const bicycle_suspension_real t4 = t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_y*x_quat_y);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
+        const bicycle_suspension_real up0_x = t4;
+        const bicycle_suspension_real t5 = x_quat_w*t2;
+        const bicycle_suspension_real t6 = x_quat_z*t0;
+        const bicycle_suspension_real t7 = t5 + t6;
+        const bicycle_suspension_real up0_y = -t7;
+        const bicycle_suspension_real t10 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real t11 = (2.0*t10) - 1.0;
+        const bicycle_suspension_real t8 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t9 = 2.0*t8;
+        const bicycle_suspension_real t12 = t11 + t9;
+        const bicycle_suspension_real up0_z = t12;
+        const bicycle_suspension_real t13 = (x_quat_z*x_quat_z);
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t15 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t15;
-        const real_t t16 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t16;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t16;
-        const real_t b3_J1_4 = t15;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_suspension_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_suspension_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_suspension_real t15 = -b3_Pz*s2;
+        const bicycle_suspension_real b3_J0_3 = t15;
+        const bicycle_suspension_real t16 = b3_Pz*c2;
+        const bicycle_suspension_real b3_J1_3 = -t16;
+        const bicycle_suspension_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_suspension_real b3_J0_4 = t16;
+        const bicycle_suspension_real b3_J1_4 = t15;
+        const bicycle_suspension_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_suspension_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_upy = (c2*up0_y) - (s2*up0_x);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
-        const real_t t38 = (b3_Pz*b3_Pz);
-        const real_t c2_3_I00 = (p_front_wheel_mass*t38) + pc_20;
-        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
-        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t38)) + pc_23;
-        const real_t t39 = c2_3_hx*s2;
-        const real_t t40 = c2*c2_3_hx;
-        const real_t t41 = c2*c2_3_I02;
-        const real_t t42 = c2_3_I02*s2;
-        const real_t c0_2_hx = pc_26 + t40;
-        const real_t c0_2_hy = t39;
-        const real_t c0_2_hz = b0_hz + c2_3_hz;
-        const real_t t43 = (c2*c2);
-        const real_t t44 = (s2*s2);
-        const real_t c0_2_I00 = b0_I00 + (c2_3_I00*t43) + (c2_3_I11*t44);
-        const real_t t45 = c2*s2;
-        const real_t c0_2_I01 = (pc_27*s2) + (t45*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t41;
-        const real_t t46 = c2*pc_28;
-        const real_t c0_2_I11 = (c2_3_I00*t44) + (c2_3_I11*t43) + pc_29 + t46;
-        const real_t c0_2_I12 = t42;
-        const real_t c0_2_I22 = pc_30 + t46;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
+        const bicycle_suspension_real t38 = (b3_Pz*b3_Pz);
+        const bicycle_suspension_real c2_3_I00 = (p_front_wheel_mass*t38) + pc_20;
+        const bicycle_suspension_real c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
+        const bicycle_suspension_real c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t38)) + pc_23;
+        const bicycle_suspension_real t39 = c2_3_hx*s2;
+        const bicycle_suspension_real t40 = c2*c2_3_hx;
+        const bicycle_suspension_real t41 = c2*c2_3_I02;
+        const bicycle_suspension_real t42 = c2_3_I02*s2;
+        const bicycle_suspension_real c0_2_hx = pc_26 + t40;
+        const bicycle_suspension_real c0_2_hy = t39;
+        const bicycle_suspension_real c0_2_hz = b0_hz + c2_3_hz;
+        const bicycle_suspension_real t43 = (c2*c2);
+        const bicycle_suspension_real t44 = (s2*s2);
+        const bicycle_suspension_real c0_2_I00 = b0_I00 + (c2_3_I00*t43) + (c2_3_I11*t44);
+        const bicycle_suspension_real t45 = c2*s2;
+        const bicycle_suspension_real c0_2_I01 = (pc_27*s2) + (t45*(c2_3_I00 - c2_3_I11));
+        const bicycle_suspension_real c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t41;
+        const bicycle_suspension_real t46 = c2*pc_28;
+        const bicycle_suspension_real c0_2_I11 = (c2_3_I00*t44) + (c2_3_I11*t43) + pc_29 + t46;
+        const bicycle_suspension_real c0_2_I12 = t42;
+        const bicycle_suspension_real c0_2_I22 = pc_30 + t46;
+        const bicycle_suspension_real c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_suspension_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0wx = -p_front_wheel_iyy*s2;
-        const real_t w4_0wy = c2*p_front_wheel_iyy;
-        const real_t w3_0wx = -s2*w3_2wy;
-        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
-        const real_t w2_0vx = -t39;
-        const real_t w2_0vy = t40;
-        const real_t w2_0wx = t41;
-        const real_t w2_0wy = t42;
-        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
-        const real_t t48 = (up0_z*up0_z);
+        const bicycle_suspension_real w4_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_suspension_real w4_0wy = c2*p_front_wheel_iyy;
+        const bicycle_suspension_real w3_0wx = -s2*w3_2wy;
+        const bicycle_suspension_real w3_0wy = (c2*w3_2wy) + pc_19;
+        const bicycle_suspension_real w2_0vx = -t39;
+        const bicycle_suspension_real w2_0vy = t40;
+        const bicycle_suspension_real w2_0wx = t41;
+        const bicycle_suspension_real w2_0wy = t42;
+        const bicycle_suspension_real w2_0wz = (c2*pc_25) + c2_3_I22;
+        const bicycle_suspension_real t48 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t48 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t48 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t48;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t48;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t49 = -front_Pz*s2;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t49 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t49;
-        const real_t t50 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t50;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t50;
-        const real_t front_C1_4 = b3_J1_4 + t49;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_suspension_real front_C0_3 = b3_J0_3 + t49;
+        const bicycle_suspension_real t50 = c2*front_Pz;
+        const bicycle_suspension_real front_C1_3 = b3_J1_3 - t50;
+        const bicycle_suspension_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_suspension_real front_C0_4 = b3_J0_4 + t50;
+        const bicycle_suspension_real front_C1_4 = b3_J1_4 + t49;
+        const bicycle_suspension_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_suspension_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_suspension_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
-        const real_t t51 = rear_Pz*s2;
-        const real_t lu_a3_4_1 = front_C1_4 + t51;
-        const real_t t52 = c2*rear_Pz;
-        const real_t lu_a5_4_1 = front_C0_4 - t52;
-        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
+        const bicycle_suspension_real lu_a4_4_0 = front_C2_4 + rear_Px;
+        const bicycle_suspension_real t51 = rear_Pz*s2;
+        const bicycle_suspension_real lu_a3_4_1 = front_C1_4 + t51;
+        const bicycle_suspension_real t52 = c2*rear_Pz;
+        const bicycle_suspension_real lu_a5_4_1 = front_C0_4 - t52;
+        const bicycle_suspension_real lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
-        const real_t lu_inv4 = (1.0/lu_a4_4_0);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
+        const bicycle_suspension_real lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
+        const bicycle_suspension_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_suspension_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_suspension_real lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
+        const bicycle_suspension_real lu_inv4 = (1.0/lu_a4_4_0);
+        const bicycle_suspension_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_suspension_real lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_suspension_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -t51;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t52;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
-        const real_t H0_z2 = -H0_z3*rear_Px;
-        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
-        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C1_3 - t52;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t51;
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
-        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
-        const real_t H1_z1 = -H1_z4*rear_Pz;
-        const real_t H1_z0 = H1_z4*rear_Px;
-        const real_t H2_y5 = front_C1_7*lu_L5_3;
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
-        const real_t H2_z2 = -H2_z3*rear_Px;
-        const real_t H2_z1 = -H2_z4*rear_Pz;
-        const real_t H2_z0 = H2_z4*rear_Px;
-        const real_t H3_z5 = -lu_L5_4*lu_inv5;
-        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
-        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
-        const real_t H3_z2 = -H3_z3*rear_Px;
-        const real_t H3_z1 = -H3_z4*rear_Pz;
-        const real_t H3_z0 = H3_z4*rear_Px;
+        const bicycle_suspension_real H0_y3 = -t51;
+        const bicycle_suspension_real H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t52;
+        const bicycle_suspension_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_suspension_real H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
+        const bicycle_suspension_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
+        const bicycle_suspension_real H0_z2 = -H0_z3*rear_Px;
+        const bicycle_suspension_real H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
+        const bicycle_suspension_real H0_z0 = (H0_z4*rear_Px) + rear_Px;
+        const bicycle_suspension_real H1_y3 = -front_C1_3 - t52;
+        const bicycle_suspension_real H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t51;
+        const bicycle_suspension_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_suspension_real H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
+        const bicycle_suspension_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
+        const bicycle_suspension_real H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
+        const bicycle_suspension_real H1_z1 = -H1_z4*rear_Pz;
+        const bicycle_suspension_real H1_z0 = H1_z4*rear_Px;
+        const bicycle_suspension_real H2_y5 = front_C1_7*lu_L5_3;
+        const bicycle_suspension_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_suspension_real H2_z4 = H2_z5*front_Px*lu_inv4;
+        const bicycle_suspension_real H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
+        const bicycle_suspension_real H2_z2 = -H2_z3*rear_Px;
+        const bicycle_suspension_real H2_z1 = -H2_z4*rear_Pz;
+        const bicycle_suspension_real H2_z0 = H2_z4*rear_Px;
+        const bicycle_suspension_real H3_z5 = -lu_L5_4*lu_inv5;
+        const bicycle_suspension_real H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
+        const bicycle_suspension_real H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
+        const bicycle_suspension_real H3_z2 = -H3_z3*rear_Px;
+        const bicycle_suspension_real H3_z1 = -H3_z4*rear_Pz;
+        const bicycle_suspension_real H3_z0 = H3_z4*rear_Px;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t14);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t14);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
-        const real_t b4_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_suspension_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_suspension_real t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_suspension_real b2_Vpx = (x_V0x*c2) + (s2*t14);
+        const bicycle_suspension_real b2_Vpy = -(x_V0x*s2) + (c2*t14);
+        const bicycle_suspension_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const bicycle_suspension_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_suspension_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_suspension_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_suspension_real b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
+        const bicycle_suspension_real b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vz = b3_Vpz - x_front_frame_u;
+        const bicycle_suspension_real b4_Wy = b2_Wpy + x_bike_u8;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
-        const real_t b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t t17 = (x_Omega0y*pc) + x_V0z;
-        const real_t t18 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t19 = (x_Omega0y*t17) - (x_Omega0z*t18);
+        const bicycle_suspension_real b2_kvx = b2_Vpy*x_bike_u7;
+        const bicycle_suspension_real b2_kvy = -b2_Vpx*x_bike_u7;
+        const bicycle_suspension_real b2_kwx = b2_Wpy*x_bike_u7;
+        const bicycle_suspension_real b2_kwy = -b2_Wpx*x_bike_u7;
+        const bicycle_suspension_real b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
+        const bicycle_suspension_real b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
+        const bicycle_suspension_real b3_kvz = -b2_kwy*p_front_frame_d3;
+        const bicycle_suspension_real t17 = (x_Omega0y*pc) + x_V0z;
+        const bicycle_suspension_real t18 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const bicycle_suspension_real t19 = (x_Omega0y*t17) - (x_Omega0z*t18);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_2*t19;
-        const real_t t20 = (x_Omega0y*pc_3) + x_V0x;
-        const real_t t21 = -(x_Omega0x*t17) + (x_Omega0z*t20);
-        const real_t b0_fvy = pc_2*t21;
-        const real_t t22 = (x_Omega0x*t18) - (x_Omega0y*t20);
-        const real_t b0_fvz = pc_2*t22;
-        const real_t t23 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t23)) - (b0_hz*t21);
-        const real_t t24 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
-        const real_t b0_fwy = -(x_Omega0x*t23) + (x_Omega0z*t24) - (b0_hx*t22) + (b0_hz*t19);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t24)) + (b0_hx*t21);
-        const real_t t25 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t25;
-        const real_t b1_fwz = x_Omega0x*t25;
-        const real_t t26 = b2_Vpz + (b2_Wpy*pc_9);
-        const real_t t27 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
-        const real_t t28 = (b2_Wpy*t26) - (b2_Wz*t27) + b2_kvx + (b2_kwy*pc_12);
-        const real_t b2_fvx = p_front_frame_body_mass*t28;
-        const real_t t29 = b2_Vpx + (b2_Wpy*pc_12);
-        const real_t t30 = -(b2_Wpx*t26) + (b2_Wz*t29) + b2_kvy + (b2_kwx*pc_11);
-        const real_t b2_fvy = p_front_frame_body_mass*t30;
-        const real_t t31 = (b2_Wpx*t27) - (b2_Wpy*t29) + (b2_kwy*pc_9);
-        const real_t b2_fvz = p_front_frame_body_mass*t31;
-        const real_t t32 = b2_Wpy*b2_Wz;
-        const real_t t33 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
-        const real_t b2_fwx = (b2_Wpy*t33) - (b2_hz*t30) + (b2_kwx*pc_15) + (pc_16*t32);
-        const real_t t34 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
-        const real_t b2_fwy = -(b2_Wpx*t33) + (b2_Wz*t34) - (b2_hx*t31) + (b2_hz*t28) + (b2_kwy*pc_17);
-        const real_t t35 = b2_Wpx*b2_Wpy;
-        const real_t b2_fwz = -(b2_Wpy*t34) + (b2_hx*t30) + (b2_kwx*pc_13) + (pc_17*t35);
-        const real_t b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
-        const real_t b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
-        const real_t b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
-        const real_t b3_fwx = (p_front_wheel_ixx*(b2_kwx + t32)) - (p_front_wheel_iyy*t32);
-        const real_t t36 = b2_kwy*p_front_wheel_iyy;
-        const real_t b3_fwy = t36;
-        const real_t b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t35);
-        const real_t t37 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b4_fwx = -b2_Wz*t37;
-        const real_t b4_fwz = b2_Wpx*t37;
+        const bicycle_suspension_real b0_fvx = pc_2*t19;
+        const bicycle_suspension_real t20 = (x_Omega0y*pc_3) + x_V0x;
+        const bicycle_suspension_real t21 = -(x_Omega0x*t17) + (x_Omega0z*t20);
+        const bicycle_suspension_real b0_fvy = pc_2*t21;
+        const bicycle_suspension_real t22 = (x_Omega0x*t18) - (x_Omega0y*t20);
+        const bicycle_suspension_real b0_fvz = pc_2*t22;
+        const bicycle_suspension_real t23 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
+        const bicycle_suspension_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t23)) - (b0_hz*t21);
+        const bicycle_suspension_real t24 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
+        const bicycle_suspension_real b0_fwy = -(x_Omega0x*t23) + (x_Omega0z*t24) - (b0_hx*t22) + (b0_hz*t19);
+        const bicycle_suspension_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t24)) + (b0_hx*t21);
+        const bicycle_suspension_real t25 = x_bike_u6*p_rear_wheel_iyy;
+        const bicycle_suspension_real b1_fwx = -x_Omega0z*t25;
+        const bicycle_suspension_real b1_fwz = x_Omega0x*t25;
+        const bicycle_suspension_real t26 = b2_Vpz + (b2_Wpy*pc_9);
+        const bicycle_suspension_real t27 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
+        const bicycle_suspension_real t28 = (b2_Wpy*t26) - (b2_Wz*t27) + b2_kvx + (b2_kwy*pc_12);
+        const bicycle_suspension_real b2_fvx = p_front_frame_body_mass*t28;
+        const bicycle_suspension_real t29 = b2_Vpx + (b2_Wpy*pc_12);
+        const bicycle_suspension_real t30 = -(b2_Wpx*t26) + (b2_Wz*t29) + b2_kvy + (b2_kwx*pc_11);
+        const bicycle_suspension_real b2_fvy = p_front_frame_body_mass*t30;
+        const bicycle_suspension_real t31 = (b2_Wpx*t27) - (b2_Wpy*t29) + (b2_kwy*pc_9);
+        const bicycle_suspension_real b2_fvz = p_front_frame_body_mass*t31;
+        const bicycle_suspension_real t32 = b2_Wpy*b2_Wz;
+        const bicycle_suspension_real t33 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
+        const bicycle_suspension_real b2_fwx = (b2_Wpy*t33) - (b2_hz*t30) + (b2_kwx*pc_15) + (pc_16*t32);
+        const bicycle_suspension_real t34 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
+        const bicycle_suspension_real b2_fwy = -(b2_Wpx*t33) + (b2_Wz*t34) - (b2_hx*t31) + (b2_hz*t28) + (b2_kwy*pc_17);
+        const bicycle_suspension_real t35 = b2_Wpx*b2_Wpy;
+        const bicycle_suspension_real b2_fwz = -(b2_Wpy*t34) + (b2_hx*t30) + (b2_kwx*pc_13) + (pc_17*t35);
+        const bicycle_suspension_real b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
+        const bicycle_suspension_real b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
+        const bicycle_suspension_real b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
+        const bicycle_suspension_real b3_fwx = (p_front_wheel_ixx*(b2_kwx + t32)) - (p_front_wheel_iyy*t32);
+        const bicycle_suspension_real t36 = b2_kwy*p_front_wheel_iyy;
+        const bicycle_suspension_real b3_fwy = t36;
+        const bicycle_suspension_real b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t35);
+        const bicycle_suspension_real t37 = x_bike_u8*p_front_wheel_iyy;
+        const bicycle_suspension_real b4_fwx = -b2_Wz*t37;
+        const bicycle_suspension_real b4_fwz = b2_Wpx*t37;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = t36;
-        const real_t c3_4_fwx = b3_fwx + b4_fwx;
-        const real_t c3_4_fwz = b3_fwz + b4_fwz;
-        const real_t Q3 = -b3_fvz + (pc_18*up0_z);
-        const real_t c2_3_fvx = b2_fvx + b3_fvx;
-        const real_t c2_3_fvy = b2_fvy + b3_fvy;
-        const real_t c2_3_fvz = b2_fvz + b3_fvz;
-        const real_t c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
-        const real_t c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
-        const real_t c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
-        const real_t Q2 = (b2_upy*pc_24) + c2_3_fwz;
-        const real_t c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
-        const real_t t47 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
-        const real_t c0_2_fvy = b0_fvy + t47;
-        const real_t c0_2_fvz = b0_fvz + c2_3_fvz;
-        const real_t c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
-        const real_t c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t47);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t53 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t54 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t55 = t54*up0_z;
+        const bicycle_suspension_real Q4 = t36;
+        const bicycle_suspension_real c3_4_fwx = b3_fwx + b4_fwx;
+        const bicycle_suspension_real c3_4_fwz = b3_fwz + b4_fwz;
+        const bicycle_suspension_real Q3 = -b3_fvz + (pc_18*up0_z);
+        const bicycle_suspension_real c2_3_fvx = b2_fvx + b3_fvx;
+        const bicycle_suspension_real c2_3_fvy = b2_fvy + b3_fvy;
+        const bicycle_suspension_real c2_3_fvz = b2_fvz + b3_fvz;
+        const bicycle_suspension_real c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
+        const bicycle_suspension_real c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
+        const bicycle_suspension_real c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
+        const bicycle_suspension_real Q2 = (b2_upy*pc_24) + c2_3_fwz;
+        const bicycle_suspension_real c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
+        const bicycle_suspension_real t47 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
+        const bicycle_suspension_real c0_2_fvy = b0_fvy + t47;
+        const bicycle_suspension_real c0_2_fvz = b0_fvz + c2_3_fvz;
+        const bicycle_suspension_real c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
+        const bicycle_suspension_real c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
+        const bicycle_suspension_real c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t47);
+        const bicycle_suspension_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const bicycle_suspension_real c0_1_fwz = b1_fwz + c0_2_fwz;
+        const bicycle_suspension_real t53 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_suspension_real t54 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const bicycle_suspension_real t55 = t54*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t53*up0_x) + t55);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t54);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t53);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t56 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t56) + t55);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t54);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t56);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
+        const bicycle_suspension_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t53*up0_x) + t55);
+        const bicycle_suspension_real dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t54);
+        const bicycle_suspension_real dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const bicycle_suspension_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t53);
+        const bicycle_suspension_real dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const bicycle_suspension_real dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const bicycle_suspension_real t56 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const bicycle_suspension_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t56) + t55);
+        const bicycle_suspension_real dt_front_k = dt_front_inv*p_front_wheel_r;
+        const bicycle_suspension_real dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t54);
+        const bicycle_suspension_real dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
+        const bicycle_suspension_real dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t56);
+        const bicycle_suspension_real dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const bicycle_suspension_real dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y3 = (c2*dt_rear_vPy) - dt_front_vPy - (dt_rear_vPx*s2);
-        const real_t t57 = -dt_rear_vPz;
-        const real_t Hd_y4 = -dt_front_vPz - t57;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) + (c2*dt_rear_vPx) - dt_front_vPx + (dt_rear_vPy*s2);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Px));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_1));
-        const real_t Hd_z2 = -(Hd_z3*rear_Px) - dt_rear_vPy;
-        const real_t Hd_z1 = -(Hd_z4*rear_Pz) - dt_rear_vPx;
-        const real_t Hd_z0 = (Hd_z4*rear_Px) + t57;
+        const bicycle_suspension_real Hd_y3 = (c2*dt_rear_vPy) - dt_front_vPy - (dt_rear_vPx*s2);
+        const bicycle_suspension_real t57 = -dt_rear_vPz;
+        const bicycle_suspension_real Hd_y4 = -dt_front_vPz - t57;
+        const bicycle_suspension_real Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) + (c2*dt_rear_vPx) - dt_front_vPx + (dt_rear_vPy*s2);
+        const bicycle_suspension_real Hd_z5 = Hd_y5*lu_inv5;
+        const bicycle_suspension_real Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Px));
+        const bicycle_suspension_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_1));
+        const bicycle_suspension_real Hd_z2 = -(Hd_z3*rear_Px) - dt_rear_vPy;
+        const bicycle_suspension_real Hd_z1 = -(Hd_z4*rear_Pz) - dt_rear_vPx;
+        const bicycle_suspension_real Hd_z0 = (Hd_z4*rear_Px) + t57;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
-        const real_t MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
-        const real_t MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
-        const real_t MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
-        const real_t MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
-        const real_t MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
-        const real_t MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
-        const real_t MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
-        const real_t MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
-        const real_t MH3_1 = (H1_z0*c0_2_hy) - (H1_z2*c0_2_hz) + (H1_z3*c0_2_I02) + (H1_z4*c0_2_I01) + (H1_z5*w4_0wx) + c0_1_I00;
-        const real_t MH3_2 = (H2_z0*c0_2_hy) - (H2_z2*c0_2_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_2_I01) + (H2_z5*w4_0wx) + w2_0wx;
-        const real_t MH3_3 = (H3_z0*c0_2_hy) - (H3_z2*c0_2_hz) + (H3_z3*c0_2_I02) + (H3_z4*c0_2_I01) + (H3_z5*w4_0wx) + w3_0wx;
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
-        const real_t MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
-        const real_t MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
-        const real_t MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
-        const real_t MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
-        const real_t MH6_0 = (H0_z4*p_rear_wheel_iyy) + p_rear_wheel_iyy;
-        const real_t MH6_1 = H1_z4*p_rear_wheel_iyy;
-        const real_t MH6_2 = H2_z4*p_rear_wheel_iyy;
-        const real_t MH6_3 = H3_z4*p_rear_wheel_iyy;
-        const real_t MH7_2 = (H2_z1*w2_0vx) + (H2_z2*w2_0vy) + (H2_z3*w2_0wz) + (H2_z4*w2_0wy) + c2_3_I22;
-        const real_t MH7_3 = (H3_z1*w2_0vx) + (H3_z2*w2_0vy) + (H3_z3*w2_0wz) + (H3_z4*w2_0wy);
-        const real_t MH8_3 = -(H3_z0*p_front_wheel_mass) + (H3_z4*w3_0wy) + p_front_wheel_mass;
-        const real_t MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
-        const real_t MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
-        const real_t MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
-        const real_t MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
-        const real_t g0 = c0_2_fvx + (pc_32*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_32*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_32*up0_z);
-        const real_t t58 = p_g*up0_z;
-        const real_t t59 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t58) - (t59*up0_y);
-        const real_t g4 = c0_2_fwy - (c0_2_hx*t58) + (t59*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t g7 = Q2 - u_tau_bike_q7;
-        const real_t g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q) - u_tau_front_frame_q;
-        const real_t g9 = Q4 - u_tau_bike_q8;
+        const bicycle_suspension_real MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
+        const bicycle_suspension_real MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
+        const bicycle_suspension_real MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
+        const bicycle_suspension_real MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
+        const bicycle_suspension_real MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
+        const bicycle_suspension_real MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
+        const bicycle_suspension_real MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
+        const bicycle_suspension_real MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
+        const bicycle_suspension_real MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
+        const bicycle_suspension_real MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
+        const bicycle_suspension_real MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
+        const bicycle_suspension_real MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
+        const bicycle_suspension_real MH3_1 = (H1_z0*c0_2_hy) - (H1_z2*c0_2_hz) + (H1_z3*c0_2_I02) + (H1_z4*c0_2_I01) + (H1_z5*w4_0wx) + c0_1_I00;
+        const bicycle_suspension_real MH3_2 = (H2_z0*c0_2_hy) - (H2_z2*c0_2_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_2_I01) + (H2_z5*w4_0wx) + w2_0wx;
+        const bicycle_suspension_real MH3_3 = (H3_z0*c0_2_hy) - (H3_z2*c0_2_hz) + (H3_z3*c0_2_I02) + (H3_z4*c0_2_I01) + (H3_z5*w4_0wx) + w3_0wx;
+        const bicycle_suspension_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
+        const bicycle_suspension_real MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
+        const bicycle_suspension_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
+        const bicycle_suspension_real MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
+        const bicycle_suspension_real MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
+        const bicycle_suspension_real MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
+        const bicycle_suspension_real MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
+        const bicycle_suspension_real MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
+        const bicycle_suspension_real MH6_0 = (H0_z4*p_rear_wheel_iyy) + p_rear_wheel_iyy;
+        const bicycle_suspension_real MH6_1 = H1_z4*p_rear_wheel_iyy;
+        const bicycle_suspension_real MH6_2 = H2_z4*p_rear_wheel_iyy;
+        const bicycle_suspension_real MH6_3 = H3_z4*p_rear_wheel_iyy;
+        const bicycle_suspension_real MH7_2 = (H2_z1*w2_0vx) + (H2_z2*w2_0vy) + (H2_z3*w2_0wz) + (H2_z4*w2_0wy) + c2_3_I22;
+        const bicycle_suspension_real MH7_3 = (H3_z1*w2_0vx) + (H3_z2*w2_0vy) + (H3_z3*w2_0wz) + (H3_z4*w2_0wy);
+        const bicycle_suspension_real MH8_3 = -(H3_z0*p_front_wheel_mass) + (H3_z4*w3_0wy) + p_front_wheel_mass;
+        const bicycle_suspension_real MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
+        const bicycle_suspension_real MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real g0 = c0_2_fvx + (pc_32*up0_x);
+        const bicycle_suspension_real g1 = c0_2_fvy + (pc_32*up0_y);
+        const bicycle_suspension_real g2 = c0_2_fvz + (pc_32*up0_z);
+        const bicycle_suspension_real t58 = p_g*up0_z;
+        const bicycle_suspension_real t59 = c0_2_hz*p_g;
+        const bicycle_suspension_real g3 = c0_1_fwx + (c0_2_hy*t58) - (t59*up0_y);
+        const bicycle_suspension_real g4 = c0_2_fwy - (c0_2_hx*t58) + (t59*up0_x);
+        const bicycle_suspension_real g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const bicycle_suspension_real g7 = Q2 - u_tau_bike_q7;
+        const bicycle_suspension_real g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q) - u_tau_front_frame_q;
+        const bicycle_suspension_real g9 = Q4 - u_tau_bike_q8;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH0_0) + (H0_z2*MH1_0) + (H0_z3*MH5_0) + (H0_z4*MH4_0) + (H0_z5*MH9_0) + MH6_0;
+        const bicycle_suspension_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH0_0) + (H0_z2*MH1_0) + (H0_z3*MH5_0) + (H0_z4*MH4_0) + (H0_z5*MH9_0) + MH6_0;
         if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH0_1) + (H0_z2*MH1_1) + (H0_z3*MH5_1) + (H0_z4*MH4_1) + (H0_z5*MH9_1) + MH6_1;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH0_2) + (H0_z2*MH1_2) + (H0_z3*MH5_2) + (H0_z4*MH4_2) + (H0_z5*MH9_2) + MH6_2;
-        const real_t Mr0_3 = (H0_z0*MH2_3) + (H0_z1*MH0_3) + (H0_z2*MH1_3) + (H0_z3*MH5_3) + (H0_z4*MH4_3) + (H0_z5*MH9_3) + MH6_3;
-        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH0_1) + (H1_z2*MH1_1) + (H1_z3*MH5_1) + (H1_z4*MH4_1) + (H1_z5*MH9_1) + MH3_1;
-        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH0_2) + (H1_z2*MH1_2) + (H1_z3*MH5_2) + (H1_z4*MH4_2) + (H1_z5*MH9_2) + MH3_2;
-        const real_t Mr1_3 = (H1_z0*MH2_3) + (H1_z1*MH0_3) + (H1_z2*MH1_3) + (H1_z3*MH5_3) + (H1_z4*MH4_3) + (H1_z5*MH9_3) + MH3_3;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH0_2) + (H2_z2*MH1_2) + (H2_z3*MH5_2) + (H2_z4*MH4_2) + (H2_z5*MH9_2) + MH7_2;
-        const real_t Mr2_3 = (H2_z0*MH2_3) + (H2_z1*MH0_3) + (H2_z2*MH1_3) + (H2_z3*MH5_3) + (H2_z4*MH4_3) + (H2_z5*MH9_3) + MH7_3;
-        const real_t Mr3_3 = (H3_z0*MH2_3) + (H3_z1*MH0_3) + (H3_z2*MH1_3) + (H3_z3*MH5_3) + (H3_z4*MH4_3) + (H3_z5*MH9_3) + MH8_3;
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g0) + (H0_z2*g1) + (H0_z3*g5) + (H0_z4*g4) + (H0_z5*g9) + (Hd_z0*MH2_0) + (Hd_z1*MH0_0) + (Hd_z2*MH1_0) + (Hd_z3*MH5_0) + (Hd_z4*MH4_0) + (Hd_z5*MH9_0) - u_tau_bike_q6;
-        const real_t fr1 = (H1_z0*g2) + (H1_z1*g0) + (H1_z2*g1) + (H1_z3*g5) + (H1_z4*g4) + (H1_z5*g9) + (Hd_z0*MH2_1) + (Hd_z1*MH0_1) + (Hd_z2*MH1_1) + (Hd_z3*MH5_1) + (Hd_z4*MH4_1) + (Hd_z5*MH9_1) + g3;
-        const real_t fr2 = (H2_z0*g2) + (H2_z1*g0) + (H2_z2*g1) + (H2_z3*g5) + (H2_z4*g4) + (H2_z5*g9) + (Hd_z0*MH2_2) + (Hd_z1*MH0_2) + (Hd_z2*MH1_2) + (Hd_z3*MH5_2) + (Hd_z4*MH4_2) + (Hd_z5*MH9_2) + g7;
-        const real_t fr3 = (H3_z0*g2) + (H3_z1*g0) + (H3_z2*g1) + (H3_z3*g5) + (H3_z4*g4) + (H3_z5*g9) + (Hd_z0*MH2_3) + (Hd_z1*MH0_3) + (Hd_z2*MH1_3) + (Hd_z3*MH5_3) + (Hd_z4*MH4_3) + (Hd_z5*MH9_3) + g8;
+        const bicycle_suspension_real Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH0_1) + (H0_z2*MH1_1) + (H0_z3*MH5_1) + (H0_z4*MH4_1) + (H0_z5*MH9_1) + MH6_1;
+        const bicycle_suspension_real Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH0_2) + (H0_z2*MH1_2) + (H0_z3*MH5_2) + (H0_z4*MH4_2) + (H0_z5*MH9_2) + MH6_2;
+        const bicycle_suspension_real Mr0_3 = (H0_z0*MH2_3) + (H0_z1*MH0_3) + (H0_z2*MH1_3) + (H0_z3*MH5_3) + (H0_z4*MH4_3) + (H0_z5*MH9_3) + MH6_3;
+        const bicycle_suspension_real Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH0_1) + (H1_z2*MH1_1) + (H1_z3*MH5_1) + (H1_z4*MH4_1) + (H1_z5*MH9_1) + MH3_1;
+        const bicycle_suspension_real Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH0_2) + (H1_z2*MH1_2) + (H1_z3*MH5_2) + (H1_z4*MH4_2) + (H1_z5*MH9_2) + MH3_2;
+        const bicycle_suspension_real Mr1_3 = (H1_z0*MH2_3) + (H1_z1*MH0_3) + (H1_z2*MH1_3) + (H1_z3*MH5_3) + (H1_z4*MH4_3) + (H1_z5*MH9_3) + MH3_3;
+        const bicycle_suspension_real Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH0_2) + (H2_z2*MH1_2) + (H2_z3*MH5_2) + (H2_z4*MH4_2) + (H2_z5*MH9_2) + MH7_2;
+        const bicycle_suspension_real Mr2_3 = (H2_z0*MH2_3) + (H2_z1*MH0_3) + (H2_z2*MH1_3) + (H2_z3*MH5_3) + (H2_z4*MH4_3) + (H2_z5*MH9_3) + MH7_3;
+        const bicycle_suspension_real Mr3_3 = (H3_z0*MH2_3) + (H3_z1*MH0_3) + (H3_z2*MH1_3) + (H3_z3*MH5_3) + (H3_z4*MH4_3) + (H3_z5*MH9_3) + MH8_3;
+        const bicycle_suspension_real fr0 = (H0_z0*g2) + (H0_z1*g0) + (H0_z2*g1) + (H0_z3*g5) + (H0_z4*g4) + (H0_z5*g9) + (Hd_z0*MH2_0) + (Hd_z1*MH0_0) + (Hd_z2*MH1_0) + (Hd_z3*MH5_0) + (Hd_z4*MH4_0) + (Hd_z5*MH9_0) - u_tau_bike_q6;
+        const bicycle_suspension_real fr1 = (H1_z0*g2) + (H1_z1*g0) + (H1_z2*g1) + (H1_z3*g5) + (H1_z4*g4) + (H1_z5*g9) + (Hd_z0*MH2_1) + (Hd_z1*MH0_1) + (Hd_z2*MH1_1) + (Hd_z3*MH5_1) + (Hd_z4*MH4_1) + (Hd_z5*MH9_1) + g3;
+        const bicycle_suspension_real fr2 = (H2_z0*g2) + (H2_z1*g0) + (H2_z2*g1) + (H2_z3*g5) + (H2_z4*g4) + (H2_z5*g9) + (Hd_z0*MH2_2) + (Hd_z1*MH0_2) + (Hd_z2*MH1_2) + (Hd_z3*MH5_2) + (Hd_z4*MH4_2) + (Hd_z5*MH9_2) + g7;
+        const bicycle_suspension_real fr3 = (H3_z0*g2) + (H3_z1*g0) + (H3_z2*g1) + (H3_z3*g5) + (H3_z4*g4) + (H3_z5*g9) + (Hd_z0*MH2_3) + (Hd_z1*MH0_3) + (Hd_z2*MH1_3) + (Hd_z3*MH5_3) + (Hd_z4*MH4_3) + (Hd_z5*MH9_3) + g8;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const bicycle_suspension_real nud_Dinv0 = (1.0/Mr0_0);
+        const bicycle_suspension_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const bicycle_suspension_real nud_L2_0 = Mr0_2*nud_Dinv0;
+        const bicycle_suspension_real nud_L3_0 = Mr0_3*nud_Dinv0;
+        const bicycle_suspension_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
         if (!((nud_D1) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_E3_1 = -(Mr0_3*nud_L1_0) + Mr1_3;
-        const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        const bicycle_suspension_real nud_Dinv1 = (1.0/nud_D1);
+        const bicycle_suspension_real nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
+        const bicycle_suspension_real nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const bicycle_suspension_real nud_E3_1 = -(Mr0_3*nud_L1_0) + Mr1_3;
+        const bicycle_suspension_real nud_L3_1 = nud_Dinv1*nud_E3_1;
+        const bicycle_suspension_real nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
         if (!((nud_D2) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
-        const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-        const real_t nud_D3 = -(Mr0_3*nud_L3_0) + Mr3_3 - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
+        const bicycle_suspension_real nud_Dinv2 = (1.0/nud_D2);
+        const bicycle_suspension_real nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
+        const bicycle_suspension_real nud_L3_2 = nud_Dinv2*nud_E3_2;
+        const bicycle_suspension_real nud_D3 = -(Mr0_3*nud_L3_0) + Mr3_3 - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
         if (!((nud_D3) > 0.0)) { st_ = BICYCLE_SUSPENSION_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv3 = (1.0/nud_D3);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
-        const real_t nud_x3 = nud_Dinv3*nud_y3;
-        const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
+        const bicycle_suspension_real nud_Dinv3 = (1.0/nud_D3);
+        const bicycle_suspension_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const bicycle_suspension_real nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const bicycle_suspension_real nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
+        const bicycle_suspension_real nud_x3 = nud_Dinv3*nud_y3;
+        const bicycle_suspension_real nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
+        const bicycle_suspension_real nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
+        const bicycle_suspension_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + (H3_z1*nud_x3) + Hd_z1;
-        const real_t aD1 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + (H3_z2*nud_x3) + Hd_z2;
-        const real_t aD2 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + (H3_z0*nud_x3) + Hd_z0;
-        const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + (H3_z4*nud_x3) + Hd_z4;
-        const real_t aD4 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + (H3_z3*nud_x3) + Hd_z3;
-        const real_t aD5 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + (H3_z5*nud_x3) + Hd_z5;
+        const bicycle_suspension_real aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + (H3_z1*nud_x3) + Hd_z1;
+        const bicycle_suspension_real aD1 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + (H3_z2*nud_x3) + Hd_z2;
+        const bicycle_suspension_real aD2 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + (H3_z0*nud_x3) + Hd_z0;
+        const bicycle_suspension_real aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + (H3_z4*nud_x3) + Hd_z4;
+        const bicycle_suspension_real aD4 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + (H3_z3*nud_x3) + Hd_z3;
+        const bicycle_suspension_real aD5 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + (H2_z5*nud_x2) + (H3_z5*nud_x3) + Hd_z5;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t60 = 2.0*x_quat_w*x_quat_z;
-        const real_t t61 = 2.0*t13;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t11 - t61)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t60)) + (x_V0z*(t1 + t3));  /* pos_x */
-        const real_t out5_ = (x_V0x*((x_quat_y*t2) + t60)) + (x_V0y*(-t61 - t9 + 1.0)) + (x_V0z*(-t5 + t6));  /* pos_y */
-        const real_t out6_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);  /* pos_z */
-        const real_t out7_ = x_bike_u6;  /* bike_q6 */
-        const real_t out8_ = x_bike_u7;  /* bike_q7 */
-        const real_t out9_ = x_front_frame_u;  /* front_frame_q */
-        const real_t out10_ = x_bike_u8;  /* bike_q8 */
-        const real_t out11_ = nud_x0;  /* bike_u6 */
-        const real_t out12_ = nud_x1;  /* Omega0x */
-        const real_t out13_ = nud_x2;  /* bike_u7 */
-        const real_t out14_ = nud_x3;  /* front_frame_u */
-        const real_t out15_ = aD0;  /* V0x */
-        const real_t out16_ = aD1;  /* V0y */
-        const real_t out17_ = aD2;  /* V0z */
-        const real_t out18_ = aD3;  /* Omega0y */
-        const real_t out19_ = aD4;  /* Omega0z */
-        const real_t out20_ = aD5;  /* bike_u8 */
+        const bicycle_suspension_real half_Omega0x = (0.5)*x_Omega0x;
+        const bicycle_suspension_real half_Omega0y = (0.5)*x_Omega0y;
+        const bicycle_suspension_real half_Omega0z = (0.5)*x_Omega0z;
+        const bicycle_suspension_real t60 = 2.0*x_quat_w*x_quat_z;
+        const bicycle_suspension_real t61 = 2.0*t13;
+        const bicycle_suspension_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const bicycle_suspension_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const bicycle_suspension_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const bicycle_suspension_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const bicycle_suspension_real out4_ = (x_V0x*(-t11 - t61)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t60)) + (x_V0z*(t1 + t3));  /* pos_x */
+        const bicycle_suspension_real out5_ = (x_V0x*((x_quat_y*t2) + t60)) + (x_V0y*(-t61 - t9 + 1.0)) + (x_V0z*(-t5 + t6));  /* pos_y */
+        const bicycle_suspension_real out6_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);  /* pos_z */
+        const bicycle_suspension_real out7_ = x_bike_u6;  /* bike_q6 */
+        const bicycle_suspension_real out8_ = x_bike_u7;  /* bike_q7 */
+        const bicycle_suspension_real out9_ = x_front_frame_u;  /* front_frame_q */
+        const bicycle_suspension_real out10_ = x_bike_u8;  /* bike_q8 */
+        const bicycle_suspension_real out11_ = nud_x0;  /* bike_u6 */
+        const bicycle_suspension_real out12_ = nud_x1;  /* Omega0x */
+        const bicycle_suspension_real out13_ = nud_x2;  /* bike_u7 */
+        const bicycle_suspension_real out14_ = nud_x3;  /* front_frame_u */
+        const bicycle_suspension_real out15_ = aD0;  /* V0x */
+        const bicycle_suspension_real out16_ = aD1;  /* V0y */
+        const bicycle_suspension_real out17_ = aD2;  /* V0z */
+        const bicycle_suspension_real out18_ = aD3;  /* Omega0y */
+        const bicycle_suspension_real out19_ = aD4;  /* Omega0z */
+        const bicycle_suspension_real out20_ = aD5;  /* bike_u8 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + out20_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_31) + (aD3*c0_2_hz) - (aD4*c0_2_hy) + c0_2_fvx + (nud_x2*w2_0vx) + (pc_32*up0_x);
-            const real_t res1 = (aD1*pc_31) + (aD4*c0_2_hx) + c0_2_fvy - (c0_2_hz*nud_x1) + (nud_x2*w2_0vy) + (pc_32*up0_y);
-            const real_t res2 = (aD2*pc_31) - (aD3*c0_2_hx) + c0_2_fvz + (c0_2_hy*nud_x1) - (p_front_wheel_mass*nud_x3) + (pc_32*up0_z);
-            const real_t t62 = p_g*up0_x;
-            const real_t t63 = c0_2_hx*p_g;
-            const real_t res3 = -(aD2*c0_2_hx) + (aD3*c0_1_I11) + (aD4*c0_2_I12) + (aD5*w4_0wy) + (c0_2_I01*nud_x1) + c0_2_fwy + (c0_2_hz*(aD0 + t62)) + (nud_x0*p_rear_wheel_iyy) + (nud_x2*w2_0wy) + (nud_x3*w3_0wy) - (t63*up0_z);
-            const real_t res4 = (aD1*c0_2_hx) + (aD3*c0_2_I12) + (aD4*c0_1_I22) + c0_1_fwz + (c0_2_I02*nud_x1) + (c0_2_hy*(-aD0 - t62)) + (nud_x2*w2_0wz) + (t63*up0_y);
-            const real_t res5 = Q4 + (aD3*w4_0wy) + (aD5*p_front_wheel_iyy) + (nud_x1*w4_0wx) - u_tau_bike_q8;
-            const real_t lam_w3 = lu_inv3*(-(rear_Px*res1) + res4);
-            const real_t lam_w4 = lu_inv4*(-(lam_w3*lu_a3_4_1) + (rear_Px*res2) - (rear_Pz*res0) + res3);
-            const real_t lam_w5 = lu_inv5*((front_Px*lam_w4) + res5);
-            const real_t lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
-            const real_t lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
-            const real_t t64 = (c2*lam_u3) + (lam_w5*s2);
-            const real_t lam_u2 = res1 - t64;
-            const real_t t65 = lam_u3*s2;
-            const real_t t66 = c2*lam_w5;
-            const real_t lam_u1 = res0 + t65 - t66;
-            const real_t lam_u0 = -lam_u4 + res2;
-            const real_t lambdaF0_4 = -t65 + t66;
-            const real_t lambdaF0_5 = t64;
-            const real_t out21_ = lam_u1;  /* lambda1 */
-            const real_t out22_ = lam_u2;  /* lambda2 */
-            const real_t out23_ = lam_u0;  /* lambda3 */
-            const real_t out24_ = lambdaF0_4;  /* lambda4 */
-            const real_t out25_ = lambdaF0_5;  /* lambda5 */
-            const real_t out26_ = lam_u4;  /* lambda6 */
+            const bicycle_suspension_real res0 = (aD0*pc_31) + (aD3*c0_2_hz) - (aD4*c0_2_hy) + c0_2_fvx + (nud_x2*w2_0vx) + (pc_32*up0_x);
+            const bicycle_suspension_real res1 = (aD1*pc_31) + (aD4*c0_2_hx) + c0_2_fvy - (c0_2_hz*nud_x1) + (nud_x2*w2_0vy) + (pc_32*up0_y);
+            const bicycle_suspension_real res2 = (aD2*pc_31) - (aD3*c0_2_hx) + c0_2_fvz + (c0_2_hy*nud_x1) - (p_front_wheel_mass*nud_x3) + (pc_32*up0_z);
+            const bicycle_suspension_real t62 = p_g*up0_x;
+            const bicycle_suspension_real t63 = c0_2_hx*p_g;
+            const bicycle_suspension_real res3 = -(aD2*c0_2_hx) + (aD3*c0_1_I11) + (aD4*c0_2_I12) + (aD5*w4_0wy) + (c0_2_I01*nud_x1) + c0_2_fwy + (c0_2_hz*(aD0 + t62)) + (nud_x0*p_rear_wheel_iyy) + (nud_x2*w2_0wy) + (nud_x3*w3_0wy) - (t63*up0_z);
+            const bicycle_suspension_real res4 = (aD1*c0_2_hx) + (aD3*c0_2_I12) + (aD4*c0_1_I22) + c0_1_fwz + (c0_2_I02*nud_x1) + (c0_2_hy*(-aD0 - t62)) + (nud_x2*w2_0wz) + (t63*up0_y);
+            const bicycle_suspension_real res5 = Q4 + (aD3*w4_0wy) + (aD5*p_front_wheel_iyy) + (nud_x1*w4_0wx) - u_tau_bike_q8;
+            const bicycle_suspension_real lam_w3 = lu_inv3*(-(rear_Px*res1) + res4);
+            const bicycle_suspension_real lam_w4 = lu_inv4*(-(lam_w3*lu_a3_4_1) + (rear_Px*res2) - (rear_Pz*res0) + res3);
+            const bicycle_suspension_real lam_w5 = lu_inv5*((front_Px*lam_w4) + res5);
+            const bicycle_suspension_real lam_u4 = lam_w4 - (lam_w5*lu_L5_4);
+            const bicycle_suspension_real lam_u3 = lam_w3 - (lam_w5*lu_L5_3);
+            const bicycle_suspension_real t64 = (c2*lam_u3) + (lam_w5*s2);
+            const bicycle_suspension_real lam_u2 = res1 - t64;
+            const bicycle_suspension_real t65 = lam_u3*s2;
+            const bicycle_suspension_real t66 = c2*lam_w5;
+            const bicycle_suspension_real lam_u1 = res0 + t65 - t66;
+            const bicycle_suspension_real lam_u0 = -lam_u4 + res2;
+            const bicycle_suspension_real lambdaF0_4 = -t65 + t66;
+            const bicycle_suspension_real lambdaF0_5 = t64;
+            const bicycle_suspension_real out21_ = lam_u1;  /* lambda1 */
+            const bicycle_suspension_real out22_ = lam_u2;  /* lambda2 */
+            const bicycle_suspension_real out23_ = lam_u0;  /* lambda3 */
+            const bicycle_suspension_real out24_ = lambdaF0_4;  /* lambda4 */
+            const bicycle_suspension_real out25_ = lambdaF0_5;  /* lambda5 */
+            const bicycle_suspension_real out26_ = lam_u4;  /* lambda6 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out21_ + out22_ + (out23_ + out24_) + (out25_ + out26_);
+            const bicycle_suspension_real sum_lambda_ = out21_ + out22_ + (out23_ + out24_) + (out25_ + out26_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
             lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] = out21_;
             lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] = out22_;
@@ -1112,7 +1110,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int bicycle_suspension_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA])
+int bicycle_suspension_dynamics(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX], bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA])
 {
     const int st = bicycle_suspension_dynamics_chart(x, u, pw, xdot, lambda);
     return st == BICYCLE_SUSPENSION_LEAVE_CHART_ ? bicycle_suspension_unreduced(x, u, pw, xdot, lambda) : st;
@@ -1121,100 +1119,100 @@ int bicycle_suspension_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], const rea
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 210 before CSE, 196 after. */
-int bicycle_suspension_energy(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t energy[3])
+int bicycle_suspension_energy(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real energy[3])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_pos_z = x[BICYCLE_SUSPENSION_X_POS_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_rear_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_BODY_MASS];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
-    const real_t b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
-    const real_t b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
-    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
-    const real_t b0_I11 = pw[BICYCLE_SUSPENSION_PW_B0_I11];
-    const real_t b0_I22 = pw[BICYCLE_SUSPENSION_PW_B0_I22];
-    const real_t b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
-    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
-    const real_t b2_I00 = pw[BICYCLE_SUSPENSION_PW_B2_I00];
-    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
-    const real_t b2_I11 = pw[BICYCLE_SUSPENSION_PW_B2_I11];
-    const real_t b2_I22 = pw[BICYCLE_SUSPENSION_PW_B2_I22];
-    const real_t pc_33 = pw[BICYCLE_SUSPENSION_PW_PC_33];
-    const real_t pc_34 = pw[BICYCLE_SUSPENSION_PW_PC_34];
-    const real_t pc_35 = pw[BICYCLE_SUSPENSION_PW_PC_35];
-    const real_t pc_36 = pw[BICYCLE_SUSPENSION_PW_PC_36];
-    const real_t pc_37 = pw[BICYCLE_SUSPENSION_PW_PC_37];
-    const real_t pc_38 = pw[BICYCLE_SUSPENSION_PW_PC_38];
-    const real_t pc_39 = pw[BICYCLE_SUSPENSION_PW_PC_39];
-    const real_t pc_40 = pw[BICYCLE_SUSPENSION_PW_PC_40];
-    const real_t pc_41 = pw[BICYCLE_SUSPENSION_PW_PC_41];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_pos_z = x[BICYCLE_SUSPENSION_X_POS_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const bicycle_suspension_real x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const bicycle_suspension_real x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const bicycle_suspension_real x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const bicycle_suspension_real x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const bicycle_suspension_real x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const bicycle_suspension_real p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_rear_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_BODY_MASS];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_suspension_real b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
+    const bicycle_suspension_real b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const bicycle_suspension_real b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
+    const bicycle_suspension_real b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const bicycle_suspension_real b0_I11 = pw[BICYCLE_SUSPENSION_PW_B0_I11];
+    const bicycle_suspension_real b0_I22 = pw[BICYCLE_SUSPENSION_PW_B0_I22];
+    const bicycle_suspension_real b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
+    const bicycle_suspension_real b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const bicycle_suspension_real b2_I00 = pw[BICYCLE_SUSPENSION_PW_B2_I00];
+    const bicycle_suspension_real b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const bicycle_suspension_real b2_I11 = pw[BICYCLE_SUSPENSION_PW_B2_I11];
+    const bicycle_suspension_real b2_I22 = pw[BICYCLE_SUSPENSION_PW_B2_I22];
+    const bicycle_suspension_real pc_33 = pw[BICYCLE_SUSPENSION_PW_PC_33];
+    const bicycle_suspension_real pc_34 = pw[BICYCLE_SUSPENSION_PW_PC_34];
+    const bicycle_suspension_real pc_35 = pw[BICYCLE_SUSPENSION_PW_PC_35];
+    const bicycle_suspension_real pc_36 = pw[BICYCLE_SUSPENSION_PW_PC_36];
+    const bicycle_suspension_real pc_37 = pw[BICYCLE_SUSPENSION_PW_PC_37];
+    const bicycle_suspension_real pc_38 = pw[BICYCLE_SUSPENSION_PW_PC_38];
+    const bicycle_suspension_real pc_39 = pw[BICYCLE_SUSPENSION_PW_PC_39];
+    const bicycle_suspension_real pc_40 = pw[BICYCLE_SUSPENSION_PW_PC_40];
+    const bicycle_suspension_real pc_41 = pw[BICYCLE_SUSPENSION_PW_PC_41];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_z = p_rear_frame_d1*up0_x;
-        const real_t b3_z = (b2_upx*p_front_frame_d3) + b2_z + (b3_Pz*up0_z);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_z = p_rear_frame_d1*up0_x;
+        const bicycle_suspension_real b3_z = (b2_upx*p_front_frame_d3) + b2_z + (b3_Pz*up0_z);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
-        const real_t b4_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_suspension_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_suspension_real t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_suspension_real b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const bicycle_suspension_real b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const bicycle_suspension_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const bicycle_suspension_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_suspension_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_suspension_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_suspension_real b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
+        const bicycle_suspension_real b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vz = b3_Vpz - x_front_frame_u;
+        const bicycle_suspension_real b4_Wy = b2_Wpy + x_bike_u8;
         /* energy */
-        const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_rear_frame_body_mass))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_rear_frame_body_mass))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_rear_frame_body_mass))) + ((b1_Wy*b1_Wy)*pc_37) + ((0.5)*b2_Vpx*((b2_Vpx*p_front_frame_body_mass) + (b2_Wpy*b2_hz))) + ((0.5)*b2_Vpy*((b2_Vpy*p_front_frame_body_mass) - (b2_Wpx*b2_hz) + (b2_Wz*b2_hx))) + ((0.5)*b2_Vpz*((b2_Vpz*p_front_frame_body_mass) - (b2_Wpy*b2_hx))) + ((0.5)*b2_Wpx*((b2_I00*b2_Wpx) + (b2_I02*b2_Wz) - (b2_Vpy*b2_hz))) + ((0.5)*b2_Wpy*((b2_I11*b2_Wpy) + (b2_Vpx*b2_hz) - (b2_Vpz*b2_hx))) + ((0.5)*b2_Wz*((b2_I02*b2_Wpx) + (b2_I22*b2_Wz) + (b2_Vpy*b2_hx))) + ((b4_Wy*b4_Wy)*pc_34) + (pc_33*((b2_Wpx*b2_Wpx) + (b2_Wz*b2_Wz))) + (pc_35*((b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vz*b3_Vz))) + (pc_36*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + (pc_38*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
-        const real_t t5 = -x_pos_z;
-        const real_t V = ((x_front_frame_q*x_front_frame_q)*pc_39) + (p_g*((b0_hx*up0_x) + (b2_hx*b2_upx) + (p_front_frame_body_mass*(b2_z + t5)) - (x_pos_z*p_rear_frame_body_mass) + (up0_z*(b0_hz + b2_hz)))) + (pc_40*(b3_z + t5)) + (pc_41*x_pos_z);
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const bicycle_suspension_real T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_rear_frame_body_mass))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_rear_frame_body_mass))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_rear_frame_body_mass))) + ((b1_Wy*b1_Wy)*pc_37) + ((0.5)*b2_Vpx*((b2_Vpx*p_front_frame_body_mass) + (b2_Wpy*b2_hz))) + ((0.5)*b2_Vpy*((b2_Vpy*p_front_frame_body_mass) - (b2_Wpx*b2_hz) + (b2_Wz*b2_hx))) + ((0.5)*b2_Vpz*((b2_Vpz*p_front_frame_body_mass) - (b2_Wpy*b2_hx))) + ((0.5)*b2_Wpx*((b2_I00*b2_Wpx) + (b2_I02*b2_Wz) - (b2_Vpy*b2_hz))) + ((0.5)*b2_Wpy*((b2_I11*b2_Wpy) + (b2_Vpx*b2_hz) - (b2_Vpz*b2_hx))) + ((0.5)*b2_Wz*((b2_I02*b2_Wpx) + (b2_I22*b2_Wz) + (b2_Vpy*b2_hx))) + ((b4_Wy*b4_Wy)*pc_34) + (pc_33*((b2_Wpx*b2_Wpx) + (b2_Wz*b2_Wz))) + (pc_35*((b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vz*b3_Vz))) + (pc_36*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + (pc_38*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
+        const bicycle_suspension_real t5 = -x_pos_z;
+        const bicycle_suspension_real V = ((x_front_frame_q*x_front_frame_q)*pc_39) + (p_g*((b0_hx*up0_x) + (b2_hx*b2_upx) + (p_front_frame_body_mass*(b2_z + t5)) - (x_pos_z*p_rear_frame_body_mass) + (up0_z*(b0_hz + b2_hz)))) + (pc_40*(b3_z + t5)) + (pc_41*x_pos_z);
+        const bicycle_suspension_real out0_ = T;  /* T */
+        const bicycle_suspension_real out1_ = V;  /* V */
+        const bicycle_suspension_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const bicycle_suspension_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         energy[BICYCLE_SUSPENSION_ENERGY_T] = out0_;
         energy[BICYCLE_SUSPENSION_ENERGY_V] = out1_;
@@ -1227,103 +1225,103 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 105 before CSE, 98 after. */
-int bicycle_suspension_residuals(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t holonomic[BICYCLE_SUSPENSION_NHOL], real_t velocity[BICYCLE_SUSPENSION_NLAMBDA])
+int bicycle_suspension_residuals(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real holonomic[BICYCLE_SUSPENSION_NHOL], bicycle_suspension_real velocity[BICYCLE_SUSPENSION_NLAMBDA])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_pos_z = x[BICYCLE_SUSPENSION_X_POS_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_pos_z = x[BICYCLE_SUSPENSION_X_POS_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const bicycle_suspension_real x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const bicycle_suspension_real x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const bicycle_suspension_real x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const bicycle_suspension_real x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const bicycle_suspension_real x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_z = p_rear_frame_d1*up0_x;
-        const real_t b3_z = (b2_upx*p_front_frame_d3) + b2_z + (b3_Pz*up0_z);
-        const real_t t5 = (up0_z*up0_z);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_z = p_rear_frame_d1*up0_x;
+        const bicycle_suspension_real b3_z = (b2_upx*p_front_frame_d3) + b2_z + (b3_Pz*up0_z);
+        const bicycle_suspension_real t5 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t5 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t5 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t5;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t5;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
-        const real_t b4_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_suspension_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_suspension_real t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_suspension_real b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const bicycle_suspension_real b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const bicycle_suspension_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const bicycle_suspension_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_suspension_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_suspension_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_suspension_real b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
+        const bicycle_suspension_real b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vz = b3_Vpz - x_front_frame_u;
+        const bicycle_suspension_real b4_Wy = b2_Wpy + x_bike_u8;
         /* contact point velocities and heights */
-        const real_t rear_vPx = x_V0x + (b1_Wy*rear_Pz);
-        const real_t rear_vPy = -(x_Omega0x*rear_Pz) + (x_Omega0z*rear_Px) + x_V0y;
-        const real_t rear_vPz = x_V0z - (b1_Wy*rear_Px);
-        const real_t t6 = -x_pos_z;
-        const real_t rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t6;
-        const real_t front_vPx = b3_Vpx + (b4_Wy*front_Pz);
-        const real_t front_vPy = -(b2_Wpx*front_Pz) + (b2_Wz*front_Px) + b3_Vpy;
-        const real_t front_vPz = b3_Vz - (b4_Wy*front_Px);
-        const real_t front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t6;
-        const real_t out0_ = rear_height;  /* height_rear */
-        const real_t out1_ = front_height;  /* height_front */
-        const real_t out2_ = rear_vPx;  /* cv_rear_x */
-        const real_t out3_ = rear_vPy;  /* cv_rear_y */
-        const real_t out4_ = rear_vPz;  /* cv_rear_z */
-        const real_t out5_ = front_vPx;  /* cv_front_x */
-        const real_t out6_ = front_vPy;  /* cv_front_y */
-        const real_t out7_ = front_vPz;  /* cv_front_z */
+        const bicycle_suspension_real rear_vPx = x_V0x + (b1_Wy*rear_Pz);
+        const bicycle_suspension_real rear_vPy = -(x_Omega0x*rear_Pz) + (x_Omega0z*rear_Px) + x_V0y;
+        const bicycle_suspension_real rear_vPz = x_V0z - (b1_Wy*rear_Px);
+        const bicycle_suspension_real t6 = -x_pos_z;
+        const bicycle_suspension_real rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t6;
+        const bicycle_suspension_real front_vPx = b3_Vpx + (b4_Wy*front_Pz);
+        const bicycle_suspension_real front_vPy = -(b2_Wpx*front_Pz) + (b2_Wz*front_Px) + b3_Vpy;
+        const bicycle_suspension_real front_vPz = b3_Vz - (b4_Wy*front_Px);
+        const bicycle_suspension_real front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t6;
+        const bicycle_suspension_real out0_ = rear_height;  /* height_rear */
+        const bicycle_suspension_real out1_ = front_height;  /* height_front */
+        const bicycle_suspension_real out2_ = rear_vPx;  /* cv_rear_x */
+        const bicycle_suspension_real out3_ = rear_vPy;  /* cv_rear_y */
+        const bicycle_suspension_real out4_ = rear_vPz;  /* cv_rear_z */
+        const bicycle_suspension_real out5_ = front_vPx;  /* cv_front_x */
+        const bicycle_suspension_real out6_ = front_vPy;  /* cv_front_y */
+        const bicycle_suspension_real out7_ = front_vPz;  /* cv_front_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         holonomic[BICYCLE_SUSPENSION_HOL_HEIGHT_REAR] = out0_;
         holonomic[BICYCLE_SUSPENSION_HOL_HEIGHT_FRONT] = out1_;
@@ -1341,85 +1339,85 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch).
  * Operations: 95 before CSE, 86 after. */
-int bicycle_suspension_holonomic_jacobian(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t holonomic[BICYCLE_SUSPENSION_NHOL], real_t jacobian[BICYCLE_SUSPENSION_NHOL_JAC])
+int bicycle_suspension_holonomic_jacobian(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real holonomic[BICYCLE_SUSPENSION_NHOL], bicycle_suspension_real jacobian[BICYCLE_SUSPENSION_NHOL_JAC])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_pos_z = x[BICYCLE_SUSPENSION_X_POS_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_pos_z = x[BICYCLE_SUSPENSION_X_POS_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_z = p_rear_frame_d1*up0_x;
-        const real_t b3_z = (b2_upx*p_front_frame_d3) + b2_z + (b3_Pz*up0_z);
-        const real_t t4 = (up0_z*up0_z);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_z = p_rear_frame_d1*up0_x;
+        const bicycle_suspension_real b3_z = (b2_upx*p_front_frame_d3) + b2_z + (b3_Pz*up0_z);
+        const bicycle_suspension_real t4 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t4 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t4 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t t5 = rear_k*up0_x;
-        const real_t rear_Px = -t5;
-        const real_t t6 = -rear_k*up0_z;
-        const real_t rear_Pz = t6;
-        const real_t front_d2 = (b2_upx*b2_upx) + t4;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real t5 = rear_k*up0_x;
+        const bicycle_suspension_real rear_Px = -t5;
+        const bicycle_suspension_real t6 = -rear_k*up0_z;
+        const bicycle_suspension_real rear_Pz = t6;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t4;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t7 = -x_pos_z;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t7 = -x_pos_z;
         /* contact point velocities and heights */
-        const real_t rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t7;
-        const real_t front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t7;
+        const bicycle_suspension_real rear_height = (rear_Px*up0_x) + (rear_Pz*up0_z) + t7;
+        const bicycle_suspension_real front_height = (b2_upx*front_Px) + b3_z + (front_Pz*up0_z) + t7;
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_rear_Px = t6;
-        const real_t dpitch_rear_Pz = t5;
-        const real_t dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Pz)) + (up0_z*(dpitch_rear_Pz + rear_Px));
-        const real_t dpitch_b2_upx = c2*up0_z;
-        const real_t dpitch_b2_z = p_rear_frame_d1*up0_z;
-        const real_t dpitch_b3_z = -(b3_Pz*up0_x) + (dpitch_b2_upx*p_front_frame_d3) + dpitch_b2_z;
-        const real_t dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*dpitch_b2_upx) - (up0_x*up0_z));
-        const real_t dpitch_front_k = dpitch_front_inv*p_front_wheel_r;
-        const real_t dpitch_front_Px = -(b2_upx*dpitch_front_k) - (dpitch_b2_upx*front_k);
-        const real_t dpitch_front_Pz = -(dpitch_front_k*up0_z) + (front_k*up0_x);
-        const real_t dpitch_front_height = (b2_upx*dpitch_front_Px) + (dpitch_b2_upx*front_Px) + dpitch_b3_z + (dpitch_front_Pz*up0_z) - (front_Pz*up0_x);
-        const real_t out0_ = rear_height;  /* height_rear */
-        const real_t out1_ = front_height;  /* height_front */
-        const real_t out2_ = 1.0;
-        const real_t out3_ = dpitch_rear_height;
-        const real_t out4_ = 1.0;
-        const real_t out5_ = dpitch_front_height;
+        const bicycle_suspension_real dpitch_rear_Px = t6;
+        const bicycle_suspension_real dpitch_rear_Pz = t5;
+        const bicycle_suspension_real dpitch_rear_height = (up0_x*(dpitch_rear_Px - rear_Pz)) + (up0_z*(dpitch_rear_Pz + rear_Px));
+        const bicycle_suspension_real dpitch_b2_upx = c2*up0_z;
+        const bicycle_suspension_real dpitch_b2_z = p_rear_frame_d1*up0_z;
+        const bicycle_suspension_real dpitch_b3_z = -(b3_Pz*up0_x) + (dpitch_b2_upx*p_front_frame_d3) + dpitch_b2_z;
+        const bicycle_suspension_real dpitch_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*dpitch_b2_upx) - (up0_x*up0_z));
+        const bicycle_suspension_real dpitch_front_k = dpitch_front_inv*p_front_wheel_r;
+        const bicycle_suspension_real dpitch_front_Px = -(b2_upx*dpitch_front_k) - (dpitch_b2_upx*front_k);
+        const bicycle_suspension_real dpitch_front_Pz = -(dpitch_front_k*up0_z) + (front_k*up0_x);
+        const bicycle_suspension_real dpitch_front_height = (b2_upx*dpitch_front_Px) + (dpitch_b2_upx*front_Px) + dpitch_b3_z + (dpitch_front_Pz*up0_z) - (front_Pz*up0_x);
+        const bicycle_suspension_real out0_ = rear_height;  /* height_rear */
+        const bicycle_suspension_real out1_ = front_height;  /* height_front */
+        const bicycle_suspension_real out2_ = 1.0;
+        const bicycle_suspension_real out3_ = dpitch_rear_height;
+        const bicycle_suspension_real out4_ = 1.0;
+        const bicycle_suspension_real out5_ = dpitch_front_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         holonomic[BICYCLE_SUSPENSION_HOL_HEIGHT_REAR] = out0_;
         holonomic[BICYCLE_SUSPENSION_HOL_HEIGHT_FRONT] = out1_;
@@ -1435,132 +1433,132 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 306 before CSE, 112 after. */
-int bicycle_suspension_outputs(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t y[BICYCLE_SUSPENSION_NY])
+int bicycle_suspension_outputs(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real y[BICYCLE_SUSPENSION_NY])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_pos_x = x[BICYCLE_SUSPENSION_X_POS_X];
-    const real_t x_pos_y = x[BICYCLE_SUSPENSION_X_POS_Y];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_pos_x = x[BICYCLE_SUSPENSION_X_POS_X];
+    const bicycle_suspension_real x_pos_y = x[BICYCLE_SUSPENSION_X_POS_Y];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const bicycle_suspension_real x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const bicycle_suspension_real x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const bicycle_suspension_real x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const bicycle_suspension_real x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const bicycle_suspension_real x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = x_quat_w*t0;
+        const bicycle_suspension_real t2 = 2.0*x_quat_x;
+        const bicycle_suspension_real t3 = x_quat_z*t2;
+        const bicycle_suspension_real t4 = t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_x*x_quat_x);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
+        const bicycle_suspension_real up0_x = t4;
+        const bicycle_suspension_real t5 = x_quat_w*t2;
+        const bicycle_suspension_real t6 = x_quat_z*t0;
+        const bicycle_suspension_real t7 = t5 + t6;
+        const bicycle_suspension_real up0_y = -t7;
+        const bicycle_suspension_real t10 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t11 = (2.0*t10) - 1.0;
+        const bicycle_suspension_real t8 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real t9 = 2.0*t8;
+        const bicycle_suspension_real t12 = t11 + t9;
+        const bicycle_suspension_real up0_z = t12;
+        const bicycle_suspension_real t13 = (x_quat_z*x_quat_z);
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b3_O0x = (c2*p_front_frame_d3) + p_rear_frame_d1;
-        const real_t b3_O0y = p_front_frame_d3*s2;
-        const real_t t14 = (up0_z*up0_z);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b3_O0x = (c2*p_front_frame_d3) + p_rear_frame_d1;
+        const bicycle_suspension_real b3_O0y = p_front_frame_d3*s2;
+        const bicycle_suspension_real t14 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t14 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t14 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t14;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t14;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t15 = 2.0*x_quat_w*x_quat_z;
-        const real_t t16 = -(2.0*x_quat_x*x_quat_y) + t15;
-        const real_t t17 = -t16;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t15 = 2.0*x_quat_w*x_quat_z;
+        const bicycle_suspension_real t16 = -(2.0*x_quat_x*x_quat_y) + t15;
+        const bicycle_suspension_real t17 = -t16;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t17;
-        const real_t t18 = 2.0*t13;
-        const real_t t19 = t11 + t18;
-        const real_t t20 = -t19;
-        const real_t Rsae11 = t20;
-        const real_t Rsae20 = -t4;
-        const real_t Rsae21 = t7;
-        const real_t Rsae22 = -t12;
-        const real_t t21 = t1 + t3;
-        const real_t t22 = -t18 - t9 + 1.0;
-        const real_t t23 = (x_quat_y*t2) + t15;
-        const real_t t24 = -t5 + t6;
-        const real_t t25 = (1.0/BICYCLE_SUSPENSION_SQRT((t16*t16) + (t19*t19)));
-        const real_t t26 = b3_Pz + front_Pz;
-        const real_t t27 = b3_O0y + (front_Px*s2);
-        const real_t t28 = b3_O0x + (c2*front_Px);
-        const real_t t29 = -(c2*t20) + (s2*t23);
-        const real_t t30 = -(c2*t17) + (s2*t22);
-        const real_t t31 = (1.0/BICYCLE_SUSPENSION_SQRT((t29*t29) + (t30*t30)));
-        const real_t out0_ = BICYCLE_SUSPENSION_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = BICYCLE_SUSPENSION_ATAN2(Rsae21, BICYCLE_SUSPENSION_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = BICYCLE_SUSPENSION_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = x_bike_q7;  /* steer */
-        const real_t out4_ = x_front_frame_q;  /* compression */
-        const real_t out5_ = BICYCLE_SUSPENSION_ATAN2(-rear_Px, -rear_Pz) + 3.141592653589793;  /* psi_rear */
-        const real_t out6_ = BICYCLE_SUSPENSION_ATAN2(-front_Px, -front_Pz) + 3.141592653589793;  /* psi_front */
-        const real_t out7_ = x_pos_x;  /* x */
-        const real_t out8_ = -x_pos_y;  /* y */
-        const real_t out9_ = x_pos_x + (rear_Px*t22) + (rear_Pz*t21);  /* rear_x */
-        const real_t out10_ = -x_pos_y - (rear_Px*t23) - (rear_Pz*t24);  /* rear_y */
-        const real_t out11_ = t19*t25;  /* rear_hx */
-        const real_t out12_ = t16*t25;  /* rear_hy */
-        const real_t out13_ = x_pos_x + (t17*t27) + (t21*t26) + (t22*t28);  /* front_x */
-        const real_t out14_ = -x_pos_y - (t20*t27) - (t23*t28) - (t24*t26);  /* front_y */
-        const real_t out15_ = t29*t31;  /* front_hx */
-        const real_t out16_ = t30*t31;  /* front_hy */
-        const real_t out17_ = x_V0x;  /* V0x */
-        const real_t out18_ = x_V0y;  /* V0y */
-        const real_t out19_ = x_V0z;  /* V0z */
-        const real_t out20_ = x_Omega0x;  /* Omega0x */
-        const real_t out21_ = x_Omega0y;  /* Omega0y */
-        const real_t out22_ = x_Omega0z;  /* Omega0z */
-        const real_t out23_ = x_bike_u6;  /* bike_u6 */
-        const real_t out24_ = x_bike_u7;  /* bike_u7 */
-        const real_t out25_ = x_front_frame_u;  /* front_frame_u */
-        const real_t out26_ = x_bike_u8;  /* bike_u8 */
+        const bicycle_suspension_real Rsae01 = t17;
+        const bicycle_suspension_real t18 = 2.0*t13;
+        const bicycle_suspension_real t19 = t11 + t18;
+        const bicycle_suspension_real t20 = -t19;
+        const bicycle_suspension_real Rsae11 = t20;
+        const bicycle_suspension_real Rsae20 = -t4;
+        const bicycle_suspension_real Rsae21 = t7;
+        const bicycle_suspension_real Rsae22 = -t12;
+        const bicycle_suspension_real t21 = t1 + t3;
+        const bicycle_suspension_real t22 = -t18 - t9 + 1.0;
+        const bicycle_suspension_real t23 = (x_quat_y*t2) + t15;
+        const bicycle_suspension_real t24 = -t5 + t6;
+        const bicycle_suspension_real t25 = (1.0/BICYCLE_SUSPENSION_SQRT((t16*t16) + (t19*t19)));
+        const bicycle_suspension_real t26 = b3_Pz + front_Pz;
+        const bicycle_suspension_real t27 = b3_O0y + (front_Px*s2);
+        const bicycle_suspension_real t28 = b3_O0x + (c2*front_Px);
+        const bicycle_suspension_real t29 = -(c2*t20) + (s2*t23);
+        const bicycle_suspension_real t30 = -(c2*t17) + (s2*t22);
+        const bicycle_suspension_real t31 = (1.0/BICYCLE_SUSPENSION_SQRT((t29*t29) + (t30*t30)));
+        const bicycle_suspension_real out0_ = BICYCLE_SUSPENSION_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const bicycle_suspension_real out1_ = BICYCLE_SUSPENSION_ATAN2(Rsae21, BICYCLE_SUSPENSION_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const bicycle_suspension_real out2_ = BICYCLE_SUSPENSION_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const bicycle_suspension_real out3_ = x_bike_q7;  /* steer */
+        const bicycle_suspension_real out4_ = x_front_frame_q;  /* compression */
+        const bicycle_suspension_real out5_ = BICYCLE_SUSPENSION_ATAN2(-rear_Px, -rear_Pz) + 3.141592653589793;  /* psi_rear */
+        const bicycle_suspension_real out6_ = BICYCLE_SUSPENSION_ATAN2(-front_Px, -front_Pz) + 3.141592653589793;  /* psi_front */
+        const bicycle_suspension_real out7_ = x_pos_x;  /* x */
+        const bicycle_suspension_real out8_ = -x_pos_y;  /* y */
+        const bicycle_suspension_real out9_ = x_pos_x + (rear_Px*t22) + (rear_Pz*t21);  /* rear_x */
+        const bicycle_suspension_real out10_ = -x_pos_y - (rear_Px*t23) - (rear_Pz*t24);  /* rear_y */
+        const bicycle_suspension_real out11_ = t19*t25;  /* rear_hx */
+        const bicycle_suspension_real out12_ = t16*t25;  /* rear_hy */
+        const bicycle_suspension_real out13_ = x_pos_x + (t17*t27) + (t21*t26) + (t22*t28);  /* front_x */
+        const bicycle_suspension_real out14_ = -x_pos_y - (t20*t27) - (t23*t28) - (t24*t26);  /* front_y */
+        const bicycle_suspension_real out15_ = t29*t31;  /* front_hx */
+        const bicycle_suspension_real out16_ = t30*t31;  /* front_hy */
+        const bicycle_suspension_real out17_ = x_V0x;  /* V0x */
+        const bicycle_suspension_real out18_ = x_V0y;  /* V0y */
+        const bicycle_suspension_real out19_ = x_V0z;  /* V0z */
+        const bicycle_suspension_real out20_ = x_Omega0x;  /* Omega0x */
+        const bicycle_suspension_real out21_ = x_Omega0y;  /* Omega0y */
+        const bicycle_suspension_real out22_ = x_Omega0z;  /* Omega0z */
+        const bicycle_suspension_real out23_ = x_bike_u6;  /* bike_u6 */
+        const bicycle_suspension_real out24_ = x_bike_u7;  /* bike_u7 */
+        const bicycle_suspension_real out25_ = x_front_frame_u;  /* front_frame_u */
+        const bicycle_suspension_real out26_ = x_bike_u8;  /* bike_u8 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
@@ -1599,168 +1597,168 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 185 before CSE, 172 after (172 without B). */
-static int bicycle_suspension_velocity_completion(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t vD[BICYCLE_SUSPENSION_ND], real_t B[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN])
+static int bicycle_suspension_velocity_completion(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real vD[BICYCLE_SUSPENSION_ND], bicycle_suspension_real B[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
+    const bicycle_suspension_real lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
+    const bicycle_suspension_real lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t4 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t4;
-        const real_t t5 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t5;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t5;
-        const real_t b3_J1_4 = t4;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_suspension_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_suspension_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_suspension_real t4 = -b3_Pz*s2;
+        const bicycle_suspension_real b3_J0_3 = t4;
+        const bicycle_suspension_real t5 = b3_Pz*c2;
+        const bicycle_suspension_real b3_J1_3 = -t5;
+        const bicycle_suspension_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_suspension_real b3_J0_4 = t5;
+        const bicycle_suspension_real b3_J1_4 = t4;
+        const bicycle_suspension_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_suspension_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t t6 = (up0_z*up0_z);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real t6 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t6 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t6 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t6;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t6;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t7 = -front_Pz*s2;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t7 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t7;
-        const real_t t8 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t8;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t8;
-        const real_t front_C1_4 = b3_J1_4 + t7;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_suspension_real front_C0_3 = b3_J0_3 + t7;
+        const bicycle_suspension_real t8 = c2*front_Pz;
+        const bicycle_suspension_real front_C1_3 = b3_J1_3 - t8;
+        const bicycle_suspension_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_suspension_real front_C0_4 = b3_J0_4 + t8;
+        const bicycle_suspension_real front_C1_4 = b3_J1_4 + t7;
+        const bicycle_suspension_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_suspension_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_suspension_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
-        const real_t t9 = rear_Pz*s2;
-        const real_t lu_a3_4_1 = front_C1_4 + t9;
-        const real_t t10 = c2*rear_Pz;
-        const real_t lu_a5_4_1 = front_C0_4 - t10;
-        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
+        const bicycle_suspension_real lu_a4_4_0 = front_C2_4 + rear_Px;
+        const bicycle_suspension_real t9 = rear_Pz*s2;
+        const bicycle_suspension_real lu_a3_4_1 = front_C1_4 + t9;
+        const bicycle_suspension_real t10 = c2*rear_Pz;
+        const bicycle_suspension_real lu_a5_4_1 = front_C0_4 - t10;
+        const bicycle_suspension_real lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
-        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
-        const real_t lu_inv4 = (1.0/lu_a4_4_0);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
+        const bicycle_suspension_real lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
+        const bicycle_suspension_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_suspension_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_suspension_real lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
+        const bicycle_suspension_real lu_inv4 = (1.0/lu_a4_4_0);
+        const bicycle_suspension_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_suspension_real lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_suspension_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -t9;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t10;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
-        const real_t H0_z2 = -H0_z3*rear_Px;
-        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
-        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C1_3 - t10;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t9;
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
-        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
-        const real_t H1_z1 = -H1_z4*rear_Pz;
-        const real_t H1_z0 = H1_z4*rear_Px;
-        const real_t H2_y5 = front_C1_7*lu_L5_3;
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
-        const real_t H2_z2 = -H2_z3*rear_Px;
-        const real_t H2_z1 = -H2_z4*rear_Pz;
-        const real_t H2_z0 = H2_z4*rear_Px;
-        const real_t H3_z5 = -lu_L5_4*lu_inv5;
-        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
-        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
-        const real_t H3_z2 = -H3_z3*rear_Px;
-        const real_t H3_z1 = -H3_z4*rear_Pz;
-        const real_t H3_z0 = H3_z4*rear_Px;
-        const real_t vD0 = (H0_z1*x_bike_u6) + (H1_z1*x_Omega0x) + (H2_z1*x_bike_u7) + (H3_z1*x_front_frame_u);
-        const real_t vD1 = (H0_z2*x_bike_u6) + (H1_z2*x_Omega0x) + (H2_z2*x_bike_u7) + (H3_z2*x_front_frame_u);
-        const real_t vD2 = (H0_z0*x_bike_u6) + (H1_z0*x_Omega0x) + (H2_z0*x_bike_u7) + (H3_z0*x_front_frame_u);
-        const real_t vD3 = (H0_z4*x_bike_u6) + (H1_z4*x_Omega0x) + (H2_z4*x_bike_u7) + (H3_z4*x_front_frame_u);
-        const real_t vD4 = (H0_z3*x_bike_u6) + (H1_z3*x_Omega0x) + (H2_z3*x_bike_u7) + (H3_z3*x_front_frame_u);
-        const real_t vD5 = (H0_z5*x_bike_u6) + (H1_z5*x_Omega0x) + (H2_z5*x_bike_u7) + (H3_z5*x_front_frame_u);
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
-        const real_t out5_ = vD5;
+        const bicycle_suspension_real H0_y3 = -t9;
+        const bicycle_suspension_real H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t10;
+        const bicycle_suspension_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_suspension_real H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
+        const bicycle_suspension_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
+        const bicycle_suspension_real H0_z2 = -H0_z3*rear_Px;
+        const bicycle_suspension_real H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
+        const bicycle_suspension_real H0_z0 = (H0_z4*rear_Px) + rear_Px;
+        const bicycle_suspension_real H1_y3 = -front_C1_3 - t10;
+        const bicycle_suspension_real H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t9;
+        const bicycle_suspension_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_suspension_real H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
+        const bicycle_suspension_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
+        const bicycle_suspension_real H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
+        const bicycle_suspension_real H1_z1 = -H1_z4*rear_Pz;
+        const bicycle_suspension_real H1_z0 = H1_z4*rear_Px;
+        const bicycle_suspension_real H2_y5 = front_C1_7*lu_L5_3;
+        const bicycle_suspension_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_suspension_real H2_z4 = H2_z5*front_Px*lu_inv4;
+        const bicycle_suspension_real H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
+        const bicycle_suspension_real H2_z2 = -H2_z3*rear_Px;
+        const bicycle_suspension_real H2_z1 = -H2_z4*rear_Pz;
+        const bicycle_suspension_real H2_z0 = H2_z4*rear_Px;
+        const bicycle_suspension_real H3_z5 = -lu_L5_4*lu_inv5;
+        const bicycle_suspension_real H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
+        const bicycle_suspension_real H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
+        const bicycle_suspension_real H3_z2 = -H3_z3*rear_Px;
+        const bicycle_suspension_real H3_z1 = -H3_z4*rear_Pz;
+        const bicycle_suspension_real H3_z0 = H3_z4*rear_Px;
+        const bicycle_suspension_real vD0 = (H0_z1*x_bike_u6) + (H1_z1*x_Omega0x) + (H2_z1*x_bike_u7) + (H3_z1*x_front_frame_u);
+        const bicycle_suspension_real vD1 = (H0_z2*x_bike_u6) + (H1_z2*x_Omega0x) + (H2_z2*x_bike_u7) + (H3_z2*x_front_frame_u);
+        const bicycle_suspension_real vD2 = (H0_z0*x_bike_u6) + (H1_z0*x_Omega0x) + (H2_z0*x_bike_u7) + (H3_z0*x_front_frame_u);
+        const bicycle_suspension_real vD3 = (H0_z4*x_bike_u6) + (H1_z4*x_Omega0x) + (H2_z4*x_bike_u7) + (H3_z4*x_front_frame_u);
+        const bicycle_suspension_real vD4 = (H0_z3*x_bike_u6) + (H1_z3*x_Omega0x) + (H2_z3*x_bike_u7) + (H3_z3*x_front_frame_u);
+        const bicycle_suspension_real vD5 = (H0_z5*x_bike_u6) + (H1_z5*x_Omega0x) + (H2_z5*x_bike_u7) + (H3_z5*x_front_frame_u);
+        const bicycle_suspension_real out0_ = vD0;
+        const bicycle_suspension_real out1_ = vD1;
+        const bicycle_suspension_real out2_ = vD2;
+        const bicycle_suspension_real out3_ = vD3;
+        const bicycle_suspension_real out4_ = vD4;
+        const bicycle_suspension_real out5_ = vD5;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out6_ = 1.0;
-            const real_t out7_ = 0.0;
-            const real_t out8_ = 0.0;
-            const real_t out9_ = H0_z5;
-            const real_t out10_ = 0.0;
-            const real_t out11_ = 0.0;
-            const real_t out12_ = 0.0;
-            const real_t out13_ = H1_z5;
-            const real_t out14_ = 0.0;
-            const real_t out15_ = 1.0;
-            const real_t out16_ = 0.0;
-            const real_t out17_ = H2_z5;
-            const real_t out18_ = 0.0;
-            const real_t out19_ = 0.0;
-            const real_t out20_ = 1.0;
-            const real_t out21_ = H3_z5;
+            const bicycle_suspension_real out6_ = 1.0;
+            const bicycle_suspension_real out7_ = 0.0;
+            const bicycle_suspension_real out8_ = 0.0;
+            const bicycle_suspension_real out9_ = H0_z5;
+            const bicycle_suspension_real out10_ = 0.0;
+            const bicycle_suspension_real out11_ = 0.0;
+            const bicycle_suspension_real out12_ = 0.0;
+            const bicycle_suspension_real out13_ = H1_z5;
+            const bicycle_suspension_real out14_ = 0.0;
+            const bicycle_suspension_real out15_ = 1.0;
+            const bicycle_suspension_real out16_ = 0.0;
+            const bicycle_suspension_real out17_ = H2_z5;
+            const bicycle_suspension_real out18_ = 0.0;
+            const bicycle_suspension_real out19_ = 0.0;
+            const bicycle_suspension_real out20_ = 1.0;
+            const bicycle_suspension_real out21_ = H3_z5;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + (out14_ +
+            const bicycle_suspension_real sum_B_ = out6_ + out7_ + (out8_ + out9_) + (out10_ + out11_ + (out12_ + out13_)) + (out14_ +
                 out15_ + (out16_ + out17_) + (out18_ + out19_ + (out20_ + out21_)));
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
             B[0] = out6_;
@@ -1794,142 +1792,142 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 69 before CSE, 60 after. */
-static int bicycle_suspension_constraint_matrix(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL])
+static int bicycle_suspension_constraint_matrix(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t4 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t4;
-        const real_t t5 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t5;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t5;
-        const real_t b3_J1_4 = t4;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_suspension_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_suspension_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_suspension_real t4 = -b3_Pz*s2;
+        const bicycle_suspension_real b3_J0_3 = t4;
+        const bicycle_suspension_real t5 = b3_Pz*c2;
+        const bicycle_suspension_real b3_J1_3 = -t5;
+        const bicycle_suspension_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_suspension_real b3_J0_4 = t5;
+        const bicycle_suspension_real b3_J1_4 = t4;
+        const bicycle_suspension_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_suspension_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t t6 = (up0_z*up0_z);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real t6 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t6 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t6 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t6;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t6;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t7 = -front_Pz*s2;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t7 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t7;
-        const real_t t8 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t8;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t8;
-        const real_t front_C1_4 = b3_J1_4 + t7;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
-        const real_t t9 = -rear_Px;
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = rear_Pz;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = rear_Pz;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 1.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = -rear_Pz;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = rear_Px;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 1.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = t9;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = t9;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = c2;
-        const real_t out31_ = s2;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = front_C0_3;
-        const real_t out34_ = front_C0_4;
-        const real_t out35_ = b2_J0_5;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = 0.0;
-        const real_t out39_ = front_Pz;
-        const real_t out40_ = -s2;
-        const real_t out41_ = c2;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = front_C1_3;
-        const real_t out44_ = front_C1_4;
-        const real_t out45_ = front_C1_5;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = front_C1_7;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 1.0;
-        const real_t out53_ = front_C2_3;
-        const real_t out54_ = front_C2_4;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = -1.0;
-        const real_t out59_ = -front_Px;
+        const bicycle_suspension_real front_C0_3 = b3_J0_3 + t7;
+        const bicycle_suspension_real t8 = c2*front_Pz;
+        const bicycle_suspension_real front_C1_3 = b3_J1_3 - t8;
+        const bicycle_suspension_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_suspension_real front_C0_4 = b3_J0_4 + t8;
+        const bicycle_suspension_real front_C1_4 = b3_J1_4 + t7;
+        const bicycle_suspension_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_suspension_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_suspension_real front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_suspension_real t9 = -rear_Px;
+        const bicycle_suspension_real out0_ = 1.0;
+        const bicycle_suspension_real out1_ = 0.0;
+        const bicycle_suspension_real out2_ = 0.0;
+        const bicycle_suspension_real out3_ = 0.0;
+        const bicycle_suspension_real out4_ = rear_Pz;
+        const bicycle_suspension_real out5_ = 0.0;
+        const bicycle_suspension_real out6_ = rear_Pz;
+        const bicycle_suspension_real out7_ = 0.0;
+        const bicycle_suspension_real out8_ = 0.0;
+        const bicycle_suspension_real out9_ = 0.0;
+        const bicycle_suspension_real out10_ = 0.0;
+        const bicycle_suspension_real out11_ = 1.0;
+        const bicycle_suspension_real out12_ = 0.0;
+        const bicycle_suspension_real out13_ = -rear_Pz;
+        const bicycle_suspension_real out14_ = 0.0;
+        const bicycle_suspension_real out15_ = rear_Px;
+        const bicycle_suspension_real out16_ = 0.0;
+        const bicycle_suspension_real out17_ = 0.0;
+        const bicycle_suspension_real out18_ = 0.0;
+        const bicycle_suspension_real out19_ = 0.0;
+        const bicycle_suspension_real out20_ = 0.0;
+        const bicycle_suspension_real out21_ = 0.0;
+        const bicycle_suspension_real out22_ = 1.0;
+        const bicycle_suspension_real out23_ = 0.0;
+        const bicycle_suspension_real out24_ = t9;
+        const bicycle_suspension_real out25_ = 0.0;
+        const bicycle_suspension_real out26_ = t9;
+        const bicycle_suspension_real out27_ = 0.0;
+        const bicycle_suspension_real out28_ = 0.0;
+        const bicycle_suspension_real out29_ = 0.0;
+        const bicycle_suspension_real out30_ = c2;
+        const bicycle_suspension_real out31_ = s2;
+        const bicycle_suspension_real out32_ = 0.0;
+        const bicycle_suspension_real out33_ = front_C0_3;
+        const bicycle_suspension_real out34_ = front_C0_4;
+        const bicycle_suspension_real out35_ = b2_J0_5;
+        const bicycle_suspension_real out36_ = 0.0;
+        const bicycle_suspension_real out37_ = 0.0;
+        const bicycle_suspension_real out38_ = 0.0;
+        const bicycle_suspension_real out39_ = front_Pz;
+        const bicycle_suspension_real out40_ = -s2;
+        const bicycle_suspension_real out41_ = c2;
+        const bicycle_suspension_real out42_ = 0.0;
+        const bicycle_suspension_real out43_ = front_C1_3;
+        const bicycle_suspension_real out44_ = front_C1_4;
+        const bicycle_suspension_real out45_ = front_C1_5;
+        const bicycle_suspension_real out46_ = 0.0;
+        const bicycle_suspension_real out47_ = front_C1_7;
+        const bicycle_suspension_real out48_ = 0.0;
+        const bicycle_suspension_real out49_ = 0.0;
+        const bicycle_suspension_real out50_ = 0.0;
+        const bicycle_suspension_real out51_ = 0.0;
+        const bicycle_suspension_real out52_ = 1.0;
+        const bicycle_suspension_real out53_ = front_C2_3;
+        const bicycle_suspension_real out54_ = front_C2_4;
+        const bicycle_suspension_real out55_ = 0.0;
+        const bicycle_suspension_real out56_ = 0.0;
+        const bicycle_suspension_real out57_ = 0.0;
+        const bicycle_suspension_real out58_ = -1.0;
+        const bicycle_suspension_real out59_ = -front_Px;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2005,511 +2003,511 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 649 before CSE, 459 after. */
-static int bicycle_suspension_motion_terms(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t M[BICYCLE_SUSPENSION_NVEL * BICYCLE_SUSPENSION_NVEL], real_t g[BICYCLE_SUSPENSION_NVEL], real_t C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL], real_t cdv[BICYCLE_SUSPENSION_ND], real_t rates[BICYCLE_SUSPENSION_NQ])
+static int bicycle_suspension_motion_terms(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real M[BICYCLE_SUSPENSION_NVEL * BICYCLE_SUSPENSION_NVEL], bicycle_suspension_real g[BICYCLE_SUSPENSION_NVEL], bicycle_suspension_real C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL], bicycle_suspension_real cdv[BICYCLE_SUSPENSION_ND], bicycle_suspension_real rates[BICYCLE_SUSPENSION_NQ])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t u_tau_bike_q6 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q6];
-    const real_t u_tau_bike_q7 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q7];
-    const real_t u_tau_front_frame_q = u[BICYCLE_SUSPENSION_U_TAU_FRONT_FRAME_Q];
-    const real_t u_tau_bike_q8 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q8];
-    const real_t p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
-    const real_t p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
-    const real_t p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
-    const real_t b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
-    const real_t b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
-    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
-    const real_t b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
-    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
-    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
-    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
-    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
-    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
-    const real_t pc = pw[BICYCLE_SUSPENSION_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const bicycle_suspension_real x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const bicycle_suspension_real x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const bicycle_suspension_real x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const bicycle_suspension_real x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const bicycle_suspension_real x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const bicycle_suspension_real u_tau_bike_q6 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q6];
+    const bicycle_suspension_real u_tau_bike_q7 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q7];
+    const bicycle_suspension_real u_tau_front_frame_q = u[BICYCLE_SUSPENSION_U_TAU_FRONT_FRAME_Q];
+    const bicycle_suspension_real u_tau_bike_q8 = u[BICYCLE_SUSPENSION_U_TAU_BIKE_Q8];
+    const bicycle_suspension_real p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
+    const bicycle_suspension_real p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
+    const bicycle_suspension_real p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
+    const bicycle_suspension_real p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
+    const bicycle_suspension_real p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
+    const bicycle_suspension_real p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_suspension_real b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
+    const bicycle_suspension_real b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const bicycle_suspension_real b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
+    const bicycle_suspension_real b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const bicycle_suspension_real b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
+    const bicycle_suspension_real b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const bicycle_suspension_real b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const bicycle_suspension_real w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
+    const bicycle_suspension_real c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
+    const bicycle_suspension_real c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
+    const bicycle_suspension_real pc = pw[BICYCLE_SUSPENSION_PW_PC];
+    const bicycle_suspension_real pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
+    const bicycle_suspension_real pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
+    const bicycle_suspension_real pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
+    const bicycle_suspension_real pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
+    const bicycle_suspension_real pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
+    const bicycle_suspension_real pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
+    const bicycle_suspension_real pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
+    const bicycle_suspension_real pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
+    const bicycle_suspension_real pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
+    const bicycle_suspension_real pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
+    const bicycle_suspension_real pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
+    const bicycle_suspension_real pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
+    const bicycle_suspension_real pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
+    const bicycle_suspension_real pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
+    const bicycle_suspension_real pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
+    const bicycle_suspension_real pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
+    const bicycle_suspension_real pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
+    const bicycle_suspension_real pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
+    const bicycle_suspension_real pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
+    const bicycle_suspension_real pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
+    const bicycle_suspension_real pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
+    const bicycle_suspension_real pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
+    const bicycle_suspension_real pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
+    const bicycle_suspension_real pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
+    const bicycle_suspension_real pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
+    const bicycle_suspension_real pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
+    const bicycle_suspension_real pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
+    const bicycle_suspension_real pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
+    const bicycle_suspension_real pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
+    const bicycle_suspension_real pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
+    const bicycle_suspension_real pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
+    const bicycle_suspension_real pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
+    const bicycle_suspension_real pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = 2.0*x_quat_x;
-        const real_t t3 = x_quat_z*t2;
-        const real_t t4 = t1 - t3;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = x_quat_w*t0;
+        const bicycle_suspension_real t2 = 2.0*x_quat_x;
+        const bicycle_suspension_real t3 = x_quat_z*t2;
+        const bicycle_suspension_real t4 = t1 - t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_w*t2;
-        const real_t t6 = x_quat_z*t0;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = -t7;
-        const real_t t10 = (x_quat_y*x_quat_y);
-        const real_t t11 = (2.0*t10) - 1.0;
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = 2.0*t8;
-        const real_t t12 = t11 + t9;
-        const real_t up0_z = t12;
-        const real_t t13 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
+        const bicycle_suspension_real up0_x = t4;
+        const bicycle_suspension_real t5 = x_quat_w*t2;
+        const bicycle_suspension_real t6 = x_quat_z*t0;
+        const bicycle_suspension_real t7 = t5 + t6;
+        const bicycle_suspension_real up0_y = -t7;
+        const bicycle_suspension_real t10 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real t11 = (2.0*t10) - 1.0;
+        const bicycle_suspension_real t8 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t9 = 2.0*t8;
+        const bicycle_suspension_real t12 = t11 + t9;
+        const bicycle_suspension_real up0_z = t12;
+        const bicycle_suspension_real t13 = (x_quat_z*x_quat_z);
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t13 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t15 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t15;
-        const real_t t16 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t16;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t16;
-        const real_t b3_J1_4 = t15;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_suspension_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_suspension_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_suspension_real t15 = -b3_Pz*s2;
+        const bicycle_suspension_real b3_J0_3 = t15;
+        const bicycle_suspension_real t16 = b3_Pz*c2;
+        const bicycle_suspension_real b3_J1_3 = -t16;
+        const bicycle_suspension_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_suspension_real b3_J0_4 = t16;
+        const bicycle_suspension_real b3_J1_4 = t15;
+        const bicycle_suspension_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_suspension_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_upy = (c2*up0_y) - (s2*up0_x);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
-        const real_t t38 = (b3_Pz*b3_Pz);
-        const real_t c2_3_I00 = (p_front_wheel_mass*t38) + pc_20;
-        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
-        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t38)) + pc_23;
-        const real_t t39 = c2_3_hx*s2;
-        const real_t t40 = c2*c2_3_hx;
-        const real_t t41 = c2*c2_3_I02;
-        const real_t t42 = c2_3_I02*s2;
-        const real_t c0_2_hx = pc_26 + t40;
-        const real_t c0_2_hy = t39;
-        const real_t c0_2_hz = b0_hz + c2_3_hz;
-        const real_t t43 = (c2*c2);
-        const real_t t44 = (s2*s2);
-        const real_t c0_2_I00 = b0_I00 + (c2_3_I00*t43) + (c2_3_I11*t44);
-        const real_t t45 = c2*s2;
-        const real_t c0_2_I01 = (pc_27*s2) + (t45*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t41;
-        const real_t t46 = c2*pc_28;
-        const real_t c0_2_I11 = (c2_3_I00*t44) + (c2_3_I11*t43) + pc_29 + t46;
-        const real_t c0_2_I12 = t42;
-        const real_t c0_2_I22 = pc_30 + t46;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
+        const bicycle_suspension_real t38 = (b3_Pz*b3_Pz);
+        const bicycle_suspension_real c2_3_I00 = (p_front_wheel_mass*t38) + pc_20;
+        const bicycle_suspension_real c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
+        const bicycle_suspension_real c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t38)) + pc_23;
+        const bicycle_suspension_real t39 = c2_3_hx*s2;
+        const bicycle_suspension_real t40 = c2*c2_3_hx;
+        const bicycle_suspension_real t41 = c2*c2_3_I02;
+        const bicycle_suspension_real t42 = c2_3_I02*s2;
+        const bicycle_suspension_real c0_2_hx = pc_26 + t40;
+        const bicycle_suspension_real c0_2_hy = t39;
+        const bicycle_suspension_real c0_2_hz = b0_hz + c2_3_hz;
+        const bicycle_suspension_real t43 = (c2*c2);
+        const bicycle_suspension_real t44 = (s2*s2);
+        const bicycle_suspension_real c0_2_I00 = b0_I00 + (c2_3_I00*t43) + (c2_3_I11*t44);
+        const bicycle_suspension_real t45 = c2*s2;
+        const bicycle_suspension_real c0_2_I01 = (pc_27*s2) + (t45*(c2_3_I00 - c2_3_I11));
+        const bicycle_suspension_real c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t41;
+        const bicycle_suspension_real t46 = c2*pc_28;
+        const bicycle_suspension_real c0_2_I11 = (c2_3_I00*t44) + (c2_3_I11*t43) + pc_29 + t46;
+        const bicycle_suspension_real c0_2_I12 = t42;
+        const bicycle_suspension_real c0_2_I22 = pc_30 + t46;
+        const bicycle_suspension_real c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_suspension_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0wx = -p_front_wheel_iyy*s2;
-        const real_t w4_0wy = c2*p_front_wheel_iyy;
-        const real_t w3_0wx = -s2*w3_2wy;
-        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
-        const real_t w2_0vx = -t39;
-        const real_t w2_0vy = t40;
-        const real_t w2_0wx = t41;
-        const real_t w2_0wy = t42;
-        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
-        const real_t t48 = (up0_z*up0_z);
+        const bicycle_suspension_real w4_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_suspension_real w4_0wy = c2*p_front_wheel_iyy;
+        const bicycle_suspension_real w3_0wx = -s2*w3_2wy;
+        const bicycle_suspension_real w3_0wy = (c2*w3_2wy) + pc_19;
+        const bicycle_suspension_real w2_0vx = -t39;
+        const bicycle_suspension_real w2_0vy = t40;
+        const bicycle_suspension_real w2_0wx = t41;
+        const bicycle_suspension_real w2_0wy = t42;
+        const bicycle_suspension_real w2_0wz = (c2*pc_25) + c2_3_I22;
+        const bicycle_suspension_real t48 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t48 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t48 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t48;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t48;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t49 = -front_Pz*s2;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t49 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t49;
-        const real_t t50 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t50;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t50;
-        const real_t front_C1_4 = b3_J1_4 + t49;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_suspension_real front_C0_3 = b3_J0_3 + t49;
+        const bicycle_suspension_real t50 = c2*front_Pz;
+        const bicycle_suspension_real front_C1_3 = b3_J1_3 - t50;
+        const bicycle_suspension_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_suspension_real front_C0_4 = b3_J0_4 + t50;
+        const bicycle_suspension_real front_C1_4 = b3_J1_4 + t49;
+        const bicycle_suspension_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_suspension_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_suspension_real front_C1_7 = front_Px + p_front_frame_d3;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t14);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t14);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
-        const real_t b4_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_suspension_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_suspension_real t14 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_suspension_real b2_Vpx = (x_V0x*c2) + (s2*t14);
+        const bicycle_suspension_real b2_Vpy = -(x_V0x*s2) + (c2*t14);
+        const bicycle_suspension_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const bicycle_suspension_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_suspension_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_suspension_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_suspension_real b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
+        const bicycle_suspension_real b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vz = b3_Vpz - x_front_frame_u;
+        const bicycle_suspension_real b4_Wy = b2_Wpy + x_bike_u8;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
-        const real_t b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t t17 = (x_Omega0y*pc) + x_V0z;
-        const real_t t18 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t19 = (x_Omega0y*t17) - (x_Omega0z*t18);
+        const bicycle_suspension_real b2_kvx = b2_Vpy*x_bike_u7;
+        const bicycle_suspension_real b2_kvy = -b2_Vpx*x_bike_u7;
+        const bicycle_suspension_real b2_kwx = b2_Wpy*x_bike_u7;
+        const bicycle_suspension_real b2_kwy = -b2_Wpx*x_bike_u7;
+        const bicycle_suspension_real b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
+        const bicycle_suspension_real b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
+        const bicycle_suspension_real b3_kvz = -b2_kwy*p_front_frame_d3;
+        const bicycle_suspension_real t17 = (x_Omega0y*pc) + x_V0z;
+        const bicycle_suspension_real t18 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const bicycle_suspension_real t19 = (x_Omega0y*t17) - (x_Omega0z*t18);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_2*t19;
-        const real_t t20 = (x_Omega0y*pc_3) + x_V0x;
-        const real_t t21 = -(x_Omega0x*t17) + (x_Omega0z*t20);
-        const real_t b0_fvy = pc_2*t21;
-        const real_t t22 = (x_Omega0x*t18) - (x_Omega0y*t20);
-        const real_t b0_fvz = pc_2*t22;
-        const real_t t23 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t23)) - (b0_hz*t21);
-        const real_t t24 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
-        const real_t b0_fwy = -(x_Omega0x*t23) + (x_Omega0z*t24) - (b0_hx*t22) + (b0_hz*t19);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t24)) + (b0_hx*t21);
-        const real_t t25 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t25;
-        const real_t b1_fwz = x_Omega0x*t25;
-        const real_t t26 = b2_Vpz + (b2_Wpy*pc_9);
-        const real_t t27 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
-        const real_t t28 = (b2_Wpy*t26) - (b2_Wz*t27) + b2_kvx + (b2_kwy*pc_12);
-        const real_t b2_fvx = p_front_frame_body_mass*t28;
-        const real_t t29 = b2_Vpx + (b2_Wpy*pc_12);
-        const real_t t30 = -(b2_Wpx*t26) + (b2_Wz*t29) + b2_kvy + (b2_kwx*pc_11);
-        const real_t b2_fvy = p_front_frame_body_mass*t30;
-        const real_t t31 = (b2_Wpx*t27) - (b2_Wpy*t29) + (b2_kwy*pc_9);
-        const real_t b2_fvz = p_front_frame_body_mass*t31;
-        const real_t t32 = b2_Wpy*b2_Wz;
-        const real_t t33 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
-        const real_t b2_fwx = (b2_Wpy*t33) - (b2_hz*t30) + (b2_kwx*pc_15) + (pc_16*t32);
-        const real_t t34 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
-        const real_t b2_fwy = -(b2_Wpx*t33) + (b2_Wz*t34) - (b2_hx*t31) + (b2_hz*t28) + (b2_kwy*pc_17);
-        const real_t t35 = b2_Wpx*b2_Wpy;
-        const real_t b2_fwz = -(b2_Wpy*t34) + (b2_hx*t30) + (b2_kwx*pc_13) + (pc_17*t35);
-        const real_t b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
-        const real_t b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
-        const real_t b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
-        const real_t b3_fwx = (p_front_wheel_ixx*(b2_kwx + t32)) - (p_front_wheel_iyy*t32);
-        const real_t t36 = b2_kwy*p_front_wheel_iyy;
-        const real_t b3_fwy = t36;
-        const real_t b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t35);
-        const real_t t37 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b4_fwx = -b2_Wz*t37;
-        const real_t b4_fwz = b2_Wpx*t37;
+        const bicycle_suspension_real b0_fvx = pc_2*t19;
+        const bicycle_suspension_real t20 = (x_Omega0y*pc_3) + x_V0x;
+        const bicycle_suspension_real t21 = -(x_Omega0x*t17) + (x_Omega0z*t20);
+        const bicycle_suspension_real b0_fvy = pc_2*t21;
+        const bicycle_suspension_real t22 = (x_Omega0x*t18) - (x_Omega0y*t20);
+        const bicycle_suspension_real b0_fvz = pc_2*t22;
+        const bicycle_suspension_real t23 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
+        const bicycle_suspension_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t23)) - (b0_hz*t21);
+        const bicycle_suspension_real t24 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
+        const bicycle_suspension_real b0_fwy = -(x_Omega0x*t23) + (x_Omega0z*t24) - (b0_hx*t22) + (b0_hz*t19);
+        const bicycle_suspension_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t24)) + (b0_hx*t21);
+        const bicycle_suspension_real t25 = x_bike_u6*p_rear_wheel_iyy;
+        const bicycle_suspension_real b1_fwx = -x_Omega0z*t25;
+        const bicycle_suspension_real b1_fwz = x_Omega0x*t25;
+        const bicycle_suspension_real t26 = b2_Vpz + (b2_Wpy*pc_9);
+        const bicycle_suspension_real t27 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
+        const bicycle_suspension_real t28 = (b2_Wpy*t26) - (b2_Wz*t27) + b2_kvx + (b2_kwy*pc_12);
+        const bicycle_suspension_real b2_fvx = p_front_frame_body_mass*t28;
+        const bicycle_suspension_real t29 = b2_Vpx + (b2_Wpy*pc_12);
+        const bicycle_suspension_real t30 = -(b2_Wpx*t26) + (b2_Wz*t29) + b2_kvy + (b2_kwx*pc_11);
+        const bicycle_suspension_real b2_fvy = p_front_frame_body_mass*t30;
+        const bicycle_suspension_real t31 = (b2_Wpx*t27) - (b2_Wpy*t29) + (b2_kwy*pc_9);
+        const bicycle_suspension_real b2_fvz = p_front_frame_body_mass*t31;
+        const bicycle_suspension_real t32 = b2_Wpy*b2_Wz;
+        const bicycle_suspension_real t33 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
+        const bicycle_suspension_real b2_fwx = (b2_Wpy*t33) - (b2_hz*t30) + (b2_kwx*pc_15) + (pc_16*t32);
+        const bicycle_suspension_real t34 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
+        const bicycle_suspension_real b2_fwy = -(b2_Wpx*t33) + (b2_Wz*t34) - (b2_hx*t31) + (b2_hz*t28) + (b2_kwy*pc_17);
+        const bicycle_suspension_real t35 = b2_Wpx*b2_Wpy;
+        const bicycle_suspension_real b2_fwz = -(b2_Wpy*t34) + (b2_hx*t30) + (b2_kwx*pc_13) + (pc_17*t35);
+        const bicycle_suspension_real b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
+        const bicycle_suspension_real b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
+        const bicycle_suspension_real b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
+        const bicycle_suspension_real b3_fwx = (p_front_wheel_ixx*(b2_kwx + t32)) - (p_front_wheel_iyy*t32);
+        const bicycle_suspension_real t36 = b2_kwy*p_front_wheel_iyy;
+        const bicycle_suspension_real b3_fwy = t36;
+        const bicycle_suspension_real b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t35);
+        const bicycle_suspension_real t37 = x_bike_u8*p_front_wheel_iyy;
+        const bicycle_suspension_real b4_fwx = -b2_Wz*t37;
+        const bicycle_suspension_real b4_fwz = b2_Wpx*t37;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = t36;
-        const real_t c3_4_fwx = b3_fwx + b4_fwx;
-        const real_t c3_4_fwz = b3_fwz + b4_fwz;
-        const real_t Q3 = -b3_fvz + (pc_18*up0_z);
-        const real_t c2_3_fvx = b2_fvx + b3_fvx;
-        const real_t c2_3_fvy = b2_fvy + b3_fvy;
-        const real_t c2_3_fvz = b2_fvz + b3_fvz;
-        const real_t c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
-        const real_t c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
-        const real_t c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
-        const real_t Q2 = (b2_upy*pc_24) + c2_3_fwz;
-        const real_t c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
-        const real_t t47 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
-        const real_t c0_2_fvy = b0_fvy + t47;
-        const real_t c0_2_fvz = b0_fvz + c2_3_fvz;
-        const real_t c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
-        const real_t c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t47);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t51 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t52 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t53 = t52*up0_z;
+        const bicycle_suspension_real Q4 = t36;
+        const bicycle_suspension_real c3_4_fwx = b3_fwx + b4_fwx;
+        const bicycle_suspension_real c3_4_fwz = b3_fwz + b4_fwz;
+        const bicycle_suspension_real Q3 = -b3_fvz + (pc_18*up0_z);
+        const bicycle_suspension_real c2_3_fvx = b2_fvx + b3_fvx;
+        const bicycle_suspension_real c2_3_fvy = b2_fvy + b3_fvy;
+        const bicycle_suspension_real c2_3_fvz = b2_fvz + b3_fvz;
+        const bicycle_suspension_real c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
+        const bicycle_suspension_real c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
+        const bicycle_suspension_real c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
+        const bicycle_suspension_real Q2 = (b2_upy*pc_24) + c2_3_fwz;
+        const bicycle_suspension_real c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
+        const bicycle_suspension_real t47 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
+        const bicycle_suspension_real c0_2_fvy = b0_fvy + t47;
+        const bicycle_suspension_real c0_2_fvz = b0_fvz + c2_3_fvz;
+        const bicycle_suspension_real c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
+        const bicycle_suspension_real c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
+        const bicycle_suspension_real c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t47);
+        const bicycle_suspension_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const bicycle_suspension_real c0_1_fwz = b1_fwz + c0_2_fwz;
+        const bicycle_suspension_real t51 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_suspension_real t52 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const bicycle_suspension_real t53 = t52*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t51*up0_x) + t53);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t52);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t51);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t54 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t54) + t53);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t52);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t54);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
+        const bicycle_suspension_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t51*up0_x) + t53);
+        const bicycle_suspension_real dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t52);
+        const bicycle_suspension_real dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const bicycle_suspension_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t51);
+        const bicycle_suspension_real dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const bicycle_suspension_real dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const bicycle_suspension_real t54 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const bicycle_suspension_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t54) + t53);
+        const bicycle_suspension_real dt_front_k = dt_front_inv*p_front_wheel_r;
+        const bicycle_suspension_real dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t52);
+        const bicycle_suspension_real dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
+        const bicycle_suspension_real dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t54);
+        const bicycle_suspension_real dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const bicycle_suspension_real dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
         /* M H and F - tau */
-        const real_t g0 = c0_2_fvx + (pc_32*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_32*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_32*up0_z);
-        const real_t t55 = p_g*up0_z;
-        const real_t t56 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t55) - (t56*up0_y);
-        const real_t g4 = c0_2_fwy - (c0_2_hx*t55) + (t56*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t g7 = Q2 - u_tau_bike_q7;
-        const real_t g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q) - u_tau_front_frame_q;
-        const real_t g9 = Q4 - u_tau_bike_q8;
+        const bicycle_suspension_real g0 = c0_2_fvx + (pc_32*up0_x);
+        const bicycle_suspension_real g1 = c0_2_fvy + (pc_32*up0_y);
+        const bicycle_suspension_real g2 = c0_2_fvz + (pc_32*up0_z);
+        const bicycle_suspension_real t55 = p_g*up0_z;
+        const bicycle_suspension_real t56 = c0_2_hz*p_g;
+        const bicycle_suspension_real g3 = c0_1_fwx + (c0_2_hy*t55) - (t56*up0_y);
+        const bicycle_suspension_real g4 = c0_2_fwy - (c0_2_hx*t55) + (t56*up0_x);
+        const bicycle_suspension_real g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const bicycle_suspension_real g7 = Q2 - u_tau_bike_q7;
+        const bicycle_suspension_real g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q) - u_tau_front_frame_q;
+        const bicycle_suspension_real g9 = Q4 - u_tau_bike_q8;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t57 = -c0_2_hy;
-        const real_t t58 = -c0_2_hz;
-        const real_t t59 = -c0_2_hx;
-        const real_t t60 = -p_front_wheel_mass;
-        const real_t t61 = -rear_Px;
-        const real_t t62 = 2.0*x_quat_w*x_quat_z;
-        const real_t t63 = 2.0*t13;
-        const real_t out0_ = pc_31;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = c0_2_hz;
-        const real_t out5_ = t57;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = w2_0vx;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = pc_31;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = t58;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = c0_2_hx;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = w2_0vy;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = pc_31;
-        const real_t out23_ = c0_2_hy;
-        const real_t out24_ = t59;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = t60;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = t58;
-        const real_t out32_ = c0_2_hy;
-        const real_t out33_ = c0_1_I00;
-        const real_t out34_ = c0_2_I01;
-        const real_t out35_ = c0_2_I02;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = w2_0wx;
-        const real_t out38_ = w3_0wx;
-        const real_t out39_ = w4_0wx;
-        const real_t out40_ = c0_2_hz;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = t59;
-        const real_t out43_ = c0_2_I01;
-        const real_t out44_ = c0_1_I11;
-        const real_t out45_ = c0_2_I12;
-        const real_t out46_ = p_rear_wheel_iyy;
-        const real_t out47_ = w2_0wy;
-        const real_t out48_ = w3_0wy;
-        const real_t out49_ = w4_0wy;
-        const real_t out50_ = t57;
-        const real_t out51_ = c0_2_hx;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = c0_2_I02;
-        const real_t out54_ = c0_2_I12;
-        const real_t out55_ = c0_1_I22;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = w2_0wz;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = 0.0;
-        const real_t out60_ = 0.0;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = p_rear_wheel_iyy;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = p_rear_wheel_iyy;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = 0.0;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = w2_0vx;
-        const real_t out71_ = w2_0vy;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = w2_0wx;
-        const real_t out74_ = w2_0wy;
-        const real_t out75_ = w2_0wz;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = c2_3_I22;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = t60;
-        const real_t out83_ = w3_0wx;
-        const real_t out84_ = w3_0wy;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = p_front_wheel_mass;
-        const real_t out89_ = 0.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = 0.0;
-        const real_t out92_ = 0.0;
-        const real_t out93_ = w4_0wx;
-        const real_t out94_ = w4_0wy;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = p_front_wheel_iyy;
-        const real_t out100_ = g0;
-        const real_t out101_ = g1;
-        const real_t out102_ = g2;
-        const real_t out103_ = g3;
-        const real_t out104_ = g4;
-        const real_t out105_ = g5;
-        const real_t out106_ = -u_tau_bike_q6;
-        const real_t out107_ = g7;
-        const real_t out108_ = g8;
-        const real_t out109_ = g9;
-        const real_t out110_ = 1.0;
-        const real_t out111_ = 0.0;
-        const real_t out112_ = 0.0;
-        const real_t out113_ = 0.0;
-        const real_t out114_ = rear_Pz;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = rear_Pz;
-        const real_t out117_ = 0.0;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
-        const real_t out120_ = 0.0;
-        const real_t out121_ = 1.0;
-        const real_t out122_ = 0.0;
-        const real_t out123_ = -rear_Pz;
-        const real_t out124_ = 0.0;
-        const real_t out125_ = rear_Px;
-        const real_t out126_ = 0.0;
-        const real_t out127_ = 0.0;
-        const real_t out128_ = 0.0;
-        const real_t out129_ = 0.0;
-        const real_t out130_ = 0.0;
-        const real_t out131_ = 0.0;
-        const real_t out132_ = 1.0;
-        const real_t out133_ = 0.0;
-        const real_t out134_ = t61;
-        const real_t out135_ = 0.0;
-        const real_t out136_ = t61;
-        const real_t out137_ = 0.0;
-        const real_t out138_ = 0.0;
-        const real_t out139_ = 0.0;
-        const real_t out140_ = c2;
-        const real_t out141_ = s2;
-        const real_t out142_ = 0.0;
-        const real_t out143_ = front_C0_3;
-        const real_t out144_ = front_C0_4;
-        const real_t out145_ = b2_J0_5;
-        const real_t out146_ = 0.0;
-        const real_t out147_ = 0.0;
-        const real_t out148_ = 0.0;
-        const real_t out149_ = front_Pz;
-        const real_t out150_ = -s2;
-        const real_t out151_ = c2;
-        const real_t out152_ = 0.0;
-        const real_t out153_ = front_C1_3;
-        const real_t out154_ = front_C1_4;
-        const real_t out155_ = front_C1_5;
-        const real_t out156_ = 0.0;
-        const real_t out157_ = front_C1_7;
-        const real_t out158_ = 0.0;
-        const real_t out159_ = 0.0;
-        const real_t out160_ = 0.0;
-        const real_t out161_ = 0.0;
-        const real_t out162_ = 1.0;
-        const real_t out163_ = front_C2_3;
-        const real_t out164_ = front_C2_4;
-        const real_t out165_ = 0.0;
-        const real_t out166_ = 0.0;
-        const real_t out167_ = 0.0;
-        const real_t out168_ = -1.0;
-        const real_t out169_ = -front_Px;
-        const real_t out170_ = dt_rear_vPx;
-        const real_t out171_ = dt_rear_vPy;
-        const real_t out172_ = dt_rear_vPz;
-        const real_t out173_ = dt_front_vPx;
-        const real_t out174_ = dt_front_vPy;
-        const real_t out175_ = dt_front_vPz;
-        const real_t out176_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out177_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out178_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out179_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out180_ = (x_V0x*(-t11 - t63)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t62)) + (x_V0z*(t1 + t3));
-        const real_t out181_ = (x_V0x*((x_quat_y*t2) + t62)) + (x_V0y*(-t63 - t9 + 1.0)) + (x_V0z*(-t5 + t6));
-        const real_t out182_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);
-        const real_t out183_ = x_bike_u6;
-        const real_t out184_ = x_bike_u7;
-        const real_t out185_ = x_front_frame_u;
-        const real_t out186_ = x_bike_u8;
+        const bicycle_suspension_real half_Omega0x = (0.5)*x_Omega0x;
+        const bicycle_suspension_real half_Omega0y = (0.5)*x_Omega0y;
+        const bicycle_suspension_real half_Omega0z = (0.5)*x_Omega0z;
+        const bicycle_suspension_real t57 = -c0_2_hy;
+        const bicycle_suspension_real t58 = -c0_2_hz;
+        const bicycle_suspension_real t59 = -c0_2_hx;
+        const bicycle_suspension_real t60 = -p_front_wheel_mass;
+        const bicycle_suspension_real t61 = -rear_Px;
+        const bicycle_suspension_real t62 = 2.0*x_quat_w*x_quat_z;
+        const bicycle_suspension_real t63 = 2.0*t13;
+        const bicycle_suspension_real out0_ = pc_31;
+        const bicycle_suspension_real out1_ = 0.0;
+        const bicycle_suspension_real out2_ = 0.0;
+        const bicycle_suspension_real out3_ = 0.0;
+        const bicycle_suspension_real out4_ = c0_2_hz;
+        const bicycle_suspension_real out5_ = t57;
+        const bicycle_suspension_real out6_ = 0.0;
+        const bicycle_suspension_real out7_ = w2_0vx;
+        const bicycle_suspension_real out8_ = 0.0;
+        const bicycle_suspension_real out9_ = 0.0;
+        const bicycle_suspension_real out10_ = 0.0;
+        const bicycle_suspension_real out11_ = pc_31;
+        const bicycle_suspension_real out12_ = 0.0;
+        const bicycle_suspension_real out13_ = t58;
+        const bicycle_suspension_real out14_ = 0.0;
+        const bicycle_suspension_real out15_ = c0_2_hx;
+        const bicycle_suspension_real out16_ = 0.0;
+        const bicycle_suspension_real out17_ = w2_0vy;
+        const bicycle_suspension_real out18_ = 0.0;
+        const bicycle_suspension_real out19_ = 0.0;
+        const bicycle_suspension_real out20_ = 0.0;
+        const bicycle_suspension_real out21_ = 0.0;
+        const bicycle_suspension_real out22_ = pc_31;
+        const bicycle_suspension_real out23_ = c0_2_hy;
+        const bicycle_suspension_real out24_ = t59;
+        const bicycle_suspension_real out25_ = 0.0;
+        const bicycle_suspension_real out26_ = 0.0;
+        const bicycle_suspension_real out27_ = 0.0;
+        const bicycle_suspension_real out28_ = t60;
+        const bicycle_suspension_real out29_ = 0.0;
+        const bicycle_suspension_real out30_ = 0.0;
+        const bicycle_suspension_real out31_ = t58;
+        const bicycle_suspension_real out32_ = c0_2_hy;
+        const bicycle_suspension_real out33_ = c0_1_I00;
+        const bicycle_suspension_real out34_ = c0_2_I01;
+        const bicycle_suspension_real out35_ = c0_2_I02;
+        const bicycle_suspension_real out36_ = 0.0;
+        const bicycle_suspension_real out37_ = w2_0wx;
+        const bicycle_suspension_real out38_ = w3_0wx;
+        const bicycle_suspension_real out39_ = w4_0wx;
+        const bicycle_suspension_real out40_ = c0_2_hz;
+        const bicycle_suspension_real out41_ = 0.0;
+        const bicycle_suspension_real out42_ = t59;
+        const bicycle_suspension_real out43_ = c0_2_I01;
+        const bicycle_suspension_real out44_ = c0_1_I11;
+        const bicycle_suspension_real out45_ = c0_2_I12;
+        const bicycle_suspension_real out46_ = p_rear_wheel_iyy;
+        const bicycle_suspension_real out47_ = w2_0wy;
+        const bicycle_suspension_real out48_ = w3_0wy;
+        const bicycle_suspension_real out49_ = w4_0wy;
+        const bicycle_suspension_real out50_ = t57;
+        const bicycle_suspension_real out51_ = c0_2_hx;
+        const bicycle_suspension_real out52_ = 0.0;
+        const bicycle_suspension_real out53_ = c0_2_I02;
+        const bicycle_suspension_real out54_ = c0_2_I12;
+        const bicycle_suspension_real out55_ = c0_1_I22;
+        const bicycle_suspension_real out56_ = 0.0;
+        const bicycle_suspension_real out57_ = w2_0wz;
+        const bicycle_suspension_real out58_ = 0.0;
+        const bicycle_suspension_real out59_ = 0.0;
+        const bicycle_suspension_real out60_ = 0.0;
+        const bicycle_suspension_real out61_ = 0.0;
+        const bicycle_suspension_real out62_ = 0.0;
+        const bicycle_suspension_real out63_ = 0.0;
+        const bicycle_suspension_real out64_ = p_rear_wheel_iyy;
+        const bicycle_suspension_real out65_ = 0.0;
+        const bicycle_suspension_real out66_ = p_rear_wheel_iyy;
+        const bicycle_suspension_real out67_ = 0.0;
+        const bicycle_suspension_real out68_ = 0.0;
+        const bicycle_suspension_real out69_ = 0.0;
+        const bicycle_suspension_real out70_ = w2_0vx;
+        const bicycle_suspension_real out71_ = w2_0vy;
+        const bicycle_suspension_real out72_ = 0.0;
+        const bicycle_suspension_real out73_ = w2_0wx;
+        const bicycle_suspension_real out74_ = w2_0wy;
+        const bicycle_suspension_real out75_ = w2_0wz;
+        const bicycle_suspension_real out76_ = 0.0;
+        const bicycle_suspension_real out77_ = c2_3_I22;
+        const bicycle_suspension_real out78_ = 0.0;
+        const bicycle_suspension_real out79_ = 0.0;
+        const bicycle_suspension_real out80_ = 0.0;
+        const bicycle_suspension_real out81_ = 0.0;
+        const bicycle_suspension_real out82_ = t60;
+        const bicycle_suspension_real out83_ = w3_0wx;
+        const bicycle_suspension_real out84_ = w3_0wy;
+        const bicycle_suspension_real out85_ = 0.0;
+        const bicycle_suspension_real out86_ = 0.0;
+        const bicycle_suspension_real out87_ = 0.0;
+        const bicycle_suspension_real out88_ = p_front_wheel_mass;
+        const bicycle_suspension_real out89_ = 0.0;
+        const bicycle_suspension_real out90_ = 0.0;
+        const bicycle_suspension_real out91_ = 0.0;
+        const bicycle_suspension_real out92_ = 0.0;
+        const bicycle_suspension_real out93_ = w4_0wx;
+        const bicycle_suspension_real out94_ = w4_0wy;
+        const bicycle_suspension_real out95_ = 0.0;
+        const bicycle_suspension_real out96_ = 0.0;
+        const bicycle_suspension_real out97_ = 0.0;
+        const bicycle_suspension_real out98_ = 0.0;
+        const bicycle_suspension_real out99_ = p_front_wheel_iyy;
+        const bicycle_suspension_real out100_ = g0;
+        const bicycle_suspension_real out101_ = g1;
+        const bicycle_suspension_real out102_ = g2;
+        const bicycle_suspension_real out103_ = g3;
+        const bicycle_suspension_real out104_ = g4;
+        const bicycle_suspension_real out105_ = g5;
+        const bicycle_suspension_real out106_ = -u_tau_bike_q6;
+        const bicycle_suspension_real out107_ = g7;
+        const bicycle_suspension_real out108_ = g8;
+        const bicycle_suspension_real out109_ = g9;
+        const bicycle_suspension_real out110_ = 1.0;
+        const bicycle_suspension_real out111_ = 0.0;
+        const bicycle_suspension_real out112_ = 0.0;
+        const bicycle_suspension_real out113_ = 0.0;
+        const bicycle_suspension_real out114_ = rear_Pz;
+        const bicycle_suspension_real out115_ = 0.0;
+        const bicycle_suspension_real out116_ = rear_Pz;
+        const bicycle_suspension_real out117_ = 0.0;
+        const bicycle_suspension_real out118_ = 0.0;
+        const bicycle_suspension_real out119_ = 0.0;
+        const bicycle_suspension_real out120_ = 0.0;
+        const bicycle_suspension_real out121_ = 1.0;
+        const bicycle_suspension_real out122_ = 0.0;
+        const bicycle_suspension_real out123_ = -rear_Pz;
+        const bicycle_suspension_real out124_ = 0.0;
+        const bicycle_suspension_real out125_ = rear_Px;
+        const bicycle_suspension_real out126_ = 0.0;
+        const bicycle_suspension_real out127_ = 0.0;
+        const bicycle_suspension_real out128_ = 0.0;
+        const bicycle_suspension_real out129_ = 0.0;
+        const bicycle_suspension_real out130_ = 0.0;
+        const bicycle_suspension_real out131_ = 0.0;
+        const bicycle_suspension_real out132_ = 1.0;
+        const bicycle_suspension_real out133_ = 0.0;
+        const bicycle_suspension_real out134_ = t61;
+        const bicycle_suspension_real out135_ = 0.0;
+        const bicycle_suspension_real out136_ = t61;
+        const bicycle_suspension_real out137_ = 0.0;
+        const bicycle_suspension_real out138_ = 0.0;
+        const bicycle_suspension_real out139_ = 0.0;
+        const bicycle_suspension_real out140_ = c2;
+        const bicycle_suspension_real out141_ = s2;
+        const bicycle_suspension_real out142_ = 0.0;
+        const bicycle_suspension_real out143_ = front_C0_3;
+        const bicycle_suspension_real out144_ = front_C0_4;
+        const bicycle_suspension_real out145_ = b2_J0_5;
+        const bicycle_suspension_real out146_ = 0.0;
+        const bicycle_suspension_real out147_ = 0.0;
+        const bicycle_suspension_real out148_ = 0.0;
+        const bicycle_suspension_real out149_ = front_Pz;
+        const bicycle_suspension_real out150_ = -s2;
+        const bicycle_suspension_real out151_ = c2;
+        const bicycle_suspension_real out152_ = 0.0;
+        const bicycle_suspension_real out153_ = front_C1_3;
+        const bicycle_suspension_real out154_ = front_C1_4;
+        const bicycle_suspension_real out155_ = front_C1_5;
+        const bicycle_suspension_real out156_ = 0.0;
+        const bicycle_suspension_real out157_ = front_C1_7;
+        const bicycle_suspension_real out158_ = 0.0;
+        const bicycle_suspension_real out159_ = 0.0;
+        const bicycle_suspension_real out160_ = 0.0;
+        const bicycle_suspension_real out161_ = 0.0;
+        const bicycle_suspension_real out162_ = 1.0;
+        const bicycle_suspension_real out163_ = front_C2_3;
+        const bicycle_suspension_real out164_ = front_C2_4;
+        const bicycle_suspension_real out165_ = 0.0;
+        const bicycle_suspension_real out166_ = 0.0;
+        const bicycle_suspension_real out167_ = 0.0;
+        const bicycle_suspension_real out168_ = -1.0;
+        const bicycle_suspension_real out169_ = -front_Px;
+        const bicycle_suspension_real out170_ = dt_rear_vPx;
+        const bicycle_suspension_real out171_ = dt_rear_vPy;
+        const bicycle_suspension_real out172_ = dt_rear_vPz;
+        const bicycle_suspension_real out173_ = dt_front_vPx;
+        const bicycle_suspension_real out174_ = dt_front_vPy;
+        const bicycle_suspension_real out175_ = dt_front_vPz;
+        const bicycle_suspension_real out176_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const bicycle_suspension_real out177_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const bicycle_suspension_real out178_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const bicycle_suspension_real out179_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const bicycle_suspension_real out180_ = (x_V0x*(-t11 - t63)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t62)) + (x_V0z*(t1 + t3));
+        const bicycle_suspension_real out181_ = (x_V0x*((x_quat_y*t2) + t62)) + (x_V0y*(-t63 - t9 + 1.0)) + (x_V0z*(-t5 + t6));
+        const bicycle_suspension_real out182_ = -(x_V0x*t4) + (x_V0y*t7) - (x_V0z*t12);
+        const bicycle_suspension_real out183_ = x_bike_u6;
+        const bicycle_suspension_real out184_ = x_bike_u7;
+        const bicycle_suspension_real out185_ = x_front_frame_u;
+        const bicycle_suspension_real out186_ = x_bike_u8;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2728,13 +2726,13 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 9 before CSE, 9 after. */
-static int bicycle_suspension_multiplier_map(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t T[BICYCLE_SUSPENSION_NLAMBDA * BICYCLE_SUSPENSION_ND])
+static int bicycle_suspension_multiplier_map(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real T[BICYCLE_SUSPENSION_NLAMBDA * BICYCLE_SUSPENSION_ND])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -2742,50 +2740,50 @@ static int bicycle_suspension_multiplier_map(const real_t x[BICYCLE_SUSPENSION_N
     int st_ = BICYCLE_SUSPENSION_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 1.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 1.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = c2;
-        const real_t out22_ = -s2;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = s2;
-        const real_t out28_ = c2;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 1.0;
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real out0_ = 1.0;
+        const bicycle_suspension_real out1_ = 0.0;
+        const bicycle_suspension_real out2_ = 0.0;
+        const bicycle_suspension_real out3_ = 0.0;
+        const bicycle_suspension_real out4_ = 0.0;
+        const bicycle_suspension_real out5_ = 0.0;
+        const bicycle_suspension_real out6_ = 0.0;
+        const bicycle_suspension_real out7_ = 1.0;
+        const bicycle_suspension_real out8_ = 0.0;
+        const bicycle_suspension_real out9_ = 0.0;
+        const bicycle_suspension_real out10_ = 0.0;
+        const bicycle_suspension_real out11_ = 0.0;
+        const bicycle_suspension_real out12_ = 0.0;
+        const bicycle_suspension_real out13_ = 0.0;
+        const bicycle_suspension_real out14_ = 1.0;
+        const bicycle_suspension_real out15_ = 0.0;
+        const bicycle_suspension_real out16_ = 0.0;
+        const bicycle_suspension_real out17_ = 0.0;
+        const bicycle_suspension_real out18_ = 0.0;
+        const bicycle_suspension_real out19_ = 0.0;
+        const bicycle_suspension_real out20_ = 0.0;
+        const bicycle_suspension_real out21_ = c2;
+        const bicycle_suspension_real out22_ = -s2;
+        const bicycle_suspension_real out23_ = 0.0;
+        const bicycle_suspension_real out24_ = 0.0;
+        const bicycle_suspension_real out25_ = 0.0;
+        const bicycle_suspension_real out26_ = 0.0;
+        const bicycle_suspension_real out27_ = s2;
+        const bicycle_suspension_real out28_ = c2;
+        const bicycle_suspension_real out29_ = 0.0;
+        const bicycle_suspension_real out30_ = 0.0;
+        const bicycle_suspension_real out31_ = 0.0;
+        const bicycle_suspension_real out32_ = 0.0;
+        const bicycle_suspension_real out33_ = 0.0;
+        const bicycle_suspension_real out34_ = 0.0;
+        const bicycle_suspension_real out35_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
@@ -2833,264 +2831,264 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): bicycle_suspension_velocity_completion, which computes it with the rest, unwanted here. */
-int bicycle_suspension_input_map(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t B[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN])
+int bicycle_suspension_input_map(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real B[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN])
 {
-    real_t vD_[BICYCLE_SUSPENSION_ND];     /* computed on the way, not returned */
+    bicycle_suspension_real vD_[BICYCLE_SUSPENSION_ND];     /* computed on the way, not returned */
     return bicycle_suspension_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 506 before CSE, 483 after. */
-int bicycle_suspension_mass_matrix(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV])
+int bicycle_suspension_mass_matrix(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
-    const real_t b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
-    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
-    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
-    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
-    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
-    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
-    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
-    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
-    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
-    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
+    const bicycle_suspension_real p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
+    const bicycle_suspension_real p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const bicycle_suspension_real b0_I00 = pw[BICYCLE_SUSPENSION_PW_B0_I00];
+    const bicycle_suspension_real b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const bicycle_suspension_real b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const bicycle_suspension_real b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const bicycle_suspension_real w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
+    const bicycle_suspension_real c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
+    const bicycle_suspension_real c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
+    const bicycle_suspension_real lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
+    const bicycle_suspension_real lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
+    const bicycle_suspension_real lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
+    const bicycle_suspension_real pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
+    const bicycle_suspension_real pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
+    const bicycle_suspension_real pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
+    const bicycle_suspension_real pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
+    const bicycle_suspension_real pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
+    const bicycle_suspension_real pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
+    const bicycle_suspension_real pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
+    const bicycle_suspension_real pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
+    const bicycle_suspension_real pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
+    const bicycle_suspension_real pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
+    const bicycle_suspension_real pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
+    const bicycle_suspension_real pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t4 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t4;
-        const real_t t5 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t5;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t5;
-        const real_t b3_J1_4 = t4;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_suspension_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_suspension_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_suspension_real t4 = -b3_Pz*s2;
+        const bicycle_suspension_real b3_J0_3 = t4;
+        const bicycle_suspension_real t5 = b3_Pz*c2;
+        const bicycle_suspension_real b3_J1_3 = -t5;
+        const bicycle_suspension_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_suspension_real b3_J0_4 = t5;
+        const bicycle_suspension_real b3_J1_4 = t4;
+        const bicycle_suspension_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_suspension_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
-        const real_t t6 = (b3_Pz*b3_Pz);
-        const real_t c2_3_I00 = (p_front_wheel_mass*t6) + pc_20;
-        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
-        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t6)) + pc_23;
-        const real_t t7 = c2_3_hx*s2;
-        const real_t t8 = c2*c2_3_hx;
-        const real_t t9 = c2*c2_3_I02;
-        const real_t t10 = c2_3_I02*s2;
-        const real_t c0_2_hx = pc_26 + t8;
-        const real_t c0_2_hy = t7;
-        const real_t c0_2_hz = b0_hz + c2_3_hz;
-        const real_t t11 = (c2*c2);
-        const real_t t12 = (s2*s2);
-        const real_t c0_2_I00 = b0_I00 + (c2_3_I00*t11) + (c2_3_I11*t12);
-        const real_t t13 = c2*s2;
-        const real_t c0_2_I01 = (pc_27*s2) + (t13*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t9;
-        const real_t t14 = c2*pc_28;
-        const real_t c0_2_I11 = (c2_3_I00*t12) + (c2_3_I11*t11) + pc_29 + t14;
-        const real_t c0_2_I12 = t10;
-        const real_t c0_2_I22 = pc_30 + t14;
-        const real_t c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
+        const bicycle_suspension_real t6 = (b3_Pz*b3_Pz);
+        const bicycle_suspension_real c2_3_I00 = (p_front_wheel_mass*t6) + pc_20;
+        const bicycle_suspension_real c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
+        const bicycle_suspension_real c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t6)) + pc_23;
+        const bicycle_suspension_real t7 = c2_3_hx*s2;
+        const bicycle_suspension_real t8 = c2*c2_3_hx;
+        const bicycle_suspension_real t9 = c2*c2_3_I02;
+        const bicycle_suspension_real t10 = c2_3_I02*s2;
+        const bicycle_suspension_real c0_2_hx = pc_26 + t8;
+        const bicycle_suspension_real c0_2_hy = t7;
+        const bicycle_suspension_real c0_2_hz = b0_hz + c2_3_hz;
+        const bicycle_suspension_real t11 = (c2*c2);
+        const bicycle_suspension_real t12 = (s2*s2);
+        const bicycle_suspension_real c0_2_I00 = b0_I00 + (c2_3_I00*t11) + (c2_3_I11*t12);
+        const bicycle_suspension_real t13 = c2*s2;
+        const bicycle_suspension_real c0_2_I01 = (pc_27*s2) + (t13*(c2_3_I00 - c2_3_I11));
+        const bicycle_suspension_real c0_2_I02 = b0_I02 - (c2_3_hz*p_rear_frame_d1) + t9;
+        const bicycle_suspension_real t14 = c2*pc_28;
+        const bicycle_suspension_real c0_2_I11 = (c2_3_I00*t12) + (c2_3_I11*t11) + pc_29 + t14;
+        const bicycle_suspension_real c0_2_I12 = t10;
+        const bicycle_suspension_real c0_2_I22 = pc_30 + t14;
+        const bicycle_suspension_real c0_1_I00 = c0_2_I00 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_suspension_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0wx = -p_front_wheel_iyy*s2;
-        const real_t w4_0wy = c2*p_front_wheel_iyy;
-        const real_t w3_0wx = -s2*w3_2wy;
-        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
-        const real_t w2_0vx = -t7;
-        const real_t w2_0vy = t8;
-        const real_t w2_0wx = t9;
-        const real_t w2_0wy = t10;
-        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
-        const real_t t15 = (up0_z*up0_z);
+        const bicycle_suspension_real w4_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_suspension_real w4_0wy = c2*p_front_wheel_iyy;
+        const bicycle_suspension_real w3_0wx = -s2*w3_2wy;
+        const bicycle_suspension_real w3_0wy = (c2*w3_2wy) + pc_19;
+        const bicycle_suspension_real w2_0vx = -t7;
+        const bicycle_suspension_real w2_0vy = t8;
+        const bicycle_suspension_real w2_0wx = t9;
+        const bicycle_suspension_real w2_0wy = t10;
+        const bicycle_suspension_real w2_0wz = (c2*pc_25) + c2_3_I22;
+        const bicycle_suspension_real t15 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t15 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t15 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t15;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t15;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t16 = -front_Pz*s2;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t16 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t16;
-        const real_t t17 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t17;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t17;
-        const real_t front_C1_4 = b3_J1_4 + t16;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_suspension_real front_C0_3 = b3_J0_3 + t16;
+        const bicycle_suspension_real t17 = c2*front_Pz;
+        const bicycle_suspension_real front_C1_3 = b3_J1_3 - t17;
+        const bicycle_suspension_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_suspension_real front_C0_4 = b3_J0_4 + t17;
+        const bicycle_suspension_real front_C1_4 = b3_J1_4 + t16;
+        const bicycle_suspension_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_suspension_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_suspension_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
-        const real_t t18 = rear_Pz*s2;
-        const real_t lu_a3_4_1 = front_C1_4 + t18;
-        const real_t t19 = c2*rear_Pz;
-        const real_t lu_a5_4_1 = front_C0_4 - t19;
-        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
+        const bicycle_suspension_real lu_a4_4_0 = front_C2_4 + rear_Px;
+        const bicycle_suspension_real t18 = rear_Pz*s2;
+        const bicycle_suspension_real lu_a3_4_1 = front_C1_4 + t18;
+        const bicycle_suspension_real t19 = c2*rear_Pz;
+        const bicycle_suspension_real lu_a5_4_1 = front_C0_4 - t19;
+        const bicycle_suspension_real lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
-        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
-        const real_t lu_inv4 = (1.0/lu_a4_4_0);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
+        const bicycle_suspension_real lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
+        const bicycle_suspension_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_suspension_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_suspension_real lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
+        const bicycle_suspension_real lu_inv4 = (1.0/lu_a4_4_0);
+        const bicycle_suspension_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_suspension_real lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_suspension_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -t18;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t19;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
-        const real_t H0_z2 = -H0_z3*rear_Px;
-        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
-        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C1_3 - t19;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t18;
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
-        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
-        const real_t H1_z1 = -H1_z4*rear_Pz;
-        const real_t H1_z0 = H1_z4*rear_Px;
-        const real_t H2_y5 = front_C1_7*lu_L5_3;
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
-        const real_t H2_z2 = -H2_z3*rear_Px;
-        const real_t H2_z1 = -H2_z4*rear_Pz;
-        const real_t H2_z0 = H2_z4*rear_Px;
-        const real_t H3_z5 = -lu_L5_4*lu_inv5;
-        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
-        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
-        const real_t H3_z2 = -H3_z3*rear_Px;
-        const real_t H3_z1 = -H3_z4*rear_Pz;
-        const real_t H3_z0 = H3_z4*rear_Px;
+        const bicycle_suspension_real H0_y3 = -t18;
+        const bicycle_suspension_real H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t19;
+        const bicycle_suspension_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_suspension_real H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
+        const bicycle_suspension_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
+        const bicycle_suspension_real H0_z2 = -H0_z3*rear_Px;
+        const bicycle_suspension_real H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
+        const bicycle_suspension_real H0_z0 = (H0_z4*rear_Px) + rear_Px;
+        const bicycle_suspension_real H1_y3 = -front_C1_3 - t19;
+        const bicycle_suspension_real H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t18;
+        const bicycle_suspension_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_suspension_real H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
+        const bicycle_suspension_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
+        const bicycle_suspension_real H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
+        const bicycle_suspension_real H1_z1 = -H1_z4*rear_Pz;
+        const bicycle_suspension_real H1_z0 = H1_z4*rear_Px;
+        const bicycle_suspension_real H2_y5 = front_C1_7*lu_L5_3;
+        const bicycle_suspension_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_suspension_real H2_z4 = H2_z5*front_Px*lu_inv4;
+        const bicycle_suspension_real H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
+        const bicycle_suspension_real H2_z2 = -H2_z3*rear_Px;
+        const bicycle_suspension_real H2_z1 = -H2_z4*rear_Pz;
+        const bicycle_suspension_real H2_z0 = H2_z4*rear_Px;
+        const bicycle_suspension_real H3_z5 = -lu_L5_4*lu_inv5;
+        const bicycle_suspension_real H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
+        const bicycle_suspension_real H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
+        const bicycle_suspension_real H3_z2 = -H3_z3*rear_Px;
+        const bicycle_suspension_real H3_z1 = -H3_z4*rear_Pz;
+        const bicycle_suspension_real H3_z0 = H3_z4*rear_Px;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
-        const real_t MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
-        const real_t MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
-        const real_t MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
-        const real_t MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
-        const real_t MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
-        const real_t MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
-        const real_t MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
-        const real_t MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
-        const real_t MH3_1 = (H1_z0*c0_2_hy) - (H1_z2*c0_2_hz) + (H1_z3*c0_2_I02) + (H1_z4*c0_2_I01) + (H1_z5*w4_0wx) + c0_1_I00;
-        const real_t MH3_2 = (H2_z0*c0_2_hy) - (H2_z2*c0_2_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_2_I01) + (H2_z5*w4_0wx) + w2_0wx;
-        const real_t MH3_3 = (H3_z0*c0_2_hy) - (H3_z2*c0_2_hz) + (H3_z3*c0_2_I02) + (H3_z4*c0_2_I01) + (H3_z5*w4_0wx) + w3_0wx;
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
-        const real_t MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
-        const real_t MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
-        const real_t MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
-        const real_t MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
-        const real_t MH6_0 = (H0_z4*p_rear_wheel_iyy) + p_rear_wheel_iyy;
-        const real_t MH6_1 = H1_z4*p_rear_wheel_iyy;
-        const real_t MH6_2 = H2_z4*p_rear_wheel_iyy;
-        const real_t MH6_3 = H3_z4*p_rear_wheel_iyy;
-        const real_t MH7_2 = (H2_z1*w2_0vx) + (H2_z2*w2_0vy) + (H2_z3*w2_0wz) + (H2_z4*w2_0wy) + c2_3_I22;
-        const real_t MH7_3 = (H3_z1*w2_0vx) + (H3_z2*w2_0vy) + (H3_z3*w2_0wz) + (H3_z4*w2_0wy);
-        const real_t MH8_3 = -(H3_z0*p_front_wheel_mass) + (H3_z4*w3_0wy) + p_front_wheel_mass;
-        const real_t MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
-        const real_t MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
-        const real_t MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
-        const real_t MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
+        const bicycle_suspension_real MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
+        const bicycle_suspension_real MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
+        const bicycle_suspension_real MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
+        const bicycle_suspension_real MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
+        const bicycle_suspension_real MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
+        const bicycle_suspension_real MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
+        const bicycle_suspension_real MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
+        const bicycle_suspension_real MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
+        const bicycle_suspension_real MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
+        const bicycle_suspension_real MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
+        const bicycle_suspension_real MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
+        const bicycle_suspension_real MH3_1 = (H1_z0*c0_2_hy) - (H1_z2*c0_2_hz) + (H1_z3*c0_2_I02) + (H1_z4*c0_2_I01) + (H1_z5*w4_0wx) + c0_1_I00;
+        const bicycle_suspension_real MH3_2 = (H2_z0*c0_2_hy) - (H2_z2*c0_2_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_2_I01) + (H2_z5*w4_0wx) + w2_0wx;
+        const bicycle_suspension_real MH3_3 = (H3_z0*c0_2_hy) - (H3_z2*c0_2_hz) + (H3_z3*c0_2_I02) + (H3_z4*c0_2_I01) + (H3_z5*w4_0wx) + w3_0wx;
+        const bicycle_suspension_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
+        const bicycle_suspension_real MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
+        const bicycle_suspension_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
+        const bicycle_suspension_real MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
+        const bicycle_suspension_real MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
+        const bicycle_suspension_real MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
+        const bicycle_suspension_real MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
+        const bicycle_suspension_real MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
+        const bicycle_suspension_real MH6_0 = (H0_z4*p_rear_wheel_iyy) + p_rear_wheel_iyy;
+        const bicycle_suspension_real MH6_1 = H1_z4*p_rear_wheel_iyy;
+        const bicycle_suspension_real MH6_2 = H2_z4*p_rear_wheel_iyy;
+        const bicycle_suspension_real MH6_3 = H3_z4*p_rear_wheel_iyy;
+        const bicycle_suspension_real MH7_2 = (H2_z1*w2_0vx) + (H2_z2*w2_0vy) + (H2_z3*w2_0wz) + (H2_z4*w2_0wy) + c2_3_I22;
+        const bicycle_suspension_real MH7_3 = (H3_z1*w2_0vx) + (H3_z2*w2_0vy) + (H3_z3*w2_0wz) + (H3_z4*w2_0wy);
+        const bicycle_suspension_real MH8_3 = -(H3_z0*p_front_wheel_mass) + (H3_z4*w3_0wy) + p_front_wheel_mass;
+        const bicycle_suspension_real MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
+        const bicycle_suspension_real MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH0_0) + (H0_z2*MH1_0) + (H0_z3*MH5_0) + (H0_z4*MH4_0) + (H0_z5*MH9_0) + MH6_0;
+        const bicycle_suspension_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH0_0) + (H0_z2*MH1_0) + (H0_z3*MH5_0) + (H0_z4*MH4_0) + (H0_z5*MH9_0) + MH6_0;
         if (!((Mr0_0) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH0_1) + (H0_z2*MH1_1) + (H0_z3*MH5_1) + (H0_z4*MH4_1) + (H0_z5*MH9_1) + MH6_1;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH0_2) + (H0_z2*MH1_2) + (H0_z3*MH5_2) + (H0_z4*MH4_2) + (H0_z5*MH9_2) + MH6_2;
-        const real_t Mr0_3 = (H0_z0*MH2_3) + (H0_z1*MH0_3) + (H0_z2*MH1_3) + (H0_z3*MH5_3) + (H0_z4*MH4_3) + (H0_z5*MH9_3) + MH6_3;
-        const real_t Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH0_1) + (H1_z2*MH1_1) + (H1_z3*MH5_1) + (H1_z4*MH4_1) + (H1_z5*MH9_1) + MH3_1;
-        const real_t Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH0_2) + (H1_z2*MH1_2) + (H1_z3*MH5_2) + (H1_z4*MH4_2) + (H1_z5*MH9_2) + MH3_2;
-        const real_t Mr1_3 = (H1_z0*MH2_3) + (H1_z1*MH0_3) + (H1_z2*MH1_3) + (H1_z3*MH5_3) + (H1_z4*MH4_3) + (H1_z5*MH9_3) + MH3_3;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH0_2) + (H2_z2*MH1_2) + (H2_z3*MH5_2) + (H2_z4*MH4_2) + (H2_z5*MH9_2) + MH7_2;
-        const real_t Mr2_3 = (H2_z0*MH2_3) + (H2_z1*MH0_3) + (H2_z2*MH1_3) + (H2_z3*MH5_3) + (H2_z4*MH4_3) + (H2_z5*MH9_3) + MH7_3;
-        const real_t Mr3_3 = (H3_z0*MH2_3) + (H3_z1*MH0_3) + (H3_z2*MH1_3) + (H3_z3*MH5_3) + (H3_z4*MH4_3) + (H3_z5*MH9_3) + MH8_3;
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_2;
-        const real_t out3_ = Mr0_3;
-        const real_t out4_ = Mr0_1;
-        const real_t out5_ = Mr1_1;
-        const real_t out6_ = Mr1_2;
-        const real_t out7_ = Mr1_3;
-        const real_t out8_ = Mr0_2;
-        const real_t out9_ = Mr1_2;
-        const real_t out10_ = Mr2_2;
-        const real_t out11_ = Mr2_3;
-        const real_t out12_ = Mr0_3;
-        const real_t out13_ = Mr1_3;
-        const real_t out14_ = Mr2_3;
-        const real_t out15_ = Mr3_3;
+        const bicycle_suspension_real Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH0_1) + (H0_z2*MH1_1) + (H0_z3*MH5_1) + (H0_z4*MH4_1) + (H0_z5*MH9_1) + MH6_1;
+        const bicycle_suspension_real Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH0_2) + (H0_z2*MH1_2) + (H0_z3*MH5_2) + (H0_z4*MH4_2) + (H0_z5*MH9_2) + MH6_2;
+        const bicycle_suspension_real Mr0_3 = (H0_z0*MH2_3) + (H0_z1*MH0_3) + (H0_z2*MH1_3) + (H0_z3*MH5_3) + (H0_z4*MH4_3) + (H0_z5*MH9_3) + MH6_3;
+        const bicycle_suspension_real Mr1_1 = (H1_z0*MH2_1) + (H1_z1*MH0_1) + (H1_z2*MH1_1) + (H1_z3*MH5_1) + (H1_z4*MH4_1) + (H1_z5*MH9_1) + MH3_1;
+        const bicycle_suspension_real Mr1_2 = (H1_z0*MH2_2) + (H1_z1*MH0_2) + (H1_z2*MH1_2) + (H1_z3*MH5_2) + (H1_z4*MH4_2) + (H1_z5*MH9_2) + MH3_2;
+        const bicycle_suspension_real Mr1_3 = (H1_z0*MH2_3) + (H1_z1*MH0_3) + (H1_z2*MH1_3) + (H1_z3*MH5_3) + (H1_z4*MH4_3) + (H1_z5*MH9_3) + MH3_3;
+        const bicycle_suspension_real Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH0_2) + (H2_z2*MH1_2) + (H2_z3*MH5_2) + (H2_z4*MH4_2) + (H2_z5*MH9_2) + MH7_2;
+        const bicycle_suspension_real Mr2_3 = (H2_z0*MH2_3) + (H2_z1*MH0_3) + (H2_z2*MH1_3) + (H2_z3*MH5_3) + (H2_z4*MH4_3) + (H2_z5*MH9_3) + MH7_3;
+        const bicycle_suspension_real Mr3_3 = (H3_z0*MH2_3) + (H3_z1*MH0_3) + (H3_z2*MH1_3) + (H3_z3*MH5_3) + (H3_z4*MH4_3) + (H3_z5*MH9_3) + MH8_3;
+        const bicycle_suspension_real out0_ = Mr0_0;
+        const bicycle_suspension_real out1_ = Mr0_1;
+        const bicycle_suspension_real out2_ = Mr0_2;
+        const bicycle_suspension_real out3_ = Mr0_3;
+        const bicycle_suspension_real out4_ = Mr0_1;
+        const bicycle_suspension_real out5_ = Mr1_1;
+        const bicycle_suspension_real out6_ = Mr1_2;
+        const bicycle_suspension_real out7_ = Mr1_3;
+        const bicycle_suspension_real out8_ = Mr0_2;
+        const bicycle_suspension_real out9_ = Mr1_2;
+        const bicycle_suspension_real out10_ = Mr2_2;
+        const bicycle_suspension_real out11_ = Mr2_3;
+        const bicycle_suspension_real out12_ = Mr0_3;
+        const bicycle_suspension_real out13_ = Mr1_3;
+        const bicycle_suspension_real out14_ = Mr2_3;
+        const bicycle_suspension_real out15_ = Mr3_3;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
@@ -3117,384 +3115,384 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 878 before CSE, 722 after. */
-int bicycle_suspension_bias(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t f[BICYCLE_SUSPENSION_NV])
+int bicycle_suspension_bias(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real f[BICYCLE_SUSPENSION_NV])
 {
-    const real_t x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
-    const real_t x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
-    const real_t x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
-    const real_t x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
-    const real_t x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
-    const real_t x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
-    const real_t x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
-    const real_t x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
-    const real_t x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
-    const real_t x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
-    const real_t x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
-    const real_t x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
-    const real_t x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
-    const real_t x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
-    const real_t x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
-    const real_t x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
-    const real_t p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
-    const real_t p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
-    const real_t p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
-    const real_t p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
-    const real_t p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
-    const real_t p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
-    const real_t p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
-    const real_t p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
-    const real_t p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
-    const real_t p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
-    const real_t p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
-    const real_t p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
-    const real_t p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
-    const real_t p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
-    const real_t b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
-    const real_t b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
-    const real_t b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
-    const real_t b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
-    const real_t b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
-    const real_t b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
-    const real_t w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
-    const real_t c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
-    const real_t c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
-    const real_t lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
-    const real_t lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
-    const real_t lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
-    const real_t pc = pw[BICYCLE_SUSPENSION_PW_PC];
-    const real_t pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
-    const real_t pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
-    const real_t pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
-    const real_t pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
-    const real_t pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
-    const real_t pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
-    const real_t pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
-    const real_t pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
-    const real_t pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
-    const real_t pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
-    const real_t pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
-    const real_t pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
-    const real_t pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
-    const real_t pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
-    const real_t pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
-    const real_t pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
-    const real_t pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
-    const real_t pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
-    const real_t pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
-    const real_t pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
-    const real_t pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
-    const real_t pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
-    const real_t pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
-    const real_t pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
-    const real_t pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
-    const real_t pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
-    const real_t pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
-    const real_t pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
-    const real_t pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
-    const real_t pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
-    const real_t pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
-    const real_t pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
-    const real_t pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
+    const bicycle_suspension_real x_quat_w = x[BICYCLE_SUSPENSION_X_QUAT_W];
+    const bicycle_suspension_real x_quat_x = x[BICYCLE_SUSPENSION_X_QUAT_X];
+    const bicycle_suspension_real x_quat_y = x[BICYCLE_SUSPENSION_X_QUAT_Y];
+    const bicycle_suspension_real x_quat_z = x[BICYCLE_SUSPENSION_X_QUAT_Z];
+    const bicycle_suspension_real x_bike_q7 = x[BICYCLE_SUSPENSION_X_BIKE_Q7];
+    const bicycle_suspension_real x_front_frame_q = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_Q];
+    const bicycle_suspension_real x_bike_u6 = x[BICYCLE_SUSPENSION_X_BIKE_U6];
+    const bicycle_suspension_real x_Omega0x = x[BICYCLE_SUSPENSION_X_OMEGA0X];
+    const bicycle_suspension_real x_bike_u7 = x[BICYCLE_SUSPENSION_X_BIKE_U7];
+    const bicycle_suspension_real x_front_frame_u = x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U];
+    const bicycle_suspension_real x_V0x = x[BICYCLE_SUSPENSION_X_V0X];
+    const bicycle_suspension_real x_V0y = x[BICYCLE_SUSPENSION_X_V0Y];
+    const bicycle_suspension_real x_V0z = x[BICYCLE_SUSPENSION_X_V0Z];
+    const bicycle_suspension_real x_Omega0y = x[BICYCLE_SUSPENSION_X_OMEGA0Y];
+    const bicycle_suspension_real x_Omega0z = x[BICYCLE_SUSPENSION_X_OMEGA0Z];
+    const bicycle_suspension_real x_bike_u8 = x[BICYCLE_SUSPENSION_X_BIKE_U8];
+    const bicycle_suspension_real p_g = pw[BICYCLE_SUSPENSION_PW_P_G];
+    const bicycle_suspension_real p_rear_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_R];
+    const bicycle_suspension_real p_rear_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IXX];
+    const bicycle_suspension_real p_rear_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_REAR_WHEEL_IYY];
+    const bicycle_suspension_real p_front_wheel_r = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_R];
+    const bicycle_suspension_real p_front_wheel_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_MASS];
+    const bicycle_suspension_real p_front_wheel_ixx = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IXX];
+    const bicycle_suspension_real p_front_wheel_iyy = pw[BICYCLE_SUSPENSION_PW_P_FRONT_WHEEL_IYY];
+    const bicycle_suspension_real p_rear_frame_d1 = pw[BICYCLE_SUSPENSION_PW_P_REAR_FRAME_D1];
+    const bicycle_suspension_real p_front_frame_d2 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D2];
+    const bicycle_suspension_real p_front_frame_d3 = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_D3];
+    const bicycle_suspension_real p_front_frame_k = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_K];
+    const bicycle_suspension_real p_front_frame_c = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_C];
+    const bicycle_suspension_real p_front_frame_body_mass = pw[BICYCLE_SUSPENSION_PW_P_FRONT_FRAME_BODY_MASS];
+    const bicycle_suspension_real b0_hx = pw[BICYCLE_SUSPENSION_PW_B0_HX];
+    const bicycle_suspension_real b0_hz = pw[BICYCLE_SUSPENSION_PW_B0_HZ];
+    const bicycle_suspension_real b0_I02 = pw[BICYCLE_SUSPENSION_PW_B0_I02];
+    const bicycle_suspension_real b2_hx = pw[BICYCLE_SUSPENSION_PW_B2_HX];
+    const bicycle_suspension_real b2_hz = pw[BICYCLE_SUSPENSION_PW_B2_HZ];
+    const bicycle_suspension_real b2_I02 = pw[BICYCLE_SUSPENSION_PW_B2_I02];
+    const bicycle_suspension_real w3_2wy = pw[BICYCLE_SUSPENSION_PW_W3_2WY];
+    const bicycle_suspension_real c2_3_hx = pw[BICYCLE_SUSPENSION_PW_C2_3_HX];
+    const bicycle_suspension_real c2_3_I22 = pw[BICYCLE_SUSPENSION_PW_C2_3_I22];
+    const bicycle_suspension_real lu_row3 = pw[BICYCLE_SUSPENSION_PW_LU_ROW3];
+    const bicycle_suspension_real lu_row4 = pw[BICYCLE_SUSPENSION_PW_LU_ROW4];
+    const bicycle_suspension_real lu_row5 = pw[BICYCLE_SUSPENSION_PW_LU_ROW5];
+    const bicycle_suspension_real pc = pw[BICYCLE_SUSPENSION_PW_PC];
+    const bicycle_suspension_real pc_0 = pw[BICYCLE_SUSPENSION_PW_PC_0];
+    const bicycle_suspension_real pc_1 = pw[BICYCLE_SUSPENSION_PW_PC_1];
+    const bicycle_suspension_real pc_2 = pw[BICYCLE_SUSPENSION_PW_PC_2];
+    const bicycle_suspension_real pc_3 = pw[BICYCLE_SUSPENSION_PW_PC_3];
+    const bicycle_suspension_real pc_4 = pw[BICYCLE_SUSPENSION_PW_PC_4];
+    const bicycle_suspension_real pc_5 = pw[BICYCLE_SUSPENSION_PW_PC_5];
+    const bicycle_suspension_real pc_6 = pw[BICYCLE_SUSPENSION_PW_PC_6];
+    const bicycle_suspension_real pc_7 = pw[BICYCLE_SUSPENSION_PW_PC_7];
+    const bicycle_suspension_real pc_8 = pw[BICYCLE_SUSPENSION_PW_PC_8];
+    const bicycle_suspension_real pc_9 = pw[BICYCLE_SUSPENSION_PW_PC_9];
+    const bicycle_suspension_real pc_10 = pw[BICYCLE_SUSPENSION_PW_PC_10];
+    const bicycle_suspension_real pc_11 = pw[BICYCLE_SUSPENSION_PW_PC_11];
+    const bicycle_suspension_real pc_12 = pw[BICYCLE_SUSPENSION_PW_PC_12];
+    const bicycle_suspension_real pc_13 = pw[BICYCLE_SUSPENSION_PW_PC_13];
+    const bicycle_suspension_real pc_14 = pw[BICYCLE_SUSPENSION_PW_PC_14];
+    const bicycle_suspension_real pc_15 = pw[BICYCLE_SUSPENSION_PW_PC_15];
+    const bicycle_suspension_real pc_16 = pw[BICYCLE_SUSPENSION_PW_PC_16];
+    const bicycle_suspension_real pc_17 = pw[BICYCLE_SUSPENSION_PW_PC_17];
+    const bicycle_suspension_real pc_18 = pw[BICYCLE_SUSPENSION_PW_PC_18];
+    const bicycle_suspension_real pc_19 = pw[BICYCLE_SUSPENSION_PW_PC_19];
+    const bicycle_suspension_real pc_20 = pw[BICYCLE_SUSPENSION_PW_PC_20];
+    const bicycle_suspension_real pc_21 = pw[BICYCLE_SUSPENSION_PW_PC_21];
+    const bicycle_suspension_real pc_22 = pw[BICYCLE_SUSPENSION_PW_PC_22];
+    const bicycle_suspension_real pc_23 = pw[BICYCLE_SUSPENSION_PW_PC_23];
+    const bicycle_suspension_real pc_24 = pw[BICYCLE_SUSPENSION_PW_PC_24];
+    const bicycle_suspension_real pc_25 = pw[BICYCLE_SUSPENSION_PW_PC_25];
+    const bicycle_suspension_real pc_26 = pw[BICYCLE_SUSPENSION_PW_PC_26];
+    const bicycle_suspension_real pc_27 = pw[BICYCLE_SUSPENSION_PW_PC_27];
+    const bicycle_suspension_real pc_28 = pw[BICYCLE_SUSPENSION_PW_PC_28];
+    const bicycle_suspension_real pc_29 = pw[BICYCLE_SUSPENSION_PW_PC_29];
+    const bicycle_suspension_real pc_30 = pw[BICYCLE_SUSPENSION_PW_PC_30];
+    const bicycle_suspension_real pc_31 = pw[BICYCLE_SUSPENSION_PW_PC_31];
+    const bicycle_suspension_real pc_32 = pw[BICYCLE_SUSPENSION_PW_PC_32];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = BICYCLE_SUSPENSION_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = 2.0*x_quat_x;
+        const bicycle_suspension_real t0 = 2.0*x_quat_y;
+        const bicycle_suspension_real t1 = 2.0*x_quat_x;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (x_quat_w*t0) - (x_quat_z*t1);
-        const real_t up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
-        const real_t t2 = (x_quat_x*x_quat_x);
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t up0_z = (2.0*t2) + (2.0*t3) - 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
+        const bicycle_suspension_real up0_x = (x_quat_w*t0) - (x_quat_z*t1);
+        const bicycle_suspension_real up0_y = -(x_quat_w*t1) - (x_quat_z*t0);
+        const bicycle_suspension_real t2 = (x_quat_x*x_quat_x);
+        const bicycle_suspension_real t3 = (x_quat_y*x_quat_y);
+        const bicycle_suspension_real up0_z = (2.0*t2) + (2.0*t3) - 1.0;
+        const bicycle_suspension_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t2 + t3;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
-        const real_t s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
+        const bicycle_suspension_real c2 = BICYCLE_SUSPENSION_COS(x_bike_q7);
+        const bicycle_suspension_real s2 = BICYCLE_SUSPENSION_SIN(x_bike_q7);
         /* joint translations iP_j(r_j) of the prismatic joints (eq. 1) */
-        const real_t b3_Pz = p_front_frame_d2 - x_front_frame_q;
+        const bicycle_suspension_real b3_Pz = p_front_frame_d2 - x_front_frame_q;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_5 = p_rear_frame_d1*s2;
-        const real_t b2_J1_5 = c2*p_rear_frame_d1;
-        const real_t t5 = -b3_Pz*s2;
-        const real_t b3_J0_3 = t5;
-        const real_t t6 = b3_Pz*c2;
-        const real_t b3_J1_3 = -t6;
-        const real_t b3_J2_3 = p_front_frame_d3*s2;
-        const real_t b3_J0_4 = t6;
-        const real_t b3_J1_4 = t5;
-        const real_t b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
-        const real_t b3_J1_5 = b2_J1_5 + p_front_frame_d3;
+        const bicycle_suspension_real b2_J0_5 = p_rear_frame_d1*s2;
+        const bicycle_suspension_real b2_J1_5 = c2*p_rear_frame_d1;
+        const bicycle_suspension_real t5 = -b3_Pz*s2;
+        const bicycle_suspension_real b3_J0_3 = t5;
+        const bicycle_suspension_real t6 = b3_Pz*c2;
+        const bicycle_suspension_real b3_J1_3 = -t6;
+        const bicycle_suspension_real b3_J2_3 = p_front_frame_d3*s2;
+        const bicycle_suspension_real b3_J0_4 = t6;
+        const bicycle_suspension_real b3_J1_4 = t5;
+        const bicycle_suspension_real b3_J2_4 = -(c2*p_front_frame_d3) - p_rear_frame_d1;
+        const bicycle_suspension_real b3_J1_5 = b2_J1_5 + p_front_frame_d3;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
+        const bicycle_suspension_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const bicycle_suspension_real b2_upy = (c2*up0_y) - (s2*up0_x);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
-        const real_t t28 = (b3_Pz*b3_Pz);
-        const real_t c2_3_I00 = (p_front_wheel_mass*t28) + pc_20;
-        const real_t c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
-        const real_t c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t28)) + pc_23;
-        const real_t t29 = c2_3_hx*s2;
-        const real_t t30 = c2*c2_3_hx;
-        const real_t t31 = c2_3_I02*s2;
-        const real_t c0_2_hx = pc_26 + t30;
-        const real_t c0_2_hy = t29;
-        const real_t c0_2_hz = b0_hz + c2_3_hz;
-        const real_t t32 = c2*s2;
-        const real_t c0_2_I01 = (pc_27*s2) + (t32*(c2_3_I00 - c2_3_I11));
-        const real_t c0_2_I02 = b0_I02 + (c2*c2_3_I02) - (c2_3_hz*p_rear_frame_d1);
-        const real_t t33 = c2*pc_28;
-        const real_t c0_2_I11 = ((c2*c2)*c2_3_I11) + (c2_3_I00*(s2*s2)) + pc_29 + t33;
-        const real_t c0_2_I12 = t31;
-        const real_t c0_2_I22 = pc_30 + t33;
-        const real_t c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
-        const real_t c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
+        const bicycle_suspension_real c2_3_hz = b2_hz + (b3_Pz*p_front_wheel_mass);
+        const bicycle_suspension_real t28 = (b3_Pz*b3_Pz);
+        const bicycle_suspension_real c2_3_I00 = (p_front_wheel_mass*t28) + pc_20;
+        const bicycle_suspension_real c2_3_I02 = b2_I02 + (b3_Pz*pc_21);
+        const bicycle_suspension_real c2_3_I11 = -(p_front_wheel_mass*(pc_22 - t28)) + pc_23;
+        const bicycle_suspension_real t29 = c2_3_hx*s2;
+        const bicycle_suspension_real t30 = c2*c2_3_hx;
+        const bicycle_suspension_real t31 = c2_3_I02*s2;
+        const bicycle_suspension_real c0_2_hx = pc_26 + t30;
+        const bicycle_suspension_real c0_2_hy = t29;
+        const bicycle_suspension_real c0_2_hz = b0_hz + c2_3_hz;
+        const bicycle_suspension_real t32 = c2*s2;
+        const bicycle_suspension_real c0_2_I01 = (pc_27*s2) + (t32*(c2_3_I00 - c2_3_I11));
+        const bicycle_suspension_real c0_2_I02 = b0_I02 + (c2*c2_3_I02) - (c2_3_hz*p_rear_frame_d1);
+        const bicycle_suspension_real t33 = c2*pc_28;
+        const bicycle_suspension_real c0_2_I11 = ((c2*c2)*c2_3_I11) + (c2_3_I00*(s2*s2)) + pc_29 + t33;
+        const bicycle_suspension_real c0_2_I12 = t31;
+        const bicycle_suspension_real c0_2_I22 = pc_30 + t33;
+        const bicycle_suspension_real c0_1_I11 = c0_2_I11 + p_rear_wheel_iyy;
+        const bicycle_suspension_real c0_1_I22 = c0_2_I22 + p_rear_wheel_ixx;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w4_0wx = -p_front_wheel_iyy*s2;
-        const real_t w4_0wy = c2*p_front_wheel_iyy;
-        const real_t w3_0wy = (c2*w3_2wy) + pc_19;
-        const real_t w2_0vx = -t29;
-        const real_t w2_0vy = t30;
-        const real_t w2_0wy = t31;
-        const real_t w2_0wz = (c2*pc_25) + c2_3_I22;
-        const real_t t35 = (up0_z*up0_z);
+        const bicycle_suspension_real w4_0wx = -p_front_wheel_iyy*s2;
+        const bicycle_suspension_real w4_0wy = c2*p_front_wheel_iyy;
+        const bicycle_suspension_real w3_0wy = (c2*w3_2wy) + pc_19;
+        const bicycle_suspension_real w2_0vx = -t29;
+        const bicycle_suspension_real w2_0vy = t30;
+        const bicycle_suspension_real w2_0wy = t31;
+        const bicycle_suspension_real w2_0wz = (c2*pc_25) + c2_3_I22;
+        const bicycle_suspension_real t35 = (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rear_d2 = t35 + (up0_x*up0_x);
+        const bicycle_suspension_real rear_d2 = t35 + (up0_x*up0_x);
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + rear_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
-        const real_t rear_k = rear_inv*p_rear_wheel_r;
-        const real_t rear_Px = -rear_k*up0_x;
-        const real_t rear_Pz = -rear_k*up0_z;
-        const real_t front_d2 = (b2_upx*b2_upx) + t35;
+        const bicycle_suspension_real rear_inv = (1.0/BICYCLE_SUSPENSION_SQRT(rear_d2));
+        const bicycle_suspension_real rear_k = rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real rear_Px = -rear_k*up0_x;
+        const bicycle_suspension_real rear_Pz = -rear_k*up0_z;
+        const bicycle_suspension_real front_d2 = (b2_upx*b2_upx) + t35;
         if (!((-BICYCLE_SUSPENSION_TOL_CONTACT + front_d2) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_CONTACT; goto done_; }
-        const real_t front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
-        const real_t front_k = front_inv*p_front_wheel_r;
-        const real_t front_Px = -b2_upx*front_k;
-        const real_t front_Pz = -front_k*up0_z;
-        const real_t t36 = -front_Pz*s2;
+        const bicycle_suspension_real front_inv = (1.0/BICYCLE_SUSPENSION_SQRT(front_d2));
+        const bicycle_suspension_real front_k = front_inv*p_front_wheel_r;
+        const bicycle_suspension_real front_Px = -b2_upx*front_k;
+        const bicycle_suspension_real front_Pz = -front_k*up0_z;
+        const bicycle_suspension_real t36 = -front_Pz*s2;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_C0_3 = b3_J0_3 + t36;
-        const real_t t37 = c2*front_Pz;
-        const real_t front_C1_3 = b3_J1_3 - t37;
-        const real_t front_C2_3 = b3_J2_3 + (front_Px*s2);
-        const real_t front_C0_4 = b3_J0_4 + t37;
-        const real_t front_C1_4 = b3_J1_4 + t36;
-        const real_t front_C2_4 = b3_J2_4 - (c2*front_Px);
-        const real_t front_C1_5 = b3_J1_5 + front_Px;
-        const real_t front_C1_7 = front_Px + p_front_frame_d3;
+        const bicycle_suspension_real front_C0_3 = b3_J0_3 + t36;
+        const bicycle_suspension_real t37 = c2*front_Pz;
+        const bicycle_suspension_real front_C1_3 = b3_J1_3 - t37;
+        const bicycle_suspension_real front_C2_3 = b3_J2_3 + (front_Px*s2);
+        const bicycle_suspension_real front_C0_4 = b3_J0_4 + t37;
+        const bicycle_suspension_real front_C1_4 = b3_J1_4 + t36;
+        const bicycle_suspension_real front_C2_4 = b3_J2_4 - (c2*front_Px);
+        const bicycle_suspension_real front_C1_5 = b3_J1_5 + front_Px;
+        const bicycle_suspension_real front_C1_7 = front_Px + p_front_frame_d3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a4_4_0 = front_C2_4 + rear_Px;
-        const real_t t38 = rear_Pz*s2;
-        const real_t lu_a3_4_1 = front_C1_4 + t38;
-        const real_t t39 = c2*rear_Pz;
-        const real_t lu_a5_4_1 = front_C0_4 - t39;
-        const real_t lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
+        const bicycle_suspension_real lu_a4_4_0 = front_C2_4 + rear_Px;
+        const bicycle_suspension_real t38 = rear_Pz*s2;
+        const bicycle_suspension_real lu_a3_4_1 = front_C1_4 + t38;
+        const bicycle_suspension_real t39 = c2*rear_Pz;
+        const bicycle_suspension_real lu_a5_4_1 = front_C0_4 - t39;
+        const bicycle_suspension_real lu_a3_3_2 = -(c2*rear_Px) + front_C1_5;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row4) + (lu_a4_4_0*lu_a4_4_0)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
-        const real_t lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L5_3 = lu_a5_3_2*lu_inv3;
-        const real_t lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
-        const real_t lu_inv4 = (1.0/lu_a4_4_0);
-        const real_t lu_L5_4 = lu_a5_4_3*lu_inv4;
-        const real_t lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
+        const bicycle_suspension_real lu_a5_3_2 = b2_J0_5 - (rear_Px*s2);
+        const bicycle_suspension_real lu_inv3 = (1.0/lu_a3_3_2);
+        const bicycle_suspension_real lu_L5_3 = lu_a5_3_2*lu_inv3;
+        const bicycle_suspension_real lu_a5_4_3 = -(lu_L5_3*lu_a3_4_1) + lu_a5_4_1;
+        const bicycle_suspension_real lu_inv4 = (1.0/lu_a4_4_0);
+        const bicycle_suspension_real lu_L5_4 = lu_a5_4_3*lu_inv4;
+        const bicycle_suspension_real lu_a5_5_4 = (front_Px*lu_L5_4) + front_Pz;
         if (!((-(BICYCLE_SUSPENSION_TOL_CHART2*lu_row5) + (lu_a5_5_4*lu_a5_5_4)) > 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
+        const bicycle_suspension_real lu_inv5 = (1.0/lu_a5_5_4);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y3 = -t38;
-        const real_t H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t39;
-        const real_t H0_z5 = H0_y5*lu_inv5;
-        const real_t H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
-        const real_t H0_z2 = -H0_z3*rear_Px;
-        const real_t H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
-        const real_t H0_z0 = (H0_z4*rear_Px) + rear_Px;
-        const real_t H1_y3 = -front_C1_3 - t39;
-        const real_t H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t38;
-        const real_t H1_z5 = H1_y5*lu_inv5;
-        const real_t H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
-        const real_t H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
-        const real_t H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
-        const real_t H1_z1 = -H1_z4*rear_Pz;
-        const real_t H1_z0 = H1_z4*rear_Px;
-        const real_t H2_y5 = front_C1_7*lu_L5_3;
-        const real_t H2_z5 = H2_y5*lu_inv5;
-        const real_t H2_z4 = H2_z5*front_Px*lu_inv4;
-        const real_t H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
-        const real_t H2_z2 = -H2_z3*rear_Px;
-        const real_t H2_z1 = -H2_z4*rear_Pz;
-        const real_t H2_z0 = H2_z4*rear_Px;
-        const real_t H3_z5 = -lu_L5_4*lu_inv5;
-        const real_t H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
-        const real_t H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
-        const real_t H3_z2 = -H3_z3*rear_Px;
-        const real_t H3_z1 = -H3_z4*rear_Pz;
-        const real_t H3_z0 = H3_z4*rear_Px;
+        const bicycle_suspension_real H0_y3 = -t38;
+        const bicycle_suspension_real H0_y5 = -(H0_y3*lu_L5_3) + (lu_L5_4*rear_Px) + t39;
+        const bicycle_suspension_real H0_z5 = H0_y5*lu_inv5;
+        const bicycle_suspension_real H0_z4 = lu_inv4*((H0_z5*front_Px) - rear_Px);
+        const bicycle_suspension_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_1));
+        const bicycle_suspension_real H0_z2 = -H0_z3*rear_Px;
+        const bicycle_suspension_real H0_z1 = -(H0_z4*rear_Pz) - rear_Pz;
+        const bicycle_suspension_real H0_z0 = (H0_z4*rear_Px) + rear_Px;
+        const bicycle_suspension_real H1_y3 = -front_C1_3 - t39;
+        const bicycle_suspension_real H1_y5 = -(H1_y3*lu_L5_3) - front_C0_3 + (front_C2_3*lu_L5_4) - t38;
+        const bicycle_suspension_real H1_z5 = H1_y5*lu_inv5;
+        const bicycle_suspension_real H1_z4 = lu_inv4*((H1_z5*front_Px) - front_C2_3);
+        const bicycle_suspension_real H1_z3 = lu_inv3*(H1_y3 - (H1_z4*lu_a3_4_1));
+        const bicycle_suspension_real H1_z2 = -(H1_z3*rear_Px) + rear_Pz;
+        const bicycle_suspension_real H1_z1 = -H1_z4*rear_Pz;
+        const bicycle_suspension_real H1_z0 = H1_z4*rear_Px;
+        const bicycle_suspension_real H2_y5 = front_C1_7*lu_L5_3;
+        const bicycle_suspension_real H2_z5 = H2_y5*lu_inv5;
+        const bicycle_suspension_real H2_z4 = H2_z5*front_Px*lu_inv4;
+        const bicycle_suspension_real H2_z3 = lu_inv3*(-(H2_z4*lu_a3_4_1) - front_C1_7);
+        const bicycle_suspension_real H2_z2 = -H2_z3*rear_Px;
+        const bicycle_suspension_real H2_z1 = -H2_z4*rear_Pz;
+        const bicycle_suspension_real H2_z0 = H2_z4*rear_Px;
+        const bicycle_suspension_real H3_z5 = -lu_L5_4*lu_inv5;
+        const bicycle_suspension_real H3_z4 = lu_inv4*((H3_z5*front_Px) + 1.0);
+        const bicycle_suspension_real H3_z3 = -H3_z4*lu_a3_4_1*lu_inv3;
+        const bicycle_suspension_real H3_z2 = -H3_z3*rear_Px;
+        const bicycle_suspension_real H3_z1 = -H3_z4*rear_Pz;
+        const bicycle_suspension_real H3_z0 = H3_z4*rear_Px;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wy = x_Omega0y + x_bike_u6;
-        const real_t t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
-        const real_t b2_Vpx = (x_V0x*c2) + (s2*t4);
-        const real_t b2_Vpy = -(x_V0x*s2) + (c2*t4);
-        const real_t b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_bike_u7;
-        const real_t b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
-        const real_t b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
-        const real_t b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
-        const real_t b3_Vz = b3_Vpz - x_front_frame_u;
-        const real_t b4_Wy = b2_Wpy + x_bike_u8;
+        const bicycle_suspension_real b1_Wy = x_Omega0y + x_bike_u6;
+        const bicycle_suspension_real t4 = (x_Omega0z*p_rear_frame_d1) + x_V0y;
+        const bicycle_suspension_real b2_Vpx = (x_V0x*c2) + (s2*t4);
+        const bicycle_suspension_real b2_Vpy = -(x_V0x*s2) + (c2*t4);
+        const bicycle_suspension_real b2_Vpz = -(x_Omega0y*p_rear_frame_d1) + x_V0z;
+        const bicycle_suspension_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const bicycle_suspension_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const bicycle_suspension_real b2_Wz = x_Omega0z + x_bike_u7;
+        const bicycle_suspension_real b3_Vpx = b2_Vpx + (b2_Wpy*b3_Pz);
+        const bicycle_suspension_real b3_Vpy = b2_Vpy - (b2_Wpx*b3_Pz) + (b2_Wz*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vpz = b2_Vpz - (b2_Wpy*p_front_frame_d3);
+        const bicycle_suspension_real b3_Vz = b3_Vpz - x_front_frame_u;
+        const bicycle_suspension_real b4_Wy = b2_Wpy + x_bike_u8;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_bike_u7;
-        const real_t b2_kvy = -b2_Vpx*x_bike_u7;
-        const real_t b2_kwx = b2_Wpy*x_bike_u7;
-        const real_t b2_kwy = -b2_Wpx*x_bike_u7;
-        const real_t b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
-        const real_t b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
-        const real_t b3_kvz = -b2_kwy*p_front_frame_d3;
-        const real_t t7 = (x_Omega0y*pc) + x_V0z;
-        const real_t t8 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t9 = (x_Omega0y*t7) - (x_Omega0z*t8);
+        const bicycle_suspension_real b2_kvx = b2_Vpy*x_bike_u7;
+        const bicycle_suspension_real b2_kvy = -b2_Vpx*x_bike_u7;
+        const bicycle_suspension_real b2_kwx = b2_Wpy*x_bike_u7;
+        const bicycle_suspension_real b2_kwy = -b2_Wpx*x_bike_u7;
+        const bicycle_suspension_real b3_kvx = -(b2_Wpy*x_front_frame_u) + b2_kvx + (b2_kwy*b3_Pz);
+        const bicycle_suspension_real b3_kvy = (b2_Wpx*x_front_frame_u) + b2_kvy - (b2_kwx*b3_Pz);
+        const bicycle_suspension_real b3_kvz = -b2_kwy*p_front_frame_d3;
+        const bicycle_suspension_real t7 = (x_Omega0y*pc) + x_V0z;
+        const bicycle_suspension_real t8 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const bicycle_suspension_real t9 = (x_Omega0y*t7) - (x_Omega0z*t8);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_2*t9;
-        const real_t t10 = (x_Omega0y*pc_3) + x_V0x;
-        const real_t t11 = -(x_Omega0x*t7) + (x_Omega0z*t10);
-        const real_t b0_fvy = pc_2*t11;
-        const real_t t12 = (x_Omega0x*t8) - (x_Omega0y*t10);
-        const real_t b0_fvz = pc_2*t12;
-        const real_t t13 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t13)) - (b0_hz*t11);
-        const real_t t14 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
-        const real_t b0_fwy = -(x_Omega0x*t13) + (x_Omega0z*t14) - (b0_hx*t12) + (b0_hz*t9);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t14)) + (b0_hx*t11);
-        const real_t t15 = x_bike_u6*p_rear_wheel_iyy;
-        const real_t b1_fwx = -x_Omega0z*t15;
-        const real_t b1_fwz = x_Omega0x*t15;
-        const real_t t16 = b2_Vpz + (b2_Wpy*pc_9);
-        const real_t t17 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
-        const real_t t18 = (b2_Wpy*t16) - (b2_Wz*t17) + b2_kvx + (b2_kwy*pc_12);
-        const real_t b2_fvx = p_front_frame_body_mass*t18;
-        const real_t t19 = b2_Vpx + (b2_Wpy*pc_12);
-        const real_t t20 = -(b2_Wpx*t16) + (b2_Wz*t19) + b2_kvy + (b2_kwx*pc_11);
-        const real_t b2_fvy = p_front_frame_body_mass*t20;
-        const real_t t21 = (b2_Wpx*t17) - (b2_Wpy*t19) + (b2_kwy*pc_9);
-        const real_t b2_fvz = p_front_frame_body_mass*t21;
-        const real_t t22 = b2_Wpy*b2_Wz;
-        const real_t t23 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
-        const real_t b2_fwx = (b2_Wpy*t23) - (b2_hz*t20) + (b2_kwx*pc_15) + (pc_16*t22);
-        const real_t t24 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
-        const real_t b2_fwy = -(b2_Wpx*t23) + (b2_Wz*t24) - (b2_hx*t21) + (b2_hz*t18) + (b2_kwy*pc_17);
-        const real_t t25 = b2_Wpx*b2_Wpy;
-        const real_t b2_fwz = -(b2_Wpy*t24) + (b2_hx*t20) + (b2_kwx*pc_13) + (pc_17*t25);
-        const real_t b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
-        const real_t b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
-        const real_t b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
-        const real_t b3_fwx = (p_front_wheel_ixx*(b2_kwx + t22)) - (p_front_wheel_iyy*t22);
-        const real_t t26 = b2_kwy*p_front_wheel_iyy;
-        const real_t b3_fwy = t26;
-        const real_t b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t25);
-        const real_t t27 = x_bike_u8*p_front_wheel_iyy;
-        const real_t b4_fwx = -b2_Wz*t27;
-        const real_t b4_fwz = b2_Wpx*t27;
+        const bicycle_suspension_real b0_fvx = pc_2*t9;
+        const bicycle_suspension_real t10 = (x_Omega0y*pc_3) + x_V0x;
+        const bicycle_suspension_real t11 = -(x_Omega0x*t7) + (x_Omega0z*t10);
+        const bicycle_suspension_real b0_fvy = pc_2*t11;
+        const bicycle_suspension_real t12 = (x_Omega0x*t8) - (x_Omega0y*t10);
+        const bicycle_suspension_real b0_fvz = pc_2*t12;
+        const bicycle_suspension_real t13 = (x_Omega0x*pc_4) + (x_Omega0z*pc_5);
+        const bicycle_suspension_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_6) + t13)) - (b0_hz*t11);
+        const bicycle_suspension_real t14 = (x_Omega0x*pc_7) + (x_Omega0z*pc_4);
+        const bicycle_suspension_real b0_fwy = -(x_Omega0x*t13) + (x_Omega0z*t14) - (b0_hx*t12) + (b0_hz*t9);
+        const bicycle_suspension_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_8) - t14)) + (b0_hx*t11);
+        const bicycle_suspension_real t15 = x_bike_u6*p_rear_wheel_iyy;
+        const bicycle_suspension_real b1_fwx = -x_Omega0z*t15;
+        const bicycle_suspension_real b1_fwz = x_Omega0x*t15;
+        const bicycle_suspension_real t16 = b2_Vpz + (b2_Wpy*pc_9);
+        const bicycle_suspension_real t17 = b2_Vpy + (b2_Wpx*pc_11) + (b2_Wz*pc_10);
+        const bicycle_suspension_real t18 = (b2_Wpy*t16) - (b2_Wz*t17) + b2_kvx + (b2_kwy*pc_12);
+        const bicycle_suspension_real b2_fvx = p_front_frame_body_mass*t18;
+        const bicycle_suspension_real t19 = b2_Vpx + (b2_Wpy*pc_12);
+        const bicycle_suspension_real t20 = -(b2_Wpx*t16) + (b2_Wz*t19) + b2_kvy + (b2_kwx*pc_11);
+        const bicycle_suspension_real b2_fvy = p_front_frame_body_mass*t20;
+        const bicycle_suspension_real t21 = (b2_Wpx*t17) - (b2_Wpy*t19) + (b2_kwy*pc_9);
+        const bicycle_suspension_real b2_fvz = p_front_frame_body_mass*t21;
+        const bicycle_suspension_real t22 = b2_Wpy*b2_Wz;
+        const bicycle_suspension_real t23 = (b2_Wpx*pc_13) + (b2_Wz*pc_14);
+        const bicycle_suspension_real b2_fwx = (b2_Wpy*t23) - (b2_hz*t20) + (b2_kwx*pc_15) + (pc_16*t22);
+        const bicycle_suspension_real t24 = (b2_Wpx*pc_15) + (b2_Wz*pc_13);
+        const bicycle_suspension_real b2_fwy = -(b2_Wpx*t23) + (b2_Wz*t24) - (b2_hx*t21) + (b2_hz*t18) + (b2_kwy*pc_17);
+        const bicycle_suspension_real t25 = b2_Wpx*b2_Wpy;
+        const bicycle_suspension_real b2_fwz = -(b2_Wpy*t24) + (b2_hx*t20) + (b2_kwx*pc_13) + (pc_17*t25);
+        const bicycle_suspension_real b3_fvx = p_front_wheel_mass*((b2_Wpy*b3_Vz) - (b2_Wz*b3_Vpy) + b3_kvx);
+        const bicycle_suspension_real b3_fvy = p_front_wheel_mass*(-(b2_Wpx*b3_Vz) + (b2_Wz*b3_Vpx) + b3_kvy);
+        const bicycle_suspension_real b3_fvz = p_front_wheel_mass*((b2_Wpx*b3_Vpy) - (b2_Wpy*b3_Vpx) + b3_kvz);
+        const bicycle_suspension_real b3_fwx = (p_front_wheel_ixx*(b2_kwx + t22)) - (p_front_wheel_iyy*t22);
+        const bicycle_suspension_real t26 = b2_kwy*p_front_wheel_iyy;
+        const bicycle_suspension_real b3_fwy = t26;
+        const bicycle_suspension_real b3_fwz = (b2_Wpx*b2_Wpy*p_front_wheel_iyy) - (p_front_wheel_ixx*t25);
+        const bicycle_suspension_real t27 = x_bike_u8*p_front_wheel_iyy;
+        const bicycle_suspension_real b4_fwx = -b2_Wz*t27;
+        const bicycle_suspension_real b4_fwz = b2_Wpx*t27;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q4 = t26;
-        const real_t c3_4_fwx = b3_fwx + b4_fwx;
-        const real_t c3_4_fwz = b3_fwz + b4_fwz;
-        const real_t Q3 = -b3_fvz + (pc_18*up0_z);
-        const real_t c2_3_fvx = b2_fvx + b3_fvx;
-        const real_t c2_3_fvy = b2_fvy + b3_fvy;
-        const real_t c2_3_fvz = b2_fvz + b3_fvz;
-        const real_t c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
-        const real_t c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
-        const real_t c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
-        const real_t Q2 = (b2_upy*pc_24) + c2_3_fwz;
-        const real_t c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
-        const real_t t34 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
-        const real_t c0_2_fvy = b0_fvy + t34;
-        const real_t c0_2_fvz = b0_fvz + c2_3_fvz;
-        const real_t c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
-        const real_t c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
-        const real_t c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t34);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = b1_fwz + c0_2_fwz;
-        const real_t t40 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t41 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t42 = t41*up0_z;
+        const bicycle_suspension_real Q4 = t26;
+        const bicycle_suspension_real c3_4_fwx = b3_fwx + b4_fwx;
+        const bicycle_suspension_real c3_4_fwz = b3_fwz + b4_fwz;
+        const bicycle_suspension_real Q3 = -b3_fvz + (pc_18*up0_z);
+        const bicycle_suspension_real c2_3_fvx = b2_fvx + b3_fvx;
+        const bicycle_suspension_real c2_3_fvy = b2_fvy + b3_fvy;
+        const bicycle_suspension_real c2_3_fvz = b2_fvz + b3_fvz;
+        const bicycle_suspension_real c2_3_fwx = b2_fwx - (b3_Pz*b3_fvy) + c3_4_fwx;
+        const bicycle_suspension_real c2_3_fwy = b2_fwy + (b3_Pz*b3_fvx) - (b3_fvz*p_front_frame_d3) + b3_fwy;
+        const bicycle_suspension_real c2_3_fwz = b2_fwz + (b3_fvy*p_front_frame_d3) + c3_4_fwz;
+        const bicycle_suspension_real Q2 = (b2_upy*pc_24) + c2_3_fwz;
+        const bicycle_suspension_real c0_2_fvx = b0_fvx + (c2*c2_3_fvx) - (c2_3_fvy*s2);
+        const bicycle_suspension_real t34 = (c2*c2_3_fvy) + (c2_3_fvx*s2);
+        const bicycle_suspension_real c0_2_fvy = b0_fvy + t34;
+        const bicycle_suspension_real c0_2_fvz = b0_fvz + c2_3_fvz;
+        const bicycle_suspension_real c0_2_fwx = b0_fwx + (c2*c2_3_fwx) - (c2_3_fwy*s2);
+        const bicycle_suspension_real c0_2_fwy = b0_fwy + (c2*c2_3_fwy) - (c2_3_fvz*p_rear_frame_d1) + (c2_3_fwx*s2);
+        const bicycle_suspension_real c0_2_fwz = b0_fwz + c2_3_fwz + (p_rear_frame_d1*t34);
+        const bicycle_suspension_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const bicycle_suspension_real c0_1_fwz = b1_fwz + c0_2_fwz;
+        const bicycle_suspension_real t40 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const bicycle_suspension_real t41 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const bicycle_suspension_real t42 = t41*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t40*up0_x) + t42);
-        const real_t dt_rear_k = dt_rear_inv*p_rear_wheel_r;
-        const real_t dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t41);
-        const real_t dt_rear_vPx = b1_Wy*dt_rear_Pz;
-        const real_t dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t40);
-        const real_t dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
-        const real_t dt_rear_vPz = -b1_Wy*dt_rear_Px;
-        const real_t t43 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t43) + t42);
-        const real_t dt_front_k = dt_front_inv*p_front_wheel_r;
-        const real_t dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t41);
-        const real_t dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
-        const real_t dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t43);
-        const real_t dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
-        const real_t dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
+        const bicycle_suspension_real dt_rear_inv = -(rear_inv*rear_inv*rear_inv)*((t40*up0_x) + t42);
+        const bicycle_suspension_real dt_rear_k = dt_rear_inv*p_rear_wheel_r;
+        const bicycle_suspension_real dt_rear_Pz = -(dt_rear_k*up0_z) - (rear_k*t41);
+        const bicycle_suspension_real dt_rear_vPx = b1_Wy*dt_rear_Pz;
+        const bicycle_suspension_real dt_rear_Px = -(dt_rear_k*up0_x) - (rear_k*t40);
+        const bicycle_suspension_real dt_rear_vPy = -(x_Omega0x*dt_rear_Pz) + (x_Omega0z*dt_rear_Px);
+        const bicycle_suspension_real dt_rear_vPz = -b1_Wy*dt_rear_Px;
+        const bicycle_suspension_real t43 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const bicycle_suspension_real dt_front_inv = -(front_inv*front_inv*front_inv)*((b2_upx*t43) + t42);
+        const bicycle_suspension_real dt_front_k = dt_front_inv*p_front_wheel_r;
+        const bicycle_suspension_real dt_front_Pz = -(dt_front_k*up0_z) - (front_k*t41);
+        const bicycle_suspension_real dt_front_vPx = (b2_kwy*front_Pz) + b3_kvx + (b4_Wy*dt_front_Pz);
+        const bicycle_suspension_real dt_front_Px = -(b2_upx*dt_front_k) - (front_k*t43);
+        const bicycle_suspension_real dt_front_vPy = -(b2_Wpx*dt_front_Pz) + (b2_Wz*dt_front_Px) - (b2_kwx*front_Pz) + b3_kvy;
+        const bicycle_suspension_real dt_front_vPz = -(b2_kwy*front_Px) + b3_kvz - (b4_Wy*dt_front_Px);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y3 = (c2*dt_rear_vPy) - dt_front_vPy - (dt_rear_vPx*s2);
-        const real_t t44 = -dt_rear_vPz;
-        const real_t Hd_y4 = -dt_front_vPz - t44;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) + (c2*dt_rear_vPx) - dt_front_vPx + (dt_rear_vPy*s2);
-        const real_t Hd_z5 = Hd_y5*lu_inv5;
-        const real_t Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Px));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_1));
-        const real_t Hd_z2 = -(Hd_z3*rear_Px) - dt_rear_vPy;
-        const real_t Hd_z1 = -(Hd_z4*rear_Pz) - dt_rear_vPx;
-        const real_t Hd_z0 = (Hd_z4*rear_Px) + t44;
+        const bicycle_suspension_real Hd_y3 = (c2*dt_rear_vPy) - dt_front_vPy - (dt_rear_vPx*s2);
+        const bicycle_suspension_real t44 = -dt_rear_vPz;
+        const bicycle_suspension_real Hd_y4 = -dt_front_vPz - t44;
+        const bicycle_suspension_real Hd_y5 = -(Hd_y3*lu_L5_3) - (Hd_y4*lu_L5_4) + (c2*dt_rear_vPx) - dt_front_vPx + (dt_rear_vPy*s2);
+        const bicycle_suspension_real Hd_z5 = Hd_y5*lu_inv5;
+        const bicycle_suspension_real Hd_z4 = lu_inv4*(Hd_y4 + (Hd_z5*front_Px));
+        const bicycle_suspension_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_1));
+        const bicycle_suspension_real Hd_z2 = -(Hd_z3*rear_Px) - dt_rear_vPy;
+        const bicycle_suspension_real Hd_z1 = -(Hd_z4*rear_Pz) - dt_rear_vPx;
+        const bicycle_suspension_real Hd_z0 = (Hd_z4*rear_Px) + t44;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
-        const real_t MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
-        const real_t MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
-        const real_t MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
-        const real_t MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
-        const real_t MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
-        const real_t MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
-        const real_t MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
-        const real_t MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
-        const real_t MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
-        const real_t MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
-        const real_t MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
-        const real_t MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
-        const real_t MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
-        const real_t MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
-        const real_t MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
-        const real_t MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
-        const real_t MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
-        const real_t MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
-        const real_t MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
-        const real_t MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
-        const real_t MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
-        const real_t g0 = c0_2_fvx + (pc_32*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_32*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_32*up0_z);
-        const real_t t45 = p_g*up0_z;
-        const real_t t46 = c0_2_hz*p_g;
-        const real_t g3 = c0_1_fwx + (c0_2_hy*t45) - (t46*up0_y);
-        const real_t g4 = c0_2_fwy - (c0_2_hx*t45) + (t46*up0_x);
-        const real_t g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
-        const real_t u0_g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q);
+        const bicycle_suspension_real MH0_0 = (H0_z1*pc_31) - (H0_z3*c0_2_hy) + (H0_z4*c0_2_hz);
+        const bicycle_suspension_real MH0_1 = (H1_z1*pc_31) - (H1_z3*c0_2_hy) + (H1_z4*c0_2_hz);
+        const bicycle_suspension_real MH0_2 = (H2_z1*pc_31) - (H2_z3*c0_2_hy) + (H2_z4*c0_2_hz) + w2_0vx;
+        const bicycle_suspension_real MH0_3 = (H3_z1*pc_31) - (H3_z3*c0_2_hy) + (H3_z4*c0_2_hz);
+        const bicycle_suspension_real MH1_0 = (H0_z2*pc_31) + (H0_z3*c0_2_hx);
+        const bicycle_suspension_real MH1_1 = (H1_z2*pc_31) + (H1_z3*c0_2_hx) - c0_2_hz;
+        const bicycle_suspension_real MH1_2 = (H2_z2*pc_31) + (H2_z3*c0_2_hx) + w2_0vy;
+        const bicycle_suspension_real MH1_3 = (H3_z2*pc_31) + (H3_z3*c0_2_hx);
+        const bicycle_suspension_real MH2_0 = (H0_z0*pc_31) - (H0_z4*c0_2_hx);
+        const bicycle_suspension_real MH2_1 = (H1_z0*pc_31) - (H1_z4*c0_2_hx) + c0_2_hy;
+        const bicycle_suspension_real MH2_2 = (H2_z0*pc_31) - (H2_z4*c0_2_hx);
+        const bicycle_suspension_real MH2_3 = (H3_z0*pc_31) - (H3_z4*c0_2_hx) - p_front_wheel_mass;
+        const bicycle_suspension_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z1*c0_2_hz) + (H0_z3*c0_2_I12) + (H0_z4*c0_1_I11) + (H0_z5*w4_0wy) + p_rear_wheel_iyy;
+        const bicycle_suspension_real MH4_1 = -(H1_z0*c0_2_hx) + (H1_z1*c0_2_hz) + (H1_z3*c0_2_I12) + (H1_z4*c0_1_I11) + (H1_z5*w4_0wy) + c0_2_I01;
+        const bicycle_suspension_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z1*c0_2_hz) + (H2_z3*c0_2_I12) + (H2_z4*c0_1_I11) + (H2_z5*w4_0wy) + w2_0wy;
+        const bicycle_suspension_real MH4_3 = -(H3_z0*c0_2_hx) + (H3_z1*c0_2_hz) + (H3_z3*c0_2_I12) + (H3_z4*c0_1_I11) + (H3_z5*w4_0wy) + w3_0wy;
+        const bicycle_suspension_real MH5_0 = -(H0_z1*c0_2_hy) + (H0_z2*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I12);
+        const bicycle_suspension_real MH5_1 = -(H1_z1*c0_2_hy) + (H1_z2*c0_2_hx) + (H1_z3*c0_1_I22) + (H1_z4*c0_2_I12) + c0_2_I02;
+        const bicycle_suspension_real MH5_2 = -(H2_z1*c0_2_hy) + (H2_z2*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I12) + w2_0wz;
+        const bicycle_suspension_real MH5_3 = -(H3_z1*c0_2_hy) + (H3_z2*c0_2_hx) + (H3_z3*c0_1_I22) + (H3_z4*c0_2_I12);
+        const bicycle_suspension_real MH9_0 = (H0_z4*w4_0wy) + (H0_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH9_1 = (H1_z4*w4_0wy) + (H1_z5*p_front_wheel_iyy) + w4_0wx;
+        const bicycle_suspension_real MH9_2 = (H2_z4*w4_0wy) + (H2_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real MH9_3 = (H3_z4*w4_0wy) + (H3_z5*p_front_wheel_iyy);
+        const bicycle_suspension_real g0 = c0_2_fvx + (pc_32*up0_x);
+        const bicycle_suspension_real g1 = c0_2_fvy + (pc_32*up0_y);
+        const bicycle_suspension_real g2 = c0_2_fvz + (pc_32*up0_z);
+        const bicycle_suspension_real t45 = p_g*up0_z;
+        const bicycle_suspension_real t46 = c0_2_hz*p_g;
+        const bicycle_suspension_real g3 = c0_1_fwx + (c0_2_hy*t45) - (t46*up0_y);
+        const bicycle_suspension_real g4 = c0_2_fwy - (c0_2_hx*t45) + (t46*up0_x);
+        const bicycle_suspension_real g5 = c0_1_fwz + (p_g*((c0_2_hx*up0_y) - (c0_2_hy*up0_x)));
+        const bicycle_suspension_real u0_g8 = Q3 + (p_front_frame_c*x_front_frame_u) + (p_front_frame_k*x_front_frame_q);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t u0_fr0 = (H0_z0*g2) + (H0_z1*g0) + (H0_z2*g1) + (H0_z3*g5) + (H0_z4*g4) + (H0_z5*Q4) + (Hd_z0*MH2_0) + (Hd_z1*MH0_0) + (Hd_z2*MH1_0) + (Hd_z3*MH5_0) + (Hd_z4*MH4_0) + (Hd_z5*MH9_0);
-        const real_t u0_fr1 = (H1_z0*g2) + (H1_z1*g0) + (H1_z2*g1) + (H1_z3*g5) + (H1_z4*g4) + (H1_z5*Q4) + (Hd_z0*MH2_1) + (Hd_z1*MH0_1) + (Hd_z2*MH1_1) + (Hd_z3*MH5_1) + (Hd_z4*MH4_1) + (Hd_z5*MH9_1) + g3;
-        const real_t u0_fr2 = (H2_z0*g2) + (H2_z1*g0) + (H2_z2*g1) + (H2_z3*g5) + (H2_z4*g4) + (H2_z5*Q4) + (Hd_z0*MH2_2) + (Hd_z1*MH0_2) + (Hd_z2*MH1_2) + (Hd_z3*MH5_2) + (Hd_z4*MH4_2) + (Hd_z5*MH9_2) + Q2;
-        const real_t u0_fr3 = (H3_z0*g2) + (H3_z1*g0) + (H3_z2*g1) + (H3_z3*g5) + (H3_z4*g4) + (H3_z5*Q4) + (Hd_z0*MH2_3) + (Hd_z1*MH0_3) + (Hd_z2*MH1_3) + (Hd_z3*MH5_3) + (Hd_z4*MH4_3) + (Hd_z5*MH9_3) + u0_g8;
-        const real_t out0_ = -u0_fr0;
-        const real_t out1_ = -u0_fr1;
-        const real_t out2_ = -u0_fr2;
-        const real_t out3_ = -u0_fr3;
+        const bicycle_suspension_real u0_fr0 = (H0_z0*g2) + (H0_z1*g0) + (H0_z2*g1) + (H0_z3*g5) + (H0_z4*g4) + (H0_z5*Q4) + (Hd_z0*MH2_0) + (Hd_z1*MH0_0) + (Hd_z2*MH1_0) + (Hd_z3*MH5_0) + (Hd_z4*MH4_0) + (Hd_z5*MH9_0);
+        const bicycle_suspension_real u0_fr1 = (H1_z0*g2) + (H1_z1*g0) + (H1_z2*g1) + (H1_z3*g5) + (H1_z4*g4) + (H1_z5*Q4) + (Hd_z0*MH2_1) + (Hd_z1*MH0_1) + (Hd_z2*MH1_1) + (Hd_z3*MH5_1) + (Hd_z4*MH4_1) + (Hd_z5*MH9_1) + g3;
+        const bicycle_suspension_real u0_fr2 = (H2_z0*g2) + (H2_z1*g0) + (H2_z2*g1) + (H2_z3*g5) + (H2_z4*g4) + (H2_z5*Q4) + (Hd_z0*MH2_2) + (Hd_z1*MH0_2) + (Hd_z2*MH1_2) + (Hd_z3*MH5_2) + (Hd_z4*MH4_2) + (Hd_z5*MH9_2) + Q2;
+        const bicycle_suspension_real u0_fr3 = (H3_z0*g2) + (H3_z1*g0) + (H3_z2*g1) + (H3_z3*g5) + (H3_z4*g4) + (H3_z5*Q4) + (Hd_z0*MH2_3) + (Hd_z1*MH0_3) + (Hd_z2*MH1_3) + (Hd_z3*MH5_3) + (Hd_z4*MH4_3) + (Hd_z5*MH9_3) + u0_g8;
+        const bicycle_suspension_real out0_ = -u0_fr0;
+        const bicycle_suspension_real out1_ = -u0_fr1;
+        const bicycle_suspension_real out2_ = -u0_fr2;
+        const bicycle_suspension_real out3_ = -u0_fr3;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const bicycle_suspension_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = BICYCLE_SUSPENSION_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -3508,7 +3506,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_SUSPENSION_OK. */
-int bicycle_suspension_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int bicycle_suspension_rhs_batch(int n, const bicycle_suspension_real *x, int x_stride, const bicycle_suspension_real *u, int u_stride, const bicycle_suspension_real *pw, int pw_stride, bicycle_suspension_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -3526,7 +3524,7 @@ int bicycle_suspension_rhs_batch(int n, const real_t *x, int x_stride, const rea
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_SUSPENSION_OK. */
-int bicycle_suspension_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int bicycle_suspension_residuals_batch(int n, const bicycle_suspension_real *x, int x_stride, const bicycle_suspension_real *pw, int pw_stride, bicycle_suspension_real *holonomic, bicycle_suspension_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -3544,7 +3542,7 @@ int bicycle_suspension_residuals_batch(int n, const real_t *x, int x_stride, con
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not BICYCLE_SUSPENSION_OK. */
-int bicycle_suspension_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int bicycle_suspension_outputs_batch(int n, const bicycle_suspension_real *x, int x_stride, const bicycle_suspension_real *pw, int pw_stride, bicycle_suspension_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -3561,7 +3559,7 @@ int bicycle_suspension_outputs_batch(int n, const real_t *x, int x_stride, const
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int bicycle_suspension_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int bicycle_suspension_solve_small(int n, bicycle_suspension_real A[], bicycle_suspension_real b[], bicycle_suspension_real tol)
 {
     int i;
     int j;
@@ -3574,18 +3572,18 @@ static int bicycle_suspension_solve_small(int n, real_t A[], real_t b[], real_t 
         if (!(BICYCLE_SUSPENSION_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                bicycle_suspension_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { bicycle_suspension_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            bicycle_suspension_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        bicycle_suspension_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -3594,19 +3592,19 @@ static int bicycle_suspension_solve_small(int n, real_t A[], real_t b[], real_t 
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int bicycle_suspension_cholesky(int n, real_t A[], real_t tol)
+static int bicycle_suspension_cholesky(int n, bicycle_suspension_real A[], bicycle_suspension_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        bicycle_suspension_real d = A[(j * n) + j];
+        const bicycle_suspension_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = BICYCLE_SUSPENSION_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            bicycle_suspension_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -3615,7 +3613,7 @@ static int bicycle_suspension_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of bicycle_suspension_cholesky. */
-static void bicycle_suspension_cholesky_solve(int n, const real_t L[], real_t b[])
+static void bicycle_suspension_cholesky_solve(int n, const bicycle_suspension_real L[], bicycle_suspension_real b[])
 {
     int i;
     int k;
@@ -3637,19 +3635,19 @@ static void bicycle_suspension_cholesky_solve(int n, const real_t L[], real_t b[
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int bicycle_suspension_unreduced_solve(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW],
-                 real_t out[BICYCLE_SUSPENSION_NX], real_t mu[BICYCLE_SUSPENSION_ND])
+static int bicycle_suspension_unreduced_solve(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                 bicycle_suspension_real out[BICYCLE_SUSPENSION_NX], bicycle_suspension_real mu[BICYCLE_SUSPENSION_ND])
 {
-    real_t M[BICYCLE_SUSPENSION_NVEL * BICYCLE_SUSPENSION_NVEL];
-    real_t g[BICYCLE_SUSPENSION_NVEL];
-    real_t C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL];
-    real_t cdv[BICYCLE_SUSPENSION_ND];
-    real_t rates[BICYCLE_SUSPENSION_NQ];
-    real_t S[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_ND];
-    real_t s[BICYCLE_SUSPENSION_NVEL + BICYCLE_SUSPENSION_ND];
-    real_t a0[BICYCLE_SUSPENSION_NVEL];
-    real_t z[BICYCLE_SUSPENSION_NVEL];
-    real_t m[BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real M[BICYCLE_SUSPENSION_NVEL * BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real g[BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real cdv[BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real rates[BICYCLE_SUSPENSION_NQ];
+    bicycle_suspension_real S[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real s[BICYCLE_SUSPENSION_NVEL + BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real a0[BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real z[BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real m[BICYCLE_SUSPENSION_ND];
     int i;
     int j;
     int k;
@@ -3665,7 +3663,7 @@ static int bicycle_suspension_unreduced_solve(const real_t x[BICYCLE_SUSPENSION_
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < BICYCLE_SUSPENSION_ND; ++k) {
-        real_t n2 = 0.0;
+        bicycle_suspension_real n2 = 0.0;
         for (j = 0; j < BICYCLE_SUSPENSION_NVEL; ++j) {
             C[(k * BICYCLE_SUSPENSION_NVEL) + j] *= s[j];
             n2 += C[(k * BICYCLE_SUSPENSION_NVEL) + j] * C[(k * BICYCLE_SUSPENSION_NVEL) + j];
@@ -3681,7 +3679,7 @@ static int bicycle_suspension_unreduced_solve(const real_t x[BICYCLE_SUSPENSION_
         for (j = 0; j < BICYCLE_SUSPENSION_NVEL; ++j) { z[j] = C[(k * BICYCLE_SUSPENSION_NVEL) + j]; }
         bicycle_suspension_cholesky_solve(BICYCLE_SUSPENSION_NVEL, M, z);
         for (i = 0; i < BICYCLE_SUSPENSION_ND; ++i) {
-            real_t e = 0.0;
+            bicycle_suspension_real e = 0.0;
             for (j = 0; j < BICYCLE_SUSPENSION_NVEL; ++j) { e += C[(i * BICYCLE_SUSPENSION_NVEL) + j] * z[j]; }
             S[(i * BICYCLE_SUSPENSION_ND) + k] = e;
         }
@@ -3710,13 +3708,13 @@ static int bicycle_suspension_unreduced_solve(const real_t x[BICYCLE_SUSPENSION_
 }
 
 /* xdot (and lambda, unless 0) from bicycle_suspension_unreduced_solve, written only if all are finite. */
-static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW],
-                 real_t xdot[BICYCLE_SUSPENSION_NX], real_t lambda[BICYCLE_SUSPENSION_NLAMBDA])
+static int bicycle_suspension_unreduced(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                 bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX], bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA])
 {
-    real_t out[BICYCLE_SUSPENSION_NX];
-    real_t mu[BICYCLE_SUSPENSION_ND];
-    real_t lam[BICYCLE_SUSPENSION_NLAMBDA];
-    real_t sum = 0.0;
+    bicycle_suspension_real out[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real mu[BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real lam[BICYCLE_SUSPENSION_NLAMBDA];
+    bicycle_suspension_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -3724,7 +3722,7 @@ static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], c
     if (st != BICYCLE_SUSPENSION_OK) { return st; }
     for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[BICYCLE_SUSPENSION_NLAMBDA * BICYCLE_SUSPENSION_ND];
+        bicycle_suspension_real T[BICYCLE_SUSPENSION_NLAMBDA * BICYCLE_SUSPENSION_ND];
         st = bicycle_suspension_multiplier_map(x, pw, T);
         if (st != BICYCLE_SUSPENSION_OK) { return st; }
         for (i = 0; i < BICYCLE_SUSPENSION_NLAMBDA; ++i) {
@@ -3746,20 +3744,20 @@ static int bicycle_suspension_unreduced(const real_t x[BICYCLE_SUSPENSION_NX], c
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], const real_t nud[BICYCLE_SUSPENSION_NV], const real_t pw[BICYCLE_SUSPENSION_NPW],
-                   real_t u[BICYCLE_SUSPENSION_NIN], real_t residual[BICYCLE_SUSPENSION_NV])
+int bicycle_suspension_inverse_dynamics(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real nud[BICYCLE_SUSPENSION_NV], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                   bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], bicycle_suspension_real residual[BICYCLE_SUSPENSION_NV])
 {
-    real_t M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV];
-    real_t f[BICYCLE_SUSPENSION_NV];
-    real_t Bm[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];      /* B */
-    real_t A[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];       /* B, then its QR factors */
-    real_t b[BICYCLE_SUSPENSION_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[BICYCLE_SUSPENSION_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[BICYCLE_SUSPENSION_NIN];
+    bicycle_suspension_real M[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NV];
+    bicycle_suspension_real f[BICYCLE_SUSPENSION_NV];
+    bicycle_suspension_real Bm[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];      /* B */
+    bicycle_suspension_real A[BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN];       /* B, then its QR factors */
+    bicycle_suspension_real b[BICYCLE_SUSPENSION_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    bicycle_suspension_real e[BICYCLE_SUSPENSION_NV];                 /* M nud - f - B u: what the torques leave */
+    bicycle_suspension_real z[BICYCLE_SUSPENSION_NIN];
     int perm[BICYCLE_SUSPENSION_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    bicycle_suspension_real want = 0.0;
+    bicycle_suspension_real left = 0.0;
+    bicycle_suspension_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -3773,7 +3771,7 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
     for (i = 0; i < (BICYCLE_SUSPENSION_NV * BICYCLE_SUSPENSION_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }
     for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
-        real_t s = -f[i];
+        bicycle_suspension_real s = -f[i];
         for (j = 0; j < BICYCLE_SUSPENSION_NV; ++j) { s += M[((i * BICYCLE_SUSPENSION_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -3784,9 +3782,9 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
     for (k = 0; (k < BICYCLE_SUSPENSION_NV) && (k < BICYCLE_SUSPENSION_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        bicycle_suspension_real top = -1.0;
         for (j = k; j < BICYCLE_SUSPENSION_NIN; ++j) {
-            real_t n2 = 0.0;
+            bicycle_suspension_real n2 = 0.0;
             for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { n2 += A[(i * BICYCLE_SUSPENSION_NIN) + j] * A[(i * BICYCLE_SUSPENSION_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -3797,29 +3795,29 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < BICYCLE_SUSPENSION_NV; ++i) {
-                const real_t a = A[(i * BICYCLE_SUSPENSION_NIN) + k];
+                const bicycle_suspension_real a = A[(i * BICYCLE_SUSPENSION_NIN) + k];
                 A[(i * BICYCLE_SUSPENSION_NIN) + k] = A[(i * BICYCLE_SUSPENSION_NIN) + best];
                 A[(i * BICYCLE_SUSPENSION_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[BICYCLE_SUSPENSION_NV];
-            const real_t norm = BICYCLE_SUSPENSION_SQRT(top);
-            const real_t alpha = (A[(k * BICYCLE_SUSPENSION_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            bicycle_suspension_real v[BICYCLE_SUSPENSION_NV];
+            const bicycle_suspension_real norm = BICYCLE_SUSPENSION_SQRT(top);
+            const bicycle_suspension_real alpha = (A[(k * BICYCLE_SUSPENSION_NIN) + k] >= 0.0) ? -norm : norm;
+            bicycle_suspension_real v2 = 0.0;
             for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { v[i] = A[(i * BICYCLE_SUSPENSION_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < BICYCLE_SUSPENSION_NIN; ++j) {
-                    real_t s = 0.0;
+                    bicycle_suspension_real s = 0.0;
                     for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { s += v[i] * A[(i * BICYCLE_SUSPENSION_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { A[(i * BICYCLE_SUSPENSION_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    bicycle_suspension_real s = 0.0;
                     for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < BICYCLE_SUSPENSION_NV; ++i) { b[i] -= s * v[i]; }
@@ -3829,7 +3827,7 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        bicycle_suspension_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * BICYCLE_SUSPENSION_NIN) + j] * z[j]; }
         z[i] = s / A[(i * BICYCLE_SUSPENSION_NIN) + i];
     }
@@ -3847,9 +3845,9 @@ int bicycle_suspension_inverse_dynamics(const real_t x[BICYCLE_SUSPENSION_NX], c
     return (left <= (BICYCLE_SUSPENSION_TOL_ACTUATION * BICYCLE_SUSPENSION_TOL_ACTUATION * want)) ? BICYCLE_SUSPENSION_OK : BICYCLE_SUSPENSION_UNDERACTUATED;
 }
 
-int bicycle_suspension_complete(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t x_out[BICYCLE_SUSPENSION_NX])
+int bicycle_suspension_complete(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real x_out[BICYCLE_SUSPENSION_NX])
 {
-    real_t vD[BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real vD[BICYCLE_SUSPENSION_ND];
     int i;
     int st;
     for (i = 0; i < (BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -3864,13 +3862,13 @@ int bicycle_suspension_complete(const real_t x[BICYCLE_SUSPENSION_NX], const rea
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int bicycle_suspension_project_velocity(real_t xw[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW])
+static int bicycle_suspension_project_velocity(bicycle_suspension_real xw[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW])
 {
-    real_t C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL];
-    real_t v[BICYCLE_SUSPENSION_NVEL];
-    real_t y[BICYCLE_SUSPENSION_ND];
-    real_t A[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_ND];
-    real_t scale = 0.0;
+    bicycle_suspension_real C[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real v[BICYCLE_SUSPENSION_NVEL];
+    bicycle_suspension_real y[BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real A[BICYCLE_SUSPENSION_ND * BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -3898,7 +3896,7 @@ static int bicycle_suspension_project_velocity(real_t xw[BICYCLE_SUSPENSION_NX],
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void bicycle_suspension_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void bicycle_suspension_quat_mul(const bicycle_suspension_real a[4], const bicycle_suspension_real b[4], bicycle_suspension_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -3908,26 +3906,26 @@ static void bicycle_suspension_quat_mul(const real_t a[4], const real_t b[4], re
 
 /* q <- q (BICYCLE_SUSPENSION_COS(a/2), BICYCLE_SUSPENSION_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), BICYCLE_SUSPENSION_X_QUAT_W to BICYCLE_SUSPENSION_X_QUAT_Z, which are 0 to 3. */
-static void bicycle_suspension_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void bicycle_suspension_rotate_body(bicycle_suspension_real q[4], const bicycle_suspension_real e[3], bicycle_suspension_real angle)
 {
-    const real_t s = BICYCLE_SUSPENSION_SIN(0.5 * angle);
-    const real_t b[4] = { BICYCLE_SUSPENSION_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const bicycle_suspension_real s = BICYCLE_SUSPENSION_SIN(0.5 * angle);
+    const bicycle_suspension_real b[4] = { BICYCLE_SUSPENSION_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    bicycle_suspension_real r[4];
     int i;
     bicycle_suspension_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void bicycle_suspension_normalise(real_t x[BICYCLE_SUSPENSION_NX])
+static void bicycle_suspension_normalise(bicycle_suspension_real x[BICYCLE_SUSPENSION_NX])
 {
-    const real_t n2 = (x[BICYCLE_SUSPENSION_X_QUAT_W] * x[BICYCLE_SUSPENSION_X_QUAT_W]) + (x[BICYCLE_SUSPENSION_X_QUAT_X] * x[BICYCLE_SUSPENSION_X_QUAT_X]) + (x[BICYCLE_SUSPENSION_X_QUAT_Y] * x[BICYCLE_SUSPENSION_X_QUAT_Y]) + (x[BICYCLE_SUSPENSION_X_QUAT_Z] * x[BICYCLE_SUSPENSION_X_QUAT_Z]);
-    const real_t k = 1.0 / BICYCLE_SUSPENSION_SQRT(n2);
+    const bicycle_suspension_real n2 = (x[BICYCLE_SUSPENSION_X_QUAT_W] * x[BICYCLE_SUSPENSION_X_QUAT_W]) + (x[BICYCLE_SUSPENSION_X_QUAT_X] * x[BICYCLE_SUSPENSION_X_QUAT_X]) + (x[BICYCLE_SUSPENSION_X_QUAT_Y] * x[BICYCLE_SUSPENSION_X_QUAT_Y]) + (x[BICYCLE_SUSPENSION_X_QUAT_Z] * x[BICYCLE_SUSPENSION_X_QUAT_Z]);
+    const bicycle_suspension_real k = 1.0 / BICYCLE_SUSPENSION_SQRT(n2);
     x[BICYCLE_SUSPENSION_X_QUAT_W] *= k; x[BICYCLE_SUSPENSION_X_QUAT_X] *= k; x[BICYCLE_SUSPENSION_X_QUAT_Y] *= k; x[BICYCLE_SUSPENSION_X_QUAT_Z] *= k;
 }
 
-int bicycle_suspension_project(const real_t x[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t x_out[BICYCLE_SUSPENSION_NX])
+int bicycle_suspension_project(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real x_out[BICYCLE_SUSPENSION_NX])
 {
-    real_t xw[BICYCLE_SUSPENSION_NX];     /* the state being projected: x_out is written only on success */
+    bicycle_suspension_real xw[BICYCLE_SUSPENSION_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -3936,17 +3934,17 @@ int bicycle_suspension_project(const real_t x[BICYCLE_SUSPENSION_NX], const real
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[BICYCLE_SUSPENSION_X_QUAT_W] * xw[BICYCLE_SUSPENSION_X_QUAT_W]) + (xw[BICYCLE_SUSPENSION_X_QUAT_X] * xw[BICYCLE_SUSPENSION_X_QUAT_X])
+        const bicycle_suspension_real n2 = (xw[BICYCLE_SUSPENSION_X_QUAT_W] * xw[BICYCLE_SUSPENSION_X_QUAT_W]) + (xw[BICYCLE_SUSPENSION_X_QUAT_X] * xw[BICYCLE_SUSPENSION_X_QUAT_X])
                           + (xw[BICYCLE_SUSPENSION_X_QUAT_Y] * xw[BICYCLE_SUSPENSION_X_QUAT_Y]) + (xw[BICYCLE_SUSPENSION_X_QUAT_Z] * xw[BICYCLE_SUSPENSION_X_QUAT_Z]);
         if (!(n2 > BICYCLE_SUSPENSION_TOL_QUAT)) { return BICYCLE_SUSPENSION_ERR_NONFINITE; }
     }
     bicycle_suspension_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[BICYCLE_SUSPENSION_NHOL];
-        real_t jac[BICYCLE_SUSPENSION_NHOL_JAC];
-        real_t A[(BICYCLE_SUSPENSION_NFREE * BICYCLE_SUSPENSION_NFREE)];
-        real_t d[BICYCLE_SUSPENSION_NFREE];
-        real_t worst = 0.0;
+        bicycle_suspension_real hol[BICYCLE_SUSPENSION_NHOL];
+        bicycle_suspension_real jac[BICYCLE_SUSPENSION_NHOL_JAC];
+        bicycle_suspension_real A[(BICYCLE_SUSPENSION_NFREE * BICYCLE_SUSPENSION_NFREE)];
+        bicycle_suspension_real d[BICYCLE_SUSPENSION_NFREE];
+        bicycle_suspension_real worst = 0.0;
         int j;
         int k;
         int st = bicycle_suspension_holonomic_jacobian(xw, pw, hol, jac);
@@ -3974,14 +3972,14 @@ int bicycle_suspension_project(const real_t x[BICYCLE_SUSPENSION_NX], const real
         xw[BICYCLE_SUSPENSION_X_POS_Y] += d[0] * 0.0;
         xw[BICYCLE_SUSPENSION_X_POS_Z] += d[0] * -1.0;
         {
-            static const real_t axis[3] = { 0.0, -1.0, 0.0 };  /* pitch */
+            static const bicycle_suspension_real axis[3] = { 0.0, -1.0, 0.0 };  /* pitch */
             bicycle_suspension_rotate_body(xw, axis, d[1]);
             bicycle_suspension_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[BICYCLE_SUSPENSION_NHOL];
-        real_t vel[BICYCLE_SUSPENSION_NLAMBDA];
+        bicycle_suspension_real hol[BICYCLE_SUSPENSION_NHOL];
+        bicycle_suspension_real vel[BICYCLE_SUSPENSION_NLAMBDA];
         int st = bicycle_suspension_residuals(xw, pw, hol, vel);
         if (st != BICYCLE_SUSPENSION_OK) { return st; }
         for (i = 0; i < BICYCLE_SUSPENSION_NHOL; ++i) {
@@ -3991,7 +3989,7 @@ int bicycle_suspension_project(const real_t x[BICYCLE_SUSPENSION_NX], const real
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[BICYCLE_SUSPENSION_ND];
+        bicycle_suspension_real vD[BICYCLE_SUSPENSION_ND];
         int st = bicycle_suspension_velocity_completion(xw, pw, vD, NULL);
         if (st == BICYCLE_SUSPENSION_OK) {
             for (i = 0; i < BICYCLE_SUSPENSION_ND; ++i) { xw[(BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV) + i] = vD[i]; }
@@ -4006,21 +4004,21 @@ int bicycle_suspension_project(const real_t x[BICYCLE_SUSPENSION_NX], const real
     return BICYCLE_SUSPENSION_OK;
 }
 
-int bicycle_suspension_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int bicycle_suspension_quat_from_attitude(const bicycle_suspension_real attitude[3], bicycle_suspension_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = BICYCLE_SUSPENSION_COS(0.5 * attitude[0]);
-    const real_t sy = BICYCLE_SUSPENSION_SIN(0.5 * attitude[0]);
-    const real_t cr = BICYCLE_SUSPENSION_COS(0.5 * attitude[1]);
-    const real_t sr = BICYCLE_SUSPENSION_SIN(0.5 * attitude[1]);
-    const real_t cp = BICYCLE_SUSPENSION_COS(0.5 * attitude[2]);
-    const real_t sp = BICYCLE_SUSPENSION_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, sy };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, sp, 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const bicycle_suspension_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const bicycle_suspension_real cy = BICYCLE_SUSPENSION_COS(0.5 * attitude[0]);
+    const bicycle_suspension_real sy = BICYCLE_SUSPENSION_SIN(0.5 * attitude[0]);
+    const bicycle_suspension_real cr = BICYCLE_SUSPENSION_COS(0.5 * attitude[1]);
+    const bicycle_suspension_real sr = BICYCLE_SUSPENSION_SIN(0.5 * attitude[1]);
+    const bicycle_suspension_real cp = BICYCLE_SUSPENSION_COS(0.5 * attitude[2]);
+    const bicycle_suspension_real sp = BICYCLE_SUSPENSION_SIN(0.5 * attitude[2]);
+    const bicycle_suspension_real qy[4] = { cy, 0.0, 0.0, sy };   /* about -up */
+    const bicycle_suspension_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const bicycle_suspension_real qp[4] = { cp, 0.0, sp, 0.0 };   /* about -left */
+    bicycle_suspension_real a[4];
+    bicycle_suspension_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -4033,20 +4031,20 @@ int bicycle_suspension_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return BICYCLE_SUSPENSION_OK;
 }
 
-int bicycle_suspension_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int bicycle_suspension_attitude_from_quat(const bicycle_suspension_real q[4], bicycle_suspension_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const bicycle_suspension_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const bicycle_suspension_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, 1.0, -0.0 },
         { 0.0, -0.0, 1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    bicycle_suspension_real r[4];
+    bicycle_suspension_real R[3][3];
+    bicycle_suspension_real RB[3][3];
+    bicycle_suspension_real M[3][3];
+    bicycle_suspension_real n2;
+    bicycle_suspension_real s;
     int i;
     int j;
     int k;
@@ -4082,7 +4080,7 @@ int bicycle_suspension_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return BICYCLE_SUSPENSION_OK;
 }
 
-void bicycle_suspension_initial_defaults(real_t init[BICYCLE_SUSPENSION_NINIT])
+void bicycle_suspension_initial_defaults(bicycle_suspension_real init[BICYCLE_SUSPENSION_NINIT])
 {
     init[BICYCLE_SUSPENSION_INIT_X] = 0.0;
     init[BICYCLE_SUSPENSION_INIT_Y] = 0.0;
@@ -4099,9 +4097,9 @@ void bicycle_suspension_initial_defaults(real_t init[BICYCLE_SUSPENSION_NINIT])
     init[BICYCLE_SUSPENSION_INIT_FRONT_FRAME_U] = 0.0;
 }
 
-int bicycle_suspension_initial_state(const real_t init[BICYCLE_SUSPENSION_NINIT], const real_t pw[BICYCLE_SUSPENSION_NPW], real_t x_out[BICYCLE_SUSPENSION_NX])
+int bicycle_suspension_initial_state(const bicycle_suspension_real init[BICYCLE_SUSPENSION_NINIT], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real x_out[BICYCLE_SUSPENSION_NX])
 {
-    real_t x[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real x[BICYCLE_SUSPENSION_NX];
     int i;
     int st;
     for (i = 0; i < BICYCLE_SUSPENSION_NINIT; ++i) {
@@ -4123,9 +4121,9 @@ int bicycle_suspension_initial_state(const real_t init[BICYCLE_SUSPENSION_NINIT]
     x[BICYCLE_SUSPENSION_X_FRONT_FRAME_U] = init[BICYCLE_SUSPENSION_INIT_FRONT_FRAME_U];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[BICYCLE_SUSPENSION_NHOL];
-        real_t vel[BICYCLE_SUSPENSION_NLAMBDA];
-        real_t mean = 0.0;
+        bicycle_suspension_real hol[BICYCLE_SUSPENSION_NHOL];
+        bicycle_suspension_real vel[BICYCLE_SUSPENSION_NLAMBDA];
+        bicycle_suspension_real mean = 0.0;
         st = bicycle_suspension_residuals(x, pw, hol, vel);
         if (st != BICYCLE_SUSPENSION_OK) { return st; }
         for (i = 0; i < 2; ++i) { mean += hol[i]; }
@@ -4146,23 +4144,23 @@ int bicycle_suspension_initial_state(const real_t init[BICYCLE_SUSPENSION_NINIT]
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void bicycle_suspension_stage(real_t xt[BICYCLE_SUSPENSION_NX], const real_t pw[BICYCLE_SUSPENSION_NPW])
+static void bicycle_suspension_stage(bicycle_suspension_real xt[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW])
 {
-    real_t vD[BICYCLE_SUSPENSION_ND];
+    bicycle_suspension_real vD[BICYCLE_SUSPENSION_ND];
     int i;
     if (bicycle_suspension_velocity_completion(xt, pw, vD, NULL) == BICYCLE_SUSPENSION_OK) {
         for (i = 0; i < BICYCLE_SUSPENSION_ND; ++i) { xt[(BICYCLE_SUSPENSION_NQ + BICYCLE_SUSPENSION_NV) + i] = vD[i]; }
     }
 }
 
-int bicycle_suspension_rk4_step(const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW],
-                real_t h, real_t x_next[BICYCLE_SUSPENSION_NX])
+int bicycle_suspension_rk4_step(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                bicycle_suspension_real h, bicycle_suspension_real x_next[BICYCLE_SUSPENSION_NX])
 {
-    real_t k1[BICYCLE_SUSPENSION_NX];
-    real_t k2[BICYCLE_SUSPENSION_NX];
-    real_t k3[BICYCLE_SUSPENSION_NX];
-    real_t k4[BICYCLE_SUSPENSION_NX];
-    real_t xt[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k1[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k2[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k3[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k4[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real xt[BICYCLE_SUSPENSION_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return BICYCLE_SUSPENSION_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -4192,7 +4190,7 @@ void bicycle_suspension_abm_init(bicycle_suspension_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void bicycle_suspension_abm_push(bicycle_suspension_abm_state *s, const real_t fn[BICYCLE_SUSPENSION_NX], real_t h, int count)
+static void bicycle_suspension_abm_push(bicycle_suspension_abm_state *s, const bicycle_suspension_real fn[BICYCLE_SUSPENSION_NX], bicycle_suspension_real h, int count)
 {
     int i;
     int j;
@@ -4204,12 +4202,12 @@ static void bicycle_suspension_abm_push(bicycle_suspension_abm_state *s, const r
     s->count = count;
 }
 
-int bicycle_suspension_abm_step(bicycle_suspension_abm_state *s, const real_t x[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN],
-                const real_t pw[BICYCLE_SUSPENSION_NPW], real_t h, real_t x_next[BICYCLE_SUSPENSION_NX])
+int bicycle_suspension_abm_step(bicycle_suspension_abm_state *s, const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN],
+                const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real h, bicycle_suspension_real x_next[BICYCLE_SUSPENSION_NX])
 {
-    real_t fn[BICYCLE_SUSPENSION_NX];
-    real_t xt[BICYCLE_SUSPENSION_NX];
-    real_t fp[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real fn[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real xt[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real fp[BICYCLE_SUSPENSION_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -4242,8 +4240,8 @@ int bicycle_suspension_abm_step(bicycle_suspension_abm_state *s, const real_t x[
     return BICYCLE_SUSPENSION_OK;
 }
 
-int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const real_t x0[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN],
-                  const real_t pw[BICYCLE_SUSPENSION_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const bicycle_suspension_real x0[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN],
+                  const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW], bicycle_suspension_real h, int steps, int stepper, bicycle_suspension_real *xs, int *done)
 {
     int i;
     int k;
@@ -4256,8 +4254,8 @@ int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const real_t x
     }
     for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * BICYCLE_SUSPENSION_NX];
-        real_t *x_next = &xs[((long)k + 1L) * BICYCLE_SUSPENSION_NX];
+        const bicycle_suspension_real *x = &xs[(long)k * BICYCLE_SUSPENSION_NX];
+        bicycle_suspension_real *x_next = &xs[((long)k + 1L) * BICYCLE_SUSPENSION_NX];
         st = stepper ? bicycle_suspension_abm_step(s, x, u, pw, h, x_next) : bicycle_suspension_rk4_step(x, u, pw, h, x_next);
         if (st != BICYCLE_SUSPENSION_OK) { return st; }
         *done = k + 1;
@@ -4267,74 +4265,74 @@ int bicycle_suspension_integrate(bicycle_suspension_abm_state *s, const real_t x
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t bicycle_suspension_error_norm(const real_t e[BICYCLE_SUSPENSION_NX], const real_t x[BICYCLE_SUSPENSION_NX],
-                                      const real_t y[BICYCLE_SUSPENSION_NX], real_t rtol, real_t atol)
+static bicycle_suspension_real bicycle_suspension_error_norm(const bicycle_suspension_real e[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX],
+                                      const bicycle_suspension_real y[BICYCLE_SUSPENSION_NX], bicycle_suspension_real rtol, bicycle_suspension_real atol)
 {
-    real_t s = 0.0;
+    bicycle_suspension_real s = 0.0;
     int i;
     for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) {
-        const real_t ax = BICYCLE_SUSPENSION_FABS(x[i]);
-        const real_t ay = BICYCLE_SUSPENSION_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const bicycle_suspension_real ax = BICYCLE_SUSPENSION_FABS(x[i]);
+        const bicycle_suspension_real ay = BICYCLE_SUSPENSION_FABS(y[i]);
+        const bicycle_suspension_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const bicycle_suspension_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return BICYCLE_SUSPENSION_SQRT(s / (real_t)BICYCLE_SUSPENSION_NX);
+    return BICYCLE_SUSPENSION_SQRT(s / (bicycle_suspension_real)BICYCLE_SUSPENSION_NX);
 }
 
-int bicycle_suspension_adaptive(const real_t x0[BICYCLE_SUSPENSION_NX], const real_t u[BICYCLE_SUSPENSION_NIN], const real_t pw[BICYCLE_SUSPENSION_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int bicycle_suspension_adaptive(const bicycle_suspension_real x0[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                 bicycle_suspension_real t0, bicycle_suspension_real dt_out, int n_out, bicycle_suspension_real rtol, bicycle_suspension_real atol, bicycle_suspension_real *h,
+                 bicycle_suspension_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[BICYCLE_SUSPENSION_NX];
-    real_t y[BICYCLE_SUSPENSION_NX];
-    real_t k1[BICYCLE_SUSPENSION_NX];
-    real_t k2[BICYCLE_SUSPENSION_NX];
-    real_t k3[BICYCLE_SUSPENSION_NX];
-    real_t k4[BICYCLE_SUSPENSION_NX];
-    real_t k5[BICYCLE_SUSPENSION_NX];
-    real_t k6[BICYCLE_SUSPENSION_NX];
-    real_t k7[BICYCLE_SUSPENSION_NX];
-    real_t xt[BICYCLE_SUSPENSION_NX];
-    real_t r5[BICYCLE_SUSPENSION_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const bicycle_suspension_real A21 = 0.2;
+    static const bicycle_suspension_real A31 = 0.075;
+    static const bicycle_suspension_real A32 = 0.225;
+    static const bicycle_suspension_real A41 = 0.9777777777777777;
+    static const bicycle_suspension_real A42 = -3.7333333333333334;
+    static const bicycle_suspension_real A43 = 3.5555555555555554;
+    static const bicycle_suspension_real A51 = 2.9525986892242035;
+    static const bicycle_suspension_real A52 = -11.595793324188385;
+    static const bicycle_suspension_real A53 = 9.822892851699436;
+    static const bicycle_suspension_real A54 = -0.2908093278463649;
+    static const bicycle_suspension_real A61 = 2.8462752525252526;
+    static const bicycle_suspension_real A62 = -10.757575757575758;
+    static const bicycle_suspension_real A63 = 8.906422717743473;
+    static const bicycle_suspension_real A64 = 0.2784090909090909;
+    static const bicycle_suspension_real A65 = -0.2735313036020583;
+    static const bicycle_suspension_real B1 = 0.09114583333333333;
+    static const bicycle_suspension_real B3 = 0.44923629829290207;
+    static const bicycle_suspension_real B4 = 0.6510416666666666;
+    static const bicycle_suspension_real B5 = -0.322376179245283;
+    static const bicycle_suspension_real B6 = 0.13095238095238096;
+    static const bicycle_suspension_real E1 = 0.0012326388888888888;
+    static const bicycle_suspension_real E3 = -0.0042527702905061394;
+    static const bicycle_suspension_real E4 = 0.03697916666666667;
+    static const bicycle_suspension_real E5 = -0.05086379716981132;
+    static const bicycle_suspension_real E6 = 0.0419047619047619;
+    static const bicycle_suspension_real E7 = -0.025;
+    static const bicycle_suspension_real D1 = -1.1270175653862835;
+    static const bicycle_suspension_real D3 = 2.675424484351598;
+    static const bicycle_suspension_real D4 = -5.685526961588504;
+    static const bicycle_suspension_real D5 = 3.5219323679207912;
+    static const bicycle_suspension_real D6 = -1.7672812570757455;
+    static const bicycle_suspension_real D7 = 2.382468931778144;
+    bicycle_suspension_real x[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real y[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k1[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k2[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k3[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k4[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k5[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k6[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real k7[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real xt[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real r5[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real t;
+    bicycle_suspension_real hh;
+    bicycle_suspension_real t_end;
     int i;
     int st;
     int next = 1;
@@ -4354,26 +4352,26 @@ int bicycle_suspension_adaptive(const real_t x0[BICYCLE_SUSPENSION_NX], const re
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (bicycle_suspension_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        bicycle_suspension_real d0 = 0.0;
+        bicycle_suspension_real d1 = 0.0;
         for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) {
-            const real_t sc = atol + (rtol * BICYCLE_SUSPENSION_FABS(x[i]));
+            const bicycle_suspension_real sc = atol + (rtol * BICYCLE_SUSPENSION_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * BICYCLE_SUSPENSION_SQRT(d0 / d1);
+            const bicycle_suspension_real h0 = 0.01 * BICYCLE_SUSPENSION_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = BICYCLE_SUSPENSION_TOL_STEP * ((BICYCLE_SUSPENSION_FABS(t) > 1.0) ? BICYCLE_SUSPENSION_FABS(t) : 1.0);
+        bicycle_suspension_real err;
+        const bicycle_suspension_real left = t_end - t;
+        const bicycle_suspension_real floor = BICYCLE_SUSPENSION_TOL_STEP * ((BICYCLE_SUSPENSION_FABS(t) > 1.0) ? BICYCLE_SUSPENSION_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -4413,15 +4411,15 @@ int bicycle_suspension_adaptive(const real_t x0[BICYCLE_SUSPENSION_NX], const re
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const bicycle_suspension_real t_out = (next == n_out) ? t_end : (t0 + ((bicycle_suspension_real)next * dt_out));
+                bicycle_suspension_real th;
+                bicycle_suspension_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < BICYCLE_SUSPENSION_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const bicycle_suspension_real d = y[i] - x[i];
+                    const bicycle_suspension_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = bicycle_suspension_project(xt, pw, &xs[(long)next * BICYCLE_SUSPENSION_NX]);
@@ -4444,7 +4442,7 @@ int bicycle_suspension_adaptive(const real_t x0[BICYCLE_SUSPENSION_NX], const re
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * BICYCLE_SUSPENSION_POW(err, -0.2)) : 5.0;
+            bicycle_suspension_real f = (err > 0.0) ? (0.9 * BICYCLE_SUSPENSION_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef car_ackermann_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DCAR_ACKERMANN_SIN=my_sin). */
 #ifndef CAR_ACKERMANN_ACOS
@@ -54,7 +52,7 @@ typedef car_ackermann_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t car_ackermann_sqrt(real_t x)
+static inline car_ackermann_real car_ackermann_sqrt(car_ackermann_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *car_ackermann_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
+void car_ackermann_default_parameters(car_ackermann_real p[CAR_ACKERMANN_NP])
 {
     p[CAR_ACKERMANN_P_MC] = 1200.0;
     p[CAR_ACKERMANN_P_XC] = 1.2;
@@ -143,8 +141,8 @@ void car_ackermann_default_parameters(real_t p[CAR_ACKERMANN_NP])
 static const int car_ackermann_independent_[CAR_ACKERMANN_NV] = { 0, 8 };
 static const int car_ackermann_dependent_[CAR_ACKERMANN_ND] = { 1, 2, 3, 4, 5, 6, 7, 9, 10, 11 };
 
-static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
-                 real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA]);
+static int car_ackermann_unreduced(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                 car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define CAR_ACKERMANN_LEAVE_CHART_ (-1)
@@ -152,25 +150,25 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 261 before CSE, 127 after. */
-int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERMANN_NPW])
+int car_ackermann_prepare(const car_ackermann_real p[CAR_ACKERMANN_NP], car_ackermann_real pw[CAR_ACKERMANN_NPW])
 {
-    const real_t p_mc = p[CAR_ACKERMANN_P_MC];
-    const real_t p_xc = p[CAR_ACKERMANN_P_XC];
-    const real_t p_zc = p[CAR_ACKERMANN_P_ZC];
-    const real_t p_Icx = p[CAR_ACKERMANN_P_ICX];
-    const real_t p_Icy = p[CAR_ACKERMANN_P_ICY];
-    const real_t p_Icz = p[CAR_ACKERMANN_P_ICZ];
-    const real_t p_wb = p[CAR_ACKERMANN_P_WB];
-    const real_t p_d = p[CAR_ACKERMANN_P_D];
-    const real_t p_r = p[CAR_ACKERMANN_P_R];
-    const real_t p_mw = p[CAR_ACKERMANN_P_MW];
-    const real_t p_Iwd = p[CAR_ACKERMANN_P_IWD];
-    const real_t p_Iwa = p[CAR_ACKERMANN_P_IWA];
-    const real_t p_mk = p[CAR_ACKERMANN_P_MK];
-    const real_t p_Ik = p[CAR_ACKERMANN_P_IK];
-    const real_t p_ks = p[CAR_ACKERMANN_P_KS];
-    const real_t p_cs = p[CAR_ACKERMANN_P_CS];
-    const real_t p_g = p[CAR_ACKERMANN_P_G];
+    const car_ackermann_real p_mc = p[CAR_ACKERMANN_P_MC];
+    const car_ackermann_real p_xc = p[CAR_ACKERMANN_P_XC];
+    const car_ackermann_real p_zc = p[CAR_ACKERMANN_P_ZC];
+    const car_ackermann_real p_Icx = p[CAR_ACKERMANN_P_ICX];
+    const car_ackermann_real p_Icy = p[CAR_ACKERMANN_P_ICY];
+    const car_ackermann_real p_Icz = p[CAR_ACKERMANN_P_ICZ];
+    const car_ackermann_real p_wb = p[CAR_ACKERMANN_P_WB];
+    const car_ackermann_real p_d = p[CAR_ACKERMANN_P_D];
+    const car_ackermann_real p_r = p[CAR_ACKERMANN_P_R];
+    const car_ackermann_real p_mw = p[CAR_ACKERMANN_P_MW];
+    const car_ackermann_real p_Iwd = p[CAR_ACKERMANN_P_IWD];
+    const car_ackermann_real p_Iwa = p[CAR_ACKERMANN_P_IWA];
+    const car_ackermann_real p_mk = p[CAR_ACKERMANN_P_MK];
+    const car_ackermann_real p_Ik = p[CAR_ACKERMANN_P_IK];
+    const car_ackermann_real p_ks = p[CAR_ACKERMANN_P_KS];
+    const car_ackermann_real p_cs = p[CAR_ACKERMANN_P_CS];
+    const car_ackermann_real p_g = p[CAR_ACKERMANN_P_G];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -178,137 +176,137 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
     {
         if (!((p_mc) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_Icx) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t0 = p_mc*p_xc;
+        const car_ackermann_real t0 = p_mc*p_xc;
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hx = t0;
-        const real_t b0_hz = p_mc*p_zc;
-        const real_t t1 = (p_zc*p_zc);
-        const real_t b0_I00 = p_Icx + (p_mc*t1);
-        const real_t b0_I02 = -t0*p_zc;
-        const real_t t2 = (p_xc*p_xc);
-        const real_t b0_I11 = p_Icy + (p_mc*(t1 + t2));
-        const real_t b0_I22 = p_Icz + (p_mc*t2);
-        const real_t t3 = p_d*p_mw;
+        const car_ackermann_real b0_hx = t0;
+        const car_ackermann_real b0_hz = p_mc*p_zc;
+        const car_ackermann_real t1 = (p_zc*p_zc);
+        const car_ackermann_real b0_I00 = p_Icx + (p_mc*t1);
+        const car_ackermann_real b0_I02 = -t0*p_zc;
+        const car_ackermann_real t2 = (p_xc*p_xc);
+        const car_ackermann_real b0_I11 = p_Icy + (p_mc*(t1 + t2));
+        const car_ackermann_real b0_I22 = p_Icz + (p_mc*t2);
+        const car_ackermann_real t3 = p_d*p_mw;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b0_1_hy = t3;
-        const real_t t4 = (p_d*p_d);
-        const real_t t5 = p_Iwd + (p_mw*t4);
-        const real_t b0_1_I00 = b0_I00 + t5;
-        const real_t b0_1_I11 = p_Iwa + b0_I11;
-        const real_t b0_1_I22 = b0_I22 + t5;
-        const real_t t6 = -t3;
-        const real_t b0_2_hy = b0_1_hy + t6;
-        const real_t b0_2_I00 = b0_1_I00 + t5;
-        const real_t b0_2_I11 = p_Iwa + b0_1_I11;
-        const real_t b0_2_I22 = b0_1_I22 + t5;
-        const real_t t7 = p_Ik + p_Iwd;
-        const real_t b3_5_I00 = t7;
-        const real_t t8 = p_Ik + p_Iwa;
-        const real_t b3_5_I11 = t8;
-        const real_t b3_5_I22 = t7;
-        const real_t b4_6_I00 = t7;
-        const real_t b4_6_I11 = t8;
-        const real_t b4_6_I22 = t7;
+        const car_ackermann_real b0_1_hy = t3;
+        const car_ackermann_real t4 = (p_d*p_d);
+        const car_ackermann_real t5 = p_Iwd + (p_mw*t4);
+        const car_ackermann_real b0_1_I00 = b0_I00 + t5;
+        const car_ackermann_real b0_1_I11 = p_Iwa + b0_I11;
+        const car_ackermann_real b0_1_I22 = b0_I22 + t5;
+        const car_ackermann_real t6 = -t3;
+        const car_ackermann_real b0_2_hy = b0_1_hy + t6;
+        const car_ackermann_real b0_2_I00 = b0_1_I00 + t5;
+        const car_ackermann_real b0_2_I11 = p_Iwa + b0_1_I11;
+        const car_ackermann_real b0_2_I22 = b0_1_I22 + t5;
+        const car_ackermann_real t7 = p_Ik + p_Iwd;
+        const car_ackermann_real b3_5_I00 = t7;
+        const car_ackermann_real t8 = p_Ik + p_Iwa;
+        const car_ackermann_real b3_5_I11 = t8;
+        const car_ackermann_real b3_5_I22 = t7;
+        const car_ackermann_real b4_6_I00 = t7;
+        const car_ackermann_real b4_6_I11 = t8;
+        const car_ackermann_real b4_6_I22 = t7;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c4_6_I00 = t7;
-        const real_t c4_6_I11 = t8;
-        const real_t c4_6_I22 = t7;
-        const real_t c3_5_I00 = t7;
-        const real_t c3_5_I11 = t8;
-        const real_t c3_5_I22 = t7;
-        const real_t t9 = p_mk + p_mw;
-        const real_t t10 = t9*p_wb;
-        const real_t c0_4_hx = b0_hx + t10;
-        const real_t t11 = p_d*t9;
-        const real_t c0_4_hy = -t11;
-        const real_t t12 = (p_wb*p_wb);
-        const real_t t13 = t12 + t4;
-        const real_t t14 = t13*t9;
-        const real_t c0_4_I22 = b0_I22 + c4_6_I22 + t14;
-        const real_t c0_3_hx = c0_4_hx + t10;
-        const real_t c0_3_hy = c0_4_hy + t11;
-        const real_t c0_3_I22 = c0_4_I22 + c3_5_I22 + t14;
-        const real_t c0_2_hy = c0_3_hy + t6;
-        const real_t c0_2_I22 = c0_3_I22 + t5;
-        const real_t c0_1_hy = c0_2_hy + t3;
-        const real_t c0_1_I22 = c0_2_I22 + t5;
-        const real_t t15 = 0.9998950178092986*p_wb;
+        const car_ackermann_real c4_6_I00 = t7;
+        const car_ackermann_real c4_6_I11 = t8;
+        const car_ackermann_real c4_6_I22 = t7;
+        const car_ackermann_real c3_5_I00 = t7;
+        const car_ackermann_real c3_5_I11 = t8;
+        const car_ackermann_real c3_5_I22 = t7;
+        const car_ackermann_real t9 = p_mk + p_mw;
+        const car_ackermann_real t10 = t9*p_wb;
+        const car_ackermann_real c0_4_hx = b0_hx + t10;
+        const car_ackermann_real t11 = p_d*t9;
+        const car_ackermann_real c0_4_hy = -t11;
+        const car_ackermann_real t12 = (p_wb*p_wb);
+        const car_ackermann_real t13 = t12 + t4;
+        const car_ackermann_real t14 = t13*t9;
+        const car_ackermann_real c0_4_I22 = b0_I22 + c4_6_I22 + t14;
+        const car_ackermann_real c0_3_hx = c0_4_hx + t10;
+        const car_ackermann_real c0_3_hy = c0_4_hy + t11;
+        const car_ackermann_real c0_3_I22 = c0_4_I22 + c3_5_I22 + t14;
+        const car_ackermann_real c0_2_hy = c0_3_hy + t6;
+        const car_ackermann_real c0_2_I22 = c0_3_I22 + t5;
+        const car_ackermann_real c0_1_hy = c0_2_hy + t3;
+        const car_ackermann_real c0_1_I22 = c0_2_I22 + t5;
+        const car_ackermann_real t15 = 0.9998950178092986*p_wb;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = ((-(0.3277606107558605*p_d) - t15)*(-(0.3277606107558605*p_d) - t15)) + ((-(0.2987810758981329*p_d) + t15)*(-(0.2987810758981329*p_d) + t15));
-        const real_t t16 = (p_r*p_r);
-        const real_t t17 = 2.0*t16;
-        const real_t lu_row1 = t17 + (((0.9884592424398818*p_d) + (0.1514870490674858*p_wb))*((0.9884592424398818*p_d) + (0.1514870490674858*p_wb))) + 0.9999999999999999;
-        const real_t t18 = (2.0*t16) + t4 + 1.0;
-        const real_t lu_row2 = t18;
-        const real_t lu_row3 = t18;
-        const real_t t19 = 2.0*p_d;
-        const real_t lu_a5_5_4 = t19;
-        const real_t lu_inv5 = (1.0/lu_a5_5_4);
-        const real_t lu_row6 = t13 + 1.0;
-        const real_t lu_row8 = (1.0*t16) + (((0.1657936901610766*p_d) + (0.9861604597137187*p_wb))*((0.1657936901610766*p_d) + (0.9861604597137187*p_wb))) + 1.0;
-        const real_t lu_row9 = t17 + ((-(0.9861604597137187*p_d) + (0.1657936901610766*p_wb))*(-(0.9861604597137187*p_d) + (0.1657936901610766*p_wb))) + 1.0;
-        const real_t t20 = p_mc + (2.0*p_mw);
-        const real_t t21 = (1.0/t20);
-        const real_t t22 = b0_2_hy*t21;
+        const car_ackermann_real lu_row0 = ((-(0.3277606107558605*p_d) - t15)*(-(0.3277606107558605*p_d) - t15)) + ((-(0.2987810758981329*p_d) + t15)*(-(0.2987810758981329*p_d) + t15));
+        const car_ackermann_real t16 = (p_r*p_r);
+        const car_ackermann_real t17 = 2.0*t16;
+        const car_ackermann_real lu_row1 = t17 + (((0.9884592424398818*p_d) + (0.1514870490674858*p_wb))*((0.9884592424398818*p_d) + (0.1514870490674858*p_wb))) + 0.9999999999999999;
+        const car_ackermann_real t18 = (2.0*t16) + t4 + 1.0;
+        const car_ackermann_real lu_row2 = t18;
+        const car_ackermann_real lu_row3 = t18;
+        const car_ackermann_real t19 = 2.0*p_d;
+        const car_ackermann_real lu_a5_5_4 = t19;
+        const car_ackermann_real lu_inv5 = (1.0/lu_a5_5_4);
+        const car_ackermann_real lu_row6 = t13 + 1.0;
+        const car_ackermann_real lu_row8 = (1.0*t16) + (((0.1657936901610766*p_d) + (0.9861604597137187*p_wb))*((0.1657936901610766*p_d) + (0.9861604597137187*p_wb))) + 1.0;
+        const car_ackermann_real lu_row9 = t17 + ((-(0.9861604597137187*p_d) + (0.1657936901610766*p_wb))*(-(0.9861604597137187*p_d) + (0.1657936901610766*p_wb))) + 1.0;
+        const car_ackermann_real t20 = p_mc + (2.0*p_mw);
+        const car_ackermann_real t21 = (1.0/t20);
+        const car_ackermann_real t22 = b0_2_hy*t21;
         /* parameter-only subexpressions */
-        const real_t pc = t22;
-        const real_t t23 = b0_hx*t21;
-        const real_t pc_0 = -t23;
-        const real_t pc_1 = t23;
-        const real_t t24 = b0_hz*t21;
-        const real_t pc_2 = -t24;
-        const real_t pc_3 = t20;
-        const real_t pc_4 = t24;
-        const real_t pc_5 = -t22;
-        const real_t pc_6 = b0_I02 + (b0_hz*t23);
-        const real_t t25 = (1.0/(t20*t20));
-        const real_t t26 = (b0_2_hy*b0_2_hy)*t25;
-        const real_t t27 = (b0_hx*b0_hx)*t25;
-        const real_t pc_7 = b0_2_I22 - (t20*(t26 + t27));
-        const real_t pc_8 = b0_hz*t22;
-        const real_t t28 = (b0_hz*b0_hz)*t25;
-        const real_t pc_9 = b0_2_I11 - (t20*(t27 + t28));
-        const real_t pc_10 = b0_hx*t22;
-        const real_t pc_11 = b0_2_I00 - (t20*(t26 + t28));
-        const real_t pc_12 = t9;
-        const real_t t29 = t4*t9;
-        const real_t pc_13 = b0_I00 + t29;
-        const real_t t30 = p_d*t10;
-        const real_t pc_14 = t30;
-        const real_t t31 = t12*t9;
-        const real_t pc_15 = b0_I11 + t31;
-        const real_t pc_16 = t29;
-        const real_t pc_17 = -t30;
-        const real_t pc_18 = t31;
-        const real_t pc_19 = t5;
-        const real_t pc_20 = -t19;
-        const real_t pc_21 = t19;
-        const real_t t32 = p_mc + (2.0*p_mk) + (4.0*p_mw);
-        const real_t pc_22 = t32;
-        const real_t pc_23 = p_g*t32;
-        const real_t t33 = c0_1_hy*p_g;
-        const real_t pc_24 = t33;
-        const real_t t34 = b0_hz*p_g;
-        const real_t pc_25 = -t34;
-        const real_t pc_26 = t34;
-        const real_t t35 = c0_3_hx*p_g;
-        const real_t pc_27 = -t35;
-        const real_t pc_28 = t35;
-        const real_t pc_29 = -t33;
-        const real_t pc_30 = (0.5)*p_Ik;
-        const real_t pc_31 = (0.5)*p_Iwa;
-        const real_t pc_32 = (0.5)*p_Iwd;
-        const real_t pc_33 = (0.5)*p_mk;
-        const real_t pc_34 = (0.5)*p_mw;
-        const real_t pc_35 = (0.5)*p_ks;
-        const real_t pc_36 = p_g*p_mk;
-        const real_t pc_37 = p_g*p_mw;
-        const real_t t36 = p_Icx*p_Icy;
+        const car_ackermann_real pc = t22;
+        const car_ackermann_real t23 = b0_hx*t21;
+        const car_ackermann_real pc_0 = -t23;
+        const car_ackermann_real pc_1 = t23;
+        const car_ackermann_real t24 = b0_hz*t21;
+        const car_ackermann_real pc_2 = -t24;
+        const car_ackermann_real pc_3 = t20;
+        const car_ackermann_real pc_4 = t24;
+        const car_ackermann_real pc_5 = -t22;
+        const car_ackermann_real pc_6 = b0_I02 + (b0_hz*t23);
+        const car_ackermann_real t25 = (1.0/(t20*t20));
+        const car_ackermann_real t26 = (b0_2_hy*b0_2_hy)*t25;
+        const car_ackermann_real t27 = (b0_hx*b0_hx)*t25;
+        const car_ackermann_real pc_7 = b0_2_I22 - (t20*(t26 + t27));
+        const car_ackermann_real pc_8 = b0_hz*t22;
+        const car_ackermann_real t28 = (b0_hz*b0_hz)*t25;
+        const car_ackermann_real pc_9 = b0_2_I11 - (t20*(t27 + t28));
+        const car_ackermann_real pc_10 = b0_hx*t22;
+        const car_ackermann_real pc_11 = b0_2_I00 - (t20*(t26 + t28));
+        const car_ackermann_real pc_12 = t9;
+        const car_ackermann_real t29 = t4*t9;
+        const car_ackermann_real pc_13 = b0_I00 + t29;
+        const car_ackermann_real t30 = p_d*t10;
+        const car_ackermann_real pc_14 = t30;
+        const car_ackermann_real t31 = t12*t9;
+        const car_ackermann_real pc_15 = b0_I11 + t31;
+        const car_ackermann_real pc_16 = t29;
+        const car_ackermann_real pc_17 = -t30;
+        const car_ackermann_real pc_18 = t31;
+        const car_ackermann_real pc_19 = t5;
+        const car_ackermann_real pc_20 = -t19;
+        const car_ackermann_real pc_21 = t19;
+        const car_ackermann_real t32 = p_mc + (2.0*p_mk) + (4.0*p_mw);
+        const car_ackermann_real pc_22 = t32;
+        const car_ackermann_real pc_23 = p_g*t32;
+        const car_ackermann_real t33 = c0_1_hy*p_g;
+        const car_ackermann_real pc_24 = t33;
+        const car_ackermann_real t34 = b0_hz*p_g;
+        const car_ackermann_real pc_25 = -t34;
+        const car_ackermann_real pc_26 = t34;
+        const car_ackermann_real t35 = c0_3_hx*p_g;
+        const car_ackermann_real pc_27 = -t35;
+        const car_ackermann_real pc_28 = t35;
+        const car_ackermann_real pc_29 = -t33;
+        const car_ackermann_real pc_30 = (0.5)*p_Ik;
+        const car_ackermann_real pc_31 = (0.5)*p_Iwa;
+        const car_ackermann_real pc_32 = (0.5)*p_Iwd;
+        const car_ackermann_real pc_33 = (0.5)*p_mk;
+        const car_ackermann_real pc_34 = (0.5)*p_mw;
+        const car_ackermann_real pc_35 = (0.5)*p_ks;
+        const car_ackermann_real pc_36 = p_g*p_mk;
+        const car_ackermann_real pc_37 = p_g*p_mw;
+        const car_ackermann_real t36 = p_Icx*p_Icy;
         if (!((t36) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_Icz*t36) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t t37 = (p_Iwd*p_Iwd);
+        const car_ackermann_real t37 = (p_Iwd*p_Iwd);
         if (!((t37) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((p_Iwa*t37) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((CAR_ACKERMANN_TOL_PARAMETER) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
@@ -337,94 +335,94 @@ int car_ackermann_prepare(const real_t p[CAR_ACKERMANN_NP], real_t pw[CAR_ACKERM
         if (!((1000000.0 - CAR_ACKERMANN_FABS(p_ks)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CAR_ACKERMANN_FABS(p_cs)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CAR_ACKERMANN_FABS(p_g)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_mc;  /* mc */
-        const real_t out1_ = p_xc;  /* xc */
-        const real_t out2_ = p_zc;  /* zc */
-        const real_t out3_ = p_Icx;  /* Icx */
-        const real_t out4_ = p_Icy;  /* Icy */
-        const real_t out5_ = p_Icz;  /* Icz */
-        const real_t out6_ = p_wb;  /* wb */
-        const real_t out7_ = p_d;  /* d */
-        const real_t out8_ = p_r;  /* r */
-        const real_t out9_ = p_mw;  /* mw */
-        const real_t out10_ = p_Iwd;  /* Iwd */
-        const real_t out11_ = p_Iwa;  /* Iwa */
-        const real_t out12_ = p_mk;  /* mk */
-        const real_t out13_ = p_Ik;  /* Ik */
-        const real_t out14_ = p_ks;  /* ks */
-        const real_t out15_ = p_cs;  /* cs */
-        const real_t out16_ = p_g;  /* g */
-        const real_t out17_ = b0_hx;  /* b0_hx */
-        const real_t out18_ = b0_hz;  /* b0_hz */
-        const real_t out19_ = b0_I00;  /* b0_I00 */
-        const real_t out20_ = b0_I02;  /* b0_I02 */
-        const real_t out21_ = b0_I11;  /* b0_I11 */
-        const real_t out22_ = b0_I22;  /* b0_I22 */
-        const real_t out23_ = b0_2_hy;  /* b0_2_hy */
-        const real_t out24_ = b3_5_I00;  /* b3_5_I00 */
-        const real_t out25_ = b3_5_I11;  /* b3_5_I11 */
-        const real_t out26_ = b3_5_I22;  /* b3_5_I22 */
-        const real_t out27_ = b4_6_I00;  /* b4_6_I00 */
-        const real_t out28_ = b4_6_I11;  /* b4_6_I11 */
-        const real_t out29_ = b4_6_I22;  /* b4_6_I22 */
-        const real_t out30_ = c4_6_I00;  /* c4_6_I00 */
-        const real_t out31_ = c4_6_I11;  /* c4_6_I11 */
-        const real_t out32_ = c4_6_I22;  /* c4_6_I22 */
-        const real_t out33_ = c3_5_I00;  /* c3_5_I00 */
-        const real_t out34_ = c3_5_I11;  /* c3_5_I11 */
-        const real_t out35_ = c3_5_I22;  /* c3_5_I22 */
-        const real_t out36_ = c0_3_hx;  /* c0_3_hx */
-        const real_t out37_ = c0_1_hy;  /* c0_1_hy */
-        const real_t out38_ = c0_1_I22;  /* c0_1_I22 */
-        const real_t out39_ = lu_row0;  /* lu_row0 */
-        const real_t out40_ = lu_row1;  /* lu_row1 */
-        const real_t out41_ = lu_row2;  /* lu_row2 */
-        const real_t out42_ = lu_row3;  /* lu_row3 */
-        const real_t out43_ = lu_inv5;  /* lu_inv5 */
-        const real_t out44_ = lu_row6;  /* lu_row6 */
-        const real_t out45_ = lu_row8;  /* lu_row8 */
-        const real_t out46_ = lu_row9;  /* lu_row9 */
-        const real_t out47_ = pc;  /* pc */
-        const real_t out48_ = pc_0;  /* pc_0 */
-        const real_t out49_ = pc_1;  /* pc_1 */
-        const real_t out50_ = pc_2;  /* pc_2 */
-        const real_t out51_ = pc_3;  /* pc_3 */
-        const real_t out52_ = pc_4;  /* pc_4 */
-        const real_t out53_ = pc_5;  /* pc_5 */
-        const real_t out54_ = pc_6;  /* pc_6 */
-        const real_t out55_ = pc_7;  /* pc_7 */
-        const real_t out56_ = pc_8;  /* pc_8 */
-        const real_t out57_ = pc_9;  /* pc_9 */
-        const real_t out58_ = pc_10;  /* pc_10 */
-        const real_t out59_ = pc_11;  /* pc_11 */
-        const real_t out60_ = pc_12;  /* pc_12 */
-        const real_t out61_ = pc_13;  /* pc_13 */
-        const real_t out62_ = pc_14;  /* pc_14 */
-        const real_t out63_ = pc_15;  /* pc_15 */
-        const real_t out64_ = pc_16;  /* pc_16 */
-        const real_t out65_ = pc_17;  /* pc_17 */
-        const real_t out66_ = pc_18;  /* pc_18 */
-        const real_t out67_ = pc_19;  /* pc_19 */
-        const real_t out68_ = pc_20;  /* pc_20 */
-        const real_t out69_ = pc_21;  /* pc_21 */
-        const real_t out70_ = pc_22;  /* pc_22 */
-        const real_t out71_ = pc_23;  /* pc_23 */
-        const real_t out72_ = pc_24;  /* pc_24 */
-        const real_t out73_ = pc_25;  /* pc_25 */
-        const real_t out74_ = pc_26;  /* pc_26 */
-        const real_t out75_ = pc_27;  /* pc_27 */
-        const real_t out76_ = pc_28;  /* pc_28 */
-        const real_t out77_ = pc_29;  /* pc_29 */
-        const real_t out78_ = pc_30;  /* pc_30 */
-        const real_t out79_ = pc_31;  /* pc_31 */
-        const real_t out80_ = pc_32;  /* pc_32 */
-        const real_t out81_ = pc_33;  /* pc_33 */
-        const real_t out82_ = pc_34;  /* pc_34 */
-        const real_t out83_ = pc_35;  /* pc_35 */
-        const real_t out84_ = pc_36;  /* pc_36 */
-        const real_t out85_ = pc_37;  /* pc_37 */
+        const car_ackermann_real out0_ = p_mc;  /* mc */
+        const car_ackermann_real out1_ = p_xc;  /* xc */
+        const car_ackermann_real out2_ = p_zc;  /* zc */
+        const car_ackermann_real out3_ = p_Icx;  /* Icx */
+        const car_ackermann_real out4_ = p_Icy;  /* Icy */
+        const car_ackermann_real out5_ = p_Icz;  /* Icz */
+        const car_ackermann_real out6_ = p_wb;  /* wb */
+        const car_ackermann_real out7_ = p_d;  /* d */
+        const car_ackermann_real out8_ = p_r;  /* r */
+        const car_ackermann_real out9_ = p_mw;  /* mw */
+        const car_ackermann_real out10_ = p_Iwd;  /* Iwd */
+        const car_ackermann_real out11_ = p_Iwa;  /* Iwa */
+        const car_ackermann_real out12_ = p_mk;  /* mk */
+        const car_ackermann_real out13_ = p_Ik;  /* Ik */
+        const car_ackermann_real out14_ = p_ks;  /* ks */
+        const car_ackermann_real out15_ = p_cs;  /* cs */
+        const car_ackermann_real out16_ = p_g;  /* g */
+        const car_ackermann_real out17_ = b0_hx;  /* b0_hx */
+        const car_ackermann_real out18_ = b0_hz;  /* b0_hz */
+        const car_ackermann_real out19_ = b0_I00;  /* b0_I00 */
+        const car_ackermann_real out20_ = b0_I02;  /* b0_I02 */
+        const car_ackermann_real out21_ = b0_I11;  /* b0_I11 */
+        const car_ackermann_real out22_ = b0_I22;  /* b0_I22 */
+        const car_ackermann_real out23_ = b0_2_hy;  /* b0_2_hy */
+        const car_ackermann_real out24_ = b3_5_I00;  /* b3_5_I00 */
+        const car_ackermann_real out25_ = b3_5_I11;  /* b3_5_I11 */
+        const car_ackermann_real out26_ = b3_5_I22;  /* b3_5_I22 */
+        const car_ackermann_real out27_ = b4_6_I00;  /* b4_6_I00 */
+        const car_ackermann_real out28_ = b4_6_I11;  /* b4_6_I11 */
+        const car_ackermann_real out29_ = b4_6_I22;  /* b4_6_I22 */
+        const car_ackermann_real out30_ = c4_6_I00;  /* c4_6_I00 */
+        const car_ackermann_real out31_ = c4_6_I11;  /* c4_6_I11 */
+        const car_ackermann_real out32_ = c4_6_I22;  /* c4_6_I22 */
+        const car_ackermann_real out33_ = c3_5_I00;  /* c3_5_I00 */
+        const car_ackermann_real out34_ = c3_5_I11;  /* c3_5_I11 */
+        const car_ackermann_real out35_ = c3_5_I22;  /* c3_5_I22 */
+        const car_ackermann_real out36_ = c0_3_hx;  /* c0_3_hx */
+        const car_ackermann_real out37_ = c0_1_hy;  /* c0_1_hy */
+        const car_ackermann_real out38_ = c0_1_I22;  /* c0_1_I22 */
+        const car_ackermann_real out39_ = lu_row0;  /* lu_row0 */
+        const car_ackermann_real out40_ = lu_row1;  /* lu_row1 */
+        const car_ackermann_real out41_ = lu_row2;  /* lu_row2 */
+        const car_ackermann_real out42_ = lu_row3;  /* lu_row3 */
+        const car_ackermann_real out43_ = lu_inv5;  /* lu_inv5 */
+        const car_ackermann_real out44_ = lu_row6;  /* lu_row6 */
+        const car_ackermann_real out45_ = lu_row8;  /* lu_row8 */
+        const car_ackermann_real out46_ = lu_row9;  /* lu_row9 */
+        const car_ackermann_real out47_ = pc;  /* pc */
+        const car_ackermann_real out48_ = pc_0;  /* pc_0 */
+        const car_ackermann_real out49_ = pc_1;  /* pc_1 */
+        const car_ackermann_real out50_ = pc_2;  /* pc_2 */
+        const car_ackermann_real out51_ = pc_3;  /* pc_3 */
+        const car_ackermann_real out52_ = pc_4;  /* pc_4 */
+        const car_ackermann_real out53_ = pc_5;  /* pc_5 */
+        const car_ackermann_real out54_ = pc_6;  /* pc_6 */
+        const car_ackermann_real out55_ = pc_7;  /* pc_7 */
+        const car_ackermann_real out56_ = pc_8;  /* pc_8 */
+        const car_ackermann_real out57_ = pc_9;  /* pc_9 */
+        const car_ackermann_real out58_ = pc_10;  /* pc_10 */
+        const car_ackermann_real out59_ = pc_11;  /* pc_11 */
+        const car_ackermann_real out60_ = pc_12;  /* pc_12 */
+        const car_ackermann_real out61_ = pc_13;  /* pc_13 */
+        const car_ackermann_real out62_ = pc_14;  /* pc_14 */
+        const car_ackermann_real out63_ = pc_15;  /* pc_15 */
+        const car_ackermann_real out64_ = pc_16;  /* pc_16 */
+        const car_ackermann_real out65_ = pc_17;  /* pc_17 */
+        const car_ackermann_real out66_ = pc_18;  /* pc_18 */
+        const car_ackermann_real out67_ = pc_19;  /* pc_19 */
+        const car_ackermann_real out68_ = pc_20;  /* pc_20 */
+        const car_ackermann_real out69_ = pc_21;  /* pc_21 */
+        const car_ackermann_real out70_ = pc_22;  /* pc_22 */
+        const car_ackermann_real out71_ = pc_23;  /* pc_23 */
+        const car_ackermann_real out72_ = pc_24;  /* pc_24 */
+        const car_ackermann_real out73_ = pc_25;  /* pc_25 */
+        const car_ackermann_real out74_ = pc_26;  /* pc_26 */
+        const car_ackermann_real out75_ = pc_27;  /* pc_27 */
+        const car_ackermann_real out76_ = pc_28;  /* pc_28 */
+        const car_ackermann_real out77_ = pc_29;  /* pc_29 */
+        const car_ackermann_real out78_ = pc_30;  /* pc_30 */
+        const car_ackermann_real out79_ = pc_31;  /* pc_31 */
+        const car_ackermann_real out80_ = pc_32;  /* pc_32 */
+        const car_ackermann_real out81_ = pc_33;  /* pc_33 */
+        const car_ackermann_real out82_ = pc_34;  /* pc_34 */
+        const car_ackermann_real out83_ = pc_35;  /* pc_35 */
+        const car_ackermann_real out84_ = pc_36;  /* pc_36 */
+        const car_ackermann_real out85_ = pc_37;  /* pc_37 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -528,7 +526,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: car_ackermann_dynamics, which computes it, leaving out what it does not return. */
-int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX])
+int car_ackermann_rhs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX])
 {
     return car_ackermann_dynamics(x, u, pw, xdot, NULL);
 }
@@ -538,583 +536,583 @@ int car_ackermann_rhs(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKER
  * Operations: 1461 before CSE, 1189 after (1031 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: car_ackermann_unreduced. */
-static int car_ackermann_dynamics_chart(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
+static int car_ackermann_dynamics_chart(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
-    const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
-    const real_t u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
-    const real_t u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
-    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
-    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
-    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
-    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
-    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
-    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
-    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
-    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
-    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
-    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
-    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
-    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
-    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
-    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
-    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
-    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
-    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
-    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
-    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
-    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
-    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
-    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
-    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
-    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
-    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
-    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
-    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
-    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
-    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
-    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
-    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
-    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
-    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
-    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
-    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
-    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
-    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
-    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
-    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
-    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
-    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
-    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
-    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
-    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
-    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
-    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
-    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
-    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
-    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
-    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
-    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const car_ackermann_real x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const car_ackermann_real x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const car_ackermann_real x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const car_ackermann_real x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const car_ackermann_real x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const car_ackermann_real x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const car_ackermann_real x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const car_ackermann_real x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const car_ackermann_real x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const car_ackermann_real u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
+    const car_ackermann_real u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
+    const car_ackermann_real u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
+    const car_ackermann_real u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
+    const car_ackermann_real u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
+    const car_ackermann_real u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const car_ackermann_real p_ks = pw[CAR_ACKERMANN_PW_P_KS];
+    const car_ackermann_real p_cs = pw[CAR_ACKERMANN_PW_P_CS];
+    const car_ackermann_real b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const car_ackermann_real b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const car_ackermann_real b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const car_ackermann_real b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
+    const car_ackermann_real b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
+    const car_ackermann_real b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
+    const car_ackermann_real b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
+    const car_ackermann_real b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
+    const car_ackermann_real b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
+    const car_ackermann_real b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
+    const car_ackermann_real c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const car_ackermann_real c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const car_ackermann_real c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const car_ackermann_real c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const car_ackermann_real c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const car_ackermann_real c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const car_ackermann_real c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const car_ackermann_real c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const car_ackermann_real c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const car_ackermann_real lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const car_ackermann_real lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const car_ackermann_real lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const car_ackermann_real lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
+    const car_ackermann_real lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const car_ackermann_real lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const car_ackermann_real lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const car_ackermann_real lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
+    const car_ackermann_real pc = pw[CAR_ACKERMANN_PW_PC];
+    const car_ackermann_real pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
+    const car_ackermann_real pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
+    const car_ackermann_real pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
+    const car_ackermann_real pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
+    const car_ackermann_real pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
+    const car_ackermann_real pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
+    const car_ackermann_real pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
+    const car_ackermann_real pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
+    const car_ackermann_real pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
+    const car_ackermann_real pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
+    const car_ackermann_real pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
+    const car_ackermann_real pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
+    const car_ackermann_real pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
+    const car_ackermann_real pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const car_ackermann_real pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const car_ackermann_real pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const car_ackermann_real pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const car_ackermann_real pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const car_ackermann_real pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const car_ackermann_real pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    const car_ackermann_real pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const car_ackermann_real pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
+    const car_ackermann_real pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
+    const car_ackermann_real pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
+    const car_ackermann_real pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
+    const car_ackermann_real pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
+    const car_ackermann_real pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
+    const car_ackermann_real pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
+        const car_ackermann_real t1 = x_quat_y*t0;
+        const car_ackermann_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const car_ackermann_real up0_x = t2;
+        const car_ackermann_real t3 = x_quat_x*t0;
+        const car_ackermann_real t4 = 2.0*x_quat_z;
+        const car_ackermann_real t5 = (x_quat_y*t4) + t3;
+        const car_ackermann_real up0_y = t5;
+        const car_ackermann_real t6 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t7 = 2.0*t6;
+        const car_ackermann_real t8 = (x_quat_y*x_quat_y);
+        const car_ackermann_real t9 = (2.0*t8) - 1.0;
+        const car_ackermann_real t10 = -t7 - t9;
+        const car_ackermann_real up0_z = t10;
+        const car_ackermann_real t11 = (x_quat_z*x_quat_z);
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t12 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t12;
-        const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t13;
-        const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t19;
-        const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t20;
+        const car_ackermann_real c3 = t12;
+        const car_ackermann_real t13 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t13;
+        const car_ackermann_real t19 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t19;
+        const car_ackermann_real t20 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t20;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        const car_ackermann_real b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const car_ackermann_real b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const car_ackermann_real b4_J0_5 = (c4*p_d) + (s4*p_wb);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
-        const real_t t39 = (c4*c4);
-        const real_t t40 = (s4*s4);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real b4_upy = (c4*up0_y) - (s4*up0_x);
+        const car_ackermann_real t39 = (c4*c4);
+        const car_ackermann_real t40 = (s4*s4);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
-        const real_t t41 = c4*s4;
-        const real_t c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
-        const real_t c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
-        const real_t t44 = (c3*c3);
-        const real_t t45 = (s3*s3);
-        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
-        const real_t t46 = c3*s3;
-        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
-        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
-        const real_t c0_2_I00 = c0_3_I00 + pc_19;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_1_I00 = c0_2_I00 + pc_19;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const car_ackermann_real c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
+        const car_ackermann_real t41 = c4*s4;
+        const car_ackermann_real c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
+        const car_ackermann_real c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
+        const car_ackermann_real t44 = (c3*c3);
+        const car_ackermann_real t45 = (s3*s3);
+        const car_ackermann_real c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
+        const car_ackermann_real t46 = c3*s3;
+        const car_ackermann_real c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
+        const car_ackermann_real c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
+        const car_ackermann_real c0_2_I00 = c0_3_I00 + pc_19;
+        const car_ackermann_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const car_ackermann_real c0_1_I00 = c0_2_I00 + pc_19;
+        const car_ackermann_real c0_1_I11 = p_Iwa + c0_2_I11;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w6_0wx = -p_Iwa*s4;
-        const real_t w6_0wy = p_Iwa*c4;
-        const real_t w5_0wx = -p_Iwa*s3;
-        const real_t w5_0wy = p_Iwa*c3;
-        const real_t t49 = (up0_z*up0_z);
-        const real_t t50 = t49 + (up0_x*up0_x);
+        const car_ackermann_real w6_0wx = -p_Iwa*s4;
+        const car_ackermann_real w6_0wy = p_Iwa*c4;
+        const car_ackermann_real w5_0wx = -p_Iwa*s3;
+        const car_ackermann_real w5_0wy = p_Iwa*c3;
+        const car_ackermann_real t49 = (up0_z*up0_z);
+        const car_ackermann_real t50 = t49 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t50;
+        const car_ackermann_real rl_d2 = t50;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t50;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t50;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t49;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t49;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t49;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t49;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t51 = fl_Py*s3;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t51 = fl_Py*s3;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t51;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t52 = c3*fl_Py;
-        const real_t fl_C2_3 = t52;
-        const real_t fl_C0_4 = -t52;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t51;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t53 = pc_20*t12;
-        const real_t t54 = x_dFL - x_dFR;
-        const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
-        const real_t ackermann_C0_8 = (t20*t53) + t55;
-        const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
+        const car_ackermann_real fl_C0_3 = t51;
+        const car_ackermann_real fl_C1_3 = -p_d - (fl_Px*s3);
+        const car_ackermann_real t52 = c3*fl_Py;
+        const car_ackermann_real fl_C2_3 = t52;
+        const car_ackermann_real fl_C0_4 = -t52;
+        const car_ackermann_real fl_C1_4 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real fl_C2_4 = t51;
+        const car_ackermann_real fl_C2_5 = b3_J1_5 + fl_Px;
+        const car_ackermann_real fr_C0_3 = fr_Py*s4;
+        const car_ackermann_real fr_C0_4 = -c4*fr_Py;
+        const car_ackermann_real t53 = pc_20*t12;
+        const car_ackermann_real t54 = x_dFL - x_dFR;
+        const car_ackermann_real t55 = p_wb*CAR_ACKERMANN_COS(t54);
+        const car_ackermann_real ackermann_C0_8 = (t20*t53) + t55;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t13*t19) - t55;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/ackermann_C0_9);
-        const real_t lu_inv1 = -1.0/fr_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L4_2 = lu_inv2*rl_Px;
-        const real_t lu_a4_8_2 = p_d*lu_L4_2;
-        const real_t lu_inv3 = -1.0/rr_Py;
-        const real_t lu_L5_3 = lu_inv3*rr_Px;
-        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-        const real_t lu_a6_5_4 = p_d + fl_C1_3;
-        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
-        const real_t lu_L7_5 = lu_inv5*rl_Py;
-        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
-        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
-        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
-        const real_t lu_inv6 = (1.0/fl_C1_4);
-        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
-        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
-        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
-        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+        const car_ackermann_real lu_inv0 = (1.0/ackermann_C0_9);
+        const car_ackermann_real lu_inv1 = -1.0/fr_Py;
+        const car_ackermann_real lu_inv2 = -1.0/rl_Py;
+        const car_ackermann_real lu_L4_2 = lu_inv2*rl_Px;
+        const car_ackermann_real lu_a4_8_2 = p_d*lu_L4_2;
+        const car_ackermann_real lu_inv3 = -1.0/rr_Py;
+        const car_ackermann_real lu_L5_3 = lu_inv3*rr_Px;
+        const car_ackermann_real lu_a5_8_3 = -p_d*lu_L5_3;
+        const car_ackermann_real lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+        const car_ackermann_real lu_a6_5_4 = p_d + fl_C1_3;
+        const car_ackermann_real lu_L6_5 = lu_a6_5_4*lu_inv5;
+        const car_ackermann_real lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
+        const car_ackermann_real lu_L7_5 = lu_inv5*rl_Py;
+        const car_ackermann_real lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
+        const car_ackermann_real lu_L8_5 = fl_C2_3*lu_inv5;
+        const car_ackermann_real lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
+        const car_ackermann_real lu_L9_5 = fl_C0_3*lu_inv5;
+        const car_ackermann_real lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
+        const car_ackermann_real lu_inv6 = (1.0/fl_C1_4);
+        const car_ackermann_real lu_L8_6 = fl_C2_4*lu_inv6;
+        const car_ackermann_real lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
+        const car_ackermann_real lu_a8_9_6 = -fl_Px*lu_L8_6;
+        const car_ackermann_real lu_L9_6 = fl_C0_4*lu_inv6;
+        const car_ackermann_real lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+        const car_ackermann_real lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+        const car_ackermann_real lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
-        const real_t lu_inv8 = (1.0/lu_a8_8_7);
-        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+        const car_ackermann_real lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
+        const car_ackermann_real lu_inv8 = (1.0/lu_a8_8_7);
+        const car_ackermann_real lu_L9_8 = lu_a9_8_7*lu_inv8;
+        const car_ackermann_real lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv9 = (1.0/lu_a9_9_8);
+        const car_ackermann_real lu_inv9 = (1.0/lu_a9_9_8);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
-        const real_t H0_y7 = -H0_y5*lu_L7_5;
-        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
-        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
-        const real_t H0_z9 = H0_y9*lu_inv9;
-        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
-        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
-        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
-        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
-        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
-        const real_t t56 = H0_z8*p_d;
-        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t56 - 1.0));
-        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t56 - 1.0));
-        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
-        const real_t H1_y9 = fl_Px*lu_L9_8;
-        const real_t H1_z9 = H1_y9*lu_inv9;
-        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
-        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
-        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
-        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
-        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
-        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
-        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+        const car_ackermann_real H0_y5 = -lu_L4_2 + lu_L5_3;
+        const car_ackermann_real H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
+        const car_ackermann_real H0_y7 = -H0_y5*lu_L7_5;
+        const car_ackermann_real H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+        const car_ackermann_real H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
+        const car_ackermann_real H0_z9 = H0_y9*lu_inv9;
+        const car_ackermann_real H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+        const car_ackermann_real H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+        const car_ackermann_real H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+        const car_ackermann_real H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+        const car_ackermann_real H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
+        const car_ackermann_real t56 = H0_z8*p_d;
+        const car_ackermann_real H0_z3 = -H0_z6 + (lu_inv3*(-t56 - 1.0));
+        const car_ackermann_real H0_z2 = -H0_z6 + (lu_inv2*(t56 - 1.0));
+        const car_ackermann_real H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
+        const car_ackermann_real H1_y9 = fl_Px*lu_L9_8;
+        const car_ackermann_real H1_z9 = H1_y9*lu_inv9;
+        const car_ackermann_real H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
+        const car_ackermann_real H1_z7 = -H1_z8*lu_a7_8_5;
+        const car_ackermann_real H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
+        const car_ackermann_real H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+        const car_ackermann_real H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+        const car_ackermann_real H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+        const car_ackermann_real H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+        const car_ackermann_real H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
+        const car_ackermann_real H1_z0 = -ackermann_C0_8*lu_inv0;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t t14 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t t15 = x_Omega0z*p_d;
-        const real_t t16 = x_V0x - t15;
-        const real_t b3_Vpx = (c3*t16) + (s3*t14);
-        const real_t b3_Vpy = (c3*t14) - (s3*t16);
-        const real_t t17 = x_Omega0x*p_d;
-        const real_t t18 = x_Omega0y*p_wb;
-        const real_t b3_Vpz = x_V0z + t17 - t18;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_dFLdot;
-        const real_t t21 = x_V0x + t15;
-        const real_t b4_Vpx = (c4*t21) + (s4*t14);
-        const real_t b4_Vpy = (c4*t14) - (s4*t21);
-        const real_t b4_Vpz = x_V0z - t17 - t18;
-        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
-        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
-        const real_t b4_Wz = x_Omega0z + x_dFRdot;
-        const real_t b5_Wz = b3_Wpy + x_rFLdot;
-        const real_t b6_Wz = b4_Wpy + x_rFRdot;
+        const car_ackermann_real b1_Wz = x_Omega0y + x_rRLdot;
+        const car_ackermann_real b2_Wz = x_Omega0y + x_rRRdot;
+        const car_ackermann_real t14 = (x_Omega0z*p_wb) + x_V0y;
+        const car_ackermann_real t15 = x_Omega0z*p_d;
+        const car_ackermann_real t16 = x_V0x - t15;
+        const car_ackermann_real b3_Vpx = (c3*t16) + (s3*t14);
+        const car_ackermann_real b3_Vpy = (c3*t14) - (s3*t16);
+        const car_ackermann_real t17 = x_Omega0x*p_d;
+        const car_ackermann_real t18 = x_Omega0y*p_wb;
+        const car_ackermann_real b3_Vpz = x_V0z + t17 - t18;
+        const car_ackermann_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const car_ackermann_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const car_ackermann_real b3_Wz = x_Omega0z + x_dFLdot;
+        const car_ackermann_real t21 = x_V0x + t15;
+        const car_ackermann_real b4_Vpx = (c4*t21) + (s4*t14);
+        const car_ackermann_real b4_Vpy = (c4*t14) - (s4*t21);
+        const car_ackermann_real b4_Vpz = x_V0z - t17 - t18;
+        const car_ackermann_real b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+        const car_ackermann_real b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
+        const car_ackermann_real b4_Wz = x_Omega0z + x_dFRdot;
+        const car_ackermann_real b5_Wz = b3_Wpy + x_rFLdot;
+        const car_ackermann_real b6_Wz = b4_Wpy + x_rFRdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b3_kvx = b3_Vpy*x_dFLdot;
-        const real_t b3_kvy = -b3_Vpx*x_dFLdot;
-        const real_t b3_kwx = b3_Wpy*x_dFLdot;
-        const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-        const real_t b4_kvx = b4_Vpy*x_dFRdot;
-        const real_t b4_kvy = -b4_Vpx*x_dFRdot;
-        const real_t b4_kwx = b4_Wpy*x_dFRdot;
-        const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-        const real_t t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
+        const car_ackermann_real b3_kvx = b3_Vpy*x_dFLdot;
+        const car_ackermann_real b3_kvy = -b3_Vpx*x_dFLdot;
+        const car_ackermann_real b3_kwx = b3_Wpy*x_dFLdot;
+        const car_ackermann_real b3_kwy = -b3_Wpx*x_dFLdot;
+        const car_ackermann_real b4_kvx = b4_Vpy*x_dFRdot;
+        const car_ackermann_real b4_kvy = -b4_Vpx*x_dFRdot;
+        const car_ackermann_real b4_kwx = b4_Wpy*x_dFRdot;
+        const car_ackermann_real b4_kwy = -b4_Wpx*x_dFRdot;
+        const car_ackermann_real t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const car_ackermann_real t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const car_ackermann_real t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t24;
-        const real_t t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
-        const real_t b0_fvy = pc_3*t26;
-        const real_t t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
-        const real_t b0_fvz = pc_3*t27;
-        const real_t t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
-        const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
-        const real_t b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
-        const real_t t31 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t31;
-        const real_t b1_fwy = -x_Omega0x*t31;
-        const real_t t32 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t32;
-        const real_t b2_fwy = -x_Omega0x*t32;
-        const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t33 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
-        const real_t t34 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
-        const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-        const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
-        const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
-        const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
-        const real_t t35 = b4_Wpy*b4_Wz;
-        const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
-        const real_t t36 = b4_Wpx*b4_Wz;
-        const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
-        const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
-        const real_t t37 = p_Iwa*x_rFLdot;
-        const real_t b5_fwx = -b3_Wz*t37;
-        const real_t b5_fwy = -b3_Wpx*t37;
-        const real_t t38 = p_Iwa*x_rFRdot;
-        const real_t b6_fwx = -b4_Wz*t38;
-        const real_t b6_fwy = -b4_Wpx*t38;
+        const car_ackermann_real b0_fvx = pc_3*t24;
+        const car_ackermann_real t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const car_ackermann_real t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
+        const car_ackermann_real b0_fvy = pc_3*t26;
+        const car_ackermann_real t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
+        const car_ackermann_real b0_fvz = pc_3*t27;
+        const car_ackermann_real t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const car_ackermann_real t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+        const car_ackermann_real b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
+        const car_ackermann_real t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+        const car_ackermann_real b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
+        const car_ackermann_real b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
+        const car_ackermann_real t31 = p_Iwa*x_rRLdot;
+        const car_ackermann_real b1_fwx = -x_Omega0z*t31;
+        const car_ackermann_real b1_fwy = -x_Omega0x*t31;
+        const car_ackermann_real t32 = p_Iwa*x_rRRdot;
+        const car_ackermann_real b2_fwx = -x_Omega0z*t32;
+        const car_ackermann_real b2_fwy = -x_Omega0x*t32;
+        const car_ackermann_real b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const car_ackermann_real b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const car_ackermann_real b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const car_ackermann_real t33 = b3_Wpy*b3_Wz;
+        const car_ackermann_real b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
+        const car_ackermann_real t34 = b3_Wpx*b3_Wz;
+        const car_ackermann_real b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
+        const car_ackermann_real b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
+        const car_ackermann_real b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+        const car_ackermann_real b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+        const car_ackermann_real b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
+        const car_ackermann_real t35 = b4_Wpy*b4_Wz;
+        const car_ackermann_real b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
+        const car_ackermann_real t36 = b4_Wpx*b4_Wz;
+        const car_ackermann_real b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
+        const car_ackermann_real b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
+        const car_ackermann_real t37 = p_Iwa*x_rFLdot;
+        const car_ackermann_real b5_fwx = -b3_Wz*t37;
+        const car_ackermann_real b5_fwy = -b3_Wpx*t37;
+        const car_ackermann_real t38 = p_Iwa*x_rFRdot;
+        const car_ackermann_real b6_fwx = -b4_Wz*t38;
+        const car_ackermann_real b6_fwy = -b4_Wpx*t38;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q6 = p_Iwa*b4_kwy;
-        const real_t c4_6_fwx = b4_fwx + b6_fwx;
-        const real_t c4_6_fwz = b4_fwz - b6_fwy;
-        const real_t Q5 = p_Iwa*b3_kwy;
-        const real_t c3_5_fwx = b3_fwx + b5_fwx;
-        const real_t c3_5_fwz = b3_fwz - b5_fwy;
-        const real_t t42 = (b4_fvx*c4) - (b4_fvy*s4);
-        const real_t c0_4_fvx = b0_fvx + t42;
-        const real_t t43 = (b4_fvx*s4) + (b4_fvy*c4);
-        const real_t c0_4_fvy = b0_fvy + t43;
-        const real_t c0_4_fvz = b0_fvz + b4_fvz;
-        const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
-        const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
-        const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
-        const real_t t47 = (b3_fvx*c3) - (b3_fvy*s3);
-        const real_t c0_3_fvx = c0_4_fvx + t47;
-        const real_t t48 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = c0_4_fvy + t48;
-        const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-        const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
-        const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
-        const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t57 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t58 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t59 = t58*up0_z;
-        const real_t t60 = (t57*up0_x) + t59;
+        const car_ackermann_real Q6 = p_Iwa*b4_kwy;
+        const car_ackermann_real c4_6_fwx = b4_fwx + b6_fwx;
+        const car_ackermann_real c4_6_fwz = b4_fwz - b6_fwy;
+        const car_ackermann_real Q5 = p_Iwa*b3_kwy;
+        const car_ackermann_real c3_5_fwx = b3_fwx + b5_fwx;
+        const car_ackermann_real c3_5_fwz = b3_fwz - b5_fwy;
+        const car_ackermann_real t42 = (b4_fvx*c4) - (b4_fvy*s4);
+        const car_ackermann_real c0_4_fvx = b0_fvx + t42;
+        const car_ackermann_real t43 = (b4_fvx*s4) + (b4_fvy*c4);
+        const car_ackermann_real c0_4_fvy = b0_fvy + t43;
+        const car_ackermann_real c0_4_fvz = b0_fvz + b4_fvz;
+        const car_ackermann_real c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+        const car_ackermann_real c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+        const car_ackermann_real c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
+        const car_ackermann_real t47 = (b3_fvx*c3) - (b3_fvy*s3);
+        const car_ackermann_real c0_3_fvx = c0_4_fvx + t47;
+        const car_ackermann_real t48 = (b3_fvx*s3) + (b3_fvy*c3);
+        const car_ackermann_real c0_3_fvy = c0_4_fvy + t48;
+        const car_ackermann_real c0_3_fvz = b3_fvz + c0_4_fvz;
+        const car_ackermann_real c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+        const car_ackermann_real c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+        const car_ackermann_real c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
+        const car_ackermann_real c0_2_fwx = b2_fwx + c0_3_fwx;
+        const car_ackermann_real c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const car_ackermann_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const car_ackermann_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const car_ackermann_real t57 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const car_ackermann_real t58 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const car_ackermann_real t59 = t58*up0_z;
+        const car_ackermann_real t60 = (t57*up0_x) + t59;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t58);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t57);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t58);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t57);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t t61 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t61) + t59);
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t58);
-        const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
-        const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t61);
-        const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
-        const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t59);
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t58);
-        const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
-        const real_t t62 = p_wb*CAR_ACKERMANN_SIN(t54);
-        const real_t t63 = (t19*t53) + t62;
-        const real_t t64 = (pc_21*t13*t20) - t62;
-        const real_t dt_ackermann_C0_8 = (x_dFLdot*t64) + (x_dFRdot*t63);
-        const real_t dt_ackermann_C0_9 = (x_dFLdot*t63) + (x_dFRdot*t64);
-        const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
+        const car_ackermann_real dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t60;
+        const car_ackermann_real dt_rl_k = dt_rl_inv*p_r;
+        const car_ackermann_real dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t58);
+        const car_ackermann_real dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const car_ackermann_real dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t57);
+        const car_ackermann_real dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const car_ackermann_real dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const car_ackermann_real dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t60;
+        const car_ackermann_real dt_rr_k = dt_rr_inv*p_r;
+        const car_ackermann_real dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t58);
+        const car_ackermann_real dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const car_ackermann_real dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t57);
+        const car_ackermann_real dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const car_ackermann_real t61 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+        const car_ackermann_real dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t61) + t59);
+        const car_ackermann_real dt_fl_k = dt_fl_inv*p_r;
+        const car_ackermann_real dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t58);
+        const car_ackermann_real dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+        const car_ackermann_real dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t61);
+        const car_ackermann_real dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+        const car_ackermann_real dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+        const car_ackermann_real dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t59);
+        const car_ackermann_real dt_fr_k = dt_fr_inv*p_r;
+        const car_ackermann_real dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t58);
+        const car_ackermann_real dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
+        const car_ackermann_real t62 = p_wb*CAR_ACKERMANN_SIN(t54);
+        const car_ackermann_real t63 = (t19*t53) + t62;
+        const car_ackermann_real t64 = (pc_21*t13*t20) - t62;
+        const car_ackermann_real dt_ackermann_C0_8 = (x_dFLdot*t64) + (x_dFRdot*t63);
+        const car_ackermann_real dt_ackermann_C0_9 = (x_dFLdot*t63) + (x_dFRdot*t64);
+        const car_ackermann_real dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
-        const real_t Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
-        const real_t Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
-        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
-        const real_t Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
-        const real_t Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
-        const real_t Hd_z9 = Hd_y9*lu_inv9;
-        const real_t Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
-        const real_t Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
-        const real_t Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
-        const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
-        const real_t Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
-        const real_t t65 = Hd_z8*p_d;
-        const real_t Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t65));
-        const real_t Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t65));
-        const real_t Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
-        const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
+        const car_ackermann_real Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
+        const car_ackermann_real Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
+        const car_ackermann_real Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
+        const car_ackermann_real Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
+        const car_ackermann_real Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
+        const car_ackermann_real Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
+        const car_ackermann_real Hd_z9 = Hd_y9*lu_inv9;
+        const car_ackermann_real Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
+        const car_ackermann_real Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
+        const car_ackermann_real Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
+        const car_ackermann_real Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
+        const car_ackermann_real Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
+        const car_ackermann_real t65 = Hd_z8*p_d;
+        const car_ackermann_real Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t65));
+        const car_ackermann_real Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t65));
+        const car_ackermann_real Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
+        const car_ackermann_real Hd_z0 = -dt_ackermann_vphi*lu_inv0;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
-        const real_t MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
-        const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
-        const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
-        const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
-        const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
-        const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
-        const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
-        const real_t t66 = H0_z2*p_Iwa;
-        const real_t t67 = H0_z3*p_Iwa;
-        const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t66 + t67;
-        const real_t t68 = H1_z2*p_Iwa;
-        const real_t t69 = H1_z3*p_Iwa;
-        const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t68 + t69;
-        const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
-        const real_t t70 = H1_z0*c4_6_I22;
-        const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t70;
-        const real_t t71 = H0_z6*p_Iwa;
-        const real_t MH6_0 = t66 + t71;
-        const real_t t72 = H1_z6*p_Iwa;
-        const real_t MH6_1 = t68 + t72;
-        const real_t MH7_0 = t67 + t71;
-        const real_t MH7_1 = t69 + t72;
-        const real_t MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
-        const real_t MH9_0 = H0_z8*c4_6_I22;
-        const real_t MH9_1 = (H1_z8*c4_6_I22) + t70;
-        const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
-        const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
-        const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
-        const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
-        const real_t g0 = c0_3_fvx + (pc_23*up0_x);
-        const real_t g1 = c0_3_fvy + (pc_23*up0_y);
-        const real_t g2 = c0_3_fvz + (pc_23*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
-        const real_t g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
-        const real_t g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
-        const real_t g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
-        const real_t g9 = c4_6_fwz - u_tau_dFR;
-        const real_t g10 = Q5 - u_tau_rFL;
-        const real_t g11 = Q6 - u_tau_rFR;
+        const car_ackermann_real MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
+        const car_ackermann_real MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
+        const car_ackermann_real MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+        const car_ackermann_real MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+        const car_ackermann_real MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+        const car_ackermann_real MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+        const car_ackermann_real MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+        const car_ackermann_real MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
+        const car_ackermann_real t66 = H0_z2*p_Iwa;
+        const car_ackermann_real t67 = H0_z3*p_Iwa;
+        const car_ackermann_real MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t66 + t67;
+        const car_ackermann_real t68 = H1_z2*p_Iwa;
+        const car_ackermann_real t69 = H1_z3*p_Iwa;
+        const car_ackermann_real MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t68 + t69;
+        const car_ackermann_real MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
+        const car_ackermann_real t70 = H1_z0*c4_6_I22;
+        const car_ackermann_real MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t70;
+        const car_ackermann_real t71 = H0_z6*p_Iwa;
+        const car_ackermann_real MH6_0 = t66 + t71;
+        const car_ackermann_real t72 = H1_z6*p_Iwa;
+        const car_ackermann_real MH6_1 = t68 + t72;
+        const car_ackermann_real MH7_0 = t67 + t71;
+        const car_ackermann_real MH7_1 = t69 + t72;
+        const car_ackermann_real MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
+        const car_ackermann_real MH9_0 = H0_z8*c4_6_I22;
+        const car_ackermann_real MH9_1 = (H1_z8*c4_6_I22) + t70;
+        const car_ackermann_real MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+        const car_ackermann_real MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+        const car_ackermann_real MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+        const car_ackermann_real MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+        const car_ackermann_real g0 = c0_3_fvx + (pc_23*up0_x);
+        const car_ackermann_real g1 = c0_3_fvy + (pc_23*up0_y);
+        const car_ackermann_real g2 = c0_3_fvz + (pc_23*up0_z);
+        const car_ackermann_real g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+        const car_ackermann_real g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
+        const car_ackermann_real g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
+        const car_ackermann_real g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
+        const car_ackermann_real g9 = c4_6_fwz - u_tau_dFR;
+        const car_ackermann_real g10 = Q5 - u_tau_rFL;
+        const car_ackermann_real g11 = Q6 - u_tau_rFR;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
+        const car_ackermann_real Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
         if (!((Mr0_0) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
-        const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
-        const real_t fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
-        const real_t fr1 = (H1_z0*g9) + (H1_z1*g11) - (H1_z2*u_tau_rRL) - (H1_z3*u_tau_rRR) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*g10) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + g8;
+        const car_ackermann_real Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
+        const car_ackermann_real Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
+        const car_ackermann_real fr0 = (H0_z1*g11) - (H0_z2*u_tau_rRL) - (H0_z3*u_tau_rRR) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*g10) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
+        const car_ackermann_real fr1 = (H1_z0*g9) + (H1_z1*g11) - (H1_z2*u_tau_rRL) - (H1_z3*u_tau_rRR) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*g10) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + g8;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const car_ackermann_real nud_Dinv0 = (1.0/Mr0_0);
+        const car_ackermann_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const car_ackermann_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
         if (!((nud_D1) > 0.0)) { st_ = CAR_ACKERMANN_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        const car_ackermann_real nud_Dinv1 = (1.0/nud_D1);
+        const car_ackermann_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const car_ackermann_real nud_x1 = nud_Dinv1*nud_y1;
+        const car_ackermann_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z7*nud_x0) + (H1_z7*nud_x1) + Hd_z7;
-        const real_t aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + Hd_z4;
-        const real_t aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + Hd_z5;
-        const real_t aD3 = (H0_z6*nud_x0) + (H1_z6*nud_x1) + Hd_z6;
-        const real_t aD4 = (H0_z8*nud_x0) + (H1_z8*nud_x1) + Hd_z8;
-        const real_t aD5 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
-        const real_t aD6 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
-        const real_t aD7 = (H1_z0*nud_x1) + Hd_z0;
-        const real_t aD8 = (H0_z9*nud_x0) + (H1_z9*nud_x1) + Hd_z9;
-        const real_t aD9 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + Hd_z1;
+        const car_ackermann_real aD0 = (H0_z7*nud_x0) + (H1_z7*nud_x1) + Hd_z7;
+        const car_ackermann_real aD1 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + Hd_z4;
+        const car_ackermann_real aD2 = (H0_z5*nud_x0) + (H1_z5*nud_x1) + Hd_z5;
+        const car_ackermann_real aD3 = (H0_z6*nud_x0) + (H1_z6*nud_x1) + Hd_z6;
+        const car_ackermann_real aD4 = (H0_z8*nud_x0) + (H1_z8*nud_x1) + Hd_z8;
+        const car_ackermann_real aD5 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
+        const car_ackermann_real aD6 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+        const car_ackermann_real aD7 = (H1_z0*nud_x1) + Hd_z0;
+        const car_ackermann_real aD8 = (H0_z9*nud_x0) + (H1_z9*nud_x1) + Hd_z9;
+        const car_ackermann_real aD9 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + Hd_z1;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t73 = x_quat_z*t0;
-        const real_t t74 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t74 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t73)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t73)) + (x_V0y*(-t7 - t74 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_rRLdot;  /* rRL */
-        const real_t out8_ = x_rRRdot;  /* rRR */
-        const real_t out9_ = x_dFLdot;  /* dFL */
-        const real_t out10_ = x_dFRdot;  /* dFR */
-        const real_t out11_ = x_rFLdot;  /* rFL */
-        const real_t out12_ = x_rFRdot;  /* rFR */
-        const real_t out13_ = nud_x0;  /* V0x */
-        const real_t out14_ = nud_x1;  /* dFLdot */
-        const real_t out15_ = aD0;  /* V0y */
-        const real_t out16_ = aD1;  /* V0z */
-        const real_t out17_ = aD2;  /* Omega0x */
-        const real_t out18_ = aD3;  /* Omega0y */
-        const real_t out19_ = aD4;  /* Omega0z */
-        const real_t out20_ = aD5;  /* rRLdot */
-        const real_t out21_ = aD6;  /* rRRdot */
-        const real_t out22_ = aD7;  /* dFRdot */
-        const real_t out23_ = aD8;  /* rFLdot */
-        const real_t out24_ = aD9;  /* rFRdot */
+        const car_ackermann_real half_Omega0x = (0.5)*x_Omega0x;
+        const car_ackermann_real half_Omega0y = (0.5)*x_Omega0y;
+        const car_ackermann_real half_Omega0z = (0.5)*x_Omega0z;
+        const car_ackermann_real t73 = x_quat_z*t0;
+        const car_ackermann_real t74 = 2.0*t11;
+        const car_ackermann_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const car_ackermann_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const car_ackermann_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const car_ackermann_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const car_ackermann_real out4_ = (x_V0x*(-t74 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t73)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const car_ackermann_real out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t73)) + (x_V0y*(-t7 - t74 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const car_ackermann_real out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const car_ackermann_real out7_ = x_rRLdot;  /* rRL */
+        const car_ackermann_real out8_ = x_rRRdot;  /* rRR */
+        const car_ackermann_real out9_ = x_dFLdot;  /* dFL */
+        const car_ackermann_real out10_ = x_dFRdot;  /* dFR */
+        const car_ackermann_real out11_ = x_rFLdot;  /* rFL */
+        const car_ackermann_real out12_ = x_rFRdot;  /* rFR */
+        const car_ackermann_real out13_ = nud_x0;  /* V0x */
+        const car_ackermann_real out14_ = nud_x1;  /* dFLdot */
+        const car_ackermann_real out15_ = aD0;  /* V0y */
+        const car_ackermann_real out16_ = aD1;  /* V0z */
+        const car_ackermann_real out17_ = aD2;  /* Omega0x */
+        const car_ackermann_real out18_ = aD3;  /* Omega0y */
+        const car_ackermann_real out19_ = aD4;  /* Omega0z */
+        const car_ackermann_real out20_ = aD5;  /* rRLdot */
+        const car_ackermann_real out21_ = aD6;  /* rRRdot */
+        const car_ackermann_real out22_ = aD7;  /* dFRdot */
+        const car_ackermann_real out23_ = aD8;  /* rFLdot */
+        const car_ackermann_real out24_ = aD9;  /* rFRdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_22) - (aD2*b0_hz) + (aD4*c0_3_hx) + c0_3_fvy + (pc_23*up0_y);
-            const real_t res1 = (aD1*pc_22) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + c0_3_fvz + (pc_23*up0_z);
-            const real_t res2 = -(aD0*b0_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*b0_I02) + (aD8*w5_0wx) + (aD9*w6_0wx) + c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
-            const real_t t75 = p_Iwa*aD5;
-            const real_t t76 = p_Iwa*aD6;
-            const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (aD8*w5_0wy) + (aD9*w6_0wy) + (b0_hz*nud_x0) + c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z) + t75 + t76;
-            const real_t t77 = aD7*c4_6_I22;
-            const real_t res4 = (aD0*c0_3_hx) + (aD2*b0_I02) + (aD4*c0_1_I22) + c0_1_fwz - (c0_1_hy*nud_x0) + (c3_5_I22*nud_x1) + (pc_28*up0_y) + (pc_29*up0_x) + t77;
-            const real_t t78 = p_Iwa*aD3;
-            const real_t res5 = t75 + t78 - u_tau_rRL;
-            const real_t res6 = t76 + t78 - u_tau_rRR;
-            const real_t res7 = (aD4*c4_6_I22) + c4_6_fwz + t77 - u_tau_dFR;
-            const real_t res8 = (p_Iwa*aD8) + Q5 + (aD2*w5_0wx) + (aD3*w5_0wy) - u_tau_rFL;
-            const real_t res9 = (p_Iwa*aD9) + Q6 + (aD2*w6_0wx) + (aD3*w6_0wy) - u_tau_rFR;
-            const real_t lam_w0 = lu_inv0*res7;
-            const real_t lam_w1 = lu_inv1*res9;
-            const real_t lam_w2 = lu_inv2*res5;
-            const real_t lam_w3 = lu_inv3*res6;
-            const real_t lam_w5 = lu_inv5*(-(p_d*res1) - (fr_C0_3*lam_w1) + res2);
-            const real_t lam_w6 = lu_inv6*(-(fr_C0_4*lam_w1) + (lam_w2*rl_Py) + (lam_w3*rr_Py) + res3);
-            const real_t t79 = lam_w1*s4;
-            const real_t lam_w7 = res0 - t79;
-            const real_t lam_w8 = lu_inv8*(-(b4_J0_5*lam_w1) + (p_d*(lam_w2 - lam_w3)) - (lam_w5*lu_a5_8_4) - (lam_w6*lu_a6_8_5) - (lam_w7*lu_a7_8_5) + (lu_a4_8_2*res1) + res4);
-            const real_t lam_w9 = lu_inv9*(-(fl_Px*lam_w6) - (lam_w8*lu_a8_9_6) + res8);
-            const real_t lam_u8 = lam_w8 - (lam_w9*lu_L9_8);
-            const real_t t80 = (c3*lam_u8) + (lam_w9*s3);
-            const real_t lam_u7 = lam_w7 - t80;
-            const real_t lam_u6 = -(lam_u8*lu_L8_6) + lam_w6 - (lam_w9*lu_L9_6);
-            const real_t lam_u5 = -(lam_u6*lu_L6_5) - (lam_u7*lu_L7_5) - (lam_u8*lu_L8_5) + lam_w5 - (lam_w9*lu_L9_5);
-            const real_t lam_u4 = -lam_u5 - lam_u6 - res1;
-            const real_t lam_u3 = -(lam_u5*lu_L5_3) + lam_w3;
-            const real_t lam_u2 = -(lam_u4*lu_L4_2) + lam_w2;
-            const real_t lambdaF0_7 = (c3*lam_w9) - (lam_u8*s3);
-            const real_t lambdaF0_8 = t80;
-            const real_t lambdaF0_10 = c4*lam_w1;
-            const real_t lambdaF0_11 = t79;
-            const real_t out25_ = lam_u2;  /* lambda1 */
-            const real_t out26_ = lam_u7;  /* lambda2 */
-            const real_t out27_ = -lam_u4;  /* lambda3 */
-            const real_t out28_ = lam_u3;  /* lambda4 */
-            const real_t out29_ = 0.0;  /* lambda5 */
-            const real_t out30_ = -lam_u5;  /* lambda6 */
-            const real_t out31_ = lambdaF0_7;  /* lambda7 */
-            const real_t out32_ = lambdaF0_8;  /* lambda8 */
-            const real_t out33_ = -lam_u6;  /* lambda9 */
-            const real_t out34_ = lambdaF0_10;  /* lambda10 */
-            const real_t out35_ = lambdaF0_11;  /* lambda11 */
-            const real_t out36_ = 0.0;  /* lambda12 */
-            const real_t out37_ = lam_w0;  /* lambda13 */
+            const car_ackermann_real res0 = (aD0*pc_22) - (aD2*b0_hz) + (aD4*c0_3_hx) + c0_3_fvy + (pc_23*up0_y);
+            const car_ackermann_real res1 = (aD1*pc_22) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + c0_3_fvz + (pc_23*up0_z);
+            const car_ackermann_real res2 = -(aD0*b0_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*b0_I02) + (aD8*w5_0wx) + (aD9*w6_0wx) + c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+            const car_ackermann_real t75 = p_Iwa*aD5;
+            const car_ackermann_real t76 = p_Iwa*aD6;
+            const car_ackermann_real res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + (aD8*w5_0wy) + (aD9*w6_0wy) + (b0_hz*nud_x0) + c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z) + t75 + t76;
+            const car_ackermann_real t77 = aD7*c4_6_I22;
+            const car_ackermann_real res4 = (aD0*c0_3_hx) + (aD2*b0_I02) + (aD4*c0_1_I22) + c0_1_fwz - (c0_1_hy*nud_x0) + (c3_5_I22*nud_x1) + (pc_28*up0_y) + (pc_29*up0_x) + t77;
+            const car_ackermann_real t78 = p_Iwa*aD3;
+            const car_ackermann_real res5 = t75 + t78 - u_tau_rRL;
+            const car_ackermann_real res6 = t76 + t78 - u_tau_rRR;
+            const car_ackermann_real res7 = (aD4*c4_6_I22) + c4_6_fwz + t77 - u_tau_dFR;
+            const car_ackermann_real res8 = (p_Iwa*aD8) + Q5 + (aD2*w5_0wx) + (aD3*w5_0wy) - u_tau_rFL;
+            const car_ackermann_real res9 = (p_Iwa*aD9) + Q6 + (aD2*w6_0wx) + (aD3*w6_0wy) - u_tau_rFR;
+            const car_ackermann_real lam_w0 = lu_inv0*res7;
+            const car_ackermann_real lam_w1 = lu_inv1*res9;
+            const car_ackermann_real lam_w2 = lu_inv2*res5;
+            const car_ackermann_real lam_w3 = lu_inv3*res6;
+            const car_ackermann_real lam_w5 = lu_inv5*(-(p_d*res1) - (fr_C0_3*lam_w1) + res2);
+            const car_ackermann_real lam_w6 = lu_inv6*(-(fr_C0_4*lam_w1) + (lam_w2*rl_Py) + (lam_w3*rr_Py) + res3);
+            const car_ackermann_real t79 = lam_w1*s4;
+            const car_ackermann_real lam_w7 = res0 - t79;
+            const car_ackermann_real lam_w8 = lu_inv8*(-(b4_J0_5*lam_w1) + (p_d*(lam_w2 - lam_w3)) - (lam_w5*lu_a5_8_4) - (lam_w6*lu_a6_8_5) - (lam_w7*lu_a7_8_5) + (lu_a4_8_2*res1) + res4);
+            const car_ackermann_real lam_w9 = lu_inv9*(-(fl_Px*lam_w6) - (lam_w8*lu_a8_9_6) + res8);
+            const car_ackermann_real lam_u8 = lam_w8 - (lam_w9*lu_L9_8);
+            const car_ackermann_real t80 = (c3*lam_u8) + (lam_w9*s3);
+            const car_ackermann_real lam_u7 = lam_w7 - t80;
+            const car_ackermann_real lam_u6 = -(lam_u8*lu_L8_6) + lam_w6 - (lam_w9*lu_L9_6);
+            const car_ackermann_real lam_u5 = -(lam_u6*lu_L6_5) - (lam_u7*lu_L7_5) - (lam_u8*lu_L8_5) + lam_w5 - (lam_w9*lu_L9_5);
+            const car_ackermann_real lam_u4 = -lam_u5 - lam_u6 - res1;
+            const car_ackermann_real lam_u3 = -(lam_u5*lu_L5_3) + lam_w3;
+            const car_ackermann_real lam_u2 = -(lam_u4*lu_L4_2) + lam_w2;
+            const car_ackermann_real lambdaF0_7 = (c3*lam_w9) - (lam_u8*s3);
+            const car_ackermann_real lambdaF0_8 = t80;
+            const car_ackermann_real lambdaF0_10 = c4*lam_w1;
+            const car_ackermann_real lambdaF0_11 = t79;
+            const car_ackermann_real out25_ = lam_u2;  /* lambda1 */
+            const car_ackermann_real out26_ = lam_u7;  /* lambda2 */
+            const car_ackermann_real out27_ = -lam_u4;  /* lambda3 */
+            const car_ackermann_real out28_ = lam_u3;  /* lambda4 */
+            const car_ackermann_real out29_ = 0.0;  /* lambda5 */
+            const car_ackermann_real out30_ = -lam_u5;  /* lambda6 */
+            const car_ackermann_real out31_ = lambdaF0_7;  /* lambda7 */
+            const car_ackermann_real out32_ = lambdaF0_8;  /* lambda8 */
+            const car_ackermann_real out33_ = -lam_u6;  /* lambda9 */
+            const car_ackermann_real out34_ = lambdaF0_10;  /* lambda10 */
+            const car_ackermann_real out35_ = lambdaF0_11;  /* lambda11 */
+            const car_ackermann_real out36_ = 0.0;  /* lambda12 */
+            const car_ackermann_real out37_ = lam_w0;  /* lambda13 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out25_ + out26_ + (out27_ + out28_) + (out29_ + out30_ + (out31_ + out32_)) + (out33_ +
+            const car_ackermann_real sum_lambda_ = out25_ + out26_ + (out27_ + out28_) + (out29_ + out30_ + (out31_ + out32_)) + (out33_ +
                 out34_ + (out35_ + out36_) + out37_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
             lambda[CAR_ACKERMANN_LAMBDA_RL_X] = out25_;
@@ -1162,7 +1160,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
+int car_ackermann_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA])
 {
     const int st = car_ackermann_dynamics_chart(x, u, pw, xdot, lambda);
     return st == CAR_ACKERMANN_LEAVE_CHART_ ? car_ackermann_unreduced(x, u, pw, xdot, lambda) : st;
@@ -1171,122 +1169,122 @@ int car_ackermann_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 267 before CSE, 198 after. */
-int car_ackermann_energy(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t energy[3])
+int car_ackermann_energy(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real energy[3])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_pos_z = x[CAR_ACKERMANN_X_POS_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t p_mc = pw[CAR_ACKERMANN_PW_P_MC];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_mw = pw[CAR_ACKERMANN_PW_P_MW];
-    const real_t p_Iwd = pw[CAR_ACKERMANN_PW_P_IWD];
-    const real_t p_g = pw[CAR_ACKERMANN_PW_P_G];
-    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I00 = pw[CAR_ACKERMANN_PW_B0_I00];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t b0_I11 = pw[CAR_ACKERMANN_PW_B0_I11];
-    const real_t b0_I22 = pw[CAR_ACKERMANN_PW_B0_I22];
-    const real_t pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
-    const real_t pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
-    const real_t pc_32 = pw[CAR_ACKERMANN_PW_PC_32];
-    const real_t pc_33 = pw[CAR_ACKERMANN_PW_PC_33];
-    const real_t pc_34 = pw[CAR_ACKERMANN_PW_PC_34];
-    const real_t pc_35 = pw[CAR_ACKERMANN_PW_PC_35];
-    const real_t pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
-    const real_t pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_pos_z = x[CAR_ACKERMANN_X_POS_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const car_ackermann_real x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const car_ackermann_real x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const car_ackermann_real x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const car_ackermann_real x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const car_ackermann_real x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const car_ackermann_real x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const car_ackermann_real x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const car_ackermann_real x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const car_ackermann_real x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const car_ackermann_real p_mc = pw[CAR_ACKERMANN_PW_P_MC];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_mw = pw[CAR_ACKERMANN_PW_P_MW];
+    const car_ackermann_real p_Iwd = pw[CAR_ACKERMANN_PW_P_IWD];
+    const car_ackermann_real p_g = pw[CAR_ACKERMANN_PW_P_G];
+    const car_ackermann_real b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const car_ackermann_real b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const car_ackermann_real b0_I00 = pw[CAR_ACKERMANN_PW_B0_I00];
+    const car_ackermann_real b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const car_ackermann_real b0_I11 = pw[CAR_ACKERMANN_PW_B0_I11];
+    const car_ackermann_real b0_I22 = pw[CAR_ACKERMANN_PW_B0_I22];
+    const car_ackermann_real pc_30 = pw[CAR_ACKERMANN_PW_PC_30];
+    const car_ackermann_real pc_31 = pw[CAR_ACKERMANN_PW_PC_31];
+    const car_ackermann_real pc_32 = pw[CAR_ACKERMANN_PW_PC_32];
+    const car_ackermann_real pc_33 = pw[CAR_ACKERMANN_PW_PC_33];
+    const car_ackermann_real pc_34 = pw[CAR_ACKERMANN_PW_PC_34];
+    const car_ackermann_real pc_35 = pw[CAR_ACKERMANN_PW_PC_35];
+    const car_ackermann_real pc_36 = pw[CAR_ACKERMANN_PW_PC_36];
+    const car_ackermann_real pc_37 = pw[CAR_ACKERMANN_PW_PC_37];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
-        const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t t7 = p_d*up0_y;
+        const car_ackermann_real c3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real s3 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real c4 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real s4 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real t7 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t7;
-        const real_t b2_z = -t7;
-        const real_t b3_z = t7 + (up0_x*p_wb);
-        const real_t b4_z = -t7 + (up0_x*p_wb);
-        const real_t t3 = x_Omega0z*p_d;
-        const real_t t4 = x_V0x - t3;
+        const car_ackermann_real b1_z = t7;
+        const car_ackermann_real b2_z = -t7;
+        const car_ackermann_real b3_z = t7 + (up0_x*p_wb);
+        const car_ackermann_real b4_z = -t7 + (up0_x*p_wb);
+        const car_ackermann_real t3 = x_Omega0z*p_d;
+        const car_ackermann_real t4 = x_V0x - t3;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = t4;
-        const real_t t5 = x_Omega0x*p_d;
-        const real_t t6 = x_V0z + t5;
-        const real_t b1_Vpy = -t6;
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t t8 = x_V0x + t3;
-        const real_t b2_Vpx = t8;
-        const real_t t9 = -x_V0z + t5;
-        const real_t b2_Vpy = t9;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t t10 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t b3_Vpx = (c3*t4) + (s3*t10);
-        const real_t b3_Vpy = (c3*t10) - (s3*t4);
-        const real_t t11 = x_Omega0y*p_wb;
-        const real_t b3_Vpz = -t11 + t6;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_dFLdot;
-        const real_t b4_Vpx = (c4*t8) + (s4*t10);
-        const real_t b4_Vpy = (c4*t10) - (s4*t8);
-        const real_t b4_Vpz = -t11 - t9;
-        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
-        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
-        const real_t b4_Wz = x_Omega0z + x_dFRdot;
-        const real_t b5_Wz = b3_Wpy + x_rFLdot;
-        const real_t b6_Wz = b4_Wpy + x_rFRdot;
-        const real_t t12 = (b3_Vpx*b3_Vpx);
-        const real_t t13 = (b3_Vpy*b3_Vpy);
-        const real_t t14 = (b3_Vpz*b3_Vpz);
-        const real_t t15 = (b3_Wpx*b3_Wpx);
-        const real_t t16 = (b3_Wz*b3_Wz);
-        const real_t t17 = (b4_Vpx*b4_Vpx);
-        const real_t t18 = (b4_Vpy*b4_Vpy);
-        const real_t t19 = (b4_Vpz*b4_Vpz);
-        const real_t t20 = (b4_Wpx*b4_Wpx);
-        const real_t t21 = (b4_Wz*b4_Wz);
+        const car_ackermann_real b1_Vpx = t4;
+        const car_ackermann_real t5 = x_Omega0x*p_d;
+        const car_ackermann_real t6 = x_V0z + t5;
+        const car_ackermann_real b1_Vpy = -t6;
+        const car_ackermann_real b1_Wz = x_Omega0y + x_rRLdot;
+        const car_ackermann_real t8 = x_V0x + t3;
+        const car_ackermann_real b2_Vpx = t8;
+        const car_ackermann_real t9 = -x_V0z + t5;
+        const car_ackermann_real b2_Vpy = t9;
+        const car_ackermann_real b2_Wz = x_Omega0y + x_rRRdot;
+        const car_ackermann_real t10 = (x_Omega0z*p_wb) + x_V0y;
+        const car_ackermann_real b3_Vpx = (c3*t4) + (s3*t10);
+        const car_ackermann_real b3_Vpy = (c3*t10) - (s3*t4);
+        const car_ackermann_real t11 = x_Omega0y*p_wb;
+        const car_ackermann_real b3_Vpz = -t11 + t6;
+        const car_ackermann_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const car_ackermann_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const car_ackermann_real b3_Wz = x_Omega0z + x_dFLdot;
+        const car_ackermann_real b4_Vpx = (c4*t8) + (s4*t10);
+        const car_ackermann_real b4_Vpy = (c4*t10) - (s4*t8);
+        const car_ackermann_real b4_Vpz = -t11 - t9;
+        const car_ackermann_real b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+        const car_ackermann_real b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
+        const car_ackermann_real b4_Wz = x_Omega0z + x_dFRdot;
+        const car_ackermann_real b5_Wz = b3_Wpy + x_rFLdot;
+        const car_ackermann_real b6_Wz = b4_Wpy + x_rFRdot;
+        const car_ackermann_real t12 = (b3_Vpx*b3_Vpx);
+        const car_ackermann_real t13 = (b3_Vpy*b3_Vpy);
+        const car_ackermann_real t14 = (b3_Vpz*b3_Vpz);
+        const car_ackermann_real t15 = (b3_Wpx*b3_Wpx);
+        const car_ackermann_real t16 = (b3_Wz*b3_Wz);
+        const car_ackermann_real t17 = (b4_Vpx*b4_Vpx);
+        const car_ackermann_real t18 = (b4_Vpy*b4_Vpy);
+        const car_ackermann_real t19 = (b4_Vpz*b4_Vpz);
+        const car_ackermann_real t20 = (b4_Wpx*b4_Wpx);
+        const car_ackermann_real t21 = (b4_Wz*b4_Wz);
         /* energy */
-        const real_t T = (p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mc))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_mc))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_mc))) + (pc_30*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21)) + (pc_31*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz))) + (pc_32*(t15 + t16 + t20 + t21)) + (pc_33*(t12 + t13 + t14 + t17 + t18 + t19)) + (pc_34*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19));
-        const real_t t22 = b3_z + x_pos_z;
-        const real_t t23 = b4_z + x_pos_z;
-        const real_t V = ((x_dFL*x_dFL)*pc_35) + (p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_mc*x_pos_z))) + (pc_36*(t22 + t23)) + (pc_37*(b1_z + b2_z + (2.0*x_pos_z) + t22 + t23));
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const car_ackermann_real T = (p_Iwd*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z))) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mc))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_mc))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_mc))) + (pc_30*((b3_Wpy*b3_Wpy) + (b4_Wpy*b4_Wpy) + t15 + t16 + t20 + t21)) + (pc_31*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b5_Wz*b5_Wz) + (b6_Wz*b6_Wz))) + (pc_32*(t15 + t16 + t20 + t21)) + (pc_33*(t12 + t13 + t14 + t17 + t18 + t19)) + (pc_34*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + t12 + t13 + t14 + t17 + t18 + t19));
+        const car_ackermann_real t22 = b3_z + x_pos_z;
+        const car_ackermann_real t23 = b4_z + x_pos_z;
+        const car_ackermann_real V = ((x_dFL*x_dFL)*pc_35) + (p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_mc*x_pos_z))) + (pc_36*(t22 + t23)) + (pc_37*(b1_z + b2_z + (2.0*x_pos_z) + t22 + t23));
+        const car_ackermann_real out0_ = T;  /* T */
+        const car_ackermann_real out1_ = V;  /* V */
+        const car_ackermann_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const car_ackermann_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
         energy[CAR_ACKERMANN_ENERGY_T] = out0_;
         energy[CAR_ACKERMANN_ENERGY_V] = out1_;
@@ -1299,165 +1297,165 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 214 before CSE, 171 after. */
-int car_ackermann_residuals(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t velocity[CAR_ACKERMANN_NLAMBDA])
+int car_ackermann_residuals(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real velocity[CAR_ACKERMANN_NLAMBDA])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_pos_z = x[CAR_ACKERMANN_X_POS_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_pos_z = x[CAR_ACKERMANN_X_POS_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const car_ackermann_real x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const car_ackermann_real x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const car_ackermann_real x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const car_ackermann_real x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const car_ackermann_real x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const car_ackermann_real x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const car_ackermann_real x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const car_ackermann_real x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const car_ackermann_real x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t10 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t10 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t10;
-        const real_t t11 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t11;
-        const real_t t14 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t14;
-        const real_t t15 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t15;
-        const real_t t7 = p_d*up0_y;
+        const car_ackermann_real c3 = t10;
+        const car_ackermann_real t11 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t11;
+        const car_ackermann_real t14 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t14;
+        const car_ackermann_real t15 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t15;
+        const car_ackermann_real t7 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t7;
-        const real_t b2_z = -t7;
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_z = t7 + (up0_x*p_wb);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t b4_z = -t7 + (up0_x*p_wb);
-        const real_t t16 = (up0_z*up0_z);
-        const real_t t17 = t16 + (up0_x*up0_x);
+        const car_ackermann_real b1_z = t7;
+        const car_ackermann_real b2_z = -t7;
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b3_z = t7 + (up0_x*p_wb);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real b4_z = -t7 + (up0_x*p_wb);
+        const car_ackermann_real t16 = (up0_z*up0_z);
+        const car_ackermann_real t17 = t16 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t17;
+        const car_ackermann_real rl_d2 = t17;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t17;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t17;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t16;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t16;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t16;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t16;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Px = -b4_upx*fr_k;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t18 = pc_20*t15;
-        const real_t t19 = x_dFL - x_dFR;
-        const real_t t20 = p_wb*CAR_ACKERMANN_COS(t19);
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Px = -b4_upx*fr_k;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t18 = pc_20*t15;
+        const car_ackermann_real t19 = x_dFL - x_dFR;
+        const car_ackermann_real t20 = p_wb*CAR_ACKERMANN_COS(t19);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t ackermann_C0_8 = (t10*t18) + t20;
-        const real_t ackermann_C0_9 = (pc_20*t11*t14) - t20;
-        const real_t t3 = x_Omega0z*p_d;
-        const real_t t4 = x_V0x - t3;
+        const car_ackermann_real ackermann_C0_8 = (t10*t18) + t20;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t11*t14) - t20;
+        const car_ackermann_real t3 = x_Omega0z*p_d;
+        const car_ackermann_real t4 = x_V0x - t3;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = t4;
-        const real_t t5 = x_Omega0x*p_d;
-        const real_t t6 = x_V0z + t5;
-        const real_t b1_Vpy = -t6;
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t t8 = x_V0x + t3;
-        const real_t b2_Vpx = t8;
-        const real_t t9 = -x_V0z + t5;
-        const real_t b2_Vpy = t9;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t t12 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t b3_Vpx = (c3*t4) + (s3*t12);
-        const real_t b3_Vpy = (c3*t12) - (s3*t4);
-        const real_t t13 = x_Omega0y*p_wb;
-        const real_t b3_Vpz = -t13 + t6;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_dFLdot;
-        const real_t b4_Vpx = (c4*t8) + (s4*t12);
-        const real_t b4_Vpy = (c4*t12) - (s4*t8);
-        const real_t b4_Vpz = -t13 - t9;
-        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
-        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
-        const real_t b4_Wz = x_Omega0z + x_dFRdot;
-        const real_t b5_Wz = b3_Wpy + x_rFLdot;
-        const real_t b6_Wz = b4_Wpy + x_rFRdot;
+        const car_ackermann_real b1_Vpx = t4;
+        const car_ackermann_real t5 = x_Omega0x*p_d;
+        const car_ackermann_real t6 = x_V0z + t5;
+        const car_ackermann_real b1_Vpy = -t6;
+        const car_ackermann_real b1_Wz = x_Omega0y + x_rRLdot;
+        const car_ackermann_real t8 = x_V0x + t3;
+        const car_ackermann_real b2_Vpx = t8;
+        const car_ackermann_real t9 = -x_V0z + t5;
+        const car_ackermann_real b2_Vpy = t9;
+        const car_ackermann_real b2_Wz = x_Omega0y + x_rRRdot;
+        const car_ackermann_real t12 = (x_Omega0z*p_wb) + x_V0y;
+        const car_ackermann_real b3_Vpx = (c3*t4) + (s3*t12);
+        const car_ackermann_real b3_Vpy = (c3*t12) - (s3*t4);
+        const car_ackermann_real t13 = x_Omega0y*p_wb;
+        const car_ackermann_real b3_Vpz = -t13 + t6;
+        const car_ackermann_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const car_ackermann_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const car_ackermann_real b3_Wz = x_Omega0z + x_dFLdot;
+        const car_ackermann_real b4_Vpx = (c4*t8) + (s4*t12);
+        const car_ackermann_real b4_Vpy = (c4*t12) - (s4*t8);
+        const car_ackermann_real b4_Vpz = -t13 - t9;
+        const car_ackermann_real b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+        const car_ackermann_real b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
+        const car_ackermann_real b4_Wz = x_Omega0z + x_dFRdot;
+        const car_ackermann_real b5_Wz = b3_Wpy + x_rFLdot;
+        const car_ackermann_real b6_Wz = b4_Wpy + x_rFRdot;
         /* contact point velocities and heights */
-        const real_t rl_vPx = b1_Vpx - (b1_Wz*rl_Py);
-        const real_t rl_vPy = b1_Vpy + (b1_Wz*rl_Px);
-        const real_t rl_vPz = (x_Omega0x*rl_Py) + (x_Omega0z*rl_Px) + x_V0y;
-        const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
-        const real_t rr_vPx = b2_Vpx - (b2_Wz*rr_Py);
-        const real_t rr_vPy = b2_Vpy + (b2_Wz*rr_Px);
-        const real_t rr_vPz = (x_Omega0x*rr_Py) + (x_Omega0z*rr_Px) + x_V0y;
-        const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
-        const real_t fl_vPx = b3_Vpx - (b5_Wz*fl_Py);
-        const real_t fl_vPy = -b3_Vpz + (b5_Wz*fl_Px);
-        const real_t fl_vPz = b3_Vpy + (b3_Wpx*fl_Py) + (b3_Wz*fl_Px);
-        const real_t fl_height = (b3_upx*fl_Px) + b3_z - (fl_Py*up0_z) + x_pos_z;
-        const real_t fr_vPx = b4_Vpx - (b6_Wz*fr_Py);
-        const real_t fr_vPy = -b4_Vpz + (b6_Wz*fr_Px);
-        const real_t fr_vPz = b4_Vpy + (b4_Wpx*fr_Py) + (b4_Wz*fr_Px);
-        const real_t fr_height = (b4_upx*fr_Px) + b4_z - (fr_Py*up0_z) + x_pos_z;
+        const car_ackermann_real rl_vPx = b1_Vpx - (b1_Wz*rl_Py);
+        const car_ackermann_real rl_vPy = b1_Vpy + (b1_Wz*rl_Px);
+        const car_ackermann_real rl_vPz = (x_Omega0x*rl_Py) + (x_Omega0z*rl_Px) + x_V0y;
+        const car_ackermann_real rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+        const car_ackermann_real rr_vPx = b2_Vpx - (b2_Wz*rr_Py);
+        const car_ackermann_real rr_vPy = b2_Vpy + (b2_Wz*rr_Px);
+        const car_ackermann_real rr_vPz = (x_Omega0x*rr_Py) + (x_Omega0z*rr_Px) + x_V0y;
+        const car_ackermann_real rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+        const car_ackermann_real fl_vPx = b3_Vpx - (b5_Wz*fl_Py);
+        const car_ackermann_real fl_vPy = -b3_Vpz + (b5_Wz*fl_Px);
+        const car_ackermann_real fl_vPz = b3_Vpy + (b3_Wpx*fl_Py) + (b3_Wz*fl_Px);
+        const car_ackermann_real fl_height = (b3_upx*fl_Px) + b3_z - (fl_Py*up0_z) + x_pos_z;
+        const car_ackermann_real fr_vPx = b4_Vpx - (b6_Wz*fr_Py);
+        const car_ackermann_real fr_vPy = -b4_Vpz + (b6_Wz*fr_Px);
+        const car_ackermann_real fr_vPz = b4_Vpy + (b4_Wpx*fr_Py) + (b4_Wz*fr_Px);
+        const car_ackermann_real fr_height = (b4_upx*fr_Px) + b4_z - (fr_Py*up0_z) + x_pos_z;
         /* couplings: their residuals phi(r) and rates (d phi / d r) rdot */
-        const real_t ackermann_vphi = (ackermann_C0_8*x_dFLdot) + (ackermann_C0_9*x_dFRdot);
-        const real_t ackermann_phi = (t11*t18) + (p_wb*CAR_ACKERMANN_SIN(t19));
-        const real_t out0_ = rl_height;  /* height_rl */
-        const real_t out1_ = rr_height;  /* height_rr */
-        const real_t out2_ = fl_height;  /* height_fl */
-        const real_t out3_ = fr_height;  /* height_fr */
-        const real_t out4_ = ackermann_phi;  /* phi_ackermann */
-        const real_t out5_ = rl_vPx;  /* cv_rl_x */
-        const real_t out6_ = rl_vPy;  /* cv_rl_y */
-        const real_t out7_ = rl_vPz;  /* cv_rl_z */
-        const real_t out8_ = rr_vPx;  /* cv_rr_x */
-        const real_t out9_ = rr_vPy;  /* cv_rr_y */
-        const real_t out10_ = rr_vPz;  /* cv_rr_z */
-        const real_t out11_ = fl_vPx;  /* cv_fl_x */
-        const real_t out12_ = fl_vPy;  /* cv_fl_y */
-        const real_t out13_ = fl_vPz;  /* cv_fl_z */
-        const real_t out14_ = fr_vPx;  /* cv_fr_x */
-        const real_t out15_ = fr_vPy;  /* cv_fr_y */
-        const real_t out16_ = fr_vPz;  /* cv_fr_z */
-        const real_t out17_ = ackermann_vphi;  /* cv_ackermann_phi */
+        const car_ackermann_real ackermann_vphi = (ackermann_C0_8*x_dFLdot) + (ackermann_C0_9*x_dFRdot);
+        const car_ackermann_real ackermann_phi = (t11*t18) + (p_wb*CAR_ACKERMANN_SIN(t19));
+        const car_ackermann_real out0_ = rl_height;  /* height_rl */
+        const car_ackermann_real out1_ = rr_height;  /* height_rr */
+        const car_ackermann_real out2_ = fl_height;  /* height_fl */
+        const car_ackermann_real out3_ = fr_height;  /* height_fr */
+        const car_ackermann_real out4_ = ackermann_phi;  /* phi_ackermann */
+        const car_ackermann_real out5_ = rl_vPx;  /* cv_rl_x */
+        const car_ackermann_real out6_ = rl_vPy;  /* cv_rl_y */
+        const car_ackermann_real out7_ = rl_vPz;  /* cv_rl_z */
+        const car_ackermann_real out8_ = rr_vPx;  /* cv_rr_x */
+        const car_ackermann_real out9_ = rr_vPy;  /* cv_rr_y */
+        const car_ackermann_real out10_ = rr_vPz;  /* cv_rr_z */
+        const car_ackermann_real out11_ = fl_vPx;  /* cv_fl_x */
+        const car_ackermann_real out12_ = fl_vPy;  /* cv_fl_y */
+        const car_ackermann_real out13_ = fl_vPz;  /* cv_fl_z */
+        const car_ackermann_real out14_ = fr_vPx;  /* cv_fr_x */
+        const car_ackermann_real out15_ = fr_vPy;  /* cv_fr_y */
+        const car_ackermann_real out16_ = fr_vPz;  /* cv_fr_z */
+        const car_ackermann_real out17_ = ackermann_vphi;  /* cv_ackermann_phi */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
         holonomic[CAR_ACKERMANN_HOL_HEIGHT_RL] = out0_;
@@ -1486,181 +1484,181 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll, dFR).
  * Operations: 270 before CSE, 229 after. */
-int car_ackermann_holonomic_jacobian(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t holonomic[CAR_ACKERMANN_NHOL], real_t jacobian[CAR_ACKERMANN_NHOL_JAC])
+int car_ackermann_holonomic_jacobian(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real holonomic[CAR_ACKERMANN_NHOL], car_ackermann_real jacobian[CAR_ACKERMANN_NHOL_JAC])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_pos_z = x[CAR_ACKERMANN_X_POS_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_pos_z = x[CAR_ACKERMANN_X_POS_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
-        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t4;
-        const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t5;
-        const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t6;
-        const real_t t3 = p_d*up0_y;
+        const car_ackermann_real c3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t4;
+        const car_ackermann_real t5 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t5;
+        const car_ackermann_real t6 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t6;
+        const car_ackermann_real t3 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t3;
-        const real_t b2_z = -t3;
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_z = t3 + (up0_x*p_wb);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t b4_z = -t3 + (up0_x*p_wb);
-        const real_t t7 = (up0_z*up0_z);
-        const real_t t8 = t7 + (up0_x*up0_x);
+        const car_ackermann_real b1_z = t3;
+        const car_ackermann_real b2_z = -t3;
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b3_z = t3 + (up0_x*p_wb);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real b4_z = -t3 + (up0_x*p_wb);
+        const car_ackermann_real t7 = (up0_z*up0_z);
+        const car_ackermann_real t8 = t7 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t8;
+        const car_ackermann_real rl_d2 = t8;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t t9 = rl_k*up0_x;
-        const real_t rl_Px = -t9;
-        const real_t t10 = rl_k*up0_z;
-        const real_t rl_Py = t10;
-        const real_t rr_d2 = t8;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real t9 = rl_k*up0_x;
+        const car_ackermann_real rl_Px = -t9;
+        const car_ackermann_real t10 = rl_k*up0_z;
+        const car_ackermann_real rl_Py = t10;
+        const car_ackermann_real rr_d2 = t8;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t t11 = rr_k*up0_x;
-        const real_t rr_Px = -t11;
-        const real_t t12 = rr_k*up0_z;
-        const real_t rr_Py = t12;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t7;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real t11 = rr_k*up0_x;
+        const car_ackermann_real rr_Px = -t11;
+        const car_ackermann_real t12 = rr_k*up0_z;
+        const car_ackermann_real rr_Py = t12;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t7;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t7;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t7;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Px = -b4_upx*fr_k;
-        const real_t fr_Py = fr_k*up0_z;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Px = -b4_upx*fr_k;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
         /* contact point velocities and heights */
-        const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
-        const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
-        const real_t fl_height = (b3_upx*fl_Px) + b3_z - (fl_Py*up0_z) + x_pos_z;
-        const real_t fr_height = (b4_upx*fr_Px) + b4_z - (fr_Py*up0_z) + x_pos_z;
-        const real_t t13 = pc_20*t4;
-        const real_t t14 = x_dFL - x_dFR;
+        const car_ackermann_real rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+        const car_ackermann_real rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+        const car_ackermann_real fl_height = (b3_upx*fl_Px) + b3_z - (fl_Py*up0_z) + x_pos_z;
+        const car_ackermann_real fr_height = (b4_upx*fr_Px) + b4_z - (fr_Py*up0_z) + x_pos_z;
+        const car_ackermann_real t13 = pc_20*t4;
+        const car_ackermann_real t14 = x_dFL - x_dFR;
         /* couplings: their residuals phi(r) and rates (d phi / d r) rdot */
-        const real_t ackermann_phi = (t13*t6) + (p_wb*CAR_ACKERMANN_SIN(t14));
+        const car_ackermann_real ackermann_phi = (t13*t6) + (p_wb*CAR_ACKERMANN_SIN(t14));
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_rl_Px = t10;
-        const real_t dpitch_rl_Py = t9;
-        const real_t dpitch_rl_height = (up0_x*(dpitch_rl_Px - rl_Py)) + (up0_z*(-dpitch_rl_Py - rl_Px));
-        const real_t t15 = p_d*up0_z;
-        const real_t droll_b1_z = t15;
-        const real_t t16 = up0_y*up0_z;
-        const real_t droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t16;
-        const real_t droll_rl_k = droll_rl_inv*p_r;
-        const real_t droll_rl_Px = -droll_rl_k*up0_x;
-        const real_t droll_rl_Py = (droll_rl_k*up0_z) - (rl_k*up0_y);
-        const real_t droll_rl_height = droll_b1_z + (droll_rl_Px*up0_x) - (droll_rl_Py*up0_z) + (rl_Py*up0_y);
-        const real_t dpitch_rr_Px = t12;
-        const real_t dpitch_rr_Py = t11;
-        const real_t dpitch_rr_height = (up0_x*(dpitch_rr_Px - rr_Py)) + (up0_z*(-dpitch_rr_Py - rr_Px));
-        const real_t t17 = -t15;
-        const real_t droll_b2_z = t17;
-        const real_t droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t16;
-        const real_t droll_rr_k = droll_rr_inv*p_r;
-        const real_t droll_rr_Px = -droll_rr_k*up0_x;
-        const real_t droll_rr_Py = (droll_rr_k*up0_z) - (rr_k*up0_y);
-        const real_t droll_rr_height = droll_b2_z + (droll_rr_Px*up0_x) - (droll_rr_Py*up0_z) + (rr_Py*up0_y);
-        const real_t dpitch_b3_upx = -c3*up0_z;
-        const real_t t18 = -up0_z*p_wb;
-        const real_t dpitch_b3_z = t18;
-        const real_t t19 = (fl_inv*fl_inv*fl_inv);
-        const real_t t20 = up0_x*up0_z;
-        const real_t dpitch_fl_inv = -t19*((b3_upx*dpitch_b3_upx) + t20);
-        const real_t dpitch_fl_k = dpitch_fl_inv*p_r;
-        const real_t dpitch_fl_Px = -(b3_upx*dpitch_fl_k) - (dpitch_b3_upx*fl_k);
-        const real_t dpitch_fl_Py = (dpitch_fl_k*up0_z) + (fl_k*up0_x);
-        const real_t dpitch_fl_height = (b3_upx*dpitch_fl_Px) + (dpitch_b3_upx*fl_Px) + dpitch_b3_z - (dpitch_fl_Py*up0_z) - (fl_Py*up0_x);
-        const real_t droll_b3_upx = s3*up0_z;
-        const real_t droll_b3_z = t15;
-        const real_t t21 = -t16;
-        const real_t droll_fl_inv = -t19*((b3_upx*droll_b3_upx) + t21);
-        const real_t droll_fl_k = droll_fl_inv*p_r;
-        const real_t droll_fl_Px = -(b3_upx*droll_fl_k) - (droll_b3_upx*fl_k);
-        const real_t droll_fl_Py = (droll_fl_k*up0_z) - (fl_k*up0_y);
-        const real_t droll_fl_height = (b3_upx*droll_fl_Px) + (droll_b3_upx*fl_Px) + droll_b3_z - (droll_fl_Py*up0_z) + (fl_Py*up0_y);
-        const real_t dpitch_b4_upx = -c4*up0_z;
-        const real_t dpitch_b4_z = t18;
-        const real_t t22 = (fr_inv*fr_inv*fr_inv);
-        const real_t dpitch_fr_inv = -t22*((b4_upx*dpitch_b4_upx) + t20);
-        const real_t dpitch_fr_k = dpitch_fr_inv*p_r;
-        const real_t dpitch_fr_Px = -(b4_upx*dpitch_fr_k) - (dpitch_b4_upx*fr_k);
-        const real_t dpitch_fr_Py = (dpitch_fr_k*up0_z) + (fr_k*up0_x);
-        const real_t dpitch_fr_height = (b4_upx*dpitch_fr_Px) + (dpitch_b4_upx*fr_Px) + dpitch_b4_z - (dpitch_fr_Py*up0_z) - (fr_Py*up0_x);
-        const real_t droll_b4_upx = s4*up0_z;
-        const real_t droll_b4_z = t17;
-        const real_t droll_fr_inv = -t22*((b4_upx*droll_b4_upx) + t21);
-        const real_t droll_fr_k = droll_fr_inv*p_r;
-        const real_t droll_fr_Px = -(b4_upx*droll_fr_k) - (droll_b4_upx*fr_k);
-        const real_t droll_fr_Py = (droll_fr_k*up0_z) - (fr_k*up0_y);
-        const real_t droll_fr_height = (b4_upx*droll_fr_Px) + (droll_b4_upx*fr_Px) + droll_b4_z - (droll_fr_Py*up0_z) + (fr_Py*up0_y);
-        const real_t dfree10_c4 = -t6;
-        const real_t dfree10_s4 = t5;
-        const real_t dfree10_b4_upx = (dfree10_c4*up0_x) + (dfree10_s4*up0_y);
-        const real_t dfree10_fr_inv = -b4_upx*dfree10_b4_upx*t22;
-        const real_t dfree10_fr_k = dfree10_fr_inv*p_r;
-        const real_t dfree10_fr_Px = -(b4_upx*dfree10_fr_k) - (dfree10_b4_upx*fr_k);
-        const real_t dfree10_fr_Py = dfree10_fr_k*up0_z;
-        const real_t dfree10_fr_height = (b4_upx*dfree10_fr_Px) + (dfree10_b4_upx*fr_Px) - (dfree10_fr_Py*up0_z);
-        const real_t dfree10_ackermann_phi = (t13*t5) - (p_wb*CAR_ACKERMANN_COS(t14));
-        const real_t out0_ = rl_height;  /* height_rl */
-        const real_t out1_ = rr_height;  /* height_rr */
-        const real_t out2_ = fl_height;  /* height_fl */
-        const real_t out3_ = fr_height;  /* height_fr */
-        const real_t out4_ = ackermann_phi;  /* phi_ackermann */
-        const real_t out5_ = 1.0;
-        const real_t out6_ = dpitch_rl_height;
-        const real_t out7_ = droll_rl_height;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 1.0;
-        const real_t out10_ = dpitch_rr_height;
-        const real_t out11_ = droll_rr_height;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 1.0;
-        const real_t out14_ = dpitch_fl_height;
-        const real_t out15_ = droll_fl_height;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 1.0;
-        const real_t out18_ = dpitch_fr_height;
-        const real_t out19_ = droll_fr_height;
-        const real_t out20_ = dfree10_fr_height;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = dfree10_ackermann_phi;
+        const car_ackermann_real dpitch_rl_Px = t10;
+        const car_ackermann_real dpitch_rl_Py = t9;
+        const car_ackermann_real dpitch_rl_height = (up0_x*(dpitch_rl_Px - rl_Py)) + (up0_z*(-dpitch_rl_Py - rl_Px));
+        const car_ackermann_real t15 = p_d*up0_z;
+        const car_ackermann_real droll_b1_z = t15;
+        const car_ackermann_real t16 = up0_y*up0_z;
+        const car_ackermann_real droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t16;
+        const car_ackermann_real droll_rl_k = droll_rl_inv*p_r;
+        const car_ackermann_real droll_rl_Px = -droll_rl_k*up0_x;
+        const car_ackermann_real droll_rl_Py = (droll_rl_k*up0_z) - (rl_k*up0_y);
+        const car_ackermann_real droll_rl_height = droll_b1_z + (droll_rl_Px*up0_x) - (droll_rl_Py*up0_z) + (rl_Py*up0_y);
+        const car_ackermann_real dpitch_rr_Px = t12;
+        const car_ackermann_real dpitch_rr_Py = t11;
+        const car_ackermann_real dpitch_rr_height = (up0_x*(dpitch_rr_Px - rr_Py)) + (up0_z*(-dpitch_rr_Py - rr_Px));
+        const car_ackermann_real t17 = -t15;
+        const car_ackermann_real droll_b2_z = t17;
+        const car_ackermann_real droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t16;
+        const car_ackermann_real droll_rr_k = droll_rr_inv*p_r;
+        const car_ackermann_real droll_rr_Px = -droll_rr_k*up0_x;
+        const car_ackermann_real droll_rr_Py = (droll_rr_k*up0_z) - (rr_k*up0_y);
+        const car_ackermann_real droll_rr_height = droll_b2_z + (droll_rr_Px*up0_x) - (droll_rr_Py*up0_z) + (rr_Py*up0_y);
+        const car_ackermann_real dpitch_b3_upx = -c3*up0_z;
+        const car_ackermann_real t18 = -up0_z*p_wb;
+        const car_ackermann_real dpitch_b3_z = t18;
+        const car_ackermann_real t19 = (fl_inv*fl_inv*fl_inv);
+        const car_ackermann_real t20 = up0_x*up0_z;
+        const car_ackermann_real dpitch_fl_inv = -t19*((b3_upx*dpitch_b3_upx) + t20);
+        const car_ackermann_real dpitch_fl_k = dpitch_fl_inv*p_r;
+        const car_ackermann_real dpitch_fl_Px = -(b3_upx*dpitch_fl_k) - (dpitch_b3_upx*fl_k);
+        const car_ackermann_real dpitch_fl_Py = (dpitch_fl_k*up0_z) + (fl_k*up0_x);
+        const car_ackermann_real dpitch_fl_height = (b3_upx*dpitch_fl_Px) + (dpitch_b3_upx*fl_Px) + dpitch_b3_z - (dpitch_fl_Py*up0_z) - (fl_Py*up0_x);
+        const car_ackermann_real droll_b3_upx = s3*up0_z;
+        const car_ackermann_real droll_b3_z = t15;
+        const car_ackermann_real t21 = -t16;
+        const car_ackermann_real droll_fl_inv = -t19*((b3_upx*droll_b3_upx) + t21);
+        const car_ackermann_real droll_fl_k = droll_fl_inv*p_r;
+        const car_ackermann_real droll_fl_Px = -(b3_upx*droll_fl_k) - (droll_b3_upx*fl_k);
+        const car_ackermann_real droll_fl_Py = (droll_fl_k*up0_z) - (fl_k*up0_y);
+        const car_ackermann_real droll_fl_height = (b3_upx*droll_fl_Px) + (droll_b3_upx*fl_Px) + droll_b3_z - (droll_fl_Py*up0_z) + (fl_Py*up0_y);
+        const car_ackermann_real dpitch_b4_upx = -c4*up0_z;
+        const car_ackermann_real dpitch_b4_z = t18;
+        const car_ackermann_real t22 = (fr_inv*fr_inv*fr_inv);
+        const car_ackermann_real dpitch_fr_inv = -t22*((b4_upx*dpitch_b4_upx) + t20);
+        const car_ackermann_real dpitch_fr_k = dpitch_fr_inv*p_r;
+        const car_ackermann_real dpitch_fr_Px = -(b4_upx*dpitch_fr_k) - (dpitch_b4_upx*fr_k);
+        const car_ackermann_real dpitch_fr_Py = (dpitch_fr_k*up0_z) + (fr_k*up0_x);
+        const car_ackermann_real dpitch_fr_height = (b4_upx*dpitch_fr_Px) + (dpitch_b4_upx*fr_Px) + dpitch_b4_z - (dpitch_fr_Py*up0_z) - (fr_Py*up0_x);
+        const car_ackermann_real droll_b4_upx = s4*up0_z;
+        const car_ackermann_real droll_b4_z = t17;
+        const car_ackermann_real droll_fr_inv = -t22*((b4_upx*droll_b4_upx) + t21);
+        const car_ackermann_real droll_fr_k = droll_fr_inv*p_r;
+        const car_ackermann_real droll_fr_Px = -(b4_upx*droll_fr_k) - (droll_b4_upx*fr_k);
+        const car_ackermann_real droll_fr_Py = (droll_fr_k*up0_z) - (fr_k*up0_y);
+        const car_ackermann_real droll_fr_height = (b4_upx*droll_fr_Px) + (droll_b4_upx*fr_Px) + droll_b4_z - (droll_fr_Py*up0_z) + (fr_Py*up0_y);
+        const car_ackermann_real dfree10_c4 = -t6;
+        const car_ackermann_real dfree10_s4 = t5;
+        const car_ackermann_real dfree10_b4_upx = (dfree10_c4*up0_x) + (dfree10_s4*up0_y);
+        const car_ackermann_real dfree10_fr_inv = -b4_upx*dfree10_b4_upx*t22;
+        const car_ackermann_real dfree10_fr_k = dfree10_fr_inv*p_r;
+        const car_ackermann_real dfree10_fr_Px = -(b4_upx*dfree10_fr_k) - (dfree10_b4_upx*fr_k);
+        const car_ackermann_real dfree10_fr_Py = dfree10_fr_k*up0_z;
+        const car_ackermann_real dfree10_fr_height = (b4_upx*dfree10_fr_Px) + (dfree10_b4_upx*fr_Px) - (dfree10_fr_Py*up0_z);
+        const car_ackermann_real dfree10_ackermann_phi = (t13*t5) - (p_wb*CAR_ACKERMANN_COS(t14));
+        const car_ackermann_real out0_ = rl_height;  /* height_rl */
+        const car_ackermann_real out1_ = rr_height;  /* height_rr */
+        const car_ackermann_real out2_ = fl_height;  /* height_fl */
+        const car_ackermann_real out3_ = fr_height;  /* height_fr */
+        const car_ackermann_real out4_ = ackermann_phi;  /* phi_ackermann */
+        const car_ackermann_real out5_ = 1.0;
+        const car_ackermann_real out6_ = dpitch_rl_height;
+        const car_ackermann_real out7_ = droll_rl_height;
+        const car_ackermann_real out8_ = 0.0;
+        const car_ackermann_real out9_ = 1.0;
+        const car_ackermann_real out10_ = dpitch_rr_height;
+        const car_ackermann_real out11_ = droll_rr_height;
+        const car_ackermann_real out12_ = 0.0;
+        const car_ackermann_real out13_ = 1.0;
+        const car_ackermann_real out14_ = dpitch_fl_height;
+        const car_ackermann_real out15_ = droll_fl_height;
+        const car_ackermann_real out16_ = 0.0;
+        const car_ackermann_real out17_ = 1.0;
+        const car_ackermann_real out18_ = dpitch_fr_height;
+        const car_ackermann_real out19_ = droll_fr_height;
+        const car_ackermann_real out20_ = dfree10_fr_height;
+        const car_ackermann_real out21_ = 0.0;
+        const car_ackermann_real out22_ = 0.0;
+        const car_ackermann_real out23_ = 0.0;
+        const car_ackermann_real out24_ = dfree10_ackermann_phi;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + out24_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
@@ -1697,160 +1695,160 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 573 before CSE, 173 after. */
-int car_ackermann_outputs(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t y[CAR_ACKERMANN_NY])
+int car_ackermann_outputs(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real y[CAR_ACKERMANN_NY])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_pos_x = x[CAR_ACKERMANN_X_POS_X];
-    const real_t x_pos_y = x[CAR_ACKERMANN_X_POS_Y];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_pos_x = x[CAR_ACKERMANN_X_POS_X];
+    const car_ackermann_real x_pos_y = x[CAR_ACKERMANN_X_POS_Y];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const car_ackermann_real x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const car_ackermann_real x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const car_ackermann_real x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const car_ackermann_real x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const car_ackermann_real x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const car_ackermann_real x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const car_ackermann_real x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const car_ackermann_real x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const car_ackermann_real x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
+        const car_ackermann_real t1 = x_quat_y*t0;
+        const car_ackermann_real t2 = -(2.0*x_quat_x*x_quat_z) + t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_y*x_quat_y);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const car_ackermann_real up0_x = -t2;
+        const car_ackermann_real t3 = x_quat_x*t0;
+        const car_ackermann_real t4 = 2.0*x_quat_z;
+        const car_ackermann_real t5 = (x_quat_y*t4) + t3;
+        const car_ackermann_real up0_y = t5;
+        const car_ackermann_real t6 = (x_quat_y*x_quat_y);
+        const car_ackermann_real t7 = 2.0*t6;
+        const car_ackermann_real t8 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t9 = (2.0*t8) - 1.0;
+        const car_ackermann_real t10 = -t7 - t9;
+        const car_ackermann_real up0_z = t10;
+        const car_ackermann_real t11 = (x_quat_z*x_quat_z);
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
-        const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real c3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real s3 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real c4 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real s4 = CAR_ACKERMANN_SIN(x_dFR);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t t12 = (up0_z*up0_z);
-        const real_t t13 = t12 + (up0_x*up0_x);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real t12 = (up0_z*up0_z);
+        const car_ackermann_real t13 = t12 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t13;
+        const car_ackermann_real rl_d2 = t13;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t13;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t13;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t12;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t12;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t12;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t12;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Px = -b4_upx*fr_k;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t14 = x_quat_z*t0;
-        const real_t t15 = 2.0*x_quat_x*x_quat_y;
-        const real_t t16 = t14 - t15;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Px = -b4_upx*fr_k;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t14 = x_quat_z*t0;
+        const car_ackermann_real t15 = 2.0*x_quat_x*x_quat_y;
+        const car_ackermann_real t16 = t14 - t15;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t16;
-        const real_t t17 = 2.0*t11;
-        const real_t t18 = -t17 - t9;
-        const real_t Rsae11 = t18;
-        const real_t Rsae20 = t2;
-        const real_t Rsae21 = t5;
-        const real_t Rsae22 = t10;
-        const real_t t19 = -t16;
-        const real_t t20 = p_d*t19;
-        const real_t t21 = (x_quat_x*t4) + t1;
-        const real_t t22 = -t17 - t7 + 1.0;
-        const real_t t23 = t14 + t15;
-        const real_t t24 = (2.0*x_quat_y*x_quat_z) - t3;
-        const real_t t25 = p_d*t18;
-        const real_t t26 = (1.0/CAR_ACKERMANN_SQRT((t16*t16) + (t18*t18)));
-        const real_t t27 = t18*t26;
-        const real_t t28 = t16*t26;
-        const real_t t29 = p_d + (fl_Px*s3);
-        const real_t t30 = (c3*fl_Px) + p_wb;
-        const real_t t31 = (c3*t18) - (s3*t23);
-        const real_t t32 = -(c3*t19) + (s3*t22);
-        const real_t t33 = (1.0/CAR_ACKERMANN_SQRT((t31*t31) + (t32*t32)));
-        const real_t t34 = -p_d + (fr_Px*s4);
-        const real_t t35 = (c4*fr_Px) + p_wb;
-        const real_t t36 = (c4*t18) - (s4*t23);
-        const real_t t37 = -(c4*t19) + (s4*t22);
-        const real_t t38 = (1.0/CAR_ACKERMANN_SQRT((t36*t36) + (t37*t37)));
-        const real_t out0_ = CAR_ACKERMANN_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = CAR_ACKERMANN_ATAN2(Rsae21, CAR_ACKERMANN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = CAR_ACKERMANN_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = CAR_ACKERMANN_ATAN2(-rl_Py, -rl_Px) + 3.141592653589793;  /* psi_rl */
-        const real_t out4_ = CAR_ACKERMANN_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
-        const real_t out5_ = CAR_ACKERMANN_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
-        const real_t out6_ = CAR_ACKERMANN_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
-        const real_t out7_ = x_pos_x;  /* x */
-        const real_t out8_ = x_pos_y;  /* y */
-        const real_t out9_ = x_pos_x + (rl_Px*t22) - (rl_Py*t21) + t20;  /* rl_x */
-        const real_t out10_ = x_pos_y + (rl_Px*t23) - (rl_Py*t24) + t25;  /* rl_y */
-        const real_t out11_ = t27;  /* rl_hx */
-        const real_t out12_ = t28;  /* rl_hy */
-        const real_t out13_ = x_pos_x + (rr_Px*t22) - (rr_Py*t21) - t20;  /* rr_x */
-        const real_t out14_ = x_pos_y + (rr_Px*t23) - (rr_Py*t24) - t25;  /* rr_y */
-        const real_t out15_ = t27;  /* rr_hx */
-        const real_t out16_ = t28;  /* rr_hy */
-        const real_t out17_ = -(fl_Py*t21) + x_pos_x + (t19*t29) + (t22*t30);  /* fl_x */
-        const real_t out18_ = -(fl_Py*t24) + x_pos_y + (t18*t29) + (t23*t30);  /* fl_y */
-        const real_t out19_ = t31*t33;  /* fl_hx */
-        const real_t out20_ = t32*t33;  /* fl_hy */
-        const real_t out21_ = -(fr_Py*t21) + x_pos_x + (t19*t34) + (t22*t35);  /* fr_x */
-        const real_t out22_ = -(fr_Py*t24) + x_pos_y + (t18*t34) + (t23*t35);  /* fr_y */
-        const real_t out23_ = t36*t38;  /* fr_hx */
-        const real_t out24_ = t37*t38;  /* fr_hy */
-        const real_t out25_ = x_V0x;  /* V0x */
-        const real_t out26_ = x_V0y;  /* V0y */
-        const real_t out27_ = x_V0z;  /* V0z */
-        const real_t out28_ = x_Omega0x;  /* Omega0x */
-        const real_t out29_ = x_Omega0y;  /* Omega0y */
-        const real_t out30_ = x_Omega0z;  /* Omega0z */
-        const real_t out31_ = x_rRLdot;  /* rRLdot */
-        const real_t out32_ = x_rRRdot;  /* rRRdot */
-        const real_t out33_ = x_dFLdot;  /* dFLdot */
-        const real_t out34_ = x_dFRdot;  /* dFRdot */
-        const real_t out35_ = x_rFLdot;  /* rFLdot */
-        const real_t out36_ = x_rFRdot;  /* rFRdot */
+        const car_ackermann_real Rsae01 = t16;
+        const car_ackermann_real t17 = 2.0*t11;
+        const car_ackermann_real t18 = -t17 - t9;
+        const car_ackermann_real Rsae11 = t18;
+        const car_ackermann_real Rsae20 = t2;
+        const car_ackermann_real Rsae21 = t5;
+        const car_ackermann_real Rsae22 = t10;
+        const car_ackermann_real t19 = -t16;
+        const car_ackermann_real t20 = p_d*t19;
+        const car_ackermann_real t21 = (x_quat_x*t4) + t1;
+        const car_ackermann_real t22 = -t17 - t7 + 1.0;
+        const car_ackermann_real t23 = t14 + t15;
+        const car_ackermann_real t24 = (2.0*x_quat_y*x_quat_z) - t3;
+        const car_ackermann_real t25 = p_d*t18;
+        const car_ackermann_real t26 = (1.0/CAR_ACKERMANN_SQRT((t16*t16) + (t18*t18)));
+        const car_ackermann_real t27 = t18*t26;
+        const car_ackermann_real t28 = t16*t26;
+        const car_ackermann_real t29 = p_d + (fl_Px*s3);
+        const car_ackermann_real t30 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real t31 = (c3*t18) - (s3*t23);
+        const car_ackermann_real t32 = -(c3*t19) + (s3*t22);
+        const car_ackermann_real t33 = (1.0/CAR_ACKERMANN_SQRT((t31*t31) + (t32*t32)));
+        const car_ackermann_real t34 = -p_d + (fr_Px*s4);
+        const car_ackermann_real t35 = (c4*fr_Px) + p_wb;
+        const car_ackermann_real t36 = (c4*t18) - (s4*t23);
+        const car_ackermann_real t37 = -(c4*t19) + (s4*t22);
+        const car_ackermann_real t38 = (1.0/CAR_ACKERMANN_SQRT((t36*t36) + (t37*t37)));
+        const car_ackermann_real out0_ = CAR_ACKERMANN_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const car_ackermann_real out1_ = CAR_ACKERMANN_ATAN2(Rsae21, CAR_ACKERMANN_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const car_ackermann_real out2_ = CAR_ACKERMANN_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const car_ackermann_real out3_ = CAR_ACKERMANN_ATAN2(-rl_Py, -rl_Px) + 3.141592653589793;  /* psi_rl */
+        const car_ackermann_real out4_ = CAR_ACKERMANN_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
+        const car_ackermann_real out5_ = CAR_ACKERMANN_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
+        const car_ackermann_real out6_ = CAR_ACKERMANN_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
+        const car_ackermann_real out7_ = x_pos_x;  /* x */
+        const car_ackermann_real out8_ = x_pos_y;  /* y */
+        const car_ackermann_real out9_ = x_pos_x + (rl_Px*t22) - (rl_Py*t21) + t20;  /* rl_x */
+        const car_ackermann_real out10_ = x_pos_y + (rl_Px*t23) - (rl_Py*t24) + t25;  /* rl_y */
+        const car_ackermann_real out11_ = t27;  /* rl_hx */
+        const car_ackermann_real out12_ = t28;  /* rl_hy */
+        const car_ackermann_real out13_ = x_pos_x + (rr_Px*t22) - (rr_Py*t21) - t20;  /* rr_x */
+        const car_ackermann_real out14_ = x_pos_y + (rr_Px*t23) - (rr_Py*t24) - t25;  /* rr_y */
+        const car_ackermann_real out15_ = t27;  /* rr_hx */
+        const car_ackermann_real out16_ = t28;  /* rr_hy */
+        const car_ackermann_real out17_ = -(fl_Py*t21) + x_pos_x + (t19*t29) + (t22*t30);  /* fl_x */
+        const car_ackermann_real out18_ = -(fl_Py*t24) + x_pos_y + (t18*t29) + (t23*t30);  /* fl_y */
+        const car_ackermann_real out19_ = t31*t33;  /* fl_hx */
+        const car_ackermann_real out20_ = t32*t33;  /* fl_hy */
+        const car_ackermann_real out21_ = -(fr_Py*t21) + x_pos_x + (t19*t34) + (t22*t35);  /* fr_x */
+        const car_ackermann_real out22_ = -(fr_Py*t24) + x_pos_y + (t18*t34) + (t23*t35);  /* fr_y */
+        const car_ackermann_real out23_ = t36*t38;  /* fr_hx */
+        const car_ackermann_real out24_ = t37*t38;  /* fr_hy */
+        const car_ackermann_real out25_ = x_V0x;  /* V0x */
+        const car_ackermann_real out26_ = x_V0y;  /* V0y */
+        const car_ackermann_real out27_ = x_V0z;  /* V0z */
+        const car_ackermann_real out28_ = x_Omega0x;  /* Omega0x */
+        const car_ackermann_real out29_ = x_Omega0y;  /* Omega0y */
+        const car_ackermann_real out30_ = x_Omega0z;  /* Omega0z */
+        const car_ackermann_real out31_ = x_rRLdot;  /* rRLdot */
+        const car_ackermann_real out32_ = x_rRRdot;  /* rRRdot */
+        const car_ackermann_real out33_ = x_dFLdot;  /* dFLdot */
+        const car_ackermann_real out34_ = x_dFRdot;  /* dFRdot */
+        const car_ackermann_real out35_ = x_rFLdot;  /* rFLdot */
+        const car_ackermann_real out36_ = x_rFRdot;  /* rFRdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -1901,204 +1899,204 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 252 before CSE, 234 after (234 without B). */
-static int car_ackermann_velocity_completion(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t vD[CAR_ACKERMANN_ND], real_t B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN])
+static int car_ackermann_velocity_completion(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real vD[CAR_ACKERMANN_ND], car_ackermann_real B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
-    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
-    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
-    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
-    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const car_ackermann_real lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const car_ackermann_real lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const car_ackermann_real lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
+    const car_ackermann_real lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const car_ackermann_real lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const car_ackermann_real lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const car_ackermann_real lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t3 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t3;
-        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t4;
-        const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t5;
-        const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t6;
+        const car_ackermann_real c3 = t3;
+        const car_ackermann_real t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t4;
+        const car_ackermann_real t5 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t5;
+        const car_ackermann_real t6 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t6;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        const car_ackermann_real b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const car_ackermann_real b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const car_ackermann_real b4_J0_5 = (c4*p_d) + (s4*p_wb);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t t7 = (up0_z*up0_z);
-        const real_t t8 = t7 + (up0_x*up0_x);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real t7 = (up0_z*up0_z);
+        const car_ackermann_real t8 = t7 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t8;
+        const car_ackermann_real rl_d2 = t8;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t8;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t8;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t7;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t7;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t7;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t7;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t9 = fl_Py*s3;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t9 = fl_Py*s3;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t9;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t10 = c3*fl_Py;
-        const real_t fl_C2_3 = t10;
-        const real_t fl_C0_4 = -t10;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t9;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-        const real_t ackermann_C0_8 = (pc_20*t3*t6) + t11;
-        const real_t ackermann_C0_9 = (pc_20*t4*t5) - t11;
+        const car_ackermann_real fl_C0_3 = t9;
+        const car_ackermann_real fl_C1_3 = -p_d - (fl_Px*s3);
+        const car_ackermann_real t10 = c3*fl_Py;
+        const car_ackermann_real fl_C2_3 = t10;
+        const car_ackermann_real fl_C0_4 = -t10;
+        const car_ackermann_real fl_C1_4 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real fl_C2_4 = t9;
+        const car_ackermann_real fl_C2_5 = b3_J1_5 + fl_Px;
+        const car_ackermann_real fr_C0_3 = fr_Py*s4;
+        const car_ackermann_real fr_C0_4 = -c4*fr_Py;
+        const car_ackermann_real t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
+        const car_ackermann_real ackermann_C0_8 = (pc_20*t3*t6) + t11;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t4*t5) - t11;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/ackermann_C0_9);
-        const real_t lu_inv1 = -1.0/fr_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L4_2 = lu_inv2*rl_Px;
-        const real_t lu_a4_8_2 = p_d*lu_L4_2;
-        const real_t lu_inv3 = -1.0/rr_Py;
-        const real_t lu_L5_3 = lu_inv3*rr_Px;
-        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-        const real_t lu_a6_5_4 = p_d + fl_C1_3;
-        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
-        const real_t lu_L7_5 = lu_inv5*rl_Py;
-        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
-        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
-        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
-        const real_t lu_inv6 = (1.0/fl_C1_4);
-        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
-        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
-        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
-        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+        const car_ackermann_real lu_inv0 = (1.0/ackermann_C0_9);
+        const car_ackermann_real lu_inv1 = -1.0/fr_Py;
+        const car_ackermann_real lu_inv2 = -1.0/rl_Py;
+        const car_ackermann_real lu_L4_2 = lu_inv2*rl_Px;
+        const car_ackermann_real lu_a4_8_2 = p_d*lu_L4_2;
+        const car_ackermann_real lu_inv3 = -1.0/rr_Py;
+        const car_ackermann_real lu_L5_3 = lu_inv3*rr_Px;
+        const car_ackermann_real lu_a5_8_3 = -p_d*lu_L5_3;
+        const car_ackermann_real lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+        const car_ackermann_real lu_a6_5_4 = p_d + fl_C1_3;
+        const car_ackermann_real lu_L6_5 = lu_a6_5_4*lu_inv5;
+        const car_ackermann_real lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
+        const car_ackermann_real lu_L7_5 = lu_inv5*rl_Py;
+        const car_ackermann_real lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
+        const car_ackermann_real lu_L8_5 = fl_C2_3*lu_inv5;
+        const car_ackermann_real lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
+        const car_ackermann_real lu_L9_5 = fl_C0_3*lu_inv5;
+        const car_ackermann_real lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
+        const car_ackermann_real lu_inv6 = (1.0/fl_C1_4);
+        const car_ackermann_real lu_L8_6 = fl_C2_4*lu_inv6;
+        const car_ackermann_real lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
+        const car_ackermann_real lu_a8_9_6 = -fl_Px*lu_L8_6;
+        const car_ackermann_real lu_L9_6 = fl_C0_4*lu_inv6;
+        const car_ackermann_real lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+        const car_ackermann_real lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+        const car_ackermann_real lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
-        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
-        const real_t lu_inv8 = (1.0/lu_a8_8_7);
-        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+        const car_ackermann_real lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
+        const car_ackermann_real lu_inv8 = (1.0/lu_a8_8_7);
+        const car_ackermann_real lu_L9_8 = lu_a9_8_7*lu_inv8;
+        const car_ackermann_real lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv9 = (1.0/lu_a9_9_8);
+        const car_ackermann_real lu_inv9 = (1.0/lu_a9_9_8);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
-        const real_t H0_y7 = -H0_y5*lu_L7_5;
-        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
-        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
-        const real_t H0_z9 = H0_y9*lu_inv9;
-        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
-        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
-        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
-        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
-        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
-        const real_t t12 = H0_z8*p_d;
-        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t12 - 1.0));
-        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t12 - 1.0));
-        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
-        const real_t H1_y9 = fl_Px*lu_L9_8;
-        const real_t H1_z9 = H1_y9*lu_inv9;
-        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
-        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
-        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
-        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
-        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
-        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
-        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
-        const real_t vD0 = (H0_z7*x_V0x) + (H1_z7*x_dFLdot);
-        const real_t vD1 = (H0_z4*x_V0x) + (H1_z4*x_dFLdot);
-        const real_t vD2 = (H0_z5*x_V0x) + (H1_z5*x_dFLdot);
-        const real_t vD3 = (H0_z6*x_V0x) + (H1_z6*x_dFLdot);
-        const real_t vD4 = (H0_z8*x_V0x) + (H1_z8*x_dFLdot);
-        const real_t vD5 = (H0_z2*x_V0x) + (H1_z2*x_dFLdot);
-        const real_t vD6 = (H0_z3*x_V0x) + (H1_z3*x_dFLdot);
-        const real_t vD7 = H1_z0*x_dFLdot;
-        const real_t vD8 = (H0_z9*x_V0x) + (H1_z9*x_dFLdot);
-        const real_t vD9 = (H0_z1*x_V0x) + (H1_z1*x_dFLdot);
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
-        const real_t out5_ = vD5;
-        const real_t out6_ = vD6;
-        const real_t out7_ = vD7;
-        const real_t out8_ = vD8;
-        const real_t out9_ = vD9;
+        const car_ackermann_real H0_y5 = -lu_L4_2 + lu_L5_3;
+        const car_ackermann_real H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
+        const car_ackermann_real H0_y7 = -H0_y5*lu_L7_5;
+        const car_ackermann_real H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+        const car_ackermann_real H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
+        const car_ackermann_real H0_z9 = H0_y9*lu_inv9;
+        const car_ackermann_real H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+        const car_ackermann_real H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+        const car_ackermann_real H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+        const car_ackermann_real H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+        const car_ackermann_real H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
+        const car_ackermann_real t12 = H0_z8*p_d;
+        const car_ackermann_real H0_z3 = -H0_z6 + (lu_inv3*(-t12 - 1.0));
+        const car_ackermann_real H0_z2 = -H0_z6 + (lu_inv2*(t12 - 1.0));
+        const car_ackermann_real H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
+        const car_ackermann_real H1_y9 = fl_Px*lu_L9_8;
+        const car_ackermann_real H1_z9 = H1_y9*lu_inv9;
+        const car_ackermann_real H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
+        const car_ackermann_real H1_z7 = -H1_z8*lu_a7_8_5;
+        const car_ackermann_real H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
+        const car_ackermann_real H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+        const car_ackermann_real H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+        const car_ackermann_real H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+        const car_ackermann_real H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+        const car_ackermann_real H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
+        const car_ackermann_real H1_z0 = -ackermann_C0_8*lu_inv0;
+        const car_ackermann_real vD0 = (H0_z7*x_V0x) + (H1_z7*x_dFLdot);
+        const car_ackermann_real vD1 = (H0_z4*x_V0x) + (H1_z4*x_dFLdot);
+        const car_ackermann_real vD2 = (H0_z5*x_V0x) + (H1_z5*x_dFLdot);
+        const car_ackermann_real vD3 = (H0_z6*x_V0x) + (H1_z6*x_dFLdot);
+        const car_ackermann_real vD4 = (H0_z8*x_V0x) + (H1_z8*x_dFLdot);
+        const car_ackermann_real vD5 = (H0_z2*x_V0x) + (H1_z2*x_dFLdot);
+        const car_ackermann_real vD6 = (H0_z3*x_V0x) + (H1_z3*x_dFLdot);
+        const car_ackermann_real vD7 = H1_z0*x_dFLdot;
+        const car_ackermann_real vD8 = (H0_z9*x_V0x) + (H1_z9*x_dFLdot);
+        const car_ackermann_real vD9 = (H0_z1*x_V0x) + (H1_z1*x_dFLdot);
+        const car_ackermann_real out0_ = vD0;
+        const car_ackermann_real out1_ = vD1;
+        const car_ackermann_real out2_ = vD2;
+        const car_ackermann_real out3_ = vD3;
+        const car_ackermann_real out4_ = vD4;
+        const car_ackermann_real out5_ = vD5;
+        const car_ackermann_real out6_ = vD6;
+        const car_ackermann_real out7_ = vD7;
+        const car_ackermann_real out8_ = vD8;
+        const car_ackermann_real out9_ = vD9;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out10_ = H0_z2;
-            const real_t out11_ = H0_z3;
-            const real_t out12_ = 0.0;
-            const real_t out13_ = 0.0;
-            const real_t out14_ = H0_z9;
-            const real_t out15_ = H0_z1;
-            const real_t out16_ = H1_z2;
-            const real_t out17_ = H1_z3;
-            const real_t out18_ = 1.0;
-            const real_t out19_ = H1_z0;
-            const real_t out20_ = H1_z9;
-            const real_t out21_ = H1_z1;
+            const car_ackermann_real out10_ = H0_z2;
+            const car_ackermann_real out11_ = H0_z3;
+            const car_ackermann_real out12_ = 0.0;
+            const car_ackermann_real out13_ = 0.0;
+            const car_ackermann_real out14_ = H0_z9;
+            const car_ackermann_real out15_ = H0_z1;
+            const car_ackermann_real out16_ = H1_z2;
+            const car_ackermann_real out17_ = H1_z3;
+            const car_ackermann_real out18_ = 1.0;
+            const car_ackermann_real out19_ = H1_z0;
+            const car_ackermann_real out20_ = H1_z9;
+            const car_ackermann_real out21_ = H1_z1;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out10_ + out11_ + (out12_ + out13_) + (out14_ + out15_ + (out16_ + out17_)) + (out18_ +
+            const car_ackermann_real sum_B_ = out10_ + out11_ + (out12_ + out13_) + (out14_ + out15_ + (out16_ + out17_)) + (out18_ +
                 out19_ + (out20_ + out21_));
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
             B[0] = out10_;
@@ -2132,215 +2130,215 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 100 before CSE, 83 after. */
-static int car_ackermann_constraint_matrix(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL])
+static int car_ackermann_constraint_matrix(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t3 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t3;
-        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t4;
-        const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t5;
-        const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t6;
+        const car_ackermann_real c3 = t3;
+        const car_ackermann_real t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t4;
+        const car_ackermann_real t5 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t5;
+        const car_ackermann_real t6 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t6;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        const car_ackermann_real b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const car_ackermann_real b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const car_ackermann_real b4_J0_5 = (c4*p_d) + (s4*p_wb);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t t7 = (up0_z*up0_z);
-        const real_t t8 = t7 + (up0_x*up0_x);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real t7 = (up0_z*up0_z);
+        const car_ackermann_real t8 = t7 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t8;
+        const car_ackermann_real rl_d2 = t8;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t8;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t8;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t7;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t7;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t7;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t7;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t9 = fl_Py*s3;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t9 = fl_Py*s3;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t9;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t10 = c3*fl_Py;
-        const real_t fl_C2_3 = t10;
-        const real_t fl_C0_4 = -t10;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t9;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-        const real_t ackermann_C0_8 = (pc_20*t3*t6) + t11;
-        const real_t ackermann_C0_9 = (pc_20*t4*t5) - t11;
-        const real_t t12 = -rl_Py;
-        const real_t t13 = -p_d;
-        const real_t t14 = -rr_Py;
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = t12;
-        const real_t out5_ = t13;
-        const real_t out6_ = t12;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = -1.0;
-        const real_t out15_ = t13;
-        const real_t out16_ = rl_Px;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = rl_Px;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 1.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = rl_Py;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = rl_Px;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = 1.0;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = 0.0;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = t14;
-        const real_t out41_ = p_d;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = t14;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = -1.0;
-        const real_t out51_ = p_d;
-        const real_t out52_ = rr_Px;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = 0.0;
-        const real_t out55_ = rr_Px;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = 0.0;
-        const real_t out60_ = c3;
-        const real_t out61_ = s3;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = fl_C0_3;
-        const real_t out64_ = fl_C0_4;
-        const real_t out65_ = b3_J0_5;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = 0.0;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = -fl_Py;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = -1.0;
-        const real_t out75_ = fl_C1_3;
-        const real_t out76_ = fl_C1_4;
-        const real_t out77_ = 0.0;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = fl_Px;
-        const real_t out83_ = 0.0;
-        const real_t out84_ = -s3;
-        const real_t out85_ = c3;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = fl_C2_3;
-        const real_t out88_ = fl_C2_4;
-        const real_t out89_ = fl_C2_5;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = 0.0;
-        const real_t out92_ = fl_Px;
-        const real_t out93_ = 0.0;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = c4;
-        const real_t out97_ = s4;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = fr_C0_3;
-        const real_t out100_ = fr_C0_4;
-        const real_t out101_ = b4_J0_5;
-        const real_t out102_ = 0.0;
-        const real_t out103_ = 0.0;
-        const real_t out104_ = 0.0;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = 0.0;
-        const real_t out107_ = -fr_Py;
-        const real_t out108_ = 0.0;
-        const real_t out109_ = 0.0;
-        const real_t out110_ = 0.0;
-        const real_t out111_ = 0.0;
-        const real_t out112_ = 0.0;
-        const real_t out113_ = 0.0;
-        const real_t out114_ = 0.0;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = ackermann_C0_8;
-        const real_t out117_ = ackermann_C0_9;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
+        const car_ackermann_real fl_C0_3 = t9;
+        const car_ackermann_real fl_C1_3 = -p_d - (fl_Px*s3);
+        const car_ackermann_real t10 = c3*fl_Py;
+        const car_ackermann_real fl_C2_3 = t10;
+        const car_ackermann_real fl_C0_4 = -t10;
+        const car_ackermann_real fl_C1_4 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real fl_C2_4 = t9;
+        const car_ackermann_real fl_C2_5 = b3_J1_5 + fl_Px;
+        const car_ackermann_real fr_C0_3 = fr_Py*s4;
+        const car_ackermann_real fr_C0_4 = -c4*fr_Py;
+        const car_ackermann_real t11 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
+        const car_ackermann_real ackermann_C0_8 = (pc_20*t3*t6) + t11;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t4*t5) - t11;
+        const car_ackermann_real t12 = -rl_Py;
+        const car_ackermann_real t13 = -p_d;
+        const car_ackermann_real t14 = -rr_Py;
+        const car_ackermann_real out0_ = 1.0;
+        const car_ackermann_real out1_ = 0.0;
+        const car_ackermann_real out2_ = 0.0;
+        const car_ackermann_real out3_ = 0.0;
+        const car_ackermann_real out4_ = t12;
+        const car_ackermann_real out5_ = t13;
+        const car_ackermann_real out6_ = t12;
+        const car_ackermann_real out7_ = 0.0;
+        const car_ackermann_real out8_ = 0.0;
+        const car_ackermann_real out9_ = 0.0;
+        const car_ackermann_real out10_ = 0.0;
+        const car_ackermann_real out11_ = 0.0;
+        const car_ackermann_real out12_ = 0.0;
+        const car_ackermann_real out13_ = 0.0;
+        const car_ackermann_real out14_ = -1.0;
+        const car_ackermann_real out15_ = t13;
+        const car_ackermann_real out16_ = rl_Px;
+        const car_ackermann_real out17_ = 0.0;
+        const car_ackermann_real out18_ = rl_Px;
+        const car_ackermann_real out19_ = 0.0;
+        const car_ackermann_real out20_ = 0.0;
+        const car_ackermann_real out21_ = 0.0;
+        const car_ackermann_real out22_ = 0.0;
+        const car_ackermann_real out23_ = 0.0;
+        const car_ackermann_real out24_ = 0.0;
+        const car_ackermann_real out25_ = 1.0;
+        const car_ackermann_real out26_ = 0.0;
+        const car_ackermann_real out27_ = rl_Py;
+        const car_ackermann_real out28_ = 0.0;
+        const car_ackermann_real out29_ = rl_Px;
+        const car_ackermann_real out30_ = 0.0;
+        const car_ackermann_real out31_ = 0.0;
+        const car_ackermann_real out32_ = 0.0;
+        const car_ackermann_real out33_ = 0.0;
+        const car_ackermann_real out34_ = 0.0;
+        const car_ackermann_real out35_ = 0.0;
+        const car_ackermann_real out36_ = 1.0;
+        const car_ackermann_real out37_ = 0.0;
+        const car_ackermann_real out38_ = 0.0;
+        const car_ackermann_real out39_ = 0.0;
+        const car_ackermann_real out40_ = t14;
+        const car_ackermann_real out41_ = p_d;
+        const car_ackermann_real out42_ = 0.0;
+        const car_ackermann_real out43_ = t14;
+        const car_ackermann_real out44_ = 0.0;
+        const car_ackermann_real out45_ = 0.0;
+        const car_ackermann_real out46_ = 0.0;
+        const car_ackermann_real out47_ = 0.0;
+        const car_ackermann_real out48_ = 0.0;
+        const car_ackermann_real out49_ = 0.0;
+        const car_ackermann_real out50_ = -1.0;
+        const car_ackermann_real out51_ = p_d;
+        const car_ackermann_real out52_ = rr_Px;
+        const car_ackermann_real out53_ = 0.0;
+        const car_ackermann_real out54_ = 0.0;
+        const car_ackermann_real out55_ = rr_Px;
+        const car_ackermann_real out56_ = 0.0;
+        const car_ackermann_real out57_ = 0.0;
+        const car_ackermann_real out58_ = 0.0;
+        const car_ackermann_real out59_ = 0.0;
+        const car_ackermann_real out60_ = c3;
+        const car_ackermann_real out61_ = s3;
+        const car_ackermann_real out62_ = 0.0;
+        const car_ackermann_real out63_ = fl_C0_3;
+        const car_ackermann_real out64_ = fl_C0_4;
+        const car_ackermann_real out65_ = b3_J0_5;
+        const car_ackermann_real out66_ = 0.0;
+        const car_ackermann_real out67_ = 0.0;
+        const car_ackermann_real out68_ = 0.0;
+        const car_ackermann_real out69_ = 0.0;
+        const car_ackermann_real out70_ = -fl_Py;
+        const car_ackermann_real out71_ = 0.0;
+        const car_ackermann_real out72_ = 0.0;
+        const car_ackermann_real out73_ = 0.0;
+        const car_ackermann_real out74_ = -1.0;
+        const car_ackermann_real out75_ = fl_C1_3;
+        const car_ackermann_real out76_ = fl_C1_4;
+        const car_ackermann_real out77_ = 0.0;
+        const car_ackermann_real out78_ = 0.0;
+        const car_ackermann_real out79_ = 0.0;
+        const car_ackermann_real out80_ = 0.0;
+        const car_ackermann_real out81_ = 0.0;
+        const car_ackermann_real out82_ = fl_Px;
+        const car_ackermann_real out83_ = 0.0;
+        const car_ackermann_real out84_ = -s3;
+        const car_ackermann_real out85_ = c3;
+        const car_ackermann_real out86_ = 0.0;
+        const car_ackermann_real out87_ = fl_C2_3;
+        const car_ackermann_real out88_ = fl_C2_4;
+        const car_ackermann_real out89_ = fl_C2_5;
+        const car_ackermann_real out90_ = 0.0;
+        const car_ackermann_real out91_ = 0.0;
+        const car_ackermann_real out92_ = fl_Px;
+        const car_ackermann_real out93_ = 0.0;
+        const car_ackermann_real out94_ = 0.0;
+        const car_ackermann_real out95_ = 0.0;
+        const car_ackermann_real out96_ = c4;
+        const car_ackermann_real out97_ = s4;
+        const car_ackermann_real out98_ = 0.0;
+        const car_ackermann_real out99_ = fr_C0_3;
+        const car_ackermann_real out100_ = fr_C0_4;
+        const car_ackermann_real out101_ = b4_J0_5;
+        const car_ackermann_real out102_ = 0.0;
+        const car_ackermann_real out103_ = 0.0;
+        const car_ackermann_real out104_ = 0.0;
+        const car_ackermann_real out105_ = 0.0;
+        const car_ackermann_real out106_ = 0.0;
+        const car_ackermann_real out107_ = -fr_Py;
+        const car_ackermann_real out108_ = 0.0;
+        const car_ackermann_real out109_ = 0.0;
+        const car_ackermann_real out110_ = 0.0;
+        const car_ackermann_real out111_ = 0.0;
+        const car_ackermann_real out112_ = 0.0;
+        const car_ackermann_real out113_ = 0.0;
+        const car_ackermann_real out114_ = 0.0;
+        const car_ackermann_real out115_ = 0.0;
+        const car_ackermann_real out116_ = ackermann_C0_8;
+        const car_ackermann_real out117_ = ackermann_C0_9;
+        const car_ackermann_real out118_ = 0.0;
+        const car_ackermann_real out119_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2483,658 +2481,658 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 795 before CSE, 541 after. */
-static int car_ackermann_motion_terms(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW], real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], real_t g[CAR_ACKERMANN_NVEL], real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], real_t cdv[CAR_ACKERMANN_ND], real_t rates[CAR_ACKERMANN_NQ])
+static int car_ackermann_motion_terms(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL], car_ackermann_real g[CAR_ACKERMANN_NVEL], car_ackermann_real C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL], car_ackermann_real cdv[CAR_ACKERMANN_ND], car_ackermann_real rates[CAR_ACKERMANN_NQ])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
-    const real_t u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
-    const real_t u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
-    const real_t u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
-    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
-    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
-    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
-    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
-    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
-    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
-    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
-    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
-    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
-    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
-    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
-    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
-    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
-    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
-    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
-    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
-    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
-    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
-    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
-    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
-    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
-    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
-    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
-    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
-    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
-    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
-    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
-    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
-    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
-    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
-    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
-    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
-    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
-    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
-    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
-    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
-    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
-    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
-    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
-    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
-    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
-    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
-    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
-    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
-    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
-    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const car_ackermann_real x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const car_ackermann_real x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const car_ackermann_real x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const car_ackermann_real x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const car_ackermann_real x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const car_ackermann_real x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const car_ackermann_real x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const car_ackermann_real x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const car_ackermann_real x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const car_ackermann_real u_tau_rRL = u[CAR_ACKERMANN_U_TAU_RRL];
+    const car_ackermann_real u_tau_rRR = u[CAR_ACKERMANN_U_TAU_RRR];
+    const car_ackermann_real u_tau_dFL = u[CAR_ACKERMANN_U_TAU_DFL];
+    const car_ackermann_real u_tau_dFR = u[CAR_ACKERMANN_U_TAU_DFR];
+    const car_ackermann_real u_tau_rFL = u[CAR_ACKERMANN_U_TAU_RFL];
+    const car_ackermann_real u_tau_rFR = u[CAR_ACKERMANN_U_TAU_RFR];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const car_ackermann_real p_ks = pw[CAR_ACKERMANN_PW_P_KS];
+    const car_ackermann_real p_cs = pw[CAR_ACKERMANN_PW_P_CS];
+    const car_ackermann_real b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const car_ackermann_real b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const car_ackermann_real b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const car_ackermann_real b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
+    const car_ackermann_real b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
+    const car_ackermann_real b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
+    const car_ackermann_real b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
+    const car_ackermann_real b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
+    const car_ackermann_real b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
+    const car_ackermann_real b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
+    const car_ackermann_real c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const car_ackermann_real c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const car_ackermann_real c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const car_ackermann_real c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const car_ackermann_real c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const car_ackermann_real c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const car_ackermann_real c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const car_ackermann_real c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const car_ackermann_real c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const car_ackermann_real pc = pw[CAR_ACKERMANN_PW_PC];
+    const car_ackermann_real pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
+    const car_ackermann_real pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
+    const car_ackermann_real pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
+    const car_ackermann_real pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
+    const car_ackermann_real pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
+    const car_ackermann_real pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
+    const car_ackermann_real pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
+    const car_ackermann_real pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
+    const car_ackermann_real pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
+    const car_ackermann_real pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
+    const car_ackermann_real pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
+    const car_ackermann_real pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
+    const car_ackermann_real pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
+    const car_ackermann_real pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const car_ackermann_real pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const car_ackermann_real pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const car_ackermann_real pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const car_ackermann_real pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const car_ackermann_real pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const car_ackermann_real pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    const car_ackermann_real pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const car_ackermann_real pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
+    const car_ackermann_real pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
+    const car_ackermann_real pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
+    const car_ackermann_real pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
+    const car_ackermann_real pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
+    const car_ackermann_real pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
+    const car_ackermann_real pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
+        const car_ackermann_real t1 = x_quat_y*t0;
+        const car_ackermann_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const car_ackermann_real up0_x = t2;
+        const car_ackermann_real t3 = x_quat_x*t0;
+        const car_ackermann_real t4 = 2.0*x_quat_z;
+        const car_ackermann_real t5 = (x_quat_y*t4) + t3;
+        const car_ackermann_real up0_y = t5;
+        const car_ackermann_real t6 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t7 = 2.0*t6;
+        const car_ackermann_real t8 = (x_quat_y*x_quat_y);
+        const car_ackermann_real t9 = (2.0*t8) - 1.0;
+        const car_ackermann_real t10 = -t7 - t9;
+        const car_ackermann_real up0_z = t10;
+        const car_ackermann_real t11 = (x_quat_z*x_quat_z);
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t12 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t12 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t12;
-        const real_t t13 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t13;
-        const real_t t19 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t19;
-        const real_t t20 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t20;
+        const car_ackermann_real c3 = t12;
+        const car_ackermann_real t13 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t13;
+        const car_ackermann_real t19 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t19;
+        const car_ackermann_real t20 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t20;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        const car_ackermann_real b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const car_ackermann_real b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const car_ackermann_real b4_J0_5 = (c4*p_d) + (s4*p_wb);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
-        const real_t t39 = (c4*c4);
-        const real_t t40 = (s4*s4);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real b4_upy = (c4*up0_y) - (s4*up0_x);
+        const car_ackermann_real t39 = (c4*c4);
+        const car_ackermann_real t40 = (s4*s4);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
-        const real_t t41 = c4*s4;
-        const real_t c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
-        const real_t c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
-        const real_t t44 = (c3*c3);
-        const real_t t45 = (s3*s3);
-        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
-        const real_t t46 = c3*s3;
-        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
-        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
-        const real_t c0_2_I00 = c0_3_I00 + pc_19;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_1_I00 = c0_2_I00 + pc_19;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const car_ackermann_real c0_4_I00 = (c4_6_I00*t39) + (c4_6_I11*t40) + pc_13;
+        const car_ackermann_real t41 = c4*s4;
+        const car_ackermann_real c0_4_I01 = pc_14 + (t41*(c4_6_I00 - c4_6_I11));
+        const car_ackermann_real c0_4_I11 = (c4_6_I00*t40) + (c4_6_I11*t39) + pc_15;
+        const car_ackermann_real t44 = (c3*c3);
+        const car_ackermann_real t45 = (s3*s3);
+        const car_ackermann_real c0_3_I00 = c0_4_I00 + (c3_5_I00*t44) + (c3_5_I11*t45) + pc_16;
+        const car_ackermann_real t46 = c3*s3;
+        const car_ackermann_real c0_3_I01 = c0_4_I01 + pc_17 + (t46*(c3_5_I00 - c3_5_I11));
+        const car_ackermann_real c0_3_I11 = c0_4_I11 + (c3_5_I00*t45) + (c3_5_I11*t44) + pc_18;
+        const car_ackermann_real c0_2_I00 = c0_3_I00 + pc_19;
+        const car_ackermann_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const car_ackermann_real c0_1_I00 = c0_2_I00 + pc_19;
+        const car_ackermann_real c0_1_I11 = p_Iwa + c0_2_I11;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w6_0wx = -p_Iwa*s4;
-        const real_t w6_0wy = p_Iwa*c4;
-        const real_t w5_0wx = -p_Iwa*s3;
-        const real_t w5_0wy = p_Iwa*c3;
-        const real_t t49 = (up0_z*up0_z);
-        const real_t t50 = t49 + (up0_x*up0_x);
+        const car_ackermann_real w6_0wx = -p_Iwa*s4;
+        const car_ackermann_real w6_0wy = p_Iwa*c4;
+        const car_ackermann_real w5_0wx = -p_Iwa*s3;
+        const car_ackermann_real w5_0wy = p_Iwa*c3;
+        const car_ackermann_real t49 = (up0_z*up0_z);
+        const car_ackermann_real t50 = t49 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t50;
+        const car_ackermann_real rl_d2 = t50;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t50;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t50;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t49;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t49;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t49;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t49;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t51 = fl_Py*s3;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t51 = fl_Py*s3;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t51;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t52 = c3*fl_Py;
-        const real_t fl_C2_3 = t52;
-        const real_t fl_C0_4 = -t52;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t51;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t53 = pc_20*t12;
-        const real_t t54 = x_dFL - x_dFR;
-        const real_t t55 = p_wb*CAR_ACKERMANN_COS(t54);
-        const real_t ackermann_C0_8 = (t20*t53) + t55;
-        const real_t ackermann_C0_9 = (pc_20*t13*t19) - t55;
+        const car_ackermann_real fl_C0_3 = t51;
+        const car_ackermann_real fl_C1_3 = -p_d - (fl_Px*s3);
+        const car_ackermann_real t52 = c3*fl_Py;
+        const car_ackermann_real fl_C2_3 = t52;
+        const car_ackermann_real fl_C0_4 = -t52;
+        const car_ackermann_real fl_C1_4 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real fl_C2_4 = t51;
+        const car_ackermann_real fl_C2_5 = b3_J1_5 + fl_Px;
+        const car_ackermann_real fr_C0_3 = fr_Py*s4;
+        const car_ackermann_real fr_C0_4 = -c4*fr_Py;
+        const car_ackermann_real t53 = pc_20*t12;
+        const car_ackermann_real t54 = x_dFL - x_dFR;
+        const car_ackermann_real t55 = p_wb*CAR_ACKERMANN_COS(t54);
+        const car_ackermann_real ackermann_C0_8 = (t20*t53) + t55;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t13*t19) - t55;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t t14 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t t15 = x_Omega0z*p_d;
-        const real_t t16 = x_V0x - t15;
-        const real_t b3_Vpx = (c3*t16) + (s3*t14);
-        const real_t b3_Vpy = (c3*t14) - (s3*t16);
-        const real_t t17 = x_Omega0x*p_d;
-        const real_t t18 = x_Omega0y*p_wb;
-        const real_t b3_Vpz = x_V0z + t17 - t18;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_dFLdot;
-        const real_t t21 = x_V0x + t15;
-        const real_t b4_Vpx = (c4*t21) + (s4*t14);
-        const real_t b4_Vpy = (c4*t14) - (s4*t21);
-        const real_t b4_Vpz = x_V0z - t17 - t18;
-        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
-        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
-        const real_t b4_Wz = x_Omega0z + x_dFRdot;
-        const real_t b5_Wz = b3_Wpy + x_rFLdot;
-        const real_t b6_Wz = b4_Wpy + x_rFRdot;
+        const car_ackermann_real b1_Wz = x_Omega0y + x_rRLdot;
+        const car_ackermann_real b2_Wz = x_Omega0y + x_rRRdot;
+        const car_ackermann_real t14 = (x_Omega0z*p_wb) + x_V0y;
+        const car_ackermann_real t15 = x_Omega0z*p_d;
+        const car_ackermann_real t16 = x_V0x - t15;
+        const car_ackermann_real b3_Vpx = (c3*t16) + (s3*t14);
+        const car_ackermann_real b3_Vpy = (c3*t14) - (s3*t16);
+        const car_ackermann_real t17 = x_Omega0x*p_d;
+        const car_ackermann_real t18 = x_Omega0y*p_wb;
+        const car_ackermann_real b3_Vpz = x_V0z + t17 - t18;
+        const car_ackermann_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const car_ackermann_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const car_ackermann_real b3_Wz = x_Omega0z + x_dFLdot;
+        const car_ackermann_real t21 = x_V0x + t15;
+        const car_ackermann_real b4_Vpx = (c4*t21) + (s4*t14);
+        const car_ackermann_real b4_Vpy = (c4*t14) - (s4*t21);
+        const car_ackermann_real b4_Vpz = x_V0z - t17 - t18;
+        const car_ackermann_real b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+        const car_ackermann_real b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
+        const car_ackermann_real b4_Wz = x_Omega0z + x_dFRdot;
+        const car_ackermann_real b5_Wz = b3_Wpy + x_rFLdot;
+        const car_ackermann_real b6_Wz = b4_Wpy + x_rFRdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b3_kvx = b3_Vpy*x_dFLdot;
-        const real_t b3_kvy = -b3_Vpx*x_dFLdot;
-        const real_t b3_kwx = b3_Wpy*x_dFLdot;
-        const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-        const real_t b4_kvx = b4_Vpy*x_dFRdot;
-        const real_t b4_kvy = -b4_Vpx*x_dFRdot;
-        const real_t b4_kwx = b4_Wpy*x_dFRdot;
-        const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-        const real_t t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
+        const car_ackermann_real b3_kvx = b3_Vpy*x_dFLdot;
+        const car_ackermann_real b3_kvy = -b3_Vpx*x_dFLdot;
+        const car_ackermann_real b3_kwx = b3_Wpy*x_dFLdot;
+        const car_ackermann_real b3_kwy = -b3_Wpx*x_dFLdot;
+        const car_ackermann_real b4_kvx = b4_Vpy*x_dFRdot;
+        const car_ackermann_real b4_kvy = -b4_Vpx*x_dFRdot;
+        const car_ackermann_real b4_kwx = b4_Wpy*x_dFRdot;
+        const car_ackermann_real b4_kwy = -b4_Wpx*x_dFRdot;
+        const car_ackermann_real t22 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const car_ackermann_real t23 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const car_ackermann_real t24 = (x_Omega0y*t22) - (x_Omega0z*t23);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t24;
-        const real_t t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
-        const real_t b0_fvy = pc_3*t26;
-        const real_t t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
-        const real_t b0_fvz = pc_3*t27;
-        const real_t t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
-        const real_t t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
-        const real_t b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
-        const real_t t31 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t31;
-        const real_t b1_fwy = -x_Omega0x*t31;
-        const real_t t32 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t32;
-        const real_t b2_fwy = -x_Omega0x*t32;
-        const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t33 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
-        const real_t t34 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
-        const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-        const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
-        const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
-        const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
-        const real_t t35 = b4_Wpy*b4_Wz;
-        const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
-        const real_t t36 = b4_Wpx*b4_Wz;
-        const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
-        const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
-        const real_t t37 = p_Iwa*x_rFLdot;
-        const real_t b5_fwx = -b3_Wz*t37;
-        const real_t b5_fwy = -b3_Wpx*t37;
-        const real_t t38 = p_Iwa*x_rFRdot;
-        const real_t b6_fwx = -b4_Wz*t38;
-        const real_t b6_fwy = -b4_Wpx*t38;
+        const car_ackermann_real b0_fvx = pc_3*t24;
+        const car_ackermann_real t25 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const car_ackermann_real t26 = -(x_Omega0x*t22) + (x_Omega0z*t25);
+        const car_ackermann_real b0_fvy = pc_3*t26;
+        const car_ackermann_real t27 = (x_Omega0x*t23) - (x_Omega0y*t25);
+        const car_ackermann_real b0_fvz = pc_3*t27;
+        const car_ackermann_real t28 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const car_ackermann_real t29 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+        const car_ackermann_real b0_fwx = (x_Omega0y*t28) - (x_Omega0z*t29) + (b0_2_hy*t27) - (b0_hz*t26);
+        const car_ackermann_real t30 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+        const car_ackermann_real b0_fwy = -(x_Omega0x*t28) + (x_Omega0z*t30) - (b0_hx*t27) + (b0_hz*t24);
+        const car_ackermann_real b0_fwz = (x_Omega0x*t29) - (x_Omega0y*t30) - (b0_2_hy*t24) + (b0_hx*t26);
+        const car_ackermann_real t31 = p_Iwa*x_rRLdot;
+        const car_ackermann_real b1_fwx = -x_Omega0z*t31;
+        const car_ackermann_real b1_fwy = -x_Omega0x*t31;
+        const car_ackermann_real t32 = p_Iwa*x_rRRdot;
+        const car_ackermann_real b2_fwx = -x_Omega0z*t32;
+        const car_ackermann_real b2_fwy = -x_Omega0x*t32;
+        const car_ackermann_real b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const car_ackermann_real b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const car_ackermann_real b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const car_ackermann_real t33 = b3_Wpy*b3_Wz;
+        const car_ackermann_real b3_fwx = (b3_5_I00*b3_kwx) + (t33*(-b3_5_I11 + b3_5_I22));
+        const car_ackermann_real t34 = b3_Wpx*b3_Wz;
+        const car_ackermann_real b3_fwy = (b3_5_I11*b3_kwy) + (t34*(b3_5_I00 - b3_5_I22));
+        const car_ackermann_real b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
+        const car_ackermann_real b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+        const car_ackermann_real b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+        const car_ackermann_real b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
+        const car_ackermann_real t35 = b4_Wpy*b4_Wz;
+        const car_ackermann_real b4_fwx = (b4_6_I00*b4_kwx) + (t35*(-b4_6_I11 + b4_6_I22));
+        const car_ackermann_real t36 = b4_Wpx*b4_Wz;
+        const car_ackermann_real b4_fwy = (b4_6_I11*b4_kwy) + (t36*(b4_6_I00 - b4_6_I22));
+        const car_ackermann_real b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
+        const car_ackermann_real t37 = p_Iwa*x_rFLdot;
+        const car_ackermann_real b5_fwx = -b3_Wz*t37;
+        const car_ackermann_real b5_fwy = -b3_Wpx*t37;
+        const car_ackermann_real t38 = p_Iwa*x_rFRdot;
+        const car_ackermann_real b6_fwx = -b4_Wz*t38;
+        const car_ackermann_real b6_fwy = -b4_Wpx*t38;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q6 = p_Iwa*b4_kwy;
-        const real_t c4_6_fwx = b4_fwx + b6_fwx;
-        const real_t c4_6_fwz = b4_fwz - b6_fwy;
-        const real_t Q5 = p_Iwa*b3_kwy;
-        const real_t c3_5_fwx = b3_fwx + b5_fwx;
-        const real_t c3_5_fwz = b3_fwz - b5_fwy;
-        const real_t t42 = (b4_fvx*c4) - (b4_fvy*s4);
-        const real_t c0_4_fvx = b0_fvx + t42;
-        const real_t t43 = (b4_fvx*s4) + (b4_fvy*c4);
-        const real_t c0_4_fvy = b0_fvy + t43;
-        const real_t c0_4_fvz = b0_fvz + b4_fvz;
-        const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
-        const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
-        const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
-        const real_t t47 = (b3_fvx*c3) - (b3_fvy*s3);
-        const real_t c0_3_fvx = c0_4_fvx + t47;
-        const real_t t48 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = c0_4_fvy + t48;
-        const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-        const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
-        const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
-        const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t56 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t57 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t58 = t57*up0_z;
-        const real_t t59 = (t56*up0_x) + t58;
+        const car_ackermann_real Q6 = p_Iwa*b4_kwy;
+        const car_ackermann_real c4_6_fwx = b4_fwx + b6_fwx;
+        const car_ackermann_real c4_6_fwz = b4_fwz - b6_fwy;
+        const car_ackermann_real Q5 = p_Iwa*b3_kwy;
+        const car_ackermann_real c3_5_fwx = b3_fwx + b5_fwx;
+        const car_ackermann_real c3_5_fwz = b3_fwz - b5_fwy;
+        const car_ackermann_real t42 = (b4_fvx*c4) - (b4_fvy*s4);
+        const car_ackermann_real c0_4_fvx = b0_fvx + t42;
+        const car_ackermann_real t43 = (b4_fvx*s4) + (b4_fvy*c4);
+        const car_ackermann_real c0_4_fvy = b0_fvy + t43;
+        const car_ackermann_real c0_4_fvz = b0_fvz + b4_fvz;
+        const car_ackermann_real c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+        const car_ackermann_real c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+        const car_ackermann_real c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t42) + (t43*p_wb);
+        const car_ackermann_real t47 = (b3_fvx*c3) - (b3_fvy*s3);
+        const car_ackermann_real c0_3_fvx = c0_4_fvx + t47;
+        const car_ackermann_real t48 = (b3_fvx*s3) + (b3_fvy*c3);
+        const car_ackermann_real c0_3_fvy = c0_4_fvy + t48;
+        const car_ackermann_real c0_3_fvz = b3_fvz + c0_4_fvz;
+        const car_ackermann_real c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+        const car_ackermann_real c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+        const car_ackermann_real c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t47) + (t48*p_wb);
+        const car_ackermann_real c0_2_fwx = b2_fwx + c0_3_fwx;
+        const car_ackermann_real c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const car_ackermann_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const car_ackermann_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const car_ackermann_real t56 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const car_ackermann_real t57 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const car_ackermann_real t58 = t57*up0_z;
+        const car_ackermann_real t59 = (t56*up0_x) + t58;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t59;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t57);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t56);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t59;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t57);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t56);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t t60 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t60) + t58);
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t57);
-        const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
-        const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t60);
-        const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
-        const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t58);
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t57);
-        const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
-        const real_t t61 = p_wb*CAR_ACKERMANN_SIN(t54);
-        const real_t t62 = (t19*t53) + t61;
-        const real_t t63 = (pc_21*t13*t20) - t61;
-        const real_t dt_ackermann_C0_8 = (x_dFLdot*t63) + (x_dFRdot*t62);
-        const real_t dt_ackermann_C0_9 = (x_dFLdot*t62) + (x_dFRdot*t63);
-        const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
+        const car_ackermann_real dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t59;
+        const car_ackermann_real dt_rl_k = dt_rl_inv*p_r;
+        const car_ackermann_real dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t57);
+        const car_ackermann_real dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const car_ackermann_real dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t56);
+        const car_ackermann_real dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const car_ackermann_real dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const car_ackermann_real dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t59;
+        const car_ackermann_real dt_rr_k = dt_rr_inv*p_r;
+        const car_ackermann_real dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t57);
+        const car_ackermann_real dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const car_ackermann_real dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t56);
+        const car_ackermann_real dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const car_ackermann_real t60 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+        const car_ackermann_real dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t60) + t58);
+        const car_ackermann_real dt_fl_k = dt_fl_inv*p_r;
+        const car_ackermann_real dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t57);
+        const car_ackermann_real dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+        const car_ackermann_real dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t60);
+        const car_ackermann_real dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+        const car_ackermann_real dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+        const car_ackermann_real dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t58);
+        const car_ackermann_real dt_fr_k = dt_fr_inv*p_r;
+        const car_ackermann_real dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t57);
+        const car_ackermann_real dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
+        const car_ackermann_real t61 = p_wb*CAR_ACKERMANN_SIN(t54);
+        const car_ackermann_real t62 = (t19*t53) + t61;
+        const car_ackermann_real t63 = (pc_21*t13*t20) - t61;
+        const car_ackermann_real dt_ackermann_C0_8 = (x_dFLdot*t63) + (x_dFRdot*t62);
+        const car_ackermann_real dt_ackermann_C0_9 = (x_dFLdot*t62) + (x_dFRdot*t63);
+        const car_ackermann_real dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
         /* M H and F - tau */
-        const real_t g0 = c0_3_fvx + (pc_23*up0_x);
-        const real_t g1 = c0_3_fvy + (pc_23*up0_y);
-        const real_t g2 = c0_3_fvz + (pc_23*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
-        const real_t g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
-        const real_t g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
-        const real_t g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
-        const real_t g9 = c4_6_fwz - u_tau_dFR;
-        const real_t g10 = Q5 - u_tau_rFL;
-        const real_t g11 = Q6 - u_tau_rFR;
+        const car_ackermann_real g0 = c0_3_fvx + (pc_23*up0_x);
+        const car_ackermann_real g1 = c0_3_fvy + (pc_23*up0_y);
+        const car_ackermann_real g2 = c0_3_fvz + (pc_23*up0_z);
+        const car_ackermann_real g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+        const car_ackermann_real g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
+        const car_ackermann_real g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
+        const car_ackermann_real g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks) - u_tau_dFL;
+        const car_ackermann_real g9 = c4_6_fwz - u_tau_dFR;
+        const car_ackermann_real g10 = Q5 - u_tau_rFL;
+        const car_ackermann_real g11 = Q6 - u_tau_rFR;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t64 = -c0_1_hy;
-        const real_t t65 = -b0_hz;
-        const real_t t66 = -c0_3_hx;
-        const real_t t67 = -rl_Py;
-        const real_t t68 = -p_d;
-        const real_t t69 = -rr_Py;
-        const real_t t70 = x_quat_z*t0;
-        const real_t t71 = 2.0*t11;
-        const real_t out0_ = pc_22;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = b0_hz;
-        const real_t out5_ = t64;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = pc_22;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = t65;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = c0_3_hx;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = pc_22;
-        const real_t out27_ = c0_1_hy;
-        const real_t out28_ = t66;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = t65;
-        const real_t out38_ = c0_1_hy;
-        const real_t out39_ = c0_1_I00;
-        const real_t out40_ = c0_3_I01;
-        const real_t out41_ = b0_I02;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = w5_0wx;
-        const real_t out47_ = w6_0wx;
-        const real_t out48_ = b0_hz;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = t66;
-        const real_t out51_ = c0_3_I01;
-        const real_t out52_ = c0_1_I11;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = p_Iwa;
-        const real_t out55_ = p_Iwa;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = w5_0wy;
-        const real_t out59_ = w6_0wy;
-        const real_t out60_ = t64;
-        const real_t out61_ = c0_3_hx;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = b0_I02;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = c0_1_I22;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = c3_5_I22;
-        const real_t out69_ = c4_6_I22;
-        const real_t out70_ = 0.0;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = p_Iwa;
-        const real_t out77_ = 0.0;
-        const real_t out78_ = p_Iwa;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = 0.0;
-        const real_t out83_ = 0.0;
-        const real_t out84_ = 0.0;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = p_Iwa;
-        const real_t out89_ = 0.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = p_Iwa;
-        const real_t out92_ = 0.0;
-        const real_t out93_ = 0.0;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = 0.0;
-        const real_t out100_ = 0.0;
-        const real_t out101_ = c3_5_I22;
-        const real_t out102_ = 0.0;
-        const real_t out103_ = 0.0;
-        const real_t out104_ = c3_5_I22;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = 0.0;
-        const real_t out107_ = 0.0;
-        const real_t out108_ = 0.0;
-        const real_t out109_ = 0.0;
-        const real_t out110_ = 0.0;
-        const real_t out111_ = 0.0;
-        const real_t out112_ = 0.0;
-        const real_t out113_ = c4_6_I22;
-        const real_t out114_ = 0.0;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = 0.0;
-        const real_t out117_ = c4_6_I22;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
-        const real_t out120_ = 0.0;
-        const real_t out121_ = 0.0;
-        const real_t out122_ = 0.0;
-        const real_t out123_ = w5_0wx;
-        const real_t out124_ = w5_0wy;
-        const real_t out125_ = 0.0;
-        const real_t out126_ = 0.0;
-        const real_t out127_ = 0.0;
-        const real_t out128_ = 0.0;
-        const real_t out129_ = 0.0;
-        const real_t out130_ = p_Iwa;
-        const real_t out131_ = 0.0;
-        const real_t out132_ = 0.0;
-        const real_t out133_ = 0.0;
-        const real_t out134_ = 0.0;
-        const real_t out135_ = w6_0wx;
-        const real_t out136_ = w6_0wy;
-        const real_t out137_ = 0.0;
-        const real_t out138_ = 0.0;
-        const real_t out139_ = 0.0;
-        const real_t out140_ = 0.0;
-        const real_t out141_ = 0.0;
-        const real_t out142_ = 0.0;
-        const real_t out143_ = p_Iwa;
-        const real_t out144_ = g0;
-        const real_t out145_ = g1;
-        const real_t out146_ = g2;
-        const real_t out147_ = g3;
-        const real_t out148_ = g4;
-        const real_t out149_ = g5;
-        const real_t out150_ = -u_tau_rRL;
-        const real_t out151_ = -u_tau_rRR;
-        const real_t out152_ = g8;
-        const real_t out153_ = g9;
-        const real_t out154_ = g10;
-        const real_t out155_ = g11;
-        const real_t out156_ = 1.0;
-        const real_t out157_ = 0.0;
-        const real_t out158_ = 0.0;
-        const real_t out159_ = 0.0;
-        const real_t out160_ = t67;
-        const real_t out161_ = t68;
-        const real_t out162_ = t67;
-        const real_t out163_ = 0.0;
-        const real_t out164_ = 0.0;
-        const real_t out165_ = 0.0;
-        const real_t out166_ = 0.0;
-        const real_t out167_ = 0.0;
-        const real_t out168_ = 0.0;
-        const real_t out169_ = 0.0;
-        const real_t out170_ = -1.0;
-        const real_t out171_ = t68;
-        const real_t out172_ = rl_Px;
-        const real_t out173_ = 0.0;
-        const real_t out174_ = rl_Px;
-        const real_t out175_ = 0.0;
-        const real_t out176_ = 0.0;
-        const real_t out177_ = 0.0;
-        const real_t out178_ = 0.0;
-        const real_t out179_ = 0.0;
-        const real_t out180_ = 0.0;
-        const real_t out181_ = 1.0;
-        const real_t out182_ = 0.0;
-        const real_t out183_ = rl_Py;
-        const real_t out184_ = 0.0;
-        const real_t out185_ = rl_Px;
-        const real_t out186_ = 0.0;
-        const real_t out187_ = 0.0;
-        const real_t out188_ = 0.0;
-        const real_t out189_ = 0.0;
-        const real_t out190_ = 0.0;
-        const real_t out191_ = 0.0;
-        const real_t out192_ = 1.0;
-        const real_t out193_ = 0.0;
-        const real_t out194_ = 0.0;
-        const real_t out195_ = 0.0;
-        const real_t out196_ = t69;
-        const real_t out197_ = p_d;
-        const real_t out198_ = 0.0;
-        const real_t out199_ = t69;
-        const real_t out200_ = 0.0;
-        const real_t out201_ = 0.0;
-        const real_t out202_ = 0.0;
-        const real_t out203_ = 0.0;
-        const real_t out204_ = 0.0;
-        const real_t out205_ = 0.0;
-        const real_t out206_ = -1.0;
-        const real_t out207_ = p_d;
-        const real_t out208_ = rr_Px;
-        const real_t out209_ = 0.0;
-        const real_t out210_ = 0.0;
-        const real_t out211_ = rr_Px;
-        const real_t out212_ = 0.0;
-        const real_t out213_ = 0.0;
-        const real_t out214_ = 0.0;
-        const real_t out215_ = 0.0;
-        const real_t out216_ = c3;
-        const real_t out217_ = s3;
-        const real_t out218_ = 0.0;
-        const real_t out219_ = fl_C0_3;
-        const real_t out220_ = fl_C0_4;
-        const real_t out221_ = b3_J0_5;
-        const real_t out222_ = 0.0;
-        const real_t out223_ = 0.0;
-        const real_t out224_ = 0.0;
-        const real_t out225_ = 0.0;
-        const real_t out226_ = -fl_Py;
-        const real_t out227_ = 0.0;
-        const real_t out228_ = 0.0;
-        const real_t out229_ = 0.0;
-        const real_t out230_ = -1.0;
-        const real_t out231_ = fl_C1_3;
-        const real_t out232_ = fl_C1_4;
-        const real_t out233_ = 0.0;
-        const real_t out234_ = 0.0;
-        const real_t out235_ = 0.0;
-        const real_t out236_ = 0.0;
-        const real_t out237_ = 0.0;
-        const real_t out238_ = fl_Px;
-        const real_t out239_ = 0.0;
-        const real_t out240_ = -s3;
-        const real_t out241_ = c3;
-        const real_t out242_ = 0.0;
-        const real_t out243_ = fl_C2_3;
-        const real_t out244_ = fl_C2_4;
-        const real_t out245_ = fl_C2_5;
-        const real_t out246_ = 0.0;
-        const real_t out247_ = 0.0;
-        const real_t out248_ = fl_Px;
-        const real_t out249_ = 0.0;
-        const real_t out250_ = 0.0;
-        const real_t out251_ = 0.0;
-        const real_t out252_ = c4;
-        const real_t out253_ = s4;
-        const real_t out254_ = 0.0;
-        const real_t out255_ = fr_C0_3;
-        const real_t out256_ = fr_C0_4;
-        const real_t out257_ = b4_J0_5;
-        const real_t out258_ = 0.0;
-        const real_t out259_ = 0.0;
-        const real_t out260_ = 0.0;
-        const real_t out261_ = 0.0;
-        const real_t out262_ = 0.0;
-        const real_t out263_ = -fr_Py;
-        const real_t out264_ = 0.0;
-        const real_t out265_ = 0.0;
-        const real_t out266_ = 0.0;
-        const real_t out267_ = 0.0;
-        const real_t out268_ = 0.0;
-        const real_t out269_ = 0.0;
-        const real_t out270_ = 0.0;
-        const real_t out271_ = 0.0;
-        const real_t out272_ = ackermann_C0_8;
-        const real_t out273_ = ackermann_C0_9;
-        const real_t out274_ = 0.0;
-        const real_t out275_ = 0.0;
-        const real_t out276_ = dt_rl_vPx;
-        const real_t out277_ = dt_rl_vPy;
-        const real_t out278_ = dt_rl_vPz;
-        const real_t out279_ = dt_rr_vPx;
-        const real_t out280_ = dt_rr_vPy;
-        const real_t out281_ = dt_fl_vPx;
-        const real_t out282_ = dt_fl_vPy;
-        const real_t out283_ = dt_fl_vPz;
-        const real_t out284_ = dt_fr_vPx;
-        const real_t out285_ = dt_ackermann_vphi;
-        const real_t out286_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out287_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out288_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out289_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out290_ = (x_V0x*(-t71 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t70)) + (x_V0z*((x_quat_x*t4) + t1));
-        const real_t out291_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t70)) + (x_V0y*(-t7 - t71 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-        const real_t out292_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
-        const real_t out293_ = x_rRLdot;
-        const real_t out294_ = x_rRRdot;
-        const real_t out295_ = x_dFLdot;
-        const real_t out296_ = x_dFRdot;
-        const real_t out297_ = x_rFLdot;
-        const real_t out298_ = x_rFRdot;
+        const car_ackermann_real half_Omega0x = (0.5)*x_Omega0x;
+        const car_ackermann_real half_Omega0y = (0.5)*x_Omega0y;
+        const car_ackermann_real half_Omega0z = (0.5)*x_Omega0z;
+        const car_ackermann_real t64 = -c0_1_hy;
+        const car_ackermann_real t65 = -b0_hz;
+        const car_ackermann_real t66 = -c0_3_hx;
+        const car_ackermann_real t67 = -rl_Py;
+        const car_ackermann_real t68 = -p_d;
+        const car_ackermann_real t69 = -rr_Py;
+        const car_ackermann_real t70 = x_quat_z*t0;
+        const car_ackermann_real t71 = 2.0*t11;
+        const car_ackermann_real out0_ = pc_22;
+        const car_ackermann_real out1_ = 0.0;
+        const car_ackermann_real out2_ = 0.0;
+        const car_ackermann_real out3_ = 0.0;
+        const car_ackermann_real out4_ = b0_hz;
+        const car_ackermann_real out5_ = t64;
+        const car_ackermann_real out6_ = 0.0;
+        const car_ackermann_real out7_ = 0.0;
+        const car_ackermann_real out8_ = 0.0;
+        const car_ackermann_real out9_ = 0.0;
+        const car_ackermann_real out10_ = 0.0;
+        const car_ackermann_real out11_ = 0.0;
+        const car_ackermann_real out12_ = 0.0;
+        const car_ackermann_real out13_ = pc_22;
+        const car_ackermann_real out14_ = 0.0;
+        const car_ackermann_real out15_ = t65;
+        const car_ackermann_real out16_ = 0.0;
+        const car_ackermann_real out17_ = c0_3_hx;
+        const car_ackermann_real out18_ = 0.0;
+        const car_ackermann_real out19_ = 0.0;
+        const car_ackermann_real out20_ = 0.0;
+        const car_ackermann_real out21_ = 0.0;
+        const car_ackermann_real out22_ = 0.0;
+        const car_ackermann_real out23_ = 0.0;
+        const car_ackermann_real out24_ = 0.0;
+        const car_ackermann_real out25_ = 0.0;
+        const car_ackermann_real out26_ = pc_22;
+        const car_ackermann_real out27_ = c0_1_hy;
+        const car_ackermann_real out28_ = t66;
+        const car_ackermann_real out29_ = 0.0;
+        const car_ackermann_real out30_ = 0.0;
+        const car_ackermann_real out31_ = 0.0;
+        const car_ackermann_real out32_ = 0.0;
+        const car_ackermann_real out33_ = 0.0;
+        const car_ackermann_real out34_ = 0.0;
+        const car_ackermann_real out35_ = 0.0;
+        const car_ackermann_real out36_ = 0.0;
+        const car_ackermann_real out37_ = t65;
+        const car_ackermann_real out38_ = c0_1_hy;
+        const car_ackermann_real out39_ = c0_1_I00;
+        const car_ackermann_real out40_ = c0_3_I01;
+        const car_ackermann_real out41_ = b0_I02;
+        const car_ackermann_real out42_ = 0.0;
+        const car_ackermann_real out43_ = 0.0;
+        const car_ackermann_real out44_ = 0.0;
+        const car_ackermann_real out45_ = 0.0;
+        const car_ackermann_real out46_ = w5_0wx;
+        const car_ackermann_real out47_ = w6_0wx;
+        const car_ackermann_real out48_ = b0_hz;
+        const car_ackermann_real out49_ = 0.0;
+        const car_ackermann_real out50_ = t66;
+        const car_ackermann_real out51_ = c0_3_I01;
+        const car_ackermann_real out52_ = c0_1_I11;
+        const car_ackermann_real out53_ = 0.0;
+        const car_ackermann_real out54_ = p_Iwa;
+        const car_ackermann_real out55_ = p_Iwa;
+        const car_ackermann_real out56_ = 0.0;
+        const car_ackermann_real out57_ = 0.0;
+        const car_ackermann_real out58_ = w5_0wy;
+        const car_ackermann_real out59_ = w6_0wy;
+        const car_ackermann_real out60_ = t64;
+        const car_ackermann_real out61_ = c0_3_hx;
+        const car_ackermann_real out62_ = 0.0;
+        const car_ackermann_real out63_ = b0_I02;
+        const car_ackermann_real out64_ = 0.0;
+        const car_ackermann_real out65_ = c0_1_I22;
+        const car_ackermann_real out66_ = 0.0;
+        const car_ackermann_real out67_ = 0.0;
+        const car_ackermann_real out68_ = c3_5_I22;
+        const car_ackermann_real out69_ = c4_6_I22;
+        const car_ackermann_real out70_ = 0.0;
+        const car_ackermann_real out71_ = 0.0;
+        const car_ackermann_real out72_ = 0.0;
+        const car_ackermann_real out73_ = 0.0;
+        const car_ackermann_real out74_ = 0.0;
+        const car_ackermann_real out75_ = 0.0;
+        const car_ackermann_real out76_ = p_Iwa;
+        const car_ackermann_real out77_ = 0.0;
+        const car_ackermann_real out78_ = p_Iwa;
+        const car_ackermann_real out79_ = 0.0;
+        const car_ackermann_real out80_ = 0.0;
+        const car_ackermann_real out81_ = 0.0;
+        const car_ackermann_real out82_ = 0.0;
+        const car_ackermann_real out83_ = 0.0;
+        const car_ackermann_real out84_ = 0.0;
+        const car_ackermann_real out85_ = 0.0;
+        const car_ackermann_real out86_ = 0.0;
+        const car_ackermann_real out87_ = 0.0;
+        const car_ackermann_real out88_ = p_Iwa;
+        const car_ackermann_real out89_ = 0.0;
+        const car_ackermann_real out90_ = 0.0;
+        const car_ackermann_real out91_ = p_Iwa;
+        const car_ackermann_real out92_ = 0.0;
+        const car_ackermann_real out93_ = 0.0;
+        const car_ackermann_real out94_ = 0.0;
+        const car_ackermann_real out95_ = 0.0;
+        const car_ackermann_real out96_ = 0.0;
+        const car_ackermann_real out97_ = 0.0;
+        const car_ackermann_real out98_ = 0.0;
+        const car_ackermann_real out99_ = 0.0;
+        const car_ackermann_real out100_ = 0.0;
+        const car_ackermann_real out101_ = c3_5_I22;
+        const car_ackermann_real out102_ = 0.0;
+        const car_ackermann_real out103_ = 0.0;
+        const car_ackermann_real out104_ = c3_5_I22;
+        const car_ackermann_real out105_ = 0.0;
+        const car_ackermann_real out106_ = 0.0;
+        const car_ackermann_real out107_ = 0.0;
+        const car_ackermann_real out108_ = 0.0;
+        const car_ackermann_real out109_ = 0.0;
+        const car_ackermann_real out110_ = 0.0;
+        const car_ackermann_real out111_ = 0.0;
+        const car_ackermann_real out112_ = 0.0;
+        const car_ackermann_real out113_ = c4_6_I22;
+        const car_ackermann_real out114_ = 0.0;
+        const car_ackermann_real out115_ = 0.0;
+        const car_ackermann_real out116_ = 0.0;
+        const car_ackermann_real out117_ = c4_6_I22;
+        const car_ackermann_real out118_ = 0.0;
+        const car_ackermann_real out119_ = 0.0;
+        const car_ackermann_real out120_ = 0.0;
+        const car_ackermann_real out121_ = 0.0;
+        const car_ackermann_real out122_ = 0.0;
+        const car_ackermann_real out123_ = w5_0wx;
+        const car_ackermann_real out124_ = w5_0wy;
+        const car_ackermann_real out125_ = 0.0;
+        const car_ackermann_real out126_ = 0.0;
+        const car_ackermann_real out127_ = 0.0;
+        const car_ackermann_real out128_ = 0.0;
+        const car_ackermann_real out129_ = 0.0;
+        const car_ackermann_real out130_ = p_Iwa;
+        const car_ackermann_real out131_ = 0.0;
+        const car_ackermann_real out132_ = 0.0;
+        const car_ackermann_real out133_ = 0.0;
+        const car_ackermann_real out134_ = 0.0;
+        const car_ackermann_real out135_ = w6_0wx;
+        const car_ackermann_real out136_ = w6_0wy;
+        const car_ackermann_real out137_ = 0.0;
+        const car_ackermann_real out138_ = 0.0;
+        const car_ackermann_real out139_ = 0.0;
+        const car_ackermann_real out140_ = 0.0;
+        const car_ackermann_real out141_ = 0.0;
+        const car_ackermann_real out142_ = 0.0;
+        const car_ackermann_real out143_ = p_Iwa;
+        const car_ackermann_real out144_ = g0;
+        const car_ackermann_real out145_ = g1;
+        const car_ackermann_real out146_ = g2;
+        const car_ackermann_real out147_ = g3;
+        const car_ackermann_real out148_ = g4;
+        const car_ackermann_real out149_ = g5;
+        const car_ackermann_real out150_ = -u_tau_rRL;
+        const car_ackermann_real out151_ = -u_tau_rRR;
+        const car_ackermann_real out152_ = g8;
+        const car_ackermann_real out153_ = g9;
+        const car_ackermann_real out154_ = g10;
+        const car_ackermann_real out155_ = g11;
+        const car_ackermann_real out156_ = 1.0;
+        const car_ackermann_real out157_ = 0.0;
+        const car_ackermann_real out158_ = 0.0;
+        const car_ackermann_real out159_ = 0.0;
+        const car_ackermann_real out160_ = t67;
+        const car_ackermann_real out161_ = t68;
+        const car_ackermann_real out162_ = t67;
+        const car_ackermann_real out163_ = 0.0;
+        const car_ackermann_real out164_ = 0.0;
+        const car_ackermann_real out165_ = 0.0;
+        const car_ackermann_real out166_ = 0.0;
+        const car_ackermann_real out167_ = 0.0;
+        const car_ackermann_real out168_ = 0.0;
+        const car_ackermann_real out169_ = 0.0;
+        const car_ackermann_real out170_ = -1.0;
+        const car_ackermann_real out171_ = t68;
+        const car_ackermann_real out172_ = rl_Px;
+        const car_ackermann_real out173_ = 0.0;
+        const car_ackermann_real out174_ = rl_Px;
+        const car_ackermann_real out175_ = 0.0;
+        const car_ackermann_real out176_ = 0.0;
+        const car_ackermann_real out177_ = 0.0;
+        const car_ackermann_real out178_ = 0.0;
+        const car_ackermann_real out179_ = 0.0;
+        const car_ackermann_real out180_ = 0.0;
+        const car_ackermann_real out181_ = 1.0;
+        const car_ackermann_real out182_ = 0.0;
+        const car_ackermann_real out183_ = rl_Py;
+        const car_ackermann_real out184_ = 0.0;
+        const car_ackermann_real out185_ = rl_Px;
+        const car_ackermann_real out186_ = 0.0;
+        const car_ackermann_real out187_ = 0.0;
+        const car_ackermann_real out188_ = 0.0;
+        const car_ackermann_real out189_ = 0.0;
+        const car_ackermann_real out190_ = 0.0;
+        const car_ackermann_real out191_ = 0.0;
+        const car_ackermann_real out192_ = 1.0;
+        const car_ackermann_real out193_ = 0.0;
+        const car_ackermann_real out194_ = 0.0;
+        const car_ackermann_real out195_ = 0.0;
+        const car_ackermann_real out196_ = t69;
+        const car_ackermann_real out197_ = p_d;
+        const car_ackermann_real out198_ = 0.0;
+        const car_ackermann_real out199_ = t69;
+        const car_ackermann_real out200_ = 0.0;
+        const car_ackermann_real out201_ = 0.0;
+        const car_ackermann_real out202_ = 0.0;
+        const car_ackermann_real out203_ = 0.0;
+        const car_ackermann_real out204_ = 0.0;
+        const car_ackermann_real out205_ = 0.0;
+        const car_ackermann_real out206_ = -1.0;
+        const car_ackermann_real out207_ = p_d;
+        const car_ackermann_real out208_ = rr_Px;
+        const car_ackermann_real out209_ = 0.0;
+        const car_ackermann_real out210_ = 0.0;
+        const car_ackermann_real out211_ = rr_Px;
+        const car_ackermann_real out212_ = 0.0;
+        const car_ackermann_real out213_ = 0.0;
+        const car_ackermann_real out214_ = 0.0;
+        const car_ackermann_real out215_ = 0.0;
+        const car_ackermann_real out216_ = c3;
+        const car_ackermann_real out217_ = s3;
+        const car_ackermann_real out218_ = 0.0;
+        const car_ackermann_real out219_ = fl_C0_3;
+        const car_ackermann_real out220_ = fl_C0_4;
+        const car_ackermann_real out221_ = b3_J0_5;
+        const car_ackermann_real out222_ = 0.0;
+        const car_ackermann_real out223_ = 0.0;
+        const car_ackermann_real out224_ = 0.0;
+        const car_ackermann_real out225_ = 0.0;
+        const car_ackermann_real out226_ = -fl_Py;
+        const car_ackermann_real out227_ = 0.0;
+        const car_ackermann_real out228_ = 0.0;
+        const car_ackermann_real out229_ = 0.0;
+        const car_ackermann_real out230_ = -1.0;
+        const car_ackermann_real out231_ = fl_C1_3;
+        const car_ackermann_real out232_ = fl_C1_4;
+        const car_ackermann_real out233_ = 0.0;
+        const car_ackermann_real out234_ = 0.0;
+        const car_ackermann_real out235_ = 0.0;
+        const car_ackermann_real out236_ = 0.0;
+        const car_ackermann_real out237_ = 0.0;
+        const car_ackermann_real out238_ = fl_Px;
+        const car_ackermann_real out239_ = 0.0;
+        const car_ackermann_real out240_ = -s3;
+        const car_ackermann_real out241_ = c3;
+        const car_ackermann_real out242_ = 0.0;
+        const car_ackermann_real out243_ = fl_C2_3;
+        const car_ackermann_real out244_ = fl_C2_4;
+        const car_ackermann_real out245_ = fl_C2_5;
+        const car_ackermann_real out246_ = 0.0;
+        const car_ackermann_real out247_ = 0.0;
+        const car_ackermann_real out248_ = fl_Px;
+        const car_ackermann_real out249_ = 0.0;
+        const car_ackermann_real out250_ = 0.0;
+        const car_ackermann_real out251_ = 0.0;
+        const car_ackermann_real out252_ = c4;
+        const car_ackermann_real out253_ = s4;
+        const car_ackermann_real out254_ = 0.0;
+        const car_ackermann_real out255_ = fr_C0_3;
+        const car_ackermann_real out256_ = fr_C0_4;
+        const car_ackermann_real out257_ = b4_J0_5;
+        const car_ackermann_real out258_ = 0.0;
+        const car_ackermann_real out259_ = 0.0;
+        const car_ackermann_real out260_ = 0.0;
+        const car_ackermann_real out261_ = 0.0;
+        const car_ackermann_real out262_ = 0.0;
+        const car_ackermann_real out263_ = -fr_Py;
+        const car_ackermann_real out264_ = 0.0;
+        const car_ackermann_real out265_ = 0.0;
+        const car_ackermann_real out266_ = 0.0;
+        const car_ackermann_real out267_ = 0.0;
+        const car_ackermann_real out268_ = 0.0;
+        const car_ackermann_real out269_ = 0.0;
+        const car_ackermann_real out270_ = 0.0;
+        const car_ackermann_real out271_ = 0.0;
+        const car_ackermann_real out272_ = ackermann_C0_8;
+        const car_ackermann_real out273_ = ackermann_C0_9;
+        const car_ackermann_real out274_ = 0.0;
+        const car_ackermann_real out275_ = 0.0;
+        const car_ackermann_real out276_ = dt_rl_vPx;
+        const car_ackermann_real out277_ = dt_rl_vPy;
+        const car_ackermann_real out278_ = dt_rl_vPz;
+        const car_ackermann_real out279_ = dt_rr_vPx;
+        const car_ackermann_real out280_ = dt_rr_vPy;
+        const car_ackermann_real out281_ = dt_fl_vPx;
+        const car_ackermann_real out282_ = dt_fl_vPy;
+        const car_ackermann_real out283_ = dt_fl_vPz;
+        const car_ackermann_real out284_ = dt_fr_vPx;
+        const car_ackermann_real out285_ = dt_ackermann_vphi;
+        const car_ackermann_real out286_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const car_ackermann_real out287_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const car_ackermann_real out288_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const car_ackermann_real out289_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const car_ackermann_real out290_ = (x_V0x*(-t71 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t70)) + (x_V0z*((x_quat_x*t4) + t1));
+        const car_ackermann_real out291_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t70)) + (x_V0y*(-t7 - t71 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const car_ackermann_real out292_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const car_ackermann_real out293_ = x_rRLdot;
+        const car_ackermann_real out294_ = x_rRRdot;
+        const car_ackermann_real out295_ = x_dFLdot;
+        const car_ackermann_real out296_ = x_dFRdot;
+        const car_ackermann_real out297_ = x_rFLdot;
+        const car_ackermann_real out298_ = x_rFRdot;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -3479,14 +3477,14 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 11 before CSE, 11 after. */
-static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND])
+static int car_ackermann_multiplier_map(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -3494,146 +3492,146 @@ static int car_ackermann_multiplier_map(const real_t x[CAR_ACKERMANN_NX], const 
     int st_ = CAR_ACKERMANN_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = CAR_ACKERMANN_COS(x_dFL);
-        const real_t s3 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t c4 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t s4 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 1.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = -1.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 1.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = 0.0;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = 0.0;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = -1.0;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = 0.0;
-        const real_t out60_ = 0.0;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = c3;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = -s3;
-        const real_t out68_ = 0.0;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = 0.0;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = s3;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = c3;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = 0.0;
-        const real_t out83_ = 0.0;
-        const real_t out84_ = 0.0;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = -1.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = 0.0;
-        const real_t out89_ = 0.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = 0.0;
-        const real_t out92_ = 0.0;
-        const real_t out93_ = 0.0;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = c4;
-        const real_t out99_ = 0.0;
-        const real_t out100_ = 0.0;
-        const real_t out101_ = 0.0;
-        const real_t out102_ = 0.0;
-        const real_t out103_ = 0.0;
-        const real_t out104_ = 0.0;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = 0.0;
-        const real_t out107_ = 0.0;
-        const real_t out108_ = s4;
-        const real_t out109_ = 0.0;
-        const real_t out110_ = 0.0;
-        const real_t out111_ = 0.0;
-        const real_t out112_ = 0.0;
-        const real_t out113_ = 0.0;
-        const real_t out114_ = 0.0;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = 0.0;
-        const real_t out117_ = 0.0;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
-        const real_t out120_ = 0.0;
-        const real_t out121_ = 0.0;
-        const real_t out122_ = 0.0;
-        const real_t out123_ = 0.0;
-        const real_t out124_ = 0.0;
-        const real_t out125_ = 0.0;
-        const real_t out126_ = 0.0;
-        const real_t out127_ = 0.0;
-        const real_t out128_ = 0.0;
-        const real_t out129_ = 1.0;
+        const car_ackermann_real c3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real s3 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real c4 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real s4 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real out0_ = 1.0;
+        const car_ackermann_real out1_ = 0.0;
+        const car_ackermann_real out2_ = 0.0;
+        const car_ackermann_real out3_ = 0.0;
+        const car_ackermann_real out4_ = 0.0;
+        const car_ackermann_real out5_ = 0.0;
+        const car_ackermann_real out6_ = 0.0;
+        const car_ackermann_real out7_ = 0.0;
+        const car_ackermann_real out8_ = 0.0;
+        const car_ackermann_real out9_ = 0.0;
+        const car_ackermann_real out10_ = 0.0;
+        const car_ackermann_real out11_ = 0.0;
+        const car_ackermann_real out12_ = 1.0;
+        const car_ackermann_real out13_ = 0.0;
+        const car_ackermann_real out14_ = 0.0;
+        const car_ackermann_real out15_ = 0.0;
+        const car_ackermann_real out16_ = 0.0;
+        const car_ackermann_real out17_ = 0.0;
+        const car_ackermann_real out18_ = 0.0;
+        const car_ackermann_real out19_ = 0.0;
+        const car_ackermann_real out20_ = 0.0;
+        const car_ackermann_real out21_ = -1.0;
+        const car_ackermann_real out22_ = 0.0;
+        const car_ackermann_real out23_ = 0.0;
+        const car_ackermann_real out24_ = 0.0;
+        const car_ackermann_real out25_ = 0.0;
+        const car_ackermann_real out26_ = 0.0;
+        const car_ackermann_real out27_ = 0.0;
+        const car_ackermann_real out28_ = 0.0;
+        const car_ackermann_real out29_ = 0.0;
+        const car_ackermann_real out30_ = 0.0;
+        const car_ackermann_real out31_ = 0.0;
+        const car_ackermann_real out32_ = 0.0;
+        const car_ackermann_real out33_ = 1.0;
+        const car_ackermann_real out34_ = 0.0;
+        const car_ackermann_real out35_ = 0.0;
+        const car_ackermann_real out36_ = 0.0;
+        const car_ackermann_real out37_ = 0.0;
+        const car_ackermann_real out38_ = 0.0;
+        const car_ackermann_real out39_ = 0.0;
+        const car_ackermann_real out40_ = 0.0;
+        const car_ackermann_real out41_ = 0.0;
+        const car_ackermann_real out42_ = 0.0;
+        const car_ackermann_real out43_ = 0.0;
+        const car_ackermann_real out44_ = 0.0;
+        const car_ackermann_real out45_ = 0.0;
+        const car_ackermann_real out46_ = 0.0;
+        const car_ackermann_real out47_ = 0.0;
+        const car_ackermann_real out48_ = 0.0;
+        const car_ackermann_real out49_ = 0.0;
+        const car_ackermann_real out50_ = 0.0;
+        const car_ackermann_real out51_ = 0.0;
+        const car_ackermann_real out52_ = 0.0;
+        const car_ackermann_real out53_ = 0.0;
+        const car_ackermann_real out54_ = -1.0;
+        const car_ackermann_real out55_ = 0.0;
+        const car_ackermann_real out56_ = 0.0;
+        const car_ackermann_real out57_ = 0.0;
+        const car_ackermann_real out58_ = 0.0;
+        const car_ackermann_real out59_ = 0.0;
+        const car_ackermann_real out60_ = 0.0;
+        const car_ackermann_real out61_ = 0.0;
+        const car_ackermann_real out62_ = 0.0;
+        const car_ackermann_real out63_ = 0.0;
+        const car_ackermann_real out64_ = 0.0;
+        const car_ackermann_real out65_ = c3;
+        const car_ackermann_real out66_ = 0.0;
+        const car_ackermann_real out67_ = -s3;
+        const car_ackermann_real out68_ = 0.0;
+        const car_ackermann_real out69_ = 0.0;
+        const car_ackermann_real out70_ = 0.0;
+        const car_ackermann_real out71_ = 0.0;
+        const car_ackermann_real out72_ = 0.0;
+        const car_ackermann_real out73_ = 0.0;
+        const car_ackermann_real out74_ = 0.0;
+        const car_ackermann_real out75_ = s3;
+        const car_ackermann_real out76_ = 0.0;
+        const car_ackermann_real out77_ = c3;
+        const car_ackermann_real out78_ = 0.0;
+        const car_ackermann_real out79_ = 0.0;
+        const car_ackermann_real out80_ = 0.0;
+        const car_ackermann_real out81_ = 0.0;
+        const car_ackermann_real out82_ = 0.0;
+        const car_ackermann_real out83_ = 0.0;
+        const car_ackermann_real out84_ = 0.0;
+        const car_ackermann_real out85_ = 0.0;
+        const car_ackermann_real out86_ = -1.0;
+        const car_ackermann_real out87_ = 0.0;
+        const car_ackermann_real out88_ = 0.0;
+        const car_ackermann_real out89_ = 0.0;
+        const car_ackermann_real out90_ = 0.0;
+        const car_ackermann_real out91_ = 0.0;
+        const car_ackermann_real out92_ = 0.0;
+        const car_ackermann_real out93_ = 0.0;
+        const car_ackermann_real out94_ = 0.0;
+        const car_ackermann_real out95_ = 0.0;
+        const car_ackermann_real out96_ = 0.0;
+        const car_ackermann_real out97_ = 0.0;
+        const car_ackermann_real out98_ = c4;
+        const car_ackermann_real out99_ = 0.0;
+        const car_ackermann_real out100_ = 0.0;
+        const car_ackermann_real out101_ = 0.0;
+        const car_ackermann_real out102_ = 0.0;
+        const car_ackermann_real out103_ = 0.0;
+        const car_ackermann_real out104_ = 0.0;
+        const car_ackermann_real out105_ = 0.0;
+        const car_ackermann_real out106_ = 0.0;
+        const car_ackermann_real out107_ = 0.0;
+        const car_ackermann_real out108_ = s4;
+        const car_ackermann_real out109_ = 0.0;
+        const car_ackermann_real out110_ = 0.0;
+        const car_ackermann_real out111_ = 0.0;
+        const car_ackermann_real out112_ = 0.0;
+        const car_ackermann_real out113_ = 0.0;
+        const car_ackermann_real out114_ = 0.0;
+        const car_ackermann_real out115_ = 0.0;
+        const car_ackermann_real out116_ = 0.0;
+        const car_ackermann_real out117_ = 0.0;
+        const car_ackermann_real out118_ = 0.0;
+        const car_ackermann_real out119_ = 0.0;
+        const car_ackermann_real out120_ = 0.0;
+        const car_ackermann_real out121_ = 0.0;
+        const car_ackermann_real out122_ = 0.0;
+        const car_ackermann_real out123_ = 0.0;
+        const car_ackermann_real out124_ = 0.0;
+        const car_ackermann_real out125_ = 0.0;
+        const car_ackermann_real out126_ = 0.0;
+        const car_ackermann_real out127_ = 0.0;
+        const car_ackermann_real out128_ = 0.0;
+        const car_ackermann_real out129_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -3787,256 +3785,256 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): car_ackermann_velocity_completion, which computes it with the rest, unwanted here. */
-int car_ackermann_input_map(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN])
+int car_ackermann_input_map(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real B[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN])
 {
-    real_t vD_[CAR_ACKERMANN_ND];     /* computed on the way, not returned */
+    car_ackermann_real vD_[CAR_ACKERMANN_ND];     /* computed on the way, not returned */
     return car_ackermann_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 458 before CSE, 425 after. */
-int car_ackermann_mass_matrix(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV])
+int car_ackermann_mass_matrix(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
-    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
-    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
-    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
-    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
-    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
-    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
-    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
-    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
-    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
-    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
-    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
-    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
-    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
-    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
-    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
-    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
-    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
-    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
-    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
-    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const car_ackermann_real b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const car_ackermann_real b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const car_ackermann_real c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const car_ackermann_real c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const car_ackermann_real c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const car_ackermann_real c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const car_ackermann_real c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const car_ackermann_real c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const car_ackermann_real c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const car_ackermann_real c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const car_ackermann_real c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const car_ackermann_real lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const car_ackermann_real lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const car_ackermann_real lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const car_ackermann_real lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
+    const car_ackermann_real lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const car_ackermann_real lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const car_ackermann_real lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const car_ackermann_real lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
+    const car_ackermann_real pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const car_ackermann_real pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const car_ackermann_real pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const car_ackermann_real pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const car_ackermann_real pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const car_ackermann_real pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const car_ackermann_real pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t3 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t3;
-        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t4;
-        const real_t t5 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t5;
-        const real_t t6 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t6;
+        const car_ackermann_real c3 = t3;
+        const car_ackermann_real t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t4;
+        const car_ackermann_real t5 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t5;
+        const car_ackermann_real t6 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t6;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        const car_ackermann_real b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const car_ackermann_real b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const car_ackermann_real b4_J0_5 = (c4*p_d) + (s4*p_wb);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t t7 = (c4*c4);
-        const real_t t8 = (s4*s4);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real t7 = (c4*c4);
+        const car_ackermann_real t8 = (s4*s4);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_I00 = (c4_6_I00*t7) + (c4_6_I11*t8) + pc_13;
-        const real_t t9 = c4*s4;
-        const real_t c0_4_I01 = pc_14 + (t9*(c4_6_I00 - c4_6_I11));
-        const real_t c0_4_I11 = (c4_6_I00*t8) + (c4_6_I11*t7) + pc_15;
-        const real_t t10 = (c3*c3);
-        const real_t t11 = (s3*s3);
-        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t10) + (c3_5_I11*t11) + pc_16;
-        const real_t t12 = c3*s3;
-        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t12*(c3_5_I00 - c3_5_I11));
-        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t11) + (c3_5_I11*t10) + pc_18;
-        const real_t c0_2_I00 = c0_3_I00 + pc_19;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_1_I00 = c0_2_I00 + pc_19;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const car_ackermann_real c0_4_I00 = (c4_6_I00*t7) + (c4_6_I11*t8) + pc_13;
+        const car_ackermann_real t9 = c4*s4;
+        const car_ackermann_real c0_4_I01 = pc_14 + (t9*(c4_6_I00 - c4_6_I11));
+        const car_ackermann_real c0_4_I11 = (c4_6_I00*t8) + (c4_6_I11*t7) + pc_15;
+        const car_ackermann_real t10 = (c3*c3);
+        const car_ackermann_real t11 = (s3*s3);
+        const car_ackermann_real c0_3_I00 = c0_4_I00 + (c3_5_I00*t10) + (c3_5_I11*t11) + pc_16;
+        const car_ackermann_real t12 = c3*s3;
+        const car_ackermann_real c0_3_I01 = c0_4_I01 + pc_17 + (t12*(c3_5_I00 - c3_5_I11));
+        const car_ackermann_real c0_3_I11 = c0_4_I11 + (c3_5_I00*t11) + (c3_5_I11*t10) + pc_18;
+        const car_ackermann_real c0_2_I00 = c0_3_I00 + pc_19;
+        const car_ackermann_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const car_ackermann_real c0_1_I00 = c0_2_I00 + pc_19;
+        const car_ackermann_real c0_1_I11 = p_Iwa + c0_2_I11;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w6_0wx = -p_Iwa*s4;
-        const real_t w6_0wy = p_Iwa*c4;
-        const real_t w5_0wx = -p_Iwa*s3;
-        const real_t w5_0wy = p_Iwa*c3;
-        const real_t t13 = (up0_z*up0_z);
-        const real_t t14 = t13 + (up0_x*up0_x);
+        const car_ackermann_real w6_0wx = -p_Iwa*s4;
+        const car_ackermann_real w6_0wy = p_Iwa*c4;
+        const car_ackermann_real w5_0wx = -p_Iwa*s3;
+        const car_ackermann_real w5_0wy = p_Iwa*c3;
+        const car_ackermann_real t13 = (up0_z*up0_z);
+        const car_ackermann_real t14 = t13 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t14;
+        const car_ackermann_real rl_d2 = t14;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t14;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t14;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t13;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t13;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t13;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t13;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t15 = fl_Py*s3;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t15 = fl_Py*s3;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t15;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t16 = c3*fl_Py;
-        const real_t fl_C2_3 = t16;
-        const real_t fl_C0_4 = -t16;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t15;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t17 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
-        const real_t ackermann_C0_8 = (pc_20*t3*t6) + t17;
-        const real_t ackermann_C0_9 = (pc_20*t4*t5) - t17;
+        const car_ackermann_real fl_C0_3 = t15;
+        const car_ackermann_real fl_C1_3 = -p_d - (fl_Px*s3);
+        const car_ackermann_real t16 = c3*fl_Py;
+        const car_ackermann_real fl_C2_3 = t16;
+        const car_ackermann_real fl_C0_4 = -t16;
+        const car_ackermann_real fl_C1_4 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real fl_C2_4 = t15;
+        const car_ackermann_real fl_C2_5 = b3_J1_5 + fl_Px;
+        const car_ackermann_real fr_C0_3 = fr_Py*s4;
+        const car_ackermann_real fr_C0_4 = -c4*fr_Py;
+        const car_ackermann_real t17 = p_wb*CAR_ACKERMANN_COS(x_dFL - x_dFR);
+        const car_ackermann_real ackermann_C0_8 = (pc_20*t3*t6) + t17;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t4*t5) - t17;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/ackermann_C0_9);
-        const real_t lu_inv1 = -1.0/fr_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L4_2 = lu_inv2*rl_Px;
-        const real_t lu_a4_8_2 = p_d*lu_L4_2;
-        const real_t lu_inv3 = -1.0/rr_Py;
-        const real_t lu_L5_3 = lu_inv3*rr_Px;
-        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-        const real_t lu_a6_5_4 = p_d + fl_C1_3;
-        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
-        const real_t lu_L7_5 = lu_inv5*rl_Py;
-        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
-        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
-        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
-        const real_t lu_inv6 = (1.0/fl_C1_4);
-        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
-        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
-        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
-        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+        const car_ackermann_real lu_inv0 = (1.0/ackermann_C0_9);
+        const car_ackermann_real lu_inv1 = -1.0/fr_Py;
+        const car_ackermann_real lu_inv2 = -1.0/rl_Py;
+        const car_ackermann_real lu_L4_2 = lu_inv2*rl_Px;
+        const car_ackermann_real lu_a4_8_2 = p_d*lu_L4_2;
+        const car_ackermann_real lu_inv3 = -1.0/rr_Py;
+        const car_ackermann_real lu_L5_3 = lu_inv3*rr_Px;
+        const car_ackermann_real lu_a5_8_3 = -p_d*lu_L5_3;
+        const car_ackermann_real lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+        const car_ackermann_real lu_a6_5_4 = p_d + fl_C1_3;
+        const car_ackermann_real lu_L6_5 = lu_a6_5_4*lu_inv5;
+        const car_ackermann_real lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
+        const car_ackermann_real lu_L7_5 = lu_inv5*rl_Py;
+        const car_ackermann_real lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
+        const car_ackermann_real lu_L8_5 = fl_C2_3*lu_inv5;
+        const car_ackermann_real lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
+        const car_ackermann_real lu_L9_5 = fl_C0_3*lu_inv5;
+        const car_ackermann_real lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
+        const car_ackermann_real lu_inv6 = (1.0/fl_C1_4);
+        const car_ackermann_real lu_L8_6 = fl_C2_4*lu_inv6;
+        const car_ackermann_real lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
+        const car_ackermann_real lu_a8_9_6 = -fl_Px*lu_L8_6;
+        const car_ackermann_real lu_L9_6 = fl_C0_4*lu_inv6;
+        const car_ackermann_real lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+        const car_ackermann_real lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+        const car_ackermann_real lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
-        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
-        const real_t lu_inv8 = (1.0/lu_a8_8_7);
-        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+        const car_ackermann_real lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
+        const car_ackermann_real lu_inv8 = (1.0/lu_a8_8_7);
+        const car_ackermann_real lu_L9_8 = lu_a9_8_7*lu_inv8;
+        const car_ackermann_real lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv9 = (1.0/lu_a9_9_8);
+        const car_ackermann_real lu_inv9 = (1.0/lu_a9_9_8);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
-        const real_t H0_y7 = -H0_y5*lu_L7_5;
-        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
-        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
-        const real_t H0_z9 = H0_y9*lu_inv9;
-        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
-        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
-        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
-        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
-        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
-        const real_t t18 = H0_z8*p_d;
-        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t18 - 1.0));
-        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t18 - 1.0));
-        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
-        const real_t H1_y9 = fl_Px*lu_L9_8;
-        const real_t H1_z9 = H1_y9*lu_inv9;
-        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
-        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
-        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
-        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
-        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
-        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
-        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+        const car_ackermann_real H0_y5 = -lu_L4_2 + lu_L5_3;
+        const car_ackermann_real H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
+        const car_ackermann_real H0_y7 = -H0_y5*lu_L7_5;
+        const car_ackermann_real H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+        const car_ackermann_real H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
+        const car_ackermann_real H0_z9 = H0_y9*lu_inv9;
+        const car_ackermann_real H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+        const car_ackermann_real H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+        const car_ackermann_real H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+        const car_ackermann_real H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+        const car_ackermann_real H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
+        const car_ackermann_real t18 = H0_z8*p_d;
+        const car_ackermann_real H0_z3 = -H0_z6 + (lu_inv3*(-t18 - 1.0));
+        const car_ackermann_real H0_z2 = -H0_z6 + (lu_inv2*(t18 - 1.0));
+        const car_ackermann_real H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
+        const car_ackermann_real H1_y9 = fl_Px*lu_L9_8;
+        const car_ackermann_real H1_z9 = H1_y9*lu_inv9;
+        const car_ackermann_real H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
+        const car_ackermann_real H1_z7 = -H1_z8*lu_a7_8_5;
+        const car_ackermann_real H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
+        const car_ackermann_real H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+        const car_ackermann_real H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+        const car_ackermann_real H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+        const car_ackermann_real H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+        const car_ackermann_real H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
+        const car_ackermann_real H1_z0 = -ackermann_C0_8*lu_inv0;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
-        const real_t MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
-        const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
-        const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
-        const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
-        const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
-        const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
-        const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
-        const real_t t19 = H0_z2*p_Iwa;
-        const real_t t20 = H0_z3*p_Iwa;
-        const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t19 + t20;
-        const real_t t21 = H1_z2*p_Iwa;
-        const real_t t22 = H1_z3*p_Iwa;
-        const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t21 + t22;
-        const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
-        const real_t t23 = H1_z0*c4_6_I22;
-        const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t23;
-        const real_t t24 = H0_z6*p_Iwa;
-        const real_t MH6_0 = t19 + t24;
-        const real_t t25 = H1_z6*p_Iwa;
-        const real_t MH6_1 = t21 + t25;
-        const real_t MH7_0 = t20 + t24;
-        const real_t MH7_1 = t22 + t25;
-        const real_t MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
-        const real_t MH9_1 = (H1_z8*c4_6_I22) + t23;
-        const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
-        const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
-        const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
-        const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+        const car_ackermann_real MH0_0 = (H0_z6*b0_hz) - (H0_z8*c0_1_hy) + pc_22;
+        const car_ackermann_real MH0_1 = (H1_z6*b0_hz) - (H1_z8*c0_1_hy);
+        const car_ackermann_real MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+        const car_ackermann_real MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+        const car_ackermann_real MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+        const car_ackermann_real MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+        const car_ackermann_real MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+        const car_ackermann_real MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
+        const car_ackermann_real t19 = H0_z2*p_Iwa;
+        const car_ackermann_real t20 = H0_z3*p_Iwa;
+        const car_ackermann_real MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t19 + t20;
+        const car_ackermann_real t21 = H1_z2*p_Iwa;
+        const car_ackermann_real t22 = H1_z3*p_Iwa;
+        const car_ackermann_real MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t21 + t22;
+        const car_ackermann_real MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
+        const car_ackermann_real t23 = H1_z0*c4_6_I22;
+        const car_ackermann_real MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t23;
+        const car_ackermann_real t24 = H0_z6*p_Iwa;
+        const car_ackermann_real MH6_0 = t19 + t24;
+        const car_ackermann_real t25 = H1_z6*p_Iwa;
+        const car_ackermann_real MH6_1 = t21 + t25;
+        const car_ackermann_real MH7_0 = t20 + t24;
+        const car_ackermann_real MH7_1 = t22 + t25;
+        const car_ackermann_real MH8_1 = (H1_z8*c3_5_I22) + c3_5_I22;
+        const car_ackermann_real MH9_1 = (H1_z8*c4_6_I22) + t23;
+        const car_ackermann_real MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+        const car_ackermann_real MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+        const car_ackermann_real MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+        const car_ackermann_real MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
+        const car_ackermann_real Mr0_0 = (H0_z1*MH11_0) + (H0_z2*MH6_0) + (H0_z3*MH7_0) + (H0_z4*MH2_0) + (H0_z5*MH3_0) + (H0_z6*MH4_0) + (H0_z7*MH1_0) + (H0_z8*MH5_0) + (H0_z9*MH10_0) + MH0_0;
         if (!((Mr0_0) > 0.0)) { st_ = CAR_ACKERMANN_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
-        const real_t Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_1;
-        const real_t out3_ = Mr1_1;
+        const car_ackermann_real Mr0_1 = (H0_z1*MH11_1) + (H0_z2*MH6_1) + (H0_z3*MH7_1) + (H0_z4*MH2_1) + (H0_z5*MH3_1) + (H0_z6*MH4_1) + (H0_z7*MH1_1) + (H0_z8*MH5_1) + (H0_z9*MH10_1) + MH0_1;
+        const car_ackermann_real Mr1_1 = (H1_z0*MH9_1) + (H1_z1*MH11_1) + (H1_z2*MH6_1) + (H1_z3*MH7_1) + (H1_z4*MH2_1) + (H1_z5*MH3_1) + (H1_z6*MH4_1) + (H1_z7*MH1_1) + (H1_z8*MH5_1) + (H1_z9*MH10_1) + MH8_1;
+        const car_ackermann_real out0_ = Mr0_0;
+        const car_ackermann_real out1_ = Mr0_1;
+        const car_ackermann_real out2_ = Mr0_1;
+        const car_ackermann_real out3_ = Mr1_1;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const car_ackermann_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
         M[1] = out1_;
@@ -4050,453 +4048,453 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 1082 before CSE, 851 after. */
-int car_ackermann_bias(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t f[CAR_ACKERMANN_NV])
+int car_ackermann_bias(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real f[CAR_ACKERMANN_NV])
 {
-    const real_t x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
-    const real_t x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
-    const real_t x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
-    const real_t x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
-    const real_t x_dFL = x[CAR_ACKERMANN_X_DFL];
-    const real_t x_dFR = x[CAR_ACKERMANN_X_DFR];
-    const real_t x_V0x = x[CAR_ACKERMANN_X_V0X];
-    const real_t x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
-    const real_t x_V0y = x[CAR_ACKERMANN_X_V0Y];
-    const real_t x_V0z = x[CAR_ACKERMANN_X_V0Z];
-    const real_t x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
-    const real_t x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
-    const real_t x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
-    const real_t x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
-    const real_t x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
-    const real_t x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
-    const real_t p_wb = pw[CAR_ACKERMANN_PW_P_WB];
-    const real_t p_d = pw[CAR_ACKERMANN_PW_P_D];
-    const real_t p_r = pw[CAR_ACKERMANN_PW_P_R];
-    const real_t p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
-    const real_t p_ks = pw[CAR_ACKERMANN_PW_P_KS];
-    const real_t p_cs = pw[CAR_ACKERMANN_PW_P_CS];
-    const real_t b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
-    const real_t b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
-    const real_t b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
-    const real_t b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
-    const real_t b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
-    const real_t b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
-    const real_t b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
-    const real_t b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
-    const real_t b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
-    const real_t b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
-    const real_t c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
-    const real_t c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
-    const real_t c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
-    const real_t c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
-    const real_t c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
-    const real_t c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
-    const real_t c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
-    const real_t c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
-    const real_t c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
-    const real_t lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
-    const real_t lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
-    const real_t lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
-    const real_t lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
-    const real_t lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
-    const real_t lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
-    const real_t lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
-    const real_t pc = pw[CAR_ACKERMANN_PW_PC];
-    const real_t pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
-    const real_t pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
-    const real_t pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
-    const real_t pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
-    const real_t pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
-    const real_t pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
-    const real_t pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
-    const real_t pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
-    const real_t pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
-    const real_t pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
-    const real_t pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
-    const real_t pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
-    const real_t pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
-    const real_t pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
-    const real_t pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
-    const real_t pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
-    const real_t pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
-    const real_t pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
-    const real_t pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
-    const real_t pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
-    const real_t pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
-    const real_t pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
-    const real_t pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
-    const real_t pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
-    const real_t pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
-    const real_t pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
-    const real_t pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
-    const real_t pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
-    const real_t pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
-    const real_t pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
+    const car_ackermann_real x_quat_w = x[CAR_ACKERMANN_X_QUAT_W];
+    const car_ackermann_real x_quat_x = x[CAR_ACKERMANN_X_QUAT_X];
+    const car_ackermann_real x_quat_y = x[CAR_ACKERMANN_X_QUAT_Y];
+    const car_ackermann_real x_quat_z = x[CAR_ACKERMANN_X_QUAT_Z];
+    const car_ackermann_real x_dFL = x[CAR_ACKERMANN_X_DFL];
+    const car_ackermann_real x_dFR = x[CAR_ACKERMANN_X_DFR];
+    const car_ackermann_real x_V0x = x[CAR_ACKERMANN_X_V0X];
+    const car_ackermann_real x_dFLdot = x[CAR_ACKERMANN_X_DFLDOT];
+    const car_ackermann_real x_V0y = x[CAR_ACKERMANN_X_V0Y];
+    const car_ackermann_real x_V0z = x[CAR_ACKERMANN_X_V0Z];
+    const car_ackermann_real x_Omega0x = x[CAR_ACKERMANN_X_OMEGA0X];
+    const car_ackermann_real x_Omega0y = x[CAR_ACKERMANN_X_OMEGA0Y];
+    const car_ackermann_real x_Omega0z = x[CAR_ACKERMANN_X_OMEGA0Z];
+    const car_ackermann_real x_rRLdot = x[CAR_ACKERMANN_X_RRLDOT];
+    const car_ackermann_real x_rRRdot = x[CAR_ACKERMANN_X_RRRDOT];
+    const car_ackermann_real x_dFRdot = x[CAR_ACKERMANN_X_DFRDOT];
+    const car_ackermann_real x_rFLdot = x[CAR_ACKERMANN_X_RFLDOT];
+    const car_ackermann_real x_rFRdot = x[CAR_ACKERMANN_X_RFRDOT];
+    const car_ackermann_real p_wb = pw[CAR_ACKERMANN_PW_P_WB];
+    const car_ackermann_real p_d = pw[CAR_ACKERMANN_PW_P_D];
+    const car_ackermann_real p_r = pw[CAR_ACKERMANN_PW_P_R];
+    const car_ackermann_real p_Iwa = pw[CAR_ACKERMANN_PW_P_IWA];
+    const car_ackermann_real p_ks = pw[CAR_ACKERMANN_PW_P_KS];
+    const car_ackermann_real p_cs = pw[CAR_ACKERMANN_PW_P_CS];
+    const car_ackermann_real b0_hx = pw[CAR_ACKERMANN_PW_B0_HX];
+    const car_ackermann_real b0_hz = pw[CAR_ACKERMANN_PW_B0_HZ];
+    const car_ackermann_real b0_I02 = pw[CAR_ACKERMANN_PW_B0_I02];
+    const car_ackermann_real b0_2_hy = pw[CAR_ACKERMANN_PW_B0_2_HY];
+    const car_ackermann_real b3_5_I00 = pw[CAR_ACKERMANN_PW_B3_5_I00];
+    const car_ackermann_real b3_5_I11 = pw[CAR_ACKERMANN_PW_B3_5_I11];
+    const car_ackermann_real b3_5_I22 = pw[CAR_ACKERMANN_PW_B3_5_I22];
+    const car_ackermann_real b4_6_I00 = pw[CAR_ACKERMANN_PW_B4_6_I00];
+    const car_ackermann_real b4_6_I11 = pw[CAR_ACKERMANN_PW_B4_6_I11];
+    const car_ackermann_real b4_6_I22 = pw[CAR_ACKERMANN_PW_B4_6_I22];
+    const car_ackermann_real c4_6_I00 = pw[CAR_ACKERMANN_PW_C4_6_I00];
+    const car_ackermann_real c4_6_I11 = pw[CAR_ACKERMANN_PW_C4_6_I11];
+    const car_ackermann_real c4_6_I22 = pw[CAR_ACKERMANN_PW_C4_6_I22];
+    const car_ackermann_real c3_5_I00 = pw[CAR_ACKERMANN_PW_C3_5_I00];
+    const car_ackermann_real c3_5_I11 = pw[CAR_ACKERMANN_PW_C3_5_I11];
+    const car_ackermann_real c3_5_I22 = pw[CAR_ACKERMANN_PW_C3_5_I22];
+    const car_ackermann_real c0_3_hx = pw[CAR_ACKERMANN_PW_C0_3_HX];
+    const car_ackermann_real c0_1_hy = pw[CAR_ACKERMANN_PW_C0_1_HY];
+    const car_ackermann_real c0_1_I22 = pw[CAR_ACKERMANN_PW_C0_1_I22];
+    const car_ackermann_real lu_row0 = pw[CAR_ACKERMANN_PW_LU_ROW0];
+    const car_ackermann_real lu_row1 = pw[CAR_ACKERMANN_PW_LU_ROW1];
+    const car_ackermann_real lu_row2 = pw[CAR_ACKERMANN_PW_LU_ROW2];
+    const car_ackermann_real lu_row3 = pw[CAR_ACKERMANN_PW_LU_ROW3];
+    const car_ackermann_real lu_inv5 = pw[CAR_ACKERMANN_PW_LU_INV5];
+    const car_ackermann_real lu_row6 = pw[CAR_ACKERMANN_PW_LU_ROW6];
+    const car_ackermann_real lu_row8 = pw[CAR_ACKERMANN_PW_LU_ROW8];
+    const car_ackermann_real lu_row9 = pw[CAR_ACKERMANN_PW_LU_ROW9];
+    const car_ackermann_real pc = pw[CAR_ACKERMANN_PW_PC];
+    const car_ackermann_real pc_0 = pw[CAR_ACKERMANN_PW_PC_0];
+    const car_ackermann_real pc_1 = pw[CAR_ACKERMANN_PW_PC_1];
+    const car_ackermann_real pc_2 = pw[CAR_ACKERMANN_PW_PC_2];
+    const car_ackermann_real pc_3 = pw[CAR_ACKERMANN_PW_PC_3];
+    const car_ackermann_real pc_4 = pw[CAR_ACKERMANN_PW_PC_4];
+    const car_ackermann_real pc_5 = pw[CAR_ACKERMANN_PW_PC_5];
+    const car_ackermann_real pc_6 = pw[CAR_ACKERMANN_PW_PC_6];
+    const car_ackermann_real pc_7 = pw[CAR_ACKERMANN_PW_PC_7];
+    const car_ackermann_real pc_8 = pw[CAR_ACKERMANN_PW_PC_8];
+    const car_ackermann_real pc_9 = pw[CAR_ACKERMANN_PW_PC_9];
+    const car_ackermann_real pc_10 = pw[CAR_ACKERMANN_PW_PC_10];
+    const car_ackermann_real pc_11 = pw[CAR_ACKERMANN_PW_PC_11];
+    const car_ackermann_real pc_12 = pw[CAR_ACKERMANN_PW_PC_12];
+    const car_ackermann_real pc_13 = pw[CAR_ACKERMANN_PW_PC_13];
+    const car_ackermann_real pc_14 = pw[CAR_ACKERMANN_PW_PC_14];
+    const car_ackermann_real pc_15 = pw[CAR_ACKERMANN_PW_PC_15];
+    const car_ackermann_real pc_16 = pw[CAR_ACKERMANN_PW_PC_16];
+    const car_ackermann_real pc_17 = pw[CAR_ACKERMANN_PW_PC_17];
+    const car_ackermann_real pc_18 = pw[CAR_ACKERMANN_PW_PC_18];
+    const car_ackermann_real pc_19 = pw[CAR_ACKERMANN_PW_PC_19];
+    const car_ackermann_real pc_20 = pw[CAR_ACKERMANN_PW_PC_20];
+    const car_ackermann_real pc_21 = pw[CAR_ACKERMANN_PW_PC_21];
+    const car_ackermann_real pc_22 = pw[CAR_ACKERMANN_PW_PC_22];
+    const car_ackermann_real pc_23 = pw[CAR_ACKERMANN_PW_PC_23];
+    const car_ackermann_real pc_24 = pw[CAR_ACKERMANN_PW_PC_24];
+    const car_ackermann_real pc_25 = pw[CAR_ACKERMANN_PW_PC_25];
+    const car_ackermann_real pc_26 = pw[CAR_ACKERMANN_PW_PC_26];
+    const car_ackermann_real pc_27 = pw[CAR_ACKERMANN_PW_PC_27];
+    const car_ackermann_real pc_28 = pw[CAR_ACKERMANN_PW_PC_28];
+    const car_ackermann_real pc_29 = pw[CAR_ACKERMANN_PW_PC_29];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CAR_ACKERMANN_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const car_ackermann_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const car_ackermann_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const car_ackermann_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const car_ackermann_real t1 = (x_quat_x*x_quat_x);
+        const car_ackermann_real t2 = (x_quat_y*x_quat_y);
+        const car_ackermann_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const car_ackermann_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_STATE; goto done_; }
-        const real_t t3 = CAR_ACKERMANN_COS(x_dFL);
+        const car_ackermann_real t3 = CAR_ACKERMANN_COS(x_dFL);
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c3 = t3;
-        const real_t t4 = CAR_ACKERMANN_SIN(x_dFL);
-        const real_t s3 = t4;
-        const real_t t10 = CAR_ACKERMANN_COS(x_dFR);
-        const real_t c4 = t10;
-        const real_t t11 = CAR_ACKERMANN_SIN(x_dFR);
-        const real_t s4 = t11;
+        const car_ackermann_real c3 = t3;
+        const car_ackermann_real t4 = CAR_ACKERMANN_SIN(x_dFL);
+        const car_ackermann_real s3 = t4;
+        const car_ackermann_real t10 = CAR_ACKERMANN_COS(x_dFR);
+        const car_ackermann_real c4 = t10;
+        const car_ackermann_real t11 = CAR_ACKERMANN_SIN(x_dFR);
+        const car_ackermann_real s4 = t11;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b3_J0_5 = -(c3*p_d) + (s3*p_wb);
-        const real_t b3_J1_5 = (c3*p_wb) + (p_d*s3);
-        const real_t b4_J0_5 = (c4*p_d) + (s4*p_wb);
+        const car_ackermann_real b3_J0_5 = -(c3*p_d) + (s3*p_wb);
+        const car_ackermann_real b3_J1_5 = (c3*p_wb) + (p_d*s3);
+        const car_ackermann_real b4_J0_5 = (c4*p_d) + (s4*p_wb);
         /* vertical, height and origin of each frame */
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t b4_upx = (c4*up0_x) + (s4*up0_y);
-        const real_t b4_upy = (c4*up0_y) - (s4*up0_x);
-        const real_t t30 = (c4*c4);
-        const real_t t31 = (s4*s4);
+        const car_ackermann_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const car_ackermann_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const car_ackermann_real b4_upx = (c4*up0_x) + (s4*up0_y);
+        const car_ackermann_real b4_upy = (c4*up0_y) - (s4*up0_x);
+        const car_ackermann_real t30 = (c4*c4);
+        const car_ackermann_real t31 = (s4*s4);
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_I00 = (c4_6_I00*t30) + (c4_6_I11*t31) + pc_13;
-        const real_t t32 = c4*s4;
-        const real_t c0_4_I01 = pc_14 + (t32*(c4_6_I00 - c4_6_I11));
-        const real_t c0_4_I11 = (c4_6_I00*t31) + (c4_6_I11*t30) + pc_15;
-        const real_t t35 = (c3*c3);
-        const real_t t36 = (s3*s3);
-        const real_t c0_3_I00 = c0_4_I00 + (c3_5_I00*t35) + (c3_5_I11*t36) + pc_16;
-        const real_t t37 = c3*s3;
-        const real_t c0_3_I01 = c0_4_I01 + pc_17 + (t37*(c3_5_I00 - c3_5_I11));
-        const real_t c0_3_I11 = c0_4_I11 + (c3_5_I00*t36) + (c3_5_I11*t35) + pc_18;
-        const real_t c0_2_I00 = c0_3_I00 + pc_19;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_1_I00 = c0_2_I00 + pc_19;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
+        const car_ackermann_real c0_4_I00 = (c4_6_I00*t30) + (c4_6_I11*t31) + pc_13;
+        const car_ackermann_real t32 = c4*s4;
+        const car_ackermann_real c0_4_I01 = pc_14 + (t32*(c4_6_I00 - c4_6_I11));
+        const car_ackermann_real c0_4_I11 = (c4_6_I00*t31) + (c4_6_I11*t30) + pc_15;
+        const car_ackermann_real t35 = (c3*c3);
+        const car_ackermann_real t36 = (s3*s3);
+        const car_ackermann_real c0_3_I00 = c0_4_I00 + (c3_5_I00*t35) + (c3_5_I11*t36) + pc_16;
+        const car_ackermann_real t37 = c3*s3;
+        const car_ackermann_real c0_3_I01 = c0_4_I01 + pc_17 + (t37*(c3_5_I00 - c3_5_I11));
+        const car_ackermann_real c0_3_I11 = c0_4_I11 + (c3_5_I00*t36) + (c3_5_I11*t35) + pc_18;
+        const car_ackermann_real c0_2_I00 = c0_3_I00 + pc_19;
+        const car_ackermann_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const car_ackermann_real c0_1_I00 = c0_2_I00 + pc_19;
+        const car_ackermann_real c0_1_I11 = p_Iwa + c0_2_I11;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w6_0wx = -p_Iwa*s4;
-        const real_t w6_0wy = p_Iwa*c4;
-        const real_t w5_0wx = -p_Iwa*s3;
-        const real_t w5_0wy = p_Iwa*c3;
-        const real_t t40 = (up0_z*up0_z);
-        const real_t t41 = t40 + (up0_x*up0_x);
+        const car_ackermann_real w6_0wx = -p_Iwa*s4;
+        const car_ackermann_real w6_0wy = p_Iwa*c4;
+        const car_ackermann_real w5_0wx = -p_Iwa*s3;
+        const car_ackermann_real w5_0wy = p_Iwa*c3;
+        const car_ackermann_real t40 = (up0_z*up0_z);
+        const car_ackermann_real t41 = t40 + (up0_x*up0_x);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t41;
+        const car_ackermann_real rl_d2 = t41;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t41;
+        const car_ackermann_real rl_inv = (1.0/CAR_ACKERMANN_SQRT(rl_d2));
+        const car_ackermann_real rl_k = p_r*rl_inv;
+        const car_ackermann_real rl_Px = -rl_k*up0_x;
+        const car_ackermann_real rl_Py = rl_k*up0_z;
+        const car_ackermann_real rr_d2 = t41;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = (b3_upx*b3_upx) + t40;
+        const car_ackermann_real rr_inv = (1.0/CAR_ACKERMANN_SQRT(rr_d2));
+        const car_ackermann_real rr_k = p_r*rr_inv;
+        const car_ackermann_real rr_Px = -rr_k*up0_x;
+        const car_ackermann_real rr_Py = rr_k*up0_z;
+        const car_ackermann_real fl_d2 = (b3_upx*b3_upx) + t40;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -b3_upx*fl_k;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = (b4_upx*b4_upx) + t40;
+        const car_ackermann_real fl_inv = (1.0/CAR_ACKERMANN_SQRT(fl_d2));
+        const car_ackermann_real fl_k = fl_inv*p_r;
+        const car_ackermann_real fl_Px = -b3_upx*fl_k;
+        const car_ackermann_real fl_Py = fl_k*up0_z;
+        const car_ackermann_real fr_d2 = (b4_upx*b4_upx) + t40;
         if (!((-CAR_ACKERMANN_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CAR_ACKERMANN_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t42 = fl_Py*s3;
+        const car_ackermann_real fr_inv = (1.0/CAR_ACKERMANN_SQRT(fr_d2));
+        const car_ackermann_real fr_k = fr_inv*p_r;
+        const car_ackermann_real fr_Py = fr_k*up0_z;
+        const car_ackermann_real t42 = fl_Py*s3;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C0_3 = t42;
-        const real_t fl_C1_3 = -p_d - (fl_Px*s3);
-        const real_t t43 = c3*fl_Py;
-        const real_t fl_C2_3 = t43;
-        const real_t fl_C0_4 = -t43;
-        const real_t fl_C1_4 = (c3*fl_Px) + p_wb;
-        const real_t fl_C2_4 = t42;
-        const real_t fl_C2_5 = b3_J1_5 + fl_Px;
-        const real_t fr_C0_3 = fr_Py*s4;
-        const real_t fr_C0_4 = -c4*fr_Py;
-        const real_t t44 = pc_20*t3;
-        const real_t t45 = x_dFL - x_dFR;
-        const real_t t46 = p_wb*CAR_ACKERMANN_COS(t45);
-        const real_t ackermann_C0_8 = (t11*t44) + t46;
-        const real_t ackermann_C0_9 = (pc_20*t10*t4) - t46;
+        const car_ackermann_real fl_C0_3 = t42;
+        const car_ackermann_real fl_C1_3 = -p_d - (fl_Px*s3);
+        const car_ackermann_real t43 = c3*fl_Py;
+        const car_ackermann_real fl_C2_3 = t43;
+        const car_ackermann_real fl_C0_4 = -t43;
+        const car_ackermann_real fl_C1_4 = (c3*fl_Px) + p_wb;
+        const car_ackermann_real fl_C2_4 = t42;
+        const car_ackermann_real fl_C2_5 = b3_J1_5 + fl_Px;
+        const car_ackermann_real fr_C0_3 = fr_Py*s4;
+        const car_ackermann_real fr_C0_4 = -c4*fr_Py;
+        const car_ackermann_real t44 = pc_20*t3;
+        const car_ackermann_real t45 = x_dFL - x_dFR;
+        const car_ackermann_real t46 = p_wb*CAR_ACKERMANN_COS(t45);
+        const car_ackermann_real ackermann_C0_8 = (t11*t44) + t46;
+        const car_ackermann_real ackermann_C0_9 = (pc_20*t10*t4) - t46;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row0) + (ackermann_C0_9*ackermann_C0_9)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row1) + (fr_Py*fr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row3) + (rr_Py*rr_Py)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row6) + (fl_C1_4*fl_C1_4)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/ackermann_C0_9);
-        const real_t lu_inv1 = -1.0/fr_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L4_2 = lu_inv2*rl_Px;
-        const real_t lu_a4_8_2 = p_d*lu_L4_2;
-        const real_t lu_inv3 = -1.0/rr_Py;
-        const real_t lu_L5_3 = lu_inv3*rr_Px;
-        const real_t lu_a5_8_3 = -p_d*lu_L5_3;
-        const real_t lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
-        const real_t lu_a6_5_4 = p_d + fl_C1_3;
-        const real_t lu_L6_5 = lu_a6_5_4*lu_inv5;
-        const real_t lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
-        const real_t lu_L7_5 = lu_inv5*rl_Py;
-        const real_t lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
-        const real_t lu_L8_5 = fl_C2_3*lu_inv5;
-        const real_t lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
-        const real_t lu_L9_5 = fl_C0_3*lu_inv5;
-        const real_t lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
-        const real_t lu_inv6 = (1.0/fl_C1_4);
-        const real_t lu_L8_6 = fl_C2_4*lu_inv6;
-        const real_t lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
-        const real_t lu_a8_9_6 = -fl_Px*lu_L8_6;
-        const real_t lu_L9_6 = fl_C0_4*lu_inv6;
-        const real_t lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
-        const real_t lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
-        const real_t lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
+        const car_ackermann_real lu_inv0 = (1.0/ackermann_C0_9);
+        const car_ackermann_real lu_inv1 = -1.0/fr_Py;
+        const car_ackermann_real lu_inv2 = -1.0/rl_Py;
+        const car_ackermann_real lu_L4_2 = lu_inv2*rl_Px;
+        const car_ackermann_real lu_a4_8_2 = p_d*lu_L4_2;
+        const car_ackermann_real lu_inv3 = -1.0/rr_Py;
+        const car_ackermann_real lu_L5_3 = lu_inv3*rr_Px;
+        const car_ackermann_real lu_a5_8_3 = -p_d*lu_L5_3;
+        const car_ackermann_real lu_a5_8_4 = -lu_a4_8_2 + lu_a5_8_3;
+        const car_ackermann_real lu_a6_5_4 = p_d + fl_C1_3;
+        const car_ackermann_real lu_L6_5 = lu_a6_5_4*lu_inv5;
+        const car_ackermann_real lu_a6_8_5 = -(lu_L6_5*lu_a5_8_4) - lu_a4_8_2;
+        const car_ackermann_real lu_L7_5 = lu_inv5*rl_Py;
+        const car_ackermann_real lu_a7_8_5 = -(lu_L7_5*lu_a5_8_4) + rl_Px;
+        const car_ackermann_real lu_L8_5 = fl_C2_3*lu_inv5;
+        const car_ackermann_real lu_a8_8_5 = fl_C2_5 - (lu_L8_5*lu_a5_8_4);
+        const car_ackermann_real lu_L9_5 = fl_C0_3*lu_inv5;
+        const car_ackermann_real lu_a9_8_5 = b3_J0_5 - (lu_L9_5*lu_a5_8_4);
+        const car_ackermann_real lu_inv6 = (1.0/fl_C1_4);
+        const car_ackermann_real lu_L8_6 = fl_C2_4*lu_inv6;
+        const car_ackermann_real lu_a8_8_6 = -(lu_L8_6*lu_a6_8_5) + lu_a8_8_5;
+        const car_ackermann_real lu_a8_9_6 = -fl_Px*lu_L8_6;
+        const car_ackermann_real lu_L9_6 = fl_C0_4*lu_inv6;
+        const car_ackermann_real lu_a9_8_6 = -(lu_L9_6*lu_a6_8_5) + lu_a9_8_5;
+        const car_ackermann_real lu_a9_9_6 = -(fl_Px*lu_L9_6) - fl_Py;
+        const car_ackermann_real lu_a8_8_7 = -(c3*lu_a7_8_5) + lu_a8_8_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row8) + (lu_a8_8_7*lu_a8_8_7)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
-        const real_t lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
-        const real_t lu_inv8 = (1.0/lu_a8_8_7);
-        const real_t lu_L9_8 = lu_a9_8_7*lu_inv8;
-        const real_t lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
+        const car_ackermann_real lu_a9_8_7 = -(lu_a7_8_5*s3) + lu_a9_8_6;
+        const car_ackermann_real lu_inv8 = (1.0/lu_a8_8_7);
+        const car_ackermann_real lu_L9_8 = lu_a9_8_7*lu_inv8;
+        const car_ackermann_real lu_a9_9_8 = -(lu_L9_8*lu_a8_9_6) + lu_a9_9_6;
         if (!((-(CAR_ACKERMANN_TOL_CHART2*lu_row9) + (lu_a9_9_8*lu_a9_9_8)) > 0.0)) { st_ = CAR_ACKERMANN_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv9 = (1.0/lu_a9_9_8);
+        const car_ackermann_real lu_inv9 = (1.0/lu_a9_9_8);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y5 = -lu_L4_2 + lu_L5_3;
-        const real_t H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
-        const real_t H0_y7 = -H0_y5*lu_L7_5;
-        const real_t H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
-        const real_t H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
-        const real_t H0_z9 = H0_y9*lu_inv9;
-        const real_t H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
-        const real_t H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
-        const real_t H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
-        const real_t H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
-        const real_t H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
-        const real_t t47 = H0_z8*p_d;
-        const real_t H0_z3 = -H0_z6 + (lu_inv3*(-t47 - 1.0));
-        const real_t H0_z2 = -H0_z6 + (lu_inv2*(t47 - 1.0));
-        const real_t H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
-        const real_t H1_y9 = fl_Px*lu_L9_8;
-        const real_t H1_z9 = H1_y9*lu_inv9;
-        const real_t H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
-        const real_t H1_z7 = -H1_z8*lu_a7_8_5;
-        const real_t H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
-        const real_t H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
-        const real_t H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
-        const real_t H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
-        const real_t H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
-        const real_t H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
-        const real_t H1_z0 = -ackermann_C0_8*lu_inv0;
+        const car_ackermann_real H0_y5 = -lu_L4_2 + lu_L5_3;
+        const car_ackermann_real H0_y6 = -(H0_y5*lu_L6_5) - lu_L4_2;
+        const car_ackermann_real H0_y7 = -H0_y5*lu_L7_5;
+        const car_ackermann_real H0_y8 = -(H0_y5*lu_L8_5) - (H0_y6*lu_L8_6) - (H0_y7*c3) + s3;
+        const car_ackermann_real H0_y9 = -(H0_y5*lu_L9_5) - (H0_y6*lu_L9_6) - (H0_y7*s3) - (H0_y8*lu_L9_8) - c3;
+        const car_ackermann_real H0_z9 = H0_y9*lu_inv9;
+        const car_ackermann_real H0_z8 = lu_inv8*(H0_y8 - (H0_z9*lu_a8_9_6));
+        const car_ackermann_real H0_z7 = H0_y7 - (H0_z8*lu_a7_8_5);
+        const car_ackermann_real H0_z6 = lu_inv6*(H0_y6 - (H0_z8*lu_a6_8_5) - (H0_z9*fl_Px));
+        const car_ackermann_real H0_z5 = lu_inv5*(H0_y5 - (H0_z8*lu_a5_8_4));
+        const car_ackermann_real H0_z4 = -(H0_z5*p_d) + (H0_z8*lu_a4_8_2) - lu_L4_2;
+        const car_ackermann_real t47 = H0_z8*p_d;
+        const car_ackermann_real H0_z3 = -H0_z6 + (lu_inv3*(-t47 - 1.0));
+        const car_ackermann_real H0_z2 = -H0_z6 + (lu_inv2*(t47 - 1.0));
+        const car_ackermann_real H0_z1 = lu_inv1*(-(H0_z5*fr_C0_3) - (H0_z6*fr_C0_4) - (H0_z7*s4) - (H0_z8*b4_J0_5) - c4);
+        const car_ackermann_real H1_y9 = fl_Px*lu_L9_8;
+        const car_ackermann_real H1_z9 = H1_y9*lu_inv9;
+        const car_ackermann_real H1_z8 = lu_inv8*(-(H1_z9*lu_a8_9_6) - fl_Px);
+        const car_ackermann_real H1_z7 = -H1_z8*lu_a7_8_5;
+        const car_ackermann_real H1_z6 = lu_inv6*(-(H1_z8*lu_a6_8_5) - (H1_z9*fl_Px));
+        const car_ackermann_real H1_z5 = -H1_z8*lu_a5_8_4*lu_inv5;
+        const car_ackermann_real H1_z4 = -(H1_z5*p_d) + (H1_z8*lu_a4_8_2);
+        const car_ackermann_real H1_z3 = -H1_z6 - (H1_z8*p_d*lu_inv3);
+        const car_ackermann_real H1_z2 = -H1_z6 + (H1_z8*p_d*lu_inv2);
+        const car_ackermann_real H1_z1 = lu_inv1*(-(H1_z5*fr_C0_3) - (H1_z6*fr_C0_4) - (H1_z7*s4) - (H1_z8*b4_J0_5));
+        const car_ackermann_real H1_z0 = -ackermann_C0_8*lu_inv0;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t t5 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t t6 = x_Omega0z*p_d;
-        const real_t t7 = x_V0x - t6;
-        const real_t b3_Vpx = (c3*t7) + (s3*t5);
-        const real_t b3_Vpy = (c3*t5) - (s3*t7);
-        const real_t t8 = x_Omega0x*p_d;
-        const real_t t9 = x_Omega0y*p_wb;
-        const real_t b3_Vpz = x_V0z + t8 - t9;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_dFLdot;
-        const real_t t12 = x_V0x + t6;
-        const real_t b4_Vpx = (c4*t12) + (s4*t5);
-        const real_t b4_Vpy = (c4*t5) - (s4*t12);
-        const real_t b4_Vpz = x_V0z - t8 - t9;
-        const real_t b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
-        const real_t b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
-        const real_t b4_Wz = x_Omega0z + x_dFRdot;
-        const real_t b5_Wz = b3_Wpy + x_rFLdot;
-        const real_t b6_Wz = b4_Wpy + x_rFRdot;
+        const car_ackermann_real b1_Wz = x_Omega0y + x_rRLdot;
+        const car_ackermann_real b2_Wz = x_Omega0y + x_rRRdot;
+        const car_ackermann_real t5 = (x_Omega0z*p_wb) + x_V0y;
+        const car_ackermann_real t6 = x_Omega0z*p_d;
+        const car_ackermann_real t7 = x_V0x - t6;
+        const car_ackermann_real b3_Vpx = (c3*t7) + (s3*t5);
+        const car_ackermann_real b3_Vpy = (c3*t5) - (s3*t7);
+        const car_ackermann_real t8 = x_Omega0x*p_d;
+        const car_ackermann_real t9 = x_Omega0y*p_wb;
+        const car_ackermann_real b3_Vpz = x_V0z + t8 - t9;
+        const car_ackermann_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const car_ackermann_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const car_ackermann_real b3_Wz = x_Omega0z + x_dFLdot;
+        const car_ackermann_real t12 = x_V0x + t6;
+        const car_ackermann_real b4_Vpx = (c4*t12) + (s4*t5);
+        const car_ackermann_real b4_Vpy = (c4*t5) - (s4*t12);
+        const car_ackermann_real b4_Vpz = x_V0z - t8 - t9;
+        const car_ackermann_real b4_Wpx = (x_Omega0x*c4) + (x_Omega0y*s4);
+        const car_ackermann_real b4_Wpy = -(x_Omega0x*s4) + (x_Omega0y*c4);
+        const car_ackermann_real b4_Wz = x_Omega0z + x_dFRdot;
+        const car_ackermann_real b5_Wz = b3_Wpy + x_rFLdot;
+        const car_ackermann_real b6_Wz = b4_Wpy + x_rFRdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b3_kvx = b3_Vpy*x_dFLdot;
-        const real_t b3_kvy = -b3_Vpx*x_dFLdot;
-        const real_t b3_kwx = b3_Wpy*x_dFLdot;
-        const real_t b3_kwy = -b3_Wpx*x_dFLdot;
-        const real_t b4_kvx = b4_Vpy*x_dFRdot;
-        const real_t b4_kvy = -b4_Vpx*x_dFRdot;
-        const real_t b4_kwx = b4_Wpy*x_dFRdot;
-        const real_t b4_kwy = -b4_Wpx*x_dFRdot;
-        const real_t t13 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t14 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t15 = (x_Omega0y*t13) - (x_Omega0z*t14);
+        const car_ackermann_real b3_kvx = b3_Vpy*x_dFLdot;
+        const car_ackermann_real b3_kvy = -b3_Vpx*x_dFLdot;
+        const car_ackermann_real b3_kwx = b3_Wpy*x_dFLdot;
+        const car_ackermann_real b3_kwy = -b3_Wpx*x_dFLdot;
+        const car_ackermann_real b4_kvx = b4_Vpy*x_dFRdot;
+        const car_ackermann_real b4_kvy = -b4_Vpx*x_dFRdot;
+        const car_ackermann_real b4_kwx = b4_Wpy*x_dFRdot;
+        const car_ackermann_real b4_kwy = -b4_Wpx*x_dFRdot;
+        const car_ackermann_real t13 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const car_ackermann_real t14 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const car_ackermann_real t15 = (x_Omega0y*t13) - (x_Omega0z*t14);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t15;
-        const real_t t16 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t17 = -(x_Omega0x*t13) + (x_Omega0z*t16);
-        const real_t b0_fvy = pc_3*t17;
-        const real_t t18 = (x_Omega0x*t14) - (x_Omega0y*t16);
-        const real_t b0_fvz = pc_3*t18;
-        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t20 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t19) - (x_Omega0z*t20) + (b0_2_hy*t18) - (b0_hz*t17);
-        const real_t t21 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t19) + (x_Omega0z*t21) - (b0_hx*t18) + (b0_hz*t15);
-        const real_t b0_fwz = (x_Omega0x*t20) - (x_Omega0y*t21) - (b0_2_hy*t15) + (b0_hx*t17);
-        const real_t t22 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t22;
-        const real_t b1_fwy = -x_Omega0x*t22;
-        const real_t t23 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t23;
-        const real_t b2_fwy = -x_Omega0x*t23;
-        const real_t b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t24 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (b3_5_I00*b3_kwx) + (t24*(-b3_5_I11 + b3_5_I22));
-        const real_t t25 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = (b3_5_I11*b3_kwy) + (t25*(b3_5_I00 - b3_5_I22));
-        const real_t b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
-        const real_t b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
-        const real_t b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
-        const real_t b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
-        const real_t t26 = b4_Wpy*b4_Wz;
-        const real_t b4_fwx = (b4_6_I00*b4_kwx) + (t26*(-b4_6_I11 + b4_6_I22));
-        const real_t t27 = b4_Wpx*b4_Wz;
-        const real_t b4_fwy = (b4_6_I11*b4_kwy) + (t27*(b4_6_I00 - b4_6_I22));
-        const real_t b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
-        const real_t t28 = p_Iwa*x_rFLdot;
-        const real_t b5_fwx = -b3_Wz*t28;
-        const real_t b5_fwy = -b3_Wpx*t28;
-        const real_t t29 = p_Iwa*x_rFRdot;
-        const real_t b6_fwx = -b4_Wz*t29;
-        const real_t b6_fwy = -b4_Wpx*t29;
+        const car_ackermann_real b0_fvx = pc_3*t15;
+        const car_ackermann_real t16 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const car_ackermann_real t17 = -(x_Omega0x*t13) + (x_Omega0z*t16);
+        const car_ackermann_real b0_fvy = pc_3*t17;
+        const car_ackermann_real t18 = (x_Omega0x*t14) - (x_Omega0y*t16);
+        const car_ackermann_real b0_fvz = pc_3*t18;
+        const car_ackermann_real t19 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const car_ackermann_real t20 = (x_Omega0x*pc_10) + (x_Omega0y*pc_9) + (x_Omega0z*pc_8);
+        const car_ackermann_real b0_fwx = (x_Omega0y*t19) - (x_Omega0z*t20) + (b0_2_hy*t18) - (b0_hz*t17);
+        const car_ackermann_real t21 = (x_Omega0x*pc_11) + (x_Omega0y*pc_10) + (x_Omega0z*pc_6);
+        const car_ackermann_real b0_fwy = -(x_Omega0x*t19) + (x_Omega0z*t21) - (b0_hx*t18) + (b0_hz*t15);
+        const car_ackermann_real b0_fwz = (x_Omega0x*t20) - (x_Omega0y*t21) - (b0_2_hy*t15) + (b0_hx*t17);
+        const car_ackermann_real t22 = p_Iwa*x_rRLdot;
+        const car_ackermann_real b1_fwx = -x_Omega0z*t22;
+        const car_ackermann_real b1_fwy = -x_Omega0x*t22;
+        const car_ackermann_real t23 = p_Iwa*x_rRRdot;
+        const car_ackermann_real b2_fwx = -x_Omega0z*t23;
+        const car_ackermann_real b2_fwy = -x_Omega0x*t23;
+        const car_ackermann_real b3_fvx = pc_12*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const car_ackermann_real b3_fvy = pc_12*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const car_ackermann_real b3_fvz = pc_12*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const car_ackermann_real t24 = b3_Wpy*b3_Wz;
+        const car_ackermann_real b3_fwx = (b3_5_I00*b3_kwx) + (t24*(-b3_5_I11 + b3_5_I22));
+        const car_ackermann_real t25 = b3_Wpx*b3_Wz;
+        const car_ackermann_real b3_fwy = (b3_5_I11*b3_kwy) + (t25*(b3_5_I00 - b3_5_I22));
+        const car_ackermann_real b3_fwz = b3_Wpx*(b3_Wpy*(-b3_5_I00 + b3_5_I11));
+        const car_ackermann_real b4_fvx = pc_12*(-(b4_Vpy*b4_Wz) + (b4_Vpz*b4_Wpy) + b4_kvx);
+        const car_ackermann_real b4_fvy = pc_12*((b4_Vpx*b4_Wz) - (b4_Vpz*b4_Wpx) + b4_kvy);
+        const car_ackermann_real b4_fvz = pc_12*(-(b4_Vpx*b4_Wpy) + (b4_Vpy*b4_Wpx));
+        const car_ackermann_real t26 = b4_Wpy*b4_Wz;
+        const car_ackermann_real b4_fwx = (b4_6_I00*b4_kwx) + (t26*(-b4_6_I11 + b4_6_I22));
+        const car_ackermann_real t27 = b4_Wpx*b4_Wz;
+        const car_ackermann_real b4_fwy = (b4_6_I11*b4_kwy) + (t27*(b4_6_I00 - b4_6_I22));
+        const car_ackermann_real b4_fwz = b4_Wpx*(b4_Wpy*(-b4_6_I00 + b4_6_I11));
+        const car_ackermann_real t28 = p_Iwa*x_rFLdot;
+        const car_ackermann_real b5_fwx = -b3_Wz*t28;
+        const car_ackermann_real b5_fwy = -b3_Wpx*t28;
+        const car_ackermann_real t29 = p_Iwa*x_rFRdot;
+        const car_ackermann_real b6_fwx = -b4_Wz*t29;
+        const car_ackermann_real b6_fwy = -b4_Wpx*t29;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q6 = p_Iwa*b4_kwy;
-        const real_t c4_6_fwx = b4_fwx + b6_fwx;
-        const real_t c4_6_fwz = b4_fwz - b6_fwy;
-        const real_t Q5 = p_Iwa*b3_kwy;
-        const real_t c3_5_fwx = b3_fwx + b5_fwx;
-        const real_t c3_5_fwz = b3_fwz - b5_fwy;
-        const real_t t33 = (b4_fvx*c4) - (b4_fvy*s4);
-        const real_t c0_4_fvx = b0_fvx + t33;
-        const real_t t34 = (b4_fvx*s4) + (b4_fvy*c4);
-        const real_t c0_4_fvy = b0_fvy + t34;
-        const real_t c0_4_fvz = b0_fvz + b4_fvz;
-        const real_t c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
-        const real_t c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
-        const real_t c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t33) + (t34*p_wb);
-        const real_t t38 = (b3_fvx*c3) - (b3_fvy*s3);
-        const real_t c0_3_fvx = c0_4_fvx + t38;
-        const real_t t39 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = c0_4_fvy + t39;
-        const real_t c0_3_fvz = b3_fvz + c0_4_fvz;
-        const real_t c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
-        const real_t c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
-        const real_t c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t38) + (t39*p_wb);
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t48 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t49 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t50 = t49*up0_z;
-        const real_t t51 = (t48*up0_x) + t50;
+        const car_ackermann_real Q6 = p_Iwa*b4_kwy;
+        const car_ackermann_real c4_6_fwx = b4_fwx + b6_fwx;
+        const car_ackermann_real c4_6_fwz = b4_fwz - b6_fwy;
+        const car_ackermann_real Q5 = p_Iwa*b3_kwy;
+        const car_ackermann_real c3_5_fwx = b3_fwx + b5_fwx;
+        const car_ackermann_real c3_5_fwz = b3_fwz - b5_fwy;
+        const car_ackermann_real t33 = (b4_fvx*c4) - (b4_fvy*s4);
+        const car_ackermann_real c0_4_fvx = b0_fvx + t33;
+        const car_ackermann_real t34 = (b4_fvx*s4) + (b4_fvy*c4);
+        const car_ackermann_real c0_4_fvy = b0_fvy + t34;
+        const car_ackermann_real c0_4_fvz = b0_fvz + b4_fvz;
+        const car_ackermann_real c0_4_fwx = b0_fwx - (b4_fvz*p_d) - (b4_fwy*s4) + (c4*c4_6_fwx);
+        const car_ackermann_real c0_4_fwy = b0_fwy - (b4_fvz*p_wb) + (b4_fwy*c4) + (c4_6_fwx*s4);
+        const car_ackermann_real c0_4_fwz = b0_fwz + c4_6_fwz + (p_d*t33) + (t34*p_wb);
+        const car_ackermann_real t38 = (b3_fvx*c3) - (b3_fvy*s3);
+        const car_ackermann_real c0_3_fvx = c0_4_fvx + t38;
+        const car_ackermann_real t39 = (b3_fvx*s3) + (b3_fvy*c3);
+        const car_ackermann_real c0_3_fvy = c0_4_fvy + t39;
+        const car_ackermann_real c0_3_fvz = b3_fvz + c0_4_fvz;
+        const car_ackermann_real c0_3_fwx = (b3_fvz*p_d) - (b3_fwy*s3) + c0_4_fwx + (c3*c3_5_fwx);
+        const car_ackermann_real c0_3_fwy = -(b3_fvz*p_wb) + (b3_fwy*c3) + c0_4_fwy + (c3_5_fwx*s3);
+        const car_ackermann_real c0_3_fwz = c0_4_fwz + c3_5_fwz - (p_d*t38) + (t39*p_wb);
+        const car_ackermann_real c0_2_fwx = b2_fwx + c0_3_fwx;
+        const car_ackermann_real c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const car_ackermann_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const car_ackermann_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const car_ackermann_real t48 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const car_ackermann_real t49 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const car_ackermann_real t50 = t49*up0_z;
+        const car_ackermann_real t51 = (t48*up0_x) + t50;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t51;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t49);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t48);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t51;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t49);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t48);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t t52 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t52) + t50);
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t49);
-        const real_t dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
-        const real_t dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t52);
-        const real_t dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
-        const real_t dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t50);
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t49);
-        const real_t dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
-        const real_t t53 = p_wb*CAR_ACKERMANN_SIN(t45);
-        const real_t t54 = (t10*t44) + t53;
-        const real_t t55 = (pc_21*t11*t4) - t53;
-        const real_t dt_ackermann_C0_8 = (x_dFLdot*t55) + (x_dFRdot*t54);
-        const real_t dt_ackermann_C0_9 = (x_dFLdot*t54) + (x_dFRdot*t55);
-        const real_t dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
+        const car_ackermann_real dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t51;
+        const car_ackermann_real dt_rl_k = dt_rl_inv*p_r;
+        const car_ackermann_real dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t49);
+        const car_ackermann_real dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const car_ackermann_real dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t48);
+        const car_ackermann_real dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const car_ackermann_real dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const car_ackermann_real dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t51;
+        const car_ackermann_real dt_rr_k = dt_rr_inv*p_r;
+        const car_ackermann_real dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t49);
+        const car_ackermann_real dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const car_ackermann_real dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t48);
+        const car_ackermann_real dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const car_ackermann_real t52 = -(b3_Wpy*up0_z) + (b3_Wz*b3_upy);
+        const car_ackermann_real dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*((b3_upx*t52) + t50);
+        const car_ackermann_real dt_fl_k = dt_fl_inv*p_r;
+        const car_ackermann_real dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t49);
+        const car_ackermann_real dt_fl_vPx = b3_kvx - (b3_kwy*fl_Py) - (b5_Wz*dt_fl_Py);
+        const car_ackermann_real dt_fl_Px = -(b3_upx*dt_fl_k) - (fl_k*t52);
+        const car_ackermann_real dt_fl_vPy = (b3_kwy*fl_Px) + (b5_Wz*dt_fl_Px);
+        const car_ackermann_real dt_fl_vPz = (b3_Wpx*dt_fl_Py) + (b3_Wz*dt_fl_Px) + b3_kvy + (b3_kwx*fl_Py);
+        const car_ackermann_real dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*((b4_upx*(-(b4_Wpy*up0_z) + (b4_Wz*b4_upy))) + t50);
+        const car_ackermann_real dt_fr_k = dt_fr_inv*p_r;
+        const car_ackermann_real dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t49);
+        const car_ackermann_real dt_fr_vPx = b4_kvx - (b4_kwy*fr_Py) - (b6_Wz*dt_fr_Py);
+        const car_ackermann_real t53 = p_wb*CAR_ACKERMANN_SIN(t45);
+        const car_ackermann_real t54 = (t10*t44) + t53;
+        const car_ackermann_real t55 = (pc_21*t11*t4) - t53;
+        const car_ackermann_real dt_ackermann_C0_8 = (x_dFLdot*t55) + (x_dFRdot*t54);
+        const car_ackermann_real dt_ackermann_C0_9 = (x_dFLdot*t54) + (x_dFRdot*t55);
+        const car_ackermann_real dt_ackermann_vphi = (x_dFLdot*dt_ackermann_C0_8) + (x_dFRdot*dt_ackermann_C0_9);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
-        const real_t Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
-        const real_t Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
-        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
-        const real_t Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
-        const real_t Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
-        const real_t Hd_z9 = Hd_y9*lu_inv9;
-        const real_t Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
-        const real_t Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
-        const real_t Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
-        const real_t Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
-        const real_t Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
-        const real_t t56 = Hd_z8*p_d;
-        const real_t Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t56));
-        const real_t Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t56));
-        const real_t Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
-        const real_t Hd_z0 = -dt_ackermann_vphi*lu_inv0;
+        const car_ackermann_real Hd_y4 = (dt_rl_vPx*lu_L4_2) - dt_rl_vPy;
+        const car_ackermann_real Hd_y5 = -Hd_y4 + (dt_rr_vPx*lu_L5_3) - dt_rr_vPy;
+        const car_ackermann_real Hd_y6 = -Hd_y4 - (Hd_y5*lu_L6_5) - dt_fl_vPy;
+        const car_ackermann_real Hd_y7 = -(Hd_y5*lu_L7_5) - dt_rl_vPz;
+        const car_ackermann_real Hd_y8 = -(Hd_y5*lu_L8_5) - (Hd_y6*lu_L8_6) - (Hd_y7*c3) - dt_fl_vPz;
+        const car_ackermann_real Hd_y9 = -(Hd_y5*lu_L9_5) - (Hd_y6*lu_L9_6) - (Hd_y7*s3) - (Hd_y8*lu_L9_8) - dt_fl_vPx;
+        const car_ackermann_real Hd_z9 = Hd_y9*lu_inv9;
+        const car_ackermann_real Hd_z8 = lu_inv8*(Hd_y8 - (Hd_z9*lu_a8_9_6));
+        const car_ackermann_real Hd_z7 = Hd_y7 - (Hd_z8*lu_a7_8_5);
+        const car_ackermann_real Hd_z6 = lu_inv6*(Hd_y6 - (Hd_z8*lu_a6_8_5) - (Hd_z9*fl_Px));
+        const car_ackermann_real Hd_z5 = lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_4));
+        const car_ackermann_real Hd_z4 = -Hd_y4 - (Hd_z5*p_d) + (Hd_z8*lu_a4_8_2);
+        const car_ackermann_real t56 = Hd_z8*p_d;
+        const car_ackermann_real Hd_z3 = -Hd_z6 + (lu_inv3*(-dt_rr_vPx - t56));
+        const car_ackermann_real Hd_z2 = -Hd_z6 + (lu_inv2*(-dt_rl_vPx + t56));
+        const car_ackermann_real Hd_z1 = lu_inv1*(-(Hd_z5*fr_C0_3) - (Hd_z6*fr_C0_4) - (Hd_z7*s4) - (Hd_z8*b4_J0_5) - dt_fr_vPx);
+        const car_ackermann_real Hd_z0 = -dt_ackermann_vphi*lu_inv0;
         /* M H and F - tau */
-        const real_t MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
-        const real_t MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
-        const real_t MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
-        const real_t MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
-        const real_t MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
-        const real_t MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
-        const real_t t57 = H0_z2*p_Iwa;
-        const real_t t58 = H0_z3*p_Iwa;
-        const real_t MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t57 + t58;
-        const real_t t59 = H1_z2*p_Iwa;
-        const real_t t60 = H1_z3*p_Iwa;
-        const real_t MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t59 + t60;
-        const real_t MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
-        const real_t t61 = H1_z0*c4_6_I22;
-        const real_t MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t61;
-        const real_t t62 = H0_z6*p_Iwa;
-        const real_t MH6_0 = t57 + t62;
-        const real_t t63 = H1_z6*p_Iwa;
-        const real_t MH6_1 = t59 + t63;
-        const real_t MH7_0 = t58 + t62;
-        const real_t MH7_1 = t60 + t63;
-        const real_t MH9_0 = H0_z8*c4_6_I22;
-        const real_t MH9_1 = (H1_z8*c4_6_I22) + t61;
-        const real_t MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
-        const real_t MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
-        const real_t MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
-        const real_t MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
-        const real_t g0 = c0_3_fvx + (pc_23*up0_x);
-        const real_t g1 = c0_3_fvy + (pc_23*up0_y);
-        const real_t g2 = c0_3_fvz + (pc_23*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
-        const real_t g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
-        const real_t g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
-        const real_t u0_g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks);
+        const car_ackermann_real MH1_0 = -(H0_z5*b0_hz) + (H0_z7*pc_22) + (H0_z8*c0_3_hx);
+        const car_ackermann_real MH1_1 = -(H1_z5*b0_hz) + (H1_z7*pc_22) + (H1_z8*c0_3_hx);
+        const car_ackermann_real MH2_0 = (H0_z4*pc_22) + (H0_z5*c0_1_hy) - (H0_z6*c0_3_hx);
+        const car_ackermann_real MH2_1 = (H1_z4*pc_22) + (H1_z5*c0_1_hy) - (H1_z6*c0_3_hx);
+        const car_ackermann_real MH3_0 = (H0_z1*w6_0wx) + (H0_z4*c0_1_hy) + (H0_z5*c0_1_I00) + (H0_z6*c0_3_I01) - (H0_z7*b0_hz) + (H0_z8*b0_I02) + (H0_z9*w5_0wx);
+        const car_ackermann_real MH3_1 = (H1_z1*w6_0wx) + (H1_z4*c0_1_hy) + (H1_z5*c0_1_I00) + (H1_z6*c0_3_I01) - (H1_z7*b0_hz) + (H1_z8*b0_I02) + (H1_z9*w5_0wx);
+        const car_ackermann_real t57 = H0_z2*p_Iwa;
+        const car_ackermann_real t58 = H0_z3*p_Iwa;
+        const car_ackermann_real MH4_0 = (H0_z1*w6_0wy) - (H0_z4*c0_3_hx) + (H0_z5*c0_3_I01) + (H0_z6*c0_1_I11) + (H0_z9*w5_0wy) + b0_hz + t57 + t58;
+        const car_ackermann_real t59 = H1_z2*p_Iwa;
+        const car_ackermann_real t60 = H1_z3*p_Iwa;
+        const car_ackermann_real MH4_1 = (H1_z1*w6_0wy) - (H1_z4*c0_3_hx) + (H1_z5*c0_3_I01) + (H1_z6*c0_1_I11) + (H1_z9*w5_0wy) + t59 + t60;
+        const car_ackermann_real MH5_0 = (H0_z5*b0_I02) + (H0_z7*c0_3_hx) + (H0_z8*c0_1_I22) - c0_1_hy;
+        const car_ackermann_real t61 = H1_z0*c4_6_I22;
+        const car_ackermann_real MH5_1 = (H1_z5*b0_I02) + (H1_z7*c0_3_hx) + (H1_z8*c0_1_I22) + c3_5_I22 + t61;
+        const car_ackermann_real t62 = H0_z6*p_Iwa;
+        const car_ackermann_real MH6_0 = t57 + t62;
+        const car_ackermann_real t63 = H1_z6*p_Iwa;
+        const car_ackermann_real MH6_1 = t59 + t63;
+        const car_ackermann_real MH7_0 = t58 + t62;
+        const car_ackermann_real MH7_1 = t60 + t63;
+        const car_ackermann_real MH9_0 = H0_z8*c4_6_I22;
+        const car_ackermann_real MH9_1 = (H1_z8*c4_6_I22) + t61;
+        const car_ackermann_real MH10_0 = (H0_z5*w5_0wx) + (H0_z6*w5_0wy) + (H0_z9*p_Iwa);
+        const car_ackermann_real MH10_1 = (H1_z5*w5_0wx) + (H1_z6*w5_0wy) + (H1_z9*p_Iwa);
+        const car_ackermann_real MH11_0 = (H0_z1*p_Iwa) + (H0_z5*w6_0wx) + (H0_z6*w6_0wy);
+        const car_ackermann_real MH11_1 = (H1_z1*p_Iwa) + (H1_z5*w6_0wx) + (H1_z6*w6_0wy);
+        const car_ackermann_real g0 = c0_3_fvx + (pc_23*up0_x);
+        const car_ackermann_real g1 = c0_3_fvy + (pc_23*up0_y);
+        const car_ackermann_real g2 = c0_3_fvz + (pc_23*up0_z);
+        const car_ackermann_real g3 = c0_1_fwx + (pc_24*up0_z) + (pc_25*up0_y);
+        const car_ackermann_real g4 = c0_3_fwy + (pc_26*up0_x) + (pc_27*up0_z);
+        const car_ackermann_real g5 = c0_1_fwz + (pc_28*up0_y) + (pc_29*up0_x);
+        const car_ackermann_real u0_g8 = c3_5_fwz + (p_cs*x_dFLdot) + (x_dFL*p_ks);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t u0_fr0 = (H0_z1*Q6) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*Q5) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
-        const real_t u0_fr1 = (H1_z0*c4_6_fwz) + (H1_z1*Q6) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*Q5) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + u0_g8;
-        const real_t out0_ = -u0_fr0;
-        const real_t out1_ = -u0_fr1;
+        const car_ackermann_real u0_fr0 = (H0_z1*Q6) + (H0_z4*g2) + (H0_z5*g3) + (H0_z6*g4) + (H0_z7*g1) + (H0_z8*g5) + (H0_z9*Q5) + (Hd_z0*MH9_0) + (Hd_z1*MH11_0) + (Hd_z2*MH6_0) + (Hd_z3*MH7_0) + (Hd_z4*MH2_0) + (Hd_z5*MH3_0) + (Hd_z6*MH4_0) + (Hd_z7*MH1_0) + (Hd_z8*MH5_0) + (Hd_z9*MH10_0) + g0;
+        const car_ackermann_real u0_fr1 = (H1_z0*c4_6_fwz) + (H1_z1*Q6) + (H1_z4*g2) + (H1_z5*g3) + (H1_z6*g4) + (H1_z7*g1) + (H1_z8*g5) + (H1_z9*Q5) + (Hd_z0*MH9_1) + (Hd_z1*MH11_1) + (Hd_z2*MH6_1) + (Hd_z3*MH7_1) + (Hd_z4*MH2_1) + (Hd_z5*MH3_1) + (Hd_z6*MH4_1) + (Hd_z7*MH1_1) + (Hd_z8*MH5_1) + (Hd_z9*MH10_1) + u0_g8;
+        const car_ackermann_real out0_ = -u0_fr0;
+        const car_ackermann_real out1_ = -u0_fr1;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_;
+        const car_ackermann_real sum_ = out0_ + out1_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CAR_ACKERMANN_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -4508,7 +4506,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
-int car_ackermann_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int car_ackermann_rhs_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *u, int u_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -4526,7 +4524,7 @@ int car_ackermann_rhs_batch(int n, const real_t *x, int x_stride, const real_t *
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
-int car_ackermann_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int car_ackermann_residuals_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *holonomic, car_ackermann_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -4544,7 +4542,7 @@ int car_ackermann_residuals_batch(int n, const real_t *x, int x_stride, const re
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CAR_ACKERMANN_OK. */
-int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int car_ackermann_outputs_batch(int n, const car_ackermann_real *x, int x_stride, const car_ackermann_real *pw, int pw_stride, car_ackermann_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -4561,7 +4559,7 @@ int car_ackermann_outputs_batch(int n, const real_t *x, int x_stride, const real
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int car_ackermann_solve_small(int n, car_ackermann_real A[], car_ackermann_real b[], car_ackermann_real tol)
 {
     int i;
     int j;
@@ -4574,18 +4572,18 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
         if (!(CAR_ACKERMANN_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                car_ackermann_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { car_ackermann_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            car_ackermann_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        car_ackermann_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -4594,19 +4592,19 @@ static int car_ackermann_solve_small(int n, real_t A[], real_t b[], real_t tol)
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int car_ackermann_cholesky(int n, real_t A[], real_t tol)
+static int car_ackermann_cholesky(int n, car_ackermann_real A[], car_ackermann_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        car_ackermann_real d = A[(j * n) + j];
+        const car_ackermann_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = CAR_ACKERMANN_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            car_ackermann_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -4615,7 +4613,7 @@ static int car_ackermann_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of car_ackermann_cholesky. */
-static void car_ackermann_cholesky_solve(int n, const real_t L[], real_t b[])
+static void car_ackermann_cholesky_solve(int n, const car_ackermann_real L[], car_ackermann_real b[])
 {
     int i;
     int k;
@@ -4637,19 +4635,19 @@ static void car_ackermann_cholesky_solve(int n, const real_t L[], real_t b[])
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
-                 real_t out[CAR_ACKERMANN_NX], real_t mu[CAR_ACKERMANN_ND])
+static int car_ackermann_unreduced_solve(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                 car_ackermann_real out[CAR_ACKERMANN_NX], car_ackermann_real mu[CAR_ACKERMANN_ND])
 {
-    real_t M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL];
-    real_t g[CAR_ACKERMANN_NVEL];
-    real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL];
-    real_t cdv[CAR_ACKERMANN_ND];
-    real_t rates[CAR_ACKERMANN_NQ];
-    real_t S[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
-    real_t s[CAR_ACKERMANN_NVEL + CAR_ACKERMANN_ND];
-    real_t a0[CAR_ACKERMANN_NVEL];
-    real_t z[CAR_ACKERMANN_NVEL];
-    real_t m[CAR_ACKERMANN_ND];
+    car_ackermann_real M[CAR_ACKERMANN_NVEL * CAR_ACKERMANN_NVEL];
+    car_ackermann_real g[CAR_ACKERMANN_NVEL];
+    car_ackermann_real C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL];
+    car_ackermann_real cdv[CAR_ACKERMANN_ND];
+    car_ackermann_real rates[CAR_ACKERMANN_NQ];
+    car_ackermann_real S[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
+    car_ackermann_real s[CAR_ACKERMANN_NVEL + CAR_ACKERMANN_ND];
+    car_ackermann_real a0[CAR_ACKERMANN_NVEL];
+    car_ackermann_real z[CAR_ACKERMANN_NVEL];
+    car_ackermann_real m[CAR_ACKERMANN_ND];
     int i;
     int j;
     int k;
@@ -4665,7 +4663,7 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CAR_ACKERMANN_ND; ++k) {
-        real_t n2 = 0.0;
+        car_ackermann_real n2 = 0.0;
         for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) {
             C[(k * CAR_ACKERMANN_NVEL) + j] *= s[j];
             n2 += C[(k * CAR_ACKERMANN_NVEL) + j] * C[(k * CAR_ACKERMANN_NVEL) + j];
@@ -4681,7 +4679,7 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
         for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { z[j] = C[(k * CAR_ACKERMANN_NVEL) + j]; }
         car_ackermann_cholesky_solve(CAR_ACKERMANN_NVEL, M, z);
         for (i = 0; i < CAR_ACKERMANN_ND; ++i) {
-            real_t e = 0.0;
+            car_ackermann_real e = 0.0;
             for (j = 0; j < CAR_ACKERMANN_NVEL; ++j) { e += C[(i * CAR_ACKERMANN_NVEL) + j] * z[j]; }
             S[(i * CAR_ACKERMANN_ND) + k] = e;
         }
@@ -4710,13 +4708,13 @@ static int car_ackermann_unreduced_solve(const real_t x[CAR_ACKERMANN_NX], const
 }
 
 /* xdot (and lambda, unless 0) from car_ackermann_unreduced_solve, written only if all are finite. */
-static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
-                 real_t xdot[CAR_ACKERMANN_NX], real_t lambda[CAR_ACKERMANN_NLAMBDA])
+static int car_ackermann_unreduced(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                 car_ackermann_real xdot[CAR_ACKERMANN_NX], car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA])
 {
-    real_t out[CAR_ACKERMANN_NX];
-    real_t mu[CAR_ACKERMANN_ND];
-    real_t lam[CAR_ACKERMANN_NLAMBDA];
-    real_t sum = 0.0;
+    car_ackermann_real out[CAR_ACKERMANN_NX];
+    car_ackermann_real mu[CAR_ACKERMANN_ND];
+    car_ackermann_real lam[CAR_ACKERMANN_NLAMBDA];
+    car_ackermann_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -4724,7 +4722,7 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
     if (st != CAR_ACKERMANN_OK) { return st; }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND];
+        car_ackermann_real T[CAR_ACKERMANN_NLAMBDA * CAR_ACKERMANN_ND];
         st = car_ackermann_multiplier_map(x, pw, T);
         if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NLAMBDA; ++i) {
@@ -4746,20 +4744,20 @@ static int car_ackermann_unreduced(const real_t x[CAR_ACKERMANN_NX], const real_
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_t nud[CAR_ACKERMANN_NV], const real_t pw[CAR_ACKERMANN_NPW],
-                   real_t u[CAR_ACKERMANN_NIN], real_t residual[CAR_ACKERMANN_NV])
+int car_ackermann_inverse_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real nud[CAR_ACKERMANN_NV], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                   car_ackermann_real u[CAR_ACKERMANN_NIN], car_ackermann_real residual[CAR_ACKERMANN_NV])
 {
-    real_t M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV];
-    real_t f[CAR_ACKERMANN_NV];
-    real_t Bm[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];      /* B */
-    real_t A[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];       /* B, then its QR factors */
-    real_t b[CAR_ACKERMANN_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[CAR_ACKERMANN_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[CAR_ACKERMANN_NIN];
+    car_ackermann_real M[CAR_ACKERMANN_NV * CAR_ACKERMANN_NV];
+    car_ackermann_real f[CAR_ACKERMANN_NV];
+    car_ackermann_real Bm[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];      /* B */
+    car_ackermann_real A[CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN];       /* B, then its QR factors */
+    car_ackermann_real b[CAR_ACKERMANN_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    car_ackermann_real e[CAR_ACKERMANN_NV];                 /* M nud - f - B u: what the torques leave */
+    car_ackermann_real z[CAR_ACKERMANN_NIN];
     int perm[CAR_ACKERMANN_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    car_ackermann_real want = 0.0;
+    car_ackermann_real left = 0.0;
+    car_ackermann_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -4773,7 +4771,7 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
     for (i = 0; i < (CAR_ACKERMANN_NV * CAR_ACKERMANN_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return CAR_ACKERMANN_ERR_ARGUMENT; }
     for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
-        real_t s = -f[i];
+        car_ackermann_real s = -f[i];
         for (j = 0; j < CAR_ACKERMANN_NV; ++j) { s += M[((i * CAR_ACKERMANN_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -4784,9 +4782,9 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
     for (k = 0; (k < CAR_ACKERMANN_NV) && (k < CAR_ACKERMANN_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        car_ackermann_real top = -1.0;
         for (j = k; j < CAR_ACKERMANN_NIN; ++j) {
-            real_t n2 = 0.0;
+            car_ackermann_real n2 = 0.0;
             for (i = k; i < CAR_ACKERMANN_NV; ++i) { n2 += A[(i * CAR_ACKERMANN_NIN) + j] * A[(i * CAR_ACKERMANN_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -4797,29 +4795,29 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < CAR_ACKERMANN_NV; ++i) {
-                const real_t a = A[(i * CAR_ACKERMANN_NIN) + k];
+                const car_ackermann_real a = A[(i * CAR_ACKERMANN_NIN) + k];
                 A[(i * CAR_ACKERMANN_NIN) + k] = A[(i * CAR_ACKERMANN_NIN) + best];
                 A[(i * CAR_ACKERMANN_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[CAR_ACKERMANN_NV];
-            const real_t norm = CAR_ACKERMANN_SQRT(top);
-            const real_t alpha = (A[(k * CAR_ACKERMANN_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            car_ackermann_real v[CAR_ACKERMANN_NV];
+            const car_ackermann_real norm = CAR_ACKERMANN_SQRT(top);
+            const car_ackermann_real alpha = (A[(k * CAR_ACKERMANN_NIN) + k] >= 0.0) ? -norm : norm;
+            car_ackermann_real v2 = 0.0;
             for (i = k; i < CAR_ACKERMANN_NV; ++i) { v[i] = A[(i * CAR_ACKERMANN_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < CAR_ACKERMANN_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < CAR_ACKERMANN_NIN; ++j) {
-                    real_t s = 0.0;
+                    car_ackermann_real s = 0.0;
                     for (i = k; i < CAR_ACKERMANN_NV; ++i) { s += v[i] * A[(i * CAR_ACKERMANN_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < CAR_ACKERMANN_NV; ++i) { A[(i * CAR_ACKERMANN_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    car_ackermann_real s = 0.0;
                     for (i = k; i < CAR_ACKERMANN_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < CAR_ACKERMANN_NV; ++i) { b[i] -= s * v[i]; }
@@ -4829,7 +4827,7 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        car_ackermann_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * CAR_ACKERMANN_NIN) + j] * z[j]; }
         z[i] = s / A[(i * CAR_ACKERMANN_NIN) + i];
     }
@@ -4847,9 +4845,9 @@ int car_ackermann_inverse_dynamics(const real_t x[CAR_ACKERMANN_NX], const real_
     return (left <= (CAR_ACKERMANN_TOL_ACTUATION * CAR_ACKERMANN_TOL_ACTUATION * want)) ? CAR_ACKERMANN_OK : CAR_ACKERMANN_UNDERACTUATED;
 }
 
-int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
+int car_ackermann_complete(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX])
 {
-    real_t vD[CAR_ACKERMANN_ND];
+    car_ackermann_real vD[CAR_ACKERMANN_ND];
     int i;
     int st;
     for (i = 0; i < (CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -4864,13 +4862,13 @@ int car_ackermann_complete(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int car_ackermann_project_velocity(real_t xw[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW])
+static int car_ackermann_project_velocity(car_ackermann_real xw[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW])
 {
-    real_t C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL];
-    real_t v[CAR_ACKERMANN_NVEL];
-    real_t y[CAR_ACKERMANN_ND];
-    real_t A[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
-    real_t scale = 0.0;
+    car_ackermann_real C[CAR_ACKERMANN_ND * CAR_ACKERMANN_NVEL];
+    car_ackermann_real v[CAR_ACKERMANN_NVEL];
+    car_ackermann_real y[CAR_ACKERMANN_ND];
+    car_ackermann_real A[CAR_ACKERMANN_ND * CAR_ACKERMANN_ND];
+    car_ackermann_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -4898,7 +4896,7 @@ static int car_ackermann_project_velocity(real_t xw[CAR_ACKERMANN_NX], const rea
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void car_ackermann_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void car_ackermann_quat_mul(const car_ackermann_real a[4], const car_ackermann_real b[4], car_ackermann_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -4908,26 +4906,26 @@ static void car_ackermann_quat_mul(const real_t a[4], const real_t b[4], real_t 
 
 /* q <- q (CAR_ACKERMANN_COS(a/2), CAR_ACKERMANN_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), CAR_ACKERMANN_X_QUAT_W to CAR_ACKERMANN_X_QUAT_Z, which are 0 to 3. */
-static void car_ackermann_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void car_ackermann_rotate_body(car_ackermann_real q[4], const car_ackermann_real e[3], car_ackermann_real angle)
 {
-    const real_t s = CAR_ACKERMANN_SIN(0.5 * angle);
-    const real_t b[4] = { CAR_ACKERMANN_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const car_ackermann_real s = CAR_ACKERMANN_SIN(0.5 * angle);
+    const car_ackermann_real b[4] = { CAR_ACKERMANN_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    car_ackermann_real r[4];
     int i;
     car_ackermann_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void car_ackermann_normalise(real_t x[CAR_ACKERMANN_NX])
+static void car_ackermann_normalise(car_ackermann_real x[CAR_ACKERMANN_NX])
 {
-    const real_t n2 = (x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W]) + (x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X]) + (x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y]) + (x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z]);
-    const real_t k = 1.0 / CAR_ACKERMANN_SQRT(n2);
+    const car_ackermann_real n2 = (x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W]) + (x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X]) + (x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y]) + (x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z]);
+    const car_ackermann_real k = 1.0 / CAR_ACKERMANN_SQRT(n2);
     x[CAR_ACKERMANN_X_QUAT_W] *= k; x[CAR_ACKERMANN_X_QUAT_X] *= k; x[CAR_ACKERMANN_X_QUAT_Y] *= k; x[CAR_ACKERMANN_X_QUAT_Z] *= k;
 }
 
-int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
+int car_ackermann_project(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX])
 {
-    real_t xw[CAR_ACKERMANN_NX];     /* the state being projected: x_out is written only on success */
+    car_ackermann_real xw[CAR_ACKERMANN_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -4936,17 +4934,17 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[CAR_ACKERMANN_X_QUAT_W] * xw[CAR_ACKERMANN_X_QUAT_W]) + (xw[CAR_ACKERMANN_X_QUAT_X] * xw[CAR_ACKERMANN_X_QUAT_X])
+        const car_ackermann_real n2 = (xw[CAR_ACKERMANN_X_QUAT_W] * xw[CAR_ACKERMANN_X_QUAT_W]) + (xw[CAR_ACKERMANN_X_QUAT_X] * xw[CAR_ACKERMANN_X_QUAT_X])
                           + (xw[CAR_ACKERMANN_X_QUAT_Y] * xw[CAR_ACKERMANN_X_QUAT_Y]) + (xw[CAR_ACKERMANN_X_QUAT_Z] * xw[CAR_ACKERMANN_X_QUAT_Z]);
         if (!(n2 > CAR_ACKERMANN_TOL_QUAT)) { return CAR_ACKERMANN_ERR_NONFINITE; }
     }
     car_ackermann_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[CAR_ACKERMANN_NHOL];
-        real_t jac[CAR_ACKERMANN_NHOL_JAC];
-        real_t A[(CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE)];
-        real_t d[CAR_ACKERMANN_NFREE];
-        real_t worst = 0.0;
+        car_ackermann_real hol[CAR_ACKERMANN_NHOL];
+        car_ackermann_real jac[CAR_ACKERMANN_NHOL_JAC];
+        car_ackermann_real A[(CAR_ACKERMANN_NFREE * CAR_ACKERMANN_NFREE)];
+        car_ackermann_real d[CAR_ACKERMANN_NFREE];
+        car_ackermann_real worst = 0.0;
         int j;
         int k;
         int st = car_ackermann_holonomic_jacobian(xw, pw, hol, jac);
@@ -4974,20 +4972,20 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
         xw[CAR_ACKERMANN_X_POS_Y] += d[0] * 0.0;
         xw[CAR_ACKERMANN_X_POS_Z] += d[0] * 1.0;
         {
-            static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
+            static const car_ackermann_real axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
             car_ackermann_rotate_body(xw, axis, d[1]);
             car_ackermann_normalise(xw);
         }
         {
-            static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
+            static const car_ackermann_real axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
             car_ackermann_rotate_body(xw, axis, d[2]);
             car_ackermann_normalise(xw);
         }
         xw[CAR_ACKERMANN_X_DFR] += d[3];   /* dFR, follower of a coupling */
     }
     if (!converged) {
-        real_t hol[CAR_ACKERMANN_NHOL];
-        real_t vel[CAR_ACKERMANN_NLAMBDA];
+        car_ackermann_real hol[CAR_ACKERMANN_NHOL];
+        car_ackermann_real vel[CAR_ACKERMANN_NLAMBDA];
         int st = car_ackermann_residuals(xw, pw, hol, vel);
         if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < CAR_ACKERMANN_NHOL; ++i) {
@@ -4997,7 +4995,7 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[CAR_ACKERMANN_ND];
+        car_ackermann_real vD[CAR_ACKERMANN_ND];
         int st = car_ackermann_velocity_completion(xw, pw, vD, NULL);
         if (st == CAR_ACKERMANN_OK) {
             for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xw[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
@@ -5012,21 +5010,21 @@ int car_ackermann_project(const real_t x[CAR_ACKERMANN_NX], const real_t pw[CAR_
     return CAR_ACKERMANN_OK;
 }
 
-int car_ackermann_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int car_ackermann_quat_from_attitude(const car_ackermann_real attitude[3], car_ackermann_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = CAR_ACKERMANN_COS(0.5 * attitude[0]);
-    const real_t sy = CAR_ACKERMANN_SIN(0.5 * attitude[0]);
-    const real_t cr = CAR_ACKERMANN_COS(0.5 * attitude[1]);
-    const real_t sr = CAR_ACKERMANN_SIN(0.5 * attitude[1]);
-    const real_t cp = CAR_ACKERMANN_COS(0.5 * attitude[2]);
-    const real_t sp = CAR_ACKERMANN_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const car_ackermann_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const car_ackermann_real cy = CAR_ACKERMANN_COS(0.5 * attitude[0]);
+    const car_ackermann_real sy = CAR_ACKERMANN_SIN(0.5 * attitude[0]);
+    const car_ackermann_real cr = CAR_ACKERMANN_COS(0.5 * attitude[1]);
+    const car_ackermann_real sr = CAR_ACKERMANN_SIN(0.5 * attitude[1]);
+    const car_ackermann_real cp = CAR_ACKERMANN_COS(0.5 * attitude[2]);
+    const car_ackermann_real sp = CAR_ACKERMANN_SIN(0.5 * attitude[2]);
+    const car_ackermann_real qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const car_ackermann_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const car_ackermann_real qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    car_ackermann_real a[4];
+    car_ackermann_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -5039,20 +5037,20 @@ int car_ackermann_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return CAR_ACKERMANN_OK;
 }
 
-int car_ackermann_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int car_ackermann_attitude_from_quat(const car_ackermann_real q[4], car_ackermann_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const car_ackermann_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const car_ackermann_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 },
         { 0.0, -0.0, -1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    car_ackermann_real r[4];
+    car_ackermann_real R[3][3];
+    car_ackermann_real RB[3][3];
+    car_ackermann_real M[3][3];
+    car_ackermann_real n2;
+    car_ackermann_real s;
     int i;
     int j;
     int k;
@@ -5088,7 +5086,7 @@ int car_ackermann_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return CAR_ACKERMANN_OK;
 }
 
-void car_ackermann_initial_defaults(real_t init[CAR_ACKERMANN_NINIT])
+void car_ackermann_initial_defaults(car_ackermann_real init[CAR_ACKERMANN_NINIT])
 {
     init[CAR_ACKERMANN_INIT_X] = 0.0;
     init[CAR_ACKERMANN_INIT_Y] = 0.0;
@@ -5104,9 +5102,9 @@ void car_ackermann_initial_defaults(real_t init[CAR_ACKERMANN_NINIT])
     init[CAR_ACKERMANN_INIT_DFLDOT] = 0.0;
 }
 
-int car_ackermann_initial_state(const real_t init[CAR_ACKERMANN_NINIT], const real_t pw[CAR_ACKERMANN_NPW], real_t x_out[CAR_ACKERMANN_NX])
+int car_ackermann_initial_state(const car_ackermann_real init[CAR_ACKERMANN_NINIT], const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real x_out[CAR_ACKERMANN_NX])
 {
-    real_t x[CAR_ACKERMANN_NX];
+    car_ackermann_real x[CAR_ACKERMANN_NX];
     int i;
     int st;
     for (i = 0; i < CAR_ACKERMANN_NINIT; ++i) {
@@ -5128,9 +5126,9 @@ int car_ackermann_initial_state(const real_t init[CAR_ACKERMANN_NINIT], const re
     x[CAR_ACKERMANN_X_DFR] = 0.0;   /* dFR follows a coupling: the projection solves it */
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[CAR_ACKERMANN_NHOL];
-        real_t vel[CAR_ACKERMANN_NLAMBDA];
-        real_t mean = 0.0;
+        car_ackermann_real hol[CAR_ACKERMANN_NHOL];
+        car_ackermann_real vel[CAR_ACKERMANN_NLAMBDA];
+        car_ackermann_real mean = 0.0;
         st = car_ackermann_residuals(x, pw, hol, vel);
         if (st != CAR_ACKERMANN_OK) { return st; }
         for (i = 0; i < 4; ++i) { mean += hol[i]; }
@@ -5149,23 +5147,23 @@ int car_ackermann_initial_state(const real_t init[CAR_ACKERMANN_NINIT], const re
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void car_ackermann_stage(real_t xt[CAR_ACKERMANN_NX], const real_t pw[CAR_ACKERMANN_NPW])
+static void car_ackermann_stage(car_ackermann_real xt[CAR_ACKERMANN_NX], const car_ackermann_real pw[CAR_ACKERMANN_NPW])
 {
-    real_t vD[CAR_ACKERMANN_ND];
+    car_ackermann_real vD[CAR_ACKERMANN_ND];
     int i;
     if (car_ackermann_velocity_completion(xt, pw, vD, NULL) == CAR_ACKERMANN_OK) {
         for (i = 0; i < CAR_ACKERMANN_ND; ++i) { xt[(CAR_ACKERMANN_NQ + CAR_ACKERMANN_NV) + i] = vD[i]; }
     }
 }
 
-int car_ackermann_rk4_step(const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
-                real_t h, real_t x_next[CAR_ACKERMANN_NX])
+int car_ackermann_rk4_step(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                car_ackermann_real h, car_ackermann_real x_next[CAR_ACKERMANN_NX])
 {
-    real_t k1[CAR_ACKERMANN_NX];
-    real_t k2[CAR_ACKERMANN_NX];
-    real_t k3[CAR_ACKERMANN_NX];
-    real_t k4[CAR_ACKERMANN_NX];
-    real_t xt[CAR_ACKERMANN_NX];
+    car_ackermann_real k1[CAR_ACKERMANN_NX];
+    car_ackermann_real k2[CAR_ACKERMANN_NX];
+    car_ackermann_real k3[CAR_ACKERMANN_NX];
+    car_ackermann_real k4[CAR_ACKERMANN_NX];
+    car_ackermann_real xt[CAR_ACKERMANN_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return CAR_ACKERMANN_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -5195,7 +5193,7 @@ void car_ackermann_abm_init(car_ackermann_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void car_ackermann_abm_push(car_ackermann_abm_state *s, const real_t fn[CAR_ACKERMANN_NX], real_t h, int count)
+static void car_ackermann_abm_push(car_ackermann_abm_state *s, const car_ackermann_real fn[CAR_ACKERMANN_NX], car_ackermann_real h, int count)
 {
     int i;
     int j;
@@ -5207,12 +5205,12 @@ static void car_ackermann_abm_push(car_ackermann_abm_state *s, const real_t fn[C
     s->count = count;
 }
 
-int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
-                const real_t pw[CAR_ACKERMANN_NPW], real_t h, real_t x_next[CAR_ACKERMANN_NX])
+int car_ackermann_abm_step(car_ackermann_abm_state *s, const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
+                const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, car_ackermann_real x_next[CAR_ACKERMANN_NX])
 {
-    real_t fn[CAR_ACKERMANN_NX];
-    real_t xt[CAR_ACKERMANN_NX];
-    real_t fp[CAR_ACKERMANN_NX];
+    car_ackermann_real fn[CAR_ACKERMANN_NX];
+    car_ackermann_real xt[CAR_ACKERMANN_NX];
+    car_ackermann_real fp[CAR_ACKERMANN_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -5245,8 +5243,8 @@ int car_ackermann_abm_step(car_ackermann_abm_state *s, const real_t x[CAR_ACKERM
     return CAR_ACKERMANN_OK;
 }
 
-int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN],
-                  const real_t pw[CAR_ACKERMANN_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int car_ackermann_integrate(car_ackermann_abm_state *s, const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN],
+                  const car_ackermann_real pw[CAR_ACKERMANN_NPW], car_ackermann_real h, int steps, int stepper, car_ackermann_real *xs, int *done)
 {
     int i;
     int k;
@@ -5259,8 +5257,8 @@ int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKE
     }
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * CAR_ACKERMANN_NX];
-        real_t *x_next = &xs[((long)k + 1L) * CAR_ACKERMANN_NX];
+        const car_ackermann_real *x = &xs[(long)k * CAR_ACKERMANN_NX];
+        car_ackermann_real *x_next = &xs[((long)k + 1L) * CAR_ACKERMANN_NX];
         st = stepper ? car_ackermann_abm_step(s, x, u, pw, h, x_next) : car_ackermann_rk4_step(x, u, pw, h, x_next);
         if (st != CAR_ACKERMANN_OK) { return st; }
         *done = k + 1;
@@ -5270,74 +5268,74 @@ int car_ackermann_integrate(car_ackermann_abm_state *s, const real_t x0[CAR_ACKE
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t car_ackermann_error_norm(const real_t e[CAR_ACKERMANN_NX], const real_t x[CAR_ACKERMANN_NX],
-                                      const real_t y[CAR_ACKERMANN_NX], real_t rtol, real_t atol)
+static car_ackermann_real car_ackermann_error_norm(const car_ackermann_real e[CAR_ACKERMANN_NX], const car_ackermann_real x[CAR_ACKERMANN_NX],
+                                      const car_ackermann_real y[CAR_ACKERMANN_NX], car_ackermann_real rtol, car_ackermann_real atol)
 {
-    real_t s = 0.0;
+    car_ackermann_real s = 0.0;
     int i;
     for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-        const real_t ax = CAR_ACKERMANN_FABS(x[i]);
-        const real_t ay = CAR_ACKERMANN_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const car_ackermann_real ax = CAR_ACKERMANN_FABS(x[i]);
+        const car_ackermann_real ay = CAR_ACKERMANN_FABS(y[i]);
+        const car_ackermann_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const car_ackermann_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return CAR_ACKERMANN_SQRT(s / (real_t)CAR_ACKERMANN_NX);
+    return CAR_ACKERMANN_SQRT(s / (car_ackermann_real)CAR_ACKERMANN_NX);
 }
 
-int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR_ACKERMANN_NIN], const real_t pw[CAR_ACKERMANN_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int car_ackermann_adaptive(const car_ackermann_real x0[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                 car_ackermann_real t0, car_ackermann_real dt_out, int n_out, car_ackermann_real rtol, car_ackermann_real atol, car_ackermann_real *h,
+                 car_ackermann_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[CAR_ACKERMANN_NX];
-    real_t y[CAR_ACKERMANN_NX];
-    real_t k1[CAR_ACKERMANN_NX];
-    real_t k2[CAR_ACKERMANN_NX];
-    real_t k3[CAR_ACKERMANN_NX];
-    real_t k4[CAR_ACKERMANN_NX];
-    real_t k5[CAR_ACKERMANN_NX];
-    real_t k6[CAR_ACKERMANN_NX];
-    real_t k7[CAR_ACKERMANN_NX];
-    real_t xt[CAR_ACKERMANN_NX];
-    real_t r5[CAR_ACKERMANN_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const car_ackermann_real A21 = 0.2;
+    static const car_ackermann_real A31 = 0.075;
+    static const car_ackermann_real A32 = 0.225;
+    static const car_ackermann_real A41 = 0.9777777777777777;
+    static const car_ackermann_real A42 = -3.7333333333333334;
+    static const car_ackermann_real A43 = 3.5555555555555554;
+    static const car_ackermann_real A51 = 2.9525986892242035;
+    static const car_ackermann_real A52 = -11.595793324188385;
+    static const car_ackermann_real A53 = 9.822892851699436;
+    static const car_ackermann_real A54 = -0.2908093278463649;
+    static const car_ackermann_real A61 = 2.8462752525252526;
+    static const car_ackermann_real A62 = -10.757575757575758;
+    static const car_ackermann_real A63 = 8.906422717743473;
+    static const car_ackermann_real A64 = 0.2784090909090909;
+    static const car_ackermann_real A65 = -0.2735313036020583;
+    static const car_ackermann_real B1 = 0.09114583333333333;
+    static const car_ackermann_real B3 = 0.44923629829290207;
+    static const car_ackermann_real B4 = 0.6510416666666666;
+    static const car_ackermann_real B5 = -0.322376179245283;
+    static const car_ackermann_real B6 = 0.13095238095238096;
+    static const car_ackermann_real E1 = 0.0012326388888888888;
+    static const car_ackermann_real E3 = -0.0042527702905061394;
+    static const car_ackermann_real E4 = 0.03697916666666667;
+    static const car_ackermann_real E5 = -0.05086379716981132;
+    static const car_ackermann_real E6 = 0.0419047619047619;
+    static const car_ackermann_real E7 = -0.025;
+    static const car_ackermann_real D1 = -1.1270175653862835;
+    static const car_ackermann_real D3 = 2.675424484351598;
+    static const car_ackermann_real D4 = -5.685526961588504;
+    static const car_ackermann_real D5 = 3.5219323679207912;
+    static const car_ackermann_real D6 = -1.7672812570757455;
+    static const car_ackermann_real D7 = 2.382468931778144;
+    car_ackermann_real x[CAR_ACKERMANN_NX];
+    car_ackermann_real y[CAR_ACKERMANN_NX];
+    car_ackermann_real k1[CAR_ACKERMANN_NX];
+    car_ackermann_real k2[CAR_ACKERMANN_NX];
+    car_ackermann_real k3[CAR_ACKERMANN_NX];
+    car_ackermann_real k4[CAR_ACKERMANN_NX];
+    car_ackermann_real k5[CAR_ACKERMANN_NX];
+    car_ackermann_real k6[CAR_ACKERMANN_NX];
+    car_ackermann_real k7[CAR_ACKERMANN_NX];
+    car_ackermann_real xt[CAR_ACKERMANN_NX];
+    car_ackermann_real r5[CAR_ACKERMANN_NX];
+    car_ackermann_real t;
+    car_ackermann_real hh;
+    car_ackermann_real t_end;
     int i;
     int st;
     int next = 1;
@@ -5357,26 +5355,26 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (car_ackermann_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        car_ackermann_real d0 = 0.0;
+        car_ackermann_real d1 = 0.0;
         for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-            const real_t sc = atol + (rtol * CAR_ACKERMANN_FABS(x[i]));
+            const car_ackermann_real sc = atol + (rtol * CAR_ACKERMANN_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * CAR_ACKERMANN_SQRT(d0 / d1);
+            const car_ackermann_real h0 = 0.01 * CAR_ACKERMANN_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = CAR_ACKERMANN_TOL_STEP * ((CAR_ACKERMANN_FABS(t) > 1.0) ? CAR_ACKERMANN_FABS(t) : 1.0);
+        car_ackermann_real err;
+        const car_ackermann_real left = t_end - t;
+        const car_ackermann_real floor = CAR_ACKERMANN_TOL_STEP * ((CAR_ACKERMANN_FABS(t) > 1.0) ? CAR_ACKERMANN_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -5416,15 +5414,15 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const car_ackermann_real t_out = (next == n_out) ? t_end : (t0 + ((car_ackermann_real)next * dt_out));
+                car_ackermann_real th;
+                car_ackermann_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CAR_ACKERMANN_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const car_ackermann_real d = y[i] - x[i];
+                    const car_ackermann_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = car_ackermann_project(xt, pw, &xs[(long)next * CAR_ACKERMANN_NX]);
@@ -5447,7 +5445,7 @@ int car_ackermann_adaptive(const real_t x0[CAR_ACKERMANN_NX], const real_t u[CAR
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * CAR_ACKERMANN_POW(err, -0.2)) : 5.0;
+            car_ackermann_real f = (err > 0.0) ? (0.9 * CAR_ACKERMANN_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef cart4_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DCART4_SIN=my_sin). */
 #ifndef CART4_ACOS
@@ -54,7 +52,7 @@ typedef cart4_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t cart4_sqrt(real_t x)
+static inline cart4_real cart4_sqrt(cart4_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *cart4_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void cart4_default_parameters(real_t p[CART4_NP])
+void cart4_default_parameters(cart4_real p[CART4_NP])
 {
     p[CART4_P_MC] = 20.0;
     p[CART4_P_XC] = 0.4;
@@ -147,8 +145,8 @@ void cart4_default_parameters(real_t p[CART4_NP])
 static const int cart4_independent_[CART4_NV] = { 0, 10 };
 static const int cart4_dependent_[CART4_ND] = { 1, 2, 3, 4, 5, 6, 7, 8, 9 };
 
-static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
-                 real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA]);
+static int cart4_unreduced(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                 cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define CART4_LEAVE_CHART_ (-1)
@@ -156,29 +154,29 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 280 before CSE, 127 after. */
-int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
+int cart4_prepare(const cart4_real p[CART4_NP], cart4_real pw[CART4_NPW])
 {
-    const real_t p_mc = p[CART4_P_MC];
-    const real_t p_xc = p[CART4_P_XC];
-    const real_t p_zc = p[CART4_P_ZC];
-    const real_t p_Icx = p[CART4_P_ICX];
-    const real_t p_Icy = p[CART4_P_ICY];
-    const real_t p_Icz = p[CART4_P_ICZ];
-    const real_t p_wb = p[CART4_P_WB];
-    const real_t p_d = p[CART4_P_D];
-    const real_t p_r = p[CART4_P_R];
-    const real_t p_mw = p[CART4_P_MW];
-    const real_t p_Iwd = p[CART4_P_IWD];
-    const real_t p_Iwa = p[CART4_P_IWA];
-    const real_t p_xp = p[CART4_P_XP];
-    const real_t p_zp = p[CART4_P_ZP];
-    const real_t p_mp = p[CART4_P_MP];
-    const real_t p_L = p[CART4_P_L];
-    const real_t p_Ip = p[CART4_P_IP];
-    const real_t p_g = p[CART4_P_G];
-    const real_t p_slope = p[CART4_P_SLOPE];
-    const real_t p_kp = p[CART4_P_KP];
-    const real_t p_cp = p[CART4_P_CP];
+    const cart4_real p_mc = p[CART4_P_MC];
+    const cart4_real p_xc = p[CART4_P_XC];
+    const cart4_real p_zc = p[CART4_P_ZC];
+    const cart4_real p_Icx = p[CART4_P_ICX];
+    const cart4_real p_Icy = p[CART4_P_ICY];
+    const cart4_real p_Icz = p[CART4_P_ICZ];
+    const cart4_real p_wb = p[CART4_P_WB];
+    const cart4_real p_d = p[CART4_P_D];
+    const cart4_real p_r = p[CART4_P_R];
+    const cart4_real p_mw = p[CART4_P_MW];
+    const cart4_real p_Iwd = p[CART4_P_IWD];
+    const cart4_real p_Iwa = p[CART4_P_IWA];
+    const cart4_real p_xp = p[CART4_P_XP];
+    const cart4_real p_zp = p[CART4_P_ZP];
+    const cart4_real p_mp = p[CART4_P_MP];
+    const cart4_real p_L = p[CART4_P_L];
+    const cart4_real p_Ip = p[CART4_P_IP];
+    const cart4_real p_g = p[CART4_P_G];
+    const cart4_real p_slope = p[CART4_P_SLOPE];
+    const cart4_real p_kp = p[CART4_P_KP];
+    const cart4_real p_cp = p[CART4_P_CP];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -186,152 +184,152 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
     {
         if (!((p_mc) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_Icx) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t2 = p_mc*p_xc;
+        const cart4_real t2 = p_mc*p_xc;
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hx = t2;
-        const real_t b0_hz = p_mc*p_zc;
-        const real_t t3 = (p_zc*p_zc);
-        const real_t b0_I00 = p_Icx + (p_mc*t3);
-        const real_t b0_I02 = -t2*p_zc;
-        const real_t t4 = (p_xc*p_xc);
-        const real_t b0_I11 = p_Icy + (p_mc*(t3 + t4));
-        const real_t b0_I22 = p_Icz + (p_mc*t4);
-        const real_t b5_hy = p_L*p_mp;
-        const real_t t5 = p_Ip + ((p_L*p_L)*p_mp);
-        const real_t b5_I00 = t5;
-        const real_t b5_I22 = t5;
-        const real_t t6 = p_d*p_mw;
+        const cart4_real b0_hx = t2;
+        const cart4_real b0_hz = p_mc*p_zc;
+        const cart4_real t3 = (p_zc*p_zc);
+        const cart4_real b0_I00 = p_Icx + (p_mc*t3);
+        const cart4_real b0_I02 = -t2*p_zc;
+        const cart4_real t4 = (p_xc*p_xc);
+        const cart4_real b0_I11 = p_Icy + (p_mc*(t3 + t4));
+        const cart4_real b0_I22 = p_Icz + (p_mc*t4);
+        const cart4_real b5_hy = p_L*p_mp;
+        const cart4_real t5 = p_Ip + ((p_L*p_L)*p_mp);
+        const cart4_real b5_I00 = t5;
+        const cart4_real b5_I22 = t5;
+        const cart4_real t6 = p_d*p_mw;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b0_1_hy = t6;
-        const real_t t7 = (p_d*p_d);
-        const real_t t8 = p_Iwd + (p_mw*t7);
-        const real_t b0_1_I00 = b0_I00 + t8;
-        const real_t b0_1_I11 = p_Iwa + b0_I11;
-        const real_t b0_1_I22 = b0_I22 + t8;
-        const real_t t9 = -t6;
-        const real_t b0_2_hy = b0_1_hy + t9;
-        const real_t b0_2_I00 = b0_1_I00 + t8;
-        const real_t b0_2_I11 = p_Iwa + b0_1_I11;
-        const real_t b0_2_I22 = b0_1_I22 + t8;
-        const real_t t10 = p_mw*p_wb;
-        const real_t b0_3_hx = b0_hx + t10;
-        const real_t b0_3_hy = b0_2_hy + t6;
-        const real_t b0_3_I00 = b0_2_I00 + t8;
-        const real_t t11 = t6*p_wb;
-        const real_t t12 = -t11;
-        const real_t b0_3_I01 = t12;
-        const real_t t13 = (p_wb*p_wb);
-        const real_t t14 = p_Iwa + (p_mw*t13);
-        const real_t b0_3_I11 = b0_2_I11 + t14;
-        const real_t t15 = t13 + t7;
-        const real_t t16 = p_Iwd + (p_mw*t15);
-        const real_t b0_3_I22 = b0_2_I22 + t16;
-        const real_t b0_4_hx = b0_3_hx + t10;
-        const real_t b0_4_hy = b0_3_hy + t9;
-        const real_t b0_4_I00 = b0_3_I00 + t8;
-        const real_t b0_4_I01 = b0_3_I01 + t11;
-        const real_t b0_4_I11 = b0_3_I11 + t14;
-        const real_t b0_4_I22 = b0_3_I22 + t16;
+        const cart4_real b0_1_hy = t6;
+        const cart4_real t7 = (p_d*p_d);
+        const cart4_real t8 = p_Iwd + (p_mw*t7);
+        const cart4_real b0_1_I00 = b0_I00 + t8;
+        const cart4_real b0_1_I11 = p_Iwa + b0_I11;
+        const cart4_real b0_1_I22 = b0_I22 + t8;
+        const cart4_real t9 = -t6;
+        const cart4_real b0_2_hy = b0_1_hy + t9;
+        const cart4_real b0_2_I00 = b0_1_I00 + t8;
+        const cart4_real b0_2_I11 = p_Iwa + b0_1_I11;
+        const cart4_real b0_2_I22 = b0_1_I22 + t8;
+        const cart4_real t10 = p_mw*p_wb;
+        const cart4_real b0_3_hx = b0_hx + t10;
+        const cart4_real b0_3_hy = b0_2_hy + t6;
+        const cart4_real b0_3_I00 = b0_2_I00 + t8;
+        const cart4_real t11 = t6*p_wb;
+        const cart4_real t12 = -t11;
+        const cart4_real b0_3_I01 = t12;
+        const cart4_real t13 = (p_wb*p_wb);
+        const cart4_real t14 = p_Iwa + (p_mw*t13);
+        const cart4_real b0_3_I11 = b0_2_I11 + t14;
+        const cart4_real t15 = t13 + t7;
+        const cart4_real t16 = p_Iwd + (p_mw*t15);
+        const cart4_real b0_3_I22 = b0_2_I22 + t16;
+        const cart4_real b0_4_hx = b0_3_hx + t10;
+        const cart4_real b0_4_hy = b0_3_hy + t9;
+        const cart4_real b0_4_I00 = b0_3_I00 + t8;
+        const cart4_real b0_4_I01 = b0_3_I01 + t11;
+        const cart4_real b0_4_I11 = b0_3_I11 + t14;
+        const cart4_real b0_4_I22 = b0_3_I22 + t16;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_4_hy = t9;
-        const real_t c0_4_I01 = t11;
-        const real_t c0_3_hy = c0_4_hy + t6;
-        const real_t c0_3_I01 = c0_4_I01 + t12;
-        const real_t c0_2_hy = c0_3_hy + t9;
-        const real_t c0_1_hy = c0_2_hy + t6;
-        const real_t t17 = (p_r*p_r);
-        const real_t t18 = t7 + 1.0;
-        const real_t t19 = (2.0*t17) + t18;
+        const cart4_real c0_4_hy = t9;
+        const cart4_real c0_4_I01 = t11;
+        const cart4_real c0_3_hy = c0_4_hy + t6;
+        const cart4_real c0_3_I01 = c0_4_I01 + t12;
+        const cart4_real c0_2_hy = c0_3_hy + t9;
+        const cart4_real c0_1_hy = c0_2_hy + t6;
+        const cart4_real t17 = (p_r*p_r);
+        const cart4_real t18 = t7 + 1.0;
+        const cart4_real t19 = (2.0*t17) + t18;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = t19;
-        const real_t lu_row2 = t19;
-        const real_t lu_row3 = t13 + t17 + 1.0;
-        const real_t lu_row4 = t19;
-        const real_t lu_row5 = t19;
-        const real_t lu_row7 = t15 + 1.0;
-        const real_t lu_row8 = t18;
-        const real_t t0 = CART4_COS(p_slope);
-        const real_t t1 = CART4_SIN(p_slope);
-        const real_t t20 = p_mc + (4.0*p_mw);
-        const real_t t21 = (1.0/t20);
-        const real_t t22 = b0_4_hy*t21;
+        const cart4_real lu_row0 = t19;
+        const cart4_real lu_row2 = t19;
+        const cart4_real lu_row3 = t13 + t17 + 1.0;
+        const cart4_real lu_row4 = t19;
+        const cart4_real lu_row5 = t19;
+        const cart4_real lu_row7 = t15 + 1.0;
+        const cart4_real lu_row8 = t18;
+        const cart4_real t0 = CART4_COS(p_slope);
+        const cart4_real t1 = CART4_SIN(p_slope);
+        const cart4_real t20 = p_mc + (4.0*p_mw);
+        const cart4_real t21 = (1.0/t20);
+        const cart4_real t22 = b0_4_hy*t21;
         /* parameter-only subexpressions */
-        const real_t pc = t22;
-        const real_t t23 = b0_4_hx*t21;
-        const real_t pc_0 = -t23;
-        const real_t pc_1 = t23;
-        const real_t t24 = b0_hz*t21;
-        const real_t pc_2 = -t24;
-        const real_t pc_3 = t20;
-        const real_t pc_4 = t24;
-        const real_t pc_5 = -t22;
-        const real_t pc_6 = b0_I02 + (b0_hz*t23);
-        const real_t t25 = (1.0/(t20*t20));
-        const real_t t26 = (b0_4_hx*b0_4_hx)*t25;
-        const real_t t27 = (b0_4_hy*b0_4_hy)*t25;
-        const real_t pc_7 = b0_4_I22 - (t20*(t26 + t27));
-        const real_t pc_8 = b0_hz*t22;
-        const real_t pc_9 = b0_4_I01 + (b0_4_hx*t22);
-        const real_t t28 = (b0_hz*b0_hz)*t25;
-        const real_t pc_10 = b0_4_I11 - (t20*(t26 + t28));
-        const real_t pc_11 = b0_4_I00 - (t20*(t27 + t28));
-        const real_t t29 = (1.0/p_mp);
-        const real_t t30 = b5_hy*t29;
-        const real_t pc_12 = t30;
-        const real_t pc_13 = -t30;
-        const real_t t31 = -(b5_hy*b5_hy)*t29;
-        const real_t t32 = b5_I00 + t31;
-        const real_t pc_14 = t32;
-        const real_t t33 = b5_I22 + t31;
-        const real_t pc_15 = t33;
-        const real_t pc_16 = -t33;
-        const real_t pc_17 = -t32;
-        const real_t pc_18 = -b5_hy*p_g;
-        const real_t t34 = b5_hy*p_zp;
-        const real_t pc_19 = -t34;
-        const real_t t35 = b5_hy*p_xp;
-        const real_t pc_20 = -t35;
-        const real_t t36 = p_mp*p_xp;
-        const real_t pc_21 = b0_hx + t36;
-        const real_t pc_22 = b0_hz + (p_mp*p_zp);
-        const real_t pc_23 = -2.0*t34;
-        const real_t t37 = (p_zp*p_zp);
-        const real_t pc_24 = b0_I00 + (p_mp*t37);
-        const real_t pc_25 = t35;
-        const real_t pc_26 = t34;
-        const real_t pc_27 = b0_I02 - (t36*p_zp);
-        const real_t pc_28 = -2.0*t35;
-        const real_t t38 = (p_xp*p_xp);
-        const real_t pc_29 = b0_I11 + b5_I22 - (p_mp*(-t37 - t38));
-        const real_t pc_30 = b0_I22 + (p_mp*t38);
-        const real_t pc_31 = t10;
-        const real_t pc_32 = t8;
-        const real_t pc_33 = t14;
-        const real_t pc_34 = t16;
-        const real_t t39 = p_mp + t20;
-        const real_t pc_35 = t39;
-        const real_t pc_36 = p_g*t39;
-        const real_t t40 = c0_1_hy*p_g;
-        const real_t pc_37 = t40;
-        const real_t pc_38 = -t40;
-        const real_t pc_39 = (0.5)*p_Ip;
-        const real_t pc_40 = (0.5)*p_Iwa;
-        const real_t pc_41 = (0.5)*p_mp;
-        const real_t pc_42 = (0.5)*p_mw;
-        const real_t pc_43 = 2.0*p_Iwd;
-        const real_t pc_44 = p_g*p_mw;
-        const real_t pc_45 = t0;
-        const real_t pc_46 = (0.5)*p_kp;
-        const real_t pc_47 = -p_g*t1;
+        const cart4_real pc = t22;
+        const cart4_real t23 = b0_4_hx*t21;
+        const cart4_real pc_0 = -t23;
+        const cart4_real pc_1 = t23;
+        const cart4_real t24 = b0_hz*t21;
+        const cart4_real pc_2 = -t24;
+        const cart4_real pc_3 = t20;
+        const cart4_real pc_4 = t24;
+        const cart4_real pc_5 = -t22;
+        const cart4_real pc_6 = b0_I02 + (b0_hz*t23);
+        const cart4_real t25 = (1.0/(t20*t20));
+        const cart4_real t26 = (b0_4_hx*b0_4_hx)*t25;
+        const cart4_real t27 = (b0_4_hy*b0_4_hy)*t25;
+        const cart4_real pc_7 = b0_4_I22 - (t20*(t26 + t27));
+        const cart4_real pc_8 = b0_hz*t22;
+        const cart4_real pc_9 = b0_4_I01 + (b0_4_hx*t22);
+        const cart4_real t28 = (b0_hz*b0_hz)*t25;
+        const cart4_real pc_10 = b0_4_I11 - (t20*(t26 + t28));
+        const cart4_real pc_11 = b0_4_I00 - (t20*(t27 + t28));
+        const cart4_real t29 = (1.0/p_mp);
+        const cart4_real t30 = b5_hy*t29;
+        const cart4_real pc_12 = t30;
+        const cart4_real pc_13 = -t30;
+        const cart4_real t31 = -(b5_hy*b5_hy)*t29;
+        const cart4_real t32 = b5_I00 + t31;
+        const cart4_real pc_14 = t32;
+        const cart4_real t33 = b5_I22 + t31;
+        const cart4_real pc_15 = t33;
+        const cart4_real pc_16 = -t33;
+        const cart4_real pc_17 = -t32;
+        const cart4_real pc_18 = -b5_hy*p_g;
+        const cart4_real t34 = b5_hy*p_zp;
+        const cart4_real pc_19 = -t34;
+        const cart4_real t35 = b5_hy*p_xp;
+        const cart4_real pc_20 = -t35;
+        const cart4_real t36 = p_mp*p_xp;
+        const cart4_real pc_21 = b0_hx + t36;
+        const cart4_real pc_22 = b0_hz + (p_mp*p_zp);
+        const cart4_real pc_23 = -2.0*t34;
+        const cart4_real t37 = (p_zp*p_zp);
+        const cart4_real pc_24 = b0_I00 + (p_mp*t37);
+        const cart4_real pc_25 = t35;
+        const cart4_real pc_26 = t34;
+        const cart4_real pc_27 = b0_I02 - (t36*p_zp);
+        const cart4_real pc_28 = -2.0*t35;
+        const cart4_real t38 = (p_xp*p_xp);
+        const cart4_real pc_29 = b0_I11 + b5_I22 - (p_mp*(-t37 - t38));
+        const cart4_real pc_30 = b0_I22 + (p_mp*t38);
+        const cart4_real pc_31 = t10;
+        const cart4_real pc_32 = t8;
+        const cart4_real pc_33 = t14;
+        const cart4_real pc_34 = t16;
+        const cart4_real t39 = p_mp + t20;
+        const cart4_real pc_35 = t39;
+        const cart4_real pc_36 = p_g*t39;
+        const cart4_real t40 = c0_1_hy*p_g;
+        const cart4_real pc_37 = t40;
+        const cart4_real pc_38 = -t40;
+        const cart4_real pc_39 = (0.5)*p_Ip;
+        const cart4_real pc_40 = (0.5)*p_Iwa;
+        const cart4_real pc_41 = (0.5)*p_mp;
+        const cart4_real pc_42 = (0.5)*p_mw;
+        const cart4_real pc_43 = 2.0*p_Iwd;
+        const cart4_real pc_44 = p_g*p_mw;
+        const cart4_real pc_45 = t0;
+        const cart4_real pc_46 = (0.5)*p_kp;
+        const cart4_real pc_47 = -p_g*t1;
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t incline_c = t0;
-        const real_t incline_s = t1;
-        const real_t t41 = p_Icx*p_Icy;
+        const cart4_real incline_c = t0;
+        const cart4_real incline_s = t1;
+        const cart4_real t41 = p_Icx*p_Icy;
         if (!((t41) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_Icz*t41) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t t42 = (p_Iwd*p_Iwd);
+        const cart4_real t42 = (p_Iwd*p_Iwd);
         if (!((t42) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((p_Iwa*t42) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((CART4_TOL_PARAMETER) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
@@ -365,100 +363,100 @@ int cart4_prepare(const real_t p[CART4_NP], real_t pw[CART4_NPW])
         if (!((1000000.0 - CART4_FABS(p_slope)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CART4_FABS(p_kp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CART4_FABS(p_cp)) > 0.0)) { st_ = CART4_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_mc;  /* mc */
-        const real_t out1_ = p_xc;  /* xc */
-        const real_t out2_ = p_zc;  /* zc */
-        const real_t out3_ = p_Icx;  /* Icx */
-        const real_t out4_ = p_Icy;  /* Icy */
-        const real_t out5_ = p_Icz;  /* Icz */
-        const real_t out6_ = p_wb;  /* wb */
-        const real_t out7_ = p_d;  /* d */
-        const real_t out8_ = p_r;  /* r */
-        const real_t out9_ = p_mw;  /* mw */
-        const real_t out10_ = p_Iwd;  /* Iwd */
-        const real_t out11_ = p_Iwa;  /* Iwa */
-        const real_t out12_ = p_xp;  /* xp */
-        const real_t out13_ = p_zp;  /* zp */
-        const real_t out14_ = p_mp;  /* mp */
-        const real_t out15_ = p_L;  /* L */
-        const real_t out16_ = p_Ip;  /* Ip */
-        const real_t out17_ = p_g;  /* g */
-        const real_t out18_ = p_slope;  /* slope */
-        const real_t out19_ = p_kp;  /* kp */
-        const real_t out20_ = p_cp;  /* cp */
-        const real_t out21_ = incline_c;  /* incline_c */
-        const real_t out22_ = incline_s;  /* incline_s */
-        const real_t out23_ = b0_hx;  /* b0_hx */
-        const real_t out24_ = b0_hz;  /* b0_hz */
-        const real_t out25_ = b0_I00;  /* b0_I00 */
-        const real_t out26_ = b0_I02;  /* b0_I02 */
-        const real_t out27_ = b0_I11;  /* b0_I11 */
-        const real_t out28_ = b0_I22;  /* b0_I22 */
-        const real_t out29_ = b5_hy;  /* b5_hy */
-        const real_t out30_ = b5_I00;  /* b5_I00 */
-        const real_t out31_ = b5_I22;  /* b5_I22 */
-        const real_t out32_ = b0_4_hx;  /* b0_4_hx */
-        const real_t out33_ = b0_4_hy;  /* b0_4_hy */
-        const real_t out34_ = c0_3_I01;  /* c0_3_I01 */
-        const real_t out35_ = c0_1_hy;  /* c0_1_hy */
-        const real_t out36_ = lu_row0;  /* lu_row0 */
-        const real_t out37_ = lu_row2;  /* lu_row2 */
-        const real_t out38_ = lu_row3;  /* lu_row3 */
-        const real_t out39_ = lu_row4;  /* lu_row4 */
-        const real_t out40_ = lu_row5;  /* lu_row5 */
-        const real_t out41_ = lu_row7;  /* lu_row7 */
-        const real_t out42_ = lu_row8;  /* lu_row8 */
-        const real_t out43_ = pc;  /* pc */
-        const real_t out44_ = pc_0;  /* pc_0 */
-        const real_t out45_ = pc_1;  /* pc_1 */
-        const real_t out46_ = pc_2;  /* pc_2 */
-        const real_t out47_ = pc_3;  /* pc_3 */
-        const real_t out48_ = pc_4;  /* pc_4 */
-        const real_t out49_ = pc_5;  /* pc_5 */
-        const real_t out50_ = pc_6;  /* pc_6 */
-        const real_t out51_ = pc_7;  /* pc_7 */
-        const real_t out52_ = pc_8;  /* pc_8 */
-        const real_t out53_ = pc_9;  /* pc_9 */
-        const real_t out54_ = pc_10;  /* pc_10 */
-        const real_t out55_ = pc_11;  /* pc_11 */
-        const real_t out56_ = pc_12;  /* pc_12 */
-        const real_t out57_ = pc_13;  /* pc_13 */
-        const real_t out58_ = pc_14;  /* pc_14 */
-        const real_t out59_ = pc_15;  /* pc_15 */
-        const real_t out60_ = pc_16;  /* pc_16 */
-        const real_t out61_ = pc_17;  /* pc_17 */
-        const real_t out62_ = pc_18;  /* pc_18 */
-        const real_t out63_ = pc_19;  /* pc_19 */
-        const real_t out64_ = pc_20;  /* pc_20 */
-        const real_t out65_ = pc_21;  /* pc_21 */
-        const real_t out66_ = pc_22;  /* pc_22 */
-        const real_t out67_ = pc_23;  /* pc_23 */
-        const real_t out68_ = pc_24;  /* pc_24 */
-        const real_t out69_ = pc_25;  /* pc_25 */
-        const real_t out70_ = pc_26;  /* pc_26 */
-        const real_t out71_ = pc_27;  /* pc_27 */
-        const real_t out72_ = pc_28;  /* pc_28 */
-        const real_t out73_ = pc_29;  /* pc_29 */
-        const real_t out74_ = pc_30;  /* pc_30 */
-        const real_t out75_ = pc_31;  /* pc_31 */
-        const real_t out76_ = pc_32;  /* pc_32 */
-        const real_t out77_ = pc_33;  /* pc_33 */
-        const real_t out78_ = pc_34;  /* pc_34 */
-        const real_t out79_ = pc_35;  /* pc_35 */
-        const real_t out80_ = pc_36;  /* pc_36 */
-        const real_t out81_ = pc_37;  /* pc_37 */
-        const real_t out82_ = pc_38;  /* pc_38 */
-        const real_t out83_ = pc_39;  /* pc_39 */
-        const real_t out84_ = pc_40;  /* pc_40 */
-        const real_t out85_ = pc_41;  /* pc_41 */
-        const real_t out86_ = pc_42;  /* pc_42 */
-        const real_t out87_ = pc_43;  /* pc_43 */
-        const real_t out88_ = pc_44;  /* pc_44 */
-        const real_t out89_ = pc_45;  /* pc_45 */
-        const real_t out90_ = pc_46;  /* pc_46 */
-        const real_t out91_ = pc_47;  /* pc_47 */
+        const cart4_real out0_ = p_mc;  /* mc */
+        const cart4_real out1_ = p_xc;  /* xc */
+        const cart4_real out2_ = p_zc;  /* zc */
+        const cart4_real out3_ = p_Icx;  /* Icx */
+        const cart4_real out4_ = p_Icy;  /* Icy */
+        const cart4_real out5_ = p_Icz;  /* Icz */
+        const cart4_real out6_ = p_wb;  /* wb */
+        const cart4_real out7_ = p_d;  /* d */
+        const cart4_real out8_ = p_r;  /* r */
+        const cart4_real out9_ = p_mw;  /* mw */
+        const cart4_real out10_ = p_Iwd;  /* Iwd */
+        const cart4_real out11_ = p_Iwa;  /* Iwa */
+        const cart4_real out12_ = p_xp;  /* xp */
+        const cart4_real out13_ = p_zp;  /* zp */
+        const cart4_real out14_ = p_mp;  /* mp */
+        const cart4_real out15_ = p_L;  /* L */
+        const cart4_real out16_ = p_Ip;  /* Ip */
+        const cart4_real out17_ = p_g;  /* g */
+        const cart4_real out18_ = p_slope;  /* slope */
+        const cart4_real out19_ = p_kp;  /* kp */
+        const cart4_real out20_ = p_cp;  /* cp */
+        const cart4_real out21_ = incline_c;  /* incline_c */
+        const cart4_real out22_ = incline_s;  /* incline_s */
+        const cart4_real out23_ = b0_hx;  /* b0_hx */
+        const cart4_real out24_ = b0_hz;  /* b0_hz */
+        const cart4_real out25_ = b0_I00;  /* b0_I00 */
+        const cart4_real out26_ = b0_I02;  /* b0_I02 */
+        const cart4_real out27_ = b0_I11;  /* b0_I11 */
+        const cart4_real out28_ = b0_I22;  /* b0_I22 */
+        const cart4_real out29_ = b5_hy;  /* b5_hy */
+        const cart4_real out30_ = b5_I00;  /* b5_I00 */
+        const cart4_real out31_ = b5_I22;  /* b5_I22 */
+        const cart4_real out32_ = b0_4_hx;  /* b0_4_hx */
+        const cart4_real out33_ = b0_4_hy;  /* b0_4_hy */
+        const cart4_real out34_ = c0_3_I01;  /* c0_3_I01 */
+        const cart4_real out35_ = c0_1_hy;  /* c0_1_hy */
+        const cart4_real out36_ = lu_row0;  /* lu_row0 */
+        const cart4_real out37_ = lu_row2;  /* lu_row2 */
+        const cart4_real out38_ = lu_row3;  /* lu_row3 */
+        const cart4_real out39_ = lu_row4;  /* lu_row4 */
+        const cart4_real out40_ = lu_row5;  /* lu_row5 */
+        const cart4_real out41_ = lu_row7;  /* lu_row7 */
+        const cart4_real out42_ = lu_row8;  /* lu_row8 */
+        const cart4_real out43_ = pc;  /* pc */
+        const cart4_real out44_ = pc_0;  /* pc_0 */
+        const cart4_real out45_ = pc_1;  /* pc_1 */
+        const cart4_real out46_ = pc_2;  /* pc_2 */
+        const cart4_real out47_ = pc_3;  /* pc_3 */
+        const cart4_real out48_ = pc_4;  /* pc_4 */
+        const cart4_real out49_ = pc_5;  /* pc_5 */
+        const cart4_real out50_ = pc_6;  /* pc_6 */
+        const cart4_real out51_ = pc_7;  /* pc_7 */
+        const cart4_real out52_ = pc_8;  /* pc_8 */
+        const cart4_real out53_ = pc_9;  /* pc_9 */
+        const cart4_real out54_ = pc_10;  /* pc_10 */
+        const cart4_real out55_ = pc_11;  /* pc_11 */
+        const cart4_real out56_ = pc_12;  /* pc_12 */
+        const cart4_real out57_ = pc_13;  /* pc_13 */
+        const cart4_real out58_ = pc_14;  /* pc_14 */
+        const cart4_real out59_ = pc_15;  /* pc_15 */
+        const cart4_real out60_ = pc_16;  /* pc_16 */
+        const cart4_real out61_ = pc_17;  /* pc_17 */
+        const cart4_real out62_ = pc_18;  /* pc_18 */
+        const cart4_real out63_ = pc_19;  /* pc_19 */
+        const cart4_real out64_ = pc_20;  /* pc_20 */
+        const cart4_real out65_ = pc_21;  /* pc_21 */
+        const cart4_real out66_ = pc_22;  /* pc_22 */
+        const cart4_real out67_ = pc_23;  /* pc_23 */
+        const cart4_real out68_ = pc_24;  /* pc_24 */
+        const cart4_real out69_ = pc_25;  /* pc_25 */
+        const cart4_real out70_ = pc_26;  /* pc_26 */
+        const cart4_real out71_ = pc_27;  /* pc_27 */
+        const cart4_real out72_ = pc_28;  /* pc_28 */
+        const cart4_real out73_ = pc_29;  /* pc_29 */
+        const cart4_real out74_ = pc_30;  /* pc_30 */
+        const cart4_real out75_ = pc_31;  /* pc_31 */
+        const cart4_real out76_ = pc_32;  /* pc_32 */
+        const cart4_real out77_ = pc_33;  /* pc_33 */
+        const cart4_real out78_ = pc_34;  /* pc_34 */
+        const cart4_real out79_ = pc_35;  /* pc_35 */
+        const cart4_real out80_ = pc_36;  /* pc_36 */
+        const cart4_real out81_ = pc_37;  /* pc_37 */
+        const cart4_real out82_ = pc_38;  /* pc_38 */
+        const cart4_real out83_ = pc_39;  /* pc_39 */
+        const cart4_real out84_ = pc_40;  /* pc_40 */
+        const cart4_real out85_ = pc_41;  /* pc_41 */
+        const cart4_real out86_ = pc_42;  /* pc_42 */
+        const cart4_real out87_ = pc_43;  /* pc_43 */
+        const cart4_real out88_ = pc_44;  /* pc_44 */
+        const cart4_real out89_ = pc_45;  /* pc_45 */
+        const cart4_real out90_ = pc_46;  /* pc_46 */
+        const cart4_real out91_ = pc_47;  /* pc_47 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -569,7 +567,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: cart4_dynamics, which computes it, leaving out what it does not return. */
-int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX])
+int cart4_rhs(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX])
 {
     return cart4_dynamics(x, u, pw, xdot, NULL);
 }
@@ -579,495 +577,495 @@ int cart4_rhs(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t 
  * Operations: 1045 before CSE, 776 after (652 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: cart4_unreduced. */
-static int cart4_dynamics_chart(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
+static int cart4_dynamics_chart(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_rp = x[CART4_X_RP];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_rpdot = x[CART4_X_RPDOT];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t u_tau_rRL = u[CART4_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CART4_U_TAU_RRR];
-    const real_t u_tau_rFL = u[CART4_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CART4_U_TAU_RFR];
-    const real_t u_tau_rp = u[CART4_U_TAU_RP];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
-    const real_t p_Iwa = pw[CART4_PW_P_IWA];
-    const real_t p_xp = pw[CART4_PW_P_XP];
-    const real_t p_zp = pw[CART4_PW_P_ZP];
-    const real_t p_mp = pw[CART4_PW_P_MP];
-    const real_t p_Ip = pw[CART4_PW_P_IP];
-    const real_t p_g = pw[CART4_PW_P_G];
-    const real_t p_kp = pw[CART4_PW_P_KP];
-    const real_t p_cp = pw[CART4_PW_P_CP];
-    const real_t incline_c = pw[CART4_PW_INCLINE_C];
-    const real_t incline_s = pw[CART4_PW_INCLINE_S];
-    const real_t b0_hz = pw[CART4_PW_B0_HZ];
-    const real_t b5_hy = pw[CART4_PW_B5_HY];
-    const real_t b5_I00 = pw[CART4_PW_B5_I00];
-    const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t b0_4_hx = pw[CART4_PW_B0_4_HX];
-    const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
-    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
-    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
-    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
-    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
-    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
-    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
-    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
-    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
-    const real_t pc = pw[CART4_PW_PC];
-    const real_t pc_0 = pw[CART4_PW_PC_0];
-    const real_t pc_1 = pw[CART4_PW_PC_1];
-    const real_t pc_2 = pw[CART4_PW_PC_2];
-    const real_t pc_3 = pw[CART4_PW_PC_3];
-    const real_t pc_4 = pw[CART4_PW_PC_4];
-    const real_t pc_5 = pw[CART4_PW_PC_5];
-    const real_t pc_6 = pw[CART4_PW_PC_6];
-    const real_t pc_7 = pw[CART4_PW_PC_7];
-    const real_t pc_8 = pw[CART4_PW_PC_8];
-    const real_t pc_9 = pw[CART4_PW_PC_9];
-    const real_t pc_10 = pw[CART4_PW_PC_10];
-    const real_t pc_11 = pw[CART4_PW_PC_11];
-    const real_t pc_12 = pw[CART4_PW_PC_12];
-    const real_t pc_13 = pw[CART4_PW_PC_13];
-    const real_t pc_14 = pw[CART4_PW_PC_14];
-    const real_t pc_15 = pw[CART4_PW_PC_15];
-    const real_t pc_16 = pw[CART4_PW_PC_16];
-    const real_t pc_17 = pw[CART4_PW_PC_17];
-    const real_t pc_18 = pw[CART4_PW_PC_18];
-    const real_t pc_19 = pw[CART4_PW_PC_19];
-    const real_t pc_20 = pw[CART4_PW_PC_20];
-    const real_t pc_21 = pw[CART4_PW_PC_21];
-    const real_t pc_22 = pw[CART4_PW_PC_22];
-    const real_t pc_23 = pw[CART4_PW_PC_23];
-    const real_t pc_24 = pw[CART4_PW_PC_24];
-    const real_t pc_25 = pw[CART4_PW_PC_25];
-    const real_t pc_26 = pw[CART4_PW_PC_26];
-    const real_t pc_27 = pw[CART4_PW_PC_27];
-    const real_t pc_28 = pw[CART4_PW_PC_28];
-    const real_t pc_29 = pw[CART4_PW_PC_29];
-    const real_t pc_30 = pw[CART4_PW_PC_30];
-    const real_t pc_31 = pw[CART4_PW_PC_31];
-    const real_t pc_32 = pw[CART4_PW_PC_32];
-    const real_t pc_33 = pw[CART4_PW_PC_33];
-    const real_t pc_34 = pw[CART4_PW_PC_34];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
-    const real_t pc_36 = pw[CART4_PW_PC_36];
-    const real_t pc_37 = pw[CART4_PW_PC_37];
-    const real_t pc_38 = pw[CART4_PW_PC_38];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_rp = x[CART4_X_RP];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real x_rpdot = x[CART4_X_RPDOT];
+    const cart4_real x_V0y = x[CART4_X_V0Y];
+    const cart4_real x_V0z = x[CART4_X_V0Z];
+    const cart4_real x_Omega0x = x[CART4_X_OMEGA0X];
+    const cart4_real x_Omega0y = x[CART4_X_OMEGA0Y];
+    const cart4_real x_Omega0z = x[CART4_X_OMEGA0Z];
+    const cart4_real x_rRLdot = x[CART4_X_RRLDOT];
+    const cart4_real x_rRRdot = x[CART4_X_RRRDOT];
+    const cart4_real x_rFLdot = x[CART4_X_RFLDOT];
+    const cart4_real x_rFRdot = x[CART4_X_RFRDOT];
+    const cart4_real u_tau_rRL = u[CART4_U_TAU_RRL];
+    const cart4_real u_tau_rRR = u[CART4_U_TAU_RRR];
+    const cart4_real u_tau_rFL = u[CART4_U_TAU_RFL];
+    const cart4_real u_tau_rFR = u[CART4_U_TAU_RFR];
+    const cart4_real u_tau_rp = u[CART4_U_TAU_RP];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
+    const cart4_real p_Iwa = pw[CART4_PW_P_IWA];
+    const cart4_real p_xp = pw[CART4_PW_P_XP];
+    const cart4_real p_zp = pw[CART4_PW_P_ZP];
+    const cart4_real p_mp = pw[CART4_PW_P_MP];
+    const cart4_real p_Ip = pw[CART4_PW_P_IP];
+    const cart4_real p_g = pw[CART4_PW_P_G];
+    const cart4_real p_kp = pw[CART4_PW_P_KP];
+    const cart4_real p_cp = pw[CART4_PW_P_CP];
+    const cart4_real incline_c = pw[CART4_PW_INCLINE_C];
+    const cart4_real incline_s = pw[CART4_PW_INCLINE_S];
+    const cart4_real b0_hz = pw[CART4_PW_B0_HZ];
+    const cart4_real b5_hy = pw[CART4_PW_B5_HY];
+    const cart4_real b5_I00 = pw[CART4_PW_B5_I00];
+    const cart4_real b5_I22 = pw[CART4_PW_B5_I22];
+    const cart4_real b0_4_hx = pw[CART4_PW_B0_4_HX];
+    const cart4_real b0_4_hy = pw[CART4_PW_B0_4_HY];
+    const cart4_real c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const cart4_real c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const cart4_real lu_row0 = pw[CART4_PW_LU_ROW0];
+    const cart4_real lu_row2 = pw[CART4_PW_LU_ROW2];
+    const cart4_real lu_row3 = pw[CART4_PW_LU_ROW3];
+    const cart4_real lu_row4 = pw[CART4_PW_LU_ROW4];
+    const cart4_real lu_row5 = pw[CART4_PW_LU_ROW5];
+    const cart4_real lu_row7 = pw[CART4_PW_LU_ROW7];
+    const cart4_real lu_row8 = pw[CART4_PW_LU_ROW8];
+    const cart4_real pc = pw[CART4_PW_PC];
+    const cart4_real pc_0 = pw[CART4_PW_PC_0];
+    const cart4_real pc_1 = pw[CART4_PW_PC_1];
+    const cart4_real pc_2 = pw[CART4_PW_PC_2];
+    const cart4_real pc_3 = pw[CART4_PW_PC_3];
+    const cart4_real pc_4 = pw[CART4_PW_PC_4];
+    const cart4_real pc_5 = pw[CART4_PW_PC_5];
+    const cart4_real pc_6 = pw[CART4_PW_PC_6];
+    const cart4_real pc_7 = pw[CART4_PW_PC_7];
+    const cart4_real pc_8 = pw[CART4_PW_PC_8];
+    const cart4_real pc_9 = pw[CART4_PW_PC_9];
+    const cart4_real pc_10 = pw[CART4_PW_PC_10];
+    const cart4_real pc_11 = pw[CART4_PW_PC_11];
+    const cart4_real pc_12 = pw[CART4_PW_PC_12];
+    const cart4_real pc_13 = pw[CART4_PW_PC_13];
+    const cart4_real pc_14 = pw[CART4_PW_PC_14];
+    const cart4_real pc_15 = pw[CART4_PW_PC_15];
+    const cart4_real pc_16 = pw[CART4_PW_PC_16];
+    const cart4_real pc_17 = pw[CART4_PW_PC_17];
+    const cart4_real pc_18 = pw[CART4_PW_PC_18];
+    const cart4_real pc_19 = pw[CART4_PW_PC_19];
+    const cart4_real pc_20 = pw[CART4_PW_PC_20];
+    const cart4_real pc_21 = pw[CART4_PW_PC_21];
+    const cart4_real pc_22 = pw[CART4_PW_PC_22];
+    const cart4_real pc_23 = pw[CART4_PW_PC_23];
+    const cart4_real pc_24 = pw[CART4_PW_PC_24];
+    const cart4_real pc_25 = pw[CART4_PW_PC_25];
+    const cart4_real pc_26 = pw[CART4_PW_PC_26];
+    const cart4_real pc_27 = pw[CART4_PW_PC_27];
+    const cart4_real pc_28 = pw[CART4_PW_PC_28];
+    const cart4_real pc_29 = pw[CART4_PW_PC_29];
+    const cart4_real pc_30 = pw[CART4_PW_PC_30];
+    const cart4_real pc_31 = pw[CART4_PW_PC_31];
+    const cart4_real pc_32 = pw[CART4_PW_PC_32];
+    const cart4_real pc_33 = pw[CART4_PW_PC_33];
+    const cart4_real pc_34 = pw[CART4_PW_PC_34];
+    const cart4_real pc_35 = pw[CART4_PW_PC_35];
+    const cart4_real pc_36 = pw[CART4_PW_PC_36];
+    const cart4_real pc_37 = pw[CART4_PW_PC_37];
+    const cart4_real pc_38 = pw[CART4_PW_PC_38];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const cart4_real t0 = 2.0*x_quat_w;
+        const cart4_real t1 = x_quat_y*t0;
+        const cart4_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const cart4_real up0_x = t2;
+        const cart4_real t3 = x_quat_x*t0;
+        const cart4_real t4 = 2.0*x_quat_z;
+        const cart4_real t5 = (x_quat_y*t4) + t3;
+        const cart4_real up0_y = t5;
+        const cart4_real t6 = (x_quat_x*x_quat_x);
+        const cart4_real t7 = 2.0*t6;
+        const cart4_real t8 = (x_quat_y*x_quat_y);
+        const cart4_real t9 = (2.0*t8) - 1.0;
+        const cart4_real t10 = -t7 - t9;
+        const cart4_real up0_z = t10;
+        const cart4_real t11 = (x_quat_z*x_quat_z);
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c5 = CART4_COS(x_rp);
-        const real_t s5 = CART4_SIN(x_rp);
-        const real_t t12 = 2.0*t11;
-        const real_t t13 = -t12 - t9;
+        const cart4_real c5 = CART4_COS(x_rp);
+        const cart4_real s5 = CART4_SIN(x_rp);
+        const cart4_real t12 = 2.0*t11;
+        const cart4_real t13 = -t12 - t9;
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_x = t13;
-        const real_t t16 = (x_quat_x*t4) + t1;
-        const real_t fwd0_z = t16;
-        const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
-        const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
+        const cart4_real fwd0_x = t13;
+        const cart4_real t16 = (x_quat_x*t4) + t1;
+        const cart4_real fwd0_z = t16;
+        const cart4_real lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+        const cart4_real lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
         /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-        const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
-        const real_t t39 = b5_hy*c5;
-        const real_t t40 = b5_hy*s5;
+        const cart4_real b5_liftx = (c5*lift0x) - (lift0z*s5);
+        const cart4_real t39 = b5_hy*c5;
+        const cart4_real t40 = b5_hy*s5;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_5_hx = pc_21 - t40;
-        const real_t c0_5_hz = pc_22 - t39;
-        const real_t t41 = c5*pc_23;
-        const real_t t42 = (s5*s5);
-        const real_t t43 = (c5*c5);
-        const real_t c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
-        const real_t t44 = c5*s5;
-        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
-        const real_t t45 = pc_28*s5;
-        const real_t c0_5_I11 = pc_29 + t41 + t45;
-        const real_t c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
-        const real_t c0_4_hx = c0_5_hx + pc_31;
-        const real_t c0_4_I00 = c0_5_I00 + pc_32;
-        const real_t c0_4_I11 = c0_5_I11 + pc_33;
-        const real_t c0_4_I22 = c0_5_I22 + pc_34;
-        const real_t c0_3_hx = c0_4_hx + pc_31;
-        const real_t c0_3_I00 = c0_4_I00 + pc_32;
-        const real_t c0_3_I11 = c0_4_I11 + pc_33;
-        const real_t c0_3_I22 = c0_4_I22 + pc_34;
-        const real_t c0_2_I00 = c0_3_I00 + pc_32;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_2_I22 = c0_3_I22 + pc_32;
-        const real_t c0_1_I00 = c0_2_I00 + pc_32;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        const real_t c0_1_I22 = c0_2_I22 + pc_32;
+        const cart4_real c0_5_hx = pc_21 - t40;
+        const cart4_real c0_5_hz = pc_22 - t39;
+        const cart4_real t41 = c5*pc_23;
+        const cart4_real t42 = (s5*s5);
+        const cart4_real t43 = (c5*c5);
+        const cart4_real c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
+        const cart4_real t44 = c5*s5;
+        const cart4_real c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
+        const cart4_real t45 = pc_28*s5;
+        const cart4_real c0_5_I11 = pc_29 + t41 + t45;
+        const cart4_real c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
+        const cart4_real c0_4_hx = c0_5_hx + pc_31;
+        const cart4_real c0_4_I00 = c0_5_I00 + pc_32;
+        const cart4_real c0_4_I11 = c0_5_I11 + pc_33;
+        const cart4_real c0_4_I22 = c0_5_I22 + pc_34;
+        const cart4_real c0_3_hx = c0_4_hx + pc_31;
+        const cart4_real c0_3_I00 = c0_4_I00 + pc_32;
+        const cart4_real c0_3_I11 = c0_4_I11 + pc_33;
+        const cart4_real c0_3_I22 = c0_4_I22 + pc_34;
+        const cart4_real c0_2_I00 = c0_3_I00 + pc_32;
+        const cart4_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const cart4_real c0_2_I22 = c0_3_I22 + pc_32;
+        const cart4_real c0_1_I00 = c0_2_I00 + pc_32;
+        const cart4_real c0_1_I11 = p_Iwa + c0_2_I11;
+        const cart4_real c0_1_I22 = c0_2_I22 + pc_32;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w5_0vx = -t39;
-        const real_t w5_0vz = t40;
-        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
-        const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real w5_0vx = -t39;
+        const cart4_real w5_0vz = t40;
+        const cart4_real w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
+        const cart4_real t48 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t48;
+        const cart4_real rl_d2 = t48;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t48;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t48;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t48;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t48;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t48;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t48;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Py = fr_k*up0_z;
         if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t t49 = fl_Px + p_wb;
+        const cart4_real t49 = fl_Px + p_wb;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t49;
-        const real_t fl_C2_5 = t49;
+        const cart4_real fl_C1_4 = t49;
+        const cart4_real fl_C2_5 = t49;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = -1.0/fr_Py;
-        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+        const cart4_real lu_inv0 = -1.0/fr_Py;
+        const cart4_real lu_a3_3_1 = fl_C2_5 - rl_Px;
         if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t lu_a3_8_1 = fl_Py - rl_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L6_2 = lu_inv2*rl_Px;
-        const real_t lu_a6_3_2 = p_d*lu_L6_2;
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t t50 = p_d*lu_inv3;
-        const real_t lu_L4_3 = t50;
-        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-        const real_t lu_L5_3 = -t50;
-        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
-        const real_t lu_inv4 = -1.0/rr_Py;
-        const real_t lu_L8_4 = lu_inv4*rr_Px;
-        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
-        const real_t lu_inv5 = -1.0/fl_Py;
-        const real_t lu_L7_5 = fl_Px*lu_inv5;
-        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+        const cart4_real lu_a3_8_1 = fl_Py - rl_Py;
+        const cart4_real lu_inv2 = -1.0/rl_Py;
+        const cart4_real lu_L6_2 = lu_inv2*rl_Px;
+        const cart4_real lu_a6_3_2 = p_d*lu_L6_2;
+        const cart4_real lu_inv3 = (1.0/lu_a3_3_1);
+        const cart4_real t50 = p_d*lu_inv3;
+        const cart4_real lu_L4_3 = t50;
+        const cart4_real lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+        const cart4_real lu_L5_3 = -t50;
+        const cart4_real lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+        const cart4_real lu_L6_3 = lu_a6_3_2*lu_inv3;
+        const cart4_real lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+        const cart4_real lu_inv4 = -1.0/rr_Py;
+        const cart4_real lu_L8_4 = lu_inv4*rr_Px;
+        const cart4_real lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+        const cart4_real lu_inv5 = -1.0/fl_Py;
+        const cart4_real lu_L7_5 = fl_Px*lu_inv5;
+        const cart4_real lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
         if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
-        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+        const cart4_real lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
+        const cart4_real lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+        const cart4_real lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
         if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv7 = (1.0/lu_a7_7_5);
-        const real_t lu_inv8 = (1.0/lu_a8_8_6);
+        const cart4_real lu_inv7 = (1.0/lu_a7_7_5);
+        const cart4_real lu_inv8 = (1.0/lu_a8_8_6);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-        const real_t H0_z8 = H0_y8*lu_inv8;
-        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
-        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
-        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
-        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
-        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-        const real_t t51 = H0_z3*p_d;
-        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t51 - 1.0));
-        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
-        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t51 - 1.0));
+        const cart4_real H0_y7 = -lu_L6_2 + lu_L7_5;
+        const cart4_real H0_y8 = -lu_L6_2 + lu_L8_4;
+        const cart4_real H0_z8 = H0_y8*lu_inv8;
+        const cart4_real H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+        const cart4_real H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+        const cart4_real H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+        const cart4_real H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
+        const cart4_real H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+        const cart4_real t51 = H0_z3*p_d;
+        const cart4_real H0_z2 = -H0_z7 + (lu_inv2*(t51 - 1.0));
+        const cart4_real H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+        const cart4_real H0_z0 = -H0_z7 + (lu_inv0*(-t51 - 1.0));
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t b3_Wz = x_Omega0y + x_rFLdot;
-        const real_t b4_Wz = x_Omega0y + x_rFRdot;
-        const real_t t17 = (x_Omega0y*p_zp) + x_V0x;
-        const real_t t18 = (x_Omega0y*p_xp) - x_V0z;
-        const real_t b5_Vpx = (c5*t17) + (s5*t18);
-        const real_t b5_Vpy = (c5*t18) - (s5*t17);
-        const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
-        const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
-        const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
-        const real_t b5_Wz = x_Omega0y + x_rpdot;
+        const cart4_real b1_Wz = x_Omega0y + x_rRLdot;
+        const cart4_real b2_Wz = x_Omega0y + x_rRRdot;
+        const cart4_real b3_Wz = x_Omega0y + x_rFLdot;
+        const cart4_real b4_Wz = x_Omega0y + x_rFRdot;
+        const cart4_real t17 = (x_Omega0y*p_zp) + x_V0x;
+        const cart4_real t18 = (x_Omega0y*p_xp) - x_V0z;
+        const cart4_real b5_Vpx = (c5*t17) + (s5*t18);
+        const cart4_real b5_Vpy = (c5*t18) - (s5*t17);
+        const cart4_real b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+        const cart4_real b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+        const cart4_real b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
+        const cart4_real b5_Wz = x_Omega0y + x_rpdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b5_kvx = b5_Vpy*x_rpdot;
-        const real_t b5_kvy = -b5_Vpx*x_rpdot;
-        const real_t b5_kwx = b5_Wpy*x_rpdot;
-        const real_t b5_kwy = -b5_Wpx*x_rpdot;
-        const real_t t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
+        const cart4_real b5_kvx = b5_Vpy*x_rpdot;
+        const cart4_real b5_kvy = -b5_Vpx*x_rpdot;
+        const cart4_real b5_kwx = b5_Wpy*x_rpdot;
+        const cart4_real b5_kwy = -b5_Wpx*x_rpdot;
+        const cart4_real t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const cart4_real t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const cart4_real t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t21;
-        const real_t t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
-        const real_t b0_fvy = pc_3*t23;
-        const real_t t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
-        const real_t b0_fvz = pc_3*t24;
-        const real_t t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
-        const real_t t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
-        const real_t b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
-        const real_t t28 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t28;
-        const real_t b1_fwy = -x_Omega0x*t28;
-        const real_t t29 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t29;
-        const real_t b2_fwy = -x_Omega0x*t29;
-        const real_t t30 = p_Iwa*x_rFLdot;
-        const real_t b3_fwx = -x_Omega0z*t30;
-        const real_t b3_fwy = -x_Omega0x*t30;
-        const real_t t31 = p_Iwa*x_rFRdot;
-        const real_t b4_fwx = -x_Omega0z*t31;
-        const real_t b4_fwy = -x_Omega0x*t31;
-        const real_t t32 = b5_Vpz + (b5_Wpx*pc_12);
-        const real_t t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
-        const real_t b5_fvx = p_mp*t33;
-        const real_t t34 = b5_Vpx + (b5_Wz*pc_13);
-        const real_t b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
-        const real_t t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
-        const real_t b5_fvz = p_mp*t35;
-        const real_t t36 = b5_Wpy*b5_Wz;
-        const real_t b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
-        const real_t t37 = b5_Wpx*b5_Wz;
-        const real_t b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
-        const real_t t38 = b5_Wpx*b5_Wpy;
-        const real_t b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
+        const cart4_real b0_fvx = pc_3*t21;
+        const cart4_real t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const cart4_real t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
+        const cart4_real b0_fvy = pc_3*t23;
+        const cart4_real t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
+        const cart4_real b0_fvz = pc_3*t24;
+        const cart4_real t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const cart4_real t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+        const cart4_real b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
+        const cart4_real t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+        const cart4_real b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
+        const cart4_real b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
+        const cart4_real t28 = p_Iwa*x_rRLdot;
+        const cart4_real b1_fwx = -x_Omega0z*t28;
+        const cart4_real b1_fwy = -x_Omega0x*t28;
+        const cart4_real t29 = p_Iwa*x_rRRdot;
+        const cart4_real b2_fwx = -x_Omega0z*t29;
+        const cart4_real b2_fwy = -x_Omega0x*t29;
+        const cart4_real t30 = p_Iwa*x_rFLdot;
+        const cart4_real b3_fwx = -x_Omega0z*t30;
+        const cart4_real b3_fwy = -x_Omega0x*t30;
+        const cart4_real t31 = p_Iwa*x_rFRdot;
+        const cart4_real b4_fwx = -x_Omega0z*t31;
+        const cart4_real b4_fwy = -x_Omega0x*t31;
+        const cart4_real t32 = b5_Vpz + (b5_Wpx*pc_12);
+        const cart4_real t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
+        const cart4_real b5_fvx = p_mp*t33;
+        const cart4_real t34 = b5_Vpx + (b5_Wz*pc_13);
+        const cart4_real b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
+        const cart4_real t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
+        const cart4_real b5_fvz = p_mp*t35;
+        const cart4_real t36 = b5_Wpy*b5_Wz;
+        const cart4_real b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
+        const cart4_real t37 = b5_Wpx*b5_Wz;
+        const cart4_real b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
+        const cart4_real t38 = b5_Wpx*b5_Wpy;
+        const cart4_real b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
-        const real_t t46 = (b5_fvx*c5) - (b5_fvy*s5);
-        const real_t c0_5_fvx = b0_fvx + t46;
-        const real_t c0_5_fvy = b0_fvy + b5_fvz;
-        const real_t t47 = (b5_fvx*s5) + (b5_fvy*c5);
-        const real_t c0_5_fvz = b0_fvz - t47;
-        const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
-        const real_t c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
-        const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
-        const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
-        const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
-        const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
-        const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t52 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t53 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t54 = (t52*up0_x) + (t53*up0_z);
+        const cart4_real Q5 = b5_fwz + (b5_liftx*pc_18);
+        const cart4_real t46 = (b5_fvx*c5) - (b5_fvy*s5);
+        const cart4_real c0_5_fvx = b0_fvx + t46;
+        const cart4_real c0_5_fvy = b0_fvy + b5_fvz;
+        const cart4_real t47 = (b5_fvx*s5) + (b5_fvy*c5);
+        const cart4_real c0_5_fvz = b0_fvz - t47;
+        const cart4_real c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+        const cart4_real c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
+        const cart4_real c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
+        const cart4_real c0_4_fwx = b4_fwx + c0_5_fwx;
+        const cart4_real c0_4_fwz = -b4_fwy + c0_5_fwz;
+        const cart4_real c0_3_fwx = b3_fwx + c0_4_fwx;
+        const cart4_real c0_3_fwz = -b3_fwy + c0_4_fwz;
+        const cart4_real c0_2_fwx = b2_fwx + c0_3_fwx;
+        const cart4_real c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const cart4_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const cart4_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const cart4_real t52 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const cart4_real t53 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const cart4_real t54 = (t52*up0_x) + (t53*up0_z);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t53);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t52);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t53);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t52);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t53);
-        const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-        const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t52);
-        const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-        const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t53);
-        const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
+        const cart4_real dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t54;
+        const cart4_real dt_rl_k = dt_rl_inv*p_r;
+        const cart4_real dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t53);
+        const cart4_real dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const cart4_real dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t52);
+        const cart4_real dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const cart4_real dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const cart4_real dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t54;
+        const cart4_real dt_rr_k = dt_rr_inv*p_r;
+        const cart4_real dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t53);
+        const cart4_real dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const cart4_real dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t52);
+        const cart4_real dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const cart4_real dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t54;
+        const cart4_real dt_fl_k = dt_fl_inv*p_r;
+        const cart4_real dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t53);
+        const cart4_real dt_fl_vPx = -b3_Wz*dt_fl_Py;
+        const cart4_real dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t52);
+        const cart4_real dt_fl_vPy = b3_Wz*dt_fl_Px;
+        const cart4_real dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
+        const cart4_real dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t54;
+        const cart4_real dt_fr_k = dt_fr_inv*p_r;
+        const cart4_real dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t53);
+        const cart4_real dt_fr_vPx = -b4_Wz*dt_fr_Py;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
-        const real_t Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
-        const real_t Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
-        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
-        const real_t Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
-        const real_t Hd_z8 = Hd_y8*lu_inv8;
-        const real_t Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
-        const real_t Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
-        const real_t Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
-        const real_t Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
-        const real_t t55 = Hd_z3*p_d;
-        const real_t Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t55));
-        const real_t Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
-        const real_t Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t55));
-        const real_t t14 = x_quat_z*t0;
-        const real_t t15 = (2.0*x_quat_x*x_quat_y) - t14;
+        const cart4_real Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
+        const cart4_real Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
+        const cart4_real Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
+        const cart4_real Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
+        const cart4_real Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
+        const cart4_real Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
+        const cart4_real Hd_z8 = Hd_y8*lu_inv8;
+        const cart4_real Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
+        const cart4_real Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
+        const cart4_real Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
+        const cart4_real Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
+        const cart4_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
+        const cart4_real t55 = Hd_z3*p_d;
+        const cart4_real Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t55));
+        const cart4_real Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
+        const cart4_real Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t55));
+        const cart4_real t14 = x_quat_z*t0;
+        const cart4_real t15 = (2.0*x_quat_x*x_quat_y) - t14;
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_y = t15;
-        const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
+        const cart4_real fwd0_y = t15;
+        const cart4_real lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
         /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
-        const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
-        const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
-        const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
-        const real_t t56 = H0_z0*p_Iwa;
-        const real_t t57 = H0_z2*p_Iwa;
-        const real_t t58 = H0_z4*p_Iwa;
-        const real_t t59 = H0_z5*p_Iwa;
-        const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t56 + t57 + t58 + t59;
-        const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
-        const real_t t60 = H0_z7*p_Iwa;
-        const real_t MH6_0 = t57 + t60;
-        const real_t MH7_0 = t58 + t60;
-        const real_t MH8_0 = t59 + t60;
-        const real_t MH9_0 = t56 + t60;
-        const real_t g0 = c0_5_fvx + (lift0x*pc_36);
-        const real_t g1 = c0_5_fvy + (lift0y*pc_36);
-        const real_t g2 = c0_5_fvz + (lift0z*pc_36);
-        const real_t t61 = c0_5_hz*p_g;
-        const real_t g3 = c0_1_fwx - (lift0y*t61) + (lift0z*pc_37);
-        const real_t t62 = c0_3_hx*p_g;
-        const real_t g4 = c0_5_fwy + (lift0x*t61) - (lift0z*t62);
-        const real_t g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t62);
-        const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
+        const cart4_real MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
+        const cart4_real MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+        const cart4_real MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+        const cart4_real MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
+        const cart4_real t56 = H0_z0*p_Iwa;
+        const cart4_real t57 = H0_z2*p_Iwa;
+        const cart4_real t58 = H0_z4*p_Iwa;
+        const cart4_real t59 = H0_z5*p_Iwa;
+        const cart4_real MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t56 + t57 + t58 + t59;
+        const cart4_real MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
+        const cart4_real t60 = H0_z7*p_Iwa;
+        const cart4_real MH6_0 = t57 + t60;
+        const cart4_real MH7_0 = t58 + t60;
+        const cart4_real MH8_0 = t59 + t60;
+        const cart4_real MH9_0 = t56 + t60;
+        const cart4_real g0 = c0_5_fvx + (lift0x*pc_36);
+        const cart4_real g1 = c0_5_fvy + (lift0y*pc_36);
+        const cart4_real g2 = c0_5_fvz + (lift0z*pc_36);
+        const cart4_real t61 = c0_5_hz*p_g;
+        const cart4_real g3 = c0_1_fwx - (lift0y*t61) + (lift0z*pc_37);
+        const cart4_real t62 = c0_3_hx*p_g;
+        const cart4_real g4 = c0_5_fwy + (lift0x*t61) - (lift0z*t62);
+        const cart4_real g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t62);
+        const cart4_real g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
+        const cart4_real Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
         if (!((Mr0_0) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
-        const real_t fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
-        const real_t fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
+        const cart4_real Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
+        const cart4_real fr0 = -(H0_z0*u_tau_rFR) + (H0_z1*g1) - (H0_z2*u_tau_rRL) + (H0_z3*g5) - (H0_z4*u_tau_rRR) - (H0_z5*u_tau_rFL) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
+        const cart4_real fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + g10;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
+        const cart4_real nud_Dinv0 = (1.0/Mr0_0);
+        const cart4_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const cart4_real nud_D1 = -(Mr0_1*nud_L1_0) + b5_I22;
         if (!((nud_D1) > 0.0)) { st_ = CART4_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        const cart4_real nud_Dinv1 = (1.0/nud_D1);
+        const cart4_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const cart4_real nud_x1 = nud_Dinv1*nud_y1;
+        const cart4_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
-        const real_t aD1 = (H0_z6*nud_x0) + Hd_z6;
-        const real_t aD2 = (H0_z8*nud_x0) + Hd_z8;
-        const real_t aD3 = (H0_z7*nud_x0) + Hd_z7;
-        const real_t aD4 = (H0_z3*nud_x0) + Hd_z3;
-        const real_t aD5 = (H0_z2*nud_x0) + Hd_z2;
-        const real_t aD6 = (H0_z4*nud_x0) + Hd_z4;
-        const real_t aD7 = (H0_z5*nud_x0) + Hd_z5;
-        const real_t aD8 = (H0_z0*nud_x0) + Hd_z0;
+        const cart4_real aD0 = (H0_z1*nud_x0) + Hd_z1;
+        const cart4_real aD1 = (H0_z6*nud_x0) + Hd_z6;
+        const cart4_real aD2 = (H0_z8*nud_x0) + Hd_z8;
+        const cart4_real aD3 = (H0_z7*nud_x0) + Hd_z7;
+        const cart4_real aD4 = (H0_z3*nud_x0) + Hd_z3;
+        const cart4_real aD5 = (H0_z2*nud_x0) + Hd_z2;
+        const cart4_real aD6 = (H0_z4*nud_x0) + Hd_z4;
+        const cart4_real aD7 = (H0_z5*nud_x0) + Hd_z5;
+        const cart4_real aD8 = (H0_z0*nud_x0) + Hd_z0;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_rRLdot;  /* rRL */
-        const real_t out8_ = x_rRRdot;  /* rRR */
-        const real_t out9_ = x_rFLdot;  /* rFL */
-        const real_t out10_ = x_rFRdot;  /* rFR */
-        const real_t out11_ = x_rpdot;  /* rp */
-        const real_t out12_ = nud_x0;  /* V0x */
-        const real_t out13_ = nud_x1;  /* rpdot */
-        const real_t out14_ = aD0;  /* V0y */
-        const real_t out15_ = aD1;  /* V0z */
-        const real_t out16_ = aD2;  /* Omega0x */
-        const real_t out17_ = aD3;  /* Omega0y */
-        const real_t out18_ = aD4;  /* Omega0z */
-        const real_t out19_ = aD5;  /* rRLdot */
-        const real_t out20_ = aD6;  /* rRRdot */
-        const real_t out21_ = aD7;  /* rFLdot */
-        const real_t out22_ = aD8;  /* rFRdot */
+        const cart4_real half_Omega0x = (0.5)*x_Omega0x;
+        const cart4_real half_Omega0y = (0.5)*x_Omega0y;
+        const cart4_real half_Omega0z = (0.5)*x_Omega0z;
+        const cart4_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const cart4_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const cart4_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const cart4_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const cart4_real out4_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);  /* pos_x */
+        const cart4_real out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const cart4_real out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const cart4_real out7_ = x_rRLdot;  /* rRL */
+        const cart4_real out8_ = x_rRRdot;  /* rRR */
+        const cart4_real out9_ = x_rFLdot;  /* rFL */
+        const cart4_real out10_ = x_rFRdot;  /* rFR */
+        const cart4_real out11_ = x_rpdot;  /* rp */
+        const cart4_real out12_ = nud_x0;  /* V0x */
+        const cart4_real out13_ = nud_x1;  /* rpdot */
+        const cart4_real out14_ = aD0;  /* V0y */
+        const cart4_real out15_ = aD1;  /* V0z */
+        const cart4_real out16_ = aD2;  /* Omega0x */
+        const cart4_real out17_ = aD3;  /* Omega0y */
+        const cart4_real out18_ = aD4;  /* Omega0z */
+        const cart4_real out19_ = aD5;  /* rRLdot */
+        const cart4_real out20_ = aD6;  /* rRRdot */
+        const cart4_real out21_ = aD7;  /* rFLdot */
+        const cart4_real out22_ = aD8;  /* rFRdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + out22_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_35) - (aD2*c0_5_hz) + (aD4*c0_3_hx) + c0_5_fvy + (lift0y*pc_36);
-            const real_t res1 = (aD1*pc_35) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + c0_5_fvz + (lift0z*pc_36) + (nud_x1*w5_0vz);
-            const real_t t63 = c0_5_hz*p_g;
-            const real_t res2 = -(aD0*c0_5_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*c0_5_I02) + c0_1_fwx - (lift0y*t63) + (lift0z*pc_37);
-            const real_t t64 = p_Iwa*aD5;
-            const real_t t65 = p_Iwa*aD6;
-            const real_t t66 = p_Iwa*aD7;
-            const real_t t67 = p_Iwa*aD8;
-            const real_t t68 = c0_3_hx*p_g;
-            const real_t res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + c0_5_fwy + (c0_5_hz*nud_x0) + (lift0x*t63) - (lift0z*t68) + (nud_x1*w5_0wy) + t64 + t65 + t66 + t67;
-            const real_t res4 = (aD0*c0_3_hx) + (aD2*c0_5_I02) + (aD4*c0_1_I22) + c0_1_fwz - (c0_1_hy*nud_x0) + (lift0x*pc_38) + (lift0y*t68);
-            const real_t t69 = p_Iwa*aD3;
-            const real_t res5 = t64 + t69 - u_tau_rRL;
-            const real_t res6 = t65 + t69 - u_tau_rRR;
-            const real_t res7 = t66 + t69 - u_tau_rFL;
-            const real_t res8 = t67 + t69 - u_tau_rFR;
-            const real_t lam_w0 = lu_inv0*res8;
-            const real_t lam_w2 = lu_inv2*res5;
-            const real_t lam_w3 = lu_inv3*((p_d*(-lam_w0 + lam_w2)) - (res0*rl_Px) + res4);
-            const real_t lam_w4 = lu_inv4*res6;
-            const real_t lam_w5 = lu_inv5*res7;
-            const real_t lam_w7 = lu_inv7*((fl_Py*lam_w5) + (fr_Py*lam_w0) + (lam_w2*rl_Py) + (lam_w4*rr_Py) + res3);
-            const real_t lam_w8 = lu_inv8*(-(lam_w3*lu_a3_8_1) - (lam_w4*lu_a4_8_3) - (lam_w5*lu_a5_8_3) - (lam_w7*lu_a7_8_6) + (lu_a6_8_3*res1) - (res0*rl_Py) + res2);
-            const real_t lam_u6 = -lam_w7 - lam_w8 - res1;
-            const real_t lam_u5 = lam_w5 - (lam_w7*lu_L7_5);
-            const real_t lam_u4 = lam_w4 - (lam_w8*lu_L8_4);
-            const real_t lam_u3 = -(lam_u4*lu_L4_3) - (lam_u5*lu_L5_3) - (lam_u6*lu_L6_3) + lam_w3;
-            const real_t lam_u2 = -(lam_u6*lu_L6_2) + lam_w2;
-            const real_t lam_u1 = -lam_u3 + res0;
-            const real_t out23_ = lam_u2;  /* lambda1 */
-            const real_t out24_ = lam_u1;  /* lambda2 */
-            const real_t out25_ = -lam_u6;  /* lambda3 */
-            const real_t out26_ = lam_u4;  /* lambda4 */
-            const real_t out27_ = 0.0;  /* lambda5 */
-            const real_t out28_ = -lam_w8;  /* lambda6 */
-            const real_t out29_ = lam_u5;  /* lambda7 */
-            const real_t out30_ = lam_u3;  /* lambda8 */
-            const real_t out31_ = -lam_w7;  /* lambda9 */
-            const real_t out32_ = lam_w0;  /* lambda10 */
-            const real_t out33_ = 0.0;  /* lambda11 */
-            const real_t out34_ = 0.0;  /* lambda12 */
+            const cart4_real res0 = (aD0*pc_35) - (aD2*c0_5_hz) + (aD4*c0_3_hx) + c0_5_fvy + (lift0y*pc_36);
+            const cart4_real res1 = (aD1*pc_35) + (aD2*c0_1_hy) - (aD3*c0_3_hx) + c0_5_fvz + (lift0z*pc_36) + (nud_x1*w5_0vz);
+            const cart4_real t63 = c0_5_hz*p_g;
+            const cart4_real res2 = -(aD0*c0_5_hz) + (aD1*c0_1_hy) + (aD2*c0_1_I00) + (aD3*c0_3_I01) + (aD4*c0_5_I02) + c0_1_fwx - (lift0y*t63) + (lift0z*pc_37);
+            const cart4_real t64 = p_Iwa*aD5;
+            const cart4_real t65 = p_Iwa*aD6;
+            const cart4_real t66 = p_Iwa*aD7;
+            const cart4_real t67 = p_Iwa*aD8;
+            const cart4_real t68 = c0_3_hx*p_g;
+            const cart4_real res3 = -(aD1*c0_3_hx) + (aD2*c0_3_I01) + (aD3*c0_1_I11) + c0_5_fwy + (c0_5_hz*nud_x0) + (lift0x*t63) - (lift0z*t68) + (nud_x1*w5_0wy) + t64 + t65 + t66 + t67;
+            const cart4_real res4 = (aD0*c0_3_hx) + (aD2*c0_5_I02) + (aD4*c0_1_I22) + c0_1_fwz - (c0_1_hy*nud_x0) + (lift0x*pc_38) + (lift0y*t68);
+            const cart4_real t69 = p_Iwa*aD3;
+            const cart4_real res5 = t64 + t69 - u_tau_rRL;
+            const cart4_real res6 = t65 + t69 - u_tau_rRR;
+            const cart4_real res7 = t66 + t69 - u_tau_rFL;
+            const cart4_real res8 = t67 + t69 - u_tau_rFR;
+            const cart4_real lam_w0 = lu_inv0*res8;
+            const cart4_real lam_w2 = lu_inv2*res5;
+            const cart4_real lam_w3 = lu_inv3*((p_d*(-lam_w0 + lam_w2)) - (res0*rl_Px) + res4);
+            const cart4_real lam_w4 = lu_inv4*res6;
+            const cart4_real lam_w5 = lu_inv5*res7;
+            const cart4_real lam_w7 = lu_inv7*((fl_Py*lam_w5) + (fr_Py*lam_w0) + (lam_w2*rl_Py) + (lam_w4*rr_Py) + res3);
+            const cart4_real lam_w8 = lu_inv8*(-(lam_w3*lu_a3_8_1) - (lam_w4*lu_a4_8_3) - (lam_w5*lu_a5_8_3) - (lam_w7*lu_a7_8_6) + (lu_a6_8_3*res1) - (res0*rl_Py) + res2);
+            const cart4_real lam_u6 = -lam_w7 - lam_w8 - res1;
+            const cart4_real lam_u5 = lam_w5 - (lam_w7*lu_L7_5);
+            const cart4_real lam_u4 = lam_w4 - (lam_w8*lu_L8_4);
+            const cart4_real lam_u3 = -(lam_u4*lu_L4_3) - (lam_u5*lu_L5_3) - (lam_u6*lu_L6_3) + lam_w3;
+            const cart4_real lam_u2 = -(lam_u6*lu_L6_2) + lam_w2;
+            const cart4_real lam_u1 = -lam_u3 + res0;
+            const cart4_real out23_ = lam_u2;  /* lambda1 */
+            const cart4_real out24_ = lam_u1;  /* lambda2 */
+            const cart4_real out25_ = -lam_u6;  /* lambda3 */
+            const cart4_real out26_ = lam_u4;  /* lambda4 */
+            const cart4_real out27_ = 0.0;  /* lambda5 */
+            const cart4_real out28_ = -lam_w8;  /* lambda6 */
+            const cart4_real out29_ = lam_u5;  /* lambda7 */
+            const cart4_real out30_ = lam_u3;  /* lambda8 */
+            const cart4_real out31_ = -lam_w7;  /* lambda9 */
+            const cart4_real out32_ = lam_w0;  /* lambda10 */
+            const cart4_real out33_ = 0.0;  /* lambda11 */
+            const cart4_real out34_ = 0.0;  /* lambda12 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out23_ + out24_ + (out25_ + out26_) + (out27_ + out28_ + (out29_ + out30_)) + (out31_ +
+            const cart4_real sum_lambda_ = out23_ + out24_ + (out25_ + out26_) + (out27_ + out28_ + (out29_ + out30_)) + (out31_ +
                 out32_ + (out33_ + out34_));
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
             lambda[CART4_LAMBDA_RL_X] = out23_;
@@ -1112,7 +1110,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
+int cart4_dynamics(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA])
 {
     const int st = cart4_dynamics_chart(x, u, pw, xdot, lambda);
     return st == CART4_LEAVE_CHART_ ? cart4_unreduced(x, u, pw, xdot, lambda) : st;
@@ -1121,128 +1119,128 @@ int cart4_dynamics(const real_t x[CART4_NX], const real_t u[CART4_NIN], const re
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 300 before CSE, 242 after. */
-int cart4_energy(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t energy[3])
+int cart4_energy(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real energy[3])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_pos_x = x[CART4_X_POS_X];
-    const real_t x_pos_z = x[CART4_X_POS_Z];
-    const real_t x_rp = x[CART4_X_RP];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_rpdot = x[CART4_X_RPDOT];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t p_mc = pw[CART4_PW_P_MC];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_mw = pw[CART4_PW_P_MW];
-    const real_t p_xp = pw[CART4_PW_P_XP];
-    const real_t p_zp = pw[CART4_PW_P_ZP];
-    const real_t p_mp = pw[CART4_PW_P_MP];
-    const real_t p_g = pw[CART4_PW_P_G];
-    const real_t b0_hx = pw[CART4_PW_B0_HX];
-    const real_t b0_hz = pw[CART4_PW_B0_HZ];
-    const real_t b0_I00 = pw[CART4_PW_B0_I00];
-    const real_t b0_I02 = pw[CART4_PW_B0_I02];
-    const real_t b0_I11 = pw[CART4_PW_B0_I11];
-    const real_t b0_I22 = pw[CART4_PW_B0_I22];
-    const real_t b5_hy = pw[CART4_PW_B5_HY];
-    const real_t b5_I00 = pw[CART4_PW_B5_I00];
-    const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t pc_39 = pw[CART4_PW_PC_39];
-    const real_t pc_40 = pw[CART4_PW_PC_40];
-    const real_t pc_41 = pw[CART4_PW_PC_41];
-    const real_t pc_42 = pw[CART4_PW_PC_42];
-    const real_t pc_43 = pw[CART4_PW_PC_43];
-    const real_t pc_44 = pw[CART4_PW_PC_44];
-    const real_t pc_45 = pw[CART4_PW_PC_45];
-    const real_t pc_46 = pw[CART4_PW_PC_46];
-    const real_t pc_47 = pw[CART4_PW_PC_47];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_pos_x = x[CART4_X_POS_X];
+    const cart4_real x_pos_z = x[CART4_X_POS_Z];
+    const cart4_real x_rp = x[CART4_X_RP];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real x_rpdot = x[CART4_X_RPDOT];
+    const cart4_real x_V0y = x[CART4_X_V0Y];
+    const cart4_real x_V0z = x[CART4_X_V0Z];
+    const cart4_real x_Omega0x = x[CART4_X_OMEGA0X];
+    const cart4_real x_Omega0y = x[CART4_X_OMEGA0Y];
+    const cart4_real x_Omega0z = x[CART4_X_OMEGA0Z];
+    const cart4_real x_rRLdot = x[CART4_X_RRLDOT];
+    const cart4_real x_rRRdot = x[CART4_X_RRRDOT];
+    const cart4_real x_rFLdot = x[CART4_X_RFLDOT];
+    const cart4_real x_rFRdot = x[CART4_X_RFRDOT];
+    const cart4_real p_mc = pw[CART4_PW_P_MC];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_mw = pw[CART4_PW_P_MW];
+    const cart4_real p_xp = pw[CART4_PW_P_XP];
+    const cart4_real p_zp = pw[CART4_PW_P_ZP];
+    const cart4_real p_mp = pw[CART4_PW_P_MP];
+    const cart4_real p_g = pw[CART4_PW_P_G];
+    const cart4_real b0_hx = pw[CART4_PW_B0_HX];
+    const cart4_real b0_hz = pw[CART4_PW_B0_HZ];
+    const cart4_real b0_I00 = pw[CART4_PW_B0_I00];
+    const cart4_real b0_I02 = pw[CART4_PW_B0_I02];
+    const cart4_real b0_I11 = pw[CART4_PW_B0_I11];
+    const cart4_real b0_I22 = pw[CART4_PW_B0_I22];
+    const cart4_real b5_hy = pw[CART4_PW_B5_HY];
+    const cart4_real b5_I00 = pw[CART4_PW_B5_I00];
+    const cart4_real b5_I22 = pw[CART4_PW_B5_I22];
+    const cart4_real pc_39 = pw[CART4_PW_PC_39];
+    const cart4_real pc_40 = pw[CART4_PW_PC_40];
+    const cart4_real pc_41 = pw[CART4_PW_PC_41];
+    const cart4_real pc_42 = pw[CART4_PW_PC_42];
+    const cart4_real pc_43 = pw[CART4_PW_PC_43];
+    const cart4_real pc_44 = pw[CART4_PW_PC_44];
+    const cart4_real pc_45 = pw[CART4_PW_PC_45];
+    const cart4_real pc_46 = pw[CART4_PW_PC_46];
+    const cart4_real pc_47 = pw[CART4_PW_PC_47];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
+        const cart4_real t0 = 2.0*x_quat_w;
+        const cart4_real t1 = x_quat_y*t0;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - t1;
-        const real_t t2 = 2.0*x_quat_z;
-        const real_t up0_y = (x_quat_x*t0) + (x_quat_y*t2);
-        const real_t t3 = (x_quat_x*x_quat_x);
-        const real_t t4 = (x_quat_y*x_quat_y);
-        const real_t t5 = (2.0*t4) - 1.0;
-        const real_t up0_z = -(2.0*t3) - t5;
-        const real_t t6 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
+        const cart4_real up0_x = (2.0*x_quat_x*x_quat_z) - t1;
+        const cart4_real t2 = 2.0*x_quat_z;
+        const cart4_real up0_y = (x_quat_x*t0) + (x_quat_y*t2);
+        const cart4_real t3 = (x_quat_x*x_quat_x);
+        const cart4_real t4 = (x_quat_y*x_quat_y);
+        const cart4_real t5 = (2.0*t4) - 1.0;
+        const cart4_real up0_z = -(2.0*t3) - t5;
+        const cart4_real t6 = (x_quat_z*x_quat_z);
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c5 = CART4_COS(x_rp);
-        const real_t s5 = CART4_SIN(x_rp);
-        const real_t t11 = p_d*up0_y;
+        const cart4_real c5 = CART4_COS(x_rp);
+        const cart4_real s5 = CART4_SIN(x_rp);
+        const cart4_real t11 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t11;
-        const real_t b2_z = -t11;
-        const real_t b3_z = t11 + (up0_x*p_wb);
-        const real_t b4_z = -t11 + (up0_x*p_wb);
-        const real_t b5_upy = -(c5*up0_z) - (s5*up0_x);
-        const real_t b5_z = (up0_x*p_xp) + (up0_z*p_zp);
-        const real_t t7 = x_Omega0z*p_d;
-        const real_t t8 = x_V0x - t7;
+        const cart4_real b1_z = t11;
+        const cart4_real b2_z = -t11;
+        const cart4_real b3_z = t11 + (up0_x*p_wb);
+        const cart4_real b4_z = -t11 + (up0_x*p_wb);
+        const cart4_real b5_upy = -(c5*up0_z) - (s5*up0_x);
+        const cart4_real b5_z = (up0_x*p_xp) + (up0_z*p_zp);
+        const cart4_real t7 = x_Omega0z*p_d;
+        const cart4_real t8 = x_V0x - t7;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = t8;
-        const real_t t9 = x_Omega0x*p_d;
-        const real_t t10 = x_V0z + t9;
-        const real_t b1_Vpy = -t10;
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t t12 = x_V0x + t7;
-        const real_t b2_Vpx = t12;
-        const real_t t13 = -x_V0z;
-        const real_t t14 = t13 + t9;
-        const real_t b2_Vpy = t14;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t b3_Vpx = t8;
-        const real_t b3_Vpy = (x_Omega0y*p_wb) - t10;
-        const real_t t15 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t b3_Vpz = t15;
-        const real_t b3_Wz = x_Omega0y + x_rFLdot;
-        const real_t b4_Vpx = t12;
-        const real_t b4_Vpy = (x_Omega0y*p_wb) + t14;
-        const real_t b4_Vpz = t15;
-        const real_t b4_Wz = x_Omega0y + x_rFRdot;
-        const real_t t16 = (x_Omega0y*p_zp) + x_V0x;
-        const real_t t17 = (x_Omega0y*p_xp) + t13;
-        const real_t b5_Vpx = (c5*t16) + (s5*t17);
-        const real_t b5_Vpy = (c5*t17) - (s5*t16);
-        const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
-        const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
-        const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
-        const real_t b5_Wz = x_Omega0y + x_rpdot;
+        const cart4_real b1_Vpx = t8;
+        const cart4_real t9 = x_Omega0x*p_d;
+        const cart4_real t10 = x_V0z + t9;
+        const cart4_real b1_Vpy = -t10;
+        const cart4_real b1_Wz = x_Omega0y + x_rRLdot;
+        const cart4_real t12 = x_V0x + t7;
+        const cart4_real b2_Vpx = t12;
+        const cart4_real t13 = -x_V0z;
+        const cart4_real t14 = t13 + t9;
+        const cart4_real b2_Vpy = t14;
+        const cart4_real b2_Wz = x_Omega0y + x_rRRdot;
+        const cart4_real b3_Vpx = t8;
+        const cart4_real b3_Vpy = (x_Omega0y*p_wb) - t10;
+        const cart4_real t15 = (x_Omega0z*p_wb) + x_V0y;
+        const cart4_real b3_Vpz = t15;
+        const cart4_real b3_Wz = x_Omega0y + x_rFLdot;
+        const cart4_real b4_Vpx = t12;
+        const cart4_real b4_Vpy = (x_Omega0y*p_wb) + t14;
+        const cart4_real b4_Vpz = t15;
+        const cart4_real b4_Wz = x_Omega0y + x_rFRdot;
+        const cart4_real t16 = (x_Omega0y*p_zp) + x_V0x;
+        const cart4_real t17 = (x_Omega0y*p_xp) + t13;
+        const cart4_real b5_Vpx = (c5*t16) + (s5*t17);
+        const cart4_real b5_Vpy = (c5*t17) - (s5*t16);
+        const cart4_real b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+        const cart4_real b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+        const cart4_real b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
+        const cart4_real b5_Wz = x_Omega0y + x_rpdot;
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_x = -t5 - (2.0*t6);
-        const real_t fwd0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t0);
-        const real_t fwd0_z = (x_quat_x*t2) + t1;
+        const cart4_real fwd0_x = -t5 - (2.0*t6);
+        const cart4_real fwd0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t0);
+        const cart4_real fwd0_z = (x_quat_x*t2) + t1;
         /* energy */
-        const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mc))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_mc))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_mc))) + ((0.5)*b5_Vpx*((b5_Vpx*p_mp) - (b5_Wz*b5_hy))) + ((b5_Vpy*b5_Vpy)*pc_41) + ((0.5)*b5_Vpz*((b5_Vpz*p_mp) + (b5_Wpx*b5_hy))) + ((0.5)*b5_Wpx*((b5_I00*b5_Wpx) + (b5_Vpz*b5_hy))) + ((b5_Wpy*b5_Wpy)*pc_39) + ((0.5)*b5_Wz*((b5_I22*b5_Wz) - (b5_Vpx*b5_hy))) + (pc_40*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz))) + (pc_42*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz))) + (pc_43*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)));
-        const real_t t18 = p_d*fwd0_y;
-        const real_t t19 = x_pos_x + t18;
-        const real_t t20 = fwd0_x*p_wb;
-        const real_t V = (pc_45*((p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (b5_hy*b5_upy) + (p_mc*x_pos_z) + (p_mp*(b5_z + x_pos_z)))) + (pc_44*(b1_z + b2_z + b3_z + b4_z + (4.0*x_pos_z))))) + (pc_46*(x_rp*x_rp)) + (pc_47*((b0_hx*fwd0_x) + (b0_hz*fwd0_z) + (b5_hy*(-(c5*fwd0_z) - (fwd0_x*s5))) + (p_mc*x_pos_x) + (p_mp*((fwd0_x*p_xp) + (fwd0_z*p_zp) + x_pos_x)) + (p_mw*((2.0*x_pos_x) - (2.0*t18) + (2.0*t19) + (2.0*t20)))));
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const cart4_real T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mc))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_mc))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_mc))) + ((0.5)*b5_Vpx*((b5_Vpx*p_mp) - (b5_Wz*b5_hy))) + ((b5_Vpy*b5_Vpy)*pc_41) + ((0.5)*b5_Vpz*((b5_Vpz*p_mp) + (b5_Wpx*b5_hy))) + ((0.5)*b5_Wpx*((b5_I00*b5_Wpx) + (b5_Vpz*b5_hy))) + ((b5_Wpy*b5_Wpy)*pc_39) + ((0.5)*b5_Wz*((b5_I22*b5_Wz) - (b5_Vpx*b5_hy))) + (pc_40*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz) + (b3_Wz*b3_Wz) + (b4_Wz*b4_Wz))) + (pc_42*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz) + (b4_Vpx*b4_Vpx) + (b4_Vpy*b4_Vpy) + (b4_Vpz*b4_Vpz))) + (pc_43*((x_Omega0x*x_Omega0x) + (x_Omega0z*x_Omega0z)));
+        const cart4_real t18 = p_d*fwd0_y;
+        const cart4_real t19 = x_pos_x + t18;
+        const cart4_real t20 = fwd0_x*p_wb;
+        const cart4_real V = (pc_45*((p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (b5_hy*b5_upy) + (p_mc*x_pos_z) + (p_mp*(b5_z + x_pos_z)))) + (pc_44*(b1_z + b2_z + b3_z + b4_z + (4.0*x_pos_z))))) + (pc_46*(x_rp*x_rp)) + (pc_47*((b0_hx*fwd0_x) + (b0_hz*fwd0_z) + (b5_hy*(-(c5*fwd0_z) - (fwd0_x*s5))) + (p_mc*x_pos_x) + (p_mp*((fwd0_x*p_xp) + (fwd0_z*p_zp) + x_pos_x)) + (p_mw*((2.0*x_pos_x) - (2.0*t18) + (2.0*t19) + (2.0*t20)))));
+        const cart4_real out0_ = T;  /* T */
+        const cart4_real out1_ = V;  /* V */
+        const cart4_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const cart4_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         energy[CART4_ENERGY_T] = out0_;
         energy[CART4_ENERGY_V] = out1_;
@@ -1255,130 +1253,130 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 143 before CSE, 116 after. */
-int cart4_residuals(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t velocity[CART4_NLAMBDA])
+int cart4_residuals(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real velocity[CART4_NLAMBDA])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_pos_z = x[CART4_X_POS_Z];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_pos_z = x[CART4_X_POS_Z];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real x_V0y = x[CART4_X_V0Y];
+    const cart4_real x_V0z = x[CART4_X_V0Z];
+    const cart4_real x_Omega0x = x[CART4_X_OMEGA0X];
+    const cart4_real x_Omega0y = x[CART4_X_OMEGA0Y];
+    const cart4_real x_Omega0z = x[CART4_X_OMEGA0Z];
+    const cart4_real x_rRLdot = x[CART4_X_RRLDOT];
+    const cart4_real x_rRRdot = x[CART4_X_RRRDOT];
+    const cart4_real x_rFLdot = x[CART4_X_RFLDOT];
+    const cart4_real x_rFRdot = x[CART4_X_RFRDOT];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const cart4_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const cart4_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const cart4_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const cart4_real t1 = (x_quat_x*x_quat_x);
+        const cart4_real t2 = (x_quat_y*x_quat_y);
+        const cart4_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        const real_t t7 = p_d*up0_y;
+        const cart4_real t7 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t7;
-        const real_t b2_z = -t7;
-        const real_t b3_z = t7 + (up0_x*p_wb);
-        const real_t b4_z = -t7 + (up0_x*p_wb);
-        const real_t t11 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real b1_z = t7;
+        const cart4_real b2_z = -t7;
+        const cart4_real b3_z = t7 + (up0_x*p_wb);
+        const cart4_real b4_z = -t7 + (up0_x*p_wb);
+        const cart4_real t11 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t11;
+        const cart4_real rl_d2 = t11;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t11;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t11;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t11;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t11;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t11;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t11;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Px = -fr_k*up0_x;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t3 = x_Omega0z*p_d;
-        const real_t t4 = x_V0x - t3;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Px = -fr_k*up0_x;
+        const cart4_real fr_Py = fr_k*up0_z;
+        const cart4_real t3 = x_Omega0z*p_d;
+        const cart4_real t4 = x_V0x - t3;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = t4;
-        const real_t t5 = x_Omega0x*p_d;
-        const real_t t6 = x_V0z + t5;
-        const real_t b1_Vpy = -t6;
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t t8 = x_V0x + t3;
-        const real_t b2_Vpx = t8;
-        const real_t t9 = -x_V0z + t5;
-        const real_t b2_Vpy = t9;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t b3_Vpx = t4;
-        const real_t b3_Vpy = (x_Omega0y*p_wb) - t6;
-        const real_t t10 = (x_Omega0z*p_wb) + x_V0y;
-        const real_t b3_Vpz = t10;
-        const real_t b3_Wz = x_Omega0y + x_rFLdot;
-        const real_t b4_Vpx = t8;
-        const real_t b4_Vpy = (x_Omega0y*p_wb) + t9;
-        const real_t b4_Vpz = t10;
-        const real_t b4_Wz = x_Omega0y + x_rFRdot;
+        const cart4_real b1_Vpx = t4;
+        const cart4_real t5 = x_Omega0x*p_d;
+        const cart4_real t6 = x_V0z + t5;
+        const cart4_real b1_Vpy = -t6;
+        const cart4_real b1_Wz = x_Omega0y + x_rRLdot;
+        const cart4_real t8 = x_V0x + t3;
+        const cart4_real b2_Vpx = t8;
+        const cart4_real t9 = -x_V0z + t5;
+        const cart4_real b2_Vpy = t9;
+        const cart4_real b2_Wz = x_Omega0y + x_rRRdot;
+        const cart4_real b3_Vpx = t4;
+        const cart4_real b3_Vpy = (x_Omega0y*p_wb) - t6;
+        const cart4_real t10 = (x_Omega0z*p_wb) + x_V0y;
+        const cart4_real b3_Vpz = t10;
+        const cart4_real b3_Wz = x_Omega0y + x_rFLdot;
+        const cart4_real b4_Vpx = t8;
+        const cart4_real b4_Vpy = (x_Omega0y*p_wb) + t9;
+        const cart4_real b4_Vpz = t10;
+        const cart4_real b4_Wz = x_Omega0y + x_rFRdot;
         /* contact point velocities and heights */
-        const real_t rl_vPx = b1_Vpx - (b1_Wz*rl_Py);
-        const real_t rl_vPy = b1_Vpy + (b1_Wz*rl_Px);
-        const real_t rl_vPz = (x_Omega0x*rl_Py) + (x_Omega0z*rl_Px) + x_V0y;
-        const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
-        const real_t rr_vPx = b2_Vpx - (b2_Wz*rr_Py);
-        const real_t rr_vPy = b2_Vpy + (b2_Wz*rr_Px);
-        const real_t rr_vPz = (x_Omega0x*rr_Py) + (x_Omega0z*rr_Px) + x_V0y;
-        const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
-        const real_t fl_vPx = b3_Vpx - (b3_Wz*fl_Py);
-        const real_t fl_vPy = b3_Vpy + (b3_Wz*fl_Px);
-        const real_t fl_vPz = (x_Omega0x*fl_Py) + (x_Omega0z*fl_Px) + b3_Vpz;
-        const real_t fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
-        const real_t fr_vPx = b4_Vpx - (b4_Wz*fr_Py);
-        const real_t fr_vPy = b4_Vpy + (b4_Wz*fr_Px);
-        const real_t fr_vPz = (x_Omega0x*fr_Py) + (x_Omega0z*fr_Px) + b4_Vpz;
-        const real_t fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
-        const real_t out0_ = rl_height;  /* height_rl */
-        const real_t out1_ = rr_height;  /* height_rr */
-        const real_t out2_ = fl_height;  /* height_fl */
-        const real_t out3_ = fr_height;  /* height_fr */
-        const real_t out4_ = rl_vPx;  /* cv_rl_x */
-        const real_t out5_ = rl_vPy;  /* cv_rl_y */
-        const real_t out6_ = rl_vPz;  /* cv_rl_z */
-        const real_t out7_ = rr_vPx;  /* cv_rr_x */
-        const real_t out8_ = rr_vPy;  /* cv_rr_y */
-        const real_t out9_ = rr_vPz;  /* cv_rr_z */
-        const real_t out10_ = fl_vPx;  /* cv_fl_x */
-        const real_t out11_ = fl_vPy;  /* cv_fl_y */
-        const real_t out12_ = fl_vPz;  /* cv_fl_z */
-        const real_t out13_ = fr_vPx;  /* cv_fr_x */
-        const real_t out14_ = fr_vPy;  /* cv_fr_y */
-        const real_t out15_ = fr_vPz;  /* cv_fr_z */
+        const cart4_real rl_vPx = b1_Vpx - (b1_Wz*rl_Py);
+        const cart4_real rl_vPy = b1_Vpy + (b1_Wz*rl_Px);
+        const cart4_real rl_vPz = (x_Omega0x*rl_Py) + (x_Omega0z*rl_Px) + x_V0y;
+        const cart4_real rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+        const cart4_real rr_vPx = b2_Vpx - (b2_Wz*rr_Py);
+        const cart4_real rr_vPy = b2_Vpy + (b2_Wz*rr_Px);
+        const cart4_real rr_vPz = (x_Omega0x*rr_Py) + (x_Omega0z*rr_Px) + x_V0y;
+        const cart4_real rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+        const cart4_real fl_vPx = b3_Vpx - (b3_Wz*fl_Py);
+        const cart4_real fl_vPy = b3_Vpy + (b3_Wz*fl_Px);
+        const cart4_real fl_vPz = (x_Omega0x*fl_Py) + (x_Omega0z*fl_Px) + b3_Vpz;
+        const cart4_real fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
+        const cart4_real fr_vPx = b4_Vpx - (b4_Wz*fr_Py);
+        const cart4_real fr_vPy = b4_Vpy + (b4_Wz*fr_Px);
+        const cart4_real fr_vPz = (x_Omega0x*fr_Py) + (x_Omega0z*fr_Px) + b4_Vpz;
+        const cart4_real fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
+        const cart4_real out0_ = rl_height;  /* height_rl */
+        const cart4_real out1_ = rr_height;  /* height_rr */
+        const cart4_real out2_ = fl_height;  /* height_fl */
+        const cart4_real out3_ = fr_height;  /* height_fr */
+        const cart4_real out4_ = rl_vPx;  /* cv_rl_x */
+        const cart4_real out5_ = rl_vPy;  /* cv_rl_y */
+        const cart4_real out6_ = rl_vPz;  /* cv_rl_z */
+        const cart4_real out7_ = rr_vPx;  /* cv_rr_x */
+        const cart4_real out8_ = rr_vPy;  /* cv_rr_y */
+        const cart4_real out9_ = rr_vPz;  /* cv_rr_z */
+        const cart4_real out10_ = fl_vPx;  /* cv_fl_x */
+        const cart4_real out11_ = fl_vPy;  /* cv_fl_y */
+        const cart4_real out12_ = fl_vPz;  /* cv_fl_z */
+        const cart4_real out13_ = fr_vPx;  /* cv_fr_x */
+        const cart4_real out14_ = fr_vPy;  /* cv_fr_y */
+        const cart4_real out15_ = fr_vPz;  /* cv_fr_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         holonomic[CART4_HOL_HEIGHT_RL] = out0_;
@@ -1405,137 +1403,137 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
  * Operations: 187 before CSE, 149 after. */
-int cart4_holonomic_jacobian(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t holonomic[CART4_NHOL], real_t jacobian[CART4_NHOL_JAC])
+int cart4_holonomic_jacobian(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real holonomic[CART4_NHOL], cart4_real jacobian[CART4_NHOL_JAC])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_pos_z = x[CART4_X_POS_Z];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_pos_z = x[CART4_X_POS_Z];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const cart4_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const cart4_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const cart4_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const cart4_real t1 = (x_quat_x*x_quat_x);
+        const cart4_real t2 = (x_quat_y*x_quat_y);
+        const cart4_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        const real_t t3 = p_d*up0_y;
+        const cart4_real t3 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t3;
-        const real_t b2_z = -t3;
-        const real_t b3_z = t3 + (up0_x*p_wb);
-        const real_t b4_z = -t3 + (up0_x*p_wb);
-        const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real b1_z = t3;
+        const cart4_real b2_z = -t3;
+        const cart4_real b3_z = t3 + (up0_x*p_wb);
+        const cart4_real b4_z = -t3 + (up0_x*p_wb);
+        const cart4_real t4 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t4;
+        const cart4_real rl_d2 = t4;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t t5 = rl_k*up0_x;
-        const real_t rl_Px = -t5;
-        const real_t t6 = rl_k*up0_z;
-        const real_t rl_Py = t6;
-        const real_t rr_d2 = t4;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real t5 = rl_k*up0_x;
+        const cart4_real rl_Px = -t5;
+        const cart4_real t6 = rl_k*up0_z;
+        const cart4_real rl_Py = t6;
+        const cart4_real rr_d2 = t4;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t t7 = rr_k*up0_x;
-        const real_t rr_Px = -t7;
-        const real_t t8 = rr_k*up0_z;
-        const real_t rr_Py = t8;
-        const real_t fl_d2 = t4;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real t7 = rr_k*up0_x;
+        const cart4_real rr_Px = -t7;
+        const cart4_real t8 = rr_k*up0_z;
+        const cart4_real rr_Py = t8;
+        const cart4_real fl_d2 = t4;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t t9 = fl_k*up0_x;
-        const real_t fl_Px = -t9;
-        const real_t t10 = fl_k*up0_z;
-        const real_t fl_Py = t10;
-        const real_t fr_d2 = t4;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real t9 = fl_k*up0_x;
+        const cart4_real fl_Px = -t9;
+        const cart4_real t10 = fl_k*up0_z;
+        const cart4_real fl_Py = t10;
+        const cart4_real fr_d2 = t4;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t t11 = fr_k*up0_x;
-        const real_t fr_Px = -t11;
-        const real_t t12 = fr_k*up0_z;
-        const real_t fr_Py = t12;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real t11 = fr_k*up0_x;
+        const cart4_real fr_Px = -t11;
+        const cart4_real t12 = fr_k*up0_z;
+        const cart4_real fr_Py = t12;
         /* contact point velocities and heights */
-        const real_t rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
-        const real_t rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
-        const real_t fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
-        const real_t fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
+        const cart4_real rl_height = b1_z + x_pos_z + (rl_Px*up0_x) - (rl_Py*up0_z);
+        const cart4_real rr_height = b2_z + x_pos_z + (rr_Px*up0_x) - (rr_Py*up0_z);
+        const cart4_real fl_height = b3_z + (fl_Px*up0_x) - (fl_Py*up0_z) + x_pos_z;
+        const cart4_real fr_height = b4_z + (fr_Px*up0_x) - (fr_Py*up0_z) + x_pos_z;
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_rl_Px = t6;
-        const real_t dpitch_rl_Py = t5;
-        const real_t dpitch_rl_height = (up0_x*(dpitch_rl_Px - rl_Py)) + (up0_z*(-dpitch_rl_Py - rl_Px));
-        const real_t t13 = p_d*up0_z;
-        const real_t droll_b1_z = t13;
-        const real_t t14 = up0_y*up0_z;
-        const real_t droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t14;
-        const real_t droll_rl_k = droll_rl_inv*p_r;
-        const real_t droll_rl_Px = -droll_rl_k*up0_x;
-        const real_t droll_rl_Py = (droll_rl_k*up0_z) - (rl_k*up0_y);
-        const real_t droll_rl_height = droll_b1_z + (droll_rl_Px*up0_x) - (droll_rl_Py*up0_z) + (rl_Py*up0_y);
-        const real_t dpitch_rr_Px = t8;
-        const real_t dpitch_rr_Py = t7;
-        const real_t dpitch_rr_height = (up0_x*(dpitch_rr_Px - rr_Py)) + (up0_z*(-dpitch_rr_Py - rr_Px));
-        const real_t t15 = -t13;
-        const real_t droll_b2_z = t15;
-        const real_t droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t14;
-        const real_t droll_rr_k = droll_rr_inv*p_r;
-        const real_t droll_rr_Px = -droll_rr_k*up0_x;
-        const real_t droll_rr_Py = (droll_rr_k*up0_z) - (rr_k*up0_y);
-        const real_t droll_rr_height = droll_b2_z + (droll_rr_Px*up0_x) - (droll_rr_Py*up0_z) + (rr_Py*up0_y);
-        const real_t t16 = -up0_z*p_wb;
-        const real_t dpitch_b3_z = t16;
-        const real_t dpitch_fl_Px = t10;
-        const real_t dpitch_fl_Py = t9;
-        const real_t dpitch_fl_height = dpitch_b3_z + (up0_x*(dpitch_fl_Px - fl_Py)) + (up0_z*(-dpitch_fl_Py - fl_Px));
-        const real_t droll_b3_z = t13;
-        const real_t droll_fl_inv = (fl_inv*fl_inv*fl_inv)*t14;
-        const real_t droll_fl_k = droll_fl_inv*p_r;
-        const real_t droll_fl_Px = -droll_fl_k*up0_x;
-        const real_t droll_fl_Py = (droll_fl_k*up0_z) - (fl_k*up0_y);
-        const real_t droll_fl_height = droll_b3_z + (droll_fl_Px*up0_x) - (droll_fl_Py*up0_z) + (fl_Py*up0_y);
-        const real_t dpitch_b4_z = t16;
-        const real_t dpitch_fr_Px = t12;
-        const real_t dpitch_fr_Py = t11;
-        const real_t dpitch_fr_height = dpitch_b4_z + (up0_x*(dpitch_fr_Px - fr_Py)) + (up0_z*(-dpitch_fr_Py - fr_Px));
-        const real_t droll_b4_z = t15;
-        const real_t droll_fr_inv = (fr_inv*fr_inv*fr_inv)*t14;
-        const real_t droll_fr_k = droll_fr_inv*p_r;
-        const real_t droll_fr_Px = -droll_fr_k*up0_x;
-        const real_t droll_fr_Py = (droll_fr_k*up0_z) - (fr_k*up0_y);
-        const real_t droll_fr_height = droll_b4_z + (droll_fr_Px*up0_x) - (droll_fr_Py*up0_z) + (fr_Py*up0_y);
-        const real_t out0_ = rl_height;  /* height_rl */
-        const real_t out1_ = rr_height;  /* height_rr */
-        const real_t out2_ = fl_height;  /* height_fl */
-        const real_t out3_ = fr_height;  /* height_fr */
-        const real_t out4_ = 1.0;
-        const real_t out5_ = dpitch_rl_height;
-        const real_t out6_ = droll_rl_height;
-        const real_t out7_ = 1.0;
-        const real_t out8_ = dpitch_rr_height;
-        const real_t out9_ = droll_rr_height;
-        const real_t out10_ = 1.0;
-        const real_t out11_ = dpitch_fl_height;
-        const real_t out12_ = droll_fl_height;
-        const real_t out13_ = 1.0;
-        const real_t out14_ = dpitch_fr_height;
-        const real_t out15_ = droll_fr_height;
+        const cart4_real dpitch_rl_Px = t6;
+        const cart4_real dpitch_rl_Py = t5;
+        const cart4_real dpitch_rl_height = (up0_x*(dpitch_rl_Px - rl_Py)) + (up0_z*(-dpitch_rl_Py - rl_Px));
+        const cart4_real t13 = p_d*up0_z;
+        const cart4_real droll_b1_z = t13;
+        const cart4_real t14 = up0_y*up0_z;
+        const cart4_real droll_rl_inv = (rl_inv*rl_inv*rl_inv)*t14;
+        const cart4_real droll_rl_k = droll_rl_inv*p_r;
+        const cart4_real droll_rl_Px = -droll_rl_k*up0_x;
+        const cart4_real droll_rl_Py = (droll_rl_k*up0_z) - (rl_k*up0_y);
+        const cart4_real droll_rl_height = droll_b1_z + (droll_rl_Px*up0_x) - (droll_rl_Py*up0_z) + (rl_Py*up0_y);
+        const cart4_real dpitch_rr_Px = t8;
+        const cart4_real dpitch_rr_Py = t7;
+        const cart4_real dpitch_rr_height = (up0_x*(dpitch_rr_Px - rr_Py)) + (up0_z*(-dpitch_rr_Py - rr_Px));
+        const cart4_real t15 = -t13;
+        const cart4_real droll_b2_z = t15;
+        const cart4_real droll_rr_inv = (rr_inv*rr_inv*rr_inv)*t14;
+        const cart4_real droll_rr_k = droll_rr_inv*p_r;
+        const cart4_real droll_rr_Px = -droll_rr_k*up0_x;
+        const cart4_real droll_rr_Py = (droll_rr_k*up0_z) - (rr_k*up0_y);
+        const cart4_real droll_rr_height = droll_b2_z + (droll_rr_Px*up0_x) - (droll_rr_Py*up0_z) + (rr_Py*up0_y);
+        const cart4_real t16 = -up0_z*p_wb;
+        const cart4_real dpitch_b3_z = t16;
+        const cart4_real dpitch_fl_Px = t10;
+        const cart4_real dpitch_fl_Py = t9;
+        const cart4_real dpitch_fl_height = dpitch_b3_z + (up0_x*(dpitch_fl_Px - fl_Py)) + (up0_z*(-dpitch_fl_Py - fl_Px));
+        const cart4_real droll_b3_z = t13;
+        const cart4_real droll_fl_inv = (fl_inv*fl_inv*fl_inv)*t14;
+        const cart4_real droll_fl_k = droll_fl_inv*p_r;
+        const cart4_real droll_fl_Px = -droll_fl_k*up0_x;
+        const cart4_real droll_fl_Py = (droll_fl_k*up0_z) - (fl_k*up0_y);
+        const cart4_real droll_fl_height = droll_b3_z + (droll_fl_Px*up0_x) - (droll_fl_Py*up0_z) + (fl_Py*up0_y);
+        const cart4_real dpitch_b4_z = t16;
+        const cart4_real dpitch_fr_Px = t12;
+        const cart4_real dpitch_fr_Py = t11;
+        const cart4_real dpitch_fr_height = dpitch_b4_z + (up0_x*(dpitch_fr_Px - fr_Py)) + (up0_z*(-dpitch_fr_Py - fr_Px));
+        const cart4_real droll_b4_z = t15;
+        const cart4_real droll_fr_inv = (fr_inv*fr_inv*fr_inv)*t14;
+        const cart4_real droll_fr_k = droll_fr_inv*p_r;
+        const cart4_real droll_fr_Px = -droll_fr_k*up0_x;
+        const cart4_real droll_fr_Py = (droll_fr_k*up0_z) - (fr_k*up0_y);
+        const cart4_real droll_fr_height = droll_b4_z + (droll_fr_Px*up0_x) - (droll_fr_Py*up0_z) + (fr_Py*up0_y);
+        const cart4_real out0_ = rl_height;  /* height_rl */
+        const cart4_real out1_ = rr_height;  /* height_rr */
+        const cart4_real out2_ = fl_height;  /* height_fl */
+        const cart4_real out3_ = fr_height;  /* height_fr */
+        const cart4_real out4_ = 1.0;
+        const cart4_real out5_ = dpitch_rl_height;
+        const cart4_real out6_ = droll_rl_height;
+        const cart4_real out7_ = 1.0;
+        const cart4_real out8_ = dpitch_rr_height;
+        const cart4_real out9_ = droll_rr_height;
+        const cart4_real out10_ = 1.0;
+        const cart4_real out11_ = dpitch_fl_height;
+        const cart4_real out12_ = droll_fl_height;
+        const cart4_real out13_ = 1.0;
+        const cart4_real out14_ = dpitch_fr_height;
+        const cart4_real out15_ = droll_fr_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         holonomic[CART4_HOL_HEIGHT_RL] = out0_;
@@ -1562,140 +1560,140 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 444 before CSE, 119 after. */
-int cart4_outputs(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t y[CART4_NY])
+int cart4_outputs(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real y[CART4_NY])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_pos_x = x[CART4_X_POS_X];
-    const real_t x_pos_y = x[CART4_X_POS_Y];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_rpdot = x[CART4_X_RPDOT];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_pos_x = x[CART4_X_POS_X];
+    const cart4_real x_pos_y = x[CART4_X_POS_Y];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real x_rpdot = x[CART4_X_RPDOT];
+    const cart4_real x_V0y = x[CART4_X_V0Y];
+    const cart4_real x_V0z = x[CART4_X_V0Z];
+    const cart4_real x_Omega0x = x[CART4_X_OMEGA0X];
+    const cart4_real x_Omega0y = x[CART4_X_OMEGA0Y];
+    const cart4_real x_Omega0z = x[CART4_X_OMEGA0Z];
+    const cart4_real x_rRLdot = x[CART4_X_RRLDOT];
+    const cart4_real x_rRRdot = x[CART4_X_RRRDOT];
+    const cart4_real x_rFLdot = x[CART4_X_RFLDOT];
+    const cart4_real x_rFRdot = x[CART4_X_RFRDOT];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
+        const cart4_real t0 = 2.0*x_quat_y;
+        const cart4_real t1 = x_quat_w*t0;
+        const cart4_real t2 = -(2.0*x_quat_x*x_quat_z) + t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -t2;
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t t4 = 2.0*t3;
-        const real_t t5 = (x_quat_x*x_quat_x);
-        const real_t t6 = (2.0*t5) - 1.0;
-        const real_t t7 = -t4 - t6;
-        const real_t up0_z = t7;
-        const real_t t8 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
+        const cart4_real up0_x = -t2;
+        const cart4_real t3 = (x_quat_y*x_quat_y);
+        const cart4_real t4 = 2.0*t3;
+        const cart4_real t5 = (x_quat_x*x_quat_x);
+        const cart4_real t6 = (2.0*t5) - 1.0;
+        const cart4_real t7 = -t4 - t6;
+        const cart4_real up0_z = t7;
+        const cart4_real t8 = (x_quat_z*x_quat_z);
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real t9 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t9;
+        const cart4_real rl_d2 = t9;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t9;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t9;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t9;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t9;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t9;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t9;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Px = -fr_k*up0_x;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t10 = 2.0*x_quat_z;
-        const real_t t11 = x_quat_w*t10;
-        const real_t t12 = x_quat_x*t0;
-        const real_t t13 = t11 - t12;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Px = -fr_k*up0_x;
+        const cart4_real fr_Py = fr_k*up0_z;
+        const cart4_real t10 = 2.0*x_quat_z;
+        const cart4_real t11 = x_quat_w*t10;
+        const cart4_real t12 = x_quat_x*t0;
+        const cart4_real t13 = t11 - t12;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t13;
-        const real_t t14 = 2.0*t8;
-        const real_t t15 = -t14 - t6;
-        const real_t Rsae11 = t15;
-        const real_t Rsae20 = t2;
-        const real_t t16 = 2.0*x_quat_w*x_quat_x;
-        const real_t Rsae21 = (x_quat_z*t0) + t16;
-        const real_t Rsae22 = t7;
-        const real_t t17 = -t14 - t4 + 1.0;
-        const real_t t18 = (x_quat_x*t10) + t1;
-        const real_t t19 = -p_d*t13;
-        const real_t t20 = x_pos_x + t19;
-        const real_t t21 = t11 + t12;
-        const real_t t22 = (2.0*x_quat_y*x_quat_z) - t16;
-        const real_t t23 = p_d*t15;
-        const real_t t24 = x_pos_y + t23;
-        const real_t t25 = (1.0/CART4_SQRT((t13*t13) + (t15*t15)));
-        const real_t t26 = t15*t25;
-        const real_t t27 = t13*t25;
-        const real_t t28 = -x_pos_x + t19;
-        const real_t t29 = -x_pos_y + t23;
-        const real_t t30 = fl_Px + p_wb;
-        const real_t t31 = fr_Px + p_wb;
-        const real_t out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = CART4_ATAN2(-rl_Py, -rl_Px) + 3.141592653589793;  /* psi_rl */
-        const real_t out4_ = CART4_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
-        const real_t out5_ = CART4_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
-        const real_t out6_ = CART4_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
-        const real_t out7_ = x_pos_x;  /* x */
-        const real_t out8_ = x_pos_y;  /* y */
-        const real_t out9_ = (rl_Px*t17) - (rl_Py*t18) + t20;  /* rl_x */
-        const real_t out10_ = (rl_Px*t21) - (rl_Py*t22) + t24;  /* rl_y */
-        const real_t out11_ = t26;  /* rl_hx */
-        const real_t out12_ = t27;  /* rl_hy */
-        const real_t out13_ = (rr_Px*t17) - (rr_Py*t18) - t28;  /* rr_x */
-        const real_t out14_ = (rr_Px*t21) - (rr_Py*t22) - t29;  /* rr_y */
-        const real_t out15_ = t26;  /* rr_hx */
-        const real_t out16_ = t27;  /* rr_hy */
-        const real_t out17_ = -(fl_Py*t18) + (t17*t30) + t20;  /* fl_x */
-        const real_t out18_ = -(fl_Py*t22) + (t21*t30) + t24;  /* fl_y */
-        const real_t out19_ = t26;  /* fl_hx */
-        const real_t out20_ = t27;  /* fl_hy */
-        const real_t out21_ = -(fr_Py*t18) + (t17*t31) - t28;  /* fr_x */
-        const real_t out22_ = -(fr_Py*t22) + (t21*t31) - t29;  /* fr_y */
-        const real_t out23_ = t26;  /* fr_hx */
-        const real_t out24_ = t27;  /* fr_hy */
-        const real_t out25_ = x_V0x;  /* V0x */
-        const real_t out26_ = x_V0y;  /* V0y */
-        const real_t out27_ = x_V0z;  /* V0z */
-        const real_t out28_ = x_Omega0x;  /* Omega0x */
-        const real_t out29_ = x_Omega0y;  /* Omega0y */
-        const real_t out30_ = x_Omega0z;  /* Omega0z */
-        const real_t out31_ = x_rRLdot;  /* rRLdot */
-        const real_t out32_ = x_rRRdot;  /* rRRdot */
-        const real_t out33_ = x_rFLdot;  /* rFLdot */
-        const real_t out34_ = x_rFRdot;  /* rFRdot */
-        const real_t out35_ = x_rpdot;  /* rpdot */
+        const cart4_real Rsae01 = t13;
+        const cart4_real t14 = 2.0*t8;
+        const cart4_real t15 = -t14 - t6;
+        const cart4_real Rsae11 = t15;
+        const cart4_real Rsae20 = t2;
+        const cart4_real t16 = 2.0*x_quat_w*x_quat_x;
+        const cart4_real Rsae21 = (x_quat_z*t0) + t16;
+        const cart4_real Rsae22 = t7;
+        const cart4_real t17 = -t14 - t4 + 1.0;
+        const cart4_real t18 = (x_quat_x*t10) + t1;
+        const cart4_real t19 = -p_d*t13;
+        const cart4_real t20 = x_pos_x + t19;
+        const cart4_real t21 = t11 + t12;
+        const cart4_real t22 = (2.0*x_quat_y*x_quat_z) - t16;
+        const cart4_real t23 = p_d*t15;
+        const cart4_real t24 = x_pos_y + t23;
+        const cart4_real t25 = (1.0/CART4_SQRT((t13*t13) + (t15*t15)));
+        const cart4_real t26 = t15*t25;
+        const cart4_real t27 = t13*t25;
+        const cart4_real t28 = -x_pos_x + t19;
+        const cart4_real t29 = -x_pos_y + t23;
+        const cart4_real t30 = fl_Px + p_wb;
+        const cart4_real t31 = fr_Px + p_wb;
+        const cart4_real out0_ = CART4_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const cart4_real out1_ = CART4_ATAN2(Rsae21, CART4_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const cart4_real out2_ = CART4_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const cart4_real out3_ = CART4_ATAN2(-rl_Py, -rl_Px) + 3.141592653589793;  /* psi_rl */
+        const cart4_real out4_ = CART4_ATAN2(-rr_Py, -rr_Px) + 3.141592653589793;  /* psi_rr */
+        const cart4_real out5_ = CART4_ATAN2(-fl_Py, -fl_Px) + 3.141592653589793;  /* psi_fl */
+        const cart4_real out6_ = CART4_ATAN2(-fr_Py, -fr_Px) + 3.141592653589793;  /* psi_fr */
+        const cart4_real out7_ = x_pos_x;  /* x */
+        const cart4_real out8_ = x_pos_y;  /* y */
+        const cart4_real out9_ = (rl_Px*t17) - (rl_Py*t18) + t20;  /* rl_x */
+        const cart4_real out10_ = (rl_Px*t21) - (rl_Py*t22) + t24;  /* rl_y */
+        const cart4_real out11_ = t26;  /* rl_hx */
+        const cart4_real out12_ = t27;  /* rl_hy */
+        const cart4_real out13_ = (rr_Px*t17) - (rr_Py*t18) - t28;  /* rr_x */
+        const cart4_real out14_ = (rr_Px*t21) - (rr_Py*t22) - t29;  /* rr_y */
+        const cart4_real out15_ = t26;  /* rr_hx */
+        const cart4_real out16_ = t27;  /* rr_hy */
+        const cart4_real out17_ = -(fl_Py*t18) + (t17*t30) + t20;  /* fl_x */
+        const cart4_real out18_ = -(fl_Py*t22) + (t21*t30) + t24;  /* fl_y */
+        const cart4_real out19_ = t26;  /* fl_hx */
+        const cart4_real out20_ = t27;  /* fl_hy */
+        const cart4_real out21_ = -(fr_Py*t18) + (t17*t31) - t28;  /* fr_x */
+        const cart4_real out22_ = -(fr_Py*t22) + (t21*t31) - t29;  /* fr_y */
+        const cart4_real out23_ = t26;  /* fr_hx */
+        const cart4_real out24_ = t27;  /* fr_hy */
+        const cart4_real out25_ = x_V0x;  /* V0x */
+        const cart4_real out26_ = x_V0y;  /* V0y */
+        const cart4_real out27_ = x_V0z;  /* V0z */
+        const cart4_real out28_ = x_Omega0x;  /* Omega0x */
+        const cart4_real out29_ = x_Omega0y;  /* Omega0y */
+        const cart4_real out30_ = x_Omega0z;  /* Omega0z */
+        const cart4_real out31_ = x_rRLdot;  /* rRLdot */
+        const cart4_real out32_ = x_rRRdot;  /* rRRdot */
+        const cart4_real out33_ = x_rFLdot;  /* rFLdot */
+        const cart4_real out34_ = x_rFRdot;  /* rFRdot */
+        const cart4_real out35_ = x_rpdot;  /* rpdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_));
@@ -1744,145 +1742,145 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 117 before CSE, 103 after (103 without B). */
-static int cart4_velocity_completion(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t vD[CART4_ND], real_t B[CART4_NV * CART4_NIN])
+static int cart4_velocity_completion(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real vD[CART4_ND], cart4_real B[CART4_NV * CART4_NIN])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
-    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
-    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
-    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
-    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
-    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
-    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
+    const cart4_real lu_row0 = pw[CART4_PW_LU_ROW0];
+    const cart4_real lu_row2 = pw[CART4_PW_LU_ROW2];
+    const cart4_real lu_row3 = pw[CART4_PW_LU_ROW3];
+    const cart4_real lu_row4 = pw[CART4_PW_LU_ROW4];
+    const cart4_real lu_row5 = pw[CART4_PW_LU_ROW5];
+    const cart4_real lu_row7 = pw[CART4_PW_LU_ROW7];
+    const cart4_real lu_row8 = pw[CART4_PW_LU_ROW8];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const cart4_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const cart4_real t0 = (x_quat_x*x_quat_x);
+        const cart4_real t1 = (x_quat_y*x_quat_y);
+        const cart4_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real t2 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t2;
+        const cart4_real rl_d2 = t2;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t2;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t2;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t2;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t2;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t2;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t2;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Py = fr_k*up0_z;
         if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t t3 = fl_Px + p_wb;
+        const cart4_real t3 = fl_Px + p_wb;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t3;
-        const real_t fl_C2_5 = t3;
+        const cart4_real fl_C1_4 = t3;
+        const cart4_real fl_C2_5 = t3;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = -1.0/fr_Py;
-        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+        const cart4_real lu_inv0 = -1.0/fr_Py;
+        const cart4_real lu_a3_3_1 = fl_C2_5 - rl_Px;
         if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_a3_8_1 = fl_Py - rl_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L6_2 = lu_inv2*rl_Px;
-        const real_t lu_a6_3_2 = p_d*lu_L6_2;
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t t4 = p_d*lu_inv3;
-        const real_t lu_L4_3 = t4;
-        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-        const real_t lu_L5_3 = -t4;
-        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
-        const real_t lu_inv4 = -1.0/rr_Py;
-        const real_t lu_L8_4 = lu_inv4*rr_Px;
-        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
-        const real_t lu_inv5 = -1.0/fl_Py;
-        const real_t lu_L7_5 = fl_Px*lu_inv5;
-        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+        const cart4_real lu_a3_8_1 = fl_Py - rl_Py;
+        const cart4_real lu_inv2 = -1.0/rl_Py;
+        const cart4_real lu_L6_2 = lu_inv2*rl_Px;
+        const cart4_real lu_a6_3_2 = p_d*lu_L6_2;
+        const cart4_real lu_inv3 = (1.0/lu_a3_3_1);
+        const cart4_real t4 = p_d*lu_inv3;
+        const cart4_real lu_L4_3 = t4;
+        const cart4_real lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+        const cart4_real lu_L5_3 = -t4;
+        const cart4_real lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+        const cart4_real lu_L6_3 = lu_a6_3_2*lu_inv3;
+        const cart4_real lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+        const cart4_real lu_inv4 = -1.0/rr_Py;
+        const cart4_real lu_L8_4 = lu_inv4*rr_Px;
+        const cart4_real lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+        const cart4_real lu_inv5 = -1.0/fl_Py;
+        const cart4_real lu_L7_5 = fl_Px*lu_inv5;
+        const cart4_real lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
         if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
-        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+        const cart4_real lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
+        const cart4_real lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+        const cart4_real lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
         if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv7 = (1.0/lu_a7_7_5);
-        const real_t lu_inv8 = (1.0/lu_a8_8_6);
+        const cart4_real lu_inv7 = (1.0/lu_a7_7_5);
+        const cart4_real lu_inv8 = (1.0/lu_a8_8_6);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-        const real_t H0_z8 = H0_y8*lu_inv8;
-        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
-        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
-        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
-        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
-        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-        const real_t t5 = H0_z3*p_d;
-        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t5 - 1.0));
-        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
-        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t5 - 1.0));
-        const real_t vD0 = H0_z1*x_V0x;
-        const real_t vD1 = H0_z6*x_V0x;
-        const real_t vD2 = H0_z8*x_V0x;
-        const real_t vD3 = H0_z7*x_V0x;
-        const real_t vD4 = H0_z3*x_V0x;
-        const real_t vD5 = H0_z2*x_V0x;
-        const real_t vD6 = H0_z4*x_V0x;
-        const real_t vD7 = H0_z5*x_V0x;
-        const real_t vD8 = H0_z0*x_V0x;
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
-        const real_t out5_ = vD5;
-        const real_t out6_ = vD6;
-        const real_t out7_ = vD7;
-        const real_t out8_ = vD8;
+        const cart4_real H0_y7 = -lu_L6_2 + lu_L7_5;
+        const cart4_real H0_y8 = -lu_L6_2 + lu_L8_4;
+        const cart4_real H0_z8 = H0_y8*lu_inv8;
+        const cart4_real H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+        const cart4_real H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+        const cart4_real H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+        const cart4_real H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
+        const cart4_real H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+        const cart4_real t5 = H0_z3*p_d;
+        const cart4_real H0_z2 = -H0_z7 + (lu_inv2*(t5 - 1.0));
+        const cart4_real H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+        const cart4_real H0_z0 = -H0_z7 + (lu_inv0*(-t5 - 1.0));
+        const cart4_real vD0 = H0_z1*x_V0x;
+        const cart4_real vD1 = H0_z6*x_V0x;
+        const cart4_real vD2 = H0_z8*x_V0x;
+        const cart4_real vD3 = H0_z7*x_V0x;
+        const cart4_real vD4 = H0_z3*x_V0x;
+        const cart4_real vD5 = H0_z2*x_V0x;
+        const cart4_real vD6 = H0_z4*x_V0x;
+        const cart4_real vD7 = H0_z5*x_V0x;
+        const cart4_real vD8 = H0_z0*x_V0x;
+        const cart4_real out0_ = vD0;
+        const cart4_real out1_ = vD1;
+        const cart4_real out2_ = vD2;
+        const cart4_real out3_ = vD3;
+        const cart4_real out4_ = vD4;
+        const cart4_real out5_ = vD5;
+        const cart4_real out6_ = vD6;
+        const cart4_real out7_ = vD7;
+        const cart4_real out8_ = vD8;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out9_ = H0_z2;
-            const real_t out10_ = H0_z4;
-            const real_t out11_ = H0_z5;
-            const real_t out12_ = H0_z0;
-            const real_t out13_ = 0.0;
-            const real_t out14_ = 0.0;
-            const real_t out15_ = 0.0;
-            const real_t out16_ = 0.0;
-            const real_t out17_ = 0.0;
-            const real_t out18_ = 1.0;
+            const cart4_real out9_ = H0_z2;
+            const cart4_real out10_ = H0_z4;
+            const cart4_real out11_ = H0_z5;
+            const cart4_real out12_ = H0_z0;
+            const cart4_real out13_ = 0.0;
+            const cart4_real out14_ = 0.0;
+            const cart4_real out15_ = 0.0;
+            const cart4_real out16_ = 0.0;
+            const cart4_real out17_ = 0.0;
+            const cart4_real out18_ = 1.0;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out9_ + out10_ + (out11_ + out12_) + (out13_ + out14_ + (out15_ + out16_)) + (out17_ +
+            const cart4_real sum_B_ = out9_ + out10_ + (out11_ + out12_) + (out13_ + out14_ + (out15_ + out16_)) + (out17_ +
                 out18_);
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
             B[0] = out9_;
@@ -1913,163 +1911,163 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 51 before CSE, 39 after. */
-static int cart4_constraint_matrix(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t C[CART4_ND * CART4_NVEL])
+static int cart4_constraint_matrix(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real C[CART4_ND * CART4_NVEL])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const cart4_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const cart4_real t0 = (x_quat_x*x_quat_x);
+        const cart4_real t1 = (x_quat_y*x_quat_y);
+        const cart4_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real t2 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t2;
+        const cart4_real rl_d2 = t2;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t2;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t2;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t2;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t2;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t2;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t2;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t3 = fl_Px + p_wb;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Py = fr_k*up0_z;
+        const cart4_real t3 = fl_Px + p_wb;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t3;
-        const real_t fl_C2_5 = t3;
-        const real_t t4 = -rl_Py;
-        const real_t t5 = -p_d;
-        const real_t t6 = -rr_Py;
-        const real_t t7 = -fl_Py;
-        const real_t t8 = -fr_Py;
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = t4;
-        const real_t out5_ = t5;
-        const real_t out6_ = t4;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = -1.0;
-        const real_t out14_ = t5;
-        const real_t out15_ = rl_Px;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = rl_Px;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 1.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = rl_Py;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = rl_Px;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 1.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = t6;
-        const real_t out38_ = p_d;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = t6;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = -1.0;
-        const real_t out47_ = p_d;
-        const real_t out48_ = rr_Px;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = rr_Px;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = 0.0;
-        const real_t out55_ = 1.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = t7;
-        const real_t out60_ = t5;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = t7;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = -1.0;
-        const real_t out69_ = t5;
-        const real_t out70_ = fl_C1_4;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = fl_Px;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = 0.0;
-        const real_t out78_ = 1.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = fl_Py;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = fl_C2_5;
-        const real_t out83_ = 0.0;
-        const real_t out84_ = 0.0;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = 1.0;
-        const real_t out89_ = 0.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = 0.0;
-        const real_t out92_ = t8;
-        const real_t out93_ = p_d;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = t8;
-        const real_t out98_ = 0.0;
+        const cart4_real fl_C1_4 = t3;
+        const cart4_real fl_C2_5 = t3;
+        const cart4_real t4 = -rl_Py;
+        const cart4_real t5 = -p_d;
+        const cart4_real t6 = -rr_Py;
+        const cart4_real t7 = -fl_Py;
+        const cart4_real t8 = -fr_Py;
+        const cart4_real out0_ = 1.0;
+        const cart4_real out1_ = 0.0;
+        const cart4_real out2_ = 0.0;
+        const cart4_real out3_ = 0.0;
+        const cart4_real out4_ = t4;
+        const cart4_real out5_ = t5;
+        const cart4_real out6_ = t4;
+        const cart4_real out7_ = 0.0;
+        const cart4_real out8_ = 0.0;
+        const cart4_real out9_ = 0.0;
+        const cart4_real out10_ = 0.0;
+        const cart4_real out11_ = 0.0;
+        const cart4_real out12_ = 0.0;
+        const cart4_real out13_ = -1.0;
+        const cart4_real out14_ = t5;
+        const cart4_real out15_ = rl_Px;
+        const cart4_real out16_ = 0.0;
+        const cart4_real out17_ = rl_Px;
+        const cart4_real out18_ = 0.0;
+        const cart4_real out19_ = 0.0;
+        const cart4_real out20_ = 0.0;
+        const cart4_real out21_ = 0.0;
+        const cart4_real out22_ = 0.0;
+        const cart4_real out23_ = 1.0;
+        const cart4_real out24_ = 0.0;
+        const cart4_real out25_ = rl_Py;
+        const cart4_real out26_ = 0.0;
+        const cart4_real out27_ = rl_Px;
+        const cart4_real out28_ = 0.0;
+        const cart4_real out29_ = 0.0;
+        const cart4_real out30_ = 0.0;
+        const cart4_real out31_ = 0.0;
+        const cart4_real out32_ = 0.0;
+        const cart4_real out33_ = 1.0;
+        const cart4_real out34_ = 0.0;
+        const cart4_real out35_ = 0.0;
+        const cart4_real out36_ = 0.0;
+        const cart4_real out37_ = t6;
+        const cart4_real out38_ = p_d;
+        const cart4_real out39_ = 0.0;
+        const cart4_real out40_ = t6;
+        const cart4_real out41_ = 0.0;
+        const cart4_real out42_ = 0.0;
+        const cart4_real out43_ = 0.0;
+        const cart4_real out44_ = 0.0;
+        const cart4_real out45_ = 0.0;
+        const cart4_real out46_ = -1.0;
+        const cart4_real out47_ = p_d;
+        const cart4_real out48_ = rr_Px;
+        const cart4_real out49_ = 0.0;
+        const cart4_real out50_ = 0.0;
+        const cart4_real out51_ = rr_Px;
+        const cart4_real out52_ = 0.0;
+        const cart4_real out53_ = 0.0;
+        const cart4_real out54_ = 0.0;
+        const cart4_real out55_ = 1.0;
+        const cart4_real out56_ = 0.0;
+        const cart4_real out57_ = 0.0;
+        const cart4_real out58_ = 0.0;
+        const cart4_real out59_ = t7;
+        const cart4_real out60_ = t5;
+        const cart4_real out61_ = 0.0;
+        const cart4_real out62_ = 0.0;
+        const cart4_real out63_ = t7;
+        const cart4_real out64_ = 0.0;
+        const cart4_real out65_ = 0.0;
+        const cart4_real out66_ = 0.0;
+        const cart4_real out67_ = 0.0;
+        const cart4_real out68_ = -1.0;
+        const cart4_real out69_ = t5;
+        const cart4_real out70_ = fl_C1_4;
+        const cart4_real out71_ = 0.0;
+        const cart4_real out72_ = 0.0;
+        const cart4_real out73_ = 0.0;
+        const cart4_real out74_ = fl_Px;
+        const cart4_real out75_ = 0.0;
+        const cart4_real out76_ = 0.0;
+        const cart4_real out77_ = 0.0;
+        const cart4_real out78_ = 1.0;
+        const cart4_real out79_ = 0.0;
+        const cart4_real out80_ = fl_Py;
+        const cart4_real out81_ = 0.0;
+        const cart4_real out82_ = fl_C2_5;
+        const cart4_real out83_ = 0.0;
+        const cart4_real out84_ = 0.0;
+        const cart4_real out85_ = 0.0;
+        const cart4_real out86_ = 0.0;
+        const cart4_real out87_ = 0.0;
+        const cart4_real out88_ = 1.0;
+        const cart4_real out89_ = 0.0;
+        const cart4_real out90_ = 0.0;
+        const cart4_real out91_ = 0.0;
+        const cart4_real out92_ = t8;
+        const cart4_real out93_ = p_d;
+        const cart4_real out94_ = 0.0;
+        const cart4_real out95_ = 0.0;
+        const cart4_real out96_ = 0.0;
+        const cart4_real out97_ = t8;
+        const cart4_real out98_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2189,574 +2187,574 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 664 before CSE, 415 after. */
-static int cart4_motion_terms(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW], real_t M[CART4_NVEL * CART4_NVEL], real_t g[CART4_NVEL], real_t C[CART4_ND * CART4_NVEL], real_t cdv[CART4_ND], real_t rates[CART4_NQ])
+static int cart4_motion_terms(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW], cart4_real M[CART4_NVEL * CART4_NVEL], cart4_real g[CART4_NVEL], cart4_real C[CART4_ND * CART4_NVEL], cart4_real cdv[CART4_ND], cart4_real rates[CART4_NQ])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_rp = x[CART4_X_RP];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_rpdot = x[CART4_X_RPDOT];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t u_tau_rRL = u[CART4_U_TAU_RRL];
-    const real_t u_tau_rRR = u[CART4_U_TAU_RRR];
-    const real_t u_tau_rFL = u[CART4_U_TAU_RFL];
-    const real_t u_tau_rFR = u[CART4_U_TAU_RFR];
-    const real_t u_tau_rp = u[CART4_U_TAU_RP];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
-    const real_t p_Iwa = pw[CART4_PW_P_IWA];
-    const real_t p_xp = pw[CART4_PW_P_XP];
-    const real_t p_zp = pw[CART4_PW_P_ZP];
-    const real_t p_mp = pw[CART4_PW_P_MP];
-    const real_t p_Ip = pw[CART4_PW_P_IP];
-    const real_t p_g = pw[CART4_PW_P_G];
-    const real_t p_kp = pw[CART4_PW_P_KP];
-    const real_t p_cp = pw[CART4_PW_P_CP];
-    const real_t incline_c = pw[CART4_PW_INCLINE_C];
-    const real_t incline_s = pw[CART4_PW_INCLINE_S];
-    const real_t b0_hz = pw[CART4_PW_B0_HZ];
-    const real_t b5_hy = pw[CART4_PW_B5_HY];
-    const real_t b5_I00 = pw[CART4_PW_B5_I00];
-    const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t b0_4_hx = pw[CART4_PW_B0_4_HX];
-    const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
-    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
-    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
-    const real_t pc = pw[CART4_PW_PC];
-    const real_t pc_0 = pw[CART4_PW_PC_0];
-    const real_t pc_1 = pw[CART4_PW_PC_1];
-    const real_t pc_2 = pw[CART4_PW_PC_2];
-    const real_t pc_3 = pw[CART4_PW_PC_3];
-    const real_t pc_4 = pw[CART4_PW_PC_4];
-    const real_t pc_5 = pw[CART4_PW_PC_5];
-    const real_t pc_6 = pw[CART4_PW_PC_6];
-    const real_t pc_7 = pw[CART4_PW_PC_7];
-    const real_t pc_8 = pw[CART4_PW_PC_8];
-    const real_t pc_9 = pw[CART4_PW_PC_9];
-    const real_t pc_10 = pw[CART4_PW_PC_10];
-    const real_t pc_11 = pw[CART4_PW_PC_11];
-    const real_t pc_12 = pw[CART4_PW_PC_12];
-    const real_t pc_13 = pw[CART4_PW_PC_13];
-    const real_t pc_14 = pw[CART4_PW_PC_14];
-    const real_t pc_15 = pw[CART4_PW_PC_15];
-    const real_t pc_16 = pw[CART4_PW_PC_16];
-    const real_t pc_17 = pw[CART4_PW_PC_17];
-    const real_t pc_18 = pw[CART4_PW_PC_18];
-    const real_t pc_19 = pw[CART4_PW_PC_19];
-    const real_t pc_20 = pw[CART4_PW_PC_20];
-    const real_t pc_21 = pw[CART4_PW_PC_21];
-    const real_t pc_22 = pw[CART4_PW_PC_22];
-    const real_t pc_23 = pw[CART4_PW_PC_23];
-    const real_t pc_24 = pw[CART4_PW_PC_24];
-    const real_t pc_25 = pw[CART4_PW_PC_25];
-    const real_t pc_26 = pw[CART4_PW_PC_26];
-    const real_t pc_27 = pw[CART4_PW_PC_27];
-    const real_t pc_28 = pw[CART4_PW_PC_28];
-    const real_t pc_29 = pw[CART4_PW_PC_29];
-    const real_t pc_30 = pw[CART4_PW_PC_30];
-    const real_t pc_31 = pw[CART4_PW_PC_31];
-    const real_t pc_32 = pw[CART4_PW_PC_32];
-    const real_t pc_33 = pw[CART4_PW_PC_33];
-    const real_t pc_34 = pw[CART4_PW_PC_34];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
-    const real_t pc_36 = pw[CART4_PW_PC_36];
-    const real_t pc_37 = pw[CART4_PW_PC_37];
-    const real_t pc_38 = pw[CART4_PW_PC_38];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_rp = x[CART4_X_RP];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real x_rpdot = x[CART4_X_RPDOT];
+    const cart4_real x_V0y = x[CART4_X_V0Y];
+    const cart4_real x_V0z = x[CART4_X_V0Z];
+    const cart4_real x_Omega0x = x[CART4_X_OMEGA0X];
+    const cart4_real x_Omega0y = x[CART4_X_OMEGA0Y];
+    const cart4_real x_Omega0z = x[CART4_X_OMEGA0Z];
+    const cart4_real x_rRLdot = x[CART4_X_RRLDOT];
+    const cart4_real x_rRRdot = x[CART4_X_RRRDOT];
+    const cart4_real x_rFLdot = x[CART4_X_RFLDOT];
+    const cart4_real x_rFRdot = x[CART4_X_RFRDOT];
+    const cart4_real u_tau_rRL = u[CART4_U_TAU_RRL];
+    const cart4_real u_tau_rRR = u[CART4_U_TAU_RRR];
+    const cart4_real u_tau_rFL = u[CART4_U_TAU_RFL];
+    const cart4_real u_tau_rFR = u[CART4_U_TAU_RFR];
+    const cart4_real u_tau_rp = u[CART4_U_TAU_RP];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
+    const cart4_real p_Iwa = pw[CART4_PW_P_IWA];
+    const cart4_real p_xp = pw[CART4_PW_P_XP];
+    const cart4_real p_zp = pw[CART4_PW_P_ZP];
+    const cart4_real p_mp = pw[CART4_PW_P_MP];
+    const cart4_real p_Ip = pw[CART4_PW_P_IP];
+    const cart4_real p_g = pw[CART4_PW_P_G];
+    const cart4_real p_kp = pw[CART4_PW_P_KP];
+    const cart4_real p_cp = pw[CART4_PW_P_CP];
+    const cart4_real incline_c = pw[CART4_PW_INCLINE_C];
+    const cart4_real incline_s = pw[CART4_PW_INCLINE_S];
+    const cart4_real b0_hz = pw[CART4_PW_B0_HZ];
+    const cart4_real b5_hy = pw[CART4_PW_B5_HY];
+    const cart4_real b5_I00 = pw[CART4_PW_B5_I00];
+    const cart4_real b5_I22 = pw[CART4_PW_B5_I22];
+    const cart4_real b0_4_hx = pw[CART4_PW_B0_4_HX];
+    const cart4_real b0_4_hy = pw[CART4_PW_B0_4_HY];
+    const cart4_real c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const cart4_real c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const cart4_real pc = pw[CART4_PW_PC];
+    const cart4_real pc_0 = pw[CART4_PW_PC_0];
+    const cart4_real pc_1 = pw[CART4_PW_PC_1];
+    const cart4_real pc_2 = pw[CART4_PW_PC_2];
+    const cart4_real pc_3 = pw[CART4_PW_PC_3];
+    const cart4_real pc_4 = pw[CART4_PW_PC_4];
+    const cart4_real pc_5 = pw[CART4_PW_PC_5];
+    const cart4_real pc_6 = pw[CART4_PW_PC_6];
+    const cart4_real pc_7 = pw[CART4_PW_PC_7];
+    const cart4_real pc_8 = pw[CART4_PW_PC_8];
+    const cart4_real pc_9 = pw[CART4_PW_PC_9];
+    const cart4_real pc_10 = pw[CART4_PW_PC_10];
+    const cart4_real pc_11 = pw[CART4_PW_PC_11];
+    const cart4_real pc_12 = pw[CART4_PW_PC_12];
+    const cart4_real pc_13 = pw[CART4_PW_PC_13];
+    const cart4_real pc_14 = pw[CART4_PW_PC_14];
+    const cart4_real pc_15 = pw[CART4_PW_PC_15];
+    const cart4_real pc_16 = pw[CART4_PW_PC_16];
+    const cart4_real pc_17 = pw[CART4_PW_PC_17];
+    const cart4_real pc_18 = pw[CART4_PW_PC_18];
+    const cart4_real pc_19 = pw[CART4_PW_PC_19];
+    const cart4_real pc_20 = pw[CART4_PW_PC_20];
+    const cart4_real pc_21 = pw[CART4_PW_PC_21];
+    const cart4_real pc_22 = pw[CART4_PW_PC_22];
+    const cart4_real pc_23 = pw[CART4_PW_PC_23];
+    const cart4_real pc_24 = pw[CART4_PW_PC_24];
+    const cart4_real pc_25 = pw[CART4_PW_PC_25];
+    const cart4_real pc_26 = pw[CART4_PW_PC_26];
+    const cart4_real pc_27 = pw[CART4_PW_PC_27];
+    const cart4_real pc_28 = pw[CART4_PW_PC_28];
+    const cart4_real pc_29 = pw[CART4_PW_PC_29];
+    const cart4_real pc_30 = pw[CART4_PW_PC_30];
+    const cart4_real pc_31 = pw[CART4_PW_PC_31];
+    const cart4_real pc_32 = pw[CART4_PW_PC_32];
+    const cart4_real pc_33 = pw[CART4_PW_PC_33];
+    const cart4_real pc_34 = pw[CART4_PW_PC_34];
+    const cart4_real pc_35 = pw[CART4_PW_PC_35];
+    const cart4_real pc_36 = pw[CART4_PW_PC_36];
+    const cart4_real pc_37 = pw[CART4_PW_PC_37];
+    const cart4_real pc_38 = pw[CART4_PW_PC_38];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const cart4_real t0 = 2.0*x_quat_w;
+        const cart4_real t1 = x_quat_y*t0;
+        const cart4_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const cart4_real up0_x = t2;
+        const cart4_real t3 = x_quat_x*t0;
+        const cart4_real t4 = 2.0*x_quat_z;
+        const cart4_real t5 = (x_quat_y*t4) + t3;
+        const cart4_real up0_y = t5;
+        const cart4_real t6 = (x_quat_x*x_quat_x);
+        const cart4_real t7 = 2.0*t6;
+        const cart4_real t8 = (x_quat_y*x_quat_y);
+        const cart4_real t9 = (2.0*t8) - 1.0;
+        const cart4_real t10 = -t7 - t9;
+        const cart4_real up0_z = t10;
+        const cart4_real t11 = (x_quat_z*x_quat_z);
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c5 = CART4_COS(x_rp);
-        const real_t s5 = CART4_SIN(x_rp);
-        const real_t t12 = 2.0*t11;
-        const real_t t13 = -t12 - t9;
+        const cart4_real c5 = CART4_COS(x_rp);
+        const cart4_real s5 = CART4_SIN(x_rp);
+        const cart4_real t12 = 2.0*t11;
+        const cart4_real t13 = -t12 - t9;
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_x = t13;
-        const real_t t16 = (x_quat_x*t4) + t1;
-        const real_t fwd0_z = t16;
-        const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
-        const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
+        const cart4_real fwd0_x = t13;
+        const cart4_real t16 = (x_quat_x*t4) + t1;
+        const cart4_real fwd0_z = t16;
+        const cart4_real lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+        const cart4_real lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
         /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-        const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
-        const real_t t39 = b5_hy*c5;
-        const real_t t40 = b5_hy*s5;
+        const cart4_real b5_liftx = (c5*lift0x) - (lift0z*s5);
+        const cart4_real t39 = b5_hy*c5;
+        const cart4_real t40 = b5_hy*s5;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_5_hx = pc_21 - t40;
-        const real_t c0_5_hz = pc_22 - t39;
-        const real_t t41 = c5*pc_23;
-        const real_t t42 = (s5*s5);
-        const real_t t43 = (c5*c5);
-        const real_t c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
-        const real_t t44 = c5*s5;
-        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
-        const real_t t45 = pc_28*s5;
-        const real_t c0_5_I11 = pc_29 + t41 + t45;
-        const real_t c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
-        const real_t c0_4_hx = c0_5_hx + pc_31;
-        const real_t c0_4_I00 = c0_5_I00 + pc_32;
-        const real_t c0_4_I11 = c0_5_I11 + pc_33;
-        const real_t c0_4_I22 = c0_5_I22 + pc_34;
-        const real_t c0_3_hx = c0_4_hx + pc_31;
-        const real_t c0_3_I00 = c0_4_I00 + pc_32;
-        const real_t c0_3_I11 = c0_4_I11 + pc_33;
-        const real_t c0_3_I22 = c0_4_I22 + pc_34;
-        const real_t c0_2_I00 = c0_3_I00 + pc_32;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_2_I22 = c0_3_I22 + pc_32;
-        const real_t c0_1_I00 = c0_2_I00 + pc_32;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        const real_t c0_1_I22 = c0_2_I22 + pc_32;
+        const cart4_real c0_5_hx = pc_21 - t40;
+        const cart4_real c0_5_hz = pc_22 - t39;
+        const cart4_real t41 = c5*pc_23;
+        const cart4_real t42 = (s5*s5);
+        const cart4_real t43 = (c5*c5);
+        const cart4_real c0_5_I00 = (p_Ip*t42) + (b5_I00*t43) + pc_24 + t41;
+        const cart4_real t44 = c5*s5;
+        const cart4_real c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t44*(p_Ip - b5_I00));
+        const cart4_real t45 = pc_28*s5;
+        const cart4_real c0_5_I11 = pc_29 + t41 + t45;
+        const cart4_real c0_5_I22 = (p_Ip*t43) + (b5_I00*t42) + pc_30 + t45;
+        const cart4_real c0_4_hx = c0_5_hx + pc_31;
+        const cart4_real c0_4_I00 = c0_5_I00 + pc_32;
+        const cart4_real c0_4_I11 = c0_5_I11 + pc_33;
+        const cart4_real c0_4_I22 = c0_5_I22 + pc_34;
+        const cart4_real c0_3_hx = c0_4_hx + pc_31;
+        const cart4_real c0_3_I00 = c0_4_I00 + pc_32;
+        const cart4_real c0_3_I11 = c0_4_I11 + pc_33;
+        const cart4_real c0_3_I22 = c0_4_I22 + pc_34;
+        const cart4_real c0_2_I00 = c0_3_I00 + pc_32;
+        const cart4_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const cart4_real c0_2_I22 = c0_3_I22 + pc_32;
+        const cart4_real c0_1_I00 = c0_2_I00 + pc_32;
+        const cart4_real c0_1_I11 = p_Iwa + c0_2_I11;
+        const cart4_real c0_1_I22 = c0_2_I22 + pc_32;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w5_0vx = -t39;
-        const real_t w5_0vz = t40;
-        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
-        const real_t t48 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real w5_0vx = -t39;
+        const cart4_real w5_0vz = t40;
+        const cart4_real w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
+        const cart4_real t48 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t48;
+        const cart4_real rl_d2 = t48;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t48;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t48;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t48;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t48;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t48;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t48;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
-        const real_t t49 = fl_Px + p_wb;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Py = fr_k*up0_z;
+        const cart4_real t49 = fl_Px + p_wb;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t49;
-        const real_t fl_C2_5 = t49;
+        const cart4_real fl_C1_4 = t49;
+        const cart4_real fl_C2_5 = t49;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t b3_Wz = x_Omega0y + x_rFLdot;
-        const real_t b4_Wz = x_Omega0y + x_rFRdot;
-        const real_t t17 = (x_Omega0y*p_zp) + x_V0x;
-        const real_t t18 = (x_Omega0y*p_xp) - x_V0z;
-        const real_t b5_Vpx = (c5*t17) + (s5*t18);
-        const real_t b5_Vpy = (c5*t18) - (s5*t17);
-        const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
-        const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
-        const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
-        const real_t b5_Wz = x_Omega0y + x_rpdot;
+        const cart4_real b1_Wz = x_Omega0y + x_rRLdot;
+        const cart4_real b2_Wz = x_Omega0y + x_rRRdot;
+        const cart4_real b3_Wz = x_Omega0y + x_rFLdot;
+        const cart4_real b4_Wz = x_Omega0y + x_rFRdot;
+        const cart4_real t17 = (x_Omega0y*p_zp) + x_V0x;
+        const cart4_real t18 = (x_Omega0y*p_xp) - x_V0z;
+        const cart4_real b5_Vpx = (c5*t17) + (s5*t18);
+        const cart4_real b5_Vpy = (c5*t18) - (s5*t17);
+        const cart4_real b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+        const cart4_real b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+        const cart4_real b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
+        const cart4_real b5_Wz = x_Omega0y + x_rpdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b5_kvx = b5_Vpy*x_rpdot;
-        const real_t b5_kvy = -b5_Vpx*x_rpdot;
-        const real_t b5_kwx = b5_Wpy*x_rpdot;
-        const real_t b5_kwy = -b5_Wpx*x_rpdot;
-        const real_t t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
+        const cart4_real b5_kvx = b5_Vpy*x_rpdot;
+        const cart4_real b5_kvy = -b5_Vpx*x_rpdot;
+        const cart4_real b5_kwx = b5_Wpy*x_rpdot;
+        const cart4_real b5_kwy = -b5_Wpx*x_rpdot;
+        const cart4_real t19 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const cart4_real t20 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const cart4_real t21 = (x_Omega0y*t19) - (x_Omega0z*t20);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t21;
-        const real_t t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
-        const real_t b0_fvy = pc_3*t23;
-        const real_t t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
-        const real_t b0_fvz = pc_3*t24;
-        const real_t t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
-        const real_t t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
-        const real_t b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
-        const real_t t28 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t28;
-        const real_t b1_fwy = -x_Omega0x*t28;
-        const real_t t29 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t29;
-        const real_t b2_fwy = -x_Omega0x*t29;
-        const real_t t30 = p_Iwa*x_rFLdot;
-        const real_t b3_fwx = -x_Omega0z*t30;
-        const real_t b3_fwy = -x_Omega0x*t30;
-        const real_t t31 = p_Iwa*x_rFRdot;
-        const real_t b4_fwx = -x_Omega0z*t31;
-        const real_t b4_fwy = -x_Omega0x*t31;
-        const real_t t32 = b5_Vpz + (b5_Wpx*pc_12);
-        const real_t t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
-        const real_t b5_fvx = p_mp*t33;
-        const real_t t34 = b5_Vpx + (b5_Wz*pc_13);
-        const real_t b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
-        const real_t t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
-        const real_t b5_fvz = p_mp*t35;
-        const real_t t36 = b5_Wpy*b5_Wz;
-        const real_t b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
-        const real_t t37 = b5_Wpx*b5_Wz;
-        const real_t b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
-        const real_t t38 = b5_Wpx*b5_Wpy;
-        const real_t b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
+        const cart4_real b0_fvx = pc_3*t21;
+        const cart4_real t22 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const cart4_real t23 = -(x_Omega0x*t19) + (x_Omega0z*t22);
+        const cart4_real b0_fvy = pc_3*t23;
+        const cart4_real t24 = (x_Omega0x*t20) - (x_Omega0y*t22);
+        const cart4_real b0_fvz = pc_3*t24;
+        const cart4_real t25 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const cart4_real t26 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+        const cart4_real b0_fwx = (x_Omega0y*t25) - (x_Omega0z*t26) + (b0_4_hy*t24) - (b0_hz*t23);
+        const cart4_real t27 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+        const cart4_real b0_fwy = -(x_Omega0x*t25) + (x_Omega0z*t27) - (b0_4_hx*t24) + (b0_hz*t21);
+        const cart4_real b0_fwz = (x_Omega0x*t26) - (x_Omega0y*t27) + (b0_4_hx*t23) - (b0_4_hy*t21);
+        const cart4_real t28 = p_Iwa*x_rRLdot;
+        const cart4_real b1_fwx = -x_Omega0z*t28;
+        const cart4_real b1_fwy = -x_Omega0x*t28;
+        const cart4_real t29 = p_Iwa*x_rRRdot;
+        const cart4_real b2_fwx = -x_Omega0z*t29;
+        const cart4_real b2_fwy = -x_Omega0x*t29;
+        const cart4_real t30 = p_Iwa*x_rFLdot;
+        const cart4_real b3_fwx = -x_Omega0z*t30;
+        const cart4_real b3_fwy = -x_Omega0x*t30;
+        const cart4_real t31 = p_Iwa*x_rFRdot;
+        const cart4_real b4_fwx = -x_Omega0z*t31;
+        const cart4_real b4_fwy = -x_Omega0x*t31;
+        const cart4_real t32 = b5_Vpz + (b5_Wpx*pc_12);
+        const cart4_real t33 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t32) + b5_kvx;
+        const cart4_real b5_fvx = p_mp*t33;
+        const cart4_real t34 = b5_Vpx + (b5_Wz*pc_13);
+        const cart4_real b5_fvy = p_mp*(-(b5_Wpx*t32) + (b5_Wz*t34) + b5_kvy);
+        const cart4_real t35 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t34) + (b5_kwx*pc_12);
+        const cart4_real b5_fvz = p_mp*t35;
+        const cart4_real t36 = b5_Wpy*b5_Wz;
+        const cart4_real b5_fwx = (b5_hy*t35) + (b5_kwx*pc_14) + (t36*(-p_Ip + pc_15));
+        const cart4_real t37 = b5_Wpx*b5_Wz;
+        const cart4_real b5_fwy = (p_Ip*b5_kwy) + (t37*(pc_14 + pc_16));
+        const cart4_real t38 = b5_Wpx*b5_Wpy;
+        const cart4_real b5_fwz = -(b5_hy*t33) + (t38*(p_Ip + pc_17));
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
-        const real_t t46 = (b5_fvx*c5) - (b5_fvy*s5);
-        const real_t c0_5_fvx = b0_fvx + t46;
-        const real_t c0_5_fvy = b0_fvy + b5_fvz;
-        const real_t t47 = (b5_fvx*s5) + (b5_fvy*c5);
-        const real_t c0_5_fvz = b0_fvz - t47;
-        const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
-        const real_t c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
-        const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
-        const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
-        const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
-        const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
-        const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t50 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t51 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t52 = (t50*up0_x) + (t51*up0_z);
+        const cart4_real Q5 = b5_fwz + (b5_liftx*pc_18);
+        const cart4_real t46 = (b5_fvx*c5) - (b5_fvy*s5);
+        const cart4_real c0_5_fvx = b0_fvx + t46;
+        const cart4_real c0_5_fvy = b0_fvy + b5_fvz;
+        const cart4_real t47 = (b5_fvx*s5) + (b5_fvy*c5);
+        const cart4_real c0_5_fvz = b0_fvz - t47;
+        const cart4_real c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+        const cart4_real c0_5_fwy = b0_fwy + b5_fwz + (t46*p_zp) + (t47*p_xp);
+        const cart4_real c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
+        const cart4_real c0_4_fwx = b4_fwx + c0_5_fwx;
+        const cart4_real c0_4_fwz = -b4_fwy + c0_5_fwz;
+        const cart4_real c0_3_fwx = b3_fwx + c0_4_fwx;
+        const cart4_real c0_3_fwz = -b3_fwy + c0_4_fwz;
+        const cart4_real c0_2_fwx = b2_fwx + c0_3_fwx;
+        const cart4_real c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const cart4_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const cart4_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const cart4_real t50 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const cart4_real t51 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const cart4_real t52 = (t50*up0_x) + (t51*up0_z);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t52;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t51);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t50);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t52;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t51);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t50);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t52;
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t51);
-        const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-        const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t50);
-        const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-        const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t52;
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t51);
-        const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
-        const real_t t14 = x_quat_z*t0;
-        const real_t t15 = (2.0*x_quat_x*x_quat_y) - t14;
+        const cart4_real dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t52;
+        const cart4_real dt_rl_k = dt_rl_inv*p_r;
+        const cart4_real dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t51);
+        const cart4_real dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const cart4_real dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t50);
+        const cart4_real dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const cart4_real dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const cart4_real dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t52;
+        const cart4_real dt_rr_k = dt_rr_inv*p_r;
+        const cart4_real dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t51);
+        const cart4_real dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const cart4_real dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t50);
+        const cart4_real dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const cart4_real dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t52;
+        const cart4_real dt_fl_k = dt_fl_inv*p_r;
+        const cart4_real dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t51);
+        const cart4_real dt_fl_vPx = -b3_Wz*dt_fl_Py;
+        const cart4_real dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t50);
+        const cart4_real dt_fl_vPy = b3_Wz*dt_fl_Px;
+        const cart4_real dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
+        const cart4_real dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t52;
+        const cart4_real dt_fr_k = dt_fr_inv*p_r;
+        const cart4_real dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t51);
+        const cart4_real dt_fr_vPx = -b4_Wz*dt_fr_Py;
+        const cart4_real t14 = x_quat_z*t0;
+        const cart4_real t15 = (2.0*x_quat_x*x_quat_y) - t14;
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_y = t15;
-        const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
+        const cart4_real fwd0_y = t15;
+        const cart4_real lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
         /* M H and F - tau */
-        const real_t g0 = c0_5_fvx + (lift0x*pc_36);
-        const real_t g1 = c0_5_fvy + (lift0y*pc_36);
-        const real_t g2 = c0_5_fvz + (lift0z*pc_36);
-        const real_t t53 = c0_5_hz*p_g;
-        const real_t g3 = c0_1_fwx - (lift0y*t53) + (lift0z*pc_37);
-        const real_t t54 = c0_3_hx*p_g;
-        const real_t g4 = c0_5_fwy + (lift0x*t53) - (lift0z*t54);
-        const real_t g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t54);
-        const real_t g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
+        const cart4_real g0 = c0_5_fvx + (lift0x*pc_36);
+        const cart4_real g1 = c0_5_fvy + (lift0y*pc_36);
+        const cart4_real g2 = c0_5_fvz + (lift0z*pc_36);
+        const cart4_real t53 = c0_5_hz*p_g;
+        const cart4_real g3 = c0_1_fwx - (lift0y*t53) + (lift0z*pc_37);
+        const cart4_real t54 = c0_3_hx*p_g;
+        const cart4_real g4 = c0_5_fwy + (lift0x*t53) - (lift0z*t54);
+        const cart4_real g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t54);
+        const cart4_real g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp) - u_tau_rp;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t55 = -c0_1_hy;
-        const real_t t56 = -c0_5_hz;
-        const real_t t57 = -c0_3_hx;
-        const real_t t58 = -rl_Py;
-        const real_t t59 = -p_d;
-        const real_t t60 = -rr_Py;
-        const real_t t61 = -fl_Py;
-        const real_t t62 = -fr_Py;
-        const real_t out0_ = pc_35;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = c0_5_hz;
-        const real_t out5_ = t55;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = w5_0vx;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = pc_35;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = t56;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = c0_3_hx;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = pc_35;
-        const real_t out25_ = c0_1_hy;
-        const real_t out26_ = t57;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = w5_0vz;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = t56;
-        const real_t out35_ = c0_1_hy;
-        const real_t out36_ = c0_1_I00;
-        const real_t out37_ = c0_3_I01;
-        const real_t out38_ = c0_5_I02;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = 0.0;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = c0_5_hz;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = t57;
-        const real_t out47_ = c0_3_I01;
-        const real_t out48_ = c0_1_I11;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = p_Iwa;
-        const real_t out51_ = p_Iwa;
-        const real_t out52_ = p_Iwa;
-        const real_t out53_ = p_Iwa;
-        const real_t out54_ = w5_0wy;
-        const real_t out55_ = t55;
-        const real_t out56_ = c0_3_hx;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = c0_5_I02;
-        const real_t out59_ = 0.0;
-        const real_t out60_ = c0_1_I22;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = 0.0;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = p_Iwa;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = p_Iwa;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = 0.0;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = p_Iwa;
-        const real_t out82_ = 0.0;
-        const real_t out83_ = 0.0;
-        const real_t out84_ = p_Iwa;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = 0.0;
-        const real_t out89_ = 0.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = 0.0;
-        const real_t out92_ = p_Iwa;
-        const real_t out93_ = 0.0;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = p_Iwa;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = 0.0;
-        const real_t out100_ = 0.0;
-        const real_t out101_ = 0.0;
-        const real_t out102_ = 0.0;
-        const real_t out103_ = p_Iwa;
-        const real_t out104_ = 0.0;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = 0.0;
-        const real_t out107_ = 0.0;
-        const real_t out108_ = p_Iwa;
-        const real_t out109_ = 0.0;
-        const real_t out110_ = w5_0vx;
-        const real_t out111_ = 0.0;
-        const real_t out112_ = w5_0vz;
-        const real_t out113_ = 0.0;
-        const real_t out114_ = w5_0wy;
-        const real_t out115_ = 0.0;
-        const real_t out116_ = 0.0;
-        const real_t out117_ = 0.0;
-        const real_t out118_ = 0.0;
-        const real_t out119_ = 0.0;
-        const real_t out120_ = b5_I22;
-        const real_t out121_ = g0;
-        const real_t out122_ = g1;
-        const real_t out123_ = g2;
-        const real_t out124_ = g3;
-        const real_t out125_ = g4;
-        const real_t out126_ = g5;
-        const real_t out127_ = -u_tau_rRL;
-        const real_t out128_ = -u_tau_rRR;
-        const real_t out129_ = -u_tau_rFL;
-        const real_t out130_ = -u_tau_rFR;
-        const real_t out131_ = g10;
-        const real_t out132_ = 1.0;
-        const real_t out133_ = 0.0;
-        const real_t out134_ = 0.0;
-        const real_t out135_ = 0.0;
-        const real_t out136_ = t58;
-        const real_t out137_ = t59;
-        const real_t out138_ = t58;
-        const real_t out139_ = 0.0;
-        const real_t out140_ = 0.0;
-        const real_t out141_ = 0.0;
-        const real_t out142_ = 0.0;
-        const real_t out143_ = 0.0;
-        const real_t out144_ = 0.0;
-        const real_t out145_ = -1.0;
-        const real_t out146_ = t59;
-        const real_t out147_ = rl_Px;
-        const real_t out148_ = 0.0;
-        const real_t out149_ = rl_Px;
-        const real_t out150_ = 0.0;
-        const real_t out151_ = 0.0;
-        const real_t out152_ = 0.0;
-        const real_t out153_ = 0.0;
-        const real_t out154_ = 0.0;
-        const real_t out155_ = 1.0;
-        const real_t out156_ = 0.0;
-        const real_t out157_ = rl_Py;
-        const real_t out158_ = 0.0;
-        const real_t out159_ = rl_Px;
-        const real_t out160_ = 0.0;
-        const real_t out161_ = 0.0;
-        const real_t out162_ = 0.0;
-        const real_t out163_ = 0.0;
-        const real_t out164_ = 0.0;
-        const real_t out165_ = 1.0;
-        const real_t out166_ = 0.0;
-        const real_t out167_ = 0.0;
-        const real_t out168_ = 0.0;
-        const real_t out169_ = t60;
-        const real_t out170_ = p_d;
-        const real_t out171_ = 0.0;
-        const real_t out172_ = t60;
-        const real_t out173_ = 0.0;
-        const real_t out174_ = 0.0;
-        const real_t out175_ = 0.0;
-        const real_t out176_ = 0.0;
-        const real_t out177_ = 0.0;
-        const real_t out178_ = -1.0;
-        const real_t out179_ = p_d;
-        const real_t out180_ = rr_Px;
-        const real_t out181_ = 0.0;
-        const real_t out182_ = 0.0;
-        const real_t out183_ = rr_Px;
-        const real_t out184_ = 0.0;
-        const real_t out185_ = 0.0;
-        const real_t out186_ = 0.0;
-        const real_t out187_ = 1.0;
-        const real_t out188_ = 0.0;
-        const real_t out189_ = 0.0;
-        const real_t out190_ = 0.0;
-        const real_t out191_ = t61;
-        const real_t out192_ = t59;
-        const real_t out193_ = 0.0;
-        const real_t out194_ = 0.0;
-        const real_t out195_ = t61;
-        const real_t out196_ = 0.0;
-        const real_t out197_ = 0.0;
-        const real_t out198_ = 0.0;
-        const real_t out199_ = 0.0;
-        const real_t out200_ = -1.0;
-        const real_t out201_ = t59;
-        const real_t out202_ = fl_C1_4;
-        const real_t out203_ = 0.0;
-        const real_t out204_ = 0.0;
-        const real_t out205_ = 0.0;
-        const real_t out206_ = fl_Px;
-        const real_t out207_ = 0.0;
-        const real_t out208_ = 0.0;
-        const real_t out209_ = 0.0;
-        const real_t out210_ = 1.0;
-        const real_t out211_ = 0.0;
-        const real_t out212_ = fl_Py;
-        const real_t out213_ = 0.0;
-        const real_t out214_ = fl_C2_5;
-        const real_t out215_ = 0.0;
-        const real_t out216_ = 0.0;
-        const real_t out217_ = 0.0;
-        const real_t out218_ = 0.0;
-        const real_t out219_ = 0.0;
-        const real_t out220_ = 1.0;
-        const real_t out221_ = 0.0;
-        const real_t out222_ = 0.0;
-        const real_t out223_ = 0.0;
-        const real_t out224_ = t62;
-        const real_t out225_ = p_d;
-        const real_t out226_ = 0.0;
-        const real_t out227_ = 0.0;
-        const real_t out228_ = 0.0;
-        const real_t out229_ = t62;
-        const real_t out230_ = 0.0;
-        const real_t out231_ = dt_rl_vPx;
-        const real_t out232_ = dt_rl_vPy;
-        const real_t out233_ = dt_rl_vPz;
-        const real_t out234_ = dt_rr_vPx;
-        const real_t out235_ = dt_rr_vPy;
-        const real_t out236_ = dt_fl_vPx;
-        const real_t out237_ = dt_fl_vPy;
-        const real_t out238_ = dt_fl_vPz;
-        const real_t out239_ = dt_fr_vPx;
-        const real_t out240_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out241_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out242_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out243_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out244_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);
-        const real_t out245_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-        const real_t out246_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
-        const real_t out247_ = x_rRLdot;
-        const real_t out248_ = x_rRRdot;
-        const real_t out249_ = x_rFLdot;
-        const real_t out250_ = x_rFRdot;
-        const real_t out251_ = x_rpdot;
+        const cart4_real half_Omega0x = (0.5)*x_Omega0x;
+        const cart4_real half_Omega0y = (0.5)*x_Omega0y;
+        const cart4_real half_Omega0z = (0.5)*x_Omega0z;
+        const cart4_real t55 = -c0_1_hy;
+        const cart4_real t56 = -c0_5_hz;
+        const cart4_real t57 = -c0_3_hx;
+        const cart4_real t58 = -rl_Py;
+        const cart4_real t59 = -p_d;
+        const cart4_real t60 = -rr_Py;
+        const cart4_real t61 = -fl_Py;
+        const cart4_real t62 = -fr_Py;
+        const cart4_real out0_ = pc_35;
+        const cart4_real out1_ = 0.0;
+        const cart4_real out2_ = 0.0;
+        const cart4_real out3_ = 0.0;
+        const cart4_real out4_ = c0_5_hz;
+        const cart4_real out5_ = t55;
+        const cart4_real out6_ = 0.0;
+        const cart4_real out7_ = 0.0;
+        const cart4_real out8_ = 0.0;
+        const cart4_real out9_ = 0.0;
+        const cart4_real out10_ = w5_0vx;
+        const cart4_real out11_ = 0.0;
+        const cart4_real out12_ = pc_35;
+        const cart4_real out13_ = 0.0;
+        const cart4_real out14_ = t56;
+        const cart4_real out15_ = 0.0;
+        const cart4_real out16_ = c0_3_hx;
+        const cart4_real out17_ = 0.0;
+        const cart4_real out18_ = 0.0;
+        const cart4_real out19_ = 0.0;
+        const cart4_real out20_ = 0.0;
+        const cart4_real out21_ = 0.0;
+        const cart4_real out22_ = 0.0;
+        const cart4_real out23_ = 0.0;
+        const cart4_real out24_ = pc_35;
+        const cart4_real out25_ = c0_1_hy;
+        const cart4_real out26_ = t57;
+        const cart4_real out27_ = 0.0;
+        const cart4_real out28_ = 0.0;
+        const cart4_real out29_ = 0.0;
+        const cart4_real out30_ = 0.0;
+        const cart4_real out31_ = 0.0;
+        const cart4_real out32_ = w5_0vz;
+        const cart4_real out33_ = 0.0;
+        const cart4_real out34_ = t56;
+        const cart4_real out35_ = c0_1_hy;
+        const cart4_real out36_ = c0_1_I00;
+        const cart4_real out37_ = c0_3_I01;
+        const cart4_real out38_ = c0_5_I02;
+        const cart4_real out39_ = 0.0;
+        const cart4_real out40_ = 0.0;
+        const cart4_real out41_ = 0.0;
+        const cart4_real out42_ = 0.0;
+        const cart4_real out43_ = 0.0;
+        const cart4_real out44_ = c0_5_hz;
+        const cart4_real out45_ = 0.0;
+        const cart4_real out46_ = t57;
+        const cart4_real out47_ = c0_3_I01;
+        const cart4_real out48_ = c0_1_I11;
+        const cart4_real out49_ = 0.0;
+        const cart4_real out50_ = p_Iwa;
+        const cart4_real out51_ = p_Iwa;
+        const cart4_real out52_ = p_Iwa;
+        const cart4_real out53_ = p_Iwa;
+        const cart4_real out54_ = w5_0wy;
+        const cart4_real out55_ = t55;
+        const cart4_real out56_ = c0_3_hx;
+        const cart4_real out57_ = 0.0;
+        const cart4_real out58_ = c0_5_I02;
+        const cart4_real out59_ = 0.0;
+        const cart4_real out60_ = c0_1_I22;
+        const cart4_real out61_ = 0.0;
+        const cart4_real out62_ = 0.0;
+        const cart4_real out63_ = 0.0;
+        const cart4_real out64_ = 0.0;
+        const cart4_real out65_ = 0.0;
+        const cart4_real out66_ = 0.0;
+        const cart4_real out67_ = 0.0;
+        const cart4_real out68_ = 0.0;
+        const cart4_real out69_ = 0.0;
+        const cart4_real out70_ = p_Iwa;
+        const cart4_real out71_ = 0.0;
+        const cart4_real out72_ = p_Iwa;
+        const cart4_real out73_ = 0.0;
+        const cart4_real out74_ = 0.0;
+        const cart4_real out75_ = 0.0;
+        const cart4_real out76_ = 0.0;
+        const cart4_real out77_ = 0.0;
+        const cart4_real out78_ = 0.0;
+        const cart4_real out79_ = 0.0;
+        const cart4_real out80_ = 0.0;
+        const cart4_real out81_ = p_Iwa;
+        const cart4_real out82_ = 0.0;
+        const cart4_real out83_ = 0.0;
+        const cart4_real out84_ = p_Iwa;
+        const cart4_real out85_ = 0.0;
+        const cart4_real out86_ = 0.0;
+        const cart4_real out87_ = 0.0;
+        const cart4_real out88_ = 0.0;
+        const cart4_real out89_ = 0.0;
+        const cart4_real out90_ = 0.0;
+        const cart4_real out91_ = 0.0;
+        const cart4_real out92_ = p_Iwa;
+        const cart4_real out93_ = 0.0;
+        const cart4_real out94_ = 0.0;
+        const cart4_real out95_ = 0.0;
+        const cart4_real out96_ = p_Iwa;
+        const cart4_real out97_ = 0.0;
+        const cart4_real out98_ = 0.0;
+        const cart4_real out99_ = 0.0;
+        const cart4_real out100_ = 0.0;
+        const cart4_real out101_ = 0.0;
+        const cart4_real out102_ = 0.0;
+        const cart4_real out103_ = p_Iwa;
+        const cart4_real out104_ = 0.0;
+        const cart4_real out105_ = 0.0;
+        const cart4_real out106_ = 0.0;
+        const cart4_real out107_ = 0.0;
+        const cart4_real out108_ = p_Iwa;
+        const cart4_real out109_ = 0.0;
+        const cart4_real out110_ = w5_0vx;
+        const cart4_real out111_ = 0.0;
+        const cart4_real out112_ = w5_0vz;
+        const cart4_real out113_ = 0.0;
+        const cart4_real out114_ = w5_0wy;
+        const cart4_real out115_ = 0.0;
+        const cart4_real out116_ = 0.0;
+        const cart4_real out117_ = 0.0;
+        const cart4_real out118_ = 0.0;
+        const cart4_real out119_ = 0.0;
+        const cart4_real out120_ = b5_I22;
+        const cart4_real out121_ = g0;
+        const cart4_real out122_ = g1;
+        const cart4_real out123_ = g2;
+        const cart4_real out124_ = g3;
+        const cart4_real out125_ = g4;
+        const cart4_real out126_ = g5;
+        const cart4_real out127_ = -u_tau_rRL;
+        const cart4_real out128_ = -u_tau_rRR;
+        const cart4_real out129_ = -u_tau_rFL;
+        const cart4_real out130_ = -u_tau_rFR;
+        const cart4_real out131_ = g10;
+        const cart4_real out132_ = 1.0;
+        const cart4_real out133_ = 0.0;
+        const cart4_real out134_ = 0.0;
+        const cart4_real out135_ = 0.0;
+        const cart4_real out136_ = t58;
+        const cart4_real out137_ = t59;
+        const cart4_real out138_ = t58;
+        const cart4_real out139_ = 0.0;
+        const cart4_real out140_ = 0.0;
+        const cart4_real out141_ = 0.0;
+        const cart4_real out142_ = 0.0;
+        const cart4_real out143_ = 0.0;
+        const cart4_real out144_ = 0.0;
+        const cart4_real out145_ = -1.0;
+        const cart4_real out146_ = t59;
+        const cart4_real out147_ = rl_Px;
+        const cart4_real out148_ = 0.0;
+        const cart4_real out149_ = rl_Px;
+        const cart4_real out150_ = 0.0;
+        const cart4_real out151_ = 0.0;
+        const cart4_real out152_ = 0.0;
+        const cart4_real out153_ = 0.0;
+        const cart4_real out154_ = 0.0;
+        const cart4_real out155_ = 1.0;
+        const cart4_real out156_ = 0.0;
+        const cart4_real out157_ = rl_Py;
+        const cart4_real out158_ = 0.0;
+        const cart4_real out159_ = rl_Px;
+        const cart4_real out160_ = 0.0;
+        const cart4_real out161_ = 0.0;
+        const cart4_real out162_ = 0.0;
+        const cart4_real out163_ = 0.0;
+        const cart4_real out164_ = 0.0;
+        const cart4_real out165_ = 1.0;
+        const cart4_real out166_ = 0.0;
+        const cart4_real out167_ = 0.0;
+        const cart4_real out168_ = 0.0;
+        const cart4_real out169_ = t60;
+        const cart4_real out170_ = p_d;
+        const cart4_real out171_ = 0.0;
+        const cart4_real out172_ = t60;
+        const cart4_real out173_ = 0.0;
+        const cart4_real out174_ = 0.0;
+        const cart4_real out175_ = 0.0;
+        const cart4_real out176_ = 0.0;
+        const cart4_real out177_ = 0.0;
+        const cart4_real out178_ = -1.0;
+        const cart4_real out179_ = p_d;
+        const cart4_real out180_ = rr_Px;
+        const cart4_real out181_ = 0.0;
+        const cart4_real out182_ = 0.0;
+        const cart4_real out183_ = rr_Px;
+        const cart4_real out184_ = 0.0;
+        const cart4_real out185_ = 0.0;
+        const cart4_real out186_ = 0.0;
+        const cart4_real out187_ = 1.0;
+        const cart4_real out188_ = 0.0;
+        const cart4_real out189_ = 0.0;
+        const cart4_real out190_ = 0.0;
+        const cart4_real out191_ = t61;
+        const cart4_real out192_ = t59;
+        const cart4_real out193_ = 0.0;
+        const cart4_real out194_ = 0.0;
+        const cart4_real out195_ = t61;
+        const cart4_real out196_ = 0.0;
+        const cart4_real out197_ = 0.0;
+        const cart4_real out198_ = 0.0;
+        const cart4_real out199_ = 0.0;
+        const cart4_real out200_ = -1.0;
+        const cart4_real out201_ = t59;
+        const cart4_real out202_ = fl_C1_4;
+        const cart4_real out203_ = 0.0;
+        const cart4_real out204_ = 0.0;
+        const cart4_real out205_ = 0.0;
+        const cart4_real out206_ = fl_Px;
+        const cart4_real out207_ = 0.0;
+        const cart4_real out208_ = 0.0;
+        const cart4_real out209_ = 0.0;
+        const cart4_real out210_ = 1.0;
+        const cart4_real out211_ = 0.0;
+        const cart4_real out212_ = fl_Py;
+        const cart4_real out213_ = 0.0;
+        const cart4_real out214_ = fl_C2_5;
+        const cart4_real out215_ = 0.0;
+        const cart4_real out216_ = 0.0;
+        const cart4_real out217_ = 0.0;
+        const cart4_real out218_ = 0.0;
+        const cart4_real out219_ = 0.0;
+        const cart4_real out220_ = 1.0;
+        const cart4_real out221_ = 0.0;
+        const cart4_real out222_ = 0.0;
+        const cart4_real out223_ = 0.0;
+        const cart4_real out224_ = t62;
+        const cart4_real out225_ = p_d;
+        const cart4_real out226_ = 0.0;
+        const cart4_real out227_ = 0.0;
+        const cart4_real out228_ = 0.0;
+        const cart4_real out229_ = t62;
+        const cart4_real out230_ = 0.0;
+        const cart4_real out231_ = dt_rl_vPx;
+        const cart4_real out232_ = dt_rl_vPy;
+        const cart4_real out233_ = dt_rl_vPz;
+        const cart4_real out234_ = dt_rr_vPx;
+        const cart4_real out235_ = dt_rr_vPy;
+        const cart4_real out236_ = dt_fl_vPx;
+        const cart4_real out237_ = dt_fl_vPy;
+        const cart4_real out238_ = dt_fl_vPz;
+        const cart4_real out239_ = dt_fr_vPx;
+        const cart4_real out240_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const cart4_real out241_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const cart4_real out242_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const cart4_real out243_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const cart4_real out244_ = (x_V0x*t13) + (x_V0y*t15) + (x_V0z*t16);
+        const cart4_real out245_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t14)) + (x_V0y*(-t12 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const cart4_real out246_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const cart4_real out247_ = x_rRLdot;
+        const cart4_real out248_ = x_rRRdot;
+        const cart4_real out249_ = x_rFLdot;
+        const cart4_real out250_ = x_rFRdot;
+        const cart4_real out251_ = x_rpdot;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -3048,12 +3046,12 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 7 before CSE, 7 after. */
-static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t T[CART4_NLAMBDA * CART4_ND])
+static int cart4_multiplier_map(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real T[CART4_NLAMBDA * CART4_ND])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -3061,119 +3059,119 @@ static int cart4_multiplier_map(const real_t x[CART4_NX], const real_t pw[CART4_
     int st_ = CART4_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 1.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = -1.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 1.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = 0.0;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = 0.0;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = 0.0;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = -1.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = 0.0;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = 1.0;
-        const real_t out60_ = 0.0;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = 0.0;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = 1.0;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = 0.0;
-        const real_t out78_ = -1.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = 0.0;
-        const real_t out83_ = 0.0;
-        const real_t out84_ = 0.0;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = 0.0;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = 0.0;
-        const real_t out89_ = 1.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = 0.0;
-        const real_t out92_ = 0.0;
-        const real_t out93_ = 0.0;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = 0.0;
-        const real_t out100_ = 0.0;
-        const real_t out101_ = 0.0;
-        const real_t out102_ = 0.0;
-        const real_t out103_ = 0.0;
-        const real_t out104_ = 0.0;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = 0.0;
-        const real_t out107_ = 0.0;
+        const cart4_real out0_ = 1.0;
+        const cart4_real out1_ = 0.0;
+        const cart4_real out2_ = 0.0;
+        const cart4_real out3_ = 0.0;
+        const cart4_real out4_ = 0.0;
+        const cart4_real out5_ = 0.0;
+        const cart4_real out6_ = 0.0;
+        const cart4_real out7_ = 0.0;
+        const cart4_real out8_ = 0.0;
+        const cart4_real out9_ = 0.0;
+        const cart4_real out10_ = 0.0;
+        const cart4_real out11_ = 1.0;
+        const cart4_real out12_ = 0.0;
+        const cart4_real out13_ = 0.0;
+        const cart4_real out14_ = 0.0;
+        const cart4_real out15_ = 0.0;
+        const cart4_real out16_ = 0.0;
+        const cart4_real out17_ = 0.0;
+        const cart4_real out18_ = 0.0;
+        const cart4_real out19_ = -1.0;
+        const cart4_real out20_ = 0.0;
+        const cart4_real out21_ = 0.0;
+        const cart4_real out22_ = 0.0;
+        const cart4_real out23_ = 0.0;
+        const cart4_real out24_ = 0.0;
+        const cart4_real out25_ = 0.0;
+        const cart4_real out26_ = 0.0;
+        const cart4_real out27_ = 0.0;
+        const cart4_real out28_ = 0.0;
+        const cart4_real out29_ = 0.0;
+        const cart4_real out30_ = 1.0;
+        const cart4_real out31_ = 0.0;
+        const cart4_real out32_ = 0.0;
+        const cart4_real out33_ = 0.0;
+        const cart4_real out34_ = 0.0;
+        const cart4_real out35_ = 0.0;
+        const cart4_real out36_ = 0.0;
+        const cart4_real out37_ = 0.0;
+        const cart4_real out38_ = 0.0;
+        const cart4_real out39_ = 0.0;
+        const cart4_real out40_ = 0.0;
+        const cart4_real out41_ = 0.0;
+        const cart4_real out42_ = 0.0;
+        const cart4_real out43_ = 0.0;
+        const cart4_real out44_ = 0.0;
+        const cart4_real out45_ = 0.0;
+        const cart4_real out46_ = 0.0;
+        const cart4_real out47_ = 0.0;
+        const cart4_real out48_ = 0.0;
+        const cart4_real out49_ = -1.0;
+        const cart4_real out50_ = 0.0;
+        const cart4_real out51_ = 0.0;
+        const cart4_real out52_ = 0.0;
+        const cart4_real out53_ = 0.0;
+        const cart4_real out54_ = 0.0;
+        const cart4_real out55_ = 0.0;
+        const cart4_real out56_ = 0.0;
+        const cart4_real out57_ = 0.0;
+        const cart4_real out58_ = 0.0;
+        const cart4_real out59_ = 1.0;
+        const cart4_real out60_ = 0.0;
+        const cart4_real out61_ = 0.0;
+        const cart4_real out62_ = 0.0;
+        const cart4_real out63_ = 0.0;
+        const cart4_real out64_ = 0.0;
+        const cart4_real out65_ = 0.0;
+        const cart4_real out66_ = 0.0;
+        const cart4_real out67_ = 0.0;
+        const cart4_real out68_ = 0.0;
+        const cart4_real out69_ = 0.0;
+        const cart4_real out70_ = 1.0;
+        const cart4_real out71_ = 0.0;
+        const cart4_real out72_ = 0.0;
+        const cart4_real out73_ = 0.0;
+        const cart4_real out74_ = 0.0;
+        const cart4_real out75_ = 0.0;
+        const cart4_real out76_ = 0.0;
+        const cart4_real out77_ = 0.0;
+        const cart4_real out78_ = -1.0;
+        const cart4_real out79_ = 0.0;
+        const cart4_real out80_ = 0.0;
+        const cart4_real out81_ = 0.0;
+        const cart4_real out82_ = 0.0;
+        const cart4_real out83_ = 0.0;
+        const cart4_real out84_ = 0.0;
+        const cart4_real out85_ = 0.0;
+        const cart4_real out86_ = 0.0;
+        const cart4_real out87_ = 0.0;
+        const cart4_real out88_ = 0.0;
+        const cart4_real out89_ = 1.0;
+        const cart4_real out90_ = 0.0;
+        const cart4_real out91_ = 0.0;
+        const cart4_real out92_ = 0.0;
+        const cart4_real out93_ = 0.0;
+        const cart4_real out94_ = 0.0;
+        const cart4_real out95_ = 0.0;
+        const cart4_real out96_ = 0.0;
+        const cart4_real out97_ = 0.0;
+        const cart4_real out98_ = 0.0;
+        const cart4_real out99_ = 0.0;
+        const cart4_real out100_ = 0.0;
+        const cart4_real out101_ = 0.0;
+        const cart4_real out102_ = 0.0;
+        const cart4_real out103_ = 0.0;
+        const cart4_real out104_ = 0.0;
+        const cart4_real out105_ = 0.0;
+        const cart4_real out106_ = 0.0;
+        const cart4_real out107_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -3302,205 +3300,205 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): cart4_velocity_completion, which computes it with the rest, unwanted here. */
-int cart4_input_map(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t B[CART4_NV * CART4_NIN])
+int cart4_input_map(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real B[CART4_NV * CART4_NIN])
 {
-    real_t vD_[CART4_ND];     /* computed on the way, not returned */
+    cart4_real vD_[CART4_ND];     /* computed on the way, not returned */
     return cart4_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 241 before CSE, 212 after. */
-int cart4_mass_matrix(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t M[CART4_NV * CART4_NV])
+int cart4_mass_matrix(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real M[CART4_NV * CART4_NV])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_rp = x[CART4_X_RP];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
-    const real_t p_Iwa = pw[CART4_PW_P_IWA];
-    const real_t p_Ip = pw[CART4_PW_P_IP];
-    const real_t b5_hy = pw[CART4_PW_B5_HY];
-    const real_t b5_I00 = pw[CART4_PW_B5_I00];
-    const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
-    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
-    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
-    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
-    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
-    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
-    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
-    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
-    const real_t pc_19 = pw[CART4_PW_PC_19];
-    const real_t pc_20 = pw[CART4_PW_PC_20];
-    const real_t pc_21 = pw[CART4_PW_PC_21];
-    const real_t pc_22 = pw[CART4_PW_PC_22];
-    const real_t pc_23 = pw[CART4_PW_PC_23];
-    const real_t pc_24 = pw[CART4_PW_PC_24];
-    const real_t pc_25 = pw[CART4_PW_PC_25];
-    const real_t pc_26 = pw[CART4_PW_PC_26];
-    const real_t pc_27 = pw[CART4_PW_PC_27];
-    const real_t pc_28 = pw[CART4_PW_PC_28];
-    const real_t pc_29 = pw[CART4_PW_PC_29];
-    const real_t pc_30 = pw[CART4_PW_PC_30];
-    const real_t pc_31 = pw[CART4_PW_PC_31];
-    const real_t pc_32 = pw[CART4_PW_PC_32];
-    const real_t pc_33 = pw[CART4_PW_PC_33];
-    const real_t pc_34 = pw[CART4_PW_PC_34];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_rp = x[CART4_X_RP];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
+    const cart4_real p_Iwa = pw[CART4_PW_P_IWA];
+    const cart4_real p_Ip = pw[CART4_PW_P_IP];
+    const cart4_real b5_hy = pw[CART4_PW_B5_HY];
+    const cart4_real b5_I00 = pw[CART4_PW_B5_I00];
+    const cart4_real b5_I22 = pw[CART4_PW_B5_I22];
+    const cart4_real c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const cart4_real c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const cart4_real lu_row0 = pw[CART4_PW_LU_ROW0];
+    const cart4_real lu_row2 = pw[CART4_PW_LU_ROW2];
+    const cart4_real lu_row3 = pw[CART4_PW_LU_ROW3];
+    const cart4_real lu_row4 = pw[CART4_PW_LU_ROW4];
+    const cart4_real lu_row5 = pw[CART4_PW_LU_ROW5];
+    const cart4_real lu_row7 = pw[CART4_PW_LU_ROW7];
+    const cart4_real lu_row8 = pw[CART4_PW_LU_ROW8];
+    const cart4_real pc_19 = pw[CART4_PW_PC_19];
+    const cart4_real pc_20 = pw[CART4_PW_PC_20];
+    const cart4_real pc_21 = pw[CART4_PW_PC_21];
+    const cart4_real pc_22 = pw[CART4_PW_PC_22];
+    const cart4_real pc_23 = pw[CART4_PW_PC_23];
+    const cart4_real pc_24 = pw[CART4_PW_PC_24];
+    const cart4_real pc_25 = pw[CART4_PW_PC_25];
+    const cart4_real pc_26 = pw[CART4_PW_PC_26];
+    const cart4_real pc_27 = pw[CART4_PW_PC_27];
+    const cart4_real pc_28 = pw[CART4_PW_PC_28];
+    const cart4_real pc_29 = pw[CART4_PW_PC_29];
+    const cart4_real pc_30 = pw[CART4_PW_PC_30];
+    const cart4_real pc_31 = pw[CART4_PW_PC_31];
+    const cart4_real pc_32 = pw[CART4_PW_PC_32];
+    const cart4_real pc_33 = pw[CART4_PW_PC_33];
+    const cart4_real pc_34 = pw[CART4_PW_PC_34];
+    const cart4_real pc_35 = pw[CART4_PW_PC_35];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const cart4_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const cart4_real t0 = (x_quat_x*x_quat_x);
+        const cart4_real t1 = (x_quat_y*x_quat_y);
+        const cart4_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c5 = CART4_COS(x_rp);
-        const real_t s5 = CART4_SIN(x_rp);
-        const real_t t2 = b5_hy*c5;
-        const real_t t3 = b5_hy*s5;
+        const cart4_real c5 = CART4_COS(x_rp);
+        const cart4_real s5 = CART4_SIN(x_rp);
+        const cart4_real t2 = b5_hy*c5;
+        const cart4_real t3 = b5_hy*s5;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_5_hx = pc_21 - t3;
-        const real_t c0_5_hz = pc_22 - t2;
-        const real_t t4 = c5*pc_23;
-        const real_t t5 = (s5*s5);
-        const real_t t6 = (c5*c5);
-        const real_t c0_5_I00 = (p_Ip*t5) + (b5_I00*t6) + pc_24 + t4;
-        const real_t t7 = c5*s5;
-        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t7*(p_Ip - b5_I00));
-        const real_t t8 = pc_28*s5;
-        const real_t c0_5_I11 = pc_29 + t4 + t8;
-        const real_t c0_5_I22 = (p_Ip*t6) + (b5_I00*t5) + pc_30 + t8;
-        const real_t c0_4_hx = c0_5_hx + pc_31;
-        const real_t c0_4_I00 = c0_5_I00 + pc_32;
-        const real_t c0_4_I11 = c0_5_I11 + pc_33;
-        const real_t c0_4_I22 = c0_5_I22 + pc_34;
-        const real_t c0_3_hx = c0_4_hx + pc_31;
-        const real_t c0_3_I00 = c0_4_I00 + pc_32;
-        const real_t c0_3_I11 = c0_4_I11 + pc_33;
-        const real_t c0_3_I22 = c0_4_I22 + pc_34;
-        const real_t c0_2_I00 = c0_3_I00 + pc_32;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_2_I22 = c0_3_I22 + pc_32;
-        const real_t c0_1_I00 = c0_2_I00 + pc_32;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        const real_t c0_1_I22 = c0_2_I22 + pc_32;
+        const cart4_real c0_5_hx = pc_21 - t3;
+        const cart4_real c0_5_hz = pc_22 - t2;
+        const cart4_real t4 = c5*pc_23;
+        const cart4_real t5 = (s5*s5);
+        const cart4_real t6 = (c5*c5);
+        const cart4_real c0_5_I00 = (p_Ip*t5) + (b5_I00*t6) + pc_24 + t4;
+        const cart4_real t7 = c5*s5;
+        const cart4_real c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t7*(p_Ip - b5_I00));
+        const cart4_real t8 = pc_28*s5;
+        const cart4_real c0_5_I11 = pc_29 + t4 + t8;
+        const cart4_real c0_5_I22 = (p_Ip*t6) + (b5_I00*t5) + pc_30 + t8;
+        const cart4_real c0_4_hx = c0_5_hx + pc_31;
+        const cart4_real c0_4_I00 = c0_5_I00 + pc_32;
+        const cart4_real c0_4_I11 = c0_5_I11 + pc_33;
+        const cart4_real c0_4_I22 = c0_5_I22 + pc_34;
+        const cart4_real c0_3_hx = c0_4_hx + pc_31;
+        const cart4_real c0_3_I00 = c0_4_I00 + pc_32;
+        const cart4_real c0_3_I11 = c0_4_I11 + pc_33;
+        const cart4_real c0_3_I22 = c0_4_I22 + pc_34;
+        const cart4_real c0_2_I00 = c0_3_I00 + pc_32;
+        const cart4_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const cart4_real c0_2_I22 = c0_3_I22 + pc_32;
+        const cart4_real c0_1_I00 = c0_2_I00 + pc_32;
+        const cart4_real c0_1_I11 = p_Iwa + c0_2_I11;
+        const cart4_real c0_1_I22 = c0_2_I22 + pc_32;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w5_0vx = -t2;
-        const real_t w5_0vz = t3;
-        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
-        const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real w5_0vx = -t2;
+        const cart4_real w5_0vz = t3;
+        const cart4_real w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
+        const cart4_real t9 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t9;
+        const cart4_real rl_d2 = t9;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t9;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t9;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t9;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t9;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t9;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t9;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Py = fr_k*up0_z;
         if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t t10 = fl_Px + p_wb;
+        const cart4_real t10 = fl_Px + p_wb;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t10;
-        const real_t fl_C2_5 = t10;
+        const cart4_real fl_C1_4 = t10;
+        const cart4_real fl_C2_5 = t10;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = -1.0/fr_Py;
-        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+        const cart4_real lu_inv0 = -1.0/fr_Py;
+        const cart4_real lu_a3_3_1 = fl_C2_5 - rl_Px;
         if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_a3_8_1 = fl_Py - rl_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L6_2 = lu_inv2*rl_Px;
-        const real_t lu_a6_3_2 = p_d*lu_L6_2;
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t t11 = p_d*lu_inv3;
-        const real_t lu_L4_3 = t11;
-        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-        const real_t lu_L5_3 = -t11;
-        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
-        const real_t lu_inv4 = -1.0/rr_Py;
-        const real_t lu_L8_4 = lu_inv4*rr_Px;
-        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
-        const real_t lu_inv5 = -1.0/fl_Py;
-        const real_t lu_L7_5 = fl_Px*lu_inv5;
-        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+        const cart4_real lu_a3_8_1 = fl_Py - rl_Py;
+        const cart4_real lu_inv2 = -1.0/rl_Py;
+        const cart4_real lu_L6_2 = lu_inv2*rl_Px;
+        const cart4_real lu_a6_3_2 = p_d*lu_L6_2;
+        const cart4_real lu_inv3 = (1.0/lu_a3_3_1);
+        const cart4_real t11 = p_d*lu_inv3;
+        const cart4_real lu_L4_3 = t11;
+        const cart4_real lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+        const cart4_real lu_L5_3 = -t11;
+        const cart4_real lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+        const cart4_real lu_L6_3 = lu_a6_3_2*lu_inv3;
+        const cart4_real lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+        const cart4_real lu_inv4 = -1.0/rr_Py;
+        const cart4_real lu_L8_4 = lu_inv4*rr_Px;
+        const cart4_real lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+        const cart4_real lu_inv5 = -1.0/fl_Py;
+        const cart4_real lu_L7_5 = fl_Px*lu_inv5;
+        const cart4_real lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
         if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
-        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+        const cart4_real lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
+        const cart4_real lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+        const cart4_real lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
         if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv7 = (1.0/lu_a7_7_5);
-        const real_t lu_inv8 = (1.0/lu_a8_8_6);
+        const cart4_real lu_inv7 = (1.0/lu_a7_7_5);
+        const cart4_real lu_inv8 = (1.0/lu_a8_8_6);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-        const real_t H0_z8 = H0_y8*lu_inv8;
-        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
-        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
-        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
-        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
-        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-        const real_t t12 = H0_z3*p_d;
-        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t12 - 1.0));
-        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
-        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t12 - 1.0));
+        const cart4_real H0_y7 = -lu_L6_2 + lu_L7_5;
+        const cart4_real H0_y8 = -lu_L6_2 + lu_L8_4;
+        const cart4_real H0_z8 = H0_y8*lu_inv8;
+        const cart4_real H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+        const cart4_real H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+        const cart4_real H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+        const cart4_real H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
+        const cart4_real H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+        const cart4_real t12 = H0_z3*p_d;
+        const cart4_real H0_z2 = -H0_z7 + (lu_inv2*(t12 - 1.0));
+        const cart4_real H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+        const cart4_real H0_z0 = -H0_z7 + (lu_inv0*(-t12 - 1.0));
         /* M H and F - tau */
-        const real_t MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
-        const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
-        const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
-        const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
-        const real_t t13 = H0_z0*p_Iwa;
-        const real_t t14 = H0_z2*p_Iwa;
-        const real_t t15 = H0_z4*p_Iwa;
-        const real_t t16 = H0_z5*p_Iwa;
-        const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t13 + t14 + t15 + t16;
-        const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
-        const real_t t17 = H0_z7*p_Iwa;
-        const real_t MH6_0 = t14 + t17;
-        const real_t MH7_0 = t15 + t17;
-        const real_t MH8_0 = t16 + t17;
-        const real_t MH9_0 = t13 + t17;
+        const cart4_real MH0_0 = -(H0_z3*c0_1_hy) + (H0_z7*c0_5_hz) + pc_35;
+        const cart4_real MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+        const cart4_real MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+        const cart4_real MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
+        const cart4_real t13 = H0_z0*p_Iwa;
+        const cart4_real t14 = H0_z2*p_Iwa;
+        const cart4_real t15 = H0_z4*p_Iwa;
+        const cart4_real t16 = H0_z5*p_Iwa;
+        const cart4_real MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t13 + t14 + t15 + t16;
+        const cart4_real MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
+        const cart4_real t17 = H0_z7*p_Iwa;
+        const cart4_real MH6_0 = t14 + t17;
+        const cart4_real MH7_0 = t15 + t17;
+        const cart4_real MH8_0 = t16 + t17;
+        const cart4_real MH9_0 = t13 + t17;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
+        const cart4_real Mr0_0 = (H0_z0*MH9_0) + (H0_z1*MH1_0) + (H0_z2*MH6_0) + (H0_z3*MH5_0) + (H0_z4*MH7_0) + (H0_z5*MH8_0) + (H0_z6*MH2_0) + (H0_z7*MH4_0) + (H0_z8*MH3_0) + MH0_0;
         if (!((Mr0_0) > 0.0)) { st_ = CART4_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_1;
-        const real_t out3_ = b5_I22;
+        const cart4_real Mr0_1 = (H0_z6*w5_0vz) + (H0_z7*w5_0wy) + w5_0vx;
+        const cart4_real out0_ = Mr0_0;
+        const cart4_real out1_ = Mr0_1;
+        const cart4_real out2_ = Mr0_1;
+        const cart4_real out3_ = b5_I22;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const cart4_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
         M[1] = out1_;
@@ -3514,382 +3512,382 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 760 before CSE, 542 after. */
-int cart4_bias(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t f[CART4_NV])
+int cart4_bias(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real f[CART4_NV])
 {
-    const real_t x_quat_w = x[CART4_X_QUAT_W];
-    const real_t x_quat_x = x[CART4_X_QUAT_X];
-    const real_t x_quat_y = x[CART4_X_QUAT_Y];
-    const real_t x_quat_z = x[CART4_X_QUAT_Z];
-    const real_t x_rp = x[CART4_X_RP];
-    const real_t x_V0x = x[CART4_X_V0X];
-    const real_t x_rpdot = x[CART4_X_RPDOT];
-    const real_t x_V0y = x[CART4_X_V0Y];
-    const real_t x_V0z = x[CART4_X_V0Z];
-    const real_t x_Omega0x = x[CART4_X_OMEGA0X];
-    const real_t x_Omega0y = x[CART4_X_OMEGA0Y];
-    const real_t x_Omega0z = x[CART4_X_OMEGA0Z];
-    const real_t x_rRLdot = x[CART4_X_RRLDOT];
-    const real_t x_rRRdot = x[CART4_X_RRRDOT];
-    const real_t x_rFLdot = x[CART4_X_RFLDOT];
-    const real_t x_rFRdot = x[CART4_X_RFRDOT];
-    const real_t p_wb = pw[CART4_PW_P_WB];
-    const real_t p_d = pw[CART4_PW_P_D];
-    const real_t p_r = pw[CART4_PW_P_R];
-    const real_t p_Iwa = pw[CART4_PW_P_IWA];
-    const real_t p_xp = pw[CART4_PW_P_XP];
-    const real_t p_zp = pw[CART4_PW_P_ZP];
-    const real_t p_mp = pw[CART4_PW_P_MP];
-    const real_t p_Ip = pw[CART4_PW_P_IP];
-    const real_t p_g = pw[CART4_PW_P_G];
-    const real_t p_kp = pw[CART4_PW_P_KP];
-    const real_t p_cp = pw[CART4_PW_P_CP];
-    const real_t incline_c = pw[CART4_PW_INCLINE_C];
-    const real_t incline_s = pw[CART4_PW_INCLINE_S];
-    const real_t b0_hz = pw[CART4_PW_B0_HZ];
-    const real_t b5_hy = pw[CART4_PW_B5_HY];
-    const real_t b5_I00 = pw[CART4_PW_B5_I00];
-    const real_t b5_I22 = pw[CART4_PW_B5_I22];
-    const real_t b0_4_hx = pw[CART4_PW_B0_4_HX];
-    const real_t b0_4_hy = pw[CART4_PW_B0_4_HY];
-    const real_t c0_3_I01 = pw[CART4_PW_C0_3_I01];
-    const real_t c0_1_hy = pw[CART4_PW_C0_1_HY];
-    const real_t lu_row0 = pw[CART4_PW_LU_ROW0];
-    const real_t lu_row2 = pw[CART4_PW_LU_ROW2];
-    const real_t lu_row3 = pw[CART4_PW_LU_ROW3];
-    const real_t lu_row4 = pw[CART4_PW_LU_ROW4];
-    const real_t lu_row5 = pw[CART4_PW_LU_ROW5];
-    const real_t lu_row7 = pw[CART4_PW_LU_ROW7];
-    const real_t lu_row8 = pw[CART4_PW_LU_ROW8];
-    const real_t pc = pw[CART4_PW_PC];
-    const real_t pc_0 = pw[CART4_PW_PC_0];
-    const real_t pc_1 = pw[CART4_PW_PC_1];
-    const real_t pc_2 = pw[CART4_PW_PC_2];
-    const real_t pc_3 = pw[CART4_PW_PC_3];
-    const real_t pc_4 = pw[CART4_PW_PC_4];
-    const real_t pc_5 = pw[CART4_PW_PC_5];
-    const real_t pc_6 = pw[CART4_PW_PC_6];
-    const real_t pc_7 = pw[CART4_PW_PC_7];
-    const real_t pc_8 = pw[CART4_PW_PC_8];
-    const real_t pc_9 = pw[CART4_PW_PC_9];
-    const real_t pc_10 = pw[CART4_PW_PC_10];
-    const real_t pc_11 = pw[CART4_PW_PC_11];
-    const real_t pc_12 = pw[CART4_PW_PC_12];
-    const real_t pc_13 = pw[CART4_PW_PC_13];
-    const real_t pc_14 = pw[CART4_PW_PC_14];
-    const real_t pc_15 = pw[CART4_PW_PC_15];
-    const real_t pc_16 = pw[CART4_PW_PC_16];
-    const real_t pc_17 = pw[CART4_PW_PC_17];
-    const real_t pc_18 = pw[CART4_PW_PC_18];
-    const real_t pc_19 = pw[CART4_PW_PC_19];
-    const real_t pc_20 = pw[CART4_PW_PC_20];
-    const real_t pc_21 = pw[CART4_PW_PC_21];
-    const real_t pc_22 = pw[CART4_PW_PC_22];
-    const real_t pc_23 = pw[CART4_PW_PC_23];
-    const real_t pc_24 = pw[CART4_PW_PC_24];
-    const real_t pc_25 = pw[CART4_PW_PC_25];
-    const real_t pc_26 = pw[CART4_PW_PC_26];
-    const real_t pc_27 = pw[CART4_PW_PC_27];
-    const real_t pc_28 = pw[CART4_PW_PC_28];
-    const real_t pc_29 = pw[CART4_PW_PC_29];
-    const real_t pc_30 = pw[CART4_PW_PC_30];
-    const real_t pc_31 = pw[CART4_PW_PC_31];
-    const real_t pc_32 = pw[CART4_PW_PC_32];
-    const real_t pc_33 = pw[CART4_PW_PC_33];
-    const real_t pc_34 = pw[CART4_PW_PC_34];
-    const real_t pc_35 = pw[CART4_PW_PC_35];
-    const real_t pc_36 = pw[CART4_PW_PC_36];
-    const real_t pc_37 = pw[CART4_PW_PC_37];
-    const real_t pc_38 = pw[CART4_PW_PC_38];
+    const cart4_real x_quat_w = x[CART4_X_QUAT_W];
+    const cart4_real x_quat_x = x[CART4_X_QUAT_X];
+    const cart4_real x_quat_y = x[CART4_X_QUAT_Y];
+    const cart4_real x_quat_z = x[CART4_X_QUAT_Z];
+    const cart4_real x_rp = x[CART4_X_RP];
+    const cart4_real x_V0x = x[CART4_X_V0X];
+    const cart4_real x_rpdot = x[CART4_X_RPDOT];
+    const cart4_real x_V0y = x[CART4_X_V0Y];
+    const cart4_real x_V0z = x[CART4_X_V0Z];
+    const cart4_real x_Omega0x = x[CART4_X_OMEGA0X];
+    const cart4_real x_Omega0y = x[CART4_X_OMEGA0Y];
+    const cart4_real x_Omega0z = x[CART4_X_OMEGA0Z];
+    const cart4_real x_rRLdot = x[CART4_X_RRLDOT];
+    const cart4_real x_rRRdot = x[CART4_X_RRRDOT];
+    const cart4_real x_rFLdot = x[CART4_X_RFLDOT];
+    const cart4_real x_rFRdot = x[CART4_X_RFRDOT];
+    const cart4_real p_wb = pw[CART4_PW_P_WB];
+    const cart4_real p_d = pw[CART4_PW_P_D];
+    const cart4_real p_r = pw[CART4_PW_P_R];
+    const cart4_real p_Iwa = pw[CART4_PW_P_IWA];
+    const cart4_real p_xp = pw[CART4_PW_P_XP];
+    const cart4_real p_zp = pw[CART4_PW_P_ZP];
+    const cart4_real p_mp = pw[CART4_PW_P_MP];
+    const cart4_real p_Ip = pw[CART4_PW_P_IP];
+    const cart4_real p_g = pw[CART4_PW_P_G];
+    const cart4_real p_kp = pw[CART4_PW_P_KP];
+    const cart4_real p_cp = pw[CART4_PW_P_CP];
+    const cart4_real incline_c = pw[CART4_PW_INCLINE_C];
+    const cart4_real incline_s = pw[CART4_PW_INCLINE_S];
+    const cart4_real b0_hz = pw[CART4_PW_B0_HZ];
+    const cart4_real b5_hy = pw[CART4_PW_B5_HY];
+    const cart4_real b5_I00 = pw[CART4_PW_B5_I00];
+    const cart4_real b5_I22 = pw[CART4_PW_B5_I22];
+    const cart4_real b0_4_hx = pw[CART4_PW_B0_4_HX];
+    const cart4_real b0_4_hy = pw[CART4_PW_B0_4_HY];
+    const cart4_real c0_3_I01 = pw[CART4_PW_C0_3_I01];
+    const cart4_real c0_1_hy = pw[CART4_PW_C0_1_HY];
+    const cart4_real lu_row0 = pw[CART4_PW_LU_ROW0];
+    const cart4_real lu_row2 = pw[CART4_PW_LU_ROW2];
+    const cart4_real lu_row3 = pw[CART4_PW_LU_ROW3];
+    const cart4_real lu_row4 = pw[CART4_PW_LU_ROW4];
+    const cart4_real lu_row5 = pw[CART4_PW_LU_ROW5];
+    const cart4_real lu_row7 = pw[CART4_PW_LU_ROW7];
+    const cart4_real lu_row8 = pw[CART4_PW_LU_ROW8];
+    const cart4_real pc = pw[CART4_PW_PC];
+    const cart4_real pc_0 = pw[CART4_PW_PC_0];
+    const cart4_real pc_1 = pw[CART4_PW_PC_1];
+    const cart4_real pc_2 = pw[CART4_PW_PC_2];
+    const cart4_real pc_3 = pw[CART4_PW_PC_3];
+    const cart4_real pc_4 = pw[CART4_PW_PC_4];
+    const cart4_real pc_5 = pw[CART4_PW_PC_5];
+    const cart4_real pc_6 = pw[CART4_PW_PC_6];
+    const cart4_real pc_7 = pw[CART4_PW_PC_7];
+    const cart4_real pc_8 = pw[CART4_PW_PC_8];
+    const cart4_real pc_9 = pw[CART4_PW_PC_9];
+    const cart4_real pc_10 = pw[CART4_PW_PC_10];
+    const cart4_real pc_11 = pw[CART4_PW_PC_11];
+    const cart4_real pc_12 = pw[CART4_PW_PC_12];
+    const cart4_real pc_13 = pw[CART4_PW_PC_13];
+    const cart4_real pc_14 = pw[CART4_PW_PC_14];
+    const cart4_real pc_15 = pw[CART4_PW_PC_15];
+    const cart4_real pc_16 = pw[CART4_PW_PC_16];
+    const cart4_real pc_17 = pw[CART4_PW_PC_17];
+    const cart4_real pc_18 = pw[CART4_PW_PC_18];
+    const cart4_real pc_19 = pw[CART4_PW_PC_19];
+    const cart4_real pc_20 = pw[CART4_PW_PC_20];
+    const cart4_real pc_21 = pw[CART4_PW_PC_21];
+    const cart4_real pc_22 = pw[CART4_PW_PC_22];
+    const cart4_real pc_23 = pw[CART4_PW_PC_23];
+    const cart4_real pc_24 = pw[CART4_PW_PC_24];
+    const cart4_real pc_25 = pw[CART4_PW_PC_25];
+    const cart4_real pc_26 = pw[CART4_PW_PC_26];
+    const cart4_real pc_27 = pw[CART4_PW_PC_27];
+    const cart4_real pc_28 = pw[CART4_PW_PC_28];
+    const cart4_real pc_29 = pw[CART4_PW_PC_29];
+    const cart4_real pc_30 = pw[CART4_PW_PC_30];
+    const cart4_real pc_31 = pw[CART4_PW_PC_31];
+    const cart4_real pc_32 = pw[CART4_PW_PC_32];
+    const cart4_real pc_33 = pw[CART4_PW_PC_33];
+    const cart4_real pc_34 = pw[CART4_PW_PC_34];
+    const cart4_real pc_35 = pw[CART4_PW_PC_35];
+    const cart4_real pc_36 = pw[CART4_PW_PC_36];
+    const cart4_real pc_37 = pw[CART4_PW_PC_37];
+    const cart4_real pc_38 = pw[CART4_PW_PC_38];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CART4_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
+        const cart4_real t0 = 2.0*x_quat_w;
+        const cart4_real t1 = x_quat_y*t0;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - t1;
-        const real_t t2 = 2.0*x_quat_z;
-        const real_t up0_y = (x_quat_x*t0) + (x_quat_y*t2);
-        const real_t t3 = (x_quat_x*x_quat_x);
-        const real_t t4 = (x_quat_y*x_quat_y);
-        const real_t t5 = (2.0*t4) - 1.0;
-        const real_t up0_z = -(2.0*t3) - t5;
-        const real_t t6 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
+        const cart4_real up0_x = (2.0*x_quat_x*x_quat_z) - t1;
+        const cart4_real t2 = 2.0*x_quat_z;
+        const cart4_real up0_y = (x_quat_x*t0) + (x_quat_y*t2);
+        const cart4_real t3 = (x_quat_x*x_quat_x);
+        const cart4_real t4 = (x_quat_y*x_quat_y);
+        const cart4_real t5 = (2.0*t4) - 1.0;
+        const cart4_real up0_z = -(2.0*t3) - t5;
+        const cart4_real t6 = (x_quat_z*x_quat_z);
+        const cart4_real quat_n2 = (x_quat_w*x_quat_w) + t3 + t4 + t6;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CART4_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c5 = CART4_COS(x_rp);
-        const real_t s5 = CART4_SIN(x_rp);
+        const cart4_real c5 = CART4_COS(x_rp);
+        const cart4_real s5 = CART4_SIN(x_rp);
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_x = -t5 - (2.0*t6);
-        const real_t fwd0_z = (x_quat_x*t2) + t1;
-        const real_t lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
-        const real_t lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
+        const cart4_real fwd0_x = -t5 - (2.0*t6);
+        const cart4_real fwd0_z = (x_quat_x*t2) + t1;
+        const cart4_real lift0x = -(fwd0_x*incline_s) + (incline_c*up0_x);
+        const cart4_real lift0z = -(fwd0_z*incline_s) + (incline_c*up0_z);
         /* the upward direction -gravity/g on an incline, seen in each frame (eq. 6) */
-        const real_t b5_liftx = (c5*lift0x) - (lift0z*s5);
-        const real_t t29 = b5_hy*s5;
+        const cart4_real b5_liftx = (c5*lift0x) - (lift0z*s5);
+        const cart4_real t29 = b5_hy*s5;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_5_hx = pc_21 - t29;
-        const real_t c0_5_hz = -(b5_hy*c5) + pc_22;
-        const real_t t30 = c5*pc_23;
-        const real_t t31 = (s5*s5);
-        const real_t t32 = (c5*c5);
-        const real_t c0_5_I00 = (p_Ip*t31) + (b5_I00*t32) + pc_24 + t30;
-        const real_t t33 = c5*s5;
-        const real_t c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t33*(p_Ip - b5_I00));
-        const real_t t34 = pc_28*s5;
-        const real_t c0_5_I11 = pc_29 + t30 + t34;
-        const real_t c0_5_I22 = (p_Ip*t32) + (b5_I00*t31) + pc_30 + t34;
-        const real_t c0_4_hx = c0_5_hx + pc_31;
-        const real_t c0_4_I00 = c0_5_I00 + pc_32;
-        const real_t c0_4_I11 = c0_5_I11 + pc_33;
-        const real_t c0_4_I22 = c0_5_I22 + pc_34;
-        const real_t c0_3_hx = c0_4_hx + pc_31;
-        const real_t c0_3_I00 = c0_4_I00 + pc_32;
-        const real_t c0_3_I11 = c0_4_I11 + pc_33;
-        const real_t c0_3_I22 = c0_4_I22 + pc_34;
-        const real_t c0_2_I00 = c0_3_I00 + pc_32;
-        const real_t c0_2_I11 = p_Iwa + c0_3_I11;
-        const real_t c0_2_I22 = c0_3_I22 + pc_32;
-        const real_t c0_1_I00 = c0_2_I00 + pc_32;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        const real_t c0_1_I22 = c0_2_I22 + pc_32;
+        const cart4_real c0_5_hx = pc_21 - t29;
+        const cart4_real c0_5_hz = -(b5_hy*c5) + pc_22;
+        const cart4_real t30 = c5*pc_23;
+        const cart4_real t31 = (s5*s5);
+        const cart4_real t32 = (c5*c5);
+        const cart4_real c0_5_I00 = (p_Ip*t31) + (b5_I00*t32) + pc_24 + t30;
+        const cart4_real t33 = c5*s5;
+        const cart4_real c0_5_I02 = (c5*pc_25) + (pc_26*s5) + pc_27 + (t33*(p_Ip - b5_I00));
+        const cart4_real t34 = pc_28*s5;
+        const cart4_real c0_5_I11 = pc_29 + t30 + t34;
+        const cart4_real c0_5_I22 = (p_Ip*t32) + (b5_I00*t31) + pc_30 + t34;
+        const cart4_real c0_4_hx = c0_5_hx + pc_31;
+        const cart4_real c0_4_I00 = c0_5_I00 + pc_32;
+        const cart4_real c0_4_I11 = c0_5_I11 + pc_33;
+        const cart4_real c0_4_I22 = c0_5_I22 + pc_34;
+        const cart4_real c0_3_hx = c0_4_hx + pc_31;
+        const cart4_real c0_3_I00 = c0_4_I00 + pc_32;
+        const cart4_real c0_3_I11 = c0_4_I11 + pc_33;
+        const cart4_real c0_3_I22 = c0_4_I22 + pc_34;
+        const cart4_real c0_2_I00 = c0_3_I00 + pc_32;
+        const cart4_real c0_2_I11 = p_Iwa + c0_3_I11;
+        const cart4_real c0_2_I22 = c0_3_I22 + pc_32;
+        const cart4_real c0_1_I00 = c0_2_I00 + pc_32;
+        const cart4_real c0_1_I11 = p_Iwa + c0_2_I11;
+        const cart4_real c0_1_I22 = c0_2_I22 + pc_32;
         /* backward recursion: columns of the assembled inertia matrix (eq. 9, Appendix A) */
-        const real_t w5_0vz = t29;
-        const real_t w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
-        const real_t t37 = (up0_x*up0_x) + (up0_z*up0_z);
+        const cart4_real w5_0vz = t29;
+        const cart4_real w5_0wy = b5_I22 + (c5*pc_19) + (pc_20*s5);
+        const cart4_real t37 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rl_d2 = t37;
+        const cart4_real rl_d2 = t37;
         if (!((-CART4_TOL_CONTACT + rl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rl_inv = (1.0/CART4_SQRT(rl_d2));
-        const real_t rl_k = p_r*rl_inv;
-        const real_t rl_Px = -rl_k*up0_x;
-        const real_t rl_Py = rl_k*up0_z;
-        const real_t rr_d2 = t37;
+        const cart4_real rl_inv = (1.0/CART4_SQRT(rl_d2));
+        const cart4_real rl_k = p_r*rl_inv;
+        const cart4_real rl_Px = -rl_k*up0_x;
+        const cart4_real rl_Py = rl_k*up0_z;
+        const cart4_real rr_d2 = t37;
         if (!((-CART4_TOL_CONTACT + rr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t rr_inv = (1.0/CART4_SQRT(rr_d2));
-        const real_t rr_k = p_r*rr_inv;
-        const real_t rr_Px = -rr_k*up0_x;
-        const real_t rr_Py = rr_k*up0_z;
-        const real_t fl_d2 = t37;
+        const cart4_real rr_inv = (1.0/CART4_SQRT(rr_d2));
+        const cart4_real rr_k = p_r*rr_inv;
+        const cart4_real rr_Px = -rr_k*up0_x;
+        const cart4_real rr_Py = rr_k*up0_z;
+        const cart4_real fl_d2 = t37;
         if (!((-CART4_TOL_CONTACT + fl_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fl_inv = (1.0/CART4_SQRT(fl_d2));
-        const real_t fl_k = fl_inv*p_r;
-        const real_t fl_Px = -fl_k*up0_x;
-        const real_t fl_Py = fl_k*up0_z;
-        const real_t fr_d2 = t37;
+        const cart4_real fl_inv = (1.0/CART4_SQRT(fl_d2));
+        const cart4_real fl_k = fl_inv*p_r;
+        const cart4_real fl_Px = -fl_k*up0_x;
+        const cart4_real fl_Py = fl_k*up0_z;
+        const cart4_real fr_d2 = t37;
         if (!((-CART4_TOL_CONTACT + fr_d2) > 0.0)) { st_ = CART4_ERR_CONTACT; goto done_; }
-        const real_t fr_inv = (1.0/CART4_SQRT(fr_d2));
-        const real_t fr_k = fr_inv*p_r;
-        const real_t fr_Py = fr_k*up0_z;
+        const cart4_real fr_inv = (1.0/CART4_SQRT(fr_d2));
+        const cart4_real fr_k = fr_inv*p_r;
+        const cart4_real fr_Py = fr_k*up0_z;
         if (!((-(CART4_TOL_CHART2*lu_row0) + (fr_Py*fr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row2) + (rl_Py*rl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t t38 = fl_Px + p_wb;
+        const cart4_real t38 = fl_Px + p_wb;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t fl_C1_4 = t38;
-        const real_t fl_C2_5 = t38;
+        const cart4_real fl_C1_4 = t38;
+        const cart4_real fl_C2_5 = t38;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = -1.0/fr_Py;
-        const real_t lu_a3_3_1 = fl_C2_5 - rl_Px;
+        const cart4_real lu_inv0 = -1.0/fr_Py;
+        const cart4_real lu_a3_3_1 = fl_C2_5 - rl_Px;
         if (!((-(CART4_TOL_CHART2*lu_row3) + (lu_a3_3_1*lu_a3_3_1)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row4) + (rr_Py*rr_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
         if (!((-(CART4_TOL_CHART2*lu_row5) + (fl_Py*fl_Py)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_a3_8_1 = fl_Py - rl_Py;
-        const real_t lu_inv2 = -1.0/rl_Py;
-        const real_t lu_L6_2 = lu_inv2*rl_Px;
-        const real_t lu_a6_3_2 = p_d*lu_L6_2;
-        const real_t lu_inv3 = (1.0/lu_a3_3_1);
-        const real_t t39 = p_d*lu_inv3;
-        const real_t lu_L4_3 = t39;
-        const real_t lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
-        const real_t lu_L5_3 = -t39;
-        const real_t lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
-        const real_t lu_L6_3 = lu_a6_3_2*lu_inv3;
-        const real_t lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
-        const real_t lu_inv4 = -1.0/rr_Py;
-        const real_t lu_L8_4 = lu_inv4*rr_Px;
-        const real_t lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
-        const real_t lu_inv5 = -1.0/fl_Py;
-        const real_t lu_L7_5 = fl_Px*lu_inv5;
-        const real_t lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
+        const cart4_real lu_a3_8_1 = fl_Py - rl_Py;
+        const cart4_real lu_inv2 = -1.0/rl_Py;
+        const cart4_real lu_L6_2 = lu_inv2*rl_Px;
+        const cart4_real lu_a6_3_2 = p_d*lu_L6_2;
+        const cart4_real lu_inv3 = (1.0/lu_a3_3_1);
+        const cart4_real t39 = p_d*lu_inv3;
+        const cart4_real lu_L4_3 = t39;
+        const cart4_real lu_a4_8_3 = -lu_L4_3*lu_a3_8_1;
+        const cart4_real lu_L5_3 = -t39;
+        const cart4_real lu_a5_8_3 = -lu_L5_3*lu_a3_8_1;
+        const cart4_real lu_L6_3 = lu_a6_3_2*lu_inv3;
+        const cart4_real lu_a6_8_3 = -p_d - (lu_L6_3*lu_a3_8_1);
+        const cart4_real lu_inv4 = -1.0/rr_Py;
+        const cart4_real lu_L8_4 = lu_inv4*rr_Px;
+        const cart4_real lu_a8_8_4 = p_d - (lu_L8_4*lu_a4_8_3);
+        const cart4_real lu_inv5 = -1.0/fl_Py;
+        const cart4_real lu_L7_5 = fl_Px*lu_inv5;
+        const cart4_real lu_a7_7_5 = fl_C1_4 + (fl_Py*lu_L7_5);
         if (!((-(CART4_TOL_CHART2*lu_row7) + (lu_a7_7_5*lu_a7_7_5)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
-        const real_t lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
-        const real_t lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
+        const cart4_real lu_a7_8_5 = -p_d - (lu_L7_5*lu_a5_8_3);
+        const cart4_real lu_a7_8_6 = -lu_a6_8_3 + lu_a7_8_5;
+        const cart4_real lu_a8_8_6 = -lu_a6_8_3 + lu_a8_8_4;
         if (!((-(CART4_TOL_CHART2*lu_row8) + (lu_a8_8_6*lu_a8_8_6)) > 0.0)) { st_ = CART4_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv7 = (1.0/lu_a7_7_5);
-        const real_t lu_inv8 = (1.0/lu_a8_8_6);
+        const cart4_real lu_inv7 = (1.0/lu_a7_7_5);
+        const cart4_real lu_inv8 = (1.0/lu_a8_8_6);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y7 = -lu_L6_2 + lu_L7_5;
-        const real_t H0_y8 = -lu_L6_2 + lu_L8_4;
-        const real_t H0_z8 = H0_y8*lu_inv8;
-        const real_t H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
-        const real_t H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
-        const real_t H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
-        const real_t H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
-        const real_t H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
-        const real_t t40 = H0_z3*p_d;
-        const real_t H0_z2 = -H0_z7 + (lu_inv2*(t40 - 1.0));
-        const real_t H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
-        const real_t H0_z0 = -H0_z7 + (lu_inv0*(-t40 - 1.0));
+        const cart4_real H0_y7 = -lu_L6_2 + lu_L7_5;
+        const cart4_real H0_y8 = -lu_L6_2 + lu_L8_4;
+        const cart4_real H0_z8 = H0_y8*lu_inv8;
+        const cart4_real H0_z7 = lu_inv7*(H0_y7 - (H0_z8*lu_a7_8_6));
+        const cart4_real H0_z6 = (H0_z8*lu_a6_8_3) - lu_L6_2;
+        const cart4_real H0_z5 = -H0_z7 + (lu_inv5*(-(H0_z8*lu_a5_8_3) - 1.0));
+        const cart4_real H0_z4 = -H0_z7 + (lu_inv4*(-(H0_z8*lu_a4_8_3) - 1.0));
+        const cart4_real H0_z3 = -H0_z8*lu_a3_8_1*lu_inv3;
+        const cart4_real t40 = H0_z3*p_d;
+        const cart4_real H0_z2 = -H0_z7 + (lu_inv2*(t40 - 1.0));
+        const cart4_real H0_z1 = -(H0_z3*rl_Px) - (H0_z8*rl_Py);
+        const cart4_real H0_z0 = -H0_z7 + (lu_inv0*(-t40 - 1.0));
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rRLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRRdot;
-        const real_t b3_Wz = x_Omega0y + x_rFLdot;
-        const real_t b4_Wz = x_Omega0y + x_rFRdot;
-        const real_t t7 = (x_Omega0y*p_zp) + x_V0x;
-        const real_t t8 = (x_Omega0y*p_xp) - x_V0z;
-        const real_t b5_Vpx = (c5*t7) + (s5*t8);
-        const real_t b5_Vpy = (c5*t8) - (s5*t7);
-        const real_t b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
-        const real_t b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
-        const real_t b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
-        const real_t b5_Wz = x_Omega0y + x_rpdot;
+        const cart4_real b1_Wz = x_Omega0y + x_rRLdot;
+        const cart4_real b2_Wz = x_Omega0y + x_rRRdot;
+        const cart4_real b3_Wz = x_Omega0y + x_rFLdot;
+        const cart4_real b4_Wz = x_Omega0y + x_rFRdot;
+        const cart4_real t7 = (x_Omega0y*p_zp) + x_V0x;
+        const cart4_real t8 = (x_Omega0y*p_xp) - x_V0z;
+        const cart4_real b5_Vpx = (c5*t7) + (s5*t8);
+        const cart4_real b5_Vpy = (c5*t8) - (s5*t7);
+        const cart4_real b5_Vpz = -(x_Omega0x*p_zp) + (x_Omega0z*p_xp) + x_V0y;
+        const cart4_real b5_Wpx = (x_Omega0x*c5) - (x_Omega0z*s5);
+        const cart4_real b5_Wpy = -(x_Omega0x*s5) - (x_Omega0z*c5);
+        const cart4_real b5_Wz = x_Omega0y + x_rpdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b5_kvx = b5_Vpy*x_rpdot;
-        const real_t b5_kvy = -b5_Vpx*x_rpdot;
-        const real_t b5_kwx = b5_Wpy*x_rpdot;
-        const real_t b5_kwy = -b5_Wpx*x_rpdot;
-        const real_t t10 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
-        const real_t t9 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
-        const real_t t11 = (x_Omega0y*t9) - (x_Omega0z*t10);
+        const cart4_real b5_kvx = b5_Vpy*x_rpdot;
+        const cart4_real b5_kvy = -b5_Vpx*x_rpdot;
+        const cart4_real b5_kwx = b5_Wpy*x_rpdot;
+        const cart4_real b5_kwy = -b5_Wpx*x_rpdot;
+        const cart4_real t10 = (x_Omega0x*pc_2) + (x_Omega0z*pc_1) + x_V0y;
+        const cart4_real t9 = (x_Omega0x*pc) + (x_Omega0y*pc_0) + x_V0z;
+        const cart4_real t11 = (x_Omega0y*t9) - (x_Omega0z*t10);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_3*t11;
-        const real_t t12 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
-        const real_t t13 = -(x_Omega0x*t9) + (x_Omega0z*t12);
-        const real_t b0_fvy = pc_3*t13;
-        const real_t t14 = (x_Omega0x*t10) - (x_Omega0y*t12);
-        const real_t b0_fvz = pc_3*t14;
-        const real_t t15 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
-        const real_t t16 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
-        const real_t b0_fwx = (x_Omega0y*t15) - (x_Omega0z*t16) + (b0_4_hy*t14) - (b0_hz*t13);
-        const real_t t17 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
-        const real_t b0_fwy = -(x_Omega0x*t15) + (x_Omega0z*t17) - (b0_4_hx*t14) + (b0_hz*t11);
-        const real_t b0_fwz = (x_Omega0x*t16) - (x_Omega0y*t17) + (b0_4_hx*t13) - (b0_4_hy*t11);
-        const real_t t18 = p_Iwa*x_rRLdot;
-        const real_t b1_fwx = -x_Omega0z*t18;
-        const real_t b1_fwy = -x_Omega0x*t18;
-        const real_t t19 = p_Iwa*x_rRRdot;
-        const real_t b2_fwx = -x_Omega0z*t19;
-        const real_t b2_fwy = -x_Omega0x*t19;
-        const real_t t20 = p_Iwa*x_rFLdot;
-        const real_t b3_fwx = -x_Omega0z*t20;
-        const real_t b3_fwy = -x_Omega0x*t20;
-        const real_t t21 = p_Iwa*x_rFRdot;
-        const real_t b4_fwx = -x_Omega0z*t21;
-        const real_t b4_fwy = -x_Omega0x*t21;
-        const real_t t22 = b5_Vpz + (b5_Wpx*pc_12);
-        const real_t t23 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t22) + b5_kvx;
-        const real_t b5_fvx = p_mp*t23;
-        const real_t t24 = b5_Vpx + (b5_Wz*pc_13);
-        const real_t b5_fvy = p_mp*(-(b5_Wpx*t22) + (b5_Wz*t24) + b5_kvy);
-        const real_t t25 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t24) + (b5_kwx*pc_12);
-        const real_t b5_fvz = p_mp*t25;
-        const real_t t26 = b5_Wpy*b5_Wz;
-        const real_t b5_fwx = (b5_hy*t25) + (b5_kwx*pc_14) + (t26*(-p_Ip + pc_15));
-        const real_t t27 = b5_Wpx*b5_Wz;
-        const real_t b5_fwy = (p_Ip*b5_kwy) + (t27*(pc_14 + pc_16));
-        const real_t t28 = b5_Wpx*b5_Wpy;
-        const real_t b5_fwz = -(b5_hy*t23) + (t28*(p_Ip + pc_17));
+        const cart4_real b0_fvx = pc_3*t11;
+        const cart4_real t12 = (x_Omega0y*pc_4) + (x_Omega0z*pc_5) + x_V0x;
+        const cart4_real t13 = -(x_Omega0x*t9) + (x_Omega0z*t12);
+        const cart4_real b0_fvy = pc_3*t13;
+        const cart4_real t14 = (x_Omega0x*t10) - (x_Omega0y*t12);
+        const cart4_real b0_fvz = pc_3*t14;
+        const cart4_real t15 = (x_Omega0x*pc_6) + (x_Omega0y*pc_8) + (x_Omega0z*pc_7);
+        const cart4_real t16 = (x_Omega0x*pc_9) + (x_Omega0y*pc_10) + (x_Omega0z*pc_8);
+        const cart4_real b0_fwx = (x_Omega0y*t15) - (x_Omega0z*t16) + (b0_4_hy*t14) - (b0_hz*t13);
+        const cart4_real t17 = (x_Omega0x*pc_11) + (x_Omega0y*pc_9) + (x_Omega0z*pc_6);
+        const cart4_real b0_fwy = -(x_Omega0x*t15) + (x_Omega0z*t17) - (b0_4_hx*t14) + (b0_hz*t11);
+        const cart4_real b0_fwz = (x_Omega0x*t16) - (x_Omega0y*t17) + (b0_4_hx*t13) - (b0_4_hy*t11);
+        const cart4_real t18 = p_Iwa*x_rRLdot;
+        const cart4_real b1_fwx = -x_Omega0z*t18;
+        const cart4_real b1_fwy = -x_Omega0x*t18;
+        const cart4_real t19 = p_Iwa*x_rRRdot;
+        const cart4_real b2_fwx = -x_Omega0z*t19;
+        const cart4_real b2_fwy = -x_Omega0x*t19;
+        const cart4_real t20 = p_Iwa*x_rFLdot;
+        const cart4_real b3_fwx = -x_Omega0z*t20;
+        const cart4_real b3_fwy = -x_Omega0x*t20;
+        const cart4_real t21 = p_Iwa*x_rFRdot;
+        const cart4_real b4_fwx = -x_Omega0z*t21;
+        const cart4_real b4_fwy = -x_Omega0x*t21;
+        const cart4_real t22 = b5_Vpz + (b5_Wpx*pc_12);
+        const cart4_real t23 = -(b5_Vpy*b5_Wz) + (b5_Wpy*t22) + b5_kvx;
+        const cart4_real b5_fvx = p_mp*t23;
+        const cart4_real t24 = b5_Vpx + (b5_Wz*pc_13);
+        const cart4_real b5_fvy = p_mp*(-(b5_Wpx*t22) + (b5_Wz*t24) + b5_kvy);
+        const cart4_real t25 = (b5_Vpy*b5_Wpx) - (b5_Wpy*t24) + (b5_kwx*pc_12);
+        const cart4_real b5_fvz = p_mp*t25;
+        const cart4_real t26 = b5_Wpy*b5_Wz;
+        const cart4_real b5_fwx = (b5_hy*t25) + (b5_kwx*pc_14) + (t26*(-p_Ip + pc_15));
+        const cart4_real t27 = b5_Wpx*b5_Wz;
+        const cart4_real b5_fwy = (p_Ip*b5_kwy) + (t27*(pc_14 + pc_16));
+        const cart4_real t28 = b5_Wpx*b5_Wpy;
+        const cart4_real b5_fwz = -(b5_hy*t23) + (t28*(p_Ip + pc_17));
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t Q5 = b5_fwz + (b5_liftx*pc_18);
-        const real_t t35 = (b5_fvx*c5) - (b5_fvy*s5);
-        const real_t c0_5_fvx = b0_fvx + t35;
-        const real_t c0_5_fvy = b0_fvy + b5_fvz;
-        const real_t t36 = (b5_fvx*s5) + (b5_fvy*c5);
-        const real_t c0_5_fvz = b0_fvz - t36;
-        const real_t c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
-        const real_t c0_5_fwy = b0_fwy + b5_fwz + (t35*p_zp) + (t36*p_xp);
-        const real_t c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
-        const real_t c0_4_fwx = b4_fwx + c0_5_fwx;
-        const real_t c0_4_fwz = -b4_fwy + c0_5_fwz;
-        const real_t c0_3_fwx = b3_fwx + c0_4_fwx;
-        const real_t c0_3_fwz = -b3_fwy + c0_4_fwz;
-        const real_t c0_2_fwx = b2_fwx + c0_3_fwx;
-        const real_t c0_2_fwz = -b2_fwy + c0_3_fwz;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t41 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t42 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t43 = (t41*up0_x) + (t42*up0_z);
+        const cart4_real Q5 = b5_fwz + (b5_liftx*pc_18);
+        const cart4_real t35 = (b5_fvx*c5) - (b5_fvy*s5);
+        const cart4_real c0_5_fvx = b0_fvx + t35;
+        const cart4_real c0_5_fvy = b0_fvy + b5_fvz;
+        const cart4_real t36 = (b5_fvx*s5) + (b5_fvy*c5);
+        const cart4_real c0_5_fvz = b0_fvz - t36;
+        const cart4_real c0_5_fwx = b0_fwx - (b5_fvz*p_zp) + (b5_fwx*c5) - (b5_fwy*s5);
+        const cart4_real c0_5_fwy = b0_fwy + b5_fwz + (t35*p_zp) + (t36*p_xp);
+        const cart4_real c0_5_fwz = b0_fwz + (b5_fvz*p_xp) - (b5_fwx*s5) - (b5_fwy*c5);
+        const cart4_real c0_4_fwx = b4_fwx + c0_5_fwx;
+        const cart4_real c0_4_fwz = -b4_fwy + c0_5_fwz;
+        const cart4_real c0_3_fwx = b3_fwx + c0_4_fwx;
+        const cart4_real c0_3_fwz = -b3_fwy + c0_4_fwz;
+        const cart4_real c0_2_fwx = b2_fwx + c0_3_fwx;
+        const cart4_real c0_2_fwz = -b2_fwy + c0_3_fwz;
+        const cart4_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const cart4_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const cart4_real t41 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const cart4_real t42 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const cart4_real t43 = (t41*up0_x) + (t42*up0_z);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t43;
-        const real_t dt_rl_k = dt_rl_inv*p_r;
-        const real_t dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t42);
-        const real_t dt_rl_vPx = -b1_Wz*dt_rl_Py;
-        const real_t dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t41);
-        const real_t dt_rl_vPy = b1_Wz*dt_rl_Px;
-        const real_t dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
-        const real_t dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t43;
-        const real_t dt_rr_k = dt_rr_inv*p_r;
-        const real_t dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t42);
-        const real_t dt_rr_vPx = -b2_Wz*dt_rr_Py;
-        const real_t dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t41);
-        const real_t dt_rr_vPy = b2_Wz*dt_rr_Px;
-        const real_t dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t43;
-        const real_t dt_fl_k = dt_fl_inv*p_r;
-        const real_t dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t42);
-        const real_t dt_fl_vPx = -b3_Wz*dt_fl_Py;
-        const real_t dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t41);
-        const real_t dt_fl_vPy = b3_Wz*dt_fl_Px;
-        const real_t dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
-        const real_t dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t43;
-        const real_t dt_fr_k = dt_fr_inv*p_r;
-        const real_t dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t42);
-        const real_t dt_fr_vPx = -b4_Wz*dt_fr_Py;
+        const cart4_real dt_rl_inv = -(rl_inv*rl_inv*rl_inv)*t43;
+        const cart4_real dt_rl_k = dt_rl_inv*p_r;
+        const cart4_real dt_rl_Py = (dt_rl_k*up0_z) + (rl_k*t42);
+        const cart4_real dt_rl_vPx = -b1_Wz*dt_rl_Py;
+        const cart4_real dt_rl_Px = -(dt_rl_k*up0_x) - (rl_k*t41);
+        const cart4_real dt_rl_vPy = b1_Wz*dt_rl_Px;
+        const cart4_real dt_rl_vPz = (x_Omega0x*dt_rl_Py) + (x_Omega0z*dt_rl_Px);
+        const cart4_real dt_rr_inv = -(rr_inv*rr_inv*rr_inv)*t43;
+        const cart4_real dt_rr_k = dt_rr_inv*p_r;
+        const cart4_real dt_rr_Py = (dt_rr_k*up0_z) + (rr_k*t42);
+        const cart4_real dt_rr_vPx = -b2_Wz*dt_rr_Py;
+        const cart4_real dt_rr_Px = -(dt_rr_k*up0_x) - (rr_k*t41);
+        const cart4_real dt_rr_vPy = b2_Wz*dt_rr_Px;
+        const cart4_real dt_fl_inv = -(fl_inv*fl_inv*fl_inv)*t43;
+        const cart4_real dt_fl_k = dt_fl_inv*p_r;
+        const cart4_real dt_fl_Py = (dt_fl_k*up0_z) + (fl_k*t42);
+        const cart4_real dt_fl_vPx = -b3_Wz*dt_fl_Py;
+        const cart4_real dt_fl_Px = -(dt_fl_k*up0_x) - (fl_k*t41);
+        const cart4_real dt_fl_vPy = b3_Wz*dt_fl_Px;
+        const cart4_real dt_fl_vPz = (x_Omega0x*dt_fl_Py) + (x_Omega0z*dt_fl_Px);
+        const cart4_real dt_fr_inv = -(fr_inv*fr_inv*fr_inv)*t43;
+        const cart4_real dt_fr_k = dt_fr_inv*p_r;
+        const cart4_real dt_fr_Py = (dt_fr_k*up0_z) + (fr_k*t42);
+        const cart4_real dt_fr_vPx = -b4_Wz*dt_fr_Py;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
-        const real_t Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
-        const real_t Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
-        const real_t Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
-        const real_t Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
-        const real_t Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
-        const real_t Hd_z8 = Hd_y8*lu_inv8;
-        const real_t Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
-        const real_t Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
-        const real_t Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
-        const real_t Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
-        const real_t t44 = Hd_z3*p_d;
-        const real_t Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t44));
-        const real_t Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
-        const real_t Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t44));
+        const cart4_real Hd_y3 = -dt_fl_vPz + dt_rl_vPz;
+        const cart4_real Hd_y4 = -(Hd_y3*lu_L4_3) - dt_rr_vPx;
+        const cart4_real Hd_y5 = -(Hd_y3*lu_L5_3) - dt_fl_vPx;
+        const cart4_real Hd_y6 = -(Hd_y3*lu_L6_3) + (dt_rl_vPx*lu_L6_2) - dt_rl_vPy;
+        const cart4_real Hd_y7 = -(Hd_y5*lu_L7_5) - Hd_y6 - dt_fl_vPy;
+        const cart4_real Hd_y8 = -(Hd_y4*lu_L8_4) - Hd_y6 - dt_rr_vPy;
+        const cart4_real Hd_z8 = Hd_y8*lu_inv8;
+        const cart4_real Hd_z7 = lu_inv7*(Hd_y7 - (Hd_z8*lu_a7_8_6));
+        const cart4_real Hd_z6 = -Hd_y6 + (Hd_z8*lu_a6_8_3);
+        const cart4_real Hd_z5 = -Hd_z7 + (lu_inv5*(Hd_y5 - (Hd_z8*lu_a5_8_3)));
+        const cart4_real Hd_z4 = -Hd_z7 + (lu_inv4*(Hd_y4 - (Hd_z8*lu_a4_8_3)));
+        const cart4_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z8*lu_a3_8_1));
+        const cart4_real t44 = Hd_z3*p_d;
+        const cart4_real Hd_z2 = -Hd_z7 + (lu_inv2*(-dt_rl_vPx + t44));
+        const cart4_real Hd_z1 = -(Hd_z3*rl_Px) - (Hd_z8*rl_Py) - dt_rl_vPz;
+        const cart4_real Hd_z0 = -Hd_z7 + (lu_inv0*(-dt_fr_vPx - t44));
         /* the incline: the ground's forward axis seen in F0, and -gravity/g there (eq. 6) */
-        const real_t fwd0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t0);
-        const real_t lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
+        const cart4_real fwd0_y = (2.0*x_quat_x*x_quat_y) - (x_quat_z*t0);
+        const cart4_real lift0y = -(fwd0_y*incline_s) + (incline_c*up0_y);
         /* M H and F - tau */
-        const real_t MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
-        const real_t MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
-        const real_t MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
-        const real_t t45 = H0_z0*p_Iwa;
-        const real_t t46 = H0_z2*p_Iwa;
-        const real_t t47 = H0_z4*p_Iwa;
-        const real_t t48 = H0_z5*p_Iwa;
-        const real_t MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t45 + t46 + t47 + t48;
-        const real_t MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
-        const real_t t49 = H0_z7*p_Iwa;
-        const real_t MH6_0 = t46 + t49;
-        const real_t MH7_0 = t47 + t49;
-        const real_t MH8_0 = t48 + t49;
-        const real_t MH9_0 = t45 + t49;
-        const real_t g0 = c0_5_fvx + (lift0x*pc_36);
-        const real_t g1 = c0_5_fvy + (lift0y*pc_36);
-        const real_t g2 = c0_5_fvz + (lift0z*pc_36);
-        const real_t t50 = c0_5_hz*p_g;
-        const real_t g3 = c0_1_fwx - (lift0y*t50) + (lift0z*pc_37);
-        const real_t t51 = c0_3_hx*p_g;
-        const real_t g4 = c0_5_fwy + (lift0x*t50) - (lift0z*t51);
-        const real_t g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t51);
-        const real_t u0_g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp);
+        const cart4_real MH1_0 = (H0_z1*pc_35) + (H0_z3*c0_3_hx) - (H0_z8*c0_5_hz);
+        const cart4_real MH2_0 = (H0_z6*pc_35) - (H0_z7*c0_3_hx) + (H0_z8*c0_1_hy);
+        const cart4_real MH3_0 = -(H0_z1*c0_5_hz) + (H0_z3*c0_5_I02) + (H0_z6*c0_1_hy) + (H0_z7*c0_3_I01) + (H0_z8*c0_1_I00);
+        const cart4_real t45 = H0_z0*p_Iwa;
+        const cart4_real t46 = H0_z2*p_Iwa;
+        const cart4_real t47 = H0_z4*p_Iwa;
+        const cart4_real t48 = H0_z5*p_Iwa;
+        const cart4_real MH4_0 = -(H0_z6*c0_3_hx) + (H0_z7*c0_1_I11) + (H0_z8*c0_3_I01) + c0_5_hz + t45 + t46 + t47 + t48;
+        const cart4_real MH5_0 = (H0_z1*c0_3_hx) + (H0_z3*c0_1_I22) + (H0_z8*c0_5_I02) - c0_1_hy;
+        const cart4_real t49 = H0_z7*p_Iwa;
+        const cart4_real MH6_0 = t46 + t49;
+        const cart4_real MH7_0 = t47 + t49;
+        const cart4_real MH8_0 = t48 + t49;
+        const cart4_real MH9_0 = t45 + t49;
+        const cart4_real g0 = c0_5_fvx + (lift0x*pc_36);
+        const cart4_real g1 = c0_5_fvy + (lift0y*pc_36);
+        const cart4_real g2 = c0_5_fvz + (lift0z*pc_36);
+        const cart4_real t50 = c0_5_hz*p_g;
+        const cart4_real g3 = c0_1_fwx - (lift0y*t50) + (lift0z*pc_37);
+        const cart4_real t51 = c0_3_hx*p_g;
+        const cart4_real g4 = c0_5_fwy + (lift0x*t50) - (lift0z*t51);
+        const cart4_real g5 = c0_1_fwz + (lift0x*pc_38) + (lift0y*t51);
+        const cart4_real u0_g10 = Q5 + (p_cp*x_rpdot) + (p_kp*x_rp);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t u0_fr0 = (H0_z1*g1) + (H0_z3*g5) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
-        const real_t u0_fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + u0_g10;
-        const real_t out0_ = -u0_fr0;
-        const real_t out1_ = -u0_fr1;
+        const cart4_real u0_fr0 = (H0_z1*g1) + (H0_z3*g5) + (H0_z6*g2) + (H0_z7*g4) + (H0_z8*g3) + (Hd_z0*MH9_0) + (Hd_z1*MH1_0) + (Hd_z2*MH6_0) + (Hd_z3*MH5_0) + (Hd_z4*MH7_0) + (Hd_z5*MH8_0) + (Hd_z6*MH2_0) + (Hd_z7*MH4_0) + (Hd_z8*MH3_0) + g0;
+        const cart4_real u0_fr1 = (Hd_z6*w5_0vz) + (Hd_z7*w5_0wy) + u0_g10;
+        const cart4_real out0_ = -u0_fr0;
+        const cart4_real out1_ = -u0_fr1;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_;
+        const cart4_real sum_ = out0_ + out1_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CART4_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -3901,7 +3899,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
-int cart4_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int cart4_rhs_batch(int n, const cart4_real *x, int x_stride, const cart4_real *u, int u_stride, const cart4_real *pw, int pw_stride, cart4_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -3919,7 +3917,7 @@ int cart4_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
-int cart4_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int cart4_residuals_batch(int n, const cart4_real *x, int x_stride, const cart4_real *pw, int pw_stride, cart4_real *holonomic, cart4_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -3937,7 +3935,7 @@ int cart4_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CART4_OK. */
-int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int cart4_outputs_batch(int n, const cart4_real *x, int x_stride, const cart4_real *pw, int pw_stride, cart4_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -3954,7 +3952,7 @@ int cart4_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, 
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int cart4_solve_small(int n, cart4_real A[], cart4_real b[], cart4_real tol)
 {
     int i;
     int j;
@@ -3967,18 +3965,18 @@ static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
         if (!(CART4_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                cart4_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { cart4_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            cart4_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        cart4_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -3987,19 +3985,19 @@ static int cart4_solve_small(int n, real_t A[], real_t b[], real_t tol)
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int cart4_cholesky(int n, real_t A[], real_t tol)
+static int cart4_cholesky(int n, cart4_real A[], cart4_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        cart4_real d = A[(j * n) + j];
+        const cart4_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = CART4_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            cart4_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -4008,7 +4006,7 @@ static int cart4_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of cart4_cholesky. */
-static void cart4_cholesky_solve(int n, const real_t L[], real_t b[])
+static void cart4_cholesky_solve(int n, const cart4_real L[], cart4_real b[])
 {
     int i;
     int k;
@@ -4030,19 +4028,19 @@ static void cart4_cholesky_solve(int n, const real_t L[], real_t b[])
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
-                 real_t out[CART4_NX], real_t mu[CART4_ND])
+static int cart4_unreduced_solve(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                 cart4_real out[CART4_NX], cart4_real mu[CART4_ND])
 {
-    real_t M[CART4_NVEL * CART4_NVEL];
-    real_t g[CART4_NVEL];
-    real_t C[CART4_ND * CART4_NVEL];
-    real_t cdv[CART4_ND];
-    real_t rates[CART4_NQ];
-    real_t S[CART4_ND * CART4_ND];
-    real_t s[CART4_NVEL + CART4_ND];
-    real_t a0[CART4_NVEL];
-    real_t z[CART4_NVEL];
-    real_t m[CART4_ND];
+    cart4_real M[CART4_NVEL * CART4_NVEL];
+    cart4_real g[CART4_NVEL];
+    cart4_real C[CART4_ND * CART4_NVEL];
+    cart4_real cdv[CART4_ND];
+    cart4_real rates[CART4_NQ];
+    cart4_real S[CART4_ND * CART4_ND];
+    cart4_real s[CART4_NVEL + CART4_ND];
+    cart4_real a0[CART4_NVEL];
+    cart4_real z[CART4_NVEL];
+    cart4_real m[CART4_ND];
     int i;
     int j;
     int k;
@@ -4058,7 +4056,7 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CART4_ND; ++k) {
-        real_t n2 = 0.0;
+        cart4_real n2 = 0.0;
         for (j = 0; j < CART4_NVEL; ++j) {
             C[(k * CART4_NVEL) + j] *= s[j];
             n2 += C[(k * CART4_NVEL) + j] * C[(k * CART4_NVEL) + j];
@@ -4074,7 +4072,7 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
         for (j = 0; j < CART4_NVEL; ++j) { z[j] = C[(k * CART4_NVEL) + j]; }
         cart4_cholesky_solve(CART4_NVEL, M, z);
         for (i = 0; i < CART4_ND; ++i) {
-            real_t e = 0.0;
+            cart4_real e = 0.0;
             for (j = 0; j < CART4_NVEL; ++j) { e += C[(i * CART4_NVEL) + j] * z[j]; }
             S[(i * CART4_ND) + k] = e;
         }
@@ -4103,13 +4101,13 @@ static int cart4_unreduced_solve(const real_t x[CART4_NX], const real_t u[CART4_
 }
 
 /* xdot (and lambda, unless 0) from cart4_unreduced_solve, written only if all are finite. */
-static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
-                 real_t xdot[CART4_NX], real_t lambda[CART4_NLAMBDA])
+static int cart4_unreduced(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                 cart4_real xdot[CART4_NX], cart4_real lambda[CART4_NLAMBDA])
 {
-    real_t out[CART4_NX];
-    real_t mu[CART4_ND];
-    real_t lam[CART4_NLAMBDA];
-    real_t sum = 0.0;
+    cart4_real out[CART4_NX];
+    cart4_real mu[CART4_ND];
+    cart4_real lam[CART4_NLAMBDA];
+    cart4_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -4117,7 +4115,7 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
     if (st != CART4_OK) { return st; }
     for (i = 0; i < CART4_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[CART4_NLAMBDA * CART4_ND];
+        cart4_real T[CART4_NLAMBDA * CART4_ND];
         st = cart4_multiplier_map(x, pw, T);
         if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NLAMBDA; ++i) {
@@ -4139,20 +4137,20 @@ static int cart4_unreduced(const real_t x[CART4_NX], const real_t u[CART4_NIN], 
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV], const real_t pw[CART4_NPW],
-                   real_t u[CART4_NIN], real_t residual[CART4_NV])
+int cart4_inverse_dynamics(const cart4_real x[CART4_NX], const cart4_real nud[CART4_NV], const cart4_real pw[CART4_NPW],
+                   cart4_real u[CART4_NIN], cart4_real residual[CART4_NV])
 {
-    real_t M[CART4_NV * CART4_NV];
-    real_t f[CART4_NV];
-    real_t Bm[CART4_NV * CART4_NIN];      /* B */
-    real_t A[CART4_NV * CART4_NIN];       /* B, then its QR factors */
-    real_t b[CART4_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[CART4_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[CART4_NIN];
+    cart4_real M[CART4_NV * CART4_NV];
+    cart4_real f[CART4_NV];
+    cart4_real Bm[CART4_NV * CART4_NIN];      /* B */
+    cart4_real A[CART4_NV * CART4_NIN];       /* B, then its QR factors */
+    cart4_real b[CART4_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    cart4_real e[CART4_NV];                 /* M nud - f - B u: what the torques leave */
+    cart4_real z[CART4_NIN];
     int perm[CART4_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    cart4_real want = 0.0;
+    cart4_real left = 0.0;
+    cart4_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -4166,7 +4164,7 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
     for (i = 0; i < (CART4_NV * CART4_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return CART4_ERR_ARGUMENT; }
     for (i = 0; i < CART4_NV; ++i) {
-        real_t s = -f[i];
+        cart4_real s = -f[i];
         for (j = 0; j < CART4_NV; ++j) { s += M[((i * CART4_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return CART4_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -4177,9 +4175,9 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
     for (k = 0; (k < CART4_NV) && (k < CART4_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        cart4_real top = -1.0;
         for (j = k; j < CART4_NIN; ++j) {
-            real_t n2 = 0.0;
+            cart4_real n2 = 0.0;
             for (i = k; i < CART4_NV; ++i) { n2 += A[(i * CART4_NIN) + j] * A[(i * CART4_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -4190,29 +4188,29 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < CART4_NV; ++i) {
-                const real_t a = A[(i * CART4_NIN) + k];
+                const cart4_real a = A[(i * CART4_NIN) + k];
                 A[(i * CART4_NIN) + k] = A[(i * CART4_NIN) + best];
                 A[(i * CART4_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[CART4_NV];
-            const real_t norm = CART4_SQRT(top);
-            const real_t alpha = (A[(k * CART4_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            cart4_real v[CART4_NV];
+            const cart4_real norm = CART4_SQRT(top);
+            const cart4_real alpha = (A[(k * CART4_NIN) + k] >= 0.0) ? -norm : norm;
+            cart4_real v2 = 0.0;
             for (i = k; i < CART4_NV; ++i) { v[i] = A[(i * CART4_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < CART4_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < CART4_NIN; ++j) {
-                    real_t s = 0.0;
+                    cart4_real s = 0.0;
                     for (i = k; i < CART4_NV; ++i) { s += v[i] * A[(i * CART4_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < CART4_NV; ++i) { A[(i * CART4_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    cart4_real s = 0.0;
                     for (i = k; i < CART4_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < CART4_NV; ++i) { b[i] -= s * v[i]; }
@@ -4222,7 +4220,7 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        cart4_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * CART4_NIN) + j] * z[j]; }
         z[i] = s / A[(i * CART4_NIN) + i];
     }
@@ -4240,9 +4238,9 @@ int cart4_inverse_dynamics(const real_t x[CART4_NX], const real_t nud[CART4_NV],
     return (left <= (CART4_TOL_ACTUATION * CART4_TOL_ACTUATION * want)) ? CART4_OK : CART4_UNDERACTUATED;
 }
 
-int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
+int cart4_complete(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX])
 {
-    real_t vD[CART4_ND];
+    cart4_real vD[CART4_ND];
     int i;
     int st;
     for (i = 0; i < (CART4_NQ + CART4_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -4257,13 +4255,13 @@ int cart4_complete(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t 
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int cart4_project_velocity(real_t xw[CART4_NX], const real_t pw[CART4_NPW])
+static int cart4_project_velocity(cart4_real xw[CART4_NX], const cart4_real pw[CART4_NPW])
 {
-    real_t C[CART4_ND * CART4_NVEL];
-    real_t v[CART4_NVEL];
-    real_t y[CART4_ND];
-    real_t A[CART4_ND * CART4_ND];
-    real_t scale = 0.0;
+    cart4_real C[CART4_ND * CART4_NVEL];
+    cart4_real v[CART4_NVEL];
+    cart4_real y[CART4_ND];
+    cart4_real A[CART4_ND * CART4_ND];
+    cart4_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -4291,7 +4289,7 @@ static int cart4_project_velocity(real_t xw[CART4_NX], const real_t pw[CART4_NPW
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void cart4_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void cart4_quat_mul(const cart4_real a[4], const cart4_real b[4], cart4_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -4301,26 +4299,26 @@ static void cart4_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
 
 /* q <- q (CART4_COS(a/2), CART4_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), CART4_X_QUAT_W to CART4_X_QUAT_Z, which are 0 to 3. */
-static void cart4_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void cart4_rotate_body(cart4_real q[4], const cart4_real e[3], cart4_real angle)
 {
-    const real_t s = CART4_SIN(0.5 * angle);
-    const real_t b[4] = { CART4_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const cart4_real s = CART4_SIN(0.5 * angle);
+    const cart4_real b[4] = { CART4_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    cart4_real r[4];
     int i;
     cart4_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void cart4_normalise(real_t x[CART4_NX])
+static void cart4_normalise(cart4_real x[CART4_NX])
 {
-    const real_t n2 = (x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W]) + (x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X]) + (x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y]) + (x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z]);
-    const real_t k = 1.0 / CART4_SQRT(n2);
+    const cart4_real n2 = (x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W]) + (x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X]) + (x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y]) + (x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z]);
+    const cart4_real k = 1.0 / CART4_SQRT(n2);
     x[CART4_X_QUAT_W] *= k; x[CART4_X_QUAT_X] *= k; x[CART4_X_QUAT_Y] *= k; x[CART4_X_QUAT_Z] *= k;
 }
 
-int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
+int cart4_project(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX])
 {
-    real_t xw[CART4_NX];     /* the state being projected: x_out is written only on success */
+    cart4_real xw[CART4_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -4329,17 +4327,17 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[CART4_X_QUAT_W] * xw[CART4_X_QUAT_W]) + (xw[CART4_X_QUAT_X] * xw[CART4_X_QUAT_X])
+        const cart4_real n2 = (xw[CART4_X_QUAT_W] * xw[CART4_X_QUAT_W]) + (xw[CART4_X_QUAT_X] * xw[CART4_X_QUAT_X])
                           + (xw[CART4_X_QUAT_Y] * xw[CART4_X_QUAT_Y]) + (xw[CART4_X_QUAT_Z] * xw[CART4_X_QUAT_Z]);
         if (!(n2 > CART4_TOL_QUAT)) { return CART4_ERR_NONFINITE; }
     }
     cart4_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[CART4_NHOL];
-        real_t jac[CART4_NHOL_JAC];
-        real_t A[(CART4_NFREE * CART4_NFREE)];
-        real_t d[CART4_NFREE];
-        real_t worst = 0.0;
+        cart4_real hol[CART4_NHOL];
+        cart4_real jac[CART4_NHOL_JAC];
+        cart4_real A[(CART4_NFREE * CART4_NFREE)];
+        cart4_real d[CART4_NFREE];
+        cart4_real worst = 0.0;
         int j;
         int k;
         int st = cart4_holonomic_jacobian(xw, pw, hol, jac);
@@ -4367,19 +4365,19 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
         xw[CART4_X_POS_Y] += d[0] * 0.0;
         xw[CART4_X_POS_Z] += d[0] * 1.0;
         {
-            static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
+            static const cart4_real axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
             cart4_rotate_body(xw, axis, d[1]);
             cart4_normalise(xw);
         }
         {
-            static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
+            static const cart4_real axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
             cart4_rotate_body(xw, axis, d[2]);
             cart4_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[CART4_NHOL];
-        real_t vel[CART4_NLAMBDA];
+        cart4_real hol[CART4_NHOL];
+        cart4_real vel[CART4_NLAMBDA];
         int st = cart4_residuals(xw, pw, hol, vel);
         if (st != CART4_OK) { return st; }
         for (i = 0; i < CART4_NHOL; ++i) {
@@ -4389,7 +4387,7 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[CART4_ND];
+        cart4_real vD[CART4_ND];
         int st = cart4_velocity_completion(xw, pw, vD, NULL);
         if (st == CART4_OK) {
             for (i = 0; i < CART4_ND; ++i) { xw[(CART4_NQ + CART4_NV) + i] = vD[i]; }
@@ -4404,21 +4402,21 @@ int cart4_project(const real_t x[CART4_NX], const real_t pw[CART4_NPW], real_t x
     return CART4_OK;
 }
 
-int cart4_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int cart4_quat_from_attitude(const cart4_real attitude[3], cart4_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = CART4_COS(0.5 * attitude[0]);
-    const real_t sy = CART4_SIN(0.5 * attitude[0]);
-    const real_t cr = CART4_COS(0.5 * attitude[1]);
-    const real_t sr = CART4_SIN(0.5 * attitude[1]);
-    const real_t cp = CART4_COS(0.5 * attitude[2]);
-    const real_t sp = CART4_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const cart4_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const cart4_real cy = CART4_COS(0.5 * attitude[0]);
+    const cart4_real sy = CART4_SIN(0.5 * attitude[0]);
+    const cart4_real cr = CART4_COS(0.5 * attitude[1]);
+    const cart4_real sr = CART4_SIN(0.5 * attitude[1]);
+    const cart4_real cp = CART4_COS(0.5 * attitude[2]);
+    const cart4_real sp = CART4_SIN(0.5 * attitude[2]);
+    const cart4_real qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const cart4_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const cart4_real qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    cart4_real a[4];
+    cart4_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -4431,20 +4429,20 @@ int cart4_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return CART4_OK;
 }
 
-int cart4_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int cart4_attitude_from_quat(const cart4_real q[4], cart4_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const cart4_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const cart4_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 },
         { 0.0, -0.0, -1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    cart4_real r[4];
+    cart4_real R[3][3];
+    cart4_real RB[3][3];
+    cart4_real M[3][3];
+    cart4_real n2;
+    cart4_real s;
     int i;
     int j;
     int k;
@@ -4480,7 +4478,7 @@ int cart4_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return CART4_OK;
 }
 
-void cart4_initial_defaults(real_t init[CART4_NINIT])
+void cart4_initial_defaults(cart4_real init[CART4_NINIT])
 {
     init[CART4_INIT_X] = 0.0;
     init[CART4_INIT_Y] = 0.0;
@@ -4496,9 +4494,9 @@ void cart4_initial_defaults(real_t init[CART4_NINIT])
     init[CART4_INIT_RPDOT] = 0.0;
 }
 
-int cart4_initial_state(const real_t init[CART4_NINIT], const real_t pw[CART4_NPW], real_t x_out[CART4_NX])
+int cart4_initial_state(const cart4_real init[CART4_NINIT], const cart4_real pw[CART4_NPW], cart4_real x_out[CART4_NX])
 {
-    real_t x[CART4_NX];
+    cart4_real x[CART4_NX];
     int i;
     int st;
     for (i = 0; i < CART4_NINIT; ++i) {
@@ -4519,9 +4517,9 @@ int cart4_initial_state(const real_t init[CART4_NINIT], const real_t pw[CART4_NP
     x[CART4_X_RPDOT] = init[CART4_INIT_RPDOT];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[CART4_NHOL];
-        real_t vel[CART4_NLAMBDA];
-        real_t mean = 0.0;
+        cart4_real hol[CART4_NHOL];
+        cart4_real vel[CART4_NLAMBDA];
+        cart4_real mean = 0.0;
         st = cart4_residuals(x, pw, hol, vel);
         if (st != CART4_OK) { return st; }
         for (i = 0; i < 4; ++i) { mean += hol[i]; }
@@ -4540,23 +4538,23 @@ int cart4_initial_state(const real_t init[CART4_NINIT], const real_t pw[CART4_NP
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void cart4_stage(real_t xt[CART4_NX], const real_t pw[CART4_NPW])
+static void cart4_stage(cart4_real xt[CART4_NX], const cart4_real pw[CART4_NPW])
 {
-    real_t vD[CART4_ND];
+    cart4_real vD[CART4_ND];
     int i;
     if (cart4_velocity_completion(xt, pw, vD, NULL) == CART4_OK) {
         for (i = 0; i < CART4_ND; ++i) { xt[(CART4_NQ + CART4_NV) + i] = vD[i]; }
     }
 }
 
-int cart4_rk4_step(const real_t x[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
-                real_t h, real_t x_next[CART4_NX])
+int cart4_rk4_step(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                cart4_real h, cart4_real x_next[CART4_NX])
 {
-    real_t k1[CART4_NX];
-    real_t k2[CART4_NX];
-    real_t k3[CART4_NX];
-    real_t k4[CART4_NX];
-    real_t xt[CART4_NX];
+    cart4_real k1[CART4_NX];
+    cart4_real k2[CART4_NX];
+    cart4_real k3[CART4_NX];
+    cart4_real k4[CART4_NX];
+    cart4_real xt[CART4_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return CART4_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -4586,7 +4584,7 @@ void cart4_abm_init(cart4_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void cart4_abm_push(cart4_abm_state *s, const real_t fn[CART4_NX], real_t h, int count)
+static void cart4_abm_push(cart4_abm_state *s, const cart4_real fn[CART4_NX], cart4_real h, int count)
 {
     int i;
     int j;
@@ -4598,12 +4596,12 @@ static void cart4_abm_push(cart4_abm_state *s, const real_t fn[CART4_NX], real_t
     s->count = count;
 }
 
-int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[CART4_NIN],
-                const real_t pw[CART4_NPW], real_t h, real_t x_next[CART4_NX])
+int cart4_abm_step(cart4_abm_state *s, const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN],
+                const cart4_real pw[CART4_NPW], cart4_real h, cart4_real x_next[CART4_NX])
 {
-    real_t fn[CART4_NX];
-    real_t xt[CART4_NX];
-    real_t fp[CART4_NX];
+    cart4_real fn[CART4_NX];
+    cart4_real xt[CART4_NX];
+    cart4_real fp[CART4_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -4636,8 +4634,8 @@ int cart4_abm_step(cart4_abm_state *s, const real_t x[CART4_NX], const real_t u[
     return CART4_OK;
 }
 
-int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t u[CART4_NIN],
-                  const real_t pw[CART4_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int cart4_integrate(cart4_abm_state *s, const cart4_real x0[CART4_NX], const cart4_real u[CART4_NIN],
+                  const cart4_real pw[CART4_NPW], cart4_real h, int steps, int stepper, cart4_real *xs, int *done)
 {
     int i;
     int k;
@@ -4650,8 +4648,8 @@ int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t 
     }
     for (i = 0; i < CART4_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * CART4_NX];
-        real_t *x_next = &xs[((long)k + 1L) * CART4_NX];
+        const cart4_real *x = &xs[(long)k * CART4_NX];
+        cart4_real *x_next = &xs[((long)k + 1L) * CART4_NX];
         st = stepper ? cart4_abm_step(s, x, u, pw, h, x_next) : cart4_rk4_step(x, u, pw, h, x_next);
         if (st != CART4_OK) { return st; }
         *done = k + 1;
@@ -4661,74 +4659,74 @@ int cart4_integrate(cart4_abm_state *s, const real_t x0[CART4_NX], const real_t 
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t cart4_error_norm(const real_t e[CART4_NX], const real_t x[CART4_NX],
-                                      const real_t y[CART4_NX], real_t rtol, real_t atol)
+static cart4_real cart4_error_norm(const cart4_real e[CART4_NX], const cart4_real x[CART4_NX],
+                                      const cart4_real y[CART4_NX], cart4_real rtol, cart4_real atol)
 {
-    real_t s = 0.0;
+    cart4_real s = 0.0;
     int i;
     for (i = 0; i < CART4_NX; ++i) {
-        const real_t ax = CART4_FABS(x[i]);
-        const real_t ay = CART4_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const cart4_real ax = CART4_FABS(x[i]);
+        const cart4_real ay = CART4_FABS(y[i]);
+        const cart4_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const cart4_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return CART4_SQRT(s / (real_t)CART4_NX);
+    return CART4_SQRT(s / (cart4_real)CART4_NX);
 }
 
-int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const real_t pw[CART4_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int cart4_adaptive(const cart4_real x0[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                 cart4_real t0, cart4_real dt_out, int n_out, cart4_real rtol, cart4_real atol, cart4_real *h,
+                 cart4_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[CART4_NX];
-    real_t y[CART4_NX];
-    real_t k1[CART4_NX];
-    real_t k2[CART4_NX];
-    real_t k3[CART4_NX];
-    real_t k4[CART4_NX];
-    real_t k5[CART4_NX];
-    real_t k6[CART4_NX];
-    real_t k7[CART4_NX];
-    real_t xt[CART4_NX];
-    real_t r5[CART4_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const cart4_real A21 = 0.2;
+    static const cart4_real A31 = 0.075;
+    static const cart4_real A32 = 0.225;
+    static const cart4_real A41 = 0.9777777777777777;
+    static const cart4_real A42 = -3.7333333333333334;
+    static const cart4_real A43 = 3.5555555555555554;
+    static const cart4_real A51 = 2.9525986892242035;
+    static const cart4_real A52 = -11.595793324188385;
+    static const cart4_real A53 = 9.822892851699436;
+    static const cart4_real A54 = -0.2908093278463649;
+    static const cart4_real A61 = 2.8462752525252526;
+    static const cart4_real A62 = -10.757575757575758;
+    static const cart4_real A63 = 8.906422717743473;
+    static const cart4_real A64 = 0.2784090909090909;
+    static const cart4_real A65 = -0.2735313036020583;
+    static const cart4_real B1 = 0.09114583333333333;
+    static const cart4_real B3 = 0.44923629829290207;
+    static const cart4_real B4 = 0.6510416666666666;
+    static const cart4_real B5 = -0.322376179245283;
+    static const cart4_real B6 = 0.13095238095238096;
+    static const cart4_real E1 = 0.0012326388888888888;
+    static const cart4_real E3 = -0.0042527702905061394;
+    static const cart4_real E4 = 0.03697916666666667;
+    static const cart4_real E5 = -0.05086379716981132;
+    static const cart4_real E6 = 0.0419047619047619;
+    static const cart4_real E7 = -0.025;
+    static const cart4_real D1 = -1.1270175653862835;
+    static const cart4_real D3 = 2.675424484351598;
+    static const cart4_real D4 = -5.685526961588504;
+    static const cart4_real D5 = 3.5219323679207912;
+    static const cart4_real D6 = -1.7672812570757455;
+    static const cart4_real D7 = 2.382468931778144;
+    cart4_real x[CART4_NX];
+    cart4_real y[CART4_NX];
+    cart4_real k1[CART4_NX];
+    cart4_real k2[CART4_NX];
+    cart4_real k3[CART4_NX];
+    cart4_real k4[CART4_NX];
+    cart4_real k5[CART4_NX];
+    cart4_real k6[CART4_NX];
+    cart4_real k7[CART4_NX];
+    cart4_real xt[CART4_NX];
+    cart4_real r5[CART4_NX];
+    cart4_real t;
+    cart4_real hh;
+    cart4_real t_end;
     int i;
     int st;
     int next = 1;
@@ -4748,26 +4746,26 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (cart4_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        cart4_real d0 = 0.0;
+        cart4_real d1 = 0.0;
         for (i = 0; i < CART4_NX; ++i) {
-            const real_t sc = atol + (rtol * CART4_FABS(x[i]));
+            const cart4_real sc = atol + (rtol * CART4_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * CART4_SQRT(d0 / d1);
+            const cart4_real h0 = 0.01 * CART4_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = CART4_TOL_STEP * ((CART4_FABS(t) > 1.0) ? CART4_FABS(t) : 1.0);
+        cart4_real err;
+        const cart4_real left = t_end - t;
+        const cart4_real floor = CART4_TOL_STEP * ((CART4_FABS(t) > 1.0) ? CART4_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -4807,15 +4805,15 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const cart4_real t_out = (next == n_out) ? t_end : (t0 + ((cart4_real)next * dt_out));
+                cart4_real th;
+                cart4_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CART4_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const cart4_real d = y[i] - x[i];
+                    const cart4_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = cart4_project(xt, pw, &xs[(long)next * CART4_NX]);
@@ -4838,7 +4836,7 @@ int cart4_adaptive(const real_t x0[CART4_NX], const real_t u[CART4_NIN], const r
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * CART4_POW(err, -0.2)) : 5.0;
+            cart4_real f = (err > 0.0) ? (0.9 * CART4_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

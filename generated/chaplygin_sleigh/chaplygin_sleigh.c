@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef chaplygin_sleigh_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DCHAPLYGIN_SLEIGH_SIN=my_sin). */
 #ifndef CHAPLYGIN_SLEIGH_ACOS
@@ -54,7 +52,7 @@ typedef chaplygin_sleigh_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t chaplygin_sleigh_sqrt(real_t x)
+static inline chaplygin_sleigh_real chaplygin_sleigh_sqrt(chaplygin_sleigh_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *chaplygin_sleigh_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
+void chaplygin_sleigh_default_parameters(chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP])
 {
     p[CHAPLYGIN_SLEIGH_P_M] = 2.0;
     p[CHAPLYGIN_SLEIGH_P_A] = 0.3;
@@ -133,8 +131,8 @@ void chaplygin_sleigh_default_parameters(real_t p[CHAPLYGIN_SLEIGH_NP])
 static const int chaplygin_sleigh_independent_[CHAPLYGIN_SLEIGH_NV] = { 0, 5 };
 static const int chaplygin_sleigh_dependent_[CHAPLYGIN_SLEIGH_ND] = { 1, 2, 3, 4 };
 
-static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
-                 real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);
+static int chaplygin_sleigh_unreduced(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                 chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define CHAPLYGIN_SLEIGH_LEAVE_CHART_ (-1)
@@ -142,15 +140,15 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 51 before CSE, 33 after. */
-int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAPLYGIN_SLEIGH_NPW])
+int chaplygin_sleigh_prepare(const chaplygin_sleigh_real p[CHAPLYGIN_SLEIGH_NP], chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW])
 {
-    const real_t p_m = p[CHAPLYGIN_SLEIGH_P_M];
-    const real_t p_a = p[CHAPLYGIN_SLEIGH_P_A];
-    const real_t p_hc = p[CHAPLYGIN_SLEIGH_P_HC];
-    const real_t p_Izz = p[CHAPLYGIN_SLEIGH_P_IZZ];
-    const real_t p_Ixx = p[CHAPLYGIN_SLEIGH_P_IXX];
-    const real_t p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
-    const real_t p_g = p[CHAPLYGIN_SLEIGH_P_G];
+    const chaplygin_sleigh_real p_m = p[CHAPLYGIN_SLEIGH_P_M];
+    const chaplygin_sleigh_real p_a = p[CHAPLYGIN_SLEIGH_P_A];
+    const chaplygin_sleigh_real p_hc = p[CHAPLYGIN_SLEIGH_P_HC];
+    const chaplygin_sleigh_real p_Izz = p[CHAPLYGIN_SLEIGH_P_IZZ];
+    const chaplygin_sleigh_real p_Ixx = p[CHAPLYGIN_SLEIGH_P_IXX];
+    const chaplygin_sleigh_real p_Iyy = p[CHAPLYGIN_SLEIGH_P_IYY];
+    const chaplygin_sleigh_real p_g = p[CHAPLYGIN_SLEIGH_P_G];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -158,41 +156,41 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
     {
         if (!((p_m) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((p_Ixx) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t t0 = p_a*p_m;
+        const chaplygin_sleigh_real t0 = p_a*p_m;
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hx = t0;
-        const real_t b0_hz = p_hc*p_m;
-        const real_t t1 = (p_hc*p_hc);
-        const real_t b0_I00 = p_Ixx + (p_m*t1);
-        const real_t b0_I02 = -p_hc*t0;
-        const real_t t2 = (p_a*p_a);
-        const real_t b0_I11 = p_Iyy + (p_m*(t1 + t2));
-        const real_t b0_I22 = p_Izz + (p_m*t2);
-        const real_t t3 = (1.0/p_m);
-        const real_t t4 = b0_hx*t3;
+        const chaplygin_sleigh_real b0_hx = t0;
+        const chaplygin_sleigh_real b0_hz = p_hc*p_m;
+        const chaplygin_sleigh_real t1 = (p_hc*p_hc);
+        const chaplygin_sleigh_real b0_I00 = p_Ixx + (p_m*t1);
+        const chaplygin_sleigh_real b0_I02 = -p_hc*t0;
+        const chaplygin_sleigh_real t2 = (p_a*p_a);
+        const chaplygin_sleigh_real b0_I11 = p_Iyy + (p_m*(t1 + t2));
+        const chaplygin_sleigh_real b0_I22 = p_Izz + (p_m*t2);
+        const chaplygin_sleigh_real t3 = (1.0/p_m);
+        const chaplygin_sleigh_real t4 = b0_hx*t3;
         /* parameter-only subexpressions */
-        const real_t pc = -t4;
-        const real_t pc_0 = t4;
-        const real_t t5 = b0_hz*t3;
-        const real_t pc_1 = -t5;
-        const real_t pc_2 = t5;
-        const real_t pc_3 = b0_I02 + (b0_hz*t4);
-        const real_t t6 = (b0_hx*b0_hx);
-        const real_t pc_4 = b0_I22 - (t3*t6);
-        const real_t t7 = (1.0/(p_m*p_m));
-        const real_t t8 = (b0_hz*b0_hz);
-        const real_t t9 = b0_I11 - (p_m*t7*(t6 + t8));
-        const real_t pc_5 = -t9;
-        const real_t pc_6 = b0_I00 - (t3*t8);
-        const real_t pc_7 = t9;
-        const real_t pc_8 = p_g*p_m;
-        const real_t t10 = b0_hz*p_g;
-        const real_t pc_9 = -t10;
-        const real_t pc_10 = t10;
-        const real_t t11 = b0_hx*p_g;
-        const real_t pc_11 = -t11;
-        const real_t pc_12 = t11;
-        const real_t t12 = p_Ixx*p_Iyy;
+        const chaplygin_sleigh_real pc = -t4;
+        const chaplygin_sleigh_real pc_0 = t4;
+        const chaplygin_sleigh_real t5 = b0_hz*t3;
+        const chaplygin_sleigh_real pc_1 = -t5;
+        const chaplygin_sleigh_real pc_2 = t5;
+        const chaplygin_sleigh_real pc_3 = b0_I02 + (b0_hz*t4);
+        const chaplygin_sleigh_real t6 = (b0_hx*b0_hx);
+        const chaplygin_sleigh_real pc_4 = b0_I22 - (t3*t6);
+        const chaplygin_sleigh_real t7 = (1.0/(p_m*p_m));
+        const chaplygin_sleigh_real t8 = (b0_hz*b0_hz);
+        const chaplygin_sleigh_real t9 = b0_I11 - (p_m*t7*(t6 + t8));
+        const chaplygin_sleigh_real pc_5 = -t9;
+        const chaplygin_sleigh_real pc_6 = b0_I00 - (t3*t8);
+        const chaplygin_sleigh_real pc_7 = t9;
+        const chaplygin_sleigh_real pc_8 = p_g*p_m;
+        const chaplygin_sleigh_real t10 = b0_hz*p_g;
+        const chaplygin_sleigh_real pc_9 = -t10;
+        const chaplygin_sleigh_real pc_10 = t10;
+        const chaplygin_sleigh_real t11 = b0_hx*p_g;
+        const chaplygin_sleigh_real pc_11 = -t11;
+        const chaplygin_sleigh_real pc_12 = t11;
+        const chaplygin_sleigh_real t12 = p_Ixx*p_Iyy;
         if (!((t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((p_Izz*t12) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((CHAPLYGIN_SLEIGH_TOL_PARAMETER + p_g) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
@@ -203,35 +201,35 @@ int chaplygin_sleigh_prepare(const real_t p[CHAPLYGIN_SLEIGH_NP], real_t pw[CHAP
         if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_Ixx)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_Iyy)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - CHAPLYGIN_SLEIGH_FABS(p_g)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_m;  /* m */
-        const real_t out1_ = p_a;  /* a */
-        const real_t out2_ = p_hc;  /* hc */
-        const real_t out3_ = p_Izz;  /* Izz */
-        const real_t out4_ = p_Ixx;  /* Ixx */
-        const real_t out5_ = p_Iyy;  /* Iyy */
-        const real_t out6_ = p_g;  /* g */
-        const real_t out7_ = b0_hx;  /* b0_hx */
-        const real_t out8_ = b0_hz;  /* b0_hz */
-        const real_t out9_ = b0_I00;  /* b0_I00 */
-        const real_t out10_ = b0_I02;  /* b0_I02 */
-        const real_t out11_ = b0_I11;  /* b0_I11 */
-        const real_t out12_ = b0_I22;  /* b0_I22 */
-        const real_t out13_ = pc;  /* pc */
-        const real_t out14_ = pc_0;  /* pc_0 */
-        const real_t out15_ = pc_1;  /* pc_1 */
-        const real_t out16_ = pc_2;  /* pc_2 */
-        const real_t out17_ = pc_3;  /* pc_3 */
-        const real_t out18_ = pc_4;  /* pc_4 */
-        const real_t out19_ = pc_5;  /* pc_5 */
-        const real_t out20_ = pc_6;  /* pc_6 */
-        const real_t out21_ = pc_7;  /* pc_7 */
-        const real_t out22_ = pc_8;  /* pc_8 */
-        const real_t out23_ = pc_9;  /* pc_9 */
-        const real_t out24_ = pc_10;  /* pc_10 */
-        const real_t out25_ = pc_11;  /* pc_11 */
-        const real_t out26_ = pc_12;  /* pc_12 */
+        const chaplygin_sleigh_real out0_ = p_m;  /* m */
+        const chaplygin_sleigh_real out1_ = p_a;  /* a */
+        const chaplygin_sleigh_real out2_ = p_hc;  /* hc */
+        const chaplygin_sleigh_real out3_ = p_Izz;  /* Izz */
+        const chaplygin_sleigh_real out4_ = p_Ixx;  /* Ixx */
+        const chaplygin_sleigh_real out5_ = p_Iyy;  /* Iyy */
+        const chaplygin_sleigh_real out6_ = p_g;  /* g */
+        const chaplygin_sleigh_real out7_ = b0_hx;  /* b0_hx */
+        const chaplygin_sleigh_real out8_ = b0_hz;  /* b0_hz */
+        const chaplygin_sleigh_real out9_ = b0_I00;  /* b0_I00 */
+        const chaplygin_sleigh_real out10_ = b0_I02;  /* b0_I02 */
+        const chaplygin_sleigh_real out11_ = b0_I11;  /* b0_I11 */
+        const chaplygin_sleigh_real out12_ = b0_I22;  /* b0_I22 */
+        const chaplygin_sleigh_real out13_ = pc;  /* pc */
+        const chaplygin_sleigh_real out14_ = pc_0;  /* pc_0 */
+        const chaplygin_sleigh_real out15_ = pc_1;  /* pc_1 */
+        const chaplygin_sleigh_real out16_ = pc_2;  /* pc_2 */
+        const chaplygin_sleigh_real out17_ = pc_3;  /* pc_3 */
+        const chaplygin_sleigh_real out18_ = pc_4;  /* pc_4 */
+        const chaplygin_sleigh_real out19_ = pc_5;  /* pc_5 */
+        const chaplygin_sleigh_real out20_ = pc_6;  /* pc_6 */
+        const chaplygin_sleigh_real out21_ = pc_7;  /* pc_7 */
+        const chaplygin_sleigh_real out22_ = pc_8;  /* pc_8 */
+        const chaplygin_sleigh_real out23_ = pc_9;  /* pc_9 */
+        const chaplygin_sleigh_real out24_ = pc_10;  /* pc_10 */
+        const chaplygin_sleigh_real out25_ = pc_11;  /* pc_11 */
+        const chaplygin_sleigh_real out26_ = pc_12;  /* pc_12 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + out26_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
@@ -269,7 +267,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: chaplygin_sleigh_dynamics, which computes it, leaving out what it does not return. */
-int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX])
+int chaplygin_sleigh_rhs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX])
 {
     return chaplygin_sleigh_dynamics(x, u, pw, xdot, NULL);
 }
@@ -279,229 +277,229 @@ int chaplygin_sleigh_rhs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
  * Operations: 508 before CSE, 386 after (338 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: chaplygin_sleigh_unreduced. */
-static int chaplygin_sleigh_dynamics_chart(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
+static int chaplygin_sleigh_dynamics_chart(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const chaplygin_sleigh_real x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const chaplygin_sleigh_real x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const chaplygin_sleigh_real x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)u;
-    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
-    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
-    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
-    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
-    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
-    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
-    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
-    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
-    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
-    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
-    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
-    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
-    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
-    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
-    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
-    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
-    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
-    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
-    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
-    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
-    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
+    const chaplygin_sleigh_real p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const chaplygin_sleigh_real b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const chaplygin_sleigh_real b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const chaplygin_sleigh_real b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const chaplygin_sleigh_real b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const chaplygin_sleigh_real b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const chaplygin_sleigh_real b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const chaplygin_sleigh_real pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const chaplygin_sleigh_real pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const chaplygin_sleigh_real pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const chaplygin_sleigh_real pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const chaplygin_sleigh_real pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const chaplygin_sleigh_real pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const chaplygin_sleigh_real pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const chaplygin_sleigh_real pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const chaplygin_sleigh_real pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const chaplygin_sleigh_real pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const chaplygin_sleigh_real pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const chaplygin_sleigh_real pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const chaplygin_sleigh_real pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const chaplygin_sleigh_real pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t1 = x_quat_y*t0;
+        const chaplygin_sleigh_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const chaplygin_sleigh_real up0_x = t2;
+        const chaplygin_sleigh_real t3 = x_quat_x*t0;
+        const chaplygin_sleigh_real t4 = 2.0*x_quat_z;
+        const chaplygin_sleigh_real t5 = (x_quat_y*t4) + t3;
+        const chaplygin_sleigh_real up0_y = t5;
+        const chaplygin_sleigh_real t6 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t7 = 2.0*t6;
+        const chaplygin_sleigh_real t8 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real t9 = (2.0*t8) - 1.0;
+        const chaplygin_sleigh_real t10 = -t7 - t9;
+        const chaplygin_sleigh_real up0_z = t10;
+        const chaplygin_sleigh_real t11 = (x_quat_z*x_quat_z);
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t20 = (up0_z*up0_z);
+        const chaplygin_sleigh_real t20 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = t20 + (up0_y*up0_y);
+        const chaplygin_sleigh_real blade_lat2 = t20 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t20) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t21 = 0.25*up0_z;
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real t21 = 0.25*up0_z;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t21;
-        const real_t t22 = -0.5*up0_z;
-        const real_t left_C0_4 = t22;
-        const real_t t23 = 0.25*up0_x;
-        const real_t left_C0_5 = -t23 + (0.5*up0_y);
-        const real_t right_C0_3 = -t21;
-        const real_t right_C0_4 = t22;
-        const real_t right_C0_5 = t23 + (0.5*up0_y);
+        const chaplygin_sleigh_real left_C0_3 = t21;
+        const chaplygin_sleigh_real t22 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_C0_4 = t22;
+        const chaplygin_sleigh_real t23 = 0.25*up0_x;
+        const chaplygin_sleigh_real left_C0_5 = -t23 + (0.5*up0_y);
+        const chaplygin_sleigh_real right_C0_3 = -t21;
+        const chaplygin_sleigh_real right_C0_4 = t22;
+        const chaplygin_sleigh_real right_C0_5 = t23 + (0.5*up0_y);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = blade_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const chaplygin_sleigh_real lu_inv0 = (1.0/up0_z);
+        const chaplygin_sleigh_real lu_L1_0 = blade_latnz*lu_inv0;
+        const chaplygin_sleigh_real lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        const real_t t24 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t24;
-        const real_t lu_L3_0 = t24;
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_inv2 = (1.0/left_C0_4);
-        const real_t lu_L3_2 = lu_inv2*right_C0_4;
-        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const chaplygin_sleigh_real t24 = lu_inv0*up0_z;
+        const chaplygin_sleigh_real lu_L2_0 = t24;
+        const chaplygin_sleigh_real lu_L3_0 = t24;
+        const chaplygin_sleigh_real lu_inv1 = (1.0/lu_a1_1_0);
+        const chaplygin_sleigh_real lu_inv2 = (1.0/left_C0_4);
+        const chaplygin_sleigh_real lu_L3_2 = lu_inv2*right_C0_4;
+        const chaplygin_sleigh_real lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const chaplygin_sleigh_real lu_inv3 = (1.0/lu_a3_3_2);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = lu_L1_0*up0_x;
-        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-        const real_t H0_z3 = H0_y3*lu_inv3;
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-        const real_t H0_z1 = H0_y1*lu_inv1;
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-        const real_t H1_z3 = H1_y3*lu_inv3;
-        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-        const real_t t12 = (x_Omega0y*pc) + x_V0z;
-        const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        const chaplygin_sleigh_real H0_y1 = lu_L1_0*up0_x;
+        const chaplygin_sleigh_real H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_z3 = H0_y3*lu_inv3;
+        const chaplygin_sleigh_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const chaplygin_sleigh_real H0_z1 = H0_y1*lu_inv1;
+        const chaplygin_sleigh_real H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const chaplygin_sleigh_real H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const chaplygin_sleigh_real H1_z3 = H1_y3*lu_inv3;
+        const chaplygin_sleigh_real H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const chaplygin_sleigh_real t12 = (x_Omega0y*pc) + x_V0z;
+        const chaplygin_sleigh_real t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const chaplygin_sleigh_real t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = p_m*t14;
-        const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
-        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-        const real_t b0_fvy = p_m*t16;
-        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-        const real_t b0_fvz = p_m*t17;
-        const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
-        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-        const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
-        const real_t t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const chaplygin_sleigh_real b0_fvx = p_m*t14;
+        const chaplygin_sleigh_real t15 = (x_Omega0y*pc_2) + x_V0x;
+        const chaplygin_sleigh_real t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const chaplygin_sleigh_real b0_fvy = p_m*t16;
+        const chaplygin_sleigh_real t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const chaplygin_sleigh_real b0_fvz = p_m*t17;
+        const chaplygin_sleigh_real t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const chaplygin_sleigh_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+        const chaplygin_sleigh_real t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const chaplygin_sleigh_real b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+        const chaplygin_sleigh_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+        const chaplygin_sleigh_real t25 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const chaplygin_sleigh_real t26 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const chaplygin_sleigh_real t27 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
-        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
-        const real_t dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
-        const real_t dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
-        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-        const real_t t28 = 0.25*x_Omega0z;
-        const real_t t29 = t26*((0.5*x_Omega0z) + x_V0y);
-        const real_t t30 = 0.25*x_Omega0x;
-        const real_t t31 = 0.5*x_Omega0y;
-        const real_t dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
-        const real_t dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
+        const chaplygin_sleigh_real dt_blade_vP0 = (x_V0x*t25) + (x_V0y*t26) + (x_V0z*t27);
+        const chaplygin_sleigh_real dt_blade_k = -(blade_k*blade_k*blade_k)*((t26*up0_y) + (t27*up0_z));
+        const chaplygin_sleigh_real dt_blade_latny = (blade_k*t27) + (dt_blade_k*up0_z);
+        const chaplygin_sleigh_real dt_blade_latnz = -(blade_k*t26) - (dt_blade_k*up0_y);
+        const chaplygin_sleigh_real dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const chaplygin_sleigh_real t28 = 0.25*x_Omega0z;
+        const chaplygin_sleigh_real t29 = t26*((0.5*x_Omega0z) + x_V0y);
+        const chaplygin_sleigh_real t30 = 0.25*x_Omega0x;
+        const chaplygin_sleigh_real t31 = 0.5*x_Omega0y;
+        const chaplygin_sleigh_real dt_left_vP0 = (t25*(x_V0x - t28)) + (t27*(x_V0z + t30 - t31)) + t29;
+        const chaplygin_sleigh_real dt_right_vP0 = (t25*(x_V0x + t28)) + (t27*(x_V0z - t30 - t31)) + t29;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
-        const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
-        const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
-        const real_t Hd_z3 = Hd_y3*lu_inv3;
-        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
-        const real_t Hd_z1 = Hd_y1*lu_inv1;
-        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
+        const chaplygin_sleigh_real Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+        const chaplygin_sleigh_real Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+        const chaplygin_sleigh_real Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
+        const chaplygin_sleigh_real Hd_z3 = Hd_y3*lu_inv3;
+        const chaplygin_sleigh_real Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
+        const chaplygin_sleigh_real Hd_z1 = Hd_y1*lu_inv1;
+        const chaplygin_sleigh_real Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
-        const real_t MH0_1 = H1_z2*b0_hz;
-        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
-        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
-        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
-        const real_t MH2_1 = -H1_z2*b0_hx;
-        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
-        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
-        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
-        const real_t MH4_1 = H1_z2*b0_I11;
-        const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
-        const real_t g0 = b0_fvx + (pc_8*up0_x);
-        const real_t g1 = b0_fvy + (pc_8*up0_y);
-        const real_t g2 = b0_fvz + (pc_8*up0_z);
-        const real_t g3 = b0_fwx + (pc_9*up0_y);
-        const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        const chaplygin_sleigh_real MH0_0 = (H0_z2*b0_hz) + p_m;
+        const chaplygin_sleigh_real MH0_1 = H1_z2*b0_hz;
+        const chaplygin_sleigh_real MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const chaplygin_sleigh_real MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const chaplygin_sleigh_real MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const chaplygin_sleigh_real MH2_1 = -H1_z2*b0_hx;
+        const chaplygin_sleigh_real MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const chaplygin_sleigh_real MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const chaplygin_sleigh_real MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const chaplygin_sleigh_real MH4_1 = H1_z2*b0_I11;
+        const chaplygin_sleigh_real MH5_1 = (H1_z3*b0_I02) + b0_I22;
+        const chaplygin_sleigh_real g0 = b0_fvx + (pc_8*up0_x);
+        const chaplygin_sleigh_real g1 = b0_fvy + (pc_8*up0_y);
+        const chaplygin_sleigh_real g2 = b0_fvz + (pc_8*up0_z);
+        const chaplygin_sleigh_real g3 = b0_fwx + (pc_9*up0_y);
+        const chaplygin_sleigh_real g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const chaplygin_sleigh_real g5 = b0_fwz + (pc_12*up0_y);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
-        const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
-        const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
+        const chaplygin_sleigh_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+        const chaplygin_sleigh_real Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+        const chaplygin_sleigh_real Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+        const chaplygin_sleigh_real fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+        const chaplygin_sleigh_real fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        const chaplygin_sleigh_real nud_Dinv0 = (1.0/Mr0_0);
+        const chaplygin_sleigh_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const chaplygin_sleigh_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const chaplygin_sleigh_real nud_Dinv1 = (1.0/nud_D1);
+        const chaplygin_sleigh_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const chaplygin_sleigh_real nud_x1 = nud_Dinv1*nud_y1;
+        const chaplygin_sleigh_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + Hd_z1;
-        const real_t aD1 = (H0_z0*nud_x0) + Hd_z0;
-        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
-        const real_t aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
+        const chaplygin_sleigh_real aD0 = (H0_z1*nud_x0) + Hd_z1;
+        const chaplygin_sleigh_real aD1 = (H0_z0*nud_x0) + Hd_z0;
+        const chaplygin_sleigh_real aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + Hd_z3;
+        const chaplygin_sleigh_real aD3 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + Hd_z2;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t32 = x_quat_z*t0;
-        const real_t t33 = 2.0*t11;
-        const real_t t34 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        const chaplygin_sleigh_real half_Omega0x = (0.5)*x_Omega0x;
+        const chaplygin_sleigh_real half_Omega0y = (0.5)*x_Omega0y;
+        const chaplygin_sleigh_real half_Omega0z = (0.5)*x_Omega0z;
+        const chaplygin_sleigh_real t32 = x_quat_z*t0;
+        const chaplygin_sleigh_real t33 = 2.0*t11;
+        const chaplygin_sleigh_real t34 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
         if (!(((left_C0_4*left_C0_4) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         if (!(((lu_a3_3_2*lu_a3_3_2) - t34) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
         if (!((nud_D1) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_LEAVE_CHART_; goto done_; }
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = nud_x0;  /* V0x */
-        const real_t out8_ = nud_x1;  /* Omega0z */
-        const real_t out9_ = aD0;  /* V0y */
-        const real_t out10_ = aD1;  /* V0z */
-        const real_t out11_ = aD2;  /* Omega0x */
-        const real_t out12_ = aD3;  /* Omega0y */
+        const chaplygin_sleigh_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const chaplygin_sleigh_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const chaplygin_sleigh_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const chaplygin_sleigh_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const chaplygin_sleigh_real out4_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const chaplygin_sleigh_real out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const chaplygin_sleigh_real out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const chaplygin_sleigh_real out7_ = nud_x0;  /* V0x */
+        const chaplygin_sleigh_real out8_ = nud_x1;  /* Omega0z */
+        const chaplygin_sleigh_real out9_ = aD0;  /* V0y */
+        const chaplygin_sleigh_real out10_ = aD1;  /* V0z */
+        const chaplygin_sleigh_real out11_ = aD2;  /* Omega0x */
+        const chaplygin_sleigh_real out12_ = aD3;  /* Omega0y */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*p_m) - (aD2*b0_hz) + b0_fvy + (b0_hx*nud_x1) + (pc_8*up0_y);
-            const real_t res1 = (aD1*p_m) - (aD3*b0_hx) + b0_fvz + (pc_8*up0_z);
-            const real_t res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + b0_fwx + (pc_9*up0_y);
-            const real_t res3 = -(aD1*b0_hx) + (aD3*b0_I11) + b0_fwy + (b0_hz*nud_x0) + (pc_10*up0_x) + (pc_11*up0_z);
-            const real_t lam_w0 = lu_inv0*res1;
-            const real_t lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
-            const real_t lam_w2 = lu_inv2*res3;
-            const real_t lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
-            const real_t lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
-            const real_t lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
-            const real_t out13_ = lam_u0;  /* lambda1 */
-            const real_t out14_ = lam_w1;  /* lambda2 */
-            const real_t out15_ = lam_u2;  /* lambda3 */
-            const real_t out16_ = lam_w3;  /* lambda4 */
+            const chaplygin_sleigh_real res0 = (aD0*p_m) - (aD2*b0_hz) + b0_fvy + (b0_hx*nud_x1) + (pc_8*up0_y);
+            const chaplygin_sleigh_real res1 = (aD1*p_m) - (aD3*b0_hx) + b0_fvz + (pc_8*up0_z);
+            const chaplygin_sleigh_real res2 = -(aD0*b0_hz) + (aD2*b0_I00) + (b0_I02*nud_x1) + b0_fwx + (pc_9*up0_y);
+            const chaplygin_sleigh_real res3 = -(aD1*b0_hx) + (aD3*b0_I11) + b0_fwy + (b0_hz*nud_x0) + (pc_10*up0_x) + (pc_11*up0_z);
+            const chaplygin_sleigh_real lam_w0 = lu_inv0*res1;
+            const chaplygin_sleigh_real lam_w1 = lu_inv1*(-(lam_w0*up0_y) + res0);
+            const chaplygin_sleigh_real lam_w2 = lu_inv2*res3;
+            const chaplygin_sleigh_real lam_w3 = lu_inv3*(-(lam_w2*left_C0_3) + res2);
+            const chaplygin_sleigh_real lam_u2 = lam_w2 - (lam_w3*lu_L3_2);
+            const chaplygin_sleigh_real lam_u0 = -(lam_u2*lu_L2_0) + lam_w0 - (lam_w1*lu_L1_0) - (lam_w3*lu_L3_0);
+            const chaplygin_sleigh_real out13_ = lam_u0;  /* lambda1 */
+            const chaplygin_sleigh_real out14_ = lam_w1;  /* lambda2 */
+            const chaplygin_sleigh_real out15_ = lam_u2;  /* lambda3 */
+            const chaplygin_sleigh_real out16_ = lam_w3;  /* lambda4 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out13_ + out14_ + (out15_ + out16_);
+            const chaplygin_sleigh_real sum_lambda_ = out13_ + out14_ + (out15_ + out16_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
             lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL] = out13_;
             lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL] = out14_;
@@ -527,7 +525,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
+int chaplygin_sleigh_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
     const int st = chaplygin_sleigh_dynamics_chart(x, u, pw, xdot, lambda);
     return st == CHAPLYGIN_SLEIGH_LEAVE_CHART_ ? chaplygin_sleigh_unreduced(x, u, pw, xdot, lambda) : st;
@@ -536,48 +534,48 @@ int chaplygin_sleigh_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 68 before CSE, 66 after. */
-int chaplygin_sleigh_energy(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t energy[3])
+int chaplygin_sleigh_energy(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real energy[3])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
-    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
-    const real_t p_g = pw[CHAPLYGIN_SLEIGH_PW_P_G];
-    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
-    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
-    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
-    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
-    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
-    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const chaplygin_sleigh_real x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const chaplygin_sleigh_real x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const chaplygin_sleigh_real x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const chaplygin_sleigh_real p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const chaplygin_sleigh_real p_g = pw[CHAPLYGIN_SLEIGH_PW_P_G];
+    const chaplygin_sleigh_real b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const chaplygin_sleigh_real b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const chaplygin_sleigh_real b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const chaplygin_sleigh_real b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const chaplygin_sleigh_real b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const chaplygin_sleigh_real b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const chaplygin_sleigh_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const chaplygin_sleigh_real t0 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t1 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         /* energy */
-        const real_t T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_m))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_m))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_m)));
-        const real_t V = p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_m*x_pos_z));
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const chaplygin_sleigh_real T = ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) + (x_Omega0z*b0_I02) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz) - (x_V0z*b0_hx))) + ((0.5)*x_Omega0z*((x_Omega0x*b0_I02) + (x_Omega0z*b0_I22) + (x_V0y*b0_hx))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_m))) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_Omega0z*b0_hx) + (x_V0y*p_m))) + ((0.5)*x_V0z*(-(x_Omega0y*b0_hx) + (x_V0z*p_m)));
+        const chaplygin_sleigh_real V = p_g*((b0_hx*up0_x) + (b0_hz*up0_z) + (p_m*x_pos_z));
+        const chaplygin_sleigh_real out0_ = T;  /* T */
+        const chaplygin_sleigh_real out1_ = V;  /* V */
+        const chaplygin_sleigh_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         energy[CHAPLYGIN_SLEIGH_ENERGY_T] = out0_;
         energy[CHAPLYGIN_SLEIGH_ENERGY_V] = out1_;
@@ -590,65 +588,65 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 72 before CSE, 60 after. */
-int chaplygin_sleigh_residuals(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t velocity[CHAPLYGIN_SLEIGH_NLAMBDA])
+int chaplygin_sleigh_residuals(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real holonomic[CHAPLYGIN_SLEIGH_NHOL], chaplygin_sleigh_real velocity[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const chaplygin_sleigh_real x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const chaplygin_sleigh_real x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const chaplygin_sleigh_real x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const chaplygin_sleigh_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const chaplygin_sleigh_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real t1 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t2 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+        const chaplygin_sleigh_real blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
         /* contact point velocities and heights */
-        const real_t blade_vP0 = (x_V0x*up0_x) + (x_V0y*up0_y) + (x_V0z*up0_z);
-        const real_t blade_vP1 = (x_V0y*blade_latny) + (x_V0z*blade_latnz);
-        const real_t t3 = 0.25*x_Omega0z;
-        const real_t t4 = up0_y*((0.5*x_Omega0z) + x_V0y);
-        const real_t t5 = 0.25*x_Omega0x;
-        const real_t t6 = 0.5*x_Omega0y;
-        const real_t left_vP0 = t4 + (up0_x*(x_V0x - t3)) + (up0_z*(x_V0z + t5 - t6));
-        const real_t t7 = 0.25*up0_y;
-        const real_t t8 = x_pos_z + (0.5*up0_x);
-        const real_t left_height = t7 + t8;
-        const real_t right_vP0 = t4 + (up0_x*(x_V0x + t3)) + (up0_z*(x_V0z - t5 - t6));
-        const real_t right_height = -t7 + t8;
-        const real_t out0_ = x_pos_z;  /* height_blade */
-        const real_t out1_ = left_height;  /* height_left */
-        const real_t out2_ = right_height;  /* height_right */
-        const real_t out3_ = blade_vP0;  /* cv_blade_normal */
-        const real_t out4_ = blade_vP1;  /* cv_blade_lateral */
-        const real_t out5_ = left_vP0;  /* cv_left_normal */
-        const real_t out6_ = right_vP0;  /* cv_right_normal */
+        const chaplygin_sleigh_real blade_vP0 = (x_V0x*up0_x) + (x_V0y*up0_y) + (x_V0z*up0_z);
+        const chaplygin_sleigh_real blade_vP1 = (x_V0y*blade_latny) + (x_V0z*blade_latnz);
+        const chaplygin_sleigh_real t3 = 0.25*x_Omega0z;
+        const chaplygin_sleigh_real t4 = up0_y*((0.5*x_Omega0z) + x_V0y);
+        const chaplygin_sleigh_real t5 = 0.25*x_Omega0x;
+        const chaplygin_sleigh_real t6 = 0.5*x_Omega0y;
+        const chaplygin_sleigh_real left_vP0 = t4 + (up0_x*(x_V0x - t3)) + (up0_z*(x_V0z + t5 - t6));
+        const chaplygin_sleigh_real t7 = 0.25*up0_y;
+        const chaplygin_sleigh_real t8 = x_pos_z + (0.5*up0_x);
+        const chaplygin_sleigh_real left_height = t7 + t8;
+        const chaplygin_sleigh_real right_vP0 = t4 + (up0_x*(x_V0x + t3)) + (up0_z*(x_V0z - t5 - t6));
+        const chaplygin_sleigh_real right_height = -t7 + t8;
+        const chaplygin_sleigh_real out0_ = x_pos_z;  /* height_blade */
+        const chaplygin_sleigh_real out1_ = left_height;  /* height_left */
+        const chaplygin_sleigh_real out2_ = right_height;  /* height_right */
+        const chaplygin_sleigh_real out3_ = blade_vP0;  /* cv_blade_normal */
+        const chaplygin_sleigh_real out4_ = blade_vP1;  /* cv_blade_lateral */
+        const chaplygin_sleigh_real out5_ = left_vP0;  /* cv_left_normal */
+        const chaplygin_sleigh_real out6_ = right_vP0;  /* cv_right_normal */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + out6_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
         holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_LEFT] = out1_;
@@ -665,55 +663,55 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
  * Operations: 35 before CSE, 27 after. */
-int chaplygin_sleigh_holonomic_jacobian(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t holonomic[CHAPLYGIN_SLEIGH_NHOL], real_t jacobian[CHAPLYGIN_SLEIGH_NHOL_JAC])
+int chaplygin_sleigh_holonomic_jacobian(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real holonomic[CHAPLYGIN_SLEIGH_NHOL], chaplygin_sleigh_real jacobian[CHAPLYGIN_SLEIGH_NHOL_JAC])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_pos_z = x[CHAPLYGIN_SLEIGH_X_POS_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const chaplygin_sleigh_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const chaplygin_sleigh_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real t1 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t2 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t3 = 0.25*up0_y;
-        const real_t t4 = x_pos_z + (0.5*up0_x);
+        const chaplygin_sleigh_real t3 = 0.25*up0_y;
+        const chaplygin_sleigh_real t4 = x_pos_z + (0.5*up0_x);
         /* contact point velocities and heights */
-        const real_t left_height = t3 + t4;
-        const real_t right_height = -t3 + t4;
-        const real_t t5 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_height = t3 + t4;
+        const chaplygin_sleigh_real right_height = -t3 + t4;
+        const chaplygin_sleigh_real t5 = -0.5*up0_z;
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_left_height = t5;
-        const real_t t6 = 0.25*up0_z;
-        const real_t droll_left_height = t6;
-        const real_t dpitch_right_height = t5;
-        const real_t droll_right_height = -t6;
-        const real_t out0_ = x_pos_z;  /* height_blade */
-        const real_t out1_ = left_height;  /* height_left */
-        const real_t out2_ = right_height;  /* height_right */
-        const real_t out3_ = 1.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 1.0;
-        const real_t out7_ = dpitch_left_height;
-        const real_t out8_ = droll_left_height;
-        const real_t out9_ = 1.0;
-        const real_t out10_ = dpitch_right_height;
-        const real_t out11_ = droll_right_height;
+        const chaplygin_sleigh_real dpitch_left_height = t5;
+        const chaplygin_sleigh_real t6 = 0.25*up0_z;
+        const chaplygin_sleigh_real droll_left_height = t6;
+        const chaplygin_sleigh_real dpitch_right_height = t5;
+        const chaplygin_sleigh_real droll_right_height = -t6;
+        const chaplygin_sleigh_real out0_ = x_pos_z;  /* height_blade */
+        const chaplygin_sleigh_real out1_ = left_height;  /* height_left */
+        const chaplygin_sleigh_real out2_ = right_height;  /* height_right */
+        const chaplygin_sleigh_real out3_ = 1.0;
+        const chaplygin_sleigh_real out4_ = 0.0;
+        const chaplygin_sleigh_real out5_ = 0.0;
+        const chaplygin_sleigh_real out6_ = 1.0;
+        const chaplygin_sleigh_real out7_ = dpitch_left_height;
+        const chaplygin_sleigh_real out8_ = droll_left_height;
+        const chaplygin_sleigh_real out9_ = 1.0;
+        const chaplygin_sleigh_real out10_ = dpitch_right_height;
+        const chaplygin_sleigh_real out11_ = droll_right_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         holonomic[CHAPLYGIN_SLEIGH_HOL_HEIGHT_BLADE] = out0_;
@@ -736,69 +734,69 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 93 before CSE, 57 after. */
-int chaplygin_sleigh_outputs(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t y[CHAPLYGIN_SLEIGH_NY])
+int chaplygin_sleigh_outputs(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NY])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_pos_x = x[CHAPLYGIN_SLEIGH_X_POS_X];
-    const real_t x_pos_y = x[CHAPLYGIN_SLEIGH_X_POS_Y];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_pos_x = x[CHAPLYGIN_SLEIGH_X_POS_X];
+    const chaplygin_sleigh_real x_pos_y = x[CHAPLYGIN_SLEIGH_X_POS_Y];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const chaplygin_sleigh_real x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const chaplygin_sleigh_real x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const chaplygin_sleigh_real x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t t2 = (x_quat_z*x_quat_z);
+        const chaplygin_sleigh_real t0 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t1 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real t2 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t3 = 2.0*x_quat_w;
-        const real_t t4 = 2.0*x_quat_x;
+        const chaplygin_sleigh_real t3 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t4 = 2.0*x_quat_x;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = -(x_quat_y*t4) + (x_quat_z*t3);
-        const real_t t5 = (2.0*t0) - 1.0;
-        const real_t Rsae11 = -(2.0*t2) - t5;
-        const real_t Rsae20 = (x_quat_y*t3) - (x_quat_z*t4);
-        const real_t Rsae21 = (x_quat_w*t4) + (2.0*x_quat_y*x_quat_z);
-        const real_t Rsae22 = -(2.0*t1) - t5;
-        const real_t t10 = x_pos_x - (1.0*t1) - (1.0*t2) + 0.5;
-        const real_t t6 = x_quat_x*x_quat_y;
-        const real_t t7 = 0.5*t6;
-        const real_t t8 = x_quat_w*x_quat_z;
-        const real_t t9 = 0.5*t8;
-        const real_t t11 = 0.5*t0;
-        const real_t t12 = 0.5*t2;
-        const real_t t13 = x_pos_y + (1.0*t6) + (1.0*t8);
-        const real_t out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = x_pos_x;  /* x */
-        const real_t out4_ = x_pos_y;  /* y */
-        const real_t out5_ = x_pos_x;  /* blade_x */
-        const real_t out6_ = x_pos_y;  /* blade_y */
-        const real_t out7_ = t10 + t7 - t9;  /* left_x */
-        const real_t out8_ = -t11 - t12 + t13 + 0.25;  /* left_y */
-        const real_t out9_ = t10 - t7 + t9;  /* right_x */
-        const real_t out10_ = t11 + t12 + t13 - 0.25;  /* right_y */
-        const real_t out11_ = x_V0x;  /* V0x */
-        const real_t out12_ = x_V0y;  /* V0y */
-        const real_t out13_ = x_V0z;  /* V0z */
-        const real_t out14_ = x_Omega0x;  /* Omega0x */
-        const real_t out15_ = x_Omega0y;  /* Omega0y */
-        const real_t out16_ = x_Omega0z;  /* Omega0z */
+        const chaplygin_sleigh_real Rsae01 = -(x_quat_y*t4) + (x_quat_z*t3);
+        const chaplygin_sleigh_real t5 = (2.0*t0) - 1.0;
+        const chaplygin_sleigh_real Rsae11 = -(2.0*t2) - t5;
+        const chaplygin_sleigh_real Rsae20 = (x_quat_y*t3) - (x_quat_z*t4);
+        const chaplygin_sleigh_real Rsae21 = (x_quat_w*t4) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real Rsae22 = -(2.0*t1) - t5;
+        const chaplygin_sleigh_real t10 = x_pos_x - (1.0*t1) - (1.0*t2) + 0.5;
+        const chaplygin_sleigh_real t6 = x_quat_x*x_quat_y;
+        const chaplygin_sleigh_real t7 = 0.5*t6;
+        const chaplygin_sleigh_real t8 = x_quat_w*x_quat_z;
+        const chaplygin_sleigh_real t9 = 0.5*t8;
+        const chaplygin_sleigh_real t11 = 0.5*t0;
+        const chaplygin_sleigh_real t12 = 0.5*t2;
+        const chaplygin_sleigh_real t13 = x_pos_y + (1.0*t6) + (1.0*t8);
+        const chaplygin_sleigh_real out0_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const chaplygin_sleigh_real out1_ = CHAPLYGIN_SLEIGH_ATAN2(Rsae21, CHAPLYGIN_SLEIGH_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const chaplygin_sleigh_real out2_ = CHAPLYGIN_SLEIGH_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const chaplygin_sleigh_real out3_ = x_pos_x;  /* x */
+        const chaplygin_sleigh_real out4_ = x_pos_y;  /* y */
+        const chaplygin_sleigh_real out5_ = x_pos_x;  /* blade_x */
+        const chaplygin_sleigh_real out6_ = x_pos_y;  /* blade_y */
+        const chaplygin_sleigh_real out7_ = t10 + t7 - t9;  /* left_x */
+        const chaplygin_sleigh_real out8_ = -t11 - t12 + t13 + 0.25;  /* left_y */
+        const chaplygin_sleigh_real out9_ = t10 - t7 + t9;  /* right_x */
+        const chaplygin_sleigh_real out10_ = t11 + t12 + t13 - 0.25;  /* right_y */
+        const chaplygin_sleigh_real out11_ = x_V0x;  /* V0x */
+        const chaplygin_sleigh_real out12_ = x_V0y;  /* V0y */
+        const chaplygin_sleigh_real out13_ = x_V0z;  /* V0z */
+        const chaplygin_sleigh_real out14_ = x_Omega0x;  /* Omega0x */
+        const chaplygin_sleigh_real out15_ = x_Omega0y;  /* Omega0y */
+        const chaplygin_sleigh_real out16_ = x_Omega0z;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         y[CHAPLYGIN_SLEIGH_Y_YAW] = out0_;
@@ -826,87 +824,87 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 81 before CSE, 75 after (75 without B). */
-static int chaplygin_sleigh_velocity_completion(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t vD[CHAPLYGIN_SLEIGH_ND], real_t B[1])
+static int chaplygin_sleigh_velocity_completion(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real vD[CHAPLYGIN_SLEIGH_ND], chaplygin_sleigh_real B[1])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const chaplygin_sleigh_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const chaplygin_sleigh_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real t1 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t2 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t3 = (up0_z*up0_z);
+        const chaplygin_sleigh_real t3 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = t3 + (up0_y*up0_y);
+        const chaplygin_sleigh_real blade_lat2 = t3 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t3) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t4 = 0.25*up0_z;
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real t4 = 0.25*up0_z;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t4;
-        const real_t t5 = -0.5*up0_z;
-        const real_t left_C0_4 = t5;
-        const real_t t6 = 0.25*up0_x;
-        const real_t left_C0_5 = -t6 + (0.5*up0_y);
-        const real_t right_C0_3 = -t4;
-        const real_t right_C0_4 = t5;
-        const real_t right_C0_5 = t6 + (0.5*up0_y);
+        const chaplygin_sleigh_real left_C0_3 = t4;
+        const chaplygin_sleigh_real t5 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_C0_4 = t5;
+        const chaplygin_sleigh_real t6 = 0.25*up0_x;
+        const chaplygin_sleigh_real left_C0_5 = -t6 + (0.5*up0_y);
+        const chaplygin_sleigh_real right_C0_3 = -t4;
+        const chaplygin_sleigh_real right_C0_4 = t5;
+        const chaplygin_sleigh_real right_C0_5 = t6 + (0.5*up0_y);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = blade_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const chaplygin_sleigh_real lu_inv0 = (1.0/up0_z);
+        const chaplygin_sleigh_real lu_L1_0 = blade_latnz*lu_inv0;
+        const chaplygin_sleigh_real lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t t7 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t7;
-        const real_t lu_L3_0 = t7;
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_inv2 = (1.0/left_C0_4);
-        const real_t lu_L3_2 = lu_inv2*right_C0_4;
-        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const chaplygin_sleigh_real t7 = lu_inv0*up0_z;
+        const chaplygin_sleigh_real lu_L2_0 = t7;
+        const chaplygin_sleigh_real lu_L3_0 = t7;
+        const chaplygin_sleigh_real lu_inv1 = (1.0/lu_a1_1_0);
+        const chaplygin_sleigh_real lu_inv2 = (1.0/left_C0_4);
+        const chaplygin_sleigh_real lu_L3_2 = lu_inv2*right_C0_4;
+        const chaplygin_sleigh_real lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const chaplygin_sleigh_real lu_inv3 = (1.0/lu_a3_3_2);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = lu_L1_0*up0_x;
-        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-        const real_t H0_z3 = H0_y3*lu_inv3;
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-        const real_t H0_z1 = H0_y1*lu_inv1;
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-        const real_t H1_z3 = H1_y3*lu_inv3;
-        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-        const real_t vD0 = H0_z1*x_V0x;
-        const real_t vD1 = H0_z0*x_V0x;
-        const real_t vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
-        const real_t vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
-        const real_t t8 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        const chaplygin_sleigh_real H0_y1 = lu_L1_0*up0_x;
+        const chaplygin_sleigh_real H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_z3 = H0_y3*lu_inv3;
+        const chaplygin_sleigh_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const chaplygin_sleigh_real H0_z1 = H0_y1*lu_inv1;
+        const chaplygin_sleigh_real H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const chaplygin_sleigh_real H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const chaplygin_sleigh_real H1_z3 = H1_y3*lu_inv3;
+        const chaplygin_sleigh_real H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const chaplygin_sleigh_real vD0 = H0_z1*x_V0x;
+        const chaplygin_sleigh_real vD1 = H0_z0*x_V0x;
+        const chaplygin_sleigh_real vD2 = (H0_z3*x_V0x) + (H1_z3*x_Omega0z);
+        const chaplygin_sleigh_real vD3 = (H0_z2*x_V0x) + (H1_z2*x_Omega0z);
+        const chaplygin_sleigh_real t8 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
         if (!(((left_C0_4*left_C0_4) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         if (!(((lu_a3_3_2*lu_a3_3_2) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
+        const chaplygin_sleigh_real out0_ = vD0;
+        const chaplygin_sleigh_real out1_ = vD1;
+        const chaplygin_sleigh_real out2_ = vD2;
+        const chaplygin_sleigh_real out3_ = vD3;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         (void)B;          /* empty here: nothing to compute */
         vD[0] = out0_;
@@ -921,72 +919,72 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 40 before CSE, 34 after. */
-static int chaplygin_sleigh_constraint_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL])
+static int chaplygin_sleigh_constraint_matrix(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const chaplygin_sleigh_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const chaplygin_sleigh_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real t1 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t2 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+        const chaplygin_sleigh_real blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t3 = 0.25*up0_z;
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real t3 = 0.25*up0_z;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t3;
-        const real_t t4 = -0.5*up0_z;
-        const real_t left_C0_4 = t4;
-        const real_t t5 = 0.25*up0_x;
-        const real_t left_C0_5 = -t5 + (0.5*up0_y);
-        const real_t right_C0_3 = -t3;
-        const real_t right_C0_4 = t4;
-        const real_t right_C0_5 = t5 + (0.5*up0_y);
+        const chaplygin_sleigh_real left_C0_3 = t3;
+        const chaplygin_sleigh_real t4 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_C0_4 = t4;
+        const chaplygin_sleigh_real t5 = 0.25*up0_x;
+        const chaplygin_sleigh_real left_C0_5 = -t5 + (0.5*up0_y);
+        const chaplygin_sleigh_real right_C0_3 = -t3;
+        const chaplygin_sleigh_real right_C0_4 = t4;
+        const chaplygin_sleigh_real right_C0_5 = t5 + (0.5*up0_y);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
-        const real_t out0_ = up0_x;
-        const real_t out1_ = up0_y;
-        const real_t out2_ = up0_z;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = blade_latny;
-        const real_t out8_ = blade_latnz;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = up0_x;
-        const real_t out13_ = up0_y;
-        const real_t out14_ = up0_z;
-        const real_t out15_ = left_C0_3;
-        const real_t out16_ = left_C0_4;
-        const real_t out17_ = left_C0_5;
-        const real_t out18_ = up0_x;
-        const real_t out19_ = up0_y;
-        const real_t out20_ = up0_z;
-        const real_t out21_ = right_C0_3;
-        const real_t out22_ = right_C0_4;
-        const real_t out23_ = right_C0_5;
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real out0_ = up0_x;
+        const chaplygin_sleigh_real out1_ = up0_y;
+        const chaplygin_sleigh_real out2_ = up0_z;
+        const chaplygin_sleigh_real out3_ = 0.0;
+        const chaplygin_sleigh_real out4_ = 0.0;
+        const chaplygin_sleigh_real out5_ = 0.0;
+        const chaplygin_sleigh_real out6_ = 0.0;
+        const chaplygin_sleigh_real out7_ = blade_latny;
+        const chaplygin_sleigh_real out8_ = blade_latnz;
+        const chaplygin_sleigh_real out9_ = 0.0;
+        const chaplygin_sleigh_real out10_ = 0.0;
+        const chaplygin_sleigh_real out11_ = 0.0;
+        const chaplygin_sleigh_real out12_ = up0_x;
+        const chaplygin_sleigh_real out13_ = up0_y;
+        const chaplygin_sleigh_real out14_ = up0_z;
+        const chaplygin_sleigh_real out15_ = left_C0_3;
+        const chaplygin_sleigh_real out16_ = left_C0_4;
+        const chaplygin_sleigh_real out17_ = left_C0_5;
+        const chaplygin_sleigh_real out18_ = up0_x;
+        const chaplygin_sleigh_real out19_ = up0_y;
+        const chaplygin_sleigh_real out20_ = up0_z;
+        const chaplygin_sleigh_real out21_ = right_C0_3;
+        const chaplygin_sleigh_real out22_ = right_C0_4;
+        const chaplygin_sleigh_real out23_ = right_C0_5;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
@@ -1022,206 +1020,206 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 316 before CSE, 194 after. */
-static int chaplygin_sleigh_motion_terms(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL], real_t g[CHAPLYGIN_SLEIGH_NVEL], real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], real_t cdv[CHAPLYGIN_SLEIGH_ND], real_t rates[CHAPLYGIN_SLEIGH_NQ])
+static int chaplygin_sleigh_motion_terms(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL], chaplygin_sleigh_real g[CHAPLYGIN_SLEIGH_NVEL], chaplygin_sleigh_real C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL], chaplygin_sleigh_real cdv[CHAPLYGIN_SLEIGH_ND], chaplygin_sleigh_real rates[CHAPLYGIN_SLEIGH_NQ])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const chaplygin_sleigh_real x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const chaplygin_sleigh_real x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const chaplygin_sleigh_real x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
     (void)u;
-    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
-    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
-    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
-    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
-    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
-    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
-    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
-    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
-    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
-    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
-    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
-    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
-    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
-    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
-    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
-    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
-    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
-    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
-    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
-    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
-    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
+    const chaplygin_sleigh_real p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const chaplygin_sleigh_real b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const chaplygin_sleigh_real b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const chaplygin_sleigh_real b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const chaplygin_sleigh_real b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const chaplygin_sleigh_real b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const chaplygin_sleigh_real b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const chaplygin_sleigh_real pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const chaplygin_sleigh_real pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const chaplygin_sleigh_real pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const chaplygin_sleigh_real pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const chaplygin_sleigh_real pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const chaplygin_sleigh_real pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const chaplygin_sleigh_real pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const chaplygin_sleigh_real pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const chaplygin_sleigh_real pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const chaplygin_sleigh_real pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const chaplygin_sleigh_real pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const chaplygin_sleigh_real pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const chaplygin_sleigh_real pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const chaplygin_sleigh_real pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t1 = x_quat_y*t0;
+        const chaplygin_sleigh_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const chaplygin_sleigh_real up0_x = t2;
+        const chaplygin_sleigh_real t3 = x_quat_x*t0;
+        const chaplygin_sleigh_real t4 = 2.0*x_quat_z;
+        const chaplygin_sleigh_real t5 = (x_quat_y*t4) + t3;
+        const chaplygin_sleigh_real up0_y = t5;
+        const chaplygin_sleigh_real t6 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t7 = 2.0*t6;
+        const chaplygin_sleigh_real t8 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real t9 = (2.0*t8) - 1.0;
+        const chaplygin_sleigh_real t10 = -t7 - t9;
+        const chaplygin_sleigh_real up0_z = t10;
+        const chaplygin_sleigh_real t11 = (x_quat_z*x_quat_z);
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
+        const chaplygin_sleigh_real blade_lat2 = (up0_y*up0_y) + (up0_z*up0_z);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t20 = 0.25*up0_z;
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real t20 = 0.25*up0_z;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t20;
-        const real_t t21 = -0.5*up0_z;
-        const real_t left_C0_4 = t21;
-        const real_t t22 = 0.25*up0_x;
-        const real_t left_C0_5 = -t22 + (0.5*up0_y);
-        const real_t right_C0_3 = -t20;
-        const real_t right_C0_4 = t21;
-        const real_t right_C0_5 = t22 + (0.5*up0_y);
-        const real_t t12 = (x_Omega0y*pc) + x_V0z;
-        const real_t t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        const chaplygin_sleigh_real left_C0_3 = t20;
+        const chaplygin_sleigh_real t21 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_C0_4 = t21;
+        const chaplygin_sleigh_real t22 = 0.25*up0_x;
+        const chaplygin_sleigh_real left_C0_5 = -t22 + (0.5*up0_y);
+        const chaplygin_sleigh_real right_C0_3 = -t20;
+        const chaplygin_sleigh_real right_C0_4 = t21;
+        const chaplygin_sleigh_real right_C0_5 = t22 + (0.5*up0_y);
+        const chaplygin_sleigh_real t12 = (x_Omega0y*pc) + x_V0z;
+        const chaplygin_sleigh_real t13 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const chaplygin_sleigh_real t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = p_m*t14;
-        const real_t t15 = (x_Omega0y*pc_2) + x_V0x;
-        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-        const real_t b0_fvy = p_m*t16;
-        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-        const real_t b0_fvz = p_m*t17;
-        const real_t t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
-        const real_t t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-        const real_t b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
-        const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t24 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const chaplygin_sleigh_real b0_fvx = p_m*t14;
+        const chaplygin_sleigh_real t15 = (x_Omega0y*pc_2) + x_V0x;
+        const chaplygin_sleigh_real t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const chaplygin_sleigh_real b0_fvy = p_m*t16;
+        const chaplygin_sleigh_real t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const chaplygin_sleigh_real b0_fvz = p_m*t17;
+        const chaplygin_sleigh_real t18 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const chaplygin_sleigh_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t18)) - (b0_hz*t16);
+        const chaplygin_sleigh_real t19 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const chaplygin_sleigh_real b0_fwy = -(x_Omega0x*t18) + (x_Omega0z*t19) - (b0_hx*t17) + (b0_hz*t14);
+        const chaplygin_sleigh_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t19)) + (b0_hx*t16);
+        const chaplygin_sleigh_real t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const chaplygin_sleigh_real t24 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const chaplygin_sleigh_real t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_blade_vP0 = (x_V0x*t23) + (x_V0y*t24) + (x_V0z*t25);
-        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t24*up0_y) + (t25*up0_z));
-        const real_t dt_blade_latny = (blade_k*t25) + (dt_blade_k*up0_z);
-        const real_t dt_blade_latnz = -(blade_k*t24) - (dt_blade_k*up0_y);
-        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-        const real_t t26 = 0.25*x_Omega0z;
-        const real_t t27 = t24*((0.5*x_Omega0z) + x_V0y);
-        const real_t t28 = 0.25*x_Omega0x;
-        const real_t t29 = 0.5*x_Omega0y;
-        const real_t dt_left_vP0 = (t23*(x_V0x - t26)) + (t25*(x_V0z + t28 - t29)) + t27;
-        const real_t dt_right_vP0 = (t23*(x_V0x + t26)) + (t25*(x_V0z - t28 - t29)) + t27;
+        const chaplygin_sleigh_real dt_blade_vP0 = (x_V0x*t23) + (x_V0y*t24) + (x_V0z*t25);
+        const chaplygin_sleigh_real dt_blade_k = -(blade_k*blade_k*blade_k)*((t24*up0_y) + (t25*up0_z));
+        const chaplygin_sleigh_real dt_blade_latny = (blade_k*t25) + (dt_blade_k*up0_z);
+        const chaplygin_sleigh_real dt_blade_latnz = -(blade_k*t24) - (dt_blade_k*up0_y);
+        const chaplygin_sleigh_real dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const chaplygin_sleigh_real t26 = 0.25*x_Omega0z;
+        const chaplygin_sleigh_real t27 = t24*((0.5*x_Omega0z) + x_V0y);
+        const chaplygin_sleigh_real t28 = 0.25*x_Omega0x;
+        const chaplygin_sleigh_real t29 = 0.5*x_Omega0y;
+        const chaplygin_sleigh_real dt_left_vP0 = (t23*(x_V0x - t26)) + (t25*(x_V0z + t28 - t29)) + t27;
+        const chaplygin_sleigh_real dt_right_vP0 = (t23*(x_V0x + t26)) + (t25*(x_V0z - t28 - t29)) + t27;
         /* M H and F - tau */
-        const real_t g0 = b0_fvx + (pc_8*up0_x);
-        const real_t g1 = b0_fvy + (pc_8*up0_y);
-        const real_t g2 = b0_fvz + (pc_8*up0_z);
-        const real_t g3 = b0_fwx + (pc_9*up0_y);
-        const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        const chaplygin_sleigh_real g0 = b0_fvx + (pc_8*up0_x);
+        const chaplygin_sleigh_real g1 = b0_fvy + (pc_8*up0_y);
+        const chaplygin_sleigh_real g2 = b0_fvz + (pc_8*up0_z);
+        const chaplygin_sleigh_real g3 = b0_fwx + (pc_9*up0_y);
+        const chaplygin_sleigh_real g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const chaplygin_sleigh_real g5 = b0_fwz + (pc_12*up0_y);
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
+        const chaplygin_sleigh_real half_Omega0x = (0.5)*x_Omega0x;
+        const chaplygin_sleigh_real half_Omega0y = (0.5)*x_Omega0y;
+        const chaplygin_sleigh_real half_Omega0z = (0.5)*x_Omega0z;
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
-        const real_t t30 = -b0_hz;
-        const real_t t31 = -b0_hx;
-        const real_t t32 = x_quat_z*t0;
-        const real_t t33 = 2.0*t11;
-        const real_t out0_ = p_m;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = b0_hz;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = p_m;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = t30;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = b0_hx;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = p_m;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = t31;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = t30;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = b0_I00;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = b0_I02;
-        const real_t out24_ = b0_hz;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = t31;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = b0_I11;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = b0_hx;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = b0_I02;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = b0_I22;
-        const real_t out36_ = g0;
-        const real_t out37_ = g1;
-        const real_t out38_ = g2;
-        const real_t out39_ = g3;
-        const real_t out40_ = g4;
-        const real_t out41_ = g5;
-        const real_t out42_ = up0_x;
-        const real_t out43_ = up0_y;
-        const real_t out44_ = up0_z;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = blade_latny;
-        const real_t out50_ = blade_latnz;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = up0_x;
-        const real_t out55_ = up0_y;
-        const real_t out56_ = up0_z;
-        const real_t out57_ = left_C0_3;
-        const real_t out58_ = left_C0_4;
-        const real_t out59_ = left_C0_5;
-        const real_t out60_ = up0_x;
-        const real_t out61_ = up0_y;
-        const real_t out62_ = up0_z;
-        const real_t out63_ = right_C0_3;
-        const real_t out64_ = right_C0_4;
-        const real_t out65_ = right_C0_5;
-        const real_t out66_ = dt_blade_vP0;
-        const real_t out67_ = dt_blade_vP1;
-        const real_t out68_ = dt_left_vP0;
-        const real_t out69_ = dt_right_vP0;
-        const real_t out70_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out71_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out72_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out73_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out74_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));
-        const real_t out75_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-        const real_t out76_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real t30 = -b0_hz;
+        const chaplygin_sleigh_real t31 = -b0_hx;
+        const chaplygin_sleigh_real t32 = x_quat_z*t0;
+        const chaplygin_sleigh_real t33 = 2.0*t11;
+        const chaplygin_sleigh_real out0_ = p_m;
+        const chaplygin_sleigh_real out1_ = 0.0;
+        const chaplygin_sleigh_real out2_ = 0.0;
+        const chaplygin_sleigh_real out3_ = 0.0;
+        const chaplygin_sleigh_real out4_ = b0_hz;
+        const chaplygin_sleigh_real out5_ = 0.0;
+        const chaplygin_sleigh_real out6_ = 0.0;
+        const chaplygin_sleigh_real out7_ = p_m;
+        const chaplygin_sleigh_real out8_ = 0.0;
+        const chaplygin_sleigh_real out9_ = t30;
+        const chaplygin_sleigh_real out10_ = 0.0;
+        const chaplygin_sleigh_real out11_ = b0_hx;
+        const chaplygin_sleigh_real out12_ = 0.0;
+        const chaplygin_sleigh_real out13_ = 0.0;
+        const chaplygin_sleigh_real out14_ = p_m;
+        const chaplygin_sleigh_real out15_ = 0.0;
+        const chaplygin_sleigh_real out16_ = t31;
+        const chaplygin_sleigh_real out17_ = 0.0;
+        const chaplygin_sleigh_real out18_ = 0.0;
+        const chaplygin_sleigh_real out19_ = t30;
+        const chaplygin_sleigh_real out20_ = 0.0;
+        const chaplygin_sleigh_real out21_ = b0_I00;
+        const chaplygin_sleigh_real out22_ = 0.0;
+        const chaplygin_sleigh_real out23_ = b0_I02;
+        const chaplygin_sleigh_real out24_ = b0_hz;
+        const chaplygin_sleigh_real out25_ = 0.0;
+        const chaplygin_sleigh_real out26_ = t31;
+        const chaplygin_sleigh_real out27_ = 0.0;
+        const chaplygin_sleigh_real out28_ = b0_I11;
+        const chaplygin_sleigh_real out29_ = 0.0;
+        const chaplygin_sleigh_real out30_ = 0.0;
+        const chaplygin_sleigh_real out31_ = b0_hx;
+        const chaplygin_sleigh_real out32_ = 0.0;
+        const chaplygin_sleigh_real out33_ = b0_I02;
+        const chaplygin_sleigh_real out34_ = 0.0;
+        const chaplygin_sleigh_real out35_ = b0_I22;
+        const chaplygin_sleigh_real out36_ = g0;
+        const chaplygin_sleigh_real out37_ = g1;
+        const chaplygin_sleigh_real out38_ = g2;
+        const chaplygin_sleigh_real out39_ = g3;
+        const chaplygin_sleigh_real out40_ = g4;
+        const chaplygin_sleigh_real out41_ = g5;
+        const chaplygin_sleigh_real out42_ = up0_x;
+        const chaplygin_sleigh_real out43_ = up0_y;
+        const chaplygin_sleigh_real out44_ = up0_z;
+        const chaplygin_sleigh_real out45_ = 0.0;
+        const chaplygin_sleigh_real out46_ = 0.0;
+        const chaplygin_sleigh_real out47_ = 0.0;
+        const chaplygin_sleigh_real out48_ = 0.0;
+        const chaplygin_sleigh_real out49_ = blade_latny;
+        const chaplygin_sleigh_real out50_ = blade_latnz;
+        const chaplygin_sleigh_real out51_ = 0.0;
+        const chaplygin_sleigh_real out52_ = 0.0;
+        const chaplygin_sleigh_real out53_ = 0.0;
+        const chaplygin_sleigh_real out54_ = up0_x;
+        const chaplygin_sleigh_real out55_ = up0_y;
+        const chaplygin_sleigh_real out56_ = up0_z;
+        const chaplygin_sleigh_real out57_ = left_C0_3;
+        const chaplygin_sleigh_real out58_ = left_C0_4;
+        const chaplygin_sleigh_real out59_ = left_C0_5;
+        const chaplygin_sleigh_real out60_ = up0_x;
+        const chaplygin_sleigh_real out61_ = up0_y;
+        const chaplygin_sleigh_real out62_ = up0_z;
+        const chaplygin_sleigh_real out63_ = right_C0_3;
+        const chaplygin_sleigh_real out64_ = right_C0_4;
+        const chaplygin_sleigh_real out65_ = right_C0_5;
+        const chaplygin_sleigh_real out66_ = dt_blade_vP0;
+        const chaplygin_sleigh_real out67_ = dt_blade_vP1;
+        const chaplygin_sleigh_real out68_ = dt_left_vP0;
+        const chaplygin_sleigh_real out69_ = dt_right_vP0;
+        const chaplygin_sleigh_real out70_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const chaplygin_sleigh_real out71_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const chaplygin_sleigh_real out72_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const chaplygin_sleigh_real out73_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const chaplygin_sleigh_real out74_ = (x_V0x*(-t33 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t32)) + (x_V0z*((x_quat_x*t4) + t1));
+        const chaplygin_sleigh_real out75_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t32)) + (x_V0y*(-t33 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const chaplygin_sleigh_real out76_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -1316,12 +1314,12 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 7 before CSE, 7 after. */
-static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND])
+static int chaplygin_sleigh_multiplier_map(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -1329,27 +1327,27 @@ static int chaplygin_sleigh_multiplier_map(const real_t x[CHAPLYGIN_SLEIGH_NX], 
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 1.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 1.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = 1.0;
+        const chaplygin_sleigh_real out0_ = 1.0;
+        const chaplygin_sleigh_real out1_ = 0.0;
+        const chaplygin_sleigh_real out2_ = 0.0;
+        const chaplygin_sleigh_real out3_ = 0.0;
+        const chaplygin_sleigh_real out4_ = 0.0;
+        const chaplygin_sleigh_real out5_ = 1.0;
+        const chaplygin_sleigh_real out6_ = 0.0;
+        const chaplygin_sleigh_real out7_ = 0.0;
+        const chaplygin_sleigh_real out8_ = 0.0;
+        const chaplygin_sleigh_real out9_ = 0.0;
+        const chaplygin_sleigh_real out10_ = 1.0;
+        const chaplygin_sleigh_real out11_ = 0.0;
+        const chaplygin_sleigh_real out12_ = 0.0;
+        const chaplygin_sleigh_real out13_ = 0.0;
+        const chaplygin_sleigh_real out14_ = 0.0;
+        const chaplygin_sleigh_real out15_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         T[0] = out0_;
@@ -1375,113 +1373,113 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): chaplygin_sleigh_velocity_completion, which computes it with the rest, unwanted here. */
-int chaplygin_sleigh_input_map(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t B[1])
+int chaplygin_sleigh_input_map(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real B[1])
 {
-    real_t vD_[CHAPLYGIN_SLEIGH_ND];     /* computed on the way, not returned */
+    chaplygin_sleigh_real vD_[CHAPLYGIN_SLEIGH_ND];     /* computed on the way, not returned */
     return chaplygin_sleigh_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 117 before CSE, 111 after. */
-int chaplygin_sleigh_mass_matrix(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV])
+int chaplygin_sleigh_mass_matrix(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
-    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
-    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
-    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
-    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
-    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
-    const real_t b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const chaplygin_sleigh_real b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const chaplygin_sleigh_real b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const chaplygin_sleigh_real b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const chaplygin_sleigh_real b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const chaplygin_sleigh_real b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const chaplygin_sleigh_real b0_I22 = pw[CHAPLYGIN_SLEIGH_PW_B0_I22];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const chaplygin_sleigh_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const chaplygin_sleigh_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real t1 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t2 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t3 = (up0_z*up0_z);
+        const chaplygin_sleigh_real t3 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = t3 + (up0_y*up0_y);
+        const chaplygin_sleigh_real blade_lat2 = t3 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t3) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t4 = 0.25*up0_z;
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real t4 = 0.25*up0_z;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t4;
-        const real_t t5 = -0.5*up0_z;
-        const real_t left_C0_4 = t5;
-        const real_t t6 = 0.25*up0_x;
-        const real_t left_C0_5 = -t6 + (0.5*up0_y);
-        const real_t right_C0_3 = -t4;
-        const real_t right_C0_4 = t5;
-        const real_t right_C0_5 = t6 + (0.5*up0_y);
+        const chaplygin_sleigh_real left_C0_3 = t4;
+        const chaplygin_sleigh_real t5 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_C0_4 = t5;
+        const chaplygin_sleigh_real t6 = 0.25*up0_x;
+        const chaplygin_sleigh_real left_C0_5 = -t6 + (0.5*up0_y);
+        const chaplygin_sleigh_real right_C0_3 = -t4;
+        const chaplygin_sleigh_real right_C0_4 = t5;
+        const chaplygin_sleigh_real right_C0_5 = t6 + (0.5*up0_y);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = blade_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const chaplygin_sleigh_real lu_inv0 = (1.0/up0_z);
+        const chaplygin_sleigh_real lu_L1_0 = blade_latnz*lu_inv0;
+        const chaplygin_sleigh_real lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t t7 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t7;
-        const real_t lu_L3_0 = t7;
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_inv2 = (1.0/left_C0_4);
-        const real_t lu_L3_2 = lu_inv2*right_C0_4;
-        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const chaplygin_sleigh_real t7 = lu_inv0*up0_z;
+        const chaplygin_sleigh_real lu_L2_0 = t7;
+        const chaplygin_sleigh_real lu_L3_0 = t7;
+        const chaplygin_sleigh_real lu_inv1 = (1.0/lu_a1_1_0);
+        const chaplygin_sleigh_real lu_inv2 = (1.0/left_C0_4);
+        const chaplygin_sleigh_real lu_L3_2 = lu_inv2*right_C0_4;
+        const chaplygin_sleigh_real lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const chaplygin_sleigh_real lu_inv3 = (1.0/lu_a3_3_2);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = lu_L1_0*up0_x;
-        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-        const real_t H0_z3 = H0_y3*lu_inv3;
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-        const real_t H0_z1 = H0_y1*lu_inv1;
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-        const real_t H1_z3 = H1_y3*lu_inv3;
-        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const chaplygin_sleigh_real H0_y1 = lu_L1_0*up0_x;
+        const chaplygin_sleigh_real H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_z3 = H0_y3*lu_inv3;
+        const chaplygin_sleigh_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const chaplygin_sleigh_real H0_z1 = H0_y1*lu_inv1;
+        const chaplygin_sleigh_real H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const chaplygin_sleigh_real H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const chaplygin_sleigh_real H1_z3 = H1_y3*lu_inv3;
+        const chaplygin_sleigh_real H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*b0_hz) + p_m;
-        const real_t MH0_1 = H1_z2*b0_hz;
-        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
-        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
-        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
-        const real_t MH2_1 = -H1_z2*b0_hx;
-        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
-        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
-        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
-        const real_t MH4_1 = H1_z2*b0_I11;
-        const real_t MH5_1 = (H1_z3*b0_I02) + b0_I22;
+        const chaplygin_sleigh_real MH0_0 = (H0_z2*b0_hz) + p_m;
+        const chaplygin_sleigh_real MH0_1 = H1_z2*b0_hz;
+        const chaplygin_sleigh_real MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const chaplygin_sleigh_real MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const chaplygin_sleigh_real MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const chaplygin_sleigh_real MH2_1 = -H1_z2*b0_hx;
+        const chaplygin_sleigh_real MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const chaplygin_sleigh_real MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const chaplygin_sleigh_real MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const chaplygin_sleigh_real MH4_1 = H1_z2*b0_I11;
+        const chaplygin_sleigh_real MH5_1 = (H1_z3*b0_I02) + b0_I22;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
-        const real_t Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
-        const real_t Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
-        const real_t t8 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        const chaplygin_sleigh_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH3_0) + MH0_0;
+        const chaplygin_sleigh_real Mr0_1 = (H0_z0*MH2_1) + (H0_z1*MH1_1) + (H0_z2*MH4_1) + (H0_z3*MH3_1) + MH0_1;
+        const chaplygin_sleigh_real Mr1_1 = (H1_z2*MH4_1) + (H1_z3*MH3_1) + MH5_1;
+        const chaplygin_sleigh_real t8 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
         if (!(((left_C0_4*left_C0_4) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         if (!(((lu_a3_3_2*lu_a3_3_2) - t8) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         if (!((Mr0_0) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_MASS; goto done_; }
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_1;
-        const real_t out3_ = Mr1_1;
+        const chaplygin_sleigh_real out0_ = Mr0_0;
+        const chaplygin_sleigh_real out1_ = Mr0_1;
+        const chaplygin_sleigh_real out2_ = Mr0_1;
+        const chaplygin_sleigh_real out3_ = Mr1_1;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const chaplygin_sleigh_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
         M[1] = out1_;
@@ -1495,160 +1493,160 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 326 before CSE, 236 after. */
-int chaplygin_sleigh_bias(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t f[CHAPLYGIN_SLEIGH_NV])
+int chaplygin_sleigh_bias(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real f[CHAPLYGIN_SLEIGH_NV])
 {
-    const real_t x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
-    const real_t x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
-    const real_t x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
-    const real_t x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
-    const real_t x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
-    const real_t x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
-    const real_t x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
-    const real_t x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
-    const real_t x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
-    const real_t x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
-    const real_t p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
-    const real_t b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
-    const real_t b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
-    const real_t b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
-    const real_t b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
-    const real_t b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
-    const real_t pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
-    const real_t pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
-    const real_t pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
-    const real_t pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
-    const real_t pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
-    const real_t pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
-    const real_t pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
-    const real_t pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
-    const real_t pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
-    const real_t pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
-    const real_t pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
-    const real_t pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
-    const real_t pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
-    const real_t pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
+    const chaplygin_sleigh_real x_quat_w = x[CHAPLYGIN_SLEIGH_X_QUAT_W];
+    const chaplygin_sleigh_real x_quat_x = x[CHAPLYGIN_SLEIGH_X_QUAT_X];
+    const chaplygin_sleigh_real x_quat_y = x[CHAPLYGIN_SLEIGH_X_QUAT_Y];
+    const chaplygin_sleigh_real x_quat_z = x[CHAPLYGIN_SLEIGH_X_QUAT_Z];
+    const chaplygin_sleigh_real x_V0x = x[CHAPLYGIN_SLEIGH_X_V0X];
+    const chaplygin_sleigh_real x_Omega0z = x[CHAPLYGIN_SLEIGH_X_OMEGA0Z];
+    const chaplygin_sleigh_real x_V0y = x[CHAPLYGIN_SLEIGH_X_V0Y];
+    const chaplygin_sleigh_real x_V0z = x[CHAPLYGIN_SLEIGH_X_V0Z];
+    const chaplygin_sleigh_real x_Omega0x = x[CHAPLYGIN_SLEIGH_X_OMEGA0X];
+    const chaplygin_sleigh_real x_Omega0y = x[CHAPLYGIN_SLEIGH_X_OMEGA0Y];
+    const chaplygin_sleigh_real p_m = pw[CHAPLYGIN_SLEIGH_PW_P_M];
+    const chaplygin_sleigh_real b0_hx = pw[CHAPLYGIN_SLEIGH_PW_B0_HX];
+    const chaplygin_sleigh_real b0_hz = pw[CHAPLYGIN_SLEIGH_PW_B0_HZ];
+    const chaplygin_sleigh_real b0_I00 = pw[CHAPLYGIN_SLEIGH_PW_B0_I00];
+    const chaplygin_sleigh_real b0_I02 = pw[CHAPLYGIN_SLEIGH_PW_B0_I02];
+    const chaplygin_sleigh_real b0_I11 = pw[CHAPLYGIN_SLEIGH_PW_B0_I11];
+    const chaplygin_sleigh_real pc = pw[CHAPLYGIN_SLEIGH_PW_PC];
+    const chaplygin_sleigh_real pc_0 = pw[CHAPLYGIN_SLEIGH_PW_PC_0];
+    const chaplygin_sleigh_real pc_1 = pw[CHAPLYGIN_SLEIGH_PW_PC_1];
+    const chaplygin_sleigh_real pc_2 = pw[CHAPLYGIN_SLEIGH_PW_PC_2];
+    const chaplygin_sleigh_real pc_3 = pw[CHAPLYGIN_SLEIGH_PW_PC_3];
+    const chaplygin_sleigh_real pc_4 = pw[CHAPLYGIN_SLEIGH_PW_PC_4];
+    const chaplygin_sleigh_real pc_5 = pw[CHAPLYGIN_SLEIGH_PW_PC_5];
+    const chaplygin_sleigh_real pc_6 = pw[CHAPLYGIN_SLEIGH_PW_PC_6];
+    const chaplygin_sleigh_real pc_7 = pw[CHAPLYGIN_SLEIGH_PW_PC_7];
+    const chaplygin_sleigh_real pc_8 = pw[CHAPLYGIN_SLEIGH_PW_PC_8];
+    const chaplygin_sleigh_real pc_9 = pw[CHAPLYGIN_SLEIGH_PW_PC_9];
+    const chaplygin_sleigh_real pc_10 = pw[CHAPLYGIN_SLEIGH_PW_PC_10];
+    const chaplygin_sleigh_real pc_11 = pw[CHAPLYGIN_SLEIGH_PW_PC_11];
+    const chaplygin_sleigh_real pc_12 = pw[CHAPLYGIN_SLEIGH_PW_PC_12];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = CHAPLYGIN_SLEIGH_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const chaplygin_sleigh_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const chaplygin_sleigh_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const chaplygin_sleigh_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const chaplygin_sleigh_real t1 = (x_quat_x*x_quat_x);
+        const chaplygin_sleigh_real t2 = (x_quat_y*x_quat_y);
+        const chaplygin_sleigh_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const chaplygin_sleigh_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_STATE; goto done_; }
-        const real_t t11 = (up0_z*up0_z);
+        const chaplygin_sleigh_real t11 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_lat2 = t11 + (up0_y*up0_y);
+        const chaplygin_sleigh_real blade_lat2 = t11 + (up0_y*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CONTACT + blade_lat2) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_CONTACT; goto done_; }
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + t11) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
-        const real_t t12 = 0.25*up0_z;
+        const chaplygin_sleigh_real blade_k = (1.0/CHAPLYGIN_SLEIGH_SQRT(blade_lat2));
+        const chaplygin_sleigh_real t12 = 0.25*up0_z;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t left_C0_3 = t12;
-        const real_t t13 = -0.5*up0_z;
-        const real_t left_C0_4 = t13;
-        const real_t t14 = 0.25*up0_x;
-        const real_t left_C0_5 = -t14 + (0.5*up0_y);
-        const real_t right_C0_3 = -t12;
-        const real_t right_C0_4 = t13;
-        const real_t right_C0_5 = t14 + (0.5*up0_y);
+        const chaplygin_sleigh_real left_C0_3 = t12;
+        const chaplygin_sleigh_real t13 = -0.5*up0_z;
+        const chaplygin_sleigh_real left_C0_4 = t13;
+        const chaplygin_sleigh_real t14 = 0.25*up0_x;
+        const chaplygin_sleigh_real left_C0_5 = -t14 + (0.5*up0_y);
+        const chaplygin_sleigh_real right_C0_3 = -t12;
+        const chaplygin_sleigh_real right_C0_4 = t13;
+        const chaplygin_sleigh_real right_C0_5 = t14 + (0.5*up0_y);
         /* contact points: the horizontal direction across each blade */
-        const real_t blade_latny = blade_k*up0_z;
-        const real_t blade_latnz = -blade_k*up0_y;
+        const chaplygin_sleigh_real blade_latny = blade_k*up0_z;
+        const chaplygin_sleigh_real blade_latnz = -blade_k*up0_y;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = blade_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
+        const chaplygin_sleigh_real lu_inv0 = (1.0/up0_z);
+        const chaplygin_sleigh_real lu_L1_0 = blade_latnz*lu_inv0;
+        const chaplygin_sleigh_real lu_a1_1_0 = blade_latny - (lu_L1_0*up0_y);
         if (!((-CHAPLYGIN_SLEIGH_TOL_CHART2 + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t t15 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t15;
-        const real_t lu_L3_0 = t15;
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_inv2 = (1.0/left_C0_4);
-        const real_t lu_L3_2 = lu_inv2*right_C0_4;
-        const real_t lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
+        const chaplygin_sleigh_real t15 = lu_inv0*up0_z;
+        const chaplygin_sleigh_real lu_L2_0 = t15;
+        const chaplygin_sleigh_real lu_L3_0 = t15;
+        const chaplygin_sleigh_real lu_inv1 = (1.0/lu_a1_1_0);
+        const chaplygin_sleigh_real lu_inv2 = (1.0/left_C0_4);
+        const chaplygin_sleigh_real lu_L3_2 = lu_inv2*right_C0_4;
+        const chaplygin_sleigh_real lu_a3_3_2 = -(left_C0_3*lu_L3_2) + right_C0_3;
+        const chaplygin_sleigh_real lu_inv3 = (1.0/lu_a3_3_2);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = lu_L1_0*up0_x;
-        const real_t H0_y2 = (lu_L2_0*up0_x) - up0_x;
-        const real_t H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
-        const real_t H0_z3 = H0_y3*lu_inv3;
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
-        const real_t H0_z1 = H0_y1*lu_inv1;
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
-        const real_t H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
-        const real_t H1_z3 = H1_y3*lu_inv3;
-        const real_t H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
-        const real_t t3 = (x_Omega0y*pc) + x_V0z;
-        const real_t t4 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
-        const real_t t5 = (x_Omega0y*t3) - (x_Omega0z*t4);
+        const chaplygin_sleigh_real H0_y1 = lu_L1_0*up0_x;
+        const chaplygin_sleigh_real H0_y2 = (lu_L2_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_y3 = -(H0_y2*lu_L3_2) + (lu_L3_0*up0_x) - up0_x;
+        const chaplygin_sleigh_real H0_z3 = H0_y3*lu_inv3;
+        const chaplygin_sleigh_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*left_C0_3));
+        const chaplygin_sleigh_real H0_z1 = H0_y1*lu_inv1;
+        const chaplygin_sleigh_real H0_z0 = lu_inv0*(-(H0_z1*up0_y) - up0_x);
+        const chaplygin_sleigh_real H1_y3 = (left_C0_5*lu_L3_2) - right_C0_5;
+        const chaplygin_sleigh_real H1_z3 = H1_y3*lu_inv3;
+        const chaplygin_sleigh_real H1_z2 = lu_inv2*(-(H1_z3*left_C0_3) - left_C0_5);
+        const chaplygin_sleigh_real t3 = (x_Omega0y*pc) + x_V0z;
+        const chaplygin_sleigh_real t4 = (x_Omega0x*pc_1) + (x_Omega0z*pc_0) + x_V0y;
+        const chaplygin_sleigh_real t5 = (x_Omega0y*t3) - (x_Omega0z*t4);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = p_m*t5;
-        const real_t t6 = (x_Omega0y*pc_2) + x_V0x;
-        const real_t t7 = -(x_Omega0x*t3) + (x_Omega0z*t6);
-        const real_t b0_fvy = p_m*t7;
-        const real_t t8 = (x_Omega0x*t4) - (x_Omega0y*t6);
-        const real_t b0_fvz = p_m*t8;
-        const real_t t9 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
-        const real_t b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t9)) - (b0_hz*t7);
-        const real_t t10 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
-        const real_t b0_fwy = -(x_Omega0x*t9) + (x_Omega0z*t10) - (b0_hx*t8) + (b0_hz*t5);
-        const real_t b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t10)) + (b0_hx*t7);
-        const real_t t16 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t17 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
-        const real_t t18 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const chaplygin_sleigh_real b0_fvx = p_m*t5;
+        const chaplygin_sleigh_real t6 = (x_Omega0y*pc_2) + x_V0x;
+        const chaplygin_sleigh_real t7 = -(x_Omega0x*t3) + (x_Omega0z*t6);
+        const chaplygin_sleigh_real b0_fvy = p_m*t7;
+        const chaplygin_sleigh_real t8 = (x_Omega0x*t4) - (x_Omega0y*t6);
+        const chaplygin_sleigh_real b0_fvz = p_m*t8;
+        const chaplygin_sleigh_real t9 = (x_Omega0x*pc_3) + (x_Omega0z*pc_4);
+        const chaplygin_sleigh_real b0_fwx = (x_Omega0y*((x_Omega0z*pc_5) + t9)) - (b0_hz*t7);
+        const chaplygin_sleigh_real t10 = (x_Omega0x*pc_6) + (x_Omega0z*pc_3);
+        const chaplygin_sleigh_real b0_fwy = -(x_Omega0x*t9) + (x_Omega0z*t10) - (b0_hx*t8) + (b0_hz*t5);
+        const chaplygin_sleigh_real b0_fwz = (x_Omega0y*((x_Omega0x*pc_7) - t10)) + (b0_hx*t7);
+        const chaplygin_sleigh_real t16 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const chaplygin_sleigh_real t17 = (x_Omega0x*up0_z) - (x_Omega0z*up0_x);
+        const chaplygin_sleigh_real t18 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_blade_vP0 = (x_V0x*t16) + (x_V0y*t17) + (x_V0z*t18);
-        const real_t dt_blade_k = -(blade_k*blade_k*blade_k)*((t17*up0_y) + (t18*up0_z));
-        const real_t dt_blade_latny = (blade_k*t18) + (dt_blade_k*up0_z);
-        const real_t dt_blade_latnz = -(blade_k*t17) - (dt_blade_k*up0_y);
-        const real_t dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
-        const real_t t19 = 0.25*x_Omega0z;
-        const real_t t20 = t17*((0.5*x_Omega0z) + x_V0y);
-        const real_t t21 = 0.25*x_Omega0x;
-        const real_t t22 = 0.5*x_Omega0y;
-        const real_t dt_left_vP0 = (t16*(x_V0x - t19)) + (t18*(x_V0z + t21 - t22)) + t20;
-        const real_t dt_right_vP0 = (t16*(x_V0x + t19)) + (t18*(x_V0z - t21 - t22)) + t20;
+        const chaplygin_sleigh_real dt_blade_vP0 = (x_V0x*t16) + (x_V0y*t17) + (x_V0z*t18);
+        const chaplygin_sleigh_real dt_blade_k = -(blade_k*blade_k*blade_k)*((t17*up0_y) + (t18*up0_z));
+        const chaplygin_sleigh_real dt_blade_latny = (blade_k*t18) + (dt_blade_k*up0_z);
+        const chaplygin_sleigh_real dt_blade_latnz = -(blade_k*t17) - (dt_blade_k*up0_y);
+        const chaplygin_sleigh_real dt_blade_vP1 = (x_V0y*dt_blade_latny) + (x_V0z*dt_blade_latnz);
+        const chaplygin_sleigh_real t19 = 0.25*x_Omega0z;
+        const chaplygin_sleigh_real t20 = t17*((0.5*x_Omega0z) + x_V0y);
+        const chaplygin_sleigh_real t21 = 0.25*x_Omega0x;
+        const chaplygin_sleigh_real t22 = 0.5*x_Omega0y;
+        const chaplygin_sleigh_real dt_left_vP0 = (t16*(x_V0x - t19)) + (t18*(x_V0z + t21 - t22)) + t20;
+        const chaplygin_sleigh_real dt_right_vP0 = (t16*(x_V0x + t19)) + (t18*(x_V0z - t21 - t22)) + t20;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
-        const real_t Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
-        const real_t Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
-        const real_t Hd_z3 = Hd_y3*lu_inv3;
-        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
-        const real_t Hd_z1 = Hd_y1*lu_inv1;
-        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
+        const chaplygin_sleigh_real Hd_y1 = (dt_blade_vP0*lu_L1_0) - dt_blade_vP1;
+        const chaplygin_sleigh_real Hd_y2 = (dt_blade_vP0*lu_L2_0) - dt_left_vP0;
+        const chaplygin_sleigh_real Hd_y3 = -(Hd_y2*lu_L3_2) + (dt_blade_vP0*lu_L3_0) - dt_right_vP0;
+        const chaplygin_sleigh_real Hd_z3 = Hd_y3*lu_inv3;
+        const chaplygin_sleigh_real Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*left_C0_3));
+        const chaplygin_sleigh_real Hd_z1 = Hd_y1*lu_inv1;
+        const chaplygin_sleigh_real Hd_z0 = lu_inv0*(-(Hd_z1*up0_y) - dt_blade_vP0);
         /* M H and F - tau */
-        const real_t MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
-        const real_t MH1_1 = -(H1_z3*b0_hz) + b0_hx;
-        const real_t MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
-        const real_t MH2_1 = -H1_z2*b0_hx;
-        const real_t MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
-        const real_t MH3_1 = (H1_z3*b0_I00) + b0_I02;
-        const real_t MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
-        const real_t MH4_1 = H1_z2*b0_I11;
-        const real_t g0 = b0_fvx + (pc_8*up0_x);
-        const real_t g1 = b0_fvy + (pc_8*up0_y);
-        const real_t g2 = b0_fvz + (pc_8*up0_z);
-        const real_t g3 = b0_fwx + (pc_9*up0_y);
-        const real_t g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
-        const real_t g5 = b0_fwz + (pc_12*up0_y);
+        const chaplygin_sleigh_real MH1_0 = (H0_z1*p_m) - (H0_z3*b0_hz);
+        const chaplygin_sleigh_real MH1_1 = -(H1_z3*b0_hz) + b0_hx;
+        const chaplygin_sleigh_real MH2_0 = (H0_z0*p_m) - (H0_z2*b0_hx);
+        const chaplygin_sleigh_real MH2_1 = -H1_z2*b0_hx;
+        const chaplygin_sleigh_real MH3_0 = -(H0_z1*b0_hz) + (H0_z3*b0_I00);
+        const chaplygin_sleigh_real MH3_1 = (H1_z3*b0_I00) + b0_I02;
+        const chaplygin_sleigh_real MH4_0 = -(H0_z0*b0_hx) + (H0_z2*b0_I11) + b0_hz;
+        const chaplygin_sleigh_real MH4_1 = H1_z2*b0_I11;
+        const chaplygin_sleigh_real g0 = b0_fvx + (pc_8*up0_x);
+        const chaplygin_sleigh_real g1 = b0_fvy + (pc_8*up0_y);
+        const chaplygin_sleigh_real g2 = b0_fvz + (pc_8*up0_z);
+        const chaplygin_sleigh_real g3 = b0_fwx + (pc_9*up0_y);
+        const chaplygin_sleigh_real g4 = b0_fwy + (pc_10*up0_x) + (pc_11*up0_z);
+        const chaplygin_sleigh_real g5 = b0_fwz + (pc_12*up0_y);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
-        const real_t fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
-        const real_t t23 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
+        const chaplygin_sleigh_real fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH3_0) + g0;
+        const chaplygin_sleigh_real fr1 = (H1_z2*g4) + (H1_z3*g3) + (Hd_z0*MH2_1) + (Hd_z1*MH1_1) + (Hd_z2*MH4_1) + (Hd_z3*MH3_1) + g5;
+        const chaplygin_sleigh_real t23 = 1.3125*CHAPLYGIN_SLEIGH_TOL_CHART2;
         if (!(((left_C0_4*left_C0_4) - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
         if (!(((lu_a3_3_2*lu_a3_3_2) - t23) > 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_SINGULAR; goto done_; }
-        const real_t out0_ = -fr0;
-        const real_t out1_ = -fr1;
+        const chaplygin_sleigh_real out0_ = -fr0;
+        const chaplygin_sleigh_real out1_ = -fr1;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_;
+        const chaplygin_sleigh_real sum_ = out0_ + out1_;
         if (!((sum_ - sum_) == 0.0)) { st_ = CHAPLYGIN_SLEIGH_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -1660,7 +1658,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
-int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int chaplygin_sleigh_rhs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *u, int u_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -1678,7 +1676,7 @@ int chaplygin_sleigh_rhs_batch(int n, const real_t *x, int x_stride, const real_
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
-int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int chaplygin_sleigh_residuals_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *holonomic, chaplygin_sleigh_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -1696,7 +1694,7 @@ int chaplygin_sleigh_residuals_batch(int n, const real_t *x, int x_stride, const
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not CHAPLYGIN_SLEIGH_OK. */
-int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int chaplygin_sleigh_outputs_batch(int n, const chaplygin_sleigh_real *x, int x_stride, const chaplygin_sleigh_real *pw, int pw_stride, chaplygin_sleigh_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -1713,7 +1711,7 @@ int chaplygin_sleigh_outputs_batch(int n, const real_t *x, int x_stride, const r
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int chaplygin_sleigh_solve_small(int n, chaplygin_sleigh_real A[], chaplygin_sleigh_real b[], chaplygin_sleigh_real tol)
 {
     int i;
     int j;
@@ -1726,18 +1724,18 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t to
         if (!(CHAPLYGIN_SLEIGH_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                chaplygin_sleigh_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { chaplygin_sleigh_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            chaplygin_sleigh_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        chaplygin_sleigh_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -1746,19 +1744,19 @@ static int chaplygin_sleigh_solve_small(int n, real_t A[], real_t b[], real_t to
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int chaplygin_sleigh_cholesky(int n, real_t A[], real_t tol)
+static int chaplygin_sleigh_cholesky(int n, chaplygin_sleigh_real A[], chaplygin_sleigh_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        chaplygin_sleigh_real d = A[(j * n) + j];
+        const chaplygin_sleigh_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = CHAPLYGIN_SLEIGH_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            chaplygin_sleigh_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -1767,7 +1765,7 @@ static int chaplygin_sleigh_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of chaplygin_sleigh_cholesky. */
-static void chaplygin_sleigh_cholesky_solve(int n, const real_t L[], real_t b[])
+static void chaplygin_sleigh_cholesky_solve(int n, const chaplygin_sleigh_real L[], chaplygin_sleigh_real b[])
 {
     int i;
     int k;
@@ -1789,19 +1787,19 @@ static void chaplygin_sleigh_cholesky_solve(int n, const real_t L[], real_t b[])
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
-                 real_t out[CHAPLYGIN_SLEIGH_NX], real_t mu[CHAPLYGIN_SLEIGH_ND])
+static int chaplygin_sleigh_unreduced_solve(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                 chaplygin_sleigh_real out[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real mu[CHAPLYGIN_SLEIGH_ND])
 {
-    real_t M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL];
-    real_t g[CHAPLYGIN_SLEIGH_NVEL];
-    real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL];
-    real_t cdv[CHAPLYGIN_SLEIGH_ND];
-    real_t rates[CHAPLYGIN_SLEIGH_NQ];
-    real_t S[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
-    real_t s[CHAPLYGIN_SLEIGH_NVEL + CHAPLYGIN_SLEIGH_ND];
-    real_t a0[CHAPLYGIN_SLEIGH_NVEL];
-    real_t z[CHAPLYGIN_SLEIGH_NVEL];
-    real_t m[CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real M[CHAPLYGIN_SLEIGH_NVEL * CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real g[CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real cdv[CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real rates[CHAPLYGIN_SLEIGH_NQ];
+    chaplygin_sleigh_real S[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real s[CHAPLYGIN_SLEIGH_NVEL + CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real a0[CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real z[CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real m[CHAPLYGIN_SLEIGH_ND];
     int i;
     int j;
     int k;
@@ -1817,7 +1815,7 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < CHAPLYGIN_SLEIGH_ND; ++k) {
-        real_t n2 = 0.0;
+        chaplygin_sleigh_real n2 = 0.0;
         for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) {
             C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] *= s[j];
             n2 += C[(k * CHAPLYGIN_SLEIGH_NVEL) + j] * C[(k * CHAPLYGIN_SLEIGH_NVEL) + j];
@@ -1833,7 +1831,7 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
         for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { z[j] = C[(k * CHAPLYGIN_SLEIGH_NVEL) + j]; }
         chaplygin_sleigh_cholesky_solve(CHAPLYGIN_SLEIGH_NVEL, M, z);
         for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) {
-            real_t e = 0.0;
+            chaplygin_sleigh_real e = 0.0;
             for (j = 0; j < CHAPLYGIN_SLEIGH_NVEL; ++j) { e += C[(i * CHAPLYGIN_SLEIGH_NVEL) + j] * z[j]; }
             S[(i * CHAPLYGIN_SLEIGH_ND) + k] = e;
         }
@@ -1862,13 +1860,13 @@ static int chaplygin_sleigh_unreduced_solve(const real_t x[CHAPLYGIN_SLEIGH_NX],
 }
 
 /* xdot (and lambda, unless 0) from chaplygin_sleigh_unreduced_solve, written only if all are finite. */
-static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
-                 real_t xdot[CHAPLYGIN_SLEIGH_NX], real_t lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
+static int chaplygin_sleigh_unreduced(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                 chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA])
 {
-    real_t out[CHAPLYGIN_SLEIGH_NX];
-    real_t mu[CHAPLYGIN_SLEIGH_ND];
-    real_t lam[CHAPLYGIN_SLEIGH_NLAMBDA];
-    real_t sum = 0.0;
+    chaplygin_sleigh_real out[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real mu[CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real lam[CHAPLYGIN_SLEIGH_NLAMBDA];
+    chaplygin_sleigh_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -1876,7 +1874,7 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND];
+        chaplygin_sleigh_real T[CHAPLYGIN_SLEIGH_NLAMBDA * CHAPLYGIN_SLEIGH_ND];
         st = chaplygin_sleigh_multiplier_map(x, pw, T);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NLAMBDA; ++i) {
@@ -1898,15 +1896,15 @@ static int chaplygin_sleigh_unreduced(const real_t x[CHAPLYGIN_SLEIGH_NX], const
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int chaplygin_sleigh_inverse_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t nud[CHAPLYGIN_SLEIGH_NV], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
-                   real_t u[1], real_t residual[CHAPLYGIN_SLEIGH_NV])
+int chaplygin_sleigh_inverse_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real nud[CHAPLYGIN_SLEIGH_NV], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                   chaplygin_sleigh_real u[1], chaplygin_sleigh_real residual[CHAPLYGIN_SLEIGH_NV])
 {
     /* no input: the only reachable accelerations are M^-1 f, the motion left to itself */
-    real_t M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV];
-    real_t f[CHAPLYGIN_SLEIGH_NV];
-    real_t e[CHAPLYGIN_SLEIGH_NV];
-    real_t want = 0.0;
-    real_t left = 0.0;
+    chaplygin_sleigh_real M[CHAPLYGIN_SLEIGH_NV * CHAPLYGIN_SLEIGH_NV];
+    chaplygin_sleigh_real f[CHAPLYGIN_SLEIGH_NV];
+    chaplygin_sleigh_real e[CHAPLYGIN_SLEIGH_NV];
+    chaplygin_sleigh_real want = 0.0;
+    chaplygin_sleigh_real left = 0.0;
     int i;
     int j;
     int st = chaplygin_sleigh_mass_matrix(x, pw, M);
@@ -1916,7 +1914,7 @@ int chaplygin_sleigh_inverse_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
     if (nud == NULL) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NV; ++i) {
-        real_t s = -f[i];
+        chaplygin_sleigh_real s = -f[i];
         for (j = 0; j < CHAPLYGIN_SLEIGH_NV; ++j) { s += M[((i * CHAPLYGIN_SLEIGH_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }      /* nud not finite */
         e[i] = s;
@@ -1929,9 +1927,9 @@ int chaplygin_sleigh_inverse_dynamics(const real_t x[CHAPLYGIN_SLEIGH_NX], const
     return (left <= (CHAPLYGIN_SLEIGH_TOL_ACTUATION * CHAPLYGIN_SLEIGH_TOL_ACTUATION * want)) ? CHAPLYGIN_SLEIGH_OK : CHAPLYGIN_SLEIGH_UNDERACTUATED;
 }
 
-int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
+int chaplygin_sleigh_complete(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t vD[CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real vD[CHAPLYGIN_SLEIGH_ND];
     int i;
     int st;
     for (i = 0; i < (CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -1946,13 +1944,13 @@ int chaplygin_sleigh_complete(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t 
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int chaplygin_sleigh_project_velocity(real_t xw[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW])
+static int chaplygin_sleigh_project_velocity(chaplygin_sleigh_real xw[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW])
 {
-    real_t C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL];
-    real_t v[CHAPLYGIN_SLEIGH_NVEL];
-    real_t y[CHAPLYGIN_SLEIGH_ND];
-    real_t A[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
-    real_t scale = 0.0;
+    chaplygin_sleigh_real C[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real v[CHAPLYGIN_SLEIGH_NVEL];
+    chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real A[CHAPLYGIN_SLEIGH_ND * CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -1980,7 +1978,7 @@ static int chaplygin_sleigh_project_velocity(real_t xw[CHAPLYGIN_SLEIGH_NX], con
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void chaplygin_sleigh_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void chaplygin_sleigh_quat_mul(const chaplygin_sleigh_real a[4], const chaplygin_sleigh_real b[4], chaplygin_sleigh_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -1990,26 +1988,26 @@ static void chaplygin_sleigh_quat_mul(const real_t a[4], const real_t b[4], real
 
 /* q <- q (CHAPLYGIN_SLEIGH_COS(a/2), CHAPLYGIN_SLEIGH_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), CHAPLYGIN_SLEIGH_X_QUAT_W to CHAPLYGIN_SLEIGH_X_QUAT_Z, which are 0 to 3. */
-static void chaplygin_sleigh_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void chaplygin_sleigh_rotate_body(chaplygin_sleigh_real q[4], const chaplygin_sleigh_real e[3], chaplygin_sleigh_real angle)
 {
-    const real_t s = CHAPLYGIN_SLEIGH_SIN(0.5 * angle);
-    const real_t b[4] = { CHAPLYGIN_SLEIGH_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const chaplygin_sleigh_real s = CHAPLYGIN_SLEIGH_SIN(0.5 * angle);
+    const chaplygin_sleigh_real b[4] = { CHAPLYGIN_SLEIGH_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    chaplygin_sleigh_real r[4];
     int i;
     chaplygin_sleigh_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void chaplygin_sleigh_normalise(real_t x[CHAPLYGIN_SLEIGH_NX])
+static void chaplygin_sleigh_normalise(chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX])
 {
-    const real_t n2 = (x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z]);
-    const real_t k = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
+    const chaplygin_sleigh_real n2 = (x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z]);
+    const chaplygin_sleigh_real k = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
     x[CHAPLYGIN_SLEIGH_X_QUAT_W] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_X] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_Y] *= k; x[CHAPLYGIN_SLEIGH_X_QUAT_Z] *= k;
 }
 
-int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
+int chaplygin_sleigh_project(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t xw[CHAPLYGIN_SLEIGH_NX];     /* the state being projected: x_out is written only on success */
+    chaplygin_sleigh_real xw[CHAPLYGIN_SLEIGH_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -2018,17 +2016,17 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[CHAPLYGIN_SLEIGH_X_QUAT_W] * xw[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (xw[CHAPLYGIN_SLEIGH_X_QUAT_X] * xw[CHAPLYGIN_SLEIGH_X_QUAT_X])
+        const chaplygin_sleigh_real n2 = (xw[CHAPLYGIN_SLEIGH_X_QUAT_W] * xw[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (xw[CHAPLYGIN_SLEIGH_X_QUAT_X] * xw[CHAPLYGIN_SLEIGH_X_QUAT_X])
                           + (xw[CHAPLYGIN_SLEIGH_X_QUAT_Y] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (xw[CHAPLYGIN_SLEIGH_X_QUAT_Z] * xw[CHAPLYGIN_SLEIGH_X_QUAT_Z]);
         if (!(n2 > CHAPLYGIN_SLEIGH_TOL_QUAT)) { return CHAPLYGIN_SLEIGH_ERR_NONFINITE; }
     }
     chaplygin_sleigh_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[CHAPLYGIN_SLEIGH_NHOL];
-        real_t jac[CHAPLYGIN_SLEIGH_NHOL_JAC];
-        real_t A[(CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE)];
-        real_t d[CHAPLYGIN_SLEIGH_NFREE];
-        real_t worst = 0.0;
+        chaplygin_sleigh_real hol[CHAPLYGIN_SLEIGH_NHOL];
+        chaplygin_sleigh_real jac[CHAPLYGIN_SLEIGH_NHOL_JAC];
+        chaplygin_sleigh_real A[(CHAPLYGIN_SLEIGH_NFREE * CHAPLYGIN_SLEIGH_NFREE)];
+        chaplygin_sleigh_real d[CHAPLYGIN_SLEIGH_NFREE];
+        chaplygin_sleigh_real worst = 0.0;
         int j;
         int k;
         int st = chaplygin_sleigh_holonomic_jacobian(xw, pw, hol, jac);
@@ -2056,19 +2054,19 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
         xw[CHAPLYGIN_SLEIGH_X_POS_Y] += d[0] * 0.0;
         xw[CHAPLYGIN_SLEIGH_X_POS_Z] += d[0] * 1.0;
         {
-            static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
+            static const chaplygin_sleigh_real axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
             chaplygin_sleigh_rotate_body(xw, axis, d[1]);
             chaplygin_sleigh_normalise(xw);
         }
         {
-            static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
+            static const chaplygin_sleigh_real axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
             chaplygin_sleigh_rotate_body(xw, axis, d[2]);
             chaplygin_sleigh_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[CHAPLYGIN_SLEIGH_NHOL];
-        real_t vel[CHAPLYGIN_SLEIGH_NLAMBDA];
+        chaplygin_sleigh_real hol[CHAPLYGIN_SLEIGH_NHOL];
+        chaplygin_sleigh_real vel[CHAPLYGIN_SLEIGH_NLAMBDA];
         int st = chaplygin_sleigh_residuals(xw, pw, hol, vel);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < CHAPLYGIN_SLEIGH_NHOL; ++i) {
@@ -2078,7 +2076,7 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[CHAPLYGIN_SLEIGH_ND];
+        chaplygin_sleigh_real vD[CHAPLYGIN_SLEIGH_ND];
         int st = chaplygin_sleigh_velocity_completion(xw, pw, vD, NULL);
         if (st == CHAPLYGIN_SLEIGH_OK) {
             for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xw[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
@@ -2093,21 +2091,21 @@ int chaplygin_sleigh_project(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t p
     return CHAPLYGIN_SLEIGH_OK;
 }
 
-int chaplygin_sleigh_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int chaplygin_sleigh_quat_from_attitude(const chaplygin_sleigh_real attitude[3], chaplygin_sleigh_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[0]);
-    const real_t sy = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[0]);
-    const real_t cr = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[1]);
-    const real_t sr = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[1]);
-    const real_t cp = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[2]);
-    const real_t sp = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const chaplygin_sleigh_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const chaplygin_sleigh_real cy = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[0]);
+    const chaplygin_sleigh_real sy = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[0]);
+    const chaplygin_sleigh_real cr = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[1]);
+    const chaplygin_sleigh_real sr = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[1]);
+    const chaplygin_sleigh_real cp = CHAPLYGIN_SLEIGH_COS(0.5 * attitude[2]);
+    const chaplygin_sleigh_real sp = CHAPLYGIN_SLEIGH_SIN(0.5 * attitude[2]);
+    const chaplygin_sleigh_real qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const chaplygin_sleigh_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const chaplygin_sleigh_real qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    chaplygin_sleigh_real a[4];
+    chaplygin_sleigh_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -2120,20 +2118,20 @@ int chaplygin_sleigh_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return CHAPLYGIN_SLEIGH_OK;
 }
 
-int chaplygin_sleigh_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int chaplygin_sleigh_attitude_from_quat(const chaplygin_sleigh_real q[4], chaplygin_sleigh_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const chaplygin_sleigh_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const chaplygin_sleigh_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 },
         { 0.0, -0.0, -1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    chaplygin_sleigh_real r[4];
+    chaplygin_sleigh_real R[3][3];
+    chaplygin_sleigh_real RB[3][3];
+    chaplygin_sleigh_real M[3][3];
+    chaplygin_sleigh_real n2;
+    chaplygin_sleigh_real s;
     int i;
     int j;
     int k;
@@ -2169,7 +2167,7 @@ int chaplygin_sleigh_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return CHAPLYGIN_SLEIGH_OK;
 }
 
-void chaplygin_sleigh_initial_defaults(real_t init[CHAPLYGIN_SLEIGH_NINIT])
+void chaplygin_sleigh_initial_defaults(chaplygin_sleigh_real init[CHAPLYGIN_SLEIGH_NINIT])
 {
     init[CHAPLYGIN_SLEIGH_INIT_X] = 0.0;
     init[CHAPLYGIN_SLEIGH_INIT_Y] = 0.0;
@@ -2180,9 +2178,9 @@ void chaplygin_sleigh_initial_defaults(real_t init[CHAPLYGIN_SLEIGH_NINIT])
     init[CHAPLYGIN_SLEIGH_INIT_OMEGA0Z] = 0.0;
 }
 
-int chaplygin_sleigh_initial_state(const real_t init[CHAPLYGIN_SLEIGH_NINIT], const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t x_out[CHAPLYGIN_SLEIGH_NX])
+int chaplygin_sleigh_initial_state(const chaplygin_sleigh_real init[CHAPLYGIN_SLEIGH_NINIT], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real x_out[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t x[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX];
     int i;
     int st;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NINIT; ++i) {
@@ -2198,9 +2196,9 @@ int chaplygin_sleigh_initial_state(const real_t init[CHAPLYGIN_SLEIGH_NINIT], co
     x[CHAPLYGIN_SLEIGH_X_OMEGA0Z] = init[CHAPLYGIN_SLEIGH_INIT_OMEGA0Z];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[CHAPLYGIN_SLEIGH_NHOL];
-        real_t vel[CHAPLYGIN_SLEIGH_NLAMBDA];
-        real_t mean = 0.0;
+        chaplygin_sleigh_real hol[CHAPLYGIN_SLEIGH_NHOL];
+        chaplygin_sleigh_real vel[CHAPLYGIN_SLEIGH_NLAMBDA];
+        chaplygin_sleigh_real mean = 0.0;
         st = chaplygin_sleigh_residuals(x, pw, hol, vel);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         for (i = 0; i < 3; ++i) { mean += hol[i]; }
@@ -2219,23 +2217,23 @@ int chaplygin_sleigh_initial_state(const real_t init[CHAPLYGIN_SLEIGH_NINIT], co
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void chaplygin_sleigh_stage(real_t xt[CHAPLYGIN_SLEIGH_NX], const real_t pw[CHAPLYGIN_SLEIGH_NPW])
+static void chaplygin_sleigh_stage(chaplygin_sleigh_real xt[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW])
 {
-    real_t vD[CHAPLYGIN_SLEIGH_ND];
+    chaplygin_sleigh_real vD[CHAPLYGIN_SLEIGH_ND];
     int i;
     if (chaplygin_sleigh_velocity_completion(xt, pw, vD, NULL) == CHAPLYGIN_SLEIGH_OK) {
         for (i = 0; i < CHAPLYGIN_SLEIGH_ND; ++i) { xt[(CHAPLYGIN_SLEIGH_NQ + CHAPLYGIN_SLEIGH_NV) + i] = vD[i]; }
     }
 }
 
-int chaplygin_sleigh_rk4_step(const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
-                real_t h, real_t x_next[CHAPLYGIN_SLEIGH_NX])
+int chaplygin_sleigh_rk4_step(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t k1[CHAPLYGIN_SLEIGH_NX];
-    real_t k2[CHAPLYGIN_SLEIGH_NX];
-    real_t k3[CHAPLYGIN_SLEIGH_NX];
-    real_t k4[CHAPLYGIN_SLEIGH_NX];
-    real_t xt[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k1[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k2[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k3[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k4[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real xt[CHAPLYGIN_SLEIGH_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return CHAPLYGIN_SLEIGH_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -2265,7 +2263,7 @@ void chaplygin_sleigh_abm_init(chaplygin_sleigh_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void chaplygin_sleigh_abm_push(chaplygin_sleigh_abm_state *s, const real_t fn[CHAPLYGIN_SLEIGH_NX], real_t h, int count)
+static void chaplygin_sleigh_abm_push(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real fn[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real h, int count)
 {
     int i;
     int j;
@@ -2277,12 +2275,12 @@ static void chaplygin_sleigh_abm_push(chaplygin_sleigh_abm_state *s, const real_
     s->count = count;
 }
 
-int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
-                const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, real_t x_next[CHAPLYGIN_SLEIGH_NX])
+int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
+                const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX])
 {
-    real_t fn[CHAPLYGIN_SLEIGH_NX];
-    real_t xt[CHAPLYGIN_SLEIGH_NX];
-    real_t fp[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real fn[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real xt[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real fp[CHAPLYGIN_SLEIGH_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -2315,8 +2313,8 @@ int chaplygin_sleigh_abm_step(chaplygin_sleigh_abm_state *s, const real_t x[CHAP
     return CHAPLYGIN_SLEIGH_OK;
 }
 
-int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t u[1],
-                  const real_t pw[CHAPLYGIN_SLEIGH_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const chaplygin_sleigh_real x0[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1],
+                  const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW], chaplygin_sleigh_real h, int steps, int stepper, chaplygin_sleigh_real *xs, int *done)
 {
     int i;
     int k;
@@ -2329,8 +2327,8 @@ int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CH
     }
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * CHAPLYGIN_SLEIGH_NX];
-        real_t *x_next = &xs[((long)k + 1L) * CHAPLYGIN_SLEIGH_NX];
+        const chaplygin_sleigh_real *x = &xs[(long)k * CHAPLYGIN_SLEIGH_NX];
+        chaplygin_sleigh_real *x_next = &xs[((long)k + 1L) * CHAPLYGIN_SLEIGH_NX];
         st = stepper ? chaplygin_sleigh_abm_step(s, x, u, pw, h, x_next) : chaplygin_sleigh_rk4_step(x, u, pw, h, x_next);
         if (st != CHAPLYGIN_SLEIGH_OK) { return st; }
         *done = k + 1;
@@ -2340,74 +2338,74 @@ int chaplygin_sleigh_integrate(chaplygin_sleigh_abm_state *s, const real_t x0[CH
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t chaplygin_sleigh_error_norm(const real_t e[CHAPLYGIN_SLEIGH_NX], const real_t x[CHAPLYGIN_SLEIGH_NX],
-                                      const real_t y[CHAPLYGIN_SLEIGH_NX], real_t rtol, real_t atol)
+static chaplygin_sleigh_real chaplygin_sleigh_error_norm(const chaplygin_sleigh_real e[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX],
+                                      const chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real rtol, chaplygin_sleigh_real atol)
 {
-    real_t s = 0.0;
+    chaplygin_sleigh_real s = 0.0;
     int i;
     for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-        const real_t ax = CHAPLYGIN_SLEIGH_FABS(x[i]);
-        const real_t ay = CHAPLYGIN_SLEIGH_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const chaplygin_sleigh_real ax = CHAPLYGIN_SLEIGH_FABS(x[i]);
+        const chaplygin_sleigh_real ay = CHAPLYGIN_SLEIGH_FABS(y[i]);
+        const chaplygin_sleigh_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const chaplygin_sleigh_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return CHAPLYGIN_SLEIGH_SQRT(s / (real_t)CHAPLYGIN_SLEIGH_NX);
+    return CHAPLYGIN_SLEIGH_SQRT(s / (chaplygin_sleigh_real)CHAPLYGIN_SLEIGH_NX);
 }
 
-int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t u[1], const real_t pw[CHAPLYGIN_SLEIGH_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int chaplygin_sleigh_adaptive(const chaplygin_sleigh_real x0[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                 chaplygin_sleigh_real t0, chaplygin_sleigh_real dt_out, int n_out, chaplygin_sleigh_real rtol, chaplygin_sleigh_real atol, chaplygin_sleigh_real *h,
+                 chaplygin_sleigh_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[CHAPLYGIN_SLEIGH_NX];
-    real_t y[CHAPLYGIN_SLEIGH_NX];
-    real_t k1[CHAPLYGIN_SLEIGH_NX];
-    real_t k2[CHAPLYGIN_SLEIGH_NX];
-    real_t k3[CHAPLYGIN_SLEIGH_NX];
-    real_t k4[CHAPLYGIN_SLEIGH_NX];
-    real_t k5[CHAPLYGIN_SLEIGH_NX];
-    real_t k6[CHAPLYGIN_SLEIGH_NX];
-    real_t k7[CHAPLYGIN_SLEIGH_NX];
-    real_t xt[CHAPLYGIN_SLEIGH_NX];
-    real_t r5[CHAPLYGIN_SLEIGH_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const chaplygin_sleigh_real A21 = 0.2;
+    static const chaplygin_sleigh_real A31 = 0.075;
+    static const chaplygin_sleigh_real A32 = 0.225;
+    static const chaplygin_sleigh_real A41 = 0.9777777777777777;
+    static const chaplygin_sleigh_real A42 = -3.7333333333333334;
+    static const chaplygin_sleigh_real A43 = 3.5555555555555554;
+    static const chaplygin_sleigh_real A51 = 2.9525986892242035;
+    static const chaplygin_sleigh_real A52 = -11.595793324188385;
+    static const chaplygin_sleigh_real A53 = 9.822892851699436;
+    static const chaplygin_sleigh_real A54 = -0.2908093278463649;
+    static const chaplygin_sleigh_real A61 = 2.8462752525252526;
+    static const chaplygin_sleigh_real A62 = -10.757575757575758;
+    static const chaplygin_sleigh_real A63 = 8.906422717743473;
+    static const chaplygin_sleigh_real A64 = 0.2784090909090909;
+    static const chaplygin_sleigh_real A65 = -0.2735313036020583;
+    static const chaplygin_sleigh_real B1 = 0.09114583333333333;
+    static const chaplygin_sleigh_real B3 = 0.44923629829290207;
+    static const chaplygin_sleigh_real B4 = 0.6510416666666666;
+    static const chaplygin_sleigh_real B5 = -0.322376179245283;
+    static const chaplygin_sleigh_real B6 = 0.13095238095238096;
+    static const chaplygin_sleigh_real E1 = 0.0012326388888888888;
+    static const chaplygin_sleigh_real E3 = -0.0042527702905061394;
+    static const chaplygin_sleigh_real E4 = 0.03697916666666667;
+    static const chaplygin_sleigh_real E5 = -0.05086379716981132;
+    static const chaplygin_sleigh_real E6 = 0.0419047619047619;
+    static const chaplygin_sleigh_real E7 = -0.025;
+    static const chaplygin_sleigh_real D1 = -1.1270175653862835;
+    static const chaplygin_sleigh_real D3 = 2.675424484351598;
+    static const chaplygin_sleigh_real D4 = -5.685526961588504;
+    static const chaplygin_sleigh_real D5 = 3.5219323679207912;
+    static const chaplygin_sleigh_real D6 = -1.7672812570757455;
+    static const chaplygin_sleigh_real D7 = 2.382468931778144;
+    chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real y[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k1[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k2[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k3[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k4[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k5[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k6[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real k7[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real xt[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real r5[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real t;
+    chaplygin_sleigh_real hh;
+    chaplygin_sleigh_real t_end;
     int i;
     int st;
     int next = 1;
@@ -2427,26 +2425,26 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (chaplygin_sleigh_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        chaplygin_sleigh_real d0 = 0.0;
+        chaplygin_sleigh_real d1 = 0.0;
         for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-            const real_t sc = atol + (rtol * CHAPLYGIN_SLEIGH_FABS(x[i]));
+            const chaplygin_sleigh_real sc = atol + (rtol * CHAPLYGIN_SLEIGH_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * CHAPLYGIN_SLEIGH_SQRT(d0 / d1);
+            const chaplygin_sleigh_real h0 = 0.01 * CHAPLYGIN_SLEIGH_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = CHAPLYGIN_SLEIGH_TOL_STEP * ((CHAPLYGIN_SLEIGH_FABS(t) > 1.0) ? CHAPLYGIN_SLEIGH_FABS(t) : 1.0);
+        chaplygin_sleigh_real err;
+        const chaplygin_sleigh_real left = t_end - t;
+        const chaplygin_sleigh_real floor = CHAPLYGIN_SLEIGH_TOL_STEP * ((CHAPLYGIN_SLEIGH_FABS(t) > 1.0) ? CHAPLYGIN_SLEIGH_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -2486,15 +2484,15 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const chaplygin_sleigh_real t_out = (next == n_out) ? t_end : (t0 + ((chaplygin_sleigh_real)next * dt_out));
+                chaplygin_sleigh_real th;
+                chaplygin_sleigh_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < CHAPLYGIN_SLEIGH_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const chaplygin_sleigh_real d = y[i] - x[i];
+                    const chaplygin_sleigh_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = chaplygin_sleigh_project(xt, pw, &xs[(long)next * CHAPLYGIN_SLEIGH_NX]);
@@ -2517,7 +2515,7 @@ int chaplygin_sleigh_adaptive(const real_t x0[CHAPLYGIN_SLEIGH_NX], const real_t
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * CHAPLYGIN_SLEIGH_POW(err, -0.2)) : 5.0;
+            chaplygin_sleigh_real f = (err > 0.0) ? (0.9 * CHAPLYGIN_SLEIGH_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef rolling_disc_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DROLLING_DISC_SIN=my_sin). */
 #ifndef ROLLING_DISC_ACOS
@@ -54,7 +52,7 @@ typedef rolling_disc_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t rolling_disc_sqrt(real_t x)
+static inline rolling_disc_real rolling_disc_sqrt(rolling_disc_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *rolling_disc_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
+void rolling_disc_default_parameters(rolling_disc_real p[ROLLING_DISC_NP])
 {
     p[ROLLING_DISC_P_R] = 0.1;
     p[ROLLING_DISC_P_M] = 0.5;
@@ -129,8 +127,8 @@ void rolling_disc_default_parameters(real_t p[ROLLING_DISC_NP])
 static const int rolling_disc_independent_[ROLLING_DISC_NV] = { 3, 4, 5 };
 static const int rolling_disc_dependent_[ROLLING_DISC_ND] = { 0, 1, 2 };
 
-static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
-                 real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA]);
+static int rolling_disc_unreduced(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                 rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define ROLLING_DISC_LEAVE_CHART_ (-1)
@@ -138,19 +136,19 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 14 before CSE, 9 after. */
-int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC_NPW])
+int rolling_disc_prepare(const rolling_disc_real p[ROLLING_DISC_NP], rolling_disc_real pw[ROLLING_DISC_NPW])
 {
-    const real_t p_r = p[ROLLING_DISC_P_R];
-    const real_t p_m = p[ROLLING_DISC_P_M];
-    const real_t p_g = p[ROLLING_DISC_P_G];
+    const rolling_disc_real p_r = p[ROLLING_DISC_P_R];
+    const rolling_disc_real p_m = p[ROLLING_DISC_P_M];
+    const rolling_disc_real p_g = p[ROLLING_DISC_P_G];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
         if (!((p_m) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
-        const real_t t0 = (p_r*p_r);
-        const real_t t1 = (0.25)*p_m*t0;
+        const rolling_disc_real t0 = (p_r*p_r);
+        const rolling_disc_real t1 = (0.25)*p_m*t0;
         if (!((t1) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!(((0.0625)*(p_m*p_m)*(p_r*p_r*p_r*p_r)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!(((0.03125)*(p_m*p_m*p_m)*(p_r*p_r*p_r*p_r*p_r*p_r)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
@@ -160,29 +158,29 @@ int rolling_disc_prepare(const real_t p[ROLLING_DISC_NP], real_t pw[ROLLING_DISC
         if (!((1000000.0 - ROLLING_DISC_FABS(p_m)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - ROLLING_DISC_FABS(p_g)) > 0.0)) { st_ = ROLLING_DISC_ERR_PARAMETER; goto done_; }
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_I00 = t1;
-        const real_t b0_I11 = t1;
-        const real_t t2 = (0.5)*p_m;
-        const real_t b0_I22 = t0*t2;
+        const rolling_disc_real b0_I00 = t1;
+        const rolling_disc_real b0_I11 = t1;
+        const rolling_disc_real t2 = (0.5)*p_m;
+        const rolling_disc_real b0_I22 = t0*t2;
         /* parameter-only subexpressions */
-        const real_t pc = p_g*p_m;
-        const real_t pc_0 = (0.5)*b0_I00;
-        const real_t pc_1 = (0.5)*b0_I11;
-        const real_t pc_2 = (0.5)*b0_I22;
-        const real_t pc_3 = t2;
-        const real_t out0_ = p_r;  /* r */
-        const real_t out1_ = p_m;  /* m */
-        const real_t out2_ = p_g;  /* g */
-        const real_t out3_ = b0_I00;  /* b0_I00 */
-        const real_t out4_ = b0_I11;  /* b0_I11 */
-        const real_t out5_ = b0_I22;  /* b0_I22 */
-        const real_t out6_ = pc;  /* pc */
-        const real_t out7_ = pc_0;  /* pc_0 */
-        const real_t out8_ = pc_1;  /* pc_1 */
-        const real_t out9_ = pc_2;  /* pc_2 */
-        const real_t out10_ = pc_3;  /* pc_3 */
+        const rolling_disc_real pc = p_g*p_m;
+        const rolling_disc_real pc_0 = (0.5)*b0_I00;
+        const rolling_disc_real pc_1 = (0.5)*b0_I11;
+        const rolling_disc_real pc_2 = (0.5)*b0_I22;
+        const rolling_disc_real pc_3 = t2;
+        const rolling_disc_real out0_ = p_r;  /* r */
+        const rolling_disc_real out1_ = p_m;  /* m */
+        const rolling_disc_real out2_ = p_g;  /* g */
+        const rolling_disc_real out3_ = b0_I00;  /* b0_I00 */
+        const rolling_disc_real out4_ = b0_I11;  /* b0_I11 */
+        const rolling_disc_real out5_ = b0_I22;  /* b0_I22 */
+        const rolling_disc_real out6_ = pc;  /* pc */
+        const rolling_disc_real out7_ = pc_0;  /* pc_0 */
+        const rolling_disc_real out8_ = pc_1;  /* pc_1 */
+        const rolling_disc_real out9_ = pc_2;  /* pc_2 */
+        const rolling_disc_real out10_ = pc_3;  /* pc_3 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             out10_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         pw[ROLLING_DISC_PW_P_R] = out0_;
@@ -203,7 +201,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: rolling_disc_dynamics, which computes it, leaving out what it does not return. */
-int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX])
+int rolling_disc_rhs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX])
 {
     return rolling_disc_dynamics(x, u, pw, xdot, NULL);
 }
@@ -213,142 +211,142 @@ int rolling_disc_rhs(const real_t x[ROLLING_DISC_NX], const real_t u[1], const r
  * Operations: 216 before CSE, 172 after (160 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: rolling_disc_unreduced. */
-static int rolling_disc_dynamics_chart(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
+static int rolling_disc_dynamics_chart(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real x_V0x = x[ROLLING_DISC_X_V0X];
+    const rolling_disc_real x_V0y = x[ROLLING_DISC_X_V0Y];
+    const rolling_disc_real x_V0z = x[ROLLING_DISC_X_V0Z];
     (void)u;
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
-    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
-    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
-    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
-    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real p_m = pw[ROLLING_DISC_PW_P_M];
+    const rolling_disc_real b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const rolling_disc_real b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const rolling_disc_real b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const rolling_disc_real pc = pw[ROLLING_DISC_PW_PC];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
+        const rolling_disc_real t1 = x_quat_y*t0;
+        const rolling_disc_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const rolling_disc_real up0_x = t2;
+        const rolling_disc_real t3 = x_quat_x*t0;
+        const rolling_disc_real t4 = 2.0*x_quat_z;
+        const rolling_disc_real t5 = (x_quat_y*t4) + t3;
+        const rolling_disc_real up0_y = t5;
+        const rolling_disc_real t6 = (x_quat_x*x_quat_x);
+        const rolling_disc_real t7 = 2.0*t6;
+        const rolling_disc_real t8 = (x_quat_y*x_quat_y);
+        const rolling_disc_real t9 = (2.0*t8) - 1.0;
+        const rolling_disc_real t10 = -t7 - t9;
+        const rolling_disc_real up0_z = t10;
+        const rolling_disc_real t11 = (x_quat_z*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t t12 = x_V0z*p_m;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
+        const rolling_disc_real t12 = x_V0z*p_m;
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = x_Omega0y*t12;
-        const real_t b0_fvy = -x_Omega0x*t12;
-        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-        const real_t t13 = x_Omega0z*b0_I22;
-        const real_t b0_fwx = x_Omega0y*t13;
-        const real_t b0_fwy = -x_Omega0x*t13;
-        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-        const real_t t14 = x_Omega0x*up0_z;
-        const real_t t15 = x_Omega0y*up0_z;
+        const rolling_disc_real b0_fvx = x_Omega0y*t12;
+        const rolling_disc_real b0_fvy = -x_Omega0x*t12;
+        const rolling_disc_real b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const rolling_disc_real t13 = x_Omega0z*b0_I22;
+        const rolling_disc_real b0_fwx = x_Omega0y*t13;
+        const rolling_disc_real b0_fwy = -x_Omega0x*t13;
+        const rolling_disc_real b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const rolling_disc_real t14 = x_Omega0x*up0_z;
+        const rolling_disc_real t15 = x_Omega0y*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
-        const real_t dt_rim_k = dt_rim_inv*p_r;
-        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
-        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
-        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
-        const real_t t16 = p_m*rim_Py;
+        const rolling_disc_real dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
+        const rolling_disc_real dt_rim_k = dt_rim_inv*p_r;
+        const rolling_disc_real dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
+        const rolling_disc_real dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const rolling_disc_real dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
+        const rolling_disc_real dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const rolling_disc_real dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        const rolling_disc_real t16 = p_m*rim_Py;
         /* M H and F - tau */
-        const real_t MH0_2 = t16;
-        const real_t t17 = p_m*rim_Px;
-        const real_t MH1_2 = -t17;
-        const real_t MH2_0 = -t16;
-        const real_t MH2_1 = t17;
-        const real_t g0 = b0_fvx + (pc*up0_x);
-        const real_t g1 = b0_fvy + (pc*up0_y);
-        const real_t g2 = b0_fvz + (pc*up0_z);
+        const rolling_disc_real MH0_2 = t16;
+        const rolling_disc_real t17 = p_m*rim_Px;
+        const rolling_disc_real MH1_2 = -t17;
+        const rolling_disc_real MH2_0 = -t16;
+        const rolling_disc_real MH2_1 = t17;
+        const rolling_disc_real g0 = b0_fvx + (pc*up0_x);
+        const rolling_disc_real g1 = b0_fvy + (pc*up0_y);
+        const rolling_disc_real g2 = b0_fvz + (pc*up0_z);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+        const rolling_disc_real Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
         if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = -MH2_1*rim_Py;
-        const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
-        const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
-        const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
-        const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
-        const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
+        const rolling_disc_real Mr0_1 = -MH2_1*rim_Py;
+        const rolling_disc_real Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+        const rolling_disc_real Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+        const rolling_disc_real fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+        const rolling_disc_real fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+        const rolling_disc_real fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const rolling_disc_real nud_Dinv0 = (1.0/Mr0_0);
+        const rolling_disc_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const rolling_disc_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
         if (!((nud_D1) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
         if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_Dinv2 = (1.0/Mr2_2);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_x2 = -fr2*nud_Dinv2;
-        const real_t nud_x1 = nud_Dinv1*nud_y1;
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
+        const rolling_disc_real nud_Dinv1 = (1.0/nud_D1);
+        const rolling_disc_real nud_Dinv2 = (1.0/Mr2_2);
+        const rolling_disc_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const rolling_disc_real nud_x2 = -fr2*nud_Dinv2;
+        const rolling_disc_real nud_x1 = nud_Dinv1*nud_y1;
+        const rolling_disc_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
-        const real_t aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
-        const real_t aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
+        const rolling_disc_real aD0 = -dt_rim_vPx + (nud_x2*rim_Py);
+        const rolling_disc_real aD1 = -dt_rim_vPy - (nud_x2*rim_Px);
+        const rolling_disc_real aD2 = -dt_rim_vPz - (nud_x0*rim_Py) + (nud_x1*rim_Px);
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t t18 = x_quat_z*t0;
-        const real_t t19 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t19 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t18)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t18)) + (x_V0y*(-t19 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = nud_x0;  /* Omega0x */
-        const real_t out8_ = nud_x1;  /* Omega0y */
-        const real_t out9_ = nud_x2;  /* Omega0z */
-        const real_t out10_ = aD0;  /* V0x */
-        const real_t out11_ = aD1;  /* V0y */
-        const real_t out12_ = aD2;  /* V0z */
+        const rolling_disc_real half_Omega0x = (0.5)*x_Omega0x;
+        const rolling_disc_real half_Omega0y = (0.5)*x_Omega0y;
+        const rolling_disc_real t18 = x_quat_z*t0;
+        const rolling_disc_real t19 = 2.0*t11;
+        const rolling_disc_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);  /* quat_w */
+        const rolling_disc_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);  /* quat_x */
+        const rolling_disc_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);  /* quat_y */
+        const rolling_disc_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);  /* quat_z */
+        const rolling_disc_real out4_ = (x_V0x*(-t19 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t18)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const rolling_disc_real out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t18)) + (x_V0y*(-t19 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const rolling_disc_real out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const rolling_disc_real out7_ = nud_x0;  /* Omega0x */
+        const rolling_disc_real out8_ = nud_x1;  /* Omega0y */
+        const rolling_disc_real out9_ = nud_x2;  /* Omega0z */
+        const rolling_disc_real out10_ = aD0;  /* V0x */
+        const rolling_disc_real out11_ = aD1;  /* V0y */
+        const rolling_disc_real out12_ = aD2;  /* V0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + out12_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*p_m) + b0_fvx + (pc*up0_x);
-            const real_t res1 = (aD1*p_m) + b0_fvy + (pc*up0_y);
-            const real_t res2 = (aD2*p_m) + b0_fvz + (pc*up0_z);
-            const real_t out13_ = res0;  /* lambda1 */
-            const real_t out14_ = res1;  /* lambda2 */
-            const real_t out15_ = res2;  /* lambda3 */
+            const rolling_disc_real res0 = (aD0*p_m) + b0_fvx + (pc*up0_x);
+            const rolling_disc_real res1 = (aD1*p_m) + b0_fvy + (pc*up0_y);
+            const rolling_disc_real res2 = (aD2*p_m) + b0_fvz + (pc*up0_z);
+            const rolling_disc_real out13_ = res0;  /* lambda1 */
+            const rolling_disc_real out14_ = res1;  /* lambda2 */
+            const rolling_disc_real out15_ = res2;  /* lambda3 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out13_ + out14_ + out15_;
+            const rolling_disc_real sum_lambda_ = out13_ + out14_ + out15_;
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
             lambda[ROLLING_DISC_LAMBDA_RIM_X] = out13_;
             lambda[ROLLING_DISC_LAMBDA_RIM_Y] = out14_;
@@ -373,7 +371,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
+int rolling_disc_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA])
 {
     const int st = rolling_disc_dynamics_chart(x, u, pw, xdot, lambda);
     return st == ROLLING_DISC_LEAVE_CHART_ ? rolling_disc_unreduced(x, u, pw, xdot, lambda) : st;
@@ -382,41 +380,41 @@ int rolling_disc_dynamics(const real_t x[ROLLING_DISC_NX], const real_t u[1], co
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 26 before CSE, 24 after. */
-int rolling_disc_energy(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t energy[3])
+int rolling_disc_energy(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real energy[3])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
-    const real_t pc = pw[ROLLING_DISC_PW_PC];
-    const real_t pc_0 = pw[ROLLING_DISC_PW_PC_0];
-    const real_t pc_1 = pw[ROLLING_DISC_PW_PC_1];
-    const real_t pc_2 = pw[ROLLING_DISC_PW_PC_2];
-    const real_t pc_3 = pw[ROLLING_DISC_PW_PC_3];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_pos_z = x[ROLLING_DISC_X_POS_Z];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real x_V0x = x[ROLLING_DISC_X_V0X];
+    const rolling_disc_real x_V0y = x[ROLLING_DISC_X_V0Y];
+    const rolling_disc_real x_V0z = x[ROLLING_DISC_X_V0Z];
+    const rolling_disc_real pc = pw[ROLLING_DISC_PW_PC];
+    const rolling_disc_real pc_0 = pw[ROLLING_DISC_PW_PC_0];
+    const rolling_disc_real pc_1 = pw[ROLLING_DISC_PW_PC_1];
+    const rolling_disc_real pc_2 = pw[ROLLING_DISC_PW_PC_2];
+    const rolling_disc_real pc_3 = pw[ROLLING_DISC_PW_PC_3];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* energy */
-        const real_t T = ((x_Omega0x*x_Omega0x)*pc_0) + ((x_Omega0y*x_Omega0y)*pc_1) + ((x_Omega0z*x_Omega0z)*pc_2) + (pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
-        const real_t V = pc*x_pos_z;
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const rolling_disc_real T = ((x_Omega0x*x_Omega0x)*pc_0) + ((x_Omega0y*x_Omega0y)*pc_1) + ((x_Omega0z*x_Omega0z)*pc_2) + (pc_3*((x_V0x*x_V0x) + (x_V0y*x_V0y) + (x_V0z*x_V0z)));
+        const rolling_disc_real V = pc*x_pos_z;
+        const rolling_disc_real out0_ = T;  /* T */
+        const rolling_disc_real out1_ = V;  /* V */
+        const rolling_disc_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const rolling_disc_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         energy[ROLLING_DISC_ENERGY_T] = out0_;
         energy[ROLLING_DISC_ENERGY_V] = out1_;
@@ -429,50 +427,50 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 37 before CSE, 36 after. */
-int rolling_disc_residuals(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t velocity[ROLLING_DISC_NLAMBDA])
+int rolling_disc_residuals(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real velocity[ROLLING_DISC_NLAMBDA])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_pos_z = x[ROLLING_DISC_X_POS_Z];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real x_V0x = x[ROLLING_DISC_X_V0X];
+    const rolling_disc_real x_V0y = x[ROLLING_DISC_X_V0Y];
+    const rolling_disc_real x_V0z = x[ROLLING_DISC_X_V0Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const rolling_disc_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
         /* contact point velocities and heights */
-        const real_t rim_vPx = -(x_Omega0z*rim_Py) + x_V0x;
-        const real_t rim_vPy = (x_Omega0z*rim_Px) + x_V0y;
-        const real_t rim_vPz = (x_Omega0x*rim_Py) - (x_Omega0y*rim_Px) + x_V0z;
-        const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
-        const real_t out0_ = rim_height;  /* height_rim */
-        const real_t out1_ = rim_vPx;  /* cv_rim_x */
-        const real_t out2_ = rim_vPy;  /* cv_rim_y */
-        const real_t out3_ = rim_vPz;  /* cv_rim_z */
+        const rolling_disc_real rim_vPx = -(x_Omega0z*rim_Py) + x_V0x;
+        const rolling_disc_real rim_vPy = (x_Omega0z*rim_Px) + x_V0y;
+        const rolling_disc_real rim_vPz = (x_Omega0x*rim_Py) - (x_Omega0y*rim_Px) + x_V0z;
+        const rolling_disc_real rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
+        const rolling_disc_real out0_ = rim_height;  /* height_rim */
+        const rolling_disc_real out1_ = rim_vPx;  /* cv_rim_x */
+        const rolling_disc_real out2_ = rim_vPy;  /* cv_rim_y */
+        const rolling_disc_real out3_ = rim_vPz;  /* cv_rim_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
         velocity[ROLLING_DISC_CV_RIM_X] = out1_;
@@ -486,39 +484,39 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height).
  * Operations: 29 before CSE, 28 after. */
-int rolling_disc_holonomic_jacobian(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t holonomic[ROLLING_DISC_NHOL], real_t jacobian[ROLLING_DISC_NHOL_JAC])
+int rolling_disc_holonomic_jacobian(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real holonomic[ROLLING_DISC_NHOL], rolling_disc_real jacobian[ROLLING_DISC_NHOL_JAC])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_pos_z = x[ROLLING_DISC_X_POS_Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_pos_z = x[ROLLING_DISC_X_POS_Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const rolling_disc_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
         /* contact point velocities and heights */
-        const real_t rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
-        const real_t out0_ = rim_height;  /* height_rim */
-        const real_t out1_ = 1.0;
+        const rolling_disc_real rim_height = x_pos_z + (rim_Px*up0_x) + (rim_Py*up0_y);
+        const rolling_disc_real out0_ = rim_height;  /* height_rim */
+        const rolling_disc_real out1_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_;
+        const rolling_disc_real sum_ = out0_ + out1_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         holonomic[ROLLING_DISC_HOL_HEIGHT_RIM] = out0_;
         jacobian[0] = out1_;
@@ -530,81 +528,81 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 130 before CSE, 64 after. */
-int rolling_disc_outputs(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t y[ROLLING_DISC_NY])
+int rolling_disc_outputs(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real y[ROLLING_DISC_NY])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_pos_x = x[ROLLING_DISC_X_POS_X];
-    const real_t x_pos_y = x[ROLLING_DISC_X_POS_Y];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_pos_x = x[ROLLING_DISC_X_POS_X];
+    const rolling_disc_real x_pos_y = x[ROLLING_DISC_X_POS_Y];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real x_V0x = x[ROLLING_DISC_X_V0X];
+    const rolling_disc_real x_V0y = x[ROLLING_DISC_X_V0Y];
+    const rolling_disc_real x_V0z = x[ROLLING_DISC_X_V0Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = 2.0*x_quat_z;
-        const real_t t3 = x_quat_x*t2;
-        const real_t t4 = -t1 + t3;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
+        const rolling_disc_real t1 = x_quat_y*t0;
+        const rolling_disc_real t2 = 2.0*x_quat_z;
+        const rolling_disc_real t3 = x_quat_x*t2;
+        const rolling_disc_real t4 = -t1 + t3;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t4;
-        const real_t t5 = x_quat_x*t0;
-        const real_t t6 = x_quat_y*t2;
-        const real_t t7 = t5 + t6;
-        const real_t up0_y = t7;
-        const real_t t10 = (x_quat_z*x_quat_z);
-        const real_t t8 = (x_quat_x*x_quat_x);
-        const real_t t9 = (x_quat_y*x_quat_y);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
+        const rolling_disc_real up0_x = t4;
+        const rolling_disc_real t5 = x_quat_x*t0;
+        const rolling_disc_real t6 = x_quat_y*t2;
+        const rolling_disc_real t7 = t5 + t6;
+        const rolling_disc_real up0_y = t7;
+        const rolling_disc_real t10 = (x_quat_z*x_quat_z);
+        const rolling_disc_real t8 = (x_quat_x*x_quat_x);
+        const rolling_disc_real t9 = (x_quat_y*x_quat_y);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + t10 + t8 + t9;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t t11 = -t1 - t3;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
+        const rolling_disc_real t11 = -t1 - t3;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t11;
-        const real_t t12 = -t5 + t6;
-        const real_t Rsae11 = t12;
-        const real_t Rsae20 = -t7;
-        const real_t t13 = 2.0*t8;
-        const real_t t14 = (2.0*t9) - 1.0;
-        const real_t Rsae21 = -t13 - t14;
-        const real_t Rsae22 = t4;
-        const real_t t15 = x_quat_z*t0;
-        const real_t t16 = 2.0*t10;
-        const real_t t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
-        const real_t out0_ = ROLLING_DISC_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = ROLLING_DISC_ATAN2(Rsae21, ROLLING_DISC_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = ROLLING_DISC_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = ROLLING_DISC_ATAN2(-rim_Py, -rim_Px) + 3.141592653589793;  /* psi */
-        const real_t out4_ = x_pos_x;  /* x */
-        const real_t out5_ = x_pos_y;  /* y */
-        const real_t out6_ = x_pos_x + (rim_Px*(-t14 - t16)) + (rim_Py*((2.0*x_quat_x*x_quat_y) - t15));  /* rim_x */
-        const real_t out7_ = x_pos_y + (rim_Px*((2.0*x_quat_x*x_quat_y) + t15)) + (rim_Py*(-t13 - t16 + 1.0));  /* rim_y */
-        const real_t out8_ = t12*t17;  /* rim_hx */
-        const real_t out9_ = t11*t17;  /* rim_hy */
-        const real_t out10_ = x_V0x;  /* V0x */
-        const real_t out11_ = x_V0y;  /* V0y */
-        const real_t out12_ = x_V0z;  /* V0z */
-        const real_t out13_ = x_Omega0x;  /* Omega0x */
-        const real_t out14_ = x_Omega0y;  /* Omega0y */
-        const real_t out15_ = x_Omega0z;  /* Omega0z */
+        const rolling_disc_real Rsae01 = t11;
+        const rolling_disc_real t12 = -t5 + t6;
+        const rolling_disc_real Rsae11 = t12;
+        const rolling_disc_real Rsae20 = -t7;
+        const rolling_disc_real t13 = 2.0*t8;
+        const rolling_disc_real t14 = (2.0*t9) - 1.0;
+        const rolling_disc_real Rsae21 = -t13 - t14;
+        const rolling_disc_real Rsae22 = t4;
+        const rolling_disc_real t15 = x_quat_z*t0;
+        const rolling_disc_real t16 = 2.0*t10;
+        const rolling_disc_real t17 = (1.0/ROLLING_DISC_SQRT((t11*t11) + (t12*t12)));
+        const rolling_disc_real out0_ = ROLLING_DISC_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const rolling_disc_real out1_ = ROLLING_DISC_ATAN2(Rsae21, ROLLING_DISC_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const rolling_disc_real out2_ = ROLLING_DISC_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const rolling_disc_real out3_ = ROLLING_DISC_ATAN2(-rim_Py, -rim_Px) + 3.141592653589793;  /* psi */
+        const rolling_disc_real out4_ = x_pos_x;  /* x */
+        const rolling_disc_real out5_ = x_pos_y;  /* y */
+        const rolling_disc_real out6_ = x_pos_x + (rim_Px*(-t14 - t16)) + (rim_Py*((2.0*x_quat_x*x_quat_y) - t15));  /* rim_x */
+        const rolling_disc_real out7_ = x_pos_y + (rim_Px*((2.0*x_quat_x*x_quat_y) + t15)) + (rim_Py*(-t13 - t16 + 1.0));  /* rim_y */
+        const rolling_disc_real out8_ = t12*t17;  /* rim_hx */
+        const rolling_disc_real out9_ = t11*t17;  /* rim_hy */
+        const rolling_disc_real out10_ = x_V0x;  /* V0x */
+        const rolling_disc_real out11_ = x_V0y;  /* V0y */
+        const rolling_disc_real out12_ = x_V0z;  /* V0z */
+        const rolling_disc_real out13_ = x_Omega0x;  /* Omega0x */
+        const rolling_disc_real out14_ = x_Omega0y;  /* Omega0y */
+        const rolling_disc_real out15_ = x_Omega0z;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         y[ROLLING_DISC_Y_YAW] = out0_;
@@ -631,44 +629,44 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 30 before CSE, 29 after (29 without B). */
-static int rolling_disc_velocity_completion(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t vD[ROLLING_DISC_ND], real_t B[1])
+static int rolling_disc_velocity_completion(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real vD[ROLLING_DISC_ND], rolling_disc_real B[1])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const rolling_disc_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t vD0 = x_Omega0z*rim_Py;
-        const real_t vD1 = -x_Omega0z*rim_Px;
-        const real_t vD2 = -(x_Omega0x*rim_Py) + (x_Omega0y*rim_Px);
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
+        const rolling_disc_real vD0 = x_Omega0z*rim_Py;
+        const rolling_disc_real vD1 = -x_Omega0z*rim_Px;
+        const rolling_disc_real vD2 = -(x_Omega0x*rim_Py) + (x_Omega0y*rim_Px);
+        const rolling_disc_real out0_ = vD0;
+        const rolling_disc_real out1_ = vD1;
+        const rolling_disc_real out2_ = vD2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const rolling_disc_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         (void)B;          /* empty here: nothing to compute */
         vD[0] = out0_;
@@ -682,52 +680,52 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 25 before CSE, 24 after. */
-static int rolling_disc_constraint_matrix(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL])
+static int rolling_disc_constraint_matrix(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real C[ROLLING_DISC_ND * ROLLING_DISC_NVEL])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const rolling_disc_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = -rim_Py;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 1.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = rim_Px;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 1.0;
-        const real_t out15_ = rim_Py;
-        const real_t out16_ = -rim_Px;
-        const real_t out17_ = 0.0;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
+        const rolling_disc_real out0_ = 1.0;
+        const rolling_disc_real out1_ = 0.0;
+        const rolling_disc_real out2_ = 0.0;
+        const rolling_disc_real out3_ = 0.0;
+        const rolling_disc_real out4_ = 0.0;
+        const rolling_disc_real out5_ = -rim_Py;
+        const rolling_disc_real out6_ = 0.0;
+        const rolling_disc_real out7_ = 1.0;
+        const rolling_disc_real out8_ = 0.0;
+        const rolling_disc_real out9_ = 0.0;
+        const rolling_disc_real out10_ = 0.0;
+        const rolling_disc_real out11_ = rim_Px;
+        const rolling_disc_real out12_ = 0.0;
+        const rolling_disc_real out13_ = 0.0;
+        const rolling_disc_real out14_ = 1.0;
+        const rolling_disc_real out15_ = rim_Py;
+        const rolling_disc_real out16_ = -rim_Px;
+        const rolling_disc_real out17_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_);
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         C[0] = out0_;
@@ -756,156 +754,156 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 154 before CSE, 112 after. */
-static int rolling_disc_motion_terms(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW], real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], real_t g[ROLLING_DISC_NVEL], real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], real_t cdv[ROLLING_DISC_ND], real_t rates[ROLLING_DISC_NQ])
+static int rolling_disc_motion_terms(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL], rolling_disc_real g[ROLLING_DISC_NVEL], rolling_disc_real C[ROLLING_DISC_ND * ROLLING_DISC_NVEL], rolling_disc_real cdv[ROLLING_DISC_ND], rolling_disc_real rates[ROLLING_DISC_NQ])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real x_V0x = x[ROLLING_DISC_X_V0X];
+    const rolling_disc_real x_V0y = x[ROLLING_DISC_X_V0Y];
+    const rolling_disc_real x_V0z = x[ROLLING_DISC_X_V0Z];
     (void)u;
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
-    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
-    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
-    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
-    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real p_m = pw[ROLLING_DISC_PW_P_M];
+    const rolling_disc_real b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const rolling_disc_real b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const rolling_disc_real b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const rolling_disc_real pc = pw[ROLLING_DISC_PW_PC];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
+        const rolling_disc_real t1 = x_quat_y*t0;
+        const rolling_disc_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const rolling_disc_real up0_x = t2;
+        const rolling_disc_real t3 = x_quat_x*t0;
+        const rolling_disc_real t4 = 2.0*x_quat_z;
+        const rolling_disc_real t5 = (x_quat_y*t4) + t3;
+        const rolling_disc_real up0_y = t5;
+        const rolling_disc_real t6 = (x_quat_x*x_quat_x);
+        const rolling_disc_real t7 = 2.0*t6;
+        const rolling_disc_real t8 = (x_quat_y*x_quat_y);
+        const rolling_disc_real t9 = (2.0*t8) - 1.0;
+        const rolling_disc_real t10 = -t7 - t9;
+        const rolling_disc_real up0_z = t10;
+        const rolling_disc_real t11 = (x_quat_z*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t t12 = x_V0z*p_m;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
+        const rolling_disc_real t12 = x_V0z*p_m;
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = x_Omega0y*t12;
-        const real_t b0_fvy = -x_Omega0x*t12;
-        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-        const real_t t13 = x_Omega0z*b0_I22;
-        const real_t b0_fwx = x_Omega0y*t13;
-        const real_t b0_fwy = -x_Omega0x*t13;
-        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-        const real_t t14 = x_Omega0x*up0_z;
-        const real_t t15 = x_Omega0y*up0_z;
+        const rolling_disc_real b0_fvx = x_Omega0y*t12;
+        const rolling_disc_real b0_fvy = -x_Omega0x*t12;
+        const rolling_disc_real b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const rolling_disc_real t13 = x_Omega0z*b0_I22;
+        const rolling_disc_real b0_fwx = x_Omega0y*t13;
+        const rolling_disc_real b0_fwy = -x_Omega0x*t13;
+        const rolling_disc_real b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const rolling_disc_real t14 = x_Omega0x*up0_z;
+        const rolling_disc_real t15 = x_Omega0y*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
-        const real_t dt_rim_k = dt_rim_inv*p_r;
-        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
-        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
-        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        const rolling_disc_real dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t14*up0_y) - (t15*up0_x));
+        const rolling_disc_real dt_rim_k = dt_rim_inv*p_r;
+        const rolling_disc_real dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t14);
+        const rolling_disc_real dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const rolling_disc_real dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t15);
+        const rolling_disc_real dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const rolling_disc_real dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
         /* M H and F - tau */
-        const real_t g0 = b0_fvx + (pc*up0_x);
-        const real_t g1 = b0_fvy + (pc*up0_y);
-        const real_t g2 = b0_fvz + (pc*up0_z);
+        const rolling_disc_real g0 = b0_fvx + (pc*up0_x);
+        const rolling_disc_real g1 = b0_fvy + (pc*up0_y);
+        const rolling_disc_real g2 = b0_fvz + (pc*up0_z);
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t t16 = x_quat_z*t0;
-        const real_t t17 = 2.0*t11;
-        const real_t out0_ = p_m;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = p_m;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = p_m;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = b0_I00;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = b0_I11;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = b0_I22;
-        const real_t out36_ = g0;
-        const real_t out37_ = g1;
-        const real_t out38_ = g2;
-        const real_t out39_ = b0_fwx;
-        const real_t out40_ = b0_fwy;
-        const real_t out41_ = b0_fwz;
-        const real_t out42_ = 1.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = -rim_Py;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = 1.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = 0.0;
-        const real_t out53_ = rim_Px;
-        const real_t out54_ = 0.0;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 1.0;
-        const real_t out57_ = rim_Py;
-        const real_t out58_ = -rim_Px;
-        const real_t out59_ = 0.0;
-        const real_t out60_ = dt_rim_vPx;
-        const real_t out61_ = dt_rim_vPy;
-        const real_t out62_ = dt_rim_vPz;
-        const real_t out63_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);
-        const real_t out64_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);
-        const real_t out65_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);
-        const real_t out66_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);
-        const real_t out67_ = (x_V0x*(-t17 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t16)) + (x_V0z*((x_quat_x*t4) + t1));
-        const real_t out68_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t16)) + (x_V0y*(-t17 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-        const real_t out69_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const rolling_disc_real half_Omega0x = (0.5)*x_Omega0x;
+        const rolling_disc_real half_Omega0y = (0.5)*x_Omega0y;
+        const rolling_disc_real t16 = x_quat_z*t0;
+        const rolling_disc_real t17 = 2.0*t11;
+        const rolling_disc_real out0_ = p_m;
+        const rolling_disc_real out1_ = 0.0;
+        const rolling_disc_real out2_ = 0.0;
+        const rolling_disc_real out3_ = 0.0;
+        const rolling_disc_real out4_ = 0.0;
+        const rolling_disc_real out5_ = 0.0;
+        const rolling_disc_real out6_ = 0.0;
+        const rolling_disc_real out7_ = p_m;
+        const rolling_disc_real out8_ = 0.0;
+        const rolling_disc_real out9_ = 0.0;
+        const rolling_disc_real out10_ = 0.0;
+        const rolling_disc_real out11_ = 0.0;
+        const rolling_disc_real out12_ = 0.0;
+        const rolling_disc_real out13_ = 0.0;
+        const rolling_disc_real out14_ = p_m;
+        const rolling_disc_real out15_ = 0.0;
+        const rolling_disc_real out16_ = 0.0;
+        const rolling_disc_real out17_ = 0.0;
+        const rolling_disc_real out18_ = 0.0;
+        const rolling_disc_real out19_ = 0.0;
+        const rolling_disc_real out20_ = 0.0;
+        const rolling_disc_real out21_ = b0_I00;
+        const rolling_disc_real out22_ = 0.0;
+        const rolling_disc_real out23_ = 0.0;
+        const rolling_disc_real out24_ = 0.0;
+        const rolling_disc_real out25_ = 0.0;
+        const rolling_disc_real out26_ = 0.0;
+        const rolling_disc_real out27_ = 0.0;
+        const rolling_disc_real out28_ = b0_I11;
+        const rolling_disc_real out29_ = 0.0;
+        const rolling_disc_real out30_ = 0.0;
+        const rolling_disc_real out31_ = 0.0;
+        const rolling_disc_real out32_ = 0.0;
+        const rolling_disc_real out33_ = 0.0;
+        const rolling_disc_real out34_ = 0.0;
+        const rolling_disc_real out35_ = b0_I22;
+        const rolling_disc_real out36_ = g0;
+        const rolling_disc_real out37_ = g1;
+        const rolling_disc_real out38_ = g2;
+        const rolling_disc_real out39_ = b0_fwx;
+        const rolling_disc_real out40_ = b0_fwy;
+        const rolling_disc_real out41_ = b0_fwz;
+        const rolling_disc_real out42_ = 1.0;
+        const rolling_disc_real out43_ = 0.0;
+        const rolling_disc_real out44_ = 0.0;
+        const rolling_disc_real out45_ = 0.0;
+        const rolling_disc_real out46_ = 0.0;
+        const rolling_disc_real out47_ = -rim_Py;
+        const rolling_disc_real out48_ = 0.0;
+        const rolling_disc_real out49_ = 1.0;
+        const rolling_disc_real out50_ = 0.0;
+        const rolling_disc_real out51_ = 0.0;
+        const rolling_disc_real out52_ = 0.0;
+        const rolling_disc_real out53_ = rim_Px;
+        const rolling_disc_real out54_ = 0.0;
+        const rolling_disc_real out55_ = 0.0;
+        const rolling_disc_real out56_ = 1.0;
+        const rolling_disc_real out57_ = rim_Py;
+        const rolling_disc_real out58_ = -rim_Px;
+        const rolling_disc_real out59_ = 0.0;
+        const rolling_disc_real out60_ = dt_rim_vPx;
+        const rolling_disc_real out61_ = dt_rim_vPy;
+        const rolling_disc_real out62_ = dt_rim_vPz;
+        const rolling_disc_real out63_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y);
+        const rolling_disc_real out64_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z);
+        const rolling_disc_real out65_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w);
+        const rolling_disc_real out66_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x);
+        const rolling_disc_real out67_ = (x_V0x*(-t17 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t16)) + (x_V0z*((x_quat_x*t4) + t1));
+        const rolling_disc_real out68_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t16)) + (x_V0y*(-t17 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const rolling_disc_real out69_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -992,12 +990,12 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 7 before CSE, 7 after. */
-static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND])
+static int rolling_disc_multiplier_map(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -1005,20 +1003,20 @@ static int rolling_disc_multiplier_map(const real_t x[ROLLING_DISC_NX], const re
     int st_ = ROLLING_DISC_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 1.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 1.0;
+        const rolling_disc_real out0_ = 1.0;
+        const rolling_disc_real out1_ = 0.0;
+        const rolling_disc_real out2_ = 0.0;
+        const rolling_disc_real out3_ = 0.0;
+        const rolling_disc_real out4_ = 1.0;
+        const rolling_disc_real out5_ = 0.0;
+        const rolling_disc_real out6_ = 0.0;
+        const rolling_disc_real out7_ = 0.0;
+        const rolling_disc_real out8_ = 1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         T[0] = out0_;
         T[1] = out1_;
@@ -1036,70 +1034,70 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): rolling_disc_velocity_completion, which computes it with the rest, unwanted here. */
-int rolling_disc_input_map(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t B[1])
+int rolling_disc_input_map(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real B[1])
 {
-    real_t vD_[ROLLING_DISC_ND];     /* computed on the way, not returned */
+    rolling_disc_real vD_[ROLLING_DISC_ND];     /* computed on the way, not returned */
     return rolling_disc_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 38 before CSE, 35 after. */
-int rolling_disc_mass_matrix(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t M[ROLLING_DISC_NV * ROLLING_DISC_NV])
+int rolling_disc_mass_matrix(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real M[ROLLING_DISC_NV * ROLLING_DISC_NV])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
-    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
-    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
-    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real p_m = pw[ROLLING_DISC_PW_P_M];
+    const rolling_disc_real b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const rolling_disc_real b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const rolling_disc_real b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const rolling_disc_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const rolling_disc_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t t1 = p_m*rim_Py;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
+        const rolling_disc_real t1 = p_m*rim_Py;
         /* M H and F - tau */
-        const real_t MH0_2 = t1;
-        const real_t t2 = p_m*rim_Px;
-        const real_t MH1_2 = -t2;
-        const real_t MH2_0 = -t1;
-        const real_t MH2_1 = t2;
+        const rolling_disc_real MH0_2 = t1;
+        const rolling_disc_real t2 = p_m*rim_Px;
+        const rolling_disc_real MH1_2 = -t2;
+        const rolling_disc_real MH2_0 = -t1;
+        const rolling_disc_real MH2_1 = t2;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
+        const rolling_disc_real Mr0_0 = -(MH2_0*rim_Py) + b0_I00;
         if (!((Mr0_0) > 0.0)) { st_ = ROLLING_DISC_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = -MH2_1*rim_Py;
-        const real_t Mr1_1 = (MH2_1*rim_Px) + b0_I11;
-        const real_t Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
+        const rolling_disc_real Mr0_1 = -MH2_1*rim_Py;
+        const rolling_disc_real Mr1_1 = (MH2_1*rim_Px) + b0_I11;
+        const rolling_disc_real Mr2_2 = (MH0_2*rim_Py) - (MH1_2*rim_Px) + b0_I22;
         if (!((Mr2_2) > 0.0)) { st_ = ROLLING_DISC_ERR_MASS; goto done_; }
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = Mr0_1;
-        const real_t out4_ = Mr1_1;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = Mr2_2;
+        const rolling_disc_real out0_ = Mr0_0;
+        const rolling_disc_real out1_ = Mr0_1;
+        const rolling_disc_real out2_ = 0.0;
+        const rolling_disc_real out3_ = Mr0_1;
+        const rolling_disc_real out4_ = Mr1_1;
+        const rolling_disc_real out5_ = 0.0;
+        const rolling_disc_real out6_ = 0.0;
+        const rolling_disc_real out7_ = 0.0;
+        const rolling_disc_real out8_ = Mr2_2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        const rolling_disc_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
         M[1] = out1_;
@@ -1118,84 +1116,84 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 97 before CSE, 85 after. */
-int rolling_disc_bias(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t f[ROLLING_DISC_NV])
+int rolling_disc_bias(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real f[ROLLING_DISC_NV])
 {
-    const real_t x_quat_w = x[ROLLING_DISC_X_QUAT_W];
-    const real_t x_quat_x = x[ROLLING_DISC_X_QUAT_X];
-    const real_t x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
-    const real_t x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
-    const real_t x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
-    const real_t x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
-    const real_t x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
-    const real_t x_V0x = x[ROLLING_DISC_X_V0X];
-    const real_t x_V0y = x[ROLLING_DISC_X_V0Y];
-    const real_t x_V0z = x[ROLLING_DISC_X_V0Z];
-    const real_t p_r = pw[ROLLING_DISC_PW_P_R];
-    const real_t p_m = pw[ROLLING_DISC_PW_P_M];
-    const real_t b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
-    const real_t b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
-    const real_t b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
-    const real_t pc = pw[ROLLING_DISC_PW_PC];
+    const rolling_disc_real x_quat_w = x[ROLLING_DISC_X_QUAT_W];
+    const rolling_disc_real x_quat_x = x[ROLLING_DISC_X_QUAT_X];
+    const rolling_disc_real x_quat_y = x[ROLLING_DISC_X_QUAT_Y];
+    const rolling_disc_real x_quat_z = x[ROLLING_DISC_X_QUAT_Z];
+    const rolling_disc_real x_Omega0x = x[ROLLING_DISC_X_OMEGA0X];
+    const rolling_disc_real x_Omega0y = x[ROLLING_DISC_X_OMEGA0Y];
+    const rolling_disc_real x_Omega0z = x[ROLLING_DISC_X_OMEGA0Z];
+    const rolling_disc_real x_V0x = x[ROLLING_DISC_X_V0X];
+    const rolling_disc_real x_V0y = x[ROLLING_DISC_X_V0Y];
+    const rolling_disc_real x_V0z = x[ROLLING_DISC_X_V0Z];
+    const rolling_disc_real p_r = pw[ROLLING_DISC_PW_P_R];
+    const rolling_disc_real p_m = pw[ROLLING_DISC_PW_P_M];
+    const rolling_disc_real b0_I00 = pw[ROLLING_DISC_PW_B0_I00];
+    const rolling_disc_real b0_I11 = pw[ROLLING_DISC_PW_B0_I11];
+    const rolling_disc_real b0_I22 = pw[ROLLING_DISC_PW_B0_I22];
+    const rolling_disc_real pc = pw[ROLLING_DISC_PW_PC];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = ROLLING_DISC_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const rolling_disc_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const rolling_disc_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const rolling_disc_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const rolling_disc_real t1 = (x_quat_x*x_quat_x);
+        const rolling_disc_real t2 = (x_quat_y*x_quat_y);
+        const rolling_disc_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const rolling_disc_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = ROLLING_DISC_ERR_STATE; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
+        const rolling_disc_real rim_d2 = (up0_x*up0_x) + (up0_y*up0_y);
         if (!((-ROLLING_DISC_TOL_CONTACT + rim_d2) > 0.0)) { st_ = ROLLING_DISC_ERR_CONTACT; goto done_; }
-        const real_t rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
-        const real_t rim_k = p_r*rim_inv;
-        const real_t rim_Px = -rim_k*up0_x;
-        const real_t rim_Py = -rim_k*up0_y;
-        const real_t t3 = x_V0z*p_m;
+        const rolling_disc_real rim_inv = (1.0/ROLLING_DISC_SQRT(rim_d2));
+        const rolling_disc_real rim_k = p_r*rim_inv;
+        const rolling_disc_real rim_Px = -rim_k*up0_x;
+        const rolling_disc_real rim_Py = -rim_k*up0_y;
+        const rolling_disc_real t3 = x_V0z*p_m;
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = x_Omega0y*t3;
-        const real_t b0_fvy = -x_Omega0x*t3;
-        const real_t b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
-        const real_t t4 = x_Omega0z*b0_I22;
-        const real_t b0_fwx = x_Omega0y*t4;
-        const real_t b0_fwy = -x_Omega0x*t4;
-        const real_t b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
-        const real_t t5 = x_Omega0x*up0_z;
-        const real_t t6 = x_Omega0y*up0_z;
+        const rolling_disc_real b0_fvx = x_Omega0y*t3;
+        const rolling_disc_real b0_fvy = -x_Omega0x*t3;
+        const rolling_disc_real b0_fvz = p_m*((x_Omega0x*x_V0y) - (x_Omega0y*x_V0x));
+        const rolling_disc_real t4 = x_Omega0z*b0_I22;
+        const rolling_disc_real b0_fwx = x_Omega0y*t4;
+        const rolling_disc_real b0_fwy = -x_Omega0x*t4;
+        const rolling_disc_real b0_fwz = x_Omega0x*(x_Omega0y*(-b0_I00 + b0_I11));
+        const rolling_disc_real t5 = x_Omega0x*up0_z;
+        const rolling_disc_real t6 = x_Omega0y*up0_z;
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t5*up0_y) - (t6*up0_x));
-        const real_t dt_rim_k = dt_rim_inv*p_r;
-        const real_t dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t5);
-        const real_t dt_rim_vPx = -x_Omega0z*dt_rim_Py;
-        const real_t dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t6);
-        const real_t dt_rim_vPy = x_Omega0z*dt_rim_Px;
-        const real_t dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
-        const real_t t7 = p_m*rim_Py;
+        const rolling_disc_real dt_rim_inv = -(rim_inv*rim_inv*rim_inv)*((t5*up0_y) - (t6*up0_x));
+        const rolling_disc_real dt_rim_k = dt_rim_inv*p_r;
+        const rolling_disc_real dt_rim_Py = -(dt_rim_k*up0_y) - (rim_k*t5);
+        const rolling_disc_real dt_rim_vPx = -x_Omega0z*dt_rim_Py;
+        const rolling_disc_real dt_rim_Px = -(dt_rim_k*up0_x) + (rim_k*t6);
+        const rolling_disc_real dt_rim_vPy = x_Omega0z*dt_rim_Px;
+        const rolling_disc_real dt_rim_vPz = (x_Omega0x*dt_rim_Py) - (x_Omega0y*dt_rim_Px);
+        const rolling_disc_real t7 = p_m*rim_Py;
         /* M H and F - tau */
-        const real_t MH0_2 = t7;
-        const real_t t8 = p_m*rim_Px;
-        const real_t MH1_2 = -t8;
-        const real_t MH2_0 = -t7;
-        const real_t MH2_1 = t8;
-        const real_t g0 = b0_fvx + (pc*up0_x);
-        const real_t g1 = b0_fvy + (pc*up0_y);
-        const real_t g2 = b0_fvz + (pc*up0_z);
+        const rolling_disc_real MH0_2 = t7;
+        const rolling_disc_real t8 = p_m*rim_Px;
+        const rolling_disc_real MH1_2 = -t8;
+        const rolling_disc_real MH2_0 = -t7;
+        const rolling_disc_real MH2_1 = t8;
+        const rolling_disc_real g0 = b0_fvx + (pc*up0_x);
+        const rolling_disc_real g1 = b0_fvy + (pc*up0_y);
+        const rolling_disc_real g2 = b0_fvz + (pc*up0_z);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
-        const real_t fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
-        const real_t fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
-        const real_t out0_ = -fr0;
-        const real_t out1_ = -fr1;
-        const real_t out2_ = -fr2;
+        const rolling_disc_real fr0 = -(MH2_0*dt_rim_vPz) + b0_fwx - (g2*rim_Py);
+        const rolling_disc_real fr1 = -(MH2_1*dt_rim_vPz) + b0_fwy + (g2*rim_Px);
+        const rolling_disc_real fr2 = -(MH0_2*dt_rim_vPx) - (MH1_2*dt_rim_vPy) + b0_fwz + (g0*rim_Py) - (g1*rim_Px);
+        const rolling_disc_real out0_ = -fr0;
+        const rolling_disc_real out1_ = -fr1;
+        const rolling_disc_real out2_ = -fr2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const rolling_disc_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = ROLLING_DISC_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -1208,7 +1206,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
-int rolling_disc_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int rolling_disc_rhs_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *u, int u_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -1226,7 +1224,7 @@ int rolling_disc_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
-int rolling_disc_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int rolling_disc_residuals_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *holonomic, rolling_disc_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -1244,7 +1242,7 @@ int rolling_disc_residuals_batch(int n, const real_t *x, int x_stride, const rea
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not ROLLING_DISC_OK. */
-int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int rolling_disc_outputs_batch(int n, const rolling_disc_real *x, int x_stride, const rolling_disc_real *pw, int pw_stride, rolling_disc_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -1261,7 +1259,7 @@ int rolling_disc_outputs_batch(int n, const real_t *x, int x_stride, const real_
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int rolling_disc_solve_small(int n, rolling_disc_real A[], rolling_disc_real b[], rolling_disc_real tol)
 {
     int i;
     int j;
@@ -1274,18 +1272,18 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
         if (!(ROLLING_DISC_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                rolling_disc_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { rolling_disc_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            rolling_disc_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        rolling_disc_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -1294,19 +1292,19 @@ static int rolling_disc_solve_small(int n, real_t A[], real_t b[], real_t tol)
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int rolling_disc_cholesky(int n, real_t A[], real_t tol)
+static int rolling_disc_cholesky(int n, rolling_disc_real A[], rolling_disc_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        rolling_disc_real d = A[(j * n) + j];
+        const rolling_disc_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = ROLLING_DISC_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            rolling_disc_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -1315,7 +1313,7 @@ static int rolling_disc_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of rolling_disc_cholesky. */
-static void rolling_disc_cholesky_solve(int n, const real_t L[], real_t b[])
+static void rolling_disc_cholesky_solve(int n, const rolling_disc_real L[], rolling_disc_real b[])
 {
     int i;
     int k;
@@ -1337,19 +1335,19 @@ static void rolling_disc_cholesky_solve(int n, const real_t L[], real_t b[])
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
-                 real_t out[ROLLING_DISC_NX], real_t mu[ROLLING_DISC_ND])
+static int rolling_disc_unreduced_solve(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                 rolling_disc_real out[ROLLING_DISC_NX], rolling_disc_real mu[ROLLING_DISC_ND])
 {
-    real_t M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL];
-    real_t g[ROLLING_DISC_NVEL];
-    real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL];
-    real_t cdv[ROLLING_DISC_ND];
-    real_t rates[ROLLING_DISC_NQ];
-    real_t S[ROLLING_DISC_ND * ROLLING_DISC_ND];
-    real_t s[ROLLING_DISC_NVEL + ROLLING_DISC_ND];
-    real_t a0[ROLLING_DISC_NVEL];
-    real_t z[ROLLING_DISC_NVEL];
-    real_t m[ROLLING_DISC_ND];
+    rolling_disc_real M[ROLLING_DISC_NVEL * ROLLING_DISC_NVEL];
+    rolling_disc_real g[ROLLING_DISC_NVEL];
+    rolling_disc_real C[ROLLING_DISC_ND * ROLLING_DISC_NVEL];
+    rolling_disc_real cdv[ROLLING_DISC_ND];
+    rolling_disc_real rates[ROLLING_DISC_NQ];
+    rolling_disc_real S[ROLLING_DISC_ND * ROLLING_DISC_ND];
+    rolling_disc_real s[ROLLING_DISC_NVEL + ROLLING_DISC_ND];
+    rolling_disc_real a0[ROLLING_DISC_NVEL];
+    rolling_disc_real z[ROLLING_DISC_NVEL];
+    rolling_disc_real m[ROLLING_DISC_ND];
     int i;
     int j;
     int k;
@@ -1365,7 +1363,7 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < ROLLING_DISC_ND; ++k) {
-        real_t n2 = 0.0;
+        rolling_disc_real n2 = 0.0;
         for (j = 0; j < ROLLING_DISC_NVEL; ++j) {
             C[(k * ROLLING_DISC_NVEL) + j] *= s[j];
             n2 += C[(k * ROLLING_DISC_NVEL) + j] * C[(k * ROLLING_DISC_NVEL) + j];
@@ -1381,7 +1379,7 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
         for (j = 0; j < ROLLING_DISC_NVEL; ++j) { z[j] = C[(k * ROLLING_DISC_NVEL) + j]; }
         rolling_disc_cholesky_solve(ROLLING_DISC_NVEL, M, z);
         for (i = 0; i < ROLLING_DISC_ND; ++i) {
-            real_t e = 0.0;
+            rolling_disc_real e = 0.0;
             for (j = 0; j < ROLLING_DISC_NVEL; ++j) { e += C[(i * ROLLING_DISC_NVEL) + j] * z[j]; }
             S[(i * ROLLING_DISC_ND) + k] = e;
         }
@@ -1410,13 +1408,13 @@ static int rolling_disc_unreduced_solve(const real_t x[ROLLING_DISC_NX], const r
 }
 
 /* xdot (and lambda, unless 0) from rolling_disc_unreduced_solve, written only if all are finite. */
-static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
-                 real_t xdot[ROLLING_DISC_NX], real_t lambda[ROLLING_DISC_NLAMBDA])
+static int rolling_disc_unreduced(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                 rolling_disc_real xdot[ROLLING_DISC_NX], rolling_disc_real lambda[ROLLING_DISC_NLAMBDA])
 {
-    real_t out[ROLLING_DISC_NX];
-    real_t mu[ROLLING_DISC_ND];
-    real_t lam[ROLLING_DISC_NLAMBDA];
-    real_t sum = 0.0;
+    rolling_disc_real out[ROLLING_DISC_NX];
+    rolling_disc_real mu[ROLLING_DISC_ND];
+    rolling_disc_real lam[ROLLING_DISC_NLAMBDA];
+    rolling_disc_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -1424,7 +1422,7 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
     if (st != ROLLING_DISC_OK) { return st; }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND];
+        rolling_disc_real T[ROLLING_DISC_NLAMBDA * ROLLING_DISC_ND];
         st = rolling_disc_multiplier_map(x, pw, T);
         if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NLAMBDA; ++i) {
@@ -1446,15 +1444,15 @@ static int rolling_disc_unreduced(const real_t x[ROLLING_DISC_NX], const real_t 
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int rolling_disc_inverse_dynamics(const real_t x[ROLLING_DISC_NX], const real_t nud[ROLLING_DISC_NV], const real_t pw[ROLLING_DISC_NPW],
-                   real_t u[1], real_t residual[ROLLING_DISC_NV])
+int rolling_disc_inverse_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real nud[ROLLING_DISC_NV], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                   rolling_disc_real u[1], rolling_disc_real residual[ROLLING_DISC_NV])
 {
     /* no input: the only reachable accelerations are M^-1 f, the motion left to itself */
-    real_t M[ROLLING_DISC_NV * ROLLING_DISC_NV];
-    real_t f[ROLLING_DISC_NV];
-    real_t e[ROLLING_DISC_NV];
-    real_t want = 0.0;
-    real_t left = 0.0;
+    rolling_disc_real M[ROLLING_DISC_NV * ROLLING_DISC_NV];
+    rolling_disc_real f[ROLLING_DISC_NV];
+    rolling_disc_real e[ROLLING_DISC_NV];
+    rolling_disc_real want = 0.0;
+    rolling_disc_real left = 0.0;
     int i;
     int j;
     int st = rolling_disc_mass_matrix(x, pw, M);
@@ -1464,7 +1462,7 @@ int rolling_disc_inverse_dynamics(const real_t x[ROLLING_DISC_NX], const real_t 
     if (st != ROLLING_DISC_OK) { return st; }
     if (nud == NULL) { return ROLLING_DISC_ERR_ARGUMENT; }
     for (i = 0; i < ROLLING_DISC_NV; ++i) {
-        real_t s = -f[i];
+        rolling_disc_real s = -f[i];
         for (j = 0; j < ROLLING_DISC_NV; ++j) { s += M[((i * ROLLING_DISC_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }      /* nud not finite */
         e[i] = s;
@@ -1477,9 +1475,9 @@ int rolling_disc_inverse_dynamics(const real_t x[ROLLING_DISC_NX], const real_t 
     return (left <= (ROLLING_DISC_TOL_ACTUATION * ROLLING_DISC_TOL_ACTUATION * want)) ? ROLLING_DISC_OK : ROLLING_DISC_UNDERACTUATED;
 }
 
-int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
+int rolling_disc_complete(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX])
 {
-    real_t vD[ROLLING_DISC_ND];
+    rolling_disc_real vD[ROLLING_DISC_ND];
     int i;
     int st;
     for (i = 0; i < (ROLLING_DISC_NQ + ROLLING_DISC_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -1494,13 +1492,13 @@ int rolling_disc_complete(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLI
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int rolling_disc_project_velocity(real_t xw[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW])
+static int rolling_disc_project_velocity(rolling_disc_real xw[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW])
 {
-    real_t C[ROLLING_DISC_ND * ROLLING_DISC_NVEL];
-    real_t v[ROLLING_DISC_NVEL];
-    real_t y[ROLLING_DISC_ND];
-    real_t A[ROLLING_DISC_ND * ROLLING_DISC_ND];
-    real_t scale = 0.0;
+    rolling_disc_real C[ROLLING_DISC_ND * ROLLING_DISC_NVEL];
+    rolling_disc_real v[ROLLING_DISC_NVEL];
+    rolling_disc_real y[ROLLING_DISC_ND];
+    rolling_disc_real A[ROLLING_DISC_ND * ROLLING_DISC_ND];
+    rolling_disc_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -1528,7 +1526,7 @@ static int rolling_disc_project_velocity(real_t xw[ROLLING_DISC_NX], const real_
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void rolling_disc_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void rolling_disc_quat_mul(const rolling_disc_real a[4], const rolling_disc_real b[4], rolling_disc_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -1536,16 +1534,16 @@ static void rolling_disc_quat_mul(const real_t a[4], const real_t b[4], real_t c
     c[3] = (a[0] * b[3]) + (a[1] * b[2]) - (a[2] * b[1]) + (a[3] * b[0]);
 }
 
-static void rolling_disc_normalise(real_t x[ROLLING_DISC_NX])
+static void rolling_disc_normalise(rolling_disc_real x[ROLLING_DISC_NX])
 {
-    const real_t n2 = (x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X]) + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]);
-    const real_t k = 1.0 / ROLLING_DISC_SQRT(n2);
+    const rolling_disc_real n2 = (x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X]) + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]);
+    const rolling_disc_real k = 1.0 / ROLLING_DISC_SQRT(n2);
     x[ROLLING_DISC_X_QUAT_W] *= k; x[ROLLING_DISC_X_QUAT_X] *= k; x[ROLLING_DISC_X_QUAT_Y] *= k; x[ROLLING_DISC_X_QUAT_Z] *= k;
 }
 
-int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
+int rolling_disc_project(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX])
 {
-    real_t xw[ROLLING_DISC_NX];     /* the state being projected: x_out is written only on success */
+    rolling_disc_real xw[ROLLING_DISC_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -1554,17 +1552,17 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[ROLLING_DISC_X_QUAT_W] * xw[ROLLING_DISC_X_QUAT_W]) + (xw[ROLLING_DISC_X_QUAT_X] * xw[ROLLING_DISC_X_QUAT_X])
+        const rolling_disc_real n2 = (xw[ROLLING_DISC_X_QUAT_W] * xw[ROLLING_DISC_X_QUAT_W]) + (xw[ROLLING_DISC_X_QUAT_X] * xw[ROLLING_DISC_X_QUAT_X])
                           + (xw[ROLLING_DISC_X_QUAT_Y] * xw[ROLLING_DISC_X_QUAT_Y]) + (xw[ROLLING_DISC_X_QUAT_Z] * xw[ROLLING_DISC_X_QUAT_Z]);
         if (!(n2 > ROLLING_DISC_TOL_QUAT)) { return ROLLING_DISC_ERR_NONFINITE; }
     }
     rolling_disc_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[ROLLING_DISC_NHOL];
-        real_t jac[ROLLING_DISC_NHOL_JAC];
-        real_t A[ROLLING_DISC_NFREE];
-        real_t d[ROLLING_DISC_NFREE];
-        real_t worst = 0.0;
+        rolling_disc_real hol[ROLLING_DISC_NHOL];
+        rolling_disc_real jac[ROLLING_DISC_NHOL_JAC];
+        rolling_disc_real A[ROLLING_DISC_NFREE];
+        rolling_disc_real d[ROLLING_DISC_NFREE];
+        rolling_disc_real worst = 0.0;
         int j;
         int k;
         int st = rolling_disc_holonomic_jacobian(xw, pw, hol, jac);
@@ -1593,8 +1591,8 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
         xw[ROLLING_DISC_X_POS_Z] += d[0] * 1.0;
     }
     if (!converged) {
-        real_t hol[ROLLING_DISC_NHOL];
-        real_t vel[ROLLING_DISC_NLAMBDA];
+        rolling_disc_real hol[ROLLING_DISC_NHOL];
+        rolling_disc_real vel[ROLLING_DISC_NLAMBDA];
         int st = rolling_disc_residuals(xw, pw, hol, vel);
         if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < ROLLING_DISC_NHOL; ++i) {
@@ -1604,7 +1602,7 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[ROLLING_DISC_ND];
+        rolling_disc_real vD[ROLLING_DISC_ND];
         int st = rolling_disc_velocity_completion(xw, pw, vD, NULL);
         if (st == ROLLING_DISC_OK) {
             for (i = 0; i < ROLLING_DISC_ND; ++i) { xw[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
@@ -1619,21 +1617,21 @@ int rolling_disc_project(const real_t x[ROLLING_DISC_NX], const real_t pw[ROLLIN
     return ROLLING_DISC_OK;
 }
 
-int rolling_disc_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int rolling_disc_quat_from_attitude(const rolling_disc_real attitude[3], rolling_disc_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 0.5, -0.5, -0.5, -0.5 };
-    const real_t cy = ROLLING_DISC_COS(0.5 * attitude[0]);
-    const real_t sy = ROLLING_DISC_SIN(0.5 * attitude[0]);
-    const real_t cr = ROLLING_DISC_COS(0.5 * attitude[1]);
-    const real_t sr = ROLLING_DISC_SIN(0.5 * attitude[1]);
-    const real_t cp = ROLLING_DISC_COS(0.5 * attitude[2]);
-    const real_t sp = ROLLING_DISC_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const rolling_disc_real q0[4] = { 0.5, -0.5, -0.5, -0.5 };
+    const rolling_disc_real cy = ROLLING_DISC_COS(0.5 * attitude[0]);
+    const rolling_disc_real sy = ROLLING_DISC_SIN(0.5 * attitude[0]);
+    const rolling_disc_real cr = ROLLING_DISC_COS(0.5 * attitude[1]);
+    const rolling_disc_real sr = ROLLING_DISC_SIN(0.5 * attitude[1]);
+    const rolling_disc_real cp = ROLLING_DISC_COS(0.5 * attitude[2]);
+    const rolling_disc_real sp = ROLLING_DISC_SIN(0.5 * attitude[2]);
+    const rolling_disc_real qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const rolling_disc_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const rolling_disc_real qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    rolling_disc_real a[4];
+    rolling_disc_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -1646,20 +1644,20 @@ int rolling_disc_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return ROLLING_DISC_OK;
 }
 
-int rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int rolling_disc_attitude_from_quat(const rolling_disc_real q[4], rolling_disc_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 0.5, 0.5, 0.5, 0.5 };
-    static const real_t B[3][3] = {
+    static const rolling_disc_real q0c[4] = { 0.5, 0.5, 0.5, 0.5 };
+    static const rolling_disc_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 },
         { 0.0, -0.0, -1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    rolling_disc_real r[4];
+    rolling_disc_real R[3][3];
+    rolling_disc_real RB[3][3];
+    rolling_disc_real M[3][3];
+    rolling_disc_real n2;
+    rolling_disc_real s;
     int i;
     int j;
     int k;
@@ -1695,7 +1693,7 @@ int rolling_disc_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return ROLLING_DISC_OK;
 }
 
-void rolling_disc_initial_defaults(real_t init[ROLLING_DISC_NINIT])
+void rolling_disc_initial_defaults(rolling_disc_real init[ROLLING_DISC_NINIT])
 {
     init[ROLLING_DISC_INIT_X] = 0.0;
     init[ROLLING_DISC_INIT_Y] = 0.0;
@@ -1707,9 +1705,9 @@ void rolling_disc_initial_defaults(real_t init[ROLLING_DISC_NINIT])
     init[ROLLING_DISC_INIT_OMEGA0Z] = 0.0;
 }
 
-int rolling_disc_initial_state(const real_t init[ROLLING_DISC_NINIT], const real_t pw[ROLLING_DISC_NPW], real_t x_out[ROLLING_DISC_NX])
+int rolling_disc_initial_state(const rolling_disc_real init[ROLLING_DISC_NINIT], const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real x_out[ROLLING_DISC_NX])
 {
-    real_t x[ROLLING_DISC_NX];
+    rolling_disc_real x[ROLLING_DISC_NX];
     int i;
     int st;
     for (i = 0; i < ROLLING_DISC_NINIT; ++i) {
@@ -1726,9 +1724,9 @@ int rolling_disc_initial_state(const real_t init[ROLLING_DISC_NINIT], const real
     x[ROLLING_DISC_X_OMEGA0Z] = init[ROLLING_DISC_INIT_OMEGA0Z];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[ROLLING_DISC_NHOL];
-        real_t vel[ROLLING_DISC_NLAMBDA];
-        real_t mean = 0.0;
+        rolling_disc_real hol[ROLLING_DISC_NHOL];
+        rolling_disc_real vel[ROLLING_DISC_NLAMBDA];
+        rolling_disc_real mean = 0.0;
         st = rolling_disc_residuals(x, pw, hol, vel);
         if (st != ROLLING_DISC_OK) { return st; }
         for (i = 0; i < 1; ++i) { mean += hol[i]; }
@@ -1748,23 +1746,23 @@ int rolling_disc_initial_state(const real_t init[ROLLING_DISC_NINIT], const real
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void rolling_disc_stage(real_t xt[ROLLING_DISC_NX], const real_t pw[ROLLING_DISC_NPW])
+static void rolling_disc_stage(rolling_disc_real xt[ROLLING_DISC_NX], const rolling_disc_real pw[ROLLING_DISC_NPW])
 {
-    real_t vD[ROLLING_DISC_ND];
+    rolling_disc_real vD[ROLLING_DISC_ND];
     int i;
     if (rolling_disc_velocity_completion(xt, pw, vD, NULL) == ROLLING_DISC_OK) {
         for (i = 0; i < ROLLING_DISC_ND; ++i) { xt[(ROLLING_DISC_NQ + ROLLING_DISC_NV) + i] = vD[i]; }
     }
 }
 
-int rolling_disc_rk4_step(const real_t x[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
-                real_t h, real_t x_next[ROLLING_DISC_NX])
+int rolling_disc_rk4_step(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                rolling_disc_real h, rolling_disc_real x_next[ROLLING_DISC_NX])
 {
-    real_t k1[ROLLING_DISC_NX];
-    real_t k2[ROLLING_DISC_NX];
-    real_t k3[ROLLING_DISC_NX];
-    real_t k4[ROLLING_DISC_NX];
-    real_t xt[ROLLING_DISC_NX];
+    rolling_disc_real k1[ROLLING_DISC_NX];
+    rolling_disc_real k2[ROLLING_DISC_NX];
+    rolling_disc_real k3[ROLLING_DISC_NX];
+    rolling_disc_real k4[ROLLING_DISC_NX];
+    rolling_disc_real xt[ROLLING_DISC_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return ROLLING_DISC_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -1794,7 +1792,7 @@ void rolling_disc_abm_init(rolling_disc_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void rolling_disc_abm_push(rolling_disc_abm_state *s, const real_t fn[ROLLING_DISC_NX], real_t h, int count)
+static void rolling_disc_abm_push(rolling_disc_abm_state *s, const rolling_disc_real fn[ROLLING_DISC_NX], rolling_disc_real h, int count)
 {
     int i;
     int j;
@@ -1806,12 +1804,12 @@ static void rolling_disc_abm_push(rolling_disc_abm_state *s, const real_t fn[ROL
     s->count = count;
 }
 
-int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC_NX], const real_t u[1],
-                const real_t pw[ROLLING_DISC_NPW], real_t h, real_t x_next[ROLLING_DISC_NX])
+int rolling_disc_abm_step(rolling_disc_abm_state *s, const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1],
+                const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real h, rolling_disc_real x_next[ROLLING_DISC_NX])
 {
-    real_t fn[ROLLING_DISC_NX];
-    real_t xt[ROLLING_DISC_NX];
-    real_t fp[ROLLING_DISC_NX];
+    rolling_disc_real fn[ROLLING_DISC_NX];
+    rolling_disc_real xt[ROLLING_DISC_NX];
+    rolling_disc_real fp[ROLLING_DISC_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -1844,8 +1842,8 @@ int rolling_disc_abm_step(rolling_disc_abm_state *s, const real_t x[ROLLING_DISC
     return ROLLING_DISC_OK;
 }
 
-int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DISC_NX], const real_t u[1],
-                  const real_t pw[ROLLING_DISC_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int rolling_disc_integrate(rolling_disc_abm_state *s, const rolling_disc_real x0[ROLLING_DISC_NX], const rolling_disc_real u[1],
+                  const rolling_disc_real pw[ROLLING_DISC_NPW], rolling_disc_real h, int steps, int stepper, rolling_disc_real *xs, int *done)
 {
     int i;
     int k;
@@ -1858,8 +1856,8 @@ int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DI
     }
     for (i = 0; i < ROLLING_DISC_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * ROLLING_DISC_NX];
-        real_t *x_next = &xs[((long)k + 1L) * ROLLING_DISC_NX];
+        const rolling_disc_real *x = &xs[(long)k * ROLLING_DISC_NX];
+        rolling_disc_real *x_next = &xs[((long)k + 1L) * ROLLING_DISC_NX];
         st = stepper ? rolling_disc_abm_step(s, x, u, pw, h, x_next) : rolling_disc_rk4_step(x, u, pw, h, x_next);
         if (st != ROLLING_DISC_OK) { return st; }
         *done = k + 1;
@@ -1869,74 +1867,74 @@ int rolling_disc_integrate(rolling_disc_abm_state *s, const real_t x0[ROLLING_DI
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t rolling_disc_error_norm(const real_t e[ROLLING_DISC_NX], const real_t x[ROLLING_DISC_NX],
-                                      const real_t y[ROLLING_DISC_NX], real_t rtol, real_t atol)
+static rolling_disc_real rolling_disc_error_norm(const rolling_disc_real e[ROLLING_DISC_NX], const rolling_disc_real x[ROLLING_DISC_NX],
+                                      const rolling_disc_real y[ROLLING_DISC_NX], rolling_disc_real rtol, rolling_disc_real atol)
 {
-    real_t s = 0.0;
+    rolling_disc_real s = 0.0;
     int i;
     for (i = 0; i < ROLLING_DISC_NX; ++i) {
-        const real_t ax = ROLLING_DISC_FABS(x[i]);
-        const real_t ay = ROLLING_DISC_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const rolling_disc_real ax = ROLLING_DISC_FABS(x[i]);
+        const rolling_disc_real ay = ROLLING_DISC_FABS(y[i]);
+        const rolling_disc_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const rolling_disc_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return ROLLING_DISC_SQRT(s / (real_t)ROLLING_DISC_NX);
+    return ROLLING_DISC_SQRT(s / (rolling_disc_real)ROLLING_DISC_NX);
 }
 
-int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], const real_t pw[ROLLING_DISC_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int rolling_disc_adaptive(const rolling_disc_real x0[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                 rolling_disc_real t0, rolling_disc_real dt_out, int n_out, rolling_disc_real rtol, rolling_disc_real atol, rolling_disc_real *h,
+                 rolling_disc_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[ROLLING_DISC_NX];
-    real_t y[ROLLING_DISC_NX];
-    real_t k1[ROLLING_DISC_NX];
-    real_t k2[ROLLING_DISC_NX];
-    real_t k3[ROLLING_DISC_NX];
-    real_t k4[ROLLING_DISC_NX];
-    real_t k5[ROLLING_DISC_NX];
-    real_t k6[ROLLING_DISC_NX];
-    real_t k7[ROLLING_DISC_NX];
-    real_t xt[ROLLING_DISC_NX];
-    real_t r5[ROLLING_DISC_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const rolling_disc_real A21 = 0.2;
+    static const rolling_disc_real A31 = 0.075;
+    static const rolling_disc_real A32 = 0.225;
+    static const rolling_disc_real A41 = 0.9777777777777777;
+    static const rolling_disc_real A42 = -3.7333333333333334;
+    static const rolling_disc_real A43 = 3.5555555555555554;
+    static const rolling_disc_real A51 = 2.9525986892242035;
+    static const rolling_disc_real A52 = -11.595793324188385;
+    static const rolling_disc_real A53 = 9.822892851699436;
+    static const rolling_disc_real A54 = -0.2908093278463649;
+    static const rolling_disc_real A61 = 2.8462752525252526;
+    static const rolling_disc_real A62 = -10.757575757575758;
+    static const rolling_disc_real A63 = 8.906422717743473;
+    static const rolling_disc_real A64 = 0.2784090909090909;
+    static const rolling_disc_real A65 = -0.2735313036020583;
+    static const rolling_disc_real B1 = 0.09114583333333333;
+    static const rolling_disc_real B3 = 0.44923629829290207;
+    static const rolling_disc_real B4 = 0.6510416666666666;
+    static const rolling_disc_real B5 = -0.322376179245283;
+    static const rolling_disc_real B6 = 0.13095238095238096;
+    static const rolling_disc_real E1 = 0.0012326388888888888;
+    static const rolling_disc_real E3 = -0.0042527702905061394;
+    static const rolling_disc_real E4 = 0.03697916666666667;
+    static const rolling_disc_real E5 = -0.05086379716981132;
+    static const rolling_disc_real E6 = 0.0419047619047619;
+    static const rolling_disc_real E7 = -0.025;
+    static const rolling_disc_real D1 = -1.1270175653862835;
+    static const rolling_disc_real D3 = 2.675424484351598;
+    static const rolling_disc_real D4 = -5.685526961588504;
+    static const rolling_disc_real D5 = 3.5219323679207912;
+    static const rolling_disc_real D6 = -1.7672812570757455;
+    static const rolling_disc_real D7 = 2.382468931778144;
+    rolling_disc_real x[ROLLING_DISC_NX];
+    rolling_disc_real y[ROLLING_DISC_NX];
+    rolling_disc_real k1[ROLLING_DISC_NX];
+    rolling_disc_real k2[ROLLING_DISC_NX];
+    rolling_disc_real k3[ROLLING_DISC_NX];
+    rolling_disc_real k4[ROLLING_DISC_NX];
+    rolling_disc_real k5[ROLLING_DISC_NX];
+    rolling_disc_real k6[ROLLING_DISC_NX];
+    rolling_disc_real k7[ROLLING_DISC_NX];
+    rolling_disc_real xt[ROLLING_DISC_NX];
+    rolling_disc_real r5[ROLLING_DISC_NX];
+    rolling_disc_real t;
+    rolling_disc_real hh;
+    rolling_disc_real t_end;
     int i;
     int st;
     int next = 1;
@@ -1956,26 +1954,26 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (rolling_disc_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        rolling_disc_real d0 = 0.0;
+        rolling_disc_real d1 = 0.0;
         for (i = 0; i < ROLLING_DISC_NX; ++i) {
-            const real_t sc = atol + (rtol * ROLLING_DISC_FABS(x[i]));
+            const rolling_disc_real sc = atol + (rtol * ROLLING_DISC_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * ROLLING_DISC_SQRT(d0 / d1);
+            const rolling_disc_real h0 = 0.01 * ROLLING_DISC_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = ROLLING_DISC_TOL_STEP * ((ROLLING_DISC_FABS(t) > 1.0) ? ROLLING_DISC_FABS(t) : 1.0);
+        rolling_disc_real err;
+        const rolling_disc_real left = t_end - t;
+        const rolling_disc_real floor = ROLLING_DISC_TOL_STEP * ((ROLLING_DISC_FABS(t) > 1.0) ? ROLLING_DISC_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -2015,15 +2013,15 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const rolling_disc_real t_out = (next == n_out) ? t_end : (t0 + ((rolling_disc_real)next * dt_out));
+                rolling_disc_real th;
+                rolling_disc_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < ROLLING_DISC_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const rolling_disc_real d = y[i] - x[i];
+                    const rolling_disc_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = rolling_disc_project(xt, pw, &xs[(long)next * ROLLING_DISC_NX]);
@@ -2046,7 +2044,7 @@ int rolling_disc_adaptive(const real_t x0[ROLLING_DISC_NX], const real_t u[1], c
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * ROLLING_DISC_POW(err, -0.2)) : 5.0;
+            rolling_disc_real f = (err > 0.0) ? (0.9 * ROLLING_DISC_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

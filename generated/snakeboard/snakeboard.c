@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef snakeboard_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DSNAKEBOARD_SIN=my_sin). */
 #ifndef SNAKEBOARD_ACOS
@@ -54,7 +52,7 @@ typedef snakeboard_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t snakeboard_sqrt(real_t x)
+static inline snakeboard_real snakeboard_sqrt(snakeboard_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *snakeboard_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
+void snakeboard_default_parameters(snakeboard_real p[SNAKEBOARD_NP])
 {
     p[SNAKEBOARD_P_MB] = 3.0;
     p[SNAKEBOARD_P_IBX] = 0.02;
@@ -142,8 +140,8 @@ void snakeboard_default_parameters(real_t p[SNAKEBOARD_NP])
 static const int snakeboard_independent_[SNAKEBOARD_NV] = { 0, 6, 7, 8 };
 static const int snakeboard_dependent_[SNAKEBOARD_ND] = { 1, 2, 3, 4, 5 };
 
-static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
-                 real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA]);
+static int snakeboard_unreduced(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                 snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define SNAKEBOARD_LEAVE_CHART_ (-1)
@@ -151,24 +149,24 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 112 before CSE, 67 after. */
-int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
+int snakeboard_prepare(const snakeboard_real p[SNAKEBOARD_NP], snakeboard_real pw[SNAKEBOARD_NPW])
 {
-    const real_t p_mb = p[SNAKEBOARD_P_MB];
-    const real_t p_Ibx = p[SNAKEBOARD_P_IBX];
-    const real_t p_Iby = p[SNAKEBOARD_P_IBY];
-    const real_t p_Ibz = p[SNAKEBOARD_P_IBZ];
-    const real_t p_l = p[SNAKEBOARD_P_L];
-    const real_t p_hb = p[SNAKEBOARD_P_HB];
-    const real_t p_mr = p[SNAKEBOARD_P_MR];
-    const real_t p_hr = p[SNAKEBOARD_P_HR];
-    const real_t p_Jrd = p[SNAKEBOARD_P_JRD];
-    const real_t p_Jr = p[SNAKEBOARD_P_JR];
-    const real_t p_mw = p[SNAKEBOARD_P_MW];
-    const real_t p_Jwd = p[SNAKEBOARD_P_JWD];
-    const real_t p_Jw = p[SNAKEBOARD_P_JW];
-    const real_t p_sw = p[SNAKEBOARD_P_SW];
-    const real_t p_kw = p[SNAKEBOARD_P_KW];
-    const real_t p_g = p[SNAKEBOARD_P_G];
+    const snakeboard_real p_mb = p[SNAKEBOARD_P_MB];
+    const snakeboard_real p_Ibx = p[SNAKEBOARD_P_IBX];
+    const snakeboard_real p_Iby = p[SNAKEBOARD_P_IBY];
+    const snakeboard_real p_Ibz = p[SNAKEBOARD_P_IBZ];
+    const snakeboard_real p_l = p[SNAKEBOARD_P_L];
+    const snakeboard_real p_hb = p[SNAKEBOARD_P_HB];
+    const snakeboard_real p_mr = p[SNAKEBOARD_P_MR];
+    const snakeboard_real p_hr = p[SNAKEBOARD_P_HR];
+    const snakeboard_real p_Jrd = p[SNAKEBOARD_P_JRD];
+    const snakeboard_real p_Jr = p[SNAKEBOARD_P_JR];
+    const snakeboard_real p_mw = p[SNAKEBOARD_P_MW];
+    const snakeboard_real p_Jwd = p[SNAKEBOARD_P_JWD];
+    const snakeboard_real p_Jw = p[SNAKEBOARD_P_JW];
+    const snakeboard_real p_sw = p[SNAKEBOARD_P_SW];
+    const snakeboard_real p_kw = p[SNAKEBOARD_P_KW];
+    const snakeboard_real p_g = p[SNAKEBOARD_P_G];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -177,92 +175,92 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         if (!((p_mb) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Ibx) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b1_hz = p_hr*p_mr;
-        const real_t t0 = p_Jrd + ((p_hr*p_hr)*p_mr);
-        const real_t b1_I00 = t0;
-        const real_t b1_I11 = t0;
+        const snakeboard_real b1_hz = p_hr*p_mr;
+        const snakeboard_real t0 = p_Jrd + ((p_hr*p_hr)*p_mr);
+        const snakeboard_real b1_I00 = t0;
+        const snakeboard_real b1_I11 = t0;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b0_1_I00 = p_Ibx + b1_I00;
-        const real_t b0_1_I11 = p_Iby + b1_I11;
-        const real_t b0_1_I22 = p_Ibz + p_Jr;
-        const real_t t1 = p_l*p_mw;
+        const snakeboard_real b0_1_I00 = p_Ibx + b1_I00;
+        const snakeboard_real b0_1_I11 = p_Iby + b1_I11;
+        const snakeboard_real b0_1_I22 = p_Ibz + p_Jr;
+        const snakeboard_real t1 = p_l*p_mw;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_hx = -t1;
-        const real_t t2 = -p_hb*p_mw;
-        const real_t c0_3_hz = t2;
-        const real_t t3 = p_hb*t1;
-        const real_t c0_3_I02 = -t3;
-        const real_t t4 = (p_l*p_l);
-        const real_t t5 = p_Jw + (p_mw*t4);
-        const real_t c0_3_I22 = p_Ibz + t5;
-        const real_t c0_2_hx = c0_3_hx + t1;
-        const real_t c0_2_hz = c0_3_hz + t2;
-        const real_t c0_2_I02 = c0_3_I02 + t3;
-        const real_t c0_2_I22 = c0_3_I22 + t5;
-        const real_t c0_1_hz = b1_hz + c0_2_hz;
-        const real_t c0_1_I22 = p_Jr + c0_2_I22;
-        const real_t t6 = t4 + 1.0;
+        const snakeboard_real c0_3_hx = -t1;
+        const snakeboard_real t2 = -p_hb*p_mw;
+        const snakeboard_real c0_3_hz = t2;
+        const snakeboard_real t3 = p_hb*t1;
+        const snakeboard_real c0_3_I02 = -t3;
+        const snakeboard_real t4 = (p_l*p_l);
+        const snakeboard_real t5 = p_Jw + (p_mw*t4);
+        const snakeboard_real c0_3_I22 = p_Ibz + t5;
+        const snakeboard_real c0_2_hx = c0_3_hx + t1;
+        const snakeboard_real c0_2_hz = c0_3_hz + t2;
+        const snakeboard_real c0_2_I02 = c0_3_I02 + t3;
+        const snakeboard_real c0_2_I22 = c0_3_I22 + t5;
+        const snakeboard_real c0_1_hz = b1_hz + c0_2_hz;
+        const snakeboard_real c0_1_I22 = p_Jr + c0_2_I22;
+        const snakeboard_real t6 = t4 + 1.0;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_row0 = t6;
-        const real_t t7 = (p_hb*p_hb);
-        const real_t t8 = (1.0*t7) + 1.0;
-        const real_t lu_row1 = (0.972512452302773*t4) + t8;
-        const real_t lu_row2 = t6;
-        const real_t lu_row3 = (0.9685718268362373*t4) + t8;
-        const real_t lu_row4 = (0.9685718268362373*(p_sw*p_sw)) + ((-p_l + (0.17727992882377483*p_sw))*(-p_l + (0.17727992882377483*p_sw))) + 1.0;
-        const real_t t9 = p_mb + p_mr;
-        const real_t t10 = (1.0/t9);
-        const real_t t11 = b1_hz*t10;
+        const snakeboard_real lu_row0 = t6;
+        const snakeboard_real t7 = (p_hb*p_hb);
+        const snakeboard_real t8 = (1.0*t7) + 1.0;
+        const snakeboard_real lu_row1 = (0.972512452302773*t4) + t8;
+        const snakeboard_real lu_row2 = t6;
+        const snakeboard_real lu_row3 = (0.9685718268362373*t4) + t8;
+        const snakeboard_real lu_row4 = (0.9685718268362373*(p_sw*p_sw)) + ((-p_l + (0.17727992882377483*p_sw))*(-p_l + (0.17727992882377483*p_sw))) + 1.0;
+        const snakeboard_real t9 = p_mb + p_mr;
+        const snakeboard_real t10 = (1.0/t9);
+        const snakeboard_real t11 = b1_hz*t10;
         /* parameter-only subexpressions */
-        const real_t pc = -t11;
-        const real_t pc_0 = t9;
-        const real_t pc_1 = t11;
-        const real_t t12 = -(b1_hz*b1_hz)*t10;
-        const real_t t13 = b0_1_I11 + t12;
-        const real_t pc_2 = -t13;
-        const real_t t14 = b0_1_I00 + t12;
-        const real_t pc_3 = t14;
-        const real_t pc_4 = t13;
-        const real_t pc_5 = -t14;
-        const real_t t15 = p_mw*t7;
-        const real_t pc_6 = p_Ibx + t15;
-        const real_t t16 = -p_mw*(-t4 - t7);
-        const real_t pc_7 = p_Iby + t16;
-        const real_t pc_8 = t15;
-        const real_t pc_9 = t16;
-        const real_t t17 = (2.0*p_mw) + t9;
-        const real_t pc_10 = t17;
-        const real_t pc_11 = p_g*t17;
-        const real_t t18 = c0_1_hz*p_g;
-        const real_t pc_12 = -t18;
-        const real_t pc_13 = t18;
-        const real_t t19 = c0_2_hx*p_g;
-        const real_t pc_14 = -t19;
-        const real_t pc_15 = t19;
-        const real_t pc_16 = (0.5)*p_Ibx;
-        const real_t pc_17 = (0.5)*p_Iby;
-        const real_t pc_18 = (0.5)*p_Ibz;
-        const real_t pc_19 = (0.5)*p_Jr;
-        const real_t pc_20 = (0.5)*p_Jw;
-        const real_t pc_21 = (0.5)*p_Jwd;
-        const real_t pc_22 = (0.5)*p_mb;
-        const real_t pc_23 = (0.5)*p_mr;
-        const real_t pc_24 = (0.5)*p_mw;
-        const real_t pc_25 = (0.5)*p_kw;
-        const real_t pc_26 = p_g*p_mb;
-        const real_t pc_27 = p_g*p_mw;
-        const real_t t20 = p_Ibx*p_Iby;
+        const snakeboard_real pc = -t11;
+        const snakeboard_real pc_0 = t9;
+        const snakeboard_real pc_1 = t11;
+        const snakeboard_real t12 = -(b1_hz*b1_hz)*t10;
+        const snakeboard_real t13 = b0_1_I11 + t12;
+        const snakeboard_real pc_2 = -t13;
+        const snakeboard_real t14 = b0_1_I00 + t12;
+        const snakeboard_real pc_3 = t14;
+        const snakeboard_real pc_4 = t13;
+        const snakeboard_real pc_5 = -t14;
+        const snakeboard_real t15 = p_mw*t7;
+        const snakeboard_real pc_6 = p_Ibx + t15;
+        const snakeboard_real t16 = -p_mw*(-t4 - t7);
+        const snakeboard_real pc_7 = p_Iby + t16;
+        const snakeboard_real pc_8 = t15;
+        const snakeboard_real pc_9 = t16;
+        const snakeboard_real t17 = (2.0*p_mw) + t9;
+        const snakeboard_real pc_10 = t17;
+        const snakeboard_real pc_11 = p_g*t17;
+        const snakeboard_real t18 = c0_1_hz*p_g;
+        const snakeboard_real pc_12 = -t18;
+        const snakeboard_real pc_13 = t18;
+        const snakeboard_real t19 = c0_2_hx*p_g;
+        const snakeboard_real pc_14 = -t19;
+        const snakeboard_real pc_15 = t19;
+        const snakeboard_real pc_16 = (0.5)*p_Ibx;
+        const snakeboard_real pc_17 = (0.5)*p_Iby;
+        const snakeboard_real pc_18 = (0.5)*p_Ibz;
+        const snakeboard_real pc_19 = (0.5)*p_Jr;
+        const snakeboard_real pc_20 = (0.5)*p_Jw;
+        const snakeboard_real pc_21 = (0.5)*p_Jwd;
+        const snakeboard_real pc_22 = (0.5)*p_mb;
+        const snakeboard_real pc_23 = (0.5)*p_mr;
+        const snakeboard_real pc_24 = (0.5)*p_mw;
+        const snakeboard_real pc_25 = (0.5)*p_kw;
+        const snakeboard_real pc_26 = p_g*p_mb;
+        const snakeboard_real pc_27 = p_g*p_mw;
+        const snakeboard_real t20 = p_Ibx*p_Iby;
         if (!((t20) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Ibz*t20) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_mr) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Jrd) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t21 = (p_Jrd*p_Jrd);
+        const snakeboard_real t21 = (p_Jrd*p_Jrd);
         if (!((t21) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Jr*t21) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Jwd) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t t22 = (p_Jwd*p_Jwd);
+        const snakeboard_real t22 = (p_Jwd*p_Jwd);
         if (!((t22) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((p_Jw*t22) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((SNAKEBOARD_TOL_PARAMETER + p_kw) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
@@ -283,66 +281,66 @@ int snakeboard_prepare(const real_t p[SNAKEBOARD_NP], real_t pw[SNAKEBOARD_NPW])
         if (!((1000000.0 - SNAKEBOARD_FABS(p_sw)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - SNAKEBOARD_FABS(p_kw)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - SNAKEBOARD_FABS(p_g)) > 0.0)) { st_ = SNAKEBOARD_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_mb;  /* mb */
-        const real_t out1_ = p_Ibx;  /* Ibx */
-        const real_t out2_ = p_Iby;  /* Iby */
-        const real_t out3_ = p_Ibz;  /* Ibz */
-        const real_t out4_ = p_l;  /* l */
-        const real_t out5_ = p_hb;  /* hb */
-        const real_t out6_ = p_mr;  /* mr */
-        const real_t out7_ = p_hr;  /* hr */
-        const real_t out8_ = p_Jrd;  /* Jrd */
-        const real_t out9_ = p_Jr;  /* Jr */
-        const real_t out10_ = p_mw;  /* mw */
-        const real_t out11_ = p_Jwd;  /* Jwd */
-        const real_t out12_ = p_Jw;  /* Jw */
-        const real_t out13_ = p_sw;  /* sw */
-        const real_t out14_ = p_kw;  /* kw */
-        const real_t out15_ = p_g;  /* g */
-        const real_t out16_ = b1_hz;  /* b1_hz */
-        const real_t out17_ = b1_I00;  /* b1_I00 */
-        const real_t out18_ = b1_I11;  /* b1_I11 */
-        const real_t out19_ = b0_1_I22;  /* b0_1_I22 */
-        const real_t out20_ = c0_2_hx;  /* c0_2_hx */
-        const real_t out21_ = c0_2_I02;  /* c0_2_I02 */
-        const real_t out22_ = c0_1_hz;  /* c0_1_hz */
-        const real_t out23_ = c0_1_I22;  /* c0_1_I22 */
-        const real_t out24_ = lu_row0;  /* lu_row0 */
-        const real_t out25_ = lu_row1;  /* lu_row1 */
-        const real_t out26_ = lu_row2;  /* lu_row2 */
-        const real_t out27_ = lu_row3;  /* lu_row3 */
-        const real_t out28_ = lu_row4;  /* lu_row4 */
-        const real_t out29_ = pc;  /* pc */
-        const real_t out30_ = pc_0;  /* pc_0 */
-        const real_t out31_ = pc_1;  /* pc_1 */
-        const real_t out32_ = pc_2;  /* pc_2 */
-        const real_t out33_ = pc_3;  /* pc_3 */
-        const real_t out34_ = pc_4;  /* pc_4 */
-        const real_t out35_ = pc_5;  /* pc_5 */
-        const real_t out36_ = pc_6;  /* pc_6 */
-        const real_t out37_ = pc_7;  /* pc_7 */
-        const real_t out38_ = pc_8;  /* pc_8 */
-        const real_t out39_ = pc_9;  /* pc_9 */
-        const real_t out40_ = pc_10;  /* pc_10 */
-        const real_t out41_ = pc_11;  /* pc_11 */
-        const real_t out42_ = pc_12;  /* pc_12 */
-        const real_t out43_ = pc_13;  /* pc_13 */
-        const real_t out44_ = pc_14;  /* pc_14 */
-        const real_t out45_ = pc_15;  /* pc_15 */
-        const real_t out46_ = pc_16;  /* pc_16 */
-        const real_t out47_ = pc_17;  /* pc_17 */
-        const real_t out48_ = pc_18;  /* pc_18 */
-        const real_t out49_ = pc_19;  /* pc_19 */
-        const real_t out50_ = pc_20;  /* pc_20 */
-        const real_t out51_ = pc_21;  /* pc_21 */
-        const real_t out52_ = pc_22;  /* pc_22 */
-        const real_t out53_ = pc_23;  /* pc_23 */
-        const real_t out54_ = pc_24;  /* pc_24 */
-        const real_t out55_ = pc_25;  /* pc_25 */
-        const real_t out56_ = pc_26;  /* pc_26 */
-        const real_t out57_ = pc_27;  /* pc_27 */
+        const snakeboard_real out0_ = p_mb;  /* mb */
+        const snakeboard_real out1_ = p_Ibx;  /* Ibx */
+        const snakeboard_real out2_ = p_Iby;  /* Iby */
+        const snakeboard_real out3_ = p_Ibz;  /* Ibz */
+        const snakeboard_real out4_ = p_l;  /* l */
+        const snakeboard_real out5_ = p_hb;  /* hb */
+        const snakeboard_real out6_ = p_mr;  /* mr */
+        const snakeboard_real out7_ = p_hr;  /* hr */
+        const snakeboard_real out8_ = p_Jrd;  /* Jrd */
+        const snakeboard_real out9_ = p_Jr;  /* Jr */
+        const snakeboard_real out10_ = p_mw;  /* mw */
+        const snakeboard_real out11_ = p_Jwd;  /* Jwd */
+        const snakeboard_real out12_ = p_Jw;  /* Jw */
+        const snakeboard_real out13_ = p_sw;  /* sw */
+        const snakeboard_real out14_ = p_kw;  /* kw */
+        const snakeboard_real out15_ = p_g;  /* g */
+        const snakeboard_real out16_ = b1_hz;  /* b1_hz */
+        const snakeboard_real out17_ = b1_I00;  /* b1_I00 */
+        const snakeboard_real out18_ = b1_I11;  /* b1_I11 */
+        const snakeboard_real out19_ = b0_1_I22;  /* b0_1_I22 */
+        const snakeboard_real out20_ = c0_2_hx;  /* c0_2_hx */
+        const snakeboard_real out21_ = c0_2_I02;  /* c0_2_I02 */
+        const snakeboard_real out22_ = c0_1_hz;  /* c0_1_hz */
+        const snakeboard_real out23_ = c0_1_I22;  /* c0_1_I22 */
+        const snakeboard_real out24_ = lu_row0;  /* lu_row0 */
+        const snakeboard_real out25_ = lu_row1;  /* lu_row1 */
+        const snakeboard_real out26_ = lu_row2;  /* lu_row2 */
+        const snakeboard_real out27_ = lu_row3;  /* lu_row3 */
+        const snakeboard_real out28_ = lu_row4;  /* lu_row4 */
+        const snakeboard_real out29_ = pc;  /* pc */
+        const snakeboard_real out30_ = pc_0;  /* pc_0 */
+        const snakeboard_real out31_ = pc_1;  /* pc_1 */
+        const snakeboard_real out32_ = pc_2;  /* pc_2 */
+        const snakeboard_real out33_ = pc_3;  /* pc_3 */
+        const snakeboard_real out34_ = pc_4;  /* pc_4 */
+        const snakeboard_real out35_ = pc_5;  /* pc_5 */
+        const snakeboard_real out36_ = pc_6;  /* pc_6 */
+        const snakeboard_real out37_ = pc_7;  /* pc_7 */
+        const snakeboard_real out38_ = pc_8;  /* pc_8 */
+        const snakeboard_real out39_ = pc_9;  /* pc_9 */
+        const snakeboard_real out40_ = pc_10;  /* pc_10 */
+        const snakeboard_real out41_ = pc_11;  /* pc_11 */
+        const snakeboard_real out42_ = pc_12;  /* pc_12 */
+        const snakeboard_real out43_ = pc_13;  /* pc_13 */
+        const snakeboard_real out44_ = pc_14;  /* pc_14 */
+        const snakeboard_real out45_ = pc_15;  /* pc_15 */
+        const snakeboard_real out46_ = pc_16;  /* pc_16 */
+        const snakeboard_real out47_ = pc_17;  /* pc_17 */
+        const snakeboard_real out48_ = pc_18;  /* pc_18 */
+        const snakeboard_real out49_ = pc_19;  /* pc_19 */
+        const snakeboard_real out50_ = pc_20;  /* pc_20 */
+        const snakeboard_real out51_ = pc_21;  /* pc_21 */
+        const snakeboard_real out52_ = pc_22;  /* pc_22 */
+        const snakeboard_real out53_ = pc_23;  /* pc_23 */
+        const snakeboard_real out54_ = pc_24;  /* pc_24 */
+        const snakeboard_real out55_ = pc_25;  /* pc_25 */
+        const snakeboard_real out56_ = pc_26;  /* pc_26 */
+        const snakeboard_real out57_ = pc_27;  /* pc_27 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -415,7 +413,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: snakeboard_dynamics, which computes it, leaving out what it does not return. */
-int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX])
+int snakeboard_rhs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX])
 {
     return snakeboard_dynamics(x, u, pw, xdot, NULL);
 }
@@ -425,471 +423,471 @@ int snakeboard_rhs(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN]
  * Operations: 1110 before CSE, 933 after (843 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: snakeboard_unreduced. */
-static int snakeboard_dynamics_chart(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
+static int snakeboard_dynamics_chart(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
-    const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
-    const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
-    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
-    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
-    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
-    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
-    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
-    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
-    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
-    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
-    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
-    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
-    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
-    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
-    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
-    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
-    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
-    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
-    const real_t pc = pw[SNAKEBOARD_PW_PC];
-    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
-    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
-    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
-    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
-    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
-    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
-    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
-    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
-    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
-    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
-    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
-    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
-    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
-    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
-    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
-    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const snakeboard_real x_V0y = x[SNAKEBOARD_X_V0Y];
+    const snakeboard_real x_V0z = x[SNAKEBOARD_X_V0Z];
+    const snakeboard_real x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const snakeboard_real x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const snakeboard_real x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const snakeboard_real u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
+    const snakeboard_real u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
+    const snakeboard_real u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const snakeboard_real p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const snakeboard_real p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const snakeboard_real p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const snakeboard_real b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const snakeboard_real b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const snakeboard_real b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const snakeboard_real b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const snakeboard_real c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const snakeboard_real c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const snakeboard_real c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const snakeboard_real c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const snakeboard_real lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const snakeboard_real lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const snakeboard_real lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const snakeboard_real lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const snakeboard_real lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
+    const snakeboard_real pc = pw[SNAKEBOARD_PW_PC];
+    const snakeboard_real pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const snakeboard_real pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const snakeboard_real pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const snakeboard_real pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const snakeboard_real pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const snakeboard_real pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const snakeboard_real pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const snakeboard_real pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const snakeboard_real pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const snakeboard_real pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const snakeboard_real pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const snakeboard_real pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const snakeboard_real pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const snakeboard_real pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const snakeboard_real pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const snakeboard_real pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const snakeboard_real t0 = 2.0*x_quat_w;
+        const snakeboard_real t1 = x_quat_y*t0;
+        const snakeboard_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const snakeboard_real up0_x = t2;
+        const snakeboard_real t3 = x_quat_x*t0;
+        const snakeboard_real t4 = 2.0*x_quat_z;
+        const snakeboard_real t5 = (x_quat_y*t4) + t3;
+        const snakeboard_real up0_y = t5;
+        const snakeboard_real t6 = (x_quat_x*x_quat_x);
+        const snakeboard_real t7 = 2.0*t6;
+        const snakeboard_real t8 = (x_quat_y*x_quat_y);
+        const snakeboard_real t9 = (2.0*t8) - 1.0;
+        const snakeboard_real t10 = -t7 - t9;
+        const snakeboard_real up0_z = t10;
+        const snakeboard_real t11 = (x_quat_z*x_quat_z);
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t17 = p_hb*s2;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t17 = p_hb*s2;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t17;
-        const real_t t18 = c2*p_hb;
-        const real_t b2_J1_3 = t18;
-        const real_t b2_J0_4 = -t18;
-        const real_t b2_J1_4 = t17;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t20 = p_hb*s3;
-        const real_t b3_J0_3 = t20;
-        const real_t t21 = c3*p_hb;
-        const real_t b3_J1_3 = t21;
-        const real_t b3_J0_4 = -t21;
-        const real_t b3_J1_4 = t20;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
+        const snakeboard_real b2_J0_3 = t17;
+        const snakeboard_real t18 = c2*p_hb;
+        const snakeboard_real b2_J1_3 = t18;
+        const snakeboard_real b2_J0_4 = -t18;
+        const snakeboard_real b2_J1_4 = t17;
+        const snakeboard_real b2_J0_5 = p_l*s2;
+        const snakeboard_real b2_J1_5 = c2*p_l;
+        const snakeboard_real t20 = p_hb*s3;
+        const snakeboard_real b3_J0_3 = t20;
+        const snakeboard_real t21 = c3*p_hb;
+        const snakeboard_real b3_J1_3 = t21;
+        const snakeboard_real b3_J0_4 = -t21;
+        const snakeboard_real b3_J1_4 = t20;
+        const snakeboard_real b3_J0_5 = -p_l*s3;
+        const snakeboard_real b3_J1_5 = -c3*p_l;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real t34 = p_Jwd*((c3*c3) + (s3*s3));
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_I00 = pc_6 + t34;
-        const real_t c0_3_I11 = pc_7 + t34;
-        const real_t t37 = p_Jwd*((c2*c2) + (s2*s2));
-        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t37;
-        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t37;
-        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
-        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-        const real_t t40 = (up0_z*up0_z);
+        const snakeboard_real c0_3_I00 = pc_6 + t34;
+        const snakeboard_real c0_3_I11 = pc_7 + t34;
+        const snakeboard_real t37 = p_Jwd*((c2*c2) + (s2*s2));
+        const snakeboard_real c0_2_I00 = c0_3_I00 + pc_8 + t37;
+        const snakeboard_real c0_2_I11 = c0_3_I11 + pc_9 + t37;
+        const snakeboard_real c0_1_I00 = b1_I00 + c0_2_I00;
+        const snakeboard_real c0_1_I11 = b1_I11 + c0_2_I11;
+        const snakeboard_real t40 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t40;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t40;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t40) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t41 = (b2_upx*c2) - (b2_upy*s2);
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t41 = (b2_upx*c2) - (b2_upy*s2);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t41;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t42 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t42;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t43;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t44 = p_l*up0_z;
-        const real_t t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t44 + t45;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t46 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t41;
-        const real_t front_side_C0_1 = t42;
-        const real_t t47 = p_sw*up0_z;
-        const real_t front_side_C0_3 = (c2*t47) + t43;
-        const real_t front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        const snakeboard_real front_skate_C0_0 = t41;
+        const snakeboard_real front_skate_C1_0 = -front_skate_latny*s2;
+        const snakeboard_real t42 = (b2_upx*s2) + (b2_upy*c2);
+        const snakeboard_real front_skate_C0_1 = t42;
+        const snakeboard_real front_skate_C1_1 = c2*front_skate_latny;
+        const snakeboard_real t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const snakeboard_real front_skate_C0_3 = t43;
+        const snakeboard_real front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const snakeboard_real t44 = p_l*up0_z;
+        const snakeboard_real t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const snakeboard_real front_skate_C0_4 = -t44 + t45;
+        const snakeboard_real front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const snakeboard_real t46 = b2_J1_5*b2_upy;
+        const snakeboard_real front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
+        const snakeboard_real front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const snakeboard_real front_side_C0_0 = t41;
+        const snakeboard_real front_side_C0_1 = t42;
+        const snakeboard_real t47 = p_sw*up0_z;
+        const snakeboard_real front_side_C0_3 = (c2*t47) + t43;
+        const snakeboard_real front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
+        const snakeboard_real front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
+        const snakeboard_real front_side_C0_7 = -b2_upx*p_sw;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        const snakeboard_real back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const snakeboard_real back_skate_C1_0 = -back_skate_latny*s3;
+        const snakeboard_real back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const snakeboard_real back_skate_C1_1 = back_skate_latny*c3;
+        const snakeboard_real back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const snakeboard_real back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const snakeboard_real back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
+        const snakeboard_real back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const snakeboard_real back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const snakeboard_real back_skate_C1_5 = b3_J1_5*back_skate_latny;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+        const snakeboard_real lu_inv0 = (1.0/up0_z);
+        const snakeboard_real lu_L1_0 = back_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
-        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
-        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
-        const real_t t48 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t48;
-        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
-        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
-        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
-        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
-        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
-        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
-        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
-        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
-        const real_t lu_L4_0 = t48;
-        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
-        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
-        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
-        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+        const snakeboard_real lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+        const snakeboard_real lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+        const snakeboard_real lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
+        const snakeboard_real t48 = lu_inv0*up0_z;
+        const snakeboard_real lu_L2_0 = t48;
+        const snakeboard_real lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+        const snakeboard_real lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+        const snakeboard_real lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+        const snakeboard_real lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
+        const snakeboard_real lu_L3_0 = front_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+        const snakeboard_real lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+        const snakeboard_real lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+        const snakeboard_real lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
+        const snakeboard_real lu_L4_0 = t48;
+        const snakeboard_real lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+        const snakeboard_real lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+        const snakeboard_real lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+        const snakeboard_real lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
+        const snakeboard_real lu_inv1 = (1.0/lu_a1_1_0);
+        const snakeboard_real lu_L2_1 = lu_a2_1_0*lu_inv1;
+        const snakeboard_real lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
-        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
-        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
-        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
-        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
-        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
-        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
-        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
-        const real_t lu_inv2 = (1.0/lu_a2_2_1);
-        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+        const snakeboard_real lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+        const snakeboard_real lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
+        const snakeboard_real lu_L3_1 = lu_a3_1_0*lu_inv1;
+        const snakeboard_real lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+        const snakeboard_real lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+        const snakeboard_real lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
+        const snakeboard_real lu_L4_1 = lu_a4_1_0*lu_inv1;
+        const snakeboard_real lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+        const snakeboard_real lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+        const snakeboard_real lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
+        const snakeboard_real lu_inv2 = (1.0/lu_a2_2_1);
+        const snakeboard_real lu_L3_2 = lu_a3_2_1*lu_inv2;
+        const snakeboard_real lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
-        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
-        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+        const snakeboard_real lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
+        const snakeboard_real lu_L4_2 = lu_a4_2_1*lu_inv2;
+        const snakeboard_real lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+        const snakeboard_real lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
+        const snakeboard_real lu_inv3 = (1.0/lu_a3_3_2);
+        const snakeboard_real lu_L4_3 = lu_a4_3_2*lu_inv3;
+        const snakeboard_real lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const snakeboard_real lu_inv4 = (1.0/lu_a4_4_3);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
-        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
-        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
-        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
-        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
-        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
-        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
-        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
-        const real_t t12 = -(x_Omega0y*p_hb) + x_V0x;
-        const real_t t13 = x_Omega0z*p_l;
-        const real_t t14 = (x_Omega0x*p_hb) + x_V0y;
-        const real_t t15 = t13 + t14;
+        const snakeboard_real H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+        const snakeboard_real H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+        const snakeboard_real H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+        const snakeboard_real H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
+        const snakeboard_real H0_z4 = H0_y4*lu_inv4;
+        const snakeboard_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+        const snakeboard_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+        const snakeboard_real H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+        const snakeboard_real H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
+        const snakeboard_real H2_z4 = -front_side_C0_7*lu_inv4;
+        const snakeboard_real H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+        const snakeboard_real H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+        const snakeboard_real H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+        const snakeboard_real H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+        const snakeboard_real t12 = -(x_Omega0y*p_hb) + x_V0x;
+        const snakeboard_real t13 = x_Omega0z*p_l;
+        const snakeboard_real t14 = (x_Omega0x*p_hb) + x_V0y;
+        const snakeboard_real t15 = t13 + t14;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b2_Vpx = (c2*t12) + (s2*t15);
-        const real_t b2_Vpy = (c2*t15) - (s2*t12);
-        const real_t t16 = x_Omega0y*p_l;
-        const real_t b2_Vpz = x_V0z - t16;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_phifdot;
-        const real_t t19 = -t13 + t14;
-        const real_t b3_Vpx = (c3*t12) + (s3*t19);
-        const real_t b3_Vpy = (c3*t19) - (s3*t12);
-        const real_t b3_Vpz = x_V0z + t16;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_phibdot;
+        const snakeboard_real b2_Vpx = (c2*t12) + (s2*t15);
+        const snakeboard_real b2_Vpy = (c2*t15) - (s2*t12);
+        const snakeboard_real t16 = x_Omega0y*p_l;
+        const snakeboard_real b2_Vpz = x_V0z - t16;
+        const snakeboard_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const snakeboard_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const snakeboard_real b2_Wz = x_Omega0z + x_phifdot;
+        const snakeboard_real t19 = -t13 + t14;
+        const snakeboard_real b3_Vpx = (c3*t12) + (s3*t19);
+        const snakeboard_real b3_Vpy = (c3*t19) - (s3*t12);
+        const snakeboard_real b3_Vpz = x_V0z + t16;
+        const snakeboard_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const snakeboard_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const snakeboard_real b3_Wz = x_Omega0z + x_phibdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_phifdot;
-        const real_t b2_kvy = -b2_Vpx*x_phifdot;
-        const real_t b2_kwx = b2_Wpy*x_phifdot;
-        const real_t b2_kwy = -b2_Wpx*x_phifdot;
-        const real_t b3_kvx = b3_Vpy*x_phibdot;
-        const real_t b3_kvy = -b3_Vpx*x_phibdot;
-        const real_t b3_kwx = b3_Wpy*x_phibdot;
-        const real_t b3_kwy = -b3_Wpx*x_phibdot;
-        const real_t t22 = (x_Omega0x*pc) + x_V0y;
-        const real_t t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
+        const snakeboard_real b2_kvx = b2_Vpy*x_phifdot;
+        const snakeboard_real b2_kvy = -b2_Vpx*x_phifdot;
+        const snakeboard_real b2_kwx = b2_Wpy*x_phifdot;
+        const snakeboard_real b2_kwy = -b2_Wpx*x_phifdot;
+        const snakeboard_real b3_kvx = b3_Vpy*x_phibdot;
+        const snakeboard_real b3_kvy = -b3_Vpx*x_phibdot;
+        const snakeboard_real b3_kwx = b3_Wpy*x_phibdot;
+        const snakeboard_real b3_kwy = -b3_Wpx*x_phibdot;
+        const snakeboard_real t22 = (x_Omega0x*pc) + x_V0y;
+        const snakeboard_real t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_0*t23;
-        const real_t t24 = (x_Omega0y*pc_1) + x_V0x;
-        const real_t t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
-        const real_t b0_fvy = pc_0*t25;
-        const real_t b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
-        const real_t t26 = x_Omega0y*x_Omega0z;
-        const real_t b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
-        const real_t t27 = x_Omega0x*x_Omega0z;
-        const real_t b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
-        const real_t t28 = x_Omega0x*x_Omega0y;
-        const real_t b0_fwz = t28*(pc_4 + pc_5);
-        const real_t t29 = p_Jr*x_psidot;
-        const real_t b1_fwx = x_Omega0y*t29;
-        const real_t b1_fwy = -x_Omega0x*t29;
-        const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
-        const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
-        const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
-        const real_t t30 = b2_Wpy*b2_Wz;
-        const real_t b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
-        const real_t t31 = b2_Wpx*b2_Wz;
-        const real_t b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
-        const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t32 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
-        const real_t t33 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
-        const real_t t35 = (b3_fvx*c3) - (b3_fvy*s3);
+        const snakeboard_real b0_fvx = pc_0*t23;
+        const snakeboard_real t24 = (x_Omega0y*pc_1) + x_V0x;
+        const snakeboard_real t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
+        const snakeboard_real b0_fvy = pc_0*t25;
+        const snakeboard_real b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
+        const snakeboard_real t26 = x_Omega0y*x_Omega0z;
+        const snakeboard_real b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
+        const snakeboard_real t27 = x_Omega0x*x_Omega0z;
+        const snakeboard_real b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
+        const snakeboard_real t28 = x_Omega0x*x_Omega0y;
+        const snakeboard_real b0_fwz = t28*(pc_4 + pc_5);
+        const snakeboard_real t29 = p_Jr*x_psidot;
+        const snakeboard_real b1_fwx = x_Omega0y*t29;
+        const snakeboard_real b1_fwy = -x_Omega0x*t29;
+        const snakeboard_real b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+        const snakeboard_real b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+        const snakeboard_real b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
+        const snakeboard_real t30 = b2_Wpy*b2_Wz;
+        const snakeboard_real b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
+        const snakeboard_real t31 = b2_Wpx*b2_Wz;
+        const snakeboard_real b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
+        const snakeboard_real b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const snakeboard_real b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const snakeboard_real b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const snakeboard_real t32 = b3_Wpy*b3_Wz;
+        const snakeboard_real b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
+        const snakeboard_real t33 = b3_Wpx*b3_Wz;
+        const snakeboard_real b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
+        const snakeboard_real t35 = (b3_fvx*c3) - (b3_fvy*s3);
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fvx = b0_fvx + t35;
-        const real_t t36 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = b0_fvy + t36;
-        const real_t c0_3_fvz = b0_fvz + b3_fvz;
-        const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
-        const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
-        const real_t c0_3_fwz = b0_fwz - (p_l*t36);
-        const real_t t38 = (b2_fvx*c2) - (b2_fvy*s2);
-        const real_t c0_2_fvx = c0_3_fvx + t38;
-        const real_t t39 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_3_fvy + t39;
-        const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-        const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
-        const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
-        const real_t c0_2_fwz = c0_3_fwz + (p_l*t39);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-        const real_t t49 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t t50 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t51 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
-        const real_t t52 = (b2_Vpy*t51) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
+        const snakeboard_real c0_3_fvx = b0_fvx + t35;
+        const snakeboard_real t36 = (b3_fvx*s3) + (b3_fvy*c3);
+        const snakeboard_real c0_3_fvy = b0_fvy + t36;
+        const snakeboard_real c0_3_fvz = b0_fvz + b3_fvz;
+        const snakeboard_real c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
+        const snakeboard_real c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
+        const snakeboard_real c0_3_fwz = b0_fwz - (p_l*t36);
+        const snakeboard_real t38 = (b2_fvx*c2) - (b2_fvy*s2);
+        const snakeboard_real c0_2_fvx = c0_3_fvx + t38;
+        const snakeboard_real t39 = (b2_fvx*s2) + (b2_fvy*c2);
+        const snakeboard_real c0_2_fvy = c0_3_fvy + t39;
+        const snakeboard_real c0_2_fvz = b2_fvz + c0_3_fvz;
+        const snakeboard_real c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
+        const snakeboard_real c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
+        const snakeboard_real c0_2_fwz = c0_3_fwz + (p_l*t39);
+        const snakeboard_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const snakeboard_real c0_1_fwy = b1_fwy + c0_2_fwy;
+        const snakeboard_real t49 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const snakeboard_real t50 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const snakeboard_real t51 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+        const snakeboard_real t52 = (b2_Vpy*t51) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_skate_vP0 = (b2_Vpx*t49) + (b2_Vpz*t50) + t52;
-        const real_t t53 = t50*up0_z;
-        const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t51) + t53);
-        const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t50);
-        const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t51);
-        const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
-        const real_t dt_front_side_vP0 = (b2_kwx*t47) + (t49*(b2_Vpx - (b2_Wz*p_sw))) + (t50*(b2_Vpz + (b2_Wpx*p_sw))) + t52;
-        const real_t t54 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
-        const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t54) + (b3_Vpz*t50) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
-        const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t54) + t53);
-        const real_t dt_back_skate_latny = (back_skate_k*t50) + (dt_back_skate_k*up0_z);
-        const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t54);
-        const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
+        const snakeboard_real dt_front_skate_vP0 = (b2_Vpx*t49) + (b2_Vpz*t50) + t52;
+        const snakeboard_real t53 = t50*up0_z;
+        const snakeboard_real dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t51) + t53);
+        const snakeboard_real dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t50);
+        const snakeboard_real dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t51);
+        const snakeboard_real dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+        const snakeboard_real dt_front_side_vP0 = (b2_kwx*t47) + (t49*(b2_Vpx - (b2_Wz*p_sw))) + (t50*(b2_Vpz + (b2_Wpx*p_sw))) + t52;
+        const snakeboard_real t54 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+        const snakeboard_real dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t54) + (b3_Vpz*t50) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+        const snakeboard_real dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t54) + t53);
+        const snakeboard_real dt_back_skate_latny = (back_skate_k*t50) + (dt_back_skate_k*up0_z);
+        const snakeboard_real dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t54);
+        const snakeboard_real dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
-        const real_t Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
-        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
-        const real_t Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
-        const real_t Hd_z4 = Hd_y4*lu_inv4;
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
-        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
-        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
-        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
+        const snakeboard_real Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
+        const snakeboard_real Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
+        const snakeboard_real Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
+        const snakeboard_real Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
+        const snakeboard_real Hd_z4 = Hd_y4*lu_inv4;
+        const snakeboard_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
+        const snakeboard_real Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
+        const snakeboard_real Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
+        const snakeboard_real Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*c0_1_hz) + pc_10;
-        const real_t MH0_2 = H2_z2*c0_1_hz;
-        const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
-        const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
-        const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
-        const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
-        const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
-        const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
-        const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
-        const real_t MH6_2 = H2_z3*p_Jr;
-        const real_t t55 = H2_z3*p_Jw;
-        const real_t MH7_2 = p_Jw + t55;
-        const real_t g0 = c0_2_fvx + (pc_11*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_11*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_11*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_12*up0_y);
-        const real_t g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
-        const real_t g5 = c0_2_fwz + (pc_15*up0_y);
-        const real_t g7 = (p_kw*x_phif) - u_tau_phif;
-        const real_t g8 = (p_kw*x_phib) - u_tau_phib;
+        const snakeboard_real MH0_0 = (H0_z2*c0_1_hz) + pc_10;
+        const snakeboard_real MH0_2 = H2_z2*c0_1_hz;
+        const snakeboard_real MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+        const snakeboard_real MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+        const snakeboard_real MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+        const snakeboard_real MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+        const snakeboard_real MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+        const snakeboard_real MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+        const snakeboard_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+        const snakeboard_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+        const snakeboard_real MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+        const snakeboard_real MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
+        const snakeboard_real MH6_2 = H2_z3*p_Jr;
+        const snakeboard_real t55 = H2_z3*p_Jw;
+        const snakeboard_real MH7_2 = p_Jw + t55;
+        const snakeboard_real g0 = c0_2_fvx + (pc_11*up0_x);
+        const snakeboard_real g1 = c0_2_fvy + (pc_11*up0_y);
+        const snakeboard_real g2 = c0_2_fvz + (pc_11*up0_z);
+        const snakeboard_real g3 = c0_1_fwx + (pc_12*up0_y);
+        const snakeboard_real g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
+        const snakeboard_real g5 = c0_2_fwz + (pc_15*up0_y);
+        const snakeboard_real g7 = (p_kw*x_phif) - u_tau_phif;
+        const snakeboard_real g8 = (p_kw*x_phib) - u_tau_phib;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
+        const snakeboard_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
         if (!((Mr0_0) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = H0_z3*p_Jr;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
-        const real_t Mr0_3 = H0_z3*p_Jw;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
-        const real_t Mr2_3 = t55;
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
-        const real_t fr1 = (Hd_z3*p_Jr) - u_tau_psi;
-        const real_t fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + g7;
-        const real_t fr3 = (Hd_z3*p_Jw) + g8;
+        const snakeboard_real Mr0_1 = H0_z3*p_Jr;
+        const snakeboard_real Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
+        const snakeboard_real Mr0_3 = H0_z3*p_Jw;
+        const snakeboard_real Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
+        const snakeboard_real Mr2_3 = t55;
+        const snakeboard_real fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
+        const snakeboard_real fr1 = (Hd_z3*p_Jr) - u_tau_psi;
+        const snakeboard_real fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + g7;
+        const snakeboard_real fr3 = (Hd_z3*p_Jw) + g8;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_L3_0 = Mr0_3*nud_Dinv0;
-        const real_t nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
+        const snakeboard_real nud_Dinv0 = (1.0/Mr0_0);
+        const snakeboard_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const snakeboard_real nud_L2_0 = Mr0_2*nud_Dinv0;
+        const snakeboard_real nud_L3_0 = Mr0_3*nud_Dinv0;
+        const snakeboard_real nud_D1 = p_Jr - (Mr0_1*nud_L1_0);
         if (!((nud_D1) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_E3_1 = -Mr0_3*nud_L1_0;
-        const real_t nud_L3_1 = nud_Dinv1*nud_E3_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        const snakeboard_real nud_Dinv1 = (1.0/nud_D1);
+        const snakeboard_real nud_E2_1 = MH6_2 - (Mr0_2*nud_L1_0);
+        const snakeboard_real nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const snakeboard_real nud_E3_1 = -Mr0_3*nud_L1_0;
+        const snakeboard_real nud_L3_1 = nud_Dinv1*nud_E3_1;
+        const snakeboard_real nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
         if (!((nud_D2) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
-        const real_t nud_L3_2 = nud_Dinv2*nud_E3_2;
-        const real_t nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
+        const snakeboard_real nud_Dinv2 = (1.0/nud_D2);
+        const snakeboard_real nud_E3_2 = -(Mr0_3*nud_L2_0) + Mr2_3 - (nud_E3_1*nud_L2_1);
+        const snakeboard_real nud_L3_2 = nud_Dinv2*nud_E3_2;
+        const snakeboard_real nud_D3 = p_Jw - (Mr0_3*nud_L3_0) - (nud_E3_1*nud_L3_1) - (nud_E3_2*nud_L3_2);
         if (!((nud_D3) > 0.0)) { st_ = SNAKEBOARD_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv3 = (1.0/nud_D3);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
-        const real_t nud_x3 = nud_Dinv3*nud_y3;
-        const real_t nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
+        const snakeboard_real nud_Dinv3 = (1.0/nud_D3);
+        const snakeboard_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const snakeboard_real nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const snakeboard_real nud_y3 = (fr0*nud_L3_0) - fr3 - (nud_L3_1*nud_y1) - (nud_L3_2*nud_y2);
+        const snakeboard_real nud_x3 = nud_Dinv3*nud_y3;
+        const snakeboard_real nud_x2 = (nud_Dinv2*nud_y2) - (nud_L3_2*nud_x3);
+        const snakeboard_real nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2) - (nud_L3_1*nud_x3);
+        const snakeboard_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2) - (nud_L3_0*nud_x3);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + (H2_z1*nud_x2) + Hd_z1;
-        const real_t aD1 = (H0_z0*nud_x0) + (H2_z0*nud_x2) + Hd_z0;
-        const real_t aD2 = (H0_z4*nud_x0) + (H2_z4*nud_x2) + Hd_z4;
-        const real_t aD3 = (H0_z2*nud_x0) + (H2_z2*nud_x2) + Hd_z2;
-        const real_t aD4 = (H0_z3*nud_x0) + (H2_z3*nud_x2) + Hd_z3;
+        const snakeboard_real aD0 = (H0_z1*nud_x0) + (H2_z1*nud_x2) + Hd_z1;
+        const snakeboard_real aD1 = (H0_z0*nud_x0) + (H2_z0*nud_x2) + Hd_z0;
+        const snakeboard_real aD2 = (H0_z4*nud_x0) + (H2_z4*nud_x2) + Hd_z4;
+        const snakeboard_real aD3 = (H0_z2*nud_x0) + (H2_z2*nud_x2) + Hd_z2;
+        const snakeboard_real aD4 = (H0_z3*nud_x0) + (H2_z3*nud_x2) + Hd_z3;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t56 = x_quat_z*t0;
-        const real_t t57 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t57 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t56)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t56)) + (x_V0y*(-t57 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_psidot;  /* psi */
-        const real_t out8_ = x_phifdot;  /* phif */
-        const real_t out9_ = x_phibdot;  /* phib */
-        const real_t out10_ = nud_x0;  /* V0x */
-        const real_t out11_ = nud_x1;  /* psidot */
-        const real_t out12_ = nud_x2;  /* phifdot */
-        const real_t out13_ = nud_x3;  /* phibdot */
-        const real_t out14_ = aD0;  /* V0y */
-        const real_t out15_ = aD1;  /* V0z */
-        const real_t out16_ = aD2;  /* Omega0x */
-        const real_t out17_ = aD3;  /* Omega0y */
-        const real_t out18_ = aD4;  /* Omega0z */
+        const snakeboard_real half_Omega0x = (0.5)*x_Omega0x;
+        const snakeboard_real half_Omega0y = (0.5)*x_Omega0y;
+        const snakeboard_real half_Omega0z = (0.5)*x_Omega0z;
+        const snakeboard_real t56 = x_quat_z*t0;
+        const snakeboard_real t57 = 2.0*t11;
+        const snakeboard_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const snakeboard_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const snakeboard_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const snakeboard_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const snakeboard_real out4_ = (x_V0x*(-t57 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t56)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const snakeboard_real out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t56)) + (x_V0y*(-t57 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const snakeboard_real out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const snakeboard_real out7_ = x_psidot;  /* psi */
+        const snakeboard_real out8_ = x_phifdot;  /* phif */
+        const snakeboard_real out9_ = x_phibdot;  /* phib */
+        const snakeboard_real out10_ = nud_x0;  /* V0x */
+        const snakeboard_real out11_ = nud_x1;  /* psidot */
+        const snakeboard_real out12_ = nud_x2;  /* phifdot */
+        const snakeboard_real out13_ = nud_x3;  /* phibdot */
+        const snakeboard_real out14_ = aD0;  /* V0y */
+        const snakeboard_real out15_ = aD1;  /* V0z */
+        const snakeboard_real out16_ = aD2;  /* Omega0x */
+        const snakeboard_real out17_ = aD3;  /* Omega0y */
+        const snakeboard_real out18_ = aD4;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + out18_);
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_10) - (aD2*c0_1_hz) + (aD4*c0_2_hx) + c0_2_fvy + (pc_11*up0_y);
-            const real_t res1 = (aD1*pc_10) - (aD3*c0_2_hx) + c0_2_fvz + (pc_11*up0_z);
-            const real_t res2 = -(aD0*c0_1_hz) + (aD2*c0_1_I00) + (aD4*c0_2_I02) + c0_1_fwx + (pc_12*up0_y);
-            const real_t res3 = -(aD1*c0_2_hx) + (aD3*c0_1_I11) + c0_1_fwy + (c0_1_hz*nud_x0) + (pc_13*up0_x) + (pc_14*up0_z);
-            const real_t res4 = (p_Jr*nud_x1) + (p_Jw*(nud_x2 + nud_x3)) + (aD0*c0_2_hx) + (aD2*c0_2_I02) + (aD4*c0_1_I22) + c0_2_fwz + (pc_15*up0_y);
-            const real_t lam_w0 = lu_inv0*res1;
-            const real_t lam_w1 = lu_inv1*(-(front_skate_C0_1*lam_w0) + res0);
-            const real_t lam_w2 = lu_inv2*(-(front_skate_C0_4*lam_w0) - (lam_w1*lu_a1_2_0) + res3);
-            const real_t lam_w3 = lu_inv3*(-(front_skate_C0_5*lam_w0) - (lam_w1*lu_a1_3_0) - (lam_w2*lu_a2_3_1) + res4);
-            const real_t lam_w4 = lu_inv4*(-(front_skate_C0_3*lam_w0) - (lam_w1*lu_a1_4_0) - (lam_w2*lu_a2_4_1) - (lam_w3*lu_a3_4_2) + res2);
-            const real_t lam_u3 = lam_w3 - (lam_w4*lu_L4_3);
-            const real_t lam_u2 = -(lam_u3*lu_L3_2) + lam_w2 - (lam_w4*lu_L4_2);
-            const real_t lam_u1 = -(lam_u2*lu_L2_1) - (lam_u3*lu_L3_1) + lam_w1 - (lam_w4*lu_L4_1);
-            const real_t lam_u0 = -(lam_u1*lu_L1_0) - (lam_u2*lu_L2_0) - (lam_u3*lu_L3_0) + lam_w0 - (lam_w4*lu_L4_0);
-            const real_t out19_ = lam_u0;  /* lambda1 */
-            const real_t out20_ = lam_u3;  /* lambda2 */
-            const real_t out21_ = lam_w4;  /* lambda3 */
-            const real_t out22_ = lam_u2;  /* lambda4 */
-            const real_t out23_ = lam_u1;  /* lambda5 */
-            const real_t out24_ = 0.0;  /* lambda6 */
+            const snakeboard_real res0 = (aD0*pc_10) - (aD2*c0_1_hz) + (aD4*c0_2_hx) + c0_2_fvy + (pc_11*up0_y);
+            const snakeboard_real res1 = (aD1*pc_10) - (aD3*c0_2_hx) + c0_2_fvz + (pc_11*up0_z);
+            const snakeboard_real res2 = -(aD0*c0_1_hz) + (aD2*c0_1_I00) + (aD4*c0_2_I02) + c0_1_fwx + (pc_12*up0_y);
+            const snakeboard_real res3 = -(aD1*c0_2_hx) + (aD3*c0_1_I11) + c0_1_fwy + (c0_1_hz*nud_x0) + (pc_13*up0_x) + (pc_14*up0_z);
+            const snakeboard_real res4 = (p_Jr*nud_x1) + (p_Jw*(nud_x2 + nud_x3)) + (aD0*c0_2_hx) + (aD2*c0_2_I02) + (aD4*c0_1_I22) + c0_2_fwz + (pc_15*up0_y);
+            const snakeboard_real lam_w0 = lu_inv0*res1;
+            const snakeboard_real lam_w1 = lu_inv1*(-(front_skate_C0_1*lam_w0) + res0);
+            const snakeboard_real lam_w2 = lu_inv2*(-(front_skate_C0_4*lam_w0) - (lam_w1*lu_a1_2_0) + res3);
+            const snakeboard_real lam_w3 = lu_inv3*(-(front_skate_C0_5*lam_w0) - (lam_w1*lu_a1_3_0) - (lam_w2*lu_a2_3_1) + res4);
+            const snakeboard_real lam_w4 = lu_inv4*(-(front_skate_C0_3*lam_w0) - (lam_w1*lu_a1_4_0) - (lam_w2*lu_a2_4_1) - (lam_w3*lu_a3_4_2) + res2);
+            const snakeboard_real lam_u3 = lam_w3 - (lam_w4*lu_L4_3);
+            const snakeboard_real lam_u2 = -(lam_u3*lu_L3_2) + lam_w2 - (lam_w4*lu_L4_2);
+            const snakeboard_real lam_u1 = -(lam_u2*lu_L2_1) - (lam_u3*lu_L3_1) + lam_w1 - (lam_w4*lu_L4_1);
+            const snakeboard_real lam_u0 = -(lam_u1*lu_L1_0) - (lam_u2*lu_L2_0) - (lam_u3*lu_L3_0) + lam_w0 - (lam_w4*lu_L4_0);
+            const snakeboard_real out19_ = lam_u0;  /* lambda1 */
+            const snakeboard_real out20_ = lam_u3;  /* lambda2 */
+            const snakeboard_real out21_ = lam_w4;  /* lambda3 */
+            const snakeboard_real out22_ = lam_u2;  /* lambda4 */
+            const snakeboard_real out23_ = lam_u1;  /* lambda5 */
+            const snakeboard_real out24_ = 0.0;  /* lambda6 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out19_ + out20_ + (out21_ + out22_) + (out23_ + out24_);
+            const snakeboard_real sum_lambda_ = out19_ + out20_ + (out21_ + out22_) + (out23_ + out24_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
             lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL] = out19_;
             lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL] = out20_;
@@ -923,7 +921,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
+int snakeboard_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA])
 {
     const int st = snakeboard_dynamics_chart(x, u, pw, xdot, lambda);
     return st == SNAKEBOARD_LEAVE_CHART_ ? snakeboard_unreduced(x, u, pw, xdot, lambda) : st;
@@ -932,95 +930,95 @@ int snakeboard_dynamics(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 185 before CSE, 149 after. */
-int snakeboard_energy(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t energy[3])
+int snakeboard_energy(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real energy[3])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_pos_z = x[SNAKEBOARD_X_POS_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_mr = pw[SNAKEBOARD_PW_P_MR];
-    const real_t p_g = pw[SNAKEBOARD_PW_P_G];
-    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
-    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
-    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
-    const real_t pc_16 = pw[SNAKEBOARD_PW_PC_16];
-    const real_t pc_17 = pw[SNAKEBOARD_PW_PC_17];
-    const real_t pc_18 = pw[SNAKEBOARD_PW_PC_18];
-    const real_t pc_19 = pw[SNAKEBOARD_PW_PC_19];
-    const real_t pc_20 = pw[SNAKEBOARD_PW_PC_20];
-    const real_t pc_21 = pw[SNAKEBOARD_PW_PC_21];
-    const real_t pc_22 = pw[SNAKEBOARD_PW_PC_22];
-    const real_t pc_23 = pw[SNAKEBOARD_PW_PC_23];
-    const real_t pc_24 = pw[SNAKEBOARD_PW_PC_24];
-    const real_t pc_25 = pw[SNAKEBOARD_PW_PC_25];
-    const real_t pc_26 = pw[SNAKEBOARD_PW_PC_26];
-    const real_t pc_27 = pw[SNAKEBOARD_PW_PC_27];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_pos_z = x[SNAKEBOARD_X_POS_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const snakeboard_real x_V0y = x[SNAKEBOARD_X_V0Y];
+    const snakeboard_real x_V0z = x[SNAKEBOARD_X_V0Z];
+    const snakeboard_real x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const snakeboard_real x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const snakeboard_real x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_mr = pw[SNAKEBOARD_PW_P_MR];
+    const snakeboard_real p_g = pw[SNAKEBOARD_PW_P_G];
+    const snakeboard_real b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const snakeboard_real b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const snakeboard_real b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const snakeboard_real pc_16 = pw[SNAKEBOARD_PW_PC_16];
+    const snakeboard_real pc_17 = pw[SNAKEBOARD_PW_PC_17];
+    const snakeboard_real pc_18 = pw[SNAKEBOARD_PW_PC_18];
+    const snakeboard_real pc_19 = pw[SNAKEBOARD_PW_PC_19];
+    const snakeboard_real pc_20 = pw[SNAKEBOARD_PW_PC_20];
+    const snakeboard_real pc_21 = pw[SNAKEBOARD_PW_PC_21];
+    const snakeboard_real pc_22 = pw[SNAKEBOARD_PW_PC_22];
+    const snakeboard_real pc_23 = pw[SNAKEBOARD_PW_PC_23];
+    const snakeboard_real pc_24 = pw[SNAKEBOARD_PW_PC_24];
+    const snakeboard_real pc_25 = pw[SNAKEBOARD_PW_PC_25];
+    const snakeboard_real pc_26 = pw[SNAKEBOARD_PW_PC_26];
+    const snakeboard_real pc_27 = pw[SNAKEBOARD_PW_PC_27];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const snakeboard_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const snakeboard_real t0 = (x_quat_x*x_quat_x);
+        const snakeboard_real t1 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t7 = p_hb*up0_z;
-        const real_t t8 = p_l*up0_x;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t7 = p_hb*up0_z;
+        const snakeboard_real t8 = p_l*up0_x;
         /* vertical, height and origin of each frame */
-        const real_t b2_z = -t7 + t8;
-        const real_t b3_z = -t7 - t8;
+        const snakeboard_real b2_z = -t7 + t8;
+        const snakeboard_real b3_z = -t7 - t8;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0z + x_psidot;
-        const real_t t2 = -(x_Omega0y*p_hb) + x_V0x;
-        const real_t t3 = x_Omega0z*p_l;
-        const real_t t4 = (x_Omega0x*p_hb) + x_V0y;
-        const real_t t5 = t3 + t4;
-        const real_t b2_Vpx = (c2*t2) + (s2*t5);
-        const real_t b2_Vpy = (c2*t5) - (s2*t2);
-        const real_t t6 = x_Omega0y*p_l;
-        const real_t b2_Vpz = x_V0z - t6;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_phifdot;
-        const real_t t9 = -t3 + t4;
-        const real_t b3_Vpx = (c3*t2) + (s3*t9);
-        const real_t b3_Vpy = (c3*t9) - (s3*t2);
-        const real_t b3_Vpz = x_V0z + t6;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_phibdot;
-        const real_t t10 = (x_V0z*x_V0z);
+        const snakeboard_real b1_Wz = x_Omega0z + x_psidot;
+        const snakeboard_real t2 = -(x_Omega0y*p_hb) + x_V0x;
+        const snakeboard_real t3 = x_Omega0z*p_l;
+        const snakeboard_real t4 = (x_Omega0x*p_hb) + x_V0y;
+        const snakeboard_real t5 = t3 + t4;
+        const snakeboard_real b2_Vpx = (c2*t2) + (s2*t5);
+        const snakeboard_real b2_Vpy = (c2*t5) - (s2*t2);
+        const snakeboard_real t6 = x_Omega0y*p_l;
+        const snakeboard_real b2_Vpz = x_V0z - t6;
+        const snakeboard_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const snakeboard_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const snakeboard_real b2_Wz = x_Omega0z + x_phifdot;
+        const snakeboard_real t9 = -t3 + t4;
+        const snakeboard_real b3_Vpx = (c3*t2) + (s3*t9);
+        const snakeboard_real b3_Vpy = (c3*t9) - (s3*t2);
+        const snakeboard_real b3_Vpz = x_V0z + t6;
+        const snakeboard_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const snakeboard_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const snakeboard_real b3_Wz = x_Omega0z + x_phibdot;
+        const snakeboard_real t10 = (x_V0z*x_V0z);
         /* energy */
-        const real_t T = ((x_Omega0x*x_Omega0x)*pc_16) + ((0.5)*x_Omega0x*((x_Omega0x*b1_I00) - (x_V0y*b1_hz))) + ((x_Omega0y*x_Omega0y)*pc_17) + ((0.5)*x_Omega0y*((x_Omega0y*b1_I11) + (x_V0x*b1_hz))) + ((x_Omega0z*x_Omega0z)*pc_18) + ((0.5)*x_V0x*((x_Omega0y*b1_hz) + (x_V0x*p_mr))) + ((0.5)*x_V0y*(-(x_Omega0x*b1_hz) + (x_V0y*p_mr))) + ((b1_Wz*b1_Wz)*pc_19) + (pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz))) + (pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy))) + (pc_22*((x_V0x*x_V0x) + (x_V0y*x_V0y) + t10)) + (pc_23*t10) + (pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz)));
-        const real_t V = (p_g*((b1_hz*up0_z) + (p_mr*x_pos_z))) + (pc_25*((x_phib*x_phib) + (x_phif*x_phif))) + (pc_26*x_pos_z) + (pc_27*(b2_z + b3_z + (2.0*x_pos_z)));
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const snakeboard_real T = ((x_Omega0x*x_Omega0x)*pc_16) + ((0.5)*x_Omega0x*((x_Omega0x*b1_I00) - (x_V0y*b1_hz))) + ((x_Omega0y*x_Omega0y)*pc_17) + ((0.5)*x_Omega0y*((x_Omega0y*b1_I11) + (x_V0x*b1_hz))) + ((x_Omega0z*x_Omega0z)*pc_18) + ((0.5)*x_V0x*((x_Omega0y*b1_hz) + (x_V0x*p_mr))) + ((0.5)*x_V0y*(-(x_Omega0x*b1_hz) + (x_V0y*p_mr))) + ((b1_Wz*b1_Wz)*pc_19) + (pc_20*((b2_Wz*b2_Wz) + (b3_Wz*b3_Wz))) + (pc_21*((b2_Wpx*b2_Wpx) + (b2_Wpy*b2_Wpy) + (b3_Wpx*b3_Wpx) + (b3_Wpy*b3_Wpy))) + (pc_22*((x_V0x*x_V0x) + (x_V0y*x_V0y) + t10)) + (pc_23*t10) + (pc_24*((b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy) + (b2_Vpz*b2_Vpz) + (b3_Vpx*b3_Vpx) + (b3_Vpy*b3_Vpy) + (b3_Vpz*b3_Vpz)));
+        const snakeboard_real V = (p_g*((b1_hz*up0_z) + (p_mr*x_pos_z))) + (pc_25*((x_phib*x_phib) + (x_phif*x_phif))) + (pc_26*x_pos_z) + (pc_27*(b2_z + b3_z + (2.0*x_pos_z)));
+        const snakeboard_real out0_ = T;  /* T */
+        const snakeboard_real out1_ = V;  /* V */
+        const snakeboard_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const snakeboard_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         energy[SNAKEBOARD_ENERGY_T] = out0_;
         energy[SNAKEBOARD_ENERGY_V] = out1_;
@@ -1033,117 +1031,117 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 149 before CSE, 121 after. */
-int snakeboard_residuals(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t holonomic[SNAKEBOARD_NHOL], real_t velocity[SNAKEBOARD_NLAMBDA])
+int snakeboard_residuals(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real holonomic[SNAKEBOARD_NHOL], snakeboard_real velocity[SNAKEBOARD_NLAMBDA])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_pos_z = x[SNAKEBOARD_X_POS_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_pos_z = x[SNAKEBOARD_X_POS_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const snakeboard_real x_V0y = x[SNAKEBOARD_X_V0Y];
+    const snakeboard_real x_V0z = x[SNAKEBOARD_X_V0Z];
+    const snakeboard_real x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const snakeboard_real x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const snakeboard_real x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const snakeboard_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const snakeboard_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const snakeboard_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const snakeboard_real t1 = (x_quat_x*x_quat_x);
+        const snakeboard_real t2 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t t8 = p_hb*up0_z;
-        const real_t t9 = p_l*up0_x;
-        const real_t b2_z = -t8 + t9;
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t b3_z = -t8 - t9;
-        const real_t t11 = (up0_z*up0_z);
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real t8 = p_hb*up0_z;
+        const snakeboard_real t9 = p_l*up0_x;
+        const snakeboard_real b2_z = -t8 + t9;
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real b3_z = -t8 - t9;
+        const snakeboard_real t11 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t11;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t11;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t11;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t11;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
-        const real_t t3 = -(x_Omega0y*p_hb) + x_V0x;
-        const real_t t4 = x_Omega0z*p_l;
-        const real_t t5 = (x_Omega0x*p_hb) + x_V0y;
-        const real_t t6 = t4 + t5;
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real t3 = -(x_Omega0y*p_hb) + x_V0x;
+        const snakeboard_real t4 = x_Omega0z*p_l;
+        const snakeboard_real t5 = (x_Omega0x*p_hb) + x_V0y;
+        const snakeboard_real t6 = t4 + t5;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b2_Vpx = (c2*t3) + (s2*t6);
-        const real_t b2_Vpy = (c2*t6) - (s2*t3);
-        const real_t t7 = x_Omega0y*p_l;
-        const real_t b2_Vpz = x_V0z - t7;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wz = x_Omega0z + x_phifdot;
-        const real_t t10 = -t4 + t5;
-        const real_t b3_Vpx = (c3*t3) + (s3*t10);
-        const real_t b3_Vpy = (c3*t10) - (s3*t3);
-        const real_t b3_Vpz = x_V0z + t7;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wz = x_Omega0z + x_phibdot;
+        const snakeboard_real b2_Vpx = (c2*t3) + (s2*t6);
+        const snakeboard_real b2_Vpy = (c2*t6) - (s2*t3);
+        const snakeboard_real t7 = x_Omega0y*p_l;
+        const snakeboard_real b2_Vpz = x_V0z - t7;
+        const snakeboard_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const snakeboard_real b2_Wz = x_Omega0z + x_phifdot;
+        const snakeboard_real t10 = -t4 + t5;
+        const snakeboard_real b3_Vpx = (c3*t3) + (s3*t10);
+        const snakeboard_real b3_Vpy = (c3*t10) - (s3*t3);
+        const snakeboard_real b3_Vpz = x_V0z + t7;
+        const snakeboard_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const snakeboard_real b3_Wz = x_Omega0z + x_phibdot;
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t12 = b2_Vpy*b2_upy;
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t12 = b2_Vpy*b2_upy;
         /* contact point velocities and heights */
-        const real_t front_skate_vP0 = (b2_Vpx*b2_upx) + (b2_Vpz*up0_z) + t12;
-        const real_t front_skate_vP1 = (b2_Vpy*front_skate_latny) + (b2_Vpz*front_skate_latnz);
-        const real_t t13 = b2_z + x_pos_z;
-        const real_t front_skate_height = t13;
-        const real_t front_side_vP0 = (b2_upx*(b2_Vpx - (b2_Wz*p_sw))) + t12 + (up0_z*(b2_Vpz + (b2_Wpx*p_sw)));
-        const real_t front_side_height = (b2_upy*p_sw) + t13;
+        const snakeboard_real front_skate_vP0 = (b2_Vpx*b2_upx) + (b2_Vpz*up0_z) + t12;
+        const snakeboard_real front_skate_vP1 = (b2_Vpy*front_skate_latny) + (b2_Vpz*front_skate_latnz);
+        const snakeboard_real t13 = b2_z + x_pos_z;
+        const snakeboard_real front_skate_height = t13;
+        const snakeboard_real front_side_vP0 = (b2_upx*(b2_Vpx - (b2_Wz*p_sw))) + t12 + (up0_z*(b2_Vpz + (b2_Wpx*p_sw)));
+        const snakeboard_real front_side_height = (b2_upy*p_sw) + t13;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
-        const real_t t14 = b3_Vpy*b3_upy;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real t14 = b3_Vpy*b3_upy;
         /* contact point velocities and heights */
-        const real_t back_skate_vP0 = (b3_Vpx*b3_upx) + (b3_Vpz*up0_z) + t14;
-        const real_t back_skate_vP1 = (b3_Vpy*back_skate_latny) + (b3_Vpz*back_skate_latnz);
-        const real_t t15 = b3_z + x_pos_z;
-        const real_t back_skate_height = t15;
-        const real_t back_side_vP0 = (b3_upx*(b3_Vpx - (b3_Wz*p_sw))) + t14 + (up0_z*(b3_Vpz + (b3_Wpx*p_sw)));
-        const real_t back_side_height = (b3_upy*p_sw) + t15;
-        const real_t out0_ = front_skate_height;  /* height_front_skate */
-        const real_t out1_ = front_side_height;  /* height_front_side */
-        const real_t out2_ = back_skate_height;  /* height_back_skate */
-        const real_t out3_ = back_side_height;  /* height_back_side */
-        const real_t out4_ = front_skate_vP0;  /* cv_front_skate_normal */
-        const real_t out5_ = front_skate_vP1;  /* cv_front_skate_lateral */
-        const real_t out6_ = front_side_vP0;  /* cv_front_side_normal */
-        const real_t out7_ = back_skate_vP0;  /* cv_back_skate_normal */
-        const real_t out8_ = back_skate_vP1;  /* cv_back_skate_lateral */
-        const real_t out9_ = back_side_vP0;  /* cv_back_side_normal */
+        const snakeboard_real back_skate_vP0 = (b3_Vpx*b3_upx) + (b3_Vpz*up0_z) + t14;
+        const snakeboard_real back_skate_vP1 = (b3_Vpy*back_skate_latny) + (b3_Vpz*back_skate_latnz);
+        const snakeboard_real t15 = b3_z + x_pos_z;
+        const snakeboard_real back_skate_height = t15;
+        const snakeboard_real back_side_vP0 = (b3_upx*(b3_Vpx - (b3_Wz*p_sw))) + t14 + (up0_z*(b3_Vpz + (b3_Wpx*p_sw)));
+        const snakeboard_real back_side_height = (b3_upy*p_sw) + t15;
+        const snakeboard_real out0_ = front_skate_height;  /* height_front_skate */
+        const snakeboard_real out1_ = front_side_height;  /* height_front_side */
+        const snakeboard_real out2_ = back_skate_height;  /* height_back_skate */
+        const snakeboard_real out3_ = back_side_height;  /* height_back_side */
+        const snakeboard_real out4_ = front_skate_vP0;  /* cv_front_skate_normal */
+        const snakeboard_real out5_ = front_skate_vP1;  /* cv_front_skate_lateral */
+        const snakeboard_real out6_ = front_side_vP0;  /* cv_front_side_normal */
+        const snakeboard_real out7_ = back_skate_vP0;  /* cv_back_skate_normal */
+        const snakeboard_real out8_ = back_skate_vP1;  /* cv_back_skate_lateral */
+        const snakeboard_real out9_ = back_side_vP0;  /* cv_back_side_normal */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_);
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
         holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SIDE] = out1_;
@@ -1163,86 +1161,86 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, pitch, roll).
  * Operations: 67 before CSE, 57 after. */
-int snakeboard_holonomic_jacobian(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t holonomic[SNAKEBOARD_NHOL], real_t jacobian[SNAKEBOARD_NHOL_JAC])
+int snakeboard_holonomic_jacobian(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real holonomic[SNAKEBOARD_NHOL], snakeboard_real jacobian[SNAKEBOARD_NHOL_JAC])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_pos_z = x[SNAKEBOARD_X_POS_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_pos_z = x[SNAKEBOARD_X_POS_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const snakeboard_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const snakeboard_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const snakeboard_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const snakeboard_real t1 = (x_quat_x*x_quat_x);
+        const snakeboard_real t2 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
         /* vertical, height and origin of each frame */
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t t3 = p_hb*up0_z;
-        const real_t t4 = p_l*up0_x;
-        const real_t b2_z = -t3 + t4;
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t b3_z = -t3 - t4;
-        const real_t t5 = b2_z + x_pos_z;
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real t3 = p_hb*up0_z;
+        const snakeboard_real t4 = p_l*up0_x;
+        const snakeboard_real b2_z = -t3 + t4;
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real b3_z = -t3 - t4;
+        const snakeboard_real t5 = b2_z + x_pos_z;
         /* contact point velocities and heights */
-        const real_t front_skate_height = t5;
-        const real_t front_side_height = (b2_upy*p_sw) + t5;
-        const real_t t6 = b3_z + x_pos_z;
-        const real_t back_skate_height = t6;
-        const real_t back_side_height = (b3_upy*p_sw) + t6;
-        const real_t t7 = p_hb*up0_x;
-        const real_t t8 = p_l*up0_z;
+        const snakeboard_real front_skate_height = t5;
+        const snakeboard_real front_side_height = (b2_upy*p_sw) + t5;
+        const snakeboard_real t6 = b3_z + x_pos_z;
+        const snakeboard_real back_skate_height = t6;
+        const snakeboard_real back_side_height = (b3_upy*p_sw) + t6;
+        const snakeboard_real t7 = p_hb*up0_x;
+        const snakeboard_real t8 = p_l*up0_z;
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t dpitch_b2_z = -t7 - t8;
-        const real_t t9 = p_hb*up0_y;
-        const real_t droll_b2_z = t9;
-        const real_t dpitch_b2_upy = s2*up0_z;
-        const real_t dpitch_front_side_height = (dpitch_b2_upy*p_sw) + dpitch_b2_z;
-        const real_t droll_b2_upy = c2*up0_z;
-        const real_t droll_front_side_height = (droll_b2_upy*p_sw) + droll_b2_z;
-        const real_t dpitch_b3_z = -t7 + t8;
-        const real_t droll_b3_z = t9;
-        const real_t dpitch_b3_upy = s3*up0_z;
-        const real_t dpitch_back_side_height = (dpitch_b3_upy*p_sw) + dpitch_b3_z;
-        const real_t droll_b3_upy = c3*up0_z;
-        const real_t droll_back_side_height = (droll_b3_upy*p_sw) + droll_b3_z;
-        const real_t out0_ = front_skate_height;  /* height_front_skate */
-        const real_t out1_ = front_side_height;  /* height_front_side */
-        const real_t out2_ = back_skate_height;  /* height_back_skate */
-        const real_t out3_ = back_side_height;  /* height_back_side */
-        const real_t out4_ = 1.0;
-        const real_t out5_ = dpitch_b2_z;
-        const real_t out6_ = droll_b2_z;
-        const real_t out7_ = 1.0;
-        const real_t out8_ = dpitch_front_side_height;
-        const real_t out9_ = droll_front_side_height;
-        const real_t out10_ = 1.0;
-        const real_t out11_ = dpitch_b3_z;
-        const real_t out12_ = droll_b3_z;
-        const real_t out13_ = 1.0;
-        const real_t out14_ = dpitch_back_side_height;
-        const real_t out15_ = droll_back_side_height;
+        const snakeboard_real dpitch_b2_z = -t7 - t8;
+        const snakeboard_real t9 = p_hb*up0_y;
+        const snakeboard_real droll_b2_z = t9;
+        const snakeboard_real dpitch_b2_upy = s2*up0_z;
+        const snakeboard_real dpitch_front_side_height = (dpitch_b2_upy*p_sw) + dpitch_b2_z;
+        const snakeboard_real droll_b2_upy = c2*up0_z;
+        const snakeboard_real droll_front_side_height = (droll_b2_upy*p_sw) + droll_b2_z;
+        const snakeboard_real dpitch_b3_z = -t7 + t8;
+        const snakeboard_real droll_b3_z = t9;
+        const snakeboard_real dpitch_b3_upy = s3*up0_z;
+        const snakeboard_real dpitch_back_side_height = (dpitch_b3_upy*p_sw) + dpitch_b3_z;
+        const snakeboard_real droll_b3_upy = c3*up0_z;
+        const snakeboard_real droll_back_side_height = (droll_b3_upy*p_sw) + droll_b3_z;
+        const snakeboard_real out0_ = front_skate_height;  /* height_front_skate */
+        const snakeboard_real out1_ = front_side_height;  /* height_front_side */
+        const snakeboard_real out2_ = back_skate_height;  /* height_back_skate */
+        const snakeboard_real out3_ = back_side_height;  /* height_back_side */
+        const snakeboard_real out4_ = 1.0;
+        const snakeboard_real out5_ = dpitch_b2_z;
+        const snakeboard_real out6_ = droll_b2_z;
+        const snakeboard_real out7_ = 1.0;
+        const snakeboard_real out8_ = dpitch_front_side_height;
+        const snakeboard_real out9_ = droll_front_side_height;
+        const snakeboard_real out10_ = 1.0;
+        const snakeboard_real out11_ = dpitch_b3_z;
+        const snakeboard_real out12_ = droll_b3_z;
+        const snakeboard_real out13_ = 1.0;
+        const snakeboard_real out14_ = dpitch_back_side_height;
+        const snakeboard_real out15_ = droll_back_side_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         holonomic[SNAKEBOARD_HOL_HEIGHT_FRONT_SKATE] = out0_;
@@ -1269,100 +1267,100 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 203 before CSE, 77 after. */
-int snakeboard_outputs(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t y[SNAKEBOARD_NY])
+int snakeboard_outputs(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real y[SNAKEBOARD_NY])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_pos_x = x[SNAKEBOARD_X_POS_X];
-    const real_t x_pos_y = x[SNAKEBOARD_X_POS_Y];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_pos_x = x[SNAKEBOARD_X_POS_X];
+    const snakeboard_real x_pos_y = x[SNAKEBOARD_X_POS_Y];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const snakeboard_real x_V0y = x[SNAKEBOARD_X_V0Y];
+    const snakeboard_real x_V0z = x[SNAKEBOARD_X_V0Z];
+    const snakeboard_real x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const snakeboard_real x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const snakeboard_real x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t t2 = (x_quat_z*x_quat_z);
+        const snakeboard_real t0 = (x_quat_x*x_quat_x);
+        const snakeboard_real t1 = (x_quat_y*x_quat_y);
+        const snakeboard_real t2 = (x_quat_z*x_quat_z);
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + t0 + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t3 = 2.0*x_quat_w;
-        const real_t t4 = x_quat_z*t3;
-        const real_t t5 = 2.0*x_quat_x;
-        const real_t t6 = x_quat_y*t5;
-        const real_t t7 = t4 - t6;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t3 = 2.0*x_quat_w;
+        const snakeboard_real t4 = x_quat_z*t3;
+        const snakeboard_real t5 = 2.0*x_quat_x;
+        const snakeboard_real t6 = x_quat_y*t5;
+        const snakeboard_real t7 = t4 - t6;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t7;
-        const real_t t8 = 2.0*t2;
-        const real_t t9 = (2.0*t0) - 1.0;
-        const real_t t10 = -t8 - t9;
-        const real_t Rsae11 = t10;
-        const real_t t11 = x_quat_y*t3;
-        const real_t t12 = x_quat_z*t5;
-        const real_t Rsae20 = t11 - t12;
-        const real_t t13 = x_quat_w*t5;
-        const real_t Rsae21 = (2.0*x_quat_y*x_quat_z) + t13;
-        const real_t t14 = 2.0*t1;
-        const real_t Rsae22 = -t14 - t9;
-        const real_t t15 = -t14 - t8 + 1.0;
-        const real_t t16 = p_l*t15;
-        const real_t t17 = p_hb*(t11 + t12);
-        const real_t t18 = x_pos_x - t17;
-        const real_t t19 = t4 + t6;
-        const real_t t20 = p_l*t19;
-        const real_t t21 = p_hb*((2.0*x_quat_y*x_quat_z) - t13);
-        const real_t t22 = x_pos_y - t21;
-        const real_t t23 = p_l - (s2*p_sw);
-        const real_t t24 = -t7;
-        const real_t t25 = c2*p_sw;
-        const real_t t26 = -p_l - (s3*p_sw);
-        const real_t t27 = c3*p_sw;
-        const real_t out0_ = SNAKEBOARD_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = SNAKEBOARD_ATAN2(Rsae21, SNAKEBOARD_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = SNAKEBOARD_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = x_pos_x;  /* x */
-        const real_t out4_ = x_pos_y;  /* y */
-        const real_t out5_ = t16 + t18;  /* front_skate_x */
-        const real_t out6_ = t20 + t22;  /* front_skate_y */
-        const real_t out7_ = (t15*t23) + t18 + (t24*t25);  /* front_side_x */
-        const real_t out8_ = (t10*t25) + (t19*t23) + t22;  /* front_side_y */
-        const real_t out9_ = x_pos_x - t16 - t17;  /* back_skate_x */
-        const real_t out10_ = x_pos_y - t20 - t21;  /* back_skate_y */
-        const real_t out11_ = (t15*t26) + t18 + (t24*t27);  /* back_side_x */
-        const real_t out12_ = (t10*t27) + (t19*t26) + t22;  /* back_side_y */
-        const real_t out13_ = x_V0x;  /* V0x */
-        const real_t out14_ = x_V0y;  /* V0y */
-        const real_t out15_ = x_V0z;  /* V0z */
-        const real_t out16_ = x_Omega0x;  /* Omega0x */
-        const real_t out17_ = x_Omega0y;  /* Omega0y */
-        const real_t out18_ = x_Omega0z;  /* Omega0z */
-        const real_t out19_ = x_psidot;  /* psidot */
-        const real_t out20_ = x_phifdot;  /* phifdot */
-        const real_t out21_ = x_phibdot;  /* phibdot */
+        const snakeboard_real Rsae01 = t7;
+        const snakeboard_real t8 = 2.0*t2;
+        const snakeboard_real t9 = (2.0*t0) - 1.0;
+        const snakeboard_real t10 = -t8 - t9;
+        const snakeboard_real Rsae11 = t10;
+        const snakeboard_real t11 = x_quat_y*t3;
+        const snakeboard_real t12 = x_quat_z*t5;
+        const snakeboard_real Rsae20 = t11 - t12;
+        const snakeboard_real t13 = x_quat_w*t5;
+        const snakeboard_real Rsae21 = (2.0*x_quat_y*x_quat_z) + t13;
+        const snakeboard_real t14 = 2.0*t1;
+        const snakeboard_real Rsae22 = -t14 - t9;
+        const snakeboard_real t15 = -t14 - t8 + 1.0;
+        const snakeboard_real t16 = p_l*t15;
+        const snakeboard_real t17 = p_hb*(t11 + t12);
+        const snakeboard_real t18 = x_pos_x - t17;
+        const snakeboard_real t19 = t4 + t6;
+        const snakeboard_real t20 = p_l*t19;
+        const snakeboard_real t21 = p_hb*((2.0*x_quat_y*x_quat_z) - t13);
+        const snakeboard_real t22 = x_pos_y - t21;
+        const snakeboard_real t23 = p_l - (s2*p_sw);
+        const snakeboard_real t24 = -t7;
+        const snakeboard_real t25 = c2*p_sw;
+        const snakeboard_real t26 = -p_l - (s3*p_sw);
+        const snakeboard_real t27 = c3*p_sw;
+        const snakeboard_real out0_ = SNAKEBOARD_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const snakeboard_real out1_ = SNAKEBOARD_ATAN2(Rsae21, SNAKEBOARD_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const snakeboard_real out2_ = SNAKEBOARD_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const snakeboard_real out3_ = x_pos_x;  /* x */
+        const snakeboard_real out4_ = x_pos_y;  /* y */
+        const snakeboard_real out5_ = t16 + t18;  /* front_skate_x */
+        const snakeboard_real out6_ = t20 + t22;  /* front_skate_y */
+        const snakeboard_real out7_ = (t15*t23) + t18 + (t24*t25);  /* front_side_x */
+        const snakeboard_real out8_ = (t10*t25) + (t19*t23) + t22;  /* front_side_y */
+        const snakeboard_real out9_ = x_pos_x - t16 - t17;  /* back_skate_x */
+        const snakeboard_real out10_ = x_pos_y - t20 - t21;  /* back_skate_y */
+        const snakeboard_real out11_ = (t15*t26) + t18 + (t24*t27);  /* back_side_x */
+        const snakeboard_real out12_ = (t10*t27) + (t19*t26) + t22;  /* back_side_y */
+        const snakeboard_real out13_ = x_V0x;  /* V0x */
+        const snakeboard_real out14_ = x_V0y;  /* V0y */
+        const snakeboard_real out15_ = x_V0z;  /* V0z */
+        const snakeboard_real out16_ = x_Omega0x;  /* Omega0x */
+        const snakeboard_real out17_ = x_Omega0y;  /* Omega0y */
+        const snakeboard_real out18_ = x_Omega0z;  /* Omega0z */
+        const snakeboard_real out19_ = x_psidot;  /* psidot */
+        const snakeboard_real out20_ = x_phifdot;  /* phifdot */
+        const snakeboard_real out21_ = x_phibdot;  /* phibdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_));
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
@@ -1396,212 +1394,212 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 293 before CSE, 270 after (270 without B). */
-static int snakeboard_velocity_completion(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t vD[SNAKEBOARD_ND], real_t B[SNAKEBOARD_NV * SNAKEBOARD_NIN])
+static int snakeboard_velocity_completion(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real vD[SNAKEBOARD_ND], snakeboard_real B[SNAKEBOARD_NV * SNAKEBOARD_NIN])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
-    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
-    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
-    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
-    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const snakeboard_real lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const snakeboard_real lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const snakeboard_real lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const snakeboard_real lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const snakeboard_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const snakeboard_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const snakeboard_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const snakeboard_real t1 = (x_quat_x*x_quat_x);
+        const snakeboard_real t2 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t3 = p_hb*s2;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t3 = p_hb*s2;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t3;
-        const real_t t4 = c2*p_hb;
-        const real_t b2_J1_3 = t4;
-        const real_t b2_J0_4 = -t4;
-        const real_t b2_J1_4 = t3;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t5 = p_hb*s3;
-        const real_t b3_J0_3 = t5;
-        const real_t t6 = c3*p_hb;
-        const real_t b3_J1_3 = t6;
-        const real_t b3_J0_4 = -t6;
-        const real_t b3_J1_4 = t5;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
+        const snakeboard_real b2_J0_3 = t3;
+        const snakeboard_real t4 = c2*p_hb;
+        const snakeboard_real b2_J1_3 = t4;
+        const snakeboard_real b2_J0_4 = -t4;
+        const snakeboard_real b2_J1_4 = t3;
+        const snakeboard_real b2_J0_5 = p_l*s2;
+        const snakeboard_real b2_J1_5 = c2*p_l;
+        const snakeboard_real t5 = p_hb*s3;
+        const snakeboard_real b3_J0_3 = t5;
+        const snakeboard_real t6 = c3*p_hb;
+        const snakeboard_real b3_J1_3 = t6;
+        const snakeboard_real b3_J0_4 = -t6;
+        const snakeboard_real b3_J1_4 = t5;
+        const snakeboard_real b3_J0_5 = -p_l*s3;
+        const snakeboard_real b3_J1_5 = -c3*p_l;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t7 = (up0_z*up0_z);
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real t7 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t7;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t7;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t7) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t8 = (b2_upx*c2) - (b2_upy*s2);
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t8 = (b2_upx*c2) - (b2_upy*s2);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t8;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t9 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t9;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t10 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t10;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t11 = p_l*up0_z;
-        const real_t t12 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t11 + t12;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t13 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t13;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t8;
-        const real_t front_side_C0_1 = t9;
-        const real_t front_side_C0_3 = (c2*p_sw*up0_z) + t10;
-        const real_t front_side_C0_4 = t12 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t13;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        const snakeboard_real front_skate_C0_0 = t8;
+        const snakeboard_real front_skate_C1_0 = -front_skate_latny*s2;
+        const snakeboard_real t9 = (b2_upx*s2) + (b2_upy*c2);
+        const snakeboard_real front_skate_C0_1 = t9;
+        const snakeboard_real front_skate_C1_1 = c2*front_skate_latny;
+        const snakeboard_real t10 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const snakeboard_real front_skate_C0_3 = t10;
+        const snakeboard_real front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const snakeboard_real t11 = p_l*up0_z;
+        const snakeboard_real t12 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const snakeboard_real front_skate_C0_4 = -t11 + t12;
+        const snakeboard_real front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const snakeboard_real t13 = b2_J1_5*b2_upy;
+        const snakeboard_real front_skate_C0_5 = (b2_J0_5*b2_upx) + t13;
+        const snakeboard_real front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const snakeboard_real front_side_C0_0 = t8;
+        const snakeboard_real front_side_C0_1 = t9;
+        const snakeboard_real front_side_C0_3 = (c2*p_sw*up0_z) + t10;
+        const snakeboard_real front_side_C0_4 = t12 + (up0_z*(-p_l + (s2*p_sw)));
+        const snakeboard_real front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t13;
+        const snakeboard_real front_side_C0_7 = -b2_upx*p_sw;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t11;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        const snakeboard_real back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const snakeboard_real back_skate_C1_0 = -back_skate_latny*s3;
+        const snakeboard_real back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const snakeboard_real back_skate_C1_1 = back_skate_latny*c3;
+        const snakeboard_real back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const snakeboard_real back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const snakeboard_real back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t11;
+        const snakeboard_real back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const snakeboard_real back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const snakeboard_real back_skate_C1_5 = b3_J1_5*back_skate_latny;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+        const snakeboard_real lu_inv0 = (1.0/up0_z);
+        const snakeboard_real lu_L1_0 = back_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
-        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
-        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
-        const real_t t14 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t14;
-        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
-        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
-        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
-        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
-        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
-        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
-        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
-        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
-        const real_t lu_L4_0 = t14;
-        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
-        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
-        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
-        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+        const snakeboard_real lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+        const snakeboard_real lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+        const snakeboard_real lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
+        const snakeboard_real t14 = lu_inv0*up0_z;
+        const snakeboard_real lu_L2_0 = t14;
+        const snakeboard_real lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+        const snakeboard_real lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+        const snakeboard_real lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+        const snakeboard_real lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
+        const snakeboard_real lu_L3_0 = front_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+        const snakeboard_real lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+        const snakeboard_real lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+        const snakeboard_real lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
+        const snakeboard_real lu_L4_0 = t14;
+        const snakeboard_real lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+        const snakeboard_real lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+        const snakeboard_real lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+        const snakeboard_real lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
+        const snakeboard_real lu_inv1 = (1.0/lu_a1_1_0);
+        const snakeboard_real lu_L2_1 = lu_a2_1_0*lu_inv1;
+        const snakeboard_real lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
-        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
-        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
-        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
-        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
-        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
-        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
-        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
-        const real_t lu_inv2 = (1.0/lu_a2_2_1);
-        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+        const snakeboard_real lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+        const snakeboard_real lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
+        const snakeboard_real lu_L3_1 = lu_a3_1_0*lu_inv1;
+        const snakeboard_real lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+        const snakeboard_real lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+        const snakeboard_real lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
+        const snakeboard_real lu_L4_1 = lu_a4_1_0*lu_inv1;
+        const snakeboard_real lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+        const snakeboard_real lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+        const snakeboard_real lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
+        const snakeboard_real lu_inv2 = (1.0/lu_a2_2_1);
+        const snakeboard_real lu_L3_2 = lu_a3_2_1*lu_inv2;
+        const snakeboard_real lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
-        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
-        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+        const snakeboard_real lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
+        const snakeboard_real lu_L4_2 = lu_a4_2_1*lu_inv2;
+        const snakeboard_real lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+        const snakeboard_real lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
+        const snakeboard_real lu_inv3 = (1.0/lu_a3_3_2);
+        const snakeboard_real lu_L4_3 = lu_a4_3_2*lu_inv3;
+        const snakeboard_real lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const snakeboard_real lu_inv4 = (1.0/lu_a4_4_3);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
-        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
-        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
-        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
-        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
-        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
-        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
-        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
-        const real_t vD0 = (H0_z1*x_V0x) + (H2_z1*x_phifdot);
-        const real_t vD1 = (H0_z0*x_V0x) + (H2_z0*x_phifdot);
-        const real_t vD2 = (H0_z4*x_V0x) + (H2_z4*x_phifdot);
-        const real_t vD3 = (H0_z2*x_V0x) + (H2_z2*x_phifdot);
-        const real_t vD4 = (H0_z3*x_V0x) + (H2_z3*x_phifdot);
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
+        const snakeboard_real H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+        const snakeboard_real H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+        const snakeboard_real H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+        const snakeboard_real H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
+        const snakeboard_real H0_z4 = H0_y4*lu_inv4;
+        const snakeboard_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+        const snakeboard_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+        const snakeboard_real H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+        const snakeboard_real H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
+        const snakeboard_real H2_z4 = -front_side_C0_7*lu_inv4;
+        const snakeboard_real H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+        const snakeboard_real H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+        const snakeboard_real H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+        const snakeboard_real H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+        const snakeboard_real vD0 = (H0_z1*x_V0x) + (H2_z1*x_phifdot);
+        const snakeboard_real vD1 = (H0_z0*x_V0x) + (H2_z0*x_phifdot);
+        const snakeboard_real vD2 = (H0_z4*x_V0x) + (H2_z4*x_phifdot);
+        const snakeboard_real vD3 = (H0_z2*x_V0x) + (H2_z2*x_phifdot);
+        const snakeboard_real vD4 = (H0_z3*x_V0x) + (H2_z3*x_phifdot);
+        const snakeboard_real out0_ = vD0;
+        const snakeboard_real out1_ = vD1;
+        const snakeboard_real out2_ = vD2;
+        const snakeboard_real out3_ = vD3;
+        const snakeboard_real out4_ = vD4;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out5_ = 0.0;
-            const real_t out6_ = 0.0;
-            const real_t out7_ = 0.0;
-            const real_t out8_ = 1.0;
-            const real_t out9_ = 0.0;
-            const real_t out10_ = 0.0;
-            const real_t out11_ = 0.0;
-            const real_t out12_ = 1.0;
-            const real_t out13_ = 0.0;
-            const real_t out14_ = 0.0;
-            const real_t out15_ = 0.0;
-            const real_t out16_ = 1.0;
+            const snakeboard_real out5_ = 0.0;
+            const snakeboard_real out6_ = 0.0;
+            const snakeboard_real out7_ = 0.0;
+            const snakeboard_real out8_ = 1.0;
+            const snakeboard_real out9_ = 0.0;
+            const snakeboard_real out10_ = 0.0;
+            const snakeboard_real out11_ = 0.0;
+            const snakeboard_real out12_ = 1.0;
+            const snakeboard_real out13_ = 0.0;
+            const snakeboard_real out14_ = 0.0;
+            const snakeboard_real out15_ = 0.0;
+            const snakeboard_real out16_ = 1.0;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out5_ + out6_ + (out7_ + out8_) + (out9_ + out10_ + (out11_ + out12_)) + (out13_ +
+            const snakeboard_real sum_B_ = out5_ + out6_ + (out7_ + out8_) + (out9_ + out10_ + (out11_ + out12_)) + (out13_ +
                 out14_ + (out15_ + out16_));
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
             B[0] = out5_;
@@ -1630,157 +1628,157 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 137 before CSE, 115 after. */
-static int snakeboard_constraint_matrix(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL])
+static int snakeboard_constraint_matrix(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real C[SNAKEBOARD_ND * SNAKEBOARD_NVEL])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const snakeboard_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const snakeboard_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const snakeboard_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const snakeboard_real t1 = (x_quat_x*x_quat_x);
+        const snakeboard_real t2 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t3 = p_hb*s2;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t3 = p_hb*s2;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t3;
-        const real_t t4 = c2*p_hb;
-        const real_t b2_J1_3 = t4;
-        const real_t b2_J0_4 = -t4;
-        const real_t b2_J1_4 = t3;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t5 = p_hb*s3;
-        const real_t b3_J0_3 = t5;
-        const real_t t6 = c3*p_hb;
-        const real_t b3_J1_3 = t6;
-        const real_t b3_J0_4 = -t6;
-        const real_t b3_J1_4 = t5;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
+        const snakeboard_real b2_J0_3 = t3;
+        const snakeboard_real t4 = c2*p_hb;
+        const snakeboard_real b2_J1_3 = t4;
+        const snakeboard_real b2_J0_4 = -t4;
+        const snakeboard_real b2_J1_4 = t3;
+        const snakeboard_real b2_J0_5 = p_l*s2;
+        const snakeboard_real b2_J1_5 = c2*p_l;
+        const snakeboard_real t5 = p_hb*s3;
+        const snakeboard_real b3_J0_3 = t5;
+        const snakeboard_real t6 = c3*p_hb;
+        const snakeboard_real b3_J1_3 = t6;
+        const snakeboard_real b3_J0_4 = -t6;
+        const snakeboard_real b3_J1_4 = t5;
+        const snakeboard_real b3_J0_5 = -p_l*s3;
+        const snakeboard_real b3_J1_5 = -c3*p_l;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t7 = (up0_z*up0_z);
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real t7 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t7;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t7;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t7;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t7;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t8 = (b2_upx*c2) - (b2_upy*s2);
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t8 = (b2_upx*c2) - (b2_upy*s2);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t8;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t9 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t9;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t10 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t10;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t11 = p_l*up0_z;
-        const real_t t12 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t11 + t12;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t13 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t13;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t8;
-        const real_t front_side_C0_1 = t9;
-        const real_t front_side_C0_3 = (c2*p_sw*up0_z) + t10;
-        const real_t front_side_C0_4 = t12 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t13;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        const snakeboard_real front_skate_C0_0 = t8;
+        const snakeboard_real front_skate_C1_0 = -front_skate_latny*s2;
+        const snakeboard_real t9 = (b2_upx*s2) + (b2_upy*c2);
+        const snakeboard_real front_skate_C0_1 = t9;
+        const snakeboard_real front_skate_C1_1 = c2*front_skate_latny;
+        const snakeboard_real t10 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const snakeboard_real front_skate_C0_3 = t10;
+        const snakeboard_real front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const snakeboard_real t11 = p_l*up0_z;
+        const snakeboard_real t12 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const snakeboard_real front_skate_C0_4 = -t11 + t12;
+        const snakeboard_real front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const snakeboard_real t13 = b2_J1_5*b2_upy;
+        const snakeboard_real front_skate_C0_5 = (b2_J0_5*b2_upx) + t13;
+        const snakeboard_real front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const snakeboard_real front_side_C0_0 = t8;
+        const snakeboard_real front_side_C0_1 = t9;
+        const snakeboard_real front_side_C0_3 = (c2*p_sw*up0_z) + t10;
+        const snakeboard_real front_side_C0_4 = t12 + (up0_z*(-p_l + (s2*p_sw)));
+        const snakeboard_real front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t13;
+        const snakeboard_real front_side_C0_7 = -b2_upx*p_sw;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t11;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-        const real_t out0_ = front_skate_C0_0;
-        const real_t out1_ = front_skate_C0_1;
-        const real_t out2_ = up0_z;
-        const real_t out3_ = front_skate_C0_3;
-        const real_t out4_ = front_skate_C0_4;
-        const real_t out5_ = front_skate_C0_5;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = front_skate_C1_0;
-        const real_t out10_ = front_skate_C1_1;
-        const real_t out11_ = front_skate_latnz;
-        const real_t out12_ = front_skate_C1_3;
-        const real_t out13_ = front_skate_C1_4;
-        const real_t out14_ = front_skate_C1_5;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = front_side_C0_0;
-        const real_t out19_ = front_side_C0_1;
-        const real_t out20_ = up0_z;
-        const real_t out21_ = front_side_C0_3;
-        const real_t out22_ = front_side_C0_4;
-        const real_t out23_ = front_side_C0_5;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = front_side_C0_7;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = back_skate_C0_0;
-        const real_t out28_ = back_skate_C0_1;
-        const real_t out29_ = up0_z;
-        const real_t out30_ = back_skate_C0_3;
-        const real_t out31_ = back_skate_C0_4;
-        const real_t out32_ = back_skate_C0_5;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = back_skate_C1_0;
-        const real_t out37_ = back_skate_C1_1;
-        const real_t out38_ = back_skate_latnz;
-        const real_t out39_ = back_skate_C1_3;
-        const real_t out40_ = back_skate_C1_4;
-        const real_t out41_ = back_skate_C1_5;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
+        const snakeboard_real back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const snakeboard_real back_skate_C1_0 = -back_skate_latny*s3;
+        const snakeboard_real back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const snakeboard_real back_skate_C1_1 = back_skate_latny*c3;
+        const snakeboard_real back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const snakeboard_real back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const snakeboard_real back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t11;
+        const snakeboard_real back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const snakeboard_real back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const snakeboard_real back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        const snakeboard_real out0_ = front_skate_C0_0;
+        const snakeboard_real out1_ = front_skate_C0_1;
+        const snakeboard_real out2_ = up0_z;
+        const snakeboard_real out3_ = front_skate_C0_3;
+        const snakeboard_real out4_ = front_skate_C0_4;
+        const snakeboard_real out5_ = front_skate_C0_5;
+        const snakeboard_real out6_ = 0.0;
+        const snakeboard_real out7_ = 0.0;
+        const snakeboard_real out8_ = 0.0;
+        const snakeboard_real out9_ = front_skate_C1_0;
+        const snakeboard_real out10_ = front_skate_C1_1;
+        const snakeboard_real out11_ = front_skate_latnz;
+        const snakeboard_real out12_ = front_skate_C1_3;
+        const snakeboard_real out13_ = front_skate_C1_4;
+        const snakeboard_real out14_ = front_skate_C1_5;
+        const snakeboard_real out15_ = 0.0;
+        const snakeboard_real out16_ = 0.0;
+        const snakeboard_real out17_ = 0.0;
+        const snakeboard_real out18_ = front_side_C0_0;
+        const snakeboard_real out19_ = front_side_C0_1;
+        const snakeboard_real out20_ = up0_z;
+        const snakeboard_real out21_ = front_side_C0_3;
+        const snakeboard_real out22_ = front_side_C0_4;
+        const snakeboard_real out23_ = front_side_C0_5;
+        const snakeboard_real out24_ = 0.0;
+        const snakeboard_real out25_ = front_side_C0_7;
+        const snakeboard_real out26_ = 0.0;
+        const snakeboard_real out27_ = back_skate_C0_0;
+        const snakeboard_real out28_ = back_skate_C0_1;
+        const snakeboard_real out29_ = up0_z;
+        const snakeboard_real out30_ = back_skate_C0_3;
+        const snakeboard_real out31_ = back_skate_C0_4;
+        const snakeboard_real out32_ = back_skate_C0_5;
+        const snakeboard_real out33_ = 0.0;
+        const snakeboard_real out34_ = 0.0;
+        const snakeboard_real out35_ = 0.0;
+        const snakeboard_real out36_ = back_skate_C1_0;
+        const snakeboard_real out37_ = back_skate_C1_1;
+        const snakeboard_real out38_ = back_skate_latnz;
+        const snakeboard_real out39_ = back_skate_C1_3;
+        const snakeboard_real out40_ = back_skate_C1_4;
+        const snakeboard_real out41_ = back_skate_C1_5;
+        const snakeboard_real out42_ = 0.0;
+        const snakeboard_real out43_ = 0.0;
+        const snakeboard_real out44_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -1839,436 +1837,436 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 629 before CSE, 455 after. */
-static int snakeboard_motion_terms(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW], real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL], real_t g[SNAKEBOARD_NVEL], real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], real_t cdv[SNAKEBOARD_ND], real_t rates[SNAKEBOARD_NQ])
+static int snakeboard_motion_terms(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL], snakeboard_real g[SNAKEBOARD_NVEL], snakeboard_real C[SNAKEBOARD_ND * SNAKEBOARD_NVEL], snakeboard_real cdv[SNAKEBOARD_ND], snakeboard_real rates[SNAKEBOARD_NQ])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
-    const real_t u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
-    const real_t u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
-    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
-    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
-    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
-    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
-    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
-    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
-    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
-    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
-    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
-    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
-    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
-    const real_t pc = pw[SNAKEBOARD_PW_PC];
-    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
-    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
-    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
-    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
-    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
-    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
-    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
-    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
-    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
-    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
-    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
-    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
-    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
-    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
-    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
-    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const snakeboard_real x_V0y = x[SNAKEBOARD_X_V0Y];
+    const snakeboard_real x_V0z = x[SNAKEBOARD_X_V0Z];
+    const snakeboard_real x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const snakeboard_real x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const snakeboard_real x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const snakeboard_real u_tau_psi = u[SNAKEBOARD_U_TAU_PSI];
+    const snakeboard_real u_tau_phif = u[SNAKEBOARD_U_TAU_PHIF];
+    const snakeboard_real u_tau_phib = u[SNAKEBOARD_U_TAU_PHIB];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const snakeboard_real p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const snakeboard_real p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const snakeboard_real p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const snakeboard_real b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const snakeboard_real b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const snakeboard_real b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const snakeboard_real b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const snakeboard_real c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const snakeboard_real c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const snakeboard_real c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const snakeboard_real c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const snakeboard_real pc = pw[SNAKEBOARD_PW_PC];
+    const snakeboard_real pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const snakeboard_real pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const snakeboard_real pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const snakeboard_real pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const snakeboard_real pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const snakeboard_real pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const snakeboard_real pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const snakeboard_real pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const snakeboard_real pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const snakeboard_real pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const snakeboard_real pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const snakeboard_real pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const snakeboard_real pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const snakeboard_real pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const snakeboard_real pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const snakeboard_real pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const snakeboard_real t0 = 2.0*x_quat_w;
+        const snakeboard_real t1 = x_quat_y*t0;
+        const snakeboard_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const snakeboard_real up0_x = t2;
+        const snakeboard_real t3 = x_quat_x*t0;
+        const snakeboard_real t4 = 2.0*x_quat_z;
+        const snakeboard_real t5 = (x_quat_y*t4) + t3;
+        const snakeboard_real up0_y = t5;
+        const snakeboard_real t6 = (x_quat_x*x_quat_x);
+        const snakeboard_real t7 = 2.0*t6;
+        const snakeboard_real t8 = (x_quat_y*x_quat_y);
+        const snakeboard_real t9 = (2.0*t8) - 1.0;
+        const snakeboard_real t10 = -t7 - t9;
+        const snakeboard_real up0_z = t10;
+        const snakeboard_real t11 = (x_quat_z*x_quat_z);
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t17 = p_hb*s2;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t17 = p_hb*s2;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t17;
-        const real_t t18 = c2*p_hb;
-        const real_t b2_J1_3 = t18;
-        const real_t b2_J0_4 = -t18;
-        const real_t b2_J1_4 = t17;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t20 = p_hb*s3;
-        const real_t b3_J0_3 = t20;
-        const real_t t21 = c3*p_hb;
-        const real_t b3_J1_3 = t21;
-        const real_t b3_J0_4 = -t21;
-        const real_t b3_J1_4 = t20;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
+        const snakeboard_real b2_J0_3 = t17;
+        const snakeboard_real t18 = c2*p_hb;
+        const snakeboard_real b2_J1_3 = t18;
+        const snakeboard_real b2_J0_4 = -t18;
+        const snakeboard_real b2_J1_4 = t17;
+        const snakeboard_real b2_J0_5 = p_l*s2;
+        const snakeboard_real b2_J1_5 = c2*p_l;
+        const snakeboard_real t20 = p_hb*s3;
+        const snakeboard_real b3_J0_3 = t20;
+        const snakeboard_real t21 = c3*p_hb;
+        const snakeboard_real b3_J1_3 = t21;
+        const snakeboard_real b3_J0_4 = -t21;
+        const snakeboard_real b3_J1_4 = t20;
+        const snakeboard_real b3_J0_5 = -p_l*s3;
+        const snakeboard_real b3_J1_5 = -c3*p_l;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t34 = p_Jwd*((c3*c3) + (s3*s3));
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real t34 = p_Jwd*((c3*c3) + (s3*s3));
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_I00 = pc_6 + t34;
-        const real_t c0_3_I11 = pc_7 + t34;
-        const real_t t37 = p_Jwd*((c2*c2) + (s2*s2));
-        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t37;
-        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t37;
-        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
-        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-        const real_t t40 = (up0_z*up0_z);
+        const snakeboard_real c0_3_I00 = pc_6 + t34;
+        const snakeboard_real c0_3_I11 = pc_7 + t34;
+        const snakeboard_real t37 = p_Jwd*((c2*c2) + (s2*s2));
+        const snakeboard_real c0_2_I00 = c0_3_I00 + pc_8 + t37;
+        const snakeboard_real c0_2_I11 = c0_3_I11 + pc_9 + t37;
+        const snakeboard_real c0_1_I00 = b1_I00 + c0_2_I00;
+        const snakeboard_real c0_1_I11 = b1_I11 + c0_2_I11;
+        const snakeboard_real t40 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t40;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t40;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t40;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t40;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t41 = (b2_upx*c2) - (b2_upy*s2);
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t41 = (b2_upx*c2) - (b2_upy*s2);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t41;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t42 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t42;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t43;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t44 = p_l*up0_z;
-        const real_t t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t44 + t45;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t46 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t41;
-        const real_t front_side_C0_1 = t42;
-        const real_t t47 = p_sw*up0_z;
-        const real_t front_side_C0_3 = (c2*t47) + t43;
-        const real_t front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        const snakeboard_real front_skate_C0_0 = t41;
+        const snakeboard_real front_skate_C1_0 = -front_skate_latny*s2;
+        const snakeboard_real t42 = (b2_upx*s2) + (b2_upy*c2);
+        const snakeboard_real front_skate_C0_1 = t42;
+        const snakeboard_real front_skate_C1_1 = c2*front_skate_latny;
+        const snakeboard_real t43 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const snakeboard_real front_skate_C0_3 = t43;
+        const snakeboard_real front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const snakeboard_real t44 = p_l*up0_z;
+        const snakeboard_real t45 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const snakeboard_real front_skate_C0_4 = -t44 + t45;
+        const snakeboard_real front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const snakeboard_real t46 = b2_J1_5*b2_upy;
+        const snakeboard_real front_skate_C0_5 = (b2_J0_5*b2_upx) + t46;
+        const snakeboard_real front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const snakeboard_real front_side_C0_0 = t41;
+        const snakeboard_real front_side_C0_1 = t42;
+        const snakeboard_real t47 = p_sw*up0_z;
+        const snakeboard_real front_side_C0_3 = (c2*t47) + t43;
+        const snakeboard_real front_side_C0_4 = t45 + (up0_z*(-p_l + (s2*p_sw)));
+        const snakeboard_real front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t46;
+        const snakeboard_real front_side_C0_7 = -b2_upx*p_sw;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
-        const real_t t12 = -(x_Omega0y*p_hb) + x_V0x;
-        const real_t t13 = x_Omega0z*p_l;
-        const real_t t14 = (x_Omega0x*p_hb) + x_V0y;
-        const real_t t15 = t13 + t14;
+        const snakeboard_real back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const snakeboard_real back_skate_C1_0 = -back_skate_latny*s3;
+        const snakeboard_real back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const snakeboard_real back_skate_C1_1 = back_skate_latny*c3;
+        const snakeboard_real back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const snakeboard_real back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const snakeboard_real back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t44;
+        const snakeboard_real back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const snakeboard_real back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const snakeboard_real back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        const snakeboard_real t12 = -(x_Omega0y*p_hb) + x_V0x;
+        const snakeboard_real t13 = x_Omega0z*p_l;
+        const snakeboard_real t14 = (x_Omega0x*p_hb) + x_V0y;
+        const snakeboard_real t15 = t13 + t14;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b2_Vpx = (c2*t12) + (s2*t15);
-        const real_t b2_Vpy = (c2*t15) - (s2*t12);
-        const real_t t16 = x_Omega0y*p_l;
-        const real_t b2_Vpz = x_V0z - t16;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_phifdot;
-        const real_t t19 = -t13 + t14;
-        const real_t b3_Vpx = (c3*t12) + (s3*t19);
-        const real_t b3_Vpy = (c3*t19) - (s3*t12);
-        const real_t b3_Vpz = x_V0z + t16;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_phibdot;
+        const snakeboard_real b2_Vpx = (c2*t12) + (s2*t15);
+        const snakeboard_real b2_Vpy = (c2*t15) - (s2*t12);
+        const snakeboard_real t16 = x_Omega0y*p_l;
+        const snakeboard_real b2_Vpz = x_V0z - t16;
+        const snakeboard_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const snakeboard_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const snakeboard_real b2_Wz = x_Omega0z + x_phifdot;
+        const snakeboard_real t19 = -t13 + t14;
+        const snakeboard_real b3_Vpx = (c3*t12) + (s3*t19);
+        const snakeboard_real b3_Vpy = (c3*t19) - (s3*t12);
+        const snakeboard_real b3_Vpz = x_V0z + t16;
+        const snakeboard_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const snakeboard_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const snakeboard_real b3_Wz = x_Omega0z + x_phibdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_phifdot;
-        const real_t b2_kvy = -b2_Vpx*x_phifdot;
-        const real_t b2_kwx = b2_Wpy*x_phifdot;
-        const real_t b2_kwy = -b2_Wpx*x_phifdot;
-        const real_t b3_kvx = b3_Vpy*x_phibdot;
-        const real_t b3_kvy = -b3_Vpx*x_phibdot;
-        const real_t b3_kwx = b3_Wpy*x_phibdot;
-        const real_t b3_kwy = -b3_Wpx*x_phibdot;
-        const real_t t22 = (x_Omega0x*pc) + x_V0y;
-        const real_t t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
+        const snakeboard_real b2_kvx = b2_Vpy*x_phifdot;
+        const snakeboard_real b2_kvy = -b2_Vpx*x_phifdot;
+        const snakeboard_real b2_kwx = b2_Wpy*x_phifdot;
+        const snakeboard_real b2_kwy = -b2_Wpx*x_phifdot;
+        const snakeboard_real b3_kvx = b3_Vpy*x_phibdot;
+        const snakeboard_real b3_kvy = -b3_Vpx*x_phibdot;
+        const snakeboard_real b3_kwx = b3_Wpy*x_phibdot;
+        const snakeboard_real b3_kwy = -b3_Wpx*x_phibdot;
+        const snakeboard_real t22 = (x_Omega0x*pc) + x_V0y;
+        const snakeboard_real t23 = (x_Omega0y*x_V0z) - (x_Omega0z*t22);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_0*t23;
-        const real_t t24 = (x_Omega0y*pc_1) + x_V0x;
-        const real_t t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
-        const real_t b0_fvy = pc_0*t25;
-        const real_t b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
-        const real_t t26 = x_Omega0y*x_Omega0z;
-        const real_t b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
-        const real_t t27 = x_Omega0x*x_Omega0z;
-        const real_t b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
-        const real_t t28 = x_Omega0x*x_Omega0y;
-        const real_t b0_fwz = t28*(pc_4 + pc_5);
-        const real_t t29 = p_Jr*x_psidot;
-        const real_t b1_fwx = x_Omega0y*t29;
-        const real_t b1_fwy = -x_Omega0x*t29;
-        const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
-        const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
-        const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
-        const real_t t30 = b2_Wpy*b2_Wz;
-        const real_t b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
-        const real_t t31 = b2_Wpx*b2_Wz;
-        const real_t b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
-        const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t32 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
-        const real_t t33 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
-        const real_t t35 = (b3_fvx*c3) - (b3_fvy*s3);
+        const snakeboard_real b0_fvx = pc_0*t23;
+        const snakeboard_real t24 = (x_Omega0y*pc_1) + x_V0x;
+        const snakeboard_real t25 = -(x_Omega0x*x_V0z) + (x_Omega0z*t24);
+        const snakeboard_real b0_fvy = pc_0*t25;
+        const snakeboard_real b0_fvz = pc_0*((x_Omega0x*t22) - (x_Omega0y*t24));
+        const snakeboard_real t26 = x_Omega0y*x_Omega0z;
+        const snakeboard_real b0_fwx = -(b1_hz*t25) + (t26*(b0_1_I22 + pc_2));
+        const snakeboard_real t27 = x_Omega0x*x_Omega0z;
+        const snakeboard_real b0_fwy = (b1_hz*t23) + (t27*(-b0_1_I22 + pc_3));
+        const snakeboard_real t28 = x_Omega0x*x_Omega0y;
+        const snakeboard_real b0_fwz = t28*(pc_4 + pc_5);
+        const snakeboard_real t29 = p_Jr*x_psidot;
+        const snakeboard_real b1_fwx = x_Omega0y*t29;
+        const snakeboard_real b1_fwy = -x_Omega0x*t29;
+        const snakeboard_real b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+        const snakeboard_real b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+        const snakeboard_real b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
+        const snakeboard_real t30 = b2_Wpy*b2_Wz;
+        const snakeboard_real b2_fwx = (p_Jw*t30) + (p_Jwd*(b2_kwx - t30));
+        const snakeboard_real t31 = b2_Wpx*b2_Wz;
+        const snakeboard_real b2_fwy = -(p_Jw*t31) + (p_Jwd*(b2_kwy + t31));
+        const snakeboard_real b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const snakeboard_real b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const snakeboard_real b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const snakeboard_real t32 = b3_Wpy*b3_Wz;
+        const snakeboard_real b3_fwx = (p_Jw*t32) + (p_Jwd*(b3_kwx - t32));
+        const snakeboard_real t33 = b3_Wpx*b3_Wz;
+        const snakeboard_real b3_fwy = -(p_Jw*t33) + (p_Jwd*(b3_kwy + t33));
+        const snakeboard_real t35 = (b3_fvx*c3) - (b3_fvy*s3);
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fvx = b0_fvx + t35;
-        const real_t t36 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = b0_fvy + t36;
-        const real_t c0_3_fvz = b0_fvz + b3_fvz;
-        const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
-        const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
-        const real_t c0_3_fwz = b0_fwz - (p_l*t36);
-        const real_t t38 = (b2_fvx*c2) - (b2_fvy*s2);
-        const real_t c0_2_fvx = c0_3_fvx + t38;
-        const real_t t39 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_3_fvy + t39;
-        const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-        const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
-        const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
-        const real_t c0_2_fwz = c0_3_fwz + (p_l*t39);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-        const real_t t48 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t t49 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t50 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
-        const real_t t51 = (b2_Vpy*t50) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
+        const snakeboard_real c0_3_fvx = b0_fvx + t35;
+        const snakeboard_real t36 = (b3_fvx*s3) + (b3_fvy*c3);
+        const snakeboard_real c0_3_fvy = b0_fvy + t36;
+        const snakeboard_real c0_3_fvz = b0_fvz + b3_fvz;
+        const snakeboard_real c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t36);
+        const snakeboard_real c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t35);
+        const snakeboard_real c0_3_fwz = b0_fwz - (p_l*t36);
+        const snakeboard_real t38 = (b2_fvx*c2) - (b2_fvy*s2);
+        const snakeboard_real c0_2_fvx = c0_3_fvx + t38;
+        const snakeboard_real t39 = (b2_fvx*s2) + (b2_fvy*c2);
+        const snakeboard_real c0_2_fvy = c0_3_fvy + t39;
+        const snakeboard_real c0_2_fvz = b2_fvz + c0_3_fvz;
+        const snakeboard_real c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t39);
+        const snakeboard_real c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t38);
+        const snakeboard_real c0_2_fwz = c0_3_fwz + (p_l*t39);
+        const snakeboard_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const snakeboard_real c0_1_fwy = b1_fwy + c0_2_fwy;
+        const snakeboard_real t48 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const snakeboard_real t49 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const snakeboard_real t50 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+        const snakeboard_real t51 = (b2_Vpy*t50) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_skate_vP0 = (b2_Vpx*t48) + (b2_Vpz*t49) + t51;
-        const real_t t52 = t49*up0_z;
-        const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t50) + t52);
-        const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t49);
-        const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t50);
-        const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
-        const real_t dt_front_side_vP0 = (b2_kwx*t47) + (t48*(b2_Vpx - (b2_Wz*p_sw))) + (t49*(b2_Vpz + (b2_Wpx*p_sw))) + t51;
-        const real_t t53 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
-        const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t53) + (b3_Vpz*t49) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
-        const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t53) + t52);
-        const real_t dt_back_skate_latny = (back_skate_k*t49) + (dt_back_skate_k*up0_z);
-        const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t53);
-        const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
+        const snakeboard_real dt_front_skate_vP0 = (b2_Vpx*t48) + (b2_Vpz*t49) + t51;
+        const snakeboard_real t52 = t49*up0_z;
+        const snakeboard_real dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t50) + t52);
+        const snakeboard_real dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t49);
+        const snakeboard_real dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t50);
+        const snakeboard_real dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+        const snakeboard_real dt_front_side_vP0 = (b2_kwx*t47) + (t48*(b2_Vpx - (b2_Wz*p_sw))) + (t49*(b2_Vpz + (b2_Wpx*p_sw))) + t51;
+        const snakeboard_real t53 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+        const snakeboard_real dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t53) + (b3_Vpz*t49) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+        const snakeboard_real dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t53) + t52);
+        const snakeboard_real dt_back_skate_latny = (back_skate_k*t49) + (dt_back_skate_k*up0_z);
+        const snakeboard_real dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t53);
+        const snakeboard_real dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
         /* M H and F - tau */
-        const real_t g0 = c0_2_fvx + (pc_11*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_11*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_11*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_12*up0_y);
-        const real_t g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
-        const real_t g5 = c0_2_fwz + (pc_15*up0_y);
-        const real_t g7 = (p_kw*x_phif) - u_tau_phif;
-        const real_t g8 = (p_kw*x_phib) - u_tau_phib;
+        const snakeboard_real g0 = c0_2_fvx + (pc_11*up0_x);
+        const snakeboard_real g1 = c0_2_fvy + (pc_11*up0_y);
+        const snakeboard_real g2 = c0_2_fvz + (pc_11*up0_z);
+        const snakeboard_real g3 = c0_1_fwx + (pc_12*up0_y);
+        const snakeboard_real g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
+        const snakeboard_real g5 = c0_2_fwz + (pc_15*up0_y);
+        const snakeboard_real g7 = (p_kw*x_phif) - u_tau_phif;
+        const snakeboard_real g8 = (p_kw*x_phib) - u_tau_phib;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t54 = -c0_1_hz;
-        const real_t t55 = -c0_2_hx;
-        const real_t t56 = x_quat_z*t0;
-        const real_t t57 = 2.0*t11;
-        const real_t out0_ = pc_10;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = c0_1_hz;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = pc_10;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = t54;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = c0_2_hx;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = pc_10;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = t55;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = t54;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = c0_1_I00;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = c0_2_I02;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = c0_1_hz;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = t55;
-        const real_t out39_ = 0.0;
-        const real_t out40_ = c0_1_I11;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = 0.0;
-        const real_t out46_ = c0_2_hx;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = c0_2_I02;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = c0_1_I22;
-        const real_t out51_ = p_Jr;
-        const real_t out52_ = p_Jw;
-        const real_t out53_ = p_Jw;
-        const real_t out54_ = 0.0;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = p_Jr;
-        const real_t out60_ = p_Jr;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = 0.0;
-        const real_t out64_ = 0.0;
-        const real_t out65_ = 0.0;
-        const real_t out66_ = 0.0;
-        const real_t out67_ = 0.0;
-        const real_t out68_ = p_Jw;
-        const real_t out69_ = 0.0;
-        const real_t out70_ = p_Jw;
-        const real_t out71_ = 0.0;
-        const real_t out72_ = 0.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = 0.0;
-        const real_t out77_ = p_Jw;
-        const real_t out78_ = 0.0;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = p_Jw;
-        const real_t out81_ = g0;
-        const real_t out82_ = g1;
-        const real_t out83_ = g2;
-        const real_t out84_ = g3;
-        const real_t out85_ = g4;
-        const real_t out86_ = g5;
-        const real_t out87_ = -u_tau_psi;
-        const real_t out88_ = g7;
-        const real_t out89_ = g8;
-        const real_t out90_ = front_skate_C0_0;
-        const real_t out91_ = front_skate_C0_1;
-        const real_t out92_ = up0_z;
-        const real_t out93_ = front_skate_C0_3;
-        const real_t out94_ = front_skate_C0_4;
-        const real_t out95_ = front_skate_C0_5;
-        const real_t out96_ = 0.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = front_skate_C1_0;
-        const real_t out100_ = front_skate_C1_1;
-        const real_t out101_ = front_skate_latnz;
-        const real_t out102_ = front_skate_C1_3;
-        const real_t out103_ = front_skate_C1_4;
-        const real_t out104_ = front_skate_C1_5;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = 0.0;
-        const real_t out107_ = 0.0;
-        const real_t out108_ = front_side_C0_0;
-        const real_t out109_ = front_side_C0_1;
-        const real_t out110_ = up0_z;
-        const real_t out111_ = front_side_C0_3;
-        const real_t out112_ = front_side_C0_4;
-        const real_t out113_ = front_side_C0_5;
-        const real_t out114_ = 0.0;
-        const real_t out115_ = front_side_C0_7;
-        const real_t out116_ = 0.0;
-        const real_t out117_ = back_skate_C0_0;
-        const real_t out118_ = back_skate_C0_1;
-        const real_t out119_ = up0_z;
-        const real_t out120_ = back_skate_C0_3;
-        const real_t out121_ = back_skate_C0_4;
-        const real_t out122_ = back_skate_C0_5;
-        const real_t out123_ = 0.0;
-        const real_t out124_ = 0.0;
-        const real_t out125_ = 0.0;
-        const real_t out126_ = back_skate_C1_0;
-        const real_t out127_ = back_skate_C1_1;
-        const real_t out128_ = back_skate_latnz;
-        const real_t out129_ = back_skate_C1_3;
-        const real_t out130_ = back_skate_C1_4;
-        const real_t out131_ = back_skate_C1_5;
-        const real_t out132_ = 0.0;
-        const real_t out133_ = 0.0;
-        const real_t out134_ = 0.0;
-        const real_t out135_ = dt_front_skate_vP0;
-        const real_t out136_ = dt_front_skate_vP1;
-        const real_t out137_ = dt_front_side_vP0;
-        const real_t out138_ = dt_back_skate_vP0;
-        const real_t out139_ = dt_back_skate_vP1;
-        const real_t out140_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out141_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out142_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out143_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out144_ = (x_V0x*(-t57 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t56)) + (x_V0z*((x_quat_x*t4) + t1));
-        const real_t out145_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t56)) + (x_V0y*(-t57 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-        const real_t out146_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
-        const real_t out147_ = x_psidot;
-        const real_t out148_ = x_phifdot;
-        const real_t out149_ = x_phibdot;
+        const snakeboard_real half_Omega0x = (0.5)*x_Omega0x;
+        const snakeboard_real half_Omega0y = (0.5)*x_Omega0y;
+        const snakeboard_real half_Omega0z = (0.5)*x_Omega0z;
+        const snakeboard_real t54 = -c0_1_hz;
+        const snakeboard_real t55 = -c0_2_hx;
+        const snakeboard_real t56 = x_quat_z*t0;
+        const snakeboard_real t57 = 2.0*t11;
+        const snakeboard_real out0_ = pc_10;
+        const snakeboard_real out1_ = 0.0;
+        const snakeboard_real out2_ = 0.0;
+        const snakeboard_real out3_ = 0.0;
+        const snakeboard_real out4_ = c0_1_hz;
+        const snakeboard_real out5_ = 0.0;
+        const snakeboard_real out6_ = 0.0;
+        const snakeboard_real out7_ = 0.0;
+        const snakeboard_real out8_ = 0.0;
+        const snakeboard_real out9_ = 0.0;
+        const snakeboard_real out10_ = pc_10;
+        const snakeboard_real out11_ = 0.0;
+        const snakeboard_real out12_ = t54;
+        const snakeboard_real out13_ = 0.0;
+        const snakeboard_real out14_ = c0_2_hx;
+        const snakeboard_real out15_ = 0.0;
+        const snakeboard_real out16_ = 0.0;
+        const snakeboard_real out17_ = 0.0;
+        const snakeboard_real out18_ = 0.0;
+        const snakeboard_real out19_ = 0.0;
+        const snakeboard_real out20_ = pc_10;
+        const snakeboard_real out21_ = 0.0;
+        const snakeboard_real out22_ = t55;
+        const snakeboard_real out23_ = 0.0;
+        const snakeboard_real out24_ = 0.0;
+        const snakeboard_real out25_ = 0.0;
+        const snakeboard_real out26_ = 0.0;
+        const snakeboard_real out27_ = 0.0;
+        const snakeboard_real out28_ = t54;
+        const snakeboard_real out29_ = 0.0;
+        const snakeboard_real out30_ = c0_1_I00;
+        const snakeboard_real out31_ = 0.0;
+        const snakeboard_real out32_ = c0_2_I02;
+        const snakeboard_real out33_ = 0.0;
+        const snakeboard_real out34_ = 0.0;
+        const snakeboard_real out35_ = 0.0;
+        const snakeboard_real out36_ = c0_1_hz;
+        const snakeboard_real out37_ = 0.0;
+        const snakeboard_real out38_ = t55;
+        const snakeboard_real out39_ = 0.0;
+        const snakeboard_real out40_ = c0_1_I11;
+        const snakeboard_real out41_ = 0.0;
+        const snakeboard_real out42_ = 0.0;
+        const snakeboard_real out43_ = 0.0;
+        const snakeboard_real out44_ = 0.0;
+        const snakeboard_real out45_ = 0.0;
+        const snakeboard_real out46_ = c0_2_hx;
+        const snakeboard_real out47_ = 0.0;
+        const snakeboard_real out48_ = c0_2_I02;
+        const snakeboard_real out49_ = 0.0;
+        const snakeboard_real out50_ = c0_1_I22;
+        const snakeboard_real out51_ = p_Jr;
+        const snakeboard_real out52_ = p_Jw;
+        const snakeboard_real out53_ = p_Jw;
+        const snakeboard_real out54_ = 0.0;
+        const snakeboard_real out55_ = 0.0;
+        const snakeboard_real out56_ = 0.0;
+        const snakeboard_real out57_ = 0.0;
+        const snakeboard_real out58_ = 0.0;
+        const snakeboard_real out59_ = p_Jr;
+        const snakeboard_real out60_ = p_Jr;
+        const snakeboard_real out61_ = 0.0;
+        const snakeboard_real out62_ = 0.0;
+        const snakeboard_real out63_ = 0.0;
+        const snakeboard_real out64_ = 0.0;
+        const snakeboard_real out65_ = 0.0;
+        const snakeboard_real out66_ = 0.0;
+        const snakeboard_real out67_ = 0.0;
+        const snakeboard_real out68_ = p_Jw;
+        const snakeboard_real out69_ = 0.0;
+        const snakeboard_real out70_ = p_Jw;
+        const snakeboard_real out71_ = 0.0;
+        const snakeboard_real out72_ = 0.0;
+        const snakeboard_real out73_ = 0.0;
+        const snakeboard_real out74_ = 0.0;
+        const snakeboard_real out75_ = 0.0;
+        const snakeboard_real out76_ = 0.0;
+        const snakeboard_real out77_ = p_Jw;
+        const snakeboard_real out78_ = 0.0;
+        const snakeboard_real out79_ = 0.0;
+        const snakeboard_real out80_ = p_Jw;
+        const snakeboard_real out81_ = g0;
+        const snakeboard_real out82_ = g1;
+        const snakeboard_real out83_ = g2;
+        const snakeboard_real out84_ = g3;
+        const snakeboard_real out85_ = g4;
+        const snakeboard_real out86_ = g5;
+        const snakeboard_real out87_ = -u_tau_psi;
+        const snakeboard_real out88_ = g7;
+        const snakeboard_real out89_ = g8;
+        const snakeboard_real out90_ = front_skate_C0_0;
+        const snakeboard_real out91_ = front_skate_C0_1;
+        const snakeboard_real out92_ = up0_z;
+        const snakeboard_real out93_ = front_skate_C0_3;
+        const snakeboard_real out94_ = front_skate_C0_4;
+        const snakeboard_real out95_ = front_skate_C0_5;
+        const snakeboard_real out96_ = 0.0;
+        const snakeboard_real out97_ = 0.0;
+        const snakeboard_real out98_ = 0.0;
+        const snakeboard_real out99_ = front_skate_C1_0;
+        const snakeboard_real out100_ = front_skate_C1_1;
+        const snakeboard_real out101_ = front_skate_latnz;
+        const snakeboard_real out102_ = front_skate_C1_3;
+        const snakeboard_real out103_ = front_skate_C1_4;
+        const snakeboard_real out104_ = front_skate_C1_5;
+        const snakeboard_real out105_ = 0.0;
+        const snakeboard_real out106_ = 0.0;
+        const snakeboard_real out107_ = 0.0;
+        const snakeboard_real out108_ = front_side_C0_0;
+        const snakeboard_real out109_ = front_side_C0_1;
+        const snakeboard_real out110_ = up0_z;
+        const snakeboard_real out111_ = front_side_C0_3;
+        const snakeboard_real out112_ = front_side_C0_4;
+        const snakeboard_real out113_ = front_side_C0_5;
+        const snakeboard_real out114_ = 0.0;
+        const snakeboard_real out115_ = front_side_C0_7;
+        const snakeboard_real out116_ = 0.0;
+        const snakeboard_real out117_ = back_skate_C0_0;
+        const snakeboard_real out118_ = back_skate_C0_1;
+        const snakeboard_real out119_ = up0_z;
+        const snakeboard_real out120_ = back_skate_C0_3;
+        const snakeboard_real out121_ = back_skate_C0_4;
+        const snakeboard_real out122_ = back_skate_C0_5;
+        const snakeboard_real out123_ = 0.0;
+        const snakeboard_real out124_ = 0.0;
+        const snakeboard_real out125_ = 0.0;
+        const snakeboard_real out126_ = back_skate_C1_0;
+        const snakeboard_real out127_ = back_skate_C1_1;
+        const snakeboard_real out128_ = back_skate_latnz;
+        const snakeboard_real out129_ = back_skate_C1_3;
+        const snakeboard_real out130_ = back_skate_C1_4;
+        const snakeboard_real out131_ = back_skate_C1_5;
+        const snakeboard_real out132_ = 0.0;
+        const snakeboard_real out133_ = 0.0;
+        const snakeboard_real out134_ = 0.0;
+        const snakeboard_real out135_ = dt_front_skate_vP0;
+        const snakeboard_real out136_ = dt_front_skate_vP1;
+        const snakeboard_real out137_ = dt_front_side_vP0;
+        const snakeboard_real out138_ = dt_back_skate_vP0;
+        const snakeboard_real out139_ = dt_back_skate_vP1;
+        const snakeboard_real out140_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const snakeboard_real out141_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const snakeboard_real out142_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const snakeboard_real out143_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const snakeboard_real out144_ = (x_V0x*(-t57 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t56)) + (x_V0z*((x_quat_x*t4) + t1));
+        const snakeboard_real out145_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t56)) + (x_V0y*(-t57 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const snakeboard_real out146_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const snakeboard_real out147_ = x_psidot;
+        const snakeboard_real out148_ = x_phifdot;
+        const snakeboard_real out149_ = x_phibdot;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -2445,12 +2443,12 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 7 before CSE, 7 after. */
-static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND])
+static int snakeboard_multiplier_map(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -2458,41 +2456,41 @@ static int snakeboard_multiplier_map(const real_t x[SNAKEBOARD_NX], const real_t
     int st_ = SNAKEBOARD_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 1.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = 0.0;
-        const real_t out12_ = 1.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 1.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 1.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
+        const snakeboard_real out0_ = 1.0;
+        const snakeboard_real out1_ = 0.0;
+        const snakeboard_real out2_ = 0.0;
+        const snakeboard_real out3_ = 0.0;
+        const snakeboard_real out4_ = 0.0;
+        const snakeboard_real out5_ = 0.0;
+        const snakeboard_real out6_ = 1.0;
+        const snakeboard_real out7_ = 0.0;
+        const snakeboard_real out8_ = 0.0;
+        const snakeboard_real out9_ = 0.0;
+        const snakeboard_real out10_ = 0.0;
+        const snakeboard_real out11_ = 0.0;
+        const snakeboard_real out12_ = 1.0;
+        const snakeboard_real out13_ = 0.0;
+        const snakeboard_real out14_ = 0.0;
+        const snakeboard_real out15_ = 0.0;
+        const snakeboard_real out16_ = 0.0;
+        const snakeboard_real out17_ = 0.0;
+        const snakeboard_real out18_ = 1.0;
+        const snakeboard_real out19_ = 0.0;
+        const snakeboard_real out20_ = 0.0;
+        const snakeboard_real out21_ = 0.0;
+        const snakeboard_real out22_ = 0.0;
+        const snakeboard_real out23_ = 0.0;
+        const snakeboard_real out24_ = 1.0;
+        const snakeboard_real out25_ = 0.0;
+        const snakeboard_real out26_ = 0.0;
+        const snakeboard_real out27_ = 0.0;
+        const snakeboard_real out28_ = 0.0;
+        const snakeboard_real out29_ = 0.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_)));
@@ -2534,256 +2532,256 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): snakeboard_velocity_completion, which computes it with the rest, unwanted here. */
-int snakeboard_input_map(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t B[SNAKEBOARD_NV * SNAKEBOARD_NIN])
+int snakeboard_input_map(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real B[SNAKEBOARD_NV * SNAKEBOARD_NIN])
 {
-    real_t vD_[SNAKEBOARD_ND];     /* computed on the way, not returned */
+    snakeboard_real vD_[SNAKEBOARD_ND];     /* computed on the way, not returned */
     return snakeboard_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 389 before CSE, 353 after. */
-int snakeboard_mass_matrix(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t M[SNAKEBOARD_NV * SNAKEBOARD_NV])
+int snakeboard_mass_matrix(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real M[SNAKEBOARD_NV * SNAKEBOARD_NV])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
-    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
-    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
-    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
-    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
-    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
-    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
-    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
-    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
-    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
-    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
-    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
-    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
-    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
-    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
-    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
-    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
-    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const snakeboard_real p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const snakeboard_real p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const snakeboard_real b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const snakeboard_real c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const snakeboard_real c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const snakeboard_real c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const snakeboard_real c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const snakeboard_real lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const snakeboard_real lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const snakeboard_real lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const snakeboard_real lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const snakeboard_real lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
+    const snakeboard_real pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const snakeboard_real pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const snakeboard_real pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const snakeboard_real pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const snakeboard_real pc_10 = pw[SNAKEBOARD_PW_PC_10];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const snakeboard_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const snakeboard_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const snakeboard_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const snakeboard_real t1 = (x_quat_x*x_quat_x);
+        const snakeboard_real t2 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t3 = p_hb*s2;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t3 = p_hb*s2;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t3;
-        const real_t t4 = c2*p_hb;
-        const real_t b2_J1_3 = t4;
-        const real_t b2_J0_4 = -t4;
-        const real_t b2_J1_4 = t3;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t5 = p_hb*s3;
-        const real_t b3_J0_3 = t5;
-        const real_t t6 = c3*p_hb;
-        const real_t b3_J1_3 = t6;
-        const real_t b3_J0_4 = -t6;
-        const real_t b3_J1_4 = t5;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
+        const snakeboard_real b2_J0_3 = t3;
+        const snakeboard_real t4 = c2*p_hb;
+        const snakeboard_real b2_J1_3 = t4;
+        const snakeboard_real b2_J0_4 = -t4;
+        const snakeboard_real b2_J1_4 = t3;
+        const snakeboard_real b2_J0_5 = p_l*s2;
+        const snakeboard_real b2_J1_5 = c2*p_l;
+        const snakeboard_real t5 = p_hb*s3;
+        const snakeboard_real b3_J0_3 = t5;
+        const snakeboard_real t6 = c3*p_hb;
+        const snakeboard_real b3_J1_3 = t6;
+        const snakeboard_real b3_J0_4 = -t6;
+        const snakeboard_real b3_J1_4 = t5;
+        const snakeboard_real b3_J0_5 = -p_l*s3;
+        const snakeboard_real b3_J1_5 = -c3*p_l;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t7 = p_Jwd*((c3*c3) + (s3*s3));
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real t7 = p_Jwd*((c3*c3) + (s3*s3));
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_I00 = pc_6 + t7;
-        const real_t c0_3_I11 = pc_7 + t7;
-        const real_t t8 = p_Jwd*((c2*c2) + (s2*s2));
-        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t8;
-        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t8;
-        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
-        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-        const real_t t9 = (up0_z*up0_z);
+        const snakeboard_real c0_3_I00 = pc_6 + t7;
+        const snakeboard_real c0_3_I11 = pc_7 + t7;
+        const snakeboard_real t8 = p_Jwd*((c2*c2) + (s2*s2));
+        const snakeboard_real c0_2_I00 = c0_3_I00 + pc_8 + t8;
+        const snakeboard_real c0_2_I11 = c0_3_I11 + pc_9 + t8;
+        const snakeboard_real c0_1_I00 = b1_I00 + c0_2_I00;
+        const snakeboard_real c0_1_I11 = b1_I11 + c0_2_I11;
+        const snakeboard_real t9 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t9;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t9;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t9;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t9;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t9) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t10 = (b2_upx*c2) - (b2_upy*s2);
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t10 = (b2_upx*c2) - (b2_upy*s2);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t10;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t11 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t11;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t12 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t12;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t13 = p_l*up0_z;
-        const real_t t14 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t13 + t14;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t15 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t15;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t10;
-        const real_t front_side_C0_1 = t11;
-        const real_t front_side_C0_3 = (c2*p_sw*up0_z) + t12;
-        const real_t front_side_C0_4 = t14 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t15;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        const snakeboard_real front_skate_C0_0 = t10;
+        const snakeboard_real front_skate_C1_0 = -front_skate_latny*s2;
+        const snakeboard_real t11 = (b2_upx*s2) + (b2_upy*c2);
+        const snakeboard_real front_skate_C0_1 = t11;
+        const snakeboard_real front_skate_C1_1 = c2*front_skate_latny;
+        const snakeboard_real t12 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const snakeboard_real front_skate_C0_3 = t12;
+        const snakeboard_real front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const snakeboard_real t13 = p_l*up0_z;
+        const snakeboard_real t14 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const snakeboard_real front_skate_C0_4 = -t13 + t14;
+        const snakeboard_real front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const snakeboard_real t15 = b2_J1_5*b2_upy;
+        const snakeboard_real front_skate_C0_5 = (b2_J0_5*b2_upx) + t15;
+        const snakeboard_real front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const snakeboard_real front_side_C0_0 = t10;
+        const snakeboard_real front_side_C0_1 = t11;
+        const snakeboard_real front_side_C0_3 = (c2*p_sw*up0_z) + t12;
+        const snakeboard_real front_side_C0_4 = t14 + (up0_z*(-p_l + (s2*p_sw)));
+        const snakeboard_real front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t15;
+        const snakeboard_real front_side_C0_7 = -b2_upx*p_sw;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t13;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        const snakeboard_real back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const snakeboard_real back_skate_C1_0 = -back_skate_latny*s3;
+        const snakeboard_real back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const snakeboard_real back_skate_C1_1 = back_skate_latny*c3;
+        const snakeboard_real back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const snakeboard_real back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const snakeboard_real back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t13;
+        const snakeboard_real back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const snakeboard_real back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const snakeboard_real back_skate_C1_5 = b3_J1_5*back_skate_latny;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+        const snakeboard_real lu_inv0 = (1.0/up0_z);
+        const snakeboard_real lu_L1_0 = back_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
-        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
-        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
-        const real_t t16 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t16;
-        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
-        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
-        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
-        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
-        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
-        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
-        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
-        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
-        const real_t lu_L4_0 = t16;
-        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
-        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
-        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
-        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+        const snakeboard_real lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+        const snakeboard_real lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+        const snakeboard_real lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
+        const snakeboard_real t16 = lu_inv0*up0_z;
+        const snakeboard_real lu_L2_0 = t16;
+        const snakeboard_real lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+        const snakeboard_real lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+        const snakeboard_real lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+        const snakeboard_real lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
+        const snakeboard_real lu_L3_0 = front_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+        const snakeboard_real lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+        const snakeboard_real lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+        const snakeboard_real lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
+        const snakeboard_real lu_L4_0 = t16;
+        const snakeboard_real lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+        const snakeboard_real lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+        const snakeboard_real lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+        const snakeboard_real lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
+        const snakeboard_real lu_inv1 = (1.0/lu_a1_1_0);
+        const snakeboard_real lu_L2_1 = lu_a2_1_0*lu_inv1;
+        const snakeboard_real lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
-        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
-        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
-        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
-        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
-        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
-        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
-        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
-        const real_t lu_inv2 = (1.0/lu_a2_2_1);
-        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+        const snakeboard_real lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+        const snakeboard_real lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
+        const snakeboard_real lu_L3_1 = lu_a3_1_0*lu_inv1;
+        const snakeboard_real lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+        const snakeboard_real lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+        const snakeboard_real lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
+        const snakeboard_real lu_L4_1 = lu_a4_1_0*lu_inv1;
+        const snakeboard_real lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+        const snakeboard_real lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+        const snakeboard_real lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
+        const snakeboard_real lu_inv2 = (1.0/lu_a2_2_1);
+        const snakeboard_real lu_L3_2 = lu_a3_2_1*lu_inv2;
+        const snakeboard_real lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
-        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
-        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+        const snakeboard_real lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
+        const snakeboard_real lu_L4_2 = lu_a4_2_1*lu_inv2;
+        const snakeboard_real lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+        const snakeboard_real lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
+        const snakeboard_real lu_inv3 = (1.0/lu_a3_3_2);
+        const snakeboard_real lu_L4_3 = lu_a4_3_2*lu_inv3;
+        const snakeboard_real lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const snakeboard_real lu_inv4 = (1.0/lu_a4_4_3);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
-        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
-        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
-        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
-        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
-        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
-        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
-        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+        const snakeboard_real H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+        const snakeboard_real H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+        const snakeboard_real H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+        const snakeboard_real H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
+        const snakeboard_real H0_z4 = H0_y4*lu_inv4;
+        const snakeboard_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+        const snakeboard_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+        const snakeboard_real H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+        const snakeboard_real H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
+        const snakeboard_real H2_z4 = -front_side_C0_7*lu_inv4;
+        const snakeboard_real H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+        const snakeboard_real H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+        const snakeboard_real H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+        const snakeboard_real H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z2*c0_1_hz) + pc_10;
-        const real_t MH0_2 = H2_z2*c0_1_hz;
-        const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
-        const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
-        const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
-        const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
-        const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
-        const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
-        const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
-        const real_t MH6_2 = H2_z3*p_Jr;
-        const real_t t17 = H2_z3*p_Jw;
-        const real_t MH7_2 = p_Jw + t17;
+        const snakeboard_real MH0_0 = (H0_z2*c0_1_hz) + pc_10;
+        const snakeboard_real MH0_2 = H2_z2*c0_1_hz;
+        const snakeboard_real MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+        const snakeboard_real MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+        const snakeboard_real MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+        const snakeboard_real MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+        const snakeboard_real MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+        const snakeboard_real MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+        const snakeboard_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+        const snakeboard_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+        const snakeboard_real MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+        const snakeboard_real MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
+        const snakeboard_real MH6_2 = H2_z3*p_Jr;
+        const snakeboard_real t17 = H2_z3*p_Jw;
+        const snakeboard_real MH7_2 = p_Jw + t17;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
+        const snakeboard_real Mr0_0 = (H0_z0*MH2_0) + (H0_z1*MH1_0) + (H0_z2*MH4_0) + (H0_z3*MH5_0) + (H0_z4*MH3_0) + MH0_0;
         if (!((Mr0_0) > 0.0)) { st_ = SNAKEBOARD_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = H0_z3*p_Jr;
-        const real_t Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
-        const real_t Mr0_3 = H0_z3*p_Jw;
-        const real_t Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
-        const real_t Mr2_3 = t17;
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_2;
-        const real_t out3_ = Mr0_3;
-        const real_t out4_ = Mr0_1;
-        const real_t out5_ = p_Jr;
-        const real_t out6_ = MH6_2;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = Mr0_2;
-        const real_t out9_ = MH6_2;
-        const real_t out10_ = Mr2_2;
-        const real_t out11_ = Mr2_3;
-        const real_t out12_ = Mr0_3;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = Mr2_3;
-        const real_t out15_ = p_Jw;
+        const snakeboard_real Mr0_1 = H0_z3*p_Jr;
+        const snakeboard_real Mr0_2 = (H0_z0*MH2_2) + (H0_z1*MH1_2) + (H0_z2*MH4_2) + (H0_z3*MH5_2) + (H0_z4*MH3_2) + MH0_2;
+        const snakeboard_real Mr0_3 = H0_z3*p_Jw;
+        const snakeboard_real Mr2_2 = (H2_z0*MH2_2) + (H2_z1*MH1_2) + (H2_z2*MH4_2) + (H2_z3*MH5_2) + (H2_z4*MH3_2) + MH7_2;
+        const snakeboard_real Mr2_3 = t17;
+        const snakeboard_real out0_ = Mr0_0;
+        const snakeboard_real out1_ = Mr0_1;
+        const snakeboard_real out2_ = Mr0_2;
+        const snakeboard_real out3_ = Mr0_3;
+        const snakeboard_real out4_ = Mr0_1;
+        const snakeboard_real out5_ = p_Jr;
+        const snakeboard_real out6_ = MH6_2;
+        const snakeboard_real out7_ = 0.0;
+        const snakeboard_real out8_ = Mr0_2;
+        const snakeboard_real out9_ = MH6_2;
+        const snakeboard_real out10_ = Mr2_2;
+        const snakeboard_real out11_ = Mr2_3;
+        const snakeboard_real out12_ = Mr0_3;
+        const snakeboard_real out13_ = 0.0;
+        const snakeboard_real out14_ = Mr2_3;
+        const snakeboard_real out15_ = p_Jw;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_)));
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
@@ -2810,367 +2808,367 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 814 before CSE, 671 after. */
-int snakeboard_bias(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t f[SNAKEBOARD_NV])
+int snakeboard_bias(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real f[SNAKEBOARD_NV])
 {
-    const real_t x_quat_w = x[SNAKEBOARD_X_QUAT_W];
-    const real_t x_quat_x = x[SNAKEBOARD_X_QUAT_X];
-    const real_t x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
-    const real_t x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
-    const real_t x_phif = x[SNAKEBOARD_X_PHIF];
-    const real_t x_phib = x[SNAKEBOARD_X_PHIB];
-    const real_t x_V0x = x[SNAKEBOARD_X_V0X];
-    const real_t x_psidot = x[SNAKEBOARD_X_PSIDOT];
-    const real_t x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
-    const real_t x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
-    const real_t x_V0y = x[SNAKEBOARD_X_V0Y];
-    const real_t x_V0z = x[SNAKEBOARD_X_V0Z];
-    const real_t x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
-    const real_t x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
-    const real_t x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
-    const real_t p_l = pw[SNAKEBOARD_PW_P_L];
-    const real_t p_hb = pw[SNAKEBOARD_PW_P_HB];
-    const real_t p_Jr = pw[SNAKEBOARD_PW_P_JR];
-    const real_t p_mw = pw[SNAKEBOARD_PW_P_MW];
-    const real_t p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
-    const real_t p_Jw = pw[SNAKEBOARD_PW_P_JW];
-    const real_t p_sw = pw[SNAKEBOARD_PW_P_SW];
-    const real_t p_kw = pw[SNAKEBOARD_PW_P_KW];
-    const real_t b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
-    const real_t b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
-    const real_t b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
-    const real_t b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
-    const real_t c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
-    const real_t c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
-    const real_t c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
-    const real_t c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
-    const real_t lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
-    const real_t lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
-    const real_t lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
-    const real_t lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
-    const real_t lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
-    const real_t pc = pw[SNAKEBOARD_PW_PC];
-    const real_t pc_0 = pw[SNAKEBOARD_PW_PC_0];
-    const real_t pc_1 = pw[SNAKEBOARD_PW_PC_1];
-    const real_t pc_2 = pw[SNAKEBOARD_PW_PC_2];
-    const real_t pc_3 = pw[SNAKEBOARD_PW_PC_3];
-    const real_t pc_4 = pw[SNAKEBOARD_PW_PC_4];
-    const real_t pc_5 = pw[SNAKEBOARD_PW_PC_5];
-    const real_t pc_6 = pw[SNAKEBOARD_PW_PC_6];
-    const real_t pc_7 = pw[SNAKEBOARD_PW_PC_7];
-    const real_t pc_8 = pw[SNAKEBOARD_PW_PC_8];
-    const real_t pc_9 = pw[SNAKEBOARD_PW_PC_9];
-    const real_t pc_10 = pw[SNAKEBOARD_PW_PC_10];
-    const real_t pc_11 = pw[SNAKEBOARD_PW_PC_11];
-    const real_t pc_12 = pw[SNAKEBOARD_PW_PC_12];
-    const real_t pc_13 = pw[SNAKEBOARD_PW_PC_13];
-    const real_t pc_14 = pw[SNAKEBOARD_PW_PC_14];
-    const real_t pc_15 = pw[SNAKEBOARD_PW_PC_15];
+    const snakeboard_real x_quat_w = x[SNAKEBOARD_X_QUAT_W];
+    const snakeboard_real x_quat_x = x[SNAKEBOARD_X_QUAT_X];
+    const snakeboard_real x_quat_y = x[SNAKEBOARD_X_QUAT_Y];
+    const snakeboard_real x_quat_z = x[SNAKEBOARD_X_QUAT_Z];
+    const snakeboard_real x_phif = x[SNAKEBOARD_X_PHIF];
+    const snakeboard_real x_phib = x[SNAKEBOARD_X_PHIB];
+    const snakeboard_real x_V0x = x[SNAKEBOARD_X_V0X];
+    const snakeboard_real x_psidot = x[SNAKEBOARD_X_PSIDOT];
+    const snakeboard_real x_phifdot = x[SNAKEBOARD_X_PHIFDOT];
+    const snakeboard_real x_phibdot = x[SNAKEBOARD_X_PHIBDOT];
+    const snakeboard_real x_V0y = x[SNAKEBOARD_X_V0Y];
+    const snakeboard_real x_V0z = x[SNAKEBOARD_X_V0Z];
+    const snakeboard_real x_Omega0x = x[SNAKEBOARD_X_OMEGA0X];
+    const snakeboard_real x_Omega0y = x[SNAKEBOARD_X_OMEGA0Y];
+    const snakeboard_real x_Omega0z = x[SNAKEBOARD_X_OMEGA0Z];
+    const snakeboard_real p_l = pw[SNAKEBOARD_PW_P_L];
+    const snakeboard_real p_hb = pw[SNAKEBOARD_PW_P_HB];
+    const snakeboard_real p_Jr = pw[SNAKEBOARD_PW_P_JR];
+    const snakeboard_real p_mw = pw[SNAKEBOARD_PW_P_MW];
+    const snakeboard_real p_Jwd = pw[SNAKEBOARD_PW_P_JWD];
+    const snakeboard_real p_Jw = pw[SNAKEBOARD_PW_P_JW];
+    const snakeboard_real p_sw = pw[SNAKEBOARD_PW_P_SW];
+    const snakeboard_real p_kw = pw[SNAKEBOARD_PW_P_KW];
+    const snakeboard_real b1_hz = pw[SNAKEBOARD_PW_B1_HZ];
+    const snakeboard_real b1_I00 = pw[SNAKEBOARD_PW_B1_I00];
+    const snakeboard_real b1_I11 = pw[SNAKEBOARD_PW_B1_I11];
+    const snakeboard_real b0_1_I22 = pw[SNAKEBOARD_PW_B0_1_I22];
+    const snakeboard_real c0_2_hx = pw[SNAKEBOARD_PW_C0_2_HX];
+    const snakeboard_real c0_2_I02 = pw[SNAKEBOARD_PW_C0_2_I02];
+    const snakeboard_real c0_1_hz = pw[SNAKEBOARD_PW_C0_1_HZ];
+    const snakeboard_real c0_1_I22 = pw[SNAKEBOARD_PW_C0_1_I22];
+    const snakeboard_real lu_row0 = pw[SNAKEBOARD_PW_LU_ROW0];
+    const snakeboard_real lu_row1 = pw[SNAKEBOARD_PW_LU_ROW1];
+    const snakeboard_real lu_row2 = pw[SNAKEBOARD_PW_LU_ROW2];
+    const snakeboard_real lu_row3 = pw[SNAKEBOARD_PW_LU_ROW3];
+    const snakeboard_real lu_row4 = pw[SNAKEBOARD_PW_LU_ROW4];
+    const snakeboard_real pc = pw[SNAKEBOARD_PW_PC];
+    const snakeboard_real pc_0 = pw[SNAKEBOARD_PW_PC_0];
+    const snakeboard_real pc_1 = pw[SNAKEBOARD_PW_PC_1];
+    const snakeboard_real pc_2 = pw[SNAKEBOARD_PW_PC_2];
+    const snakeboard_real pc_3 = pw[SNAKEBOARD_PW_PC_3];
+    const snakeboard_real pc_4 = pw[SNAKEBOARD_PW_PC_4];
+    const snakeboard_real pc_5 = pw[SNAKEBOARD_PW_PC_5];
+    const snakeboard_real pc_6 = pw[SNAKEBOARD_PW_PC_6];
+    const snakeboard_real pc_7 = pw[SNAKEBOARD_PW_PC_7];
+    const snakeboard_real pc_8 = pw[SNAKEBOARD_PW_PC_8];
+    const snakeboard_real pc_9 = pw[SNAKEBOARD_PW_PC_9];
+    const snakeboard_real pc_10 = pw[SNAKEBOARD_PW_PC_10];
+    const snakeboard_real pc_11 = pw[SNAKEBOARD_PW_PC_11];
+    const snakeboard_real pc_12 = pw[SNAKEBOARD_PW_PC_12];
+    const snakeboard_real pc_13 = pw[SNAKEBOARD_PW_PC_13];
+    const snakeboard_real pc_14 = pw[SNAKEBOARD_PW_PC_14];
+    const snakeboard_real pc_15 = pw[SNAKEBOARD_PW_PC_15];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = SNAKEBOARD_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const snakeboard_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const snakeboard_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const snakeboard_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const snakeboard_real t1 = (x_quat_x*x_quat_x);
+        const snakeboard_real t2 = (x_quat_y*x_quat_y);
+        const snakeboard_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const snakeboard_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = SNAKEBOARD_ERR_STATE; goto done_; }
         /* joint rotations iR_j(r_j) (eq. 1) */
-        const real_t c2 = SNAKEBOARD_COS(x_phif);
-        const real_t s2 = SNAKEBOARD_SIN(x_phif);
-        const real_t c3 = SNAKEBOARD_COS(x_phib);
-        const real_t s3 = SNAKEBOARD_SIN(x_phib);
-        const real_t t8 = p_hb*s2;
+        const snakeboard_real c2 = SNAKEBOARD_COS(x_phif);
+        const snakeboard_real s2 = SNAKEBOARD_SIN(x_phif);
+        const snakeboard_real c3 = SNAKEBOARD_COS(x_phib);
+        const snakeboard_real s3 = SNAKEBOARD_SIN(x_phib);
+        const snakeboard_real t8 = p_hb*s2;
         /* Jacobians J_j = Ad_{jg_i} J_i + A_j e_j^T (section 6.2) */
-        const real_t b2_J0_3 = t8;
-        const real_t t9 = c2*p_hb;
-        const real_t b2_J1_3 = t9;
-        const real_t b2_J0_4 = -t9;
-        const real_t b2_J1_4 = t8;
-        const real_t b2_J0_5 = p_l*s2;
-        const real_t b2_J1_5 = c2*p_l;
-        const real_t t11 = p_hb*s3;
-        const real_t b3_J0_3 = t11;
-        const real_t t12 = c3*p_hb;
-        const real_t b3_J1_3 = t12;
-        const real_t b3_J0_4 = -t12;
-        const real_t b3_J1_4 = t11;
-        const real_t b3_J0_5 = -p_l*s3;
-        const real_t b3_J1_5 = -c3*p_l;
+        const snakeboard_real b2_J0_3 = t8;
+        const snakeboard_real t9 = c2*p_hb;
+        const snakeboard_real b2_J1_3 = t9;
+        const snakeboard_real b2_J0_4 = -t9;
+        const snakeboard_real b2_J1_4 = t8;
+        const snakeboard_real b2_J0_5 = p_l*s2;
+        const snakeboard_real b2_J1_5 = c2*p_l;
+        const snakeboard_real t11 = p_hb*s3;
+        const snakeboard_real b3_J0_3 = t11;
+        const snakeboard_real t12 = c3*p_hb;
+        const snakeboard_real b3_J1_3 = t12;
+        const snakeboard_real b3_J0_4 = -t12;
+        const snakeboard_real b3_J1_4 = t11;
+        const snakeboard_real b3_J0_5 = -p_l*s3;
+        const snakeboard_real b3_J1_5 = -c3*p_l;
         /* vertical, height and origin of each frame */
-        const real_t b2_upx = (c2*up0_x) + (s2*up0_y);
-        const real_t b2_upy = (c2*up0_y) - (s2*up0_x);
-        const real_t b3_upx = (c3*up0_x) + (s3*up0_y);
-        const real_t b3_upy = (c3*up0_y) - (s3*up0_x);
-        const real_t t25 = p_Jwd*((c3*c3) + (s3*s3));
+        const snakeboard_real b2_upx = (c2*up0_x) + (s2*up0_y);
+        const snakeboard_real b2_upy = (c2*up0_y) - (s2*up0_x);
+        const snakeboard_real b3_upx = (c3*up0_x) + (s3*up0_y);
+        const snakeboard_real b3_upy = (c3*up0_y) - (s3*up0_x);
+        const snakeboard_real t25 = p_Jwd*((c3*c3) + (s3*s3));
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_3_I00 = pc_6 + t25;
-        const real_t c0_3_I11 = pc_7 + t25;
-        const real_t t28 = p_Jwd*((c2*c2) + (s2*s2));
-        const real_t c0_2_I00 = c0_3_I00 + pc_8 + t28;
-        const real_t c0_2_I11 = c0_3_I11 + pc_9 + t28;
-        const real_t c0_1_I00 = b1_I00 + c0_2_I00;
-        const real_t c0_1_I11 = b1_I11 + c0_2_I11;
-        const real_t t31 = (up0_z*up0_z);
+        const snakeboard_real c0_3_I00 = pc_6 + t25;
+        const snakeboard_real c0_3_I11 = pc_7 + t25;
+        const snakeboard_real t28 = p_Jwd*((c2*c2) + (s2*s2));
+        const snakeboard_real c0_2_I00 = c0_3_I00 + pc_8 + t28;
+        const snakeboard_real c0_2_I11 = c0_3_I11 + pc_9 + t28;
+        const snakeboard_real c0_1_I00 = b1_I00 + c0_2_I00;
+        const snakeboard_real c0_1_I11 = b1_I11 + c0_2_I11;
+        const snakeboard_real t31 = (up0_z*up0_z);
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_lat2 = (b2_upy*b2_upy) + t31;
+        const snakeboard_real front_skate_lat2 = (b2_upy*b2_upy) + t31;
         if (!((-SNAKEBOARD_TOL_CONTACT + front_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
+        const snakeboard_real front_skate_k = (1.0/SNAKEBOARD_SQRT(front_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_lat2 = (b3_upy*b3_upy) + t31;
+        const snakeboard_real back_skate_lat2 = (b3_upy*b3_upy) + t31;
         if (!((-SNAKEBOARD_TOL_CONTACT + back_skate_lat2) > 0.0)) { st_ = SNAKEBOARD_ERR_CONTACT; goto done_; }
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row0) + t31) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
+        const snakeboard_real back_skate_k = (1.0/SNAKEBOARD_SQRT(back_skate_lat2));
         /* contact points: the horizontal direction across each blade */
-        const real_t front_skate_latny = front_skate_k*up0_z;
-        const real_t front_skate_latnz = -b2_upy*front_skate_k;
-        const real_t t32 = (b2_upx*c2) - (b2_upy*s2);
+        const snakeboard_real front_skate_latny = front_skate_k*up0_z;
+        const snakeboard_real front_skate_latnz = -b2_upy*front_skate_k;
+        const snakeboard_real t32 = (b2_upx*c2) - (b2_upy*s2);
         /* constraint rows (A, B) of eq. (10) */
-        const real_t front_skate_C0_0 = t32;
-        const real_t front_skate_C1_0 = -front_skate_latny*s2;
-        const real_t t33 = (b2_upx*s2) + (b2_upy*c2);
-        const real_t front_skate_C0_1 = t33;
-        const real_t front_skate_C1_1 = c2*front_skate_latny;
-        const real_t t34 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
-        const real_t front_skate_C0_3 = t34;
-        const real_t front_skate_C1_3 = b2_J1_3*front_skate_latny;
-        const real_t t35 = p_l*up0_z;
-        const real_t t36 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
-        const real_t front_skate_C0_4 = -t35 + t36;
-        const real_t front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
-        const real_t t37 = b2_J1_5*b2_upy;
-        const real_t front_skate_C0_5 = (b2_J0_5*b2_upx) + t37;
-        const real_t front_skate_C1_5 = b2_J1_5*front_skate_latny;
-        const real_t front_side_C0_0 = t32;
-        const real_t front_side_C0_1 = t33;
-        const real_t t38 = p_sw*up0_z;
-        const real_t front_side_C0_3 = (c2*t38) + t34;
-        const real_t front_side_C0_4 = t36 + (up0_z*(-p_l + (s2*p_sw)));
-        const real_t front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t37;
-        const real_t front_side_C0_7 = -b2_upx*p_sw;
+        const snakeboard_real front_skate_C0_0 = t32;
+        const snakeboard_real front_skate_C1_0 = -front_skate_latny*s2;
+        const snakeboard_real t33 = (b2_upx*s2) + (b2_upy*c2);
+        const snakeboard_real front_skate_C0_1 = t33;
+        const snakeboard_real front_skate_C1_1 = c2*front_skate_latny;
+        const snakeboard_real t34 = (b2_J0_3*b2_upx) + (b2_J1_3*b2_upy);
+        const snakeboard_real front_skate_C0_3 = t34;
+        const snakeboard_real front_skate_C1_3 = b2_J1_3*front_skate_latny;
+        const snakeboard_real t35 = p_l*up0_z;
+        const snakeboard_real t36 = (b2_J0_4*b2_upx) + (b2_J1_4*b2_upy);
+        const snakeboard_real front_skate_C0_4 = -t35 + t36;
+        const snakeboard_real front_skate_C1_4 = (b2_J1_4*front_skate_latny) - (front_skate_latnz*p_l);
+        const snakeboard_real t37 = b2_J1_5*b2_upy;
+        const snakeboard_real front_skate_C0_5 = (b2_J0_5*b2_upx) + t37;
+        const snakeboard_real front_skate_C1_5 = b2_J1_5*front_skate_latny;
+        const snakeboard_real front_side_C0_0 = t32;
+        const snakeboard_real front_side_C0_1 = t33;
+        const snakeboard_real t38 = p_sw*up0_z;
+        const snakeboard_real front_side_C0_3 = (c2*t38) + t34;
+        const snakeboard_real front_side_C0_4 = t36 + (up0_z*(-p_l + (s2*p_sw)));
+        const snakeboard_real front_side_C0_5 = (b2_upx*(b2_J0_5 - p_sw)) + t37;
+        const snakeboard_real front_side_C0_7 = -b2_upx*p_sw;
         /* contact points: the horizontal direction across each blade */
-        const real_t back_skate_latny = back_skate_k*up0_z;
-        const real_t back_skate_latnz = -b3_upy*back_skate_k;
+        const snakeboard_real back_skate_latny = back_skate_k*up0_z;
+        const snakeboard_real back_skate_latnz = -b3_upy*back_skate_k;
         /* constraint rows (A, B) of eq. (10) */
-        const real_t back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
-        const real_t back_skate_C1_0 = -back_skate_latny*s3;
-        const real_t back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
-        const real_t back_skate_C1_1 = back_skate_latny*c3;
-        const real_t back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
-        const real_t back_skate_C1_3 = b3_J1_3*back_skate_latny;
-        const real_t back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t35;
-        const real_t back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
-        const real_t back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
-        const real_t back_skate_C1_5 = b3_J1_5*back_skate_latny;
+        const snakeboard_real back_skate_C0_0 = (b3_upx*c3) - (b3_upy*s3);
+        const snakeboard_real back_skate_C1_0 = -back_skate_latny*s3;
+        const snakeboard_real back_skate_C0_1 = (b3_upx*s3) + (b3_upy*c3);
+        const snakeboard_real back_skate_C1_1 = back_skate_latny*c3;
+        const snakeboard_real back_skate_C0_3 = (b3_J0_3*b3_upx) + (b3_J1_3*b3_upy);
+        const snakeboard_real back_skate_C1_3 = b3_J1_3*back_skate_latny;
+        const snakeboard_real back_skate_C0_4 = (b3_J0_4*b3_upx) + (b3_J1_4*b3_upy) + t35;
+        const snakeboard_real back_skate_C1_4 = (b3_J1_4*back_skate_latny) + (back_skate_latnz*p_l);
+        const snakeboard_real back_skate_C0_5 = (b3_J0_5*b3_upx) + (b3_J1_5*b3_upy);
+        const snakeboard_real back_skate_C1_5 = b3_J1_5*back_skate_latny;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_inv0 = (1.0/up0_z);
-        const real_t lu_L1_0 = back_skate_latnz*lu_inv0;
-        const real_t lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
+        const snakeboard_real lu_inv0 = (1.0/up0_z);
+        const snakeboard_real lu_L1_0 = back_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a1_1_0 = back_skate_C1_1 - (front_skate_C0_1*lu_L1_0);
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row1) + (lu_a1_1_0*lu_a1_1_0)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
-        const real_t lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
-        const real_t lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
-        const real_t t39 = lu_inv0*up0_z;
-        const real_t lu_L2_0 = t39;
-        const real_t lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
-        const real_t lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
-        const real_t lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
-        const real_t lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
-        const real_t lu_L3_0 = front_skate_latnz*lu_inv0;
-        const real_t lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
-        const real_t lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
-        const real_t lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
-        const real_t lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
-        const real_t lu_L4_0 = t39;
-        const real_t lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
-        const real_t lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
-        const real_t lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
-        const real_t lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
-        const real_t lu_inv1 = (1.0/lu_a1_1_0);
-        const real_t lu_L2_1 = lu_a2_1_0*lu_inv1;
-        const real_t lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
+        const snakeboard_real lu_a1_2_0 = back_skate_C1_4 - (front_skate_C0_4*lu_L1_0);
+        const snakeboard_real lu_a1_3_0 = back_skate_C1_5 - (front_skate_C0_5*lu_L1_0);
+        const snakeboard_real lu_a1_4_0 = back_skate_C1_3 - (front_skate_C0_3*lu_L1_0);
+        const snakeboard_real t39 = lu_inv0*up0_z;
+        const snakeboard_real lu_L2_0 = t39;
+        const snakeboard_real lu_a2_1_0 = back_skate_C0_1 - (front_skate_C0_1*lu_L2_0);
+        const snakeboard_real lu_a2_2_0 = back_skate_C0_4 - (front_skate_C0_4*lu_L2_0);
+        const snakeboard_real lu_a2_3_0 = back_skate_C0_5 - (front_skate_C0_5*lu_L2_0);
+        const snakeboard_real lu_a2_4_0 = back_skate_C0_3 - (front_skate_C0_3*lu_L2_0);
+        const snakeboard_real lu_L3_0 = front_skate_latnz*lu_inv0;
+        const snakeboard_real lu_a3_1_0 = -(front_skate_C0_1*lu_L3_0) + front_skate_C1_1;
+        const snakeboard_real lu_a3_2_0 = -(front_skate_C0_4*lu_L3_0) + front_skate_C1_4;
+        const snakeboard_real lu_a3_3_0 = -(front_skate_C0_5*lu_L3_0) + front_skate_C1_5;
+        const snakeboard_real lu_a3_4_0 = -(front_skate_C0_3*lu_L3_0) + front_skate_C1_3;
+        const snakeboard_real lu_L4_0 = t39;
+        const snakeboard_real lu_a4_1_0 = front_side_C0_1 - (front_skate_C0_1*lu_L4_0);
+        const snakeboard_real lu_a4_2_0 = front_side_C0_4 - (front_skate_C0_4*lu_L4_0);
+        const snakeboard_real lu_a4_3_0 = front_side_C0_5 - (front_skate_C0_5*lu_L4_0);
+        const snakeboard_real lu_a4_4_0 = front_side_C0_3 - (front_skate_C0_3*lu_L4_0);
+        const snakeboard_real lu_inv1 = (1.0/lu_a1_1_0);
+        const snakeboard_real lu_L2_1 = lu_a2_1_0*lu_inv1;
+        const snakeboard_real lu_a2_2_1 = -(lu_L2_1*lu_a1_2_0) + lu_a2_2_0;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row2) + (lu_a2_2_1*lu_a2_2_1)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
-        const real_t lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
-        const real_t lu_L3_1 = lu_a3_1_0*lu_inv1;
-        const real_t lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
-        const real_t lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
-        const real_t lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
-        const real_t lu_L4_1 = lu_a4_1_0*lu_inv1;
-        const real_t lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
-        const real_t lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
-        const real_t lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
-        const real_t lu_inv2 = (1.0/lu_a2_2_1);
-        const real_t lu_L3_2 = lu_a3_2_1*lu_inv2;
-        const real_t lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
+        const snakeboard_real lu_a2_3_1 = -(lu_L2_1*lu_a1_3_0) + lu_a2_3_0;
+        const snakeboard_real lu_a2_4_1 = -(lu_L2_1*lu_a1_4_0) + lu_a2_4_0;
+        const snakeboard_real lu_L3_1 = lu_a3_1_0*lu_inv1;
+        const snakeboard_real lu_a3_2_1 = -(lu_L3_1*lu_a1_2_0) + lu_a3_2_0;
+        const snakeboard_real lu_a3_3_1 = -(lu_L3_1*lu_a1_3_0) + lu_a3_3_0;
+        const snakeboard_real lu_a3_4_1 = -(lu_L3_1*lu_a1_4_0) + lu_a3_4_0;
+        const snakeboard_real lu_L4_1 = lu_a4_1_0*lu_inv1;
+        const snakeboard_real lu_a4_2_1 = -(lu_L4_1*lu_a1_2_0) + lu_a4_2_0;
+        const snakeboard_real lu_a4_3_1 = -(lu_L4_1*lu_a1_3_0) + lu_a4_3_0;
+        const snakeboard_real lu_a4_4_1 = -(lu_L4_1*lu_a1_4_0) + lu_a4_4_0;
+        const snakeboard_real lu_inv2 = (1.0/lu_a2_2_1);
+        const snakeboard_real lu_L3_2 = lu_a3_2_1*lu_inv2;
+        const snakeboard_real lu_a3_3_2 = -(lu_L3_2*lu_a2_3_1) + lu_a3_3_1;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row3) + (lu_a3_3_2*lu_a3_3_2)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
-        const real_t lu_L4_2 = lu_a4_2_1*lu_inv2;
-        const real_t lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
-        const real_t lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
-        const real_t lu_inv3 = (1.0/lu_a3_3_2);
-        const real_t lu_L4_3 = lu_a4_3_2*lu_inv3;
-        const real_t lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
+        const snakeboard_real lu_a3_4_2 = -(lu_L3_2*lu_a2_4_1) + lu_a3_4_1;
+        const snakeboard_real lu_L4_2 = lu_a4_2_1*lu_inv2;
+        const snakeboard_real lu_a4_3_2 = -(lu_L4_2*lu_a2_3_1) + lu_a4_3_1;
+        const snakeboard_real lu_a4_4_2 = -(lu_L4_2*lu_a2_4_1) + lu_a4_4_1;
+        const snakeboard_real lu_inv3 = (1.0/lu_a3_3_2);
+        const snakeboard_real lu_L4_3 = lu_a4_3_2*lu_inv3;
+        const snakeboard_real lu_a4_4_3 = -(lu_L4_3*lu_a3_4_2) + lu_a4_4_2;
         if (!((-(SNAKEBOARD_TOL_CHART2*lu_row4) + (lu_a4_4_3*lu_a4_4_3)) > 0.0)) { st_ = SNAKEBOARD_ERR_SINGULAR; goto done_; }
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
+        const snakeboard_real lu_inv4 = (1.0/lu_a4_4_3);
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
-        const real_t H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
-        const real_t H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
-        const real_t H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
-        const real_t H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
-        const real_t H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
-        const real_t H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
-        const real_t H2_z4 = -front_side_C0_7*lu_inv4;
-        const real_t H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
-        const real_t H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
-        const real_t H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
-        const real_t H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
-        const real_t t3 = -(x_Omega0y*p_hb) + x_V0x;
-        const real_t t4 = x_Omega0z*p_l;
-        const real_t t5 = (x_Omega0x*p_hb) + x_V0y;
-        const real_t t6 = t4 + t5;
+        const snakeboard_real H0_y1 = -back_skate_C1_0 + (front_skate_C0_0*lu_L1_0);
+        const snakeboard_real H0_y2 = -(H0_y1*lu_L2_1) - back_skate_C0_0 + (front_skate_C0_0*lu_L2_0);
+        const snakeboard_real H0_y3 = -(H0_y1*lu_L3_1) - (H0_y2*lu_L3_2) + (front_skate_C0_0*lu_L3_0) - front_skate_C1_0;
+        const snakeboard_real H0_y4 = -(H0_y1*lu_L4_1) - (H0_y2*lu_L4_2) - (H0_y3*lu_L4_3) - front_side_C0_0 + (front_skate_C0_0*lu_L4_0);
+        const snakeboard_real H0_z4 = H0_y4*lu_inv4;
+        const snakeboard_real H0_z3 = lu_inv3*(H0_y3 - (H0_z4*lu_a3_4_2));
+        const snakeboard_real H0_z2 = lu_inv2*(H0_y2 - (H0_z3*lu_a2_3_1) - (H0_z4*lu_a2_4_1));
+        const snakeboard_real H0_z1 = lu_inv1*(H0_y1 - (H0_z2*lu_a1_2_0) - (H0_z3*lu_a1_3_0) - (H0_z4*lu_a1_4_0));
+        const snakeboard_real H0_z0 = lu_inv0*(-(H0_z1*front_skate_C0_1) - (H0_z2*front_skate_C0_4) - (H0_z3*front_skate_C0_5) - (H0_z4*front_skate_C0_3) - front_skate_C0_0);
+        const snakeboard_real H2_z4 = -front_side_C0_7*lu_inv4;
+        const snakeboard_real H2_z3 = -H2_z4*lu_a3_4_2*lu_inv3;
+        const snakeboard_real H2_z2 = lu_inv2*(-(H2_z3*lu_a2_3_1) - (H2_z4*lu_a2_4_1));
+        const snakeboard_real H2_z1 = lu_inv1*(-(H2_z2*lu_a1_2_0) - (H2_z3*lu_a1_3_0) - (H2_z4*lu_a1_4_0));
+        const snakeboard_real H2_z0 = lu_inv0*(-(H2_z1*front_skate_C0_1) - (H2_z2*front_skate_C0_4) - (H2_z3*front_skate_C0_5) - (H2_z4*front_skate_C0_3));
+        const snakeboard_real t3 = -(x_Omega0y*p_hb) + x_V0x;
+        const snakeboard_real t4 = x_Omega0z*p_l;
+        const snakeboard_real t5 = (x_Omega0x*p_hb) + x_V0y;
+        const snakeboard_real t6 = t4 + t5;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b2_Vpx = (c2*t3) + (s2*t6);
-        const real_t b2_Vpy = (c2*t6) - (s2*t3);
-        const real_t t7 = x_Omega0y*p_l;
-        const real_t b2_Vpz = x_V0z - t7;
-        const real_t b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
-        const real_t b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
-        const real_t b2_Wz = x_Omega0z + x_phifdot;
-        const real_t t10 = -t4 + t5;
-        const real_t b3_Vpx = (c3*t3) + (s3*t10);
-        const real_t b3_Vpy = (c3*t10) - (s3*t3);
-        const real_t b3_Vpz = x_V0z + t7;
-        const real_t b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
-        const real_t b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
-        const real_t b3_Wz = x_Omega0z + x_phibdot;
+        const snakeboard_real b2_Vpx = (c2*t3) + (s2*t6);
+        const snakeboard_real b2_Vpy = (c2*t6) - (s2*t3);
+        const snakeboard_real t7 = x_Omega0y*p_l;
+        const snakeboard_real b2_Vpz = x_V0z - t7;
+        const snakeboard_real b2_Wpx = (x_Omega0x*c2) + (x_Omega0y*s2);
+        const snakeboard_real b2_Wpy = -(x_Omega0x*s2) + (x_Omega0y*c2);
+        const snakeboard_real b2_Wz = x_Omega0z + x_phifdot;
+        const snakeboard_real t10 = -t4 + t5;
+        const snakeboard_real b3_Vpx = (c3*t3) + (s3*t10);
+        const snakeboard_real b3_Vpy = (c3*t10) - (s3*t3);
+        const snakeboard_real b3_Vpz = x_V0z + t7;
+        const snakeboard_real b3_Wpx = (x_Omega0x*c3) + (x_Omega0y*s3);
+        const snakeboard_real b3_Wpy = -(x_Omega0x*s3) + (x_Omega0y*c3);
+        const snakeboard_real b3_Wz = x_Omega0z + x_phibdot;
         /* bias accelerations: Ad_{jg_i} kappa_i + zeta_j (eqs. 4, 5) */
-        const real_t b2_kvx = b2_Vpy*x_phifdot;
-        const real_t b2_kvy = -b2_Vpx*x_phifdot;
-        const real_t b2_kwx = b2_Wpy*x_phifdot;
-        const real_t b2_kwy = -b2_Wpx*x_phifdot;
-        const real_t b3_kvx = b3_Vpy*x_phibdot;
-        const real_t b3_kvy = -b3_Vpx*x_phibdot;
-        const real_t b3_kwx = b3_Wpy*x_phibdot;
-        const real_t b3_kwy = -b3_Wpx*x_phibdot;
-        const real_t t13 = (x_Omega0x*pc) + x_V0y;
-        const real_t t14 = (x_Omega0y*x_V0z) - (x_Omega0z*t13);
+        const snakeboard_real b2_kvx = b2_Vpy*x_phifdot;
+        const snakeboard_real b2_kvy = -b2_Vpx*x_phifdot;
+        const snakeboard_real b2_kwx = b2_Wpy*x_phifdot;
+        const snakeboard_real b2_kwy = -b2_Wpx*x_phifdot;
+        const snakeboard_real b3_kvx = b3_Vpy*x_phibdot;
+        const snakeboard_real b3_kvy = -b3_Vpx*x_phibdot;
+        const snakeboard_real b3_kwx = b3_Wpy*x_phibdot;
+        const snakeboard_real b3_kwy = -b3_Wpx*x_phibdot;
+        const snakeboard_real t13 = (x_Omega0x*pc) + x_V0y;
+        const snakeboard_real t14 = (x_Omega0y*x_V0z) - (x_Omega0z*t13);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_0*t14;
-        const real_t t15 = (x_Omega0y*pc_1) + x_V0x;
-        const real_t t16 = -(x_Omega0x*x_V0z) + (x_Omega0z*t15);
-        const real_t b0_fvy = pc_0*t16;
-        const real_t b0_fvz = pc_0*((x_Omega0x*t13) - (x_Omega0y*t15));
-        const real_t t17 = x_Omega0y*x_Omega0z;
-        const real_t b0_fwx = -(b1_hz*t16) + (t17*(b0_1_I22 + pc_2));
-        const real_t t18 = x_Omega0x*x_Omega0z;
-        const real_t b0_fwy = (b1_hz*t14) + (t18*(-b0_1_I22 + pc_3));
-        const real_t t19 = x_Omega0x*x_Omega0y;
-        const real_t b0_fwz = t19*(pc_4 + pc_5);
-        const real_t t20 = p_Jr*x_psidot;
-        const real_t b1_fwx = x_Omega0y*t20;
-        const real_t b1_fwy = -x_Omega0x*t20;
-        const real_t b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
-        const real_t b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
-        const real_t b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
-        const real_t t21 = b2_Wpy*b2_Wz;
-        const real_t b2_fwx = (p_Jw*t21) + (p_Jwd*(b2_kwx - t21));
-        const real_t t22 = b2_Wpx*b2_Wz;
-        const real_t b2_fwy = -(p_Jw*t22) + (p_Jwd*(b2_kwy + t22));
-        const real_t b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
-        const real_t b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
-        const real_t b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
-        const real_t t23 = b3_Wpy*b3_Wz;
-        const real_t b3_fwx = (p_Jw*t23) + (p_Jwd*(b3_kwx - t23));
-        const real_t t24 = b3_Wpx*b3_Wz;
-        const real_t b3_fwy = -(p_Jw*t24) + (p_Jwd*(b3_kwy + t24));
-        const real_t t26 = (b3_fvx*c3) - (b3_fvy*s3);
+        const snakeboard_real b0_fvx = pc_0*t14;
+        const snakeboard_real t15 = (x_Omega0y*pc_1) + x_V0x;
+        const snakeboard_real t16 = -(x_Omega0x*x_V0z) + (x_Omega0z*t15);
+        const snakeboard_real b0_fvy = pc_0*t16;
+        const snakeboard_real b0_fvz = pc_0*((x_Omega0x*t13) - (x_Omega0y*t15));
+        const snakeboard_real t17 = x_Omega0y*x_Omega0z;
+        const snakeboard_real b0_fwx = -(b1_hz*t16) + (t17*(b0_1_I22 + pc_2));
+        const snakeboard_real t18 = x_Omega0x*x_Omega0z;
+        const snakeboard_real b0_fwy = (b1_hz*t14) + (t18*(-b0_1_I22 + pc_3));
+        const snakeboard_real t19 = x_Omega0x*x_Omega0y;
+        const snakeboard_real b0_fwz = t19*(pc_4 + pc_5);
+        const snakeboard_real t20 = p_Jr*x_psidot;
+        const snakeboard_real b1_fwx = x_Omega0y*t20;
+        const snakeboard_real b1_fwy = -x_Omega0x*t20;
+        const snakeboard_real b2_fvx = p_mw*(-(b2_Vpy*b2_Wz) + (b2_Vpz*b2_Wpy) + b2_kvx);
+        const snakeboard_real b2_fvy = p_mw*((b2_Vpx*b2_Wz) - (b2_Vpz*b2_Wpx) + b2_kvy);
+        const snakeboard_real b2_fvz = p_mw*(-(b2_Vpx*b2_Wpy) + (b2_Vpy*b2_Wpx));
+        const snakeboard_real t21 = b2_Wpy*b2_Wz;
+        const snakeboard_real b2_fwx = (p_Jw*t21) + (p_Jwd*(b2_kwx - t21));
+        const snakeboard_real t22 = b2_Wpx*b2_Wz;
+        const snakeboard_real b2_fwy = -(p_Jw*t22) + (p_Jwd*(b2_kwy + t22));
+        const snakeboard_real b3_fvx = p_mw*(-(b3_Vpy*b3_Wz) + (b3_Vpz*b3_Wpy) + b3_kvx);
+        const snakeboard_real b3_fvy = p_mw*((b3_Vpx*b3_Wz) - (b3_Vpz*b3_Wpx) + b3_kvy);
+        const snakeboard_real b3_fvz = p_mw*(-(b3_Vpx*b3_Wpy) + (b3_Vpy*b3_Wpx));
+        const snakeboard_real t23 = b3_Wpy*b3_Wz;
+        const snakeboard_real b3_fwx = (p_Jw*t23) + (p_Jwd*(b3_kwx - t23));
+        const snakeboard_real t24 = b3_Wpx*b3_Wz;
+        const snakeboard_real b3_fwy = -(p_Jw*t24) + (p_Jwd*(b3_kwy + t24));
+        const snakeboard_real t26 = (b3_fvx*c3) - (b3_fvy*s3);
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_3_fvx = b0_fvx + t26;
-        const real_t t27 = (b3_fvx*s3) + (b3_fvy*c3);
-        const real_t c0_3_fvy = b0_fvy + t27;
-        const real_t c0_3_fvz = b0_fvz + b3_fvz;
-        const real_t c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t27);
-        const real_t c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t26);
-        const real_t c0_3_fwz = b0_fwz - (p_l*t27);
-        const real_t t29 = (b2_fvx*c2) - (b2_fvy*s2);
-        const real_t c0_2_fvx = c0_3_fvx + t29;
-        const real_t t30 = (b2_fvx*s2) + (b2_fvy*c2);
-        const real_t c0_2_fvy = c0_3_fvy + t30;
-        const real_t c0_2_fvz = b2_fvz + c0_3_fvz;
-        const real_t c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t30);
-        const real_t c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t29);
-        const real_t c0_2_fwz = c0_3_fwz + (p_l*t30);
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwy = b1_fwy + c0_2_fwy;
-        const real_t t40 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
-        const real_t t41 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t42 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
-        const real_t t43 = (b2_Vpy*t42) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
+        const snakeboard_real c0_3_fvx = b0_fvx + t26;
+        const snakeboard_real t27 = (b3_fvx*s3) + (b3_fvy*c3);
+        const snakeboard_real c0_3_fvy = b0_fvy + t27;
+        const snakeboard_real c0_3_fvz = b0_fvz + b3_fvz;
+        const snakeboard_real c0_3_fwx = b0_fwx + (b3_fwx*c3) - (b3_fwy*s3) + (p_hb*t27);
+        const snakeboard_real c0_3_fwy = b0_fwy + (b3_fvz*p_l) + (b3_fwx*s3) + (b3_fwy*c3) - (p_hb*t26);
+        const snakeboard_real c0_3_fwz = b0_fwz - (p_l*t27);
+        const snakeboard_real t29 = (b2_fvx*c2) - (b2_fvy*s2);
+        const snakeboard_real c0_2_fvx = c0_3_fvx + t29;
+        const snakeboard_real t30 = (b2_fvx*s2) + (b2_fvy*c2);
+        const snakeboard_real c0_2_fvy = c0_3_fvy + t30;
+        const snakeboard_real c0_2_fvz = b2_fvz + c0_3_fvz;
+        const snakeboard_real c0_2_fwx = (b2_fwx*c2) - (b2_fwy*s2) + c0_3_fwx + (p_hb*t30);
+        const snakeboard_real c0_2_fwy = -(b2_fvz*p_l) + (b2_fwx*s2) + (b2_fwy*c2) + c0_3_fwy - (p_hb*t29);
+        const snakeboard_real c0_2_fwz = c0_3_fwz + (p_l*t30);
+        const snakeboard_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const snakeboard_real c0_1_fwy = b1_fwy + c0_2_fwy;
+        const snakeboard_real t40 = -(b2_Wpy*up0_z) + (b2_Wz*b2_upy);
+        const snakeboard_real t41 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const snakeboard_real t42 = (b2_Wpx*up0_z) - (b2_Wz*b2_upx);
+        const snakeboard_real t43 = (b2_Vpy*t42) + (b2_kvx*b2_upx) + (b2_kvy*b2_upy);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_front_skate_vP0 = (b2_Vpx*t40) + (b2_Vpz*t41) + t43;
-        const real_t t44 = t41*up0_z;
-        const real_t dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t42) + t44);
-        const real_t dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t41);
-        const real_t dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t42);
-        const real_t dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
-        const real_t dt_front_side_vP0 = (b2_kwx*t38) + (t40*(b2_Vpx - (b2_Wz*p_sw))) + (t41*(b2_Vpz + (b2_Wpx*p_sw))) + t43;
-        const real_t t45 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
-        const real_t dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t45) + (b3_Vpz*t41) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
-        const real_t dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t45) + t44);
-        const real_t dt_back_skate_latny = (back_skate_k*t41) + (dt_back_skate_k*up0_z);
-        const real_t dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t45);
-        const real_t dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
+        const snakeboard_real dt_front_skate_vP0 = (b2_Vpx*t40) + (b2_Vpz*t41) + t43;
+        const snakeboard_real t44 = t41*up0_z;
+        const snakeboard_real dt_front_skate_k = -(front_skate_k*front_skate_k*front_skate_k)*((b2_upy*t42) + t44);
+        const snakeboard_real dt_front_skate_latny = (dt_front_skate_k*up0_z) + (front_skate_k*t41);
+        const snakeboard_real dt_front_skate_latnz = -(b2_upy*dt_front_skate_k) - (front_skate_k*t42);
+        const snakeboard_real dt_front_skate_vP1 = (b2_Vpy*dt_front_skate_latny) + (b2_Vpz*dt_front_skate_latnz) + (b2_kvy*front_skate_latny);
+        const snakeboard_real dt_front_side_vP0 = (b2_kwx*t38) + (t40*(b2_Vpx - (b2_Wz*p_sw))) + (t41*(b2_Vpz + (b2_Wpx*p_sw))) + t43;
+        const snakeboard_real t45 = (b3_Wpx*up0_z) - (b3_Wz*b3_upx);
+        const snakeboard_real dt_back_skate_vP0 = (b3_Vpx*(-(b3_Wpy*up0_z) + (b3_Wz*b3_upy))) + (b3_Vpy*t45) + (b3_Vpz*t41) + (b3_kvx*b3_upx) + (b3_kvy*b3_upy);
+        const snakeboard_real dt_back_skate_k = -(back_skate_k*back_skate_k*back_skate_k)*((b3_upy*t45) + t44);
+        const snakeboard_real dt_back_skate_latny = (back_skate_k*t41) + (dt_back_skate_k*up0_z);
+        const snakeboard_real dt_back_skate_latnz = -(b3_upy*dt_back_skate_k) - (back_skate_k*t45);
+        const snakeboard_real dt_back_skate_vP1 = (b3_Vpy*dt_back_skate_latny) + (b3_Vpz*dt_back_skate_latnz) + (b3_kvy*back_skate_latny);
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
-        const real_t Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
-        const real_t Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
-        const real_t Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
-        const real_t Hd_z4 = Hd_y4*lu_inv4;
-        const real_t Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
-        const real_t Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
-        const real_t Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
-        const real_t Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
+        const snakeboard_real Hd_y1 = -dt_back_skate_vP1 + (dt_front_skate_vP0*lu_L1_0);
+        const snakeboard_real Hd_y2 = -(Hd_y1*lu_L2_1) - dt_back_skate_vP0 + (dt_front_skate_vP0*lu_L2_0);
+        const snakeboard_real Hd_y3 = -(Hd_y1*lu_L3_1) - (Hd_y2*lu_L3_2) + (dt_front_skate_vP0*lu_L3_0) - dt_front_skate_vP1;
+        const snakeboard_real Hd_y4 = -(Hd_y1*lu_L4_1) - (Hd_y2*lu_L4_2) - (Hd_y3*lu_L4_3) - dt_front_side_vP0 + (dt_front_skate_vP0*lu_L4_0);
+        const snakeboard_real Hd_z4 = Hd_y4*lu_inv4;
+        const snakeboard_real Hd_z3 = lu_inv3*(Hd_y3 - (Hd_z4*lu_a3_4_2));
+        const snakeboard_real Hd_z2 = lu_inv2*(Hd_y2 - (Hd_z3*lu_a2_3_1) - (Hd_z4*lu_a2_4_1));
+        const snakeboard_real Hd_z1 = lu_inv1*(Hd_y1 - (Hd_z2*lu_a1_2_0) - (Hd_z3*lu_a1_3_0) - (Hd_z4*lu_a1_4_0));
+        const snakeboard_real Hd_z0 = lu_inv0*(-(Hd_z1*front_skate_C0_1) - (Hd_z2*front_skate_C0_4) - (Hd_z3*front_skate_C0_5) - (Hd_z4*front_skate_C0_3) - dt_front_skate_vP0);
         /* M H and F - tau */
-        const real_t MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
-        const real_t MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
-        const real_t MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
-        const real_t MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
-        const real_t MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
-        const real_t MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
-        const real_t MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
-        const real_t MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
-        const real_t g0 = c0_2_fvx + (pc_11*up0_x);
-        const real_t g1 = c0_2_fvy + (pc_11*up0_y);
-        const real_t g2 = c0_2_fvz + (pc_11*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_12*up0_y);
-        const real_t g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
-        const real_t g5 = c0_2_fwz + (pc_15*up0_y);
-        const real_t u0_g7 = p_kw*x_phif;
-        const real_t u0_g8 = p_kw*x_phib;
+        const snakeboard_real MH1_0 = (H0_z1*pc_10) + (H0_z3*c0_2_hx) - (H0_z4*c0_1_hz);
+        const snakeboard_real MH1_2 = (H2_z1*pc_10) + (H2_z3*c0_2_hx) - (H2_z4*c0_1_hz);
+        const snakeboard_real MH2_0 = (H0_z0*pc_10) - (H0_z2*c0_2_hx);
+        const snakeboard_real MH2_2 = (H2_z0*pc_10) - (H2_z2*c0_2_hx);
+        const snakeboard_real MH3_0 = -(H0_z1*c0_1_hz) + (H0_z3*c0_2_I02) + (H0_z4*c0_1_I00);
+        const snakeboard_real MH3_2 = -(H2_z1*c0_1_hz) + (H2_z3*c0_2_I02) + (H2_z4*c0_1_I00);
+        const snakeboard_real MH4_0 = -(H0_z0*c0_2_hx) + (H0_z2*c0_1_I11) + c0_1_hz;
+        const snakeboard_real MH4_2 = -(H2_z0*c0_2_hx) + (H2_z2*c0_1_I11);
+        const snakeboard_real MH5_0 = (H0_z1*c0_2_hx) + (H0_z3*c0_1_I22) + (H0_z4*c0_2_I02);
+        const snakeboard_real MH5_2 = (H2_z1*c0_2_hx) + (H2_z3*c0_1_I22) + (H2_z4*c0_2_I02) + p_Jw;
+        const snakeboard_real g0 = c0_2_fvx + (pc_11*up0_x);
+        const snakeboard_real g1 = c0_2_fvy + (pc_11*up0_y);
+        const snakeboard_real g2 = c0_2_fvz + (pc_11*up0_z);
+        const snakeboard_real g3 = c0_1_fwx + (pc_12*up0_y);
+        const snakeboard_real g4 = c0_1_fwy + (pc_13*up0_x) + (pc_14*up0_z);
+        const snakeboard_real g5 = c0_2_fwz + (pc_15*up0_y);
+        const snakeboard_real u0_g7 = p_kw*x_phif;
+        const snakeboard_real u0_g8 = p_kw*x_phib;
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
-        const real_t u0_fr1 = Hd_z3*p_Jr;
-        const real_t u0_fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + u0_g7;
-        const real_t u0_fr3 = (Hd_z3*p_Jw) + u0_g8;
-        const real_t out0_ = -fr0;
-        const real_t out1_ = -u0_fr1;
-        const real_t out2_ = -u0_fr2;
-        const real_t out3_ = -u0_fr3;
+        const snakeboard_real fr0 = (H0_z0*g2) + (H0_z1*g1) + (H0_z2*g4) + (H0_z3*g5) + (H0_z4*g3) + (Hd_z0*MH2_0) + (Hd_z1*MH1_0) + (Hd_z2*MH4_0) + (Hd_z3*MH5_0) + (Hd_z4*MH3_0) + g0;
+        const snakeboard_real u0_fr1 = Hd_z3*p_Jr;
+        const snakeboard_real u0_fr2 = (H2_z0*g2) + (H2_z1*g1) + (H2_z2*g4) + (H2_z3*g5) + (H2_z4*g3) + (Hd_z0*MH2_2) + (Hd_z1*MH1_2) + (Hd_z2*MH4_2) + (Hd_z3*MH5_2) + (Hd_z4*MH3_2) + u0_g7;
+        const snakeboard_real u0_fr3 = (Hd_z3*p_Jw) + u0_g8;
+        const snakeboard_real out0_ = -fr0;
+        const snakeboard_real out1_ = -u0_fr1;
+        const snakeboard_real out2_ = -u0_fr2;
+        const snakeboard_real out3_ = -u0_fr3;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_);
+        const snakeboard_real sum_ = out0_ + out1_ + (out2_ + out3_);
         if (!((sum_ - sum_) == 0.0)) { st_ = SNAKEBOARD_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -3184,7 +3182,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
-int snakeboard_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int snakeboard_rhs_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *u, int u_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -3202,7 +3200,7 @@ int snakeboard_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, 
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
-int snakeboard_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int snakeboard_residuals_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *holonomic, snakeboard_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -3220,7 +3218,7 @@ int snakeboard_residuals_batch(int n, const real_t *x, int x_stride, const real_
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not SNAKEBOARD_OK. */
-int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int snakeboard_outputs_batch(int n, const snakeboard_real *x, int x_stride, const snakeboard_real *pw, int pw_stride, snakeboard_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -3237,7 +3235,7 @@ int snakeboard_outputs_batch(int n, const real_t *x, int x_stride, const real_t 
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int snakeboard_solve_small(int n, snakeboard_real A[], snakeboard_real b[], snakeboard_real tol)
 {
     int i;
     int j;
@@ -3250,18 +3248,18 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
         if (!(SNAKEBOARD_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                snakeboard_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { snakeboard_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            snakeboard_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        snakeboard_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -3270,19 +3268,19 @@ static int snakeboard_solve_small(int n, real_t A[], real_t b[], real_t tol)
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int snakeboard_cholesky(int n, real_t A[], real_t tol)
+static int snakeboard_cholesky(int n, snakeboard_real A[], snakeboard_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        snakeboard_real d = A[(j * n) + j];
+        const snakeboard_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = SNAKEBOARD_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            snakeboard_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -3291,7 +3289,7 @@ static int snakeboard_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of snakeboard_cholesky. */
-static void snakeboard_cholesky_solve(int n, const real_t L[], real_t b[])
+static void snakeboard_cholesky_solve(int n, const snakeboard_real L[], snakeboard_real b[])
 {
     int i;
     int k;
@@ -3313,19 +3311,19 @@ static void snakeboard_cholesky_solve(int n, const real_t L[], real_t b[])
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
-                 real_t out[SNAKEBOARD_NX], real_t mu[SNAKEBOARD_ND])
+static int snakeboard_unreduced_solve(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                 snakeboard_real out[SNAKEBOARD_NX], snakeboard_real mu[SNAKEBOARD_ND])
 {
-    real_t M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL];
-    real_t g[SNAKEBOARD_NVEL];
-    real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL];
-    real_t cdv[SNAKEBOARD_ND];
-    real_t rates[SNAKEBOARD_NQ];
-    real_t S[SNAKEBOARD_ND * SNAKEBOARD_ND];
-    real_t s[SNAKEBOARD_NVEL + SNAKEBOARD_ND];
-    real_t a0[SNAKEBOARD_NVEL];
-    real_t z[SNAKEBOARD_NVEL];
-    real_t m[SNAKEBOARD_ND];
+    snakeboard_real M[SNAKEBOARD_NVEL * SNAKEBOARD_NVEL];
+    snakeboard_real g[SNAKEBOARD_NVEL];
+    snakeboard_real C[SNAKEBOARD_ND * SNAKEBOARD_NVEL];
+    snakeboard_real cdv[SNAKEBOARD_ND];
+    snakeboard_real rates[SNAKEBOARD_NQ];
+    snakeboard_real S[SNAKEBOARD_ND * SNAKEBOARD_ND];
+    snakeboard_real s[SNAKEBOARD_NVEL + SNAKEBOARD_ND];
+    snakeboard_real a0[SNAKEBOARD_NVEL];
+    snakeboard_real z[SNAKEBOARD_NVEL];
+    snakeboard_real m[SNAKEBOARD_ND];
     int i;
     int j;
     int k;
@@ -3341,7 +3339,7 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < SNAKEBOARD_ND; ++k) {
-        real_t n2 = 0.0;
+        snakeboard_real n2 = 0.0;
         for (j = 0; j < SNAKEBOARD_NVEL; ++j) {
             C[(k * SNAKEBOARD_NVEL) + j] *= s[j];
             n2 += C[(k * SNAKEBOARD_NVEL) + j] * C[(k * SNAKEBOARD_NVEL) + j];
@@ -3357,7 +3355,7 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
         for (j = 0; j < SNAKEBOARD_NVEL; ++j) { z[j] = C[(k * SNAKEBOARD_NVEL) + j]; }
         snakeboard_cholesky_solve(SNAKEBOARD_NVEL, M, z);
         for (i = 0; i < SNAKEBOARD_ND; ++i) {
-            real_t e = 0.0;
+            snakeboard_real e = 0.0;
             for (j = 0; j < SNAKEBOARD_NVEL; ++j) { e += C[(i * SNAKEBOARD_NVEL) + j] * z[j]; }
             S[(i * SNAKEBOARD_ND) + k] = e;
         }
@@ -3386,13 +3384,13 @@ static int snakeboard_unreduced_solve(const real_t x[SNAKEBOARD_NX], const real_
 }
 
 /* xdot (and lambda, unless 0) from snakeboard_unreduced_solve, written only if all are finite. */
-static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
-                 real_t xdot[SNAKEBOARD_NX], real_t lambda[SNAKEBOARD_NLAMBDA])
+static int snakeboard_unreduced(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                 snakeboard_real xdot[SNAKEBOARD_NX], snakeboard_real lambda[SNAKEBOARD_NLAMBDA])
 {
-    real_t out[SNAKEBOARD_NX];
-    real_t mu[SNAKEBOARD_ND];
-    real_t lam[SNAKEBOARD_NLAMBDA];
-    real_t sum = 0.0;
+    snakeboard_real out[SNAKEBOARD_NX];
+    snakeboard_real mu[SNAKEBOARD_ND];
+    snakeboard_real lam[SNAKEBOARD_NLAMBDA];
+    snakeboard_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -3400,7 +3398,7 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
     if (st != SNAKEBOARD_OK) { return st; }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND];
+        snakeboard_real T[SNAKEBOARD_NLAMBDA * SNAKEBOARD_ND];
         st = snakeboard_multiplier_map(x, pw, T);
         if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NLAMBDA; ++i) {
@@ -3422,20 +3420,20 @@ static int snakeboard_unreduced(const real_t x[SNAKEBOARD_NX], const real_t u[SN
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[SNAKEBOARD_NV], const real_t pw[SNAKEBOARD_NPW],
-                   real_t u[SNAKEBOARD_NIN], real_t residual[SNAKEBOARD_NV])
+int snakeboard_inverse_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real nud[SNAKEBOARD_NV], const snakeboard_real pw[SNAKEBOARD_NPW],
+                   snakeboard_real u[SNAKEBOARD_NIN], snakeboard_real residual[SNAKEBOARD_NV])
 {
-    real_t M[SNAKEBOARD_NV * SNAKEBOARD_NV];
-    real_t f[SNAKEBOARD_NV];
-    real_t Bm[SNAKEBOARD_NV * SNAKEBOARD_NIN];      /* B */
-    real_t A[SNAKEBOARD_NV * SNAKEBOARD_NIN];       /* B, then its QR factors */
-    real_t b[SNAKEBOARD_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[SNAKEBOARD_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[SNAKEBOARD_NIN];
+    snakeboard_real M[SNAKEBOARD_NV * SNAKEBOARD_NV];
+    snakeboard_real f[SNAKEBOARD_NV];
+    snakeboard_real Bm[SNAKEBOARD_NV * SNAKEBOARD_NIN];      /* B */
+    snakeboard_real A[SNAKEBOARD_NV * SNAKEBOARD_NIN];       /* B, then its QR factors */
+    snakeboard_real b[SNAKEBOARD_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    snakeboard_real e[SNAKEBOARD_NV];                 /* M nud - f - B u: what the torques leave */
+    snakeboard_real z[SNAKEBOARD_NIN];
     int perm[SNAKEBOARD_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    snakeboard_real want = 0.0;
+    snakeboard_real left = 0.0;
+    snakeboard_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -3449,7 +3447,7 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
     for (i = 0; i < (SNAKEBOARD_NV * SNAKEBOARD_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return SNAKEBOARD_ERR_ARGUMENT; }
     for (i = 0; i < SNAKEBOARD_NV; ++i) {
-        real_t s = -f[i];
+        snakeboard_real s = -f[i];
         for (j = 0; j < SNAKEBOARD_NV; ++j) { s += M[((i * SNAKEBOARD_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -3460,9 +3458,9 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
     for (k = 0; (k < SNAKEBOARD_NV) && (k < SNAKEBOARD_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        snakeboard_real top = -1.0;
         for (j = k; j < SNAKEBOARD_NIN; ++j) {
-            real_t n2 = 0.0;
+            snakeboard_real n2 = 0.0;
             for (i = k; i < SNAKEBOARD_NV; ++i) { n2 += A[(i * SNAKEBOARD_NIN) + j] * A[(i * SNAKEBOARD_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -3473,29 +3471,29 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < SNAKEBOARD_NV; ++i) {
-                const real_t a = A[(i * SNAKEBOARD_NIN) + k];
+                const snakeboard_real a = A[(i * SNAKEBOARD_NIN) + k];
                 A[(i * SNAKEBOARD_NIN) + k] = A[(i * SNAKEBOARD_NIN) + best];
                 A[(i * SNAKEBOARD_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[SNAKEBOARD_NV];
-            const real_t norm = SNAKEBOARD_SQRT(top);
-            const real_t alpha = (A[(k * SNAKEBOARD_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            snakeboard_real v[SNAKEBOARD_NV];
+            const snakeboard_real norm = SNAKEBOARD_SQRT(top);
+            const snakeboard_real alpha = (A[(k * SNAKEBOARD_NIN) + k] >= 0.0) ? -norm : norm;
+            snakeboard_real v2 = 0.0;
             for (i = k; i < SNAKEBOARD_NV; ++i) { v[i] = A[(i * SNAKEBOARD_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < SNAKEBOARD_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < SNAKEBOARD_NIN; ++j) {
-                    real_t s = 0.0;
+                    snakeboard_real s = 0.0;
                     for (i = k; i < SNAKEBOARD_NV; ++i) { s += v[i] * A[(i * SNAKEBOARD_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < SNAKEBOARD_NV; ++i) { A[(i * SNAKEBOARD_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    snakeboard_real s = 0.0;
                     for (i = k; i < SNAKEBOARD_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < SNAKEBOARD_NV; ++i) { b[i] -= s * v[i]; }
@@ -3505,7 +3503,7 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        snakeboard_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * SNAKEBOARD_NIN) + j] * z[j]; }
         z[i] = s / A[(i * SNAKEBOARD_NIN) + i];
     }
@@ -3523,9 +3521,9 @@ int snakeboard_inverse_dynamics(const real_t x[SNAKEBOARD_NX], const real_t nud[
     return (left <= (SNAKEBOARD_TOL_ACTUATION * SNAKEBOARD_TOL_ACTUATION * want)) ? SNAKEBOARD_OK : SNAKEBOARD_UNDERACTUATED;
 }
 
-int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
+int snakeboard_complete(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX])
 {
-    real_t vD[SNAKEBOARD_ND];
+    snakeboard_real vD[SNAKEBOARD_ND];
     int i;
     int st;
     for (i = 0; i < (SNAKEBOARD_NQ + SNAKEBOARD_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -3540,13 +3538,13 @@ int snakeboard_complete(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOAR
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int snakeboard_project_velocity(real_t xw[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW])
+static int snakeboard_project_velocity(snakeboard_real xw[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW])
 {
-    real_t C[SNAKEBOARD_ND * SNAKEBOARD_NVEL];
-    real_t v[SNAKEBOARD_NVEL];
-    real_t y[SNAKEBOARD_ND];
-    real_t A[SNAKEBOARD_ND * SNAKEBOARD_ND];
-    real_t scale = 0.0;
+    snakeboard_real C[SNAKEBOARD_ND * SNAKEBOARD_NVEL];
+    snakeboard_real v[SNAKEBOARD_NVEL];
+    snakeboard_real y[SNAKEBOARD_ND];
+    snakeboard_real A[SNAKEBOARD_ND * SNAKEBOARD_ND];
+    snakeboard_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -3574,7 +3572,7 @@ static int snakeboard_project_velocity(real_t xw[SNAKEBOARD_NX], const real_t pw
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void snakeboard_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void snakeboard_quat_mul(const snakeboard_real a[4], const snakeboard_real b[4], snakeboard_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -3584,26 +3582,26 @@ static void snakeboard_quat_mul(const real_t a[4], const real_t b[4], real_t c[4
 
 /* q <- q (SNAKEBOARD_COS(a/2), SNAKEBOARD_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), SNAKEBOARD_X_QUAT_W to SNAKEBOARD_X_QUAT_Z, which are 0 to 3. */
-static void snakeboard_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void snakeboard_rotate_body(snakeboard_real q[4], const snakeboard_real e[3], snakeboard_real angle)
 {
-    const real_t s = SNAKEBOARD_SIN(0.5 * angle);
-    const real_t b[4] = { SNAKEBOARD_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const snakeboard_real s = SNAKEBOARD_SIN(0.5 * angle);
+    const snakeboard_real b[4] = { SNAKEBOARD_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    snakeboard_real r[4];
     int i;
     snakeboard_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void snakeboard_normalise(real_t x[SNAKEBOARD_NX])
+static void snakeboard_normalise(snakeboard_real x[SNAKEBOARD_NX])
 {
-    const real_t n2 = (x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W]) + (x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X]) + (x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y]) + (x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z]);
-    const real_t k = 1.0 / SNAKEBOARD_SQRT(n2);
+    const snakeboard_real n2 = (x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W]) + (x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X]) + (x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y]) + (x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z]);
+    const snakeboard_real k = 1.0 / SNAKEBOARD_SQRT(n2);
     x[SNAKEBOARD_X_QUAT_W] *= k; x[SNAKEBOARD_X_QUAT_X] *= k; x[SNAKEBOARD_X_QUAT_Y] *= k; x[SNAKEBOARD_X_QUAT_Z] *= k;
 }
 
-int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
+int snakeboard_project(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX])
 {
-    real_t xw[SNAKEBOARD_NX];     /* the state being projected: x_out is written only on success */
+    snakeboard_real xw[SNAKEBOARD_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -3612,17 +3610,17 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[SNAKEBOARD_X_QUAT_W] * xw[SNAKEBOARD_X_QUAT_W]) + (xw[SNAKEBOARD_X_QUAT_X] * xw[SNAKEBOARD_X_QUAT_X])
+        const snakeboard_real n2 = (xw[SNAKEBOARD_X_QUAT_W] * xw[SNAKEBOARD_X_QUAT_W]) + (xw[SNAKEBOARD_X_QUAT_X] * xw[SNAKEBOARD_X_QUAT_X])
                           + (xw[SNAKEBOARD_X_QUAT_Y] * xw[SNAKEBOARD_X_QUAT_Y]) + (xw[SNAKEBOARD_X_QUAT_Z] * xw[SNAKEBOARD_X_QUAT_Z]);
         if (!(n2 > SNAKEBOARD_TOL_QUAT)) { return SNAKEBOARD_ERR_NONFINITE; }
     }
     snakeboard_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[SNAKEBOARD_NHOL];
-        real_t jac[SNAKEBOARD_NHOL_JAC];
-        real_t A[(SNAKEBOARD_NFREE * SNAKEBOARD_NFREE)];
-        real_t d[SNAKEBOARD_NFREE];
-        real_t worst = 0.0;
+        snakeboard_real hol[SNAKEBOARD_NHOL];
+        snakeboard_real jac[SNAKEBOARD_NHOL_JAC];
+        snakeboard_real A[(SNAKEBOARD_NFREE * SNAKEBOARD_NFREE)];
+        snakeboard_real d[SNAKEBOARD_NFREE];
+        snakeboard_real worst = 0.0;
         int j;
         int k;
         int st = snakeboard_holonomic_jacobian(xw, pw, hol, jac);
@@ -3650,19 +3648,19 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
         xw[SNAKEBOARD_X_POS_Y] += d[0] * 0.0;
         xw[SNAKEBOARD_X_POS_Z] += d[0] * 1.0;
         {
-            static const real_t axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
+            static const snakeboard_real axis[3] = { 0.0, 1.0, 0.0 };  /* pitch */
             snakeboard_rotate_body(xw, axis, d[1]);
             snakeboard_normalise(xw);
         }
         {
-            static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
+            static const snakeboard_real axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
             snakeboard_rotate_body(xw, axis, d[2]);
             snakeboard_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[SNAKEBOARD_NHOL];
-        real_t vel[SNAKEBOARD_NLAMBDA];
+        snakeboard_real hol[SNAKEBOARD_NHOL];
+        snakeboard_real vel[SNAKEBOARD_NLAMBDA];
         int st = snakeboard_residuals(xw, pw, hol, vel);
         if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < SNAKEBOARD_NHOL; ++i) {
@@ -3672,7 +3670,7 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[SNAKEBOARD_ND];
+        snakeboard_real vD[SNAKEBOARD_ND];
         int st = snakeboard_velocity_completion(xw, pw, vD, NULL);
         if (st == SNAKEBOARD_OK) {
             for (i = 0; i < SNAKEBOARD_ND; ++i) { xw[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
@@ -3687,21 +3685,21 @@ int snakeboard_project(const real_t x[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD
     return SNAKEBOARD_OK;
 }
 
-int snakeboard_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int snakeboard_quat_from_attitude(const snakeboard_real attitude[3], snakeboard_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = SNAKEBOARD_COS(0.5 * attitude[0]);
-    const real_t sy = SNAKEBOARD_SIN(0.5 * attitude[0]);
-    const real_t cr = SNAKEBOARD_COS(0.5 * attitude[1]);
-    const real_t sr = SNAKEBOARD_SIN(0.5 * attitude[1]);
-    const real_t cp = SNAKEBOARD_COS(0.5 * attitude[2]);
-    const real_t sp = SNAKEBOARD_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const snakeboard_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const snakeboard_real cy = SNAKEBOARD_COS(0.5 * attitude[0]);
+    const snakeboard_real sy = SNAKEBOARD_SIN(0.5 * attitude[0]);
+    const snakeboard_real cr = SNAKEBOARD_COS(0.5 * attitude[1]);
+    const snakeboard_real sr = SNAKEBOARD_SIN(0.5 * attitude[1]);
+    const snakeboard_real cp = SNAKEBOARD_COS(0.5 * attitude[2]);
+    const snakeboard_real sp = SNAKEBOARD_SIN(0.5 * attitude[2]);
+    const snakeboard_real qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const snakeboard_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const snakeboard_real qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    snakeboard_real a[4];
+    snakeboard_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -3714,20 +3712,20 @@ int snakeboard_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return SNAKEBOARD_OK;
 }
 
-int snakeboard_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int snakeboard_attitude_from_quat(const snakeboard_real q[4], snakeboard_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const snakeboard_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const snakeboard_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 },
         { 0.0, -0.0, -1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    snakeboard_real r[4];
+    snakeboard_real R[3][3];
+    snakeboard_real RB[3][3];
+    snakeboard_real M[3][3];
+    snakeboard_real n2;
+    snakeboard_real s;
     int i;
     int j;
     int k;
@@ -3763,7 +3761,7 @@ int snakeboard_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return SNAKEBOARD_OK;
 }
 
-void snakeboard_initial_defaults(real_t init[SNAKEBOARD_NINIT])
+void snakeboard_initial_defaults(snakeboard_real init[SNAKEBOARD_NINIT])
 {
     init[SNAKEBOARD_INIT_X] = 0.0;
     init[SNAKEBOARD_INIT_Y] = 0.0;
@@ -3779,9 +3777,9 @@ void snakeboard_initial_defaults(real_t init[SNAKEBOARD_NINIT])
     init[SNAKEBOARD_INIT_PHIBDOT] = 0.0;
 }
 
-int snakeboard_initial_state(const real_t init[SNAKEBOARD_NINIT], const real_t pw[SNAKEBOARD_NPW], real_t x_out[SNAKEBOARD_NX])
+int snakeboard_initial_state(const snakeboard_real init[SNAKEBOARD_NINIT], const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real x_out[SNAKEBOARD_NX])
 {
-    real_t x[SNAKEBOARD_NX];
+    snakeboard_real x[SNAKEBOARD_NX];
     int i;
     int st;
     for (i = 0; i < SNAKEBOARD_NINIT; ++i) {
@@ -3802,9 +3800,9 @@ int snakeboard_initial_state(const real_t init[SNAKEBOARD_NINIT], const real_t p
     x[SNAKEBOARD_X_PHIBDOT] = init[SNAKEBOARD_INIT_PHIBDOT];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[SNAKEBOARD_NHOL];
-        real_t vel[SNAKEBOARD_NLAMBDA];
-        real_t mean = 0.0;
+        snakeboard_real hol[SNAKEBOARD_NHOL];
+        snakeboard_real vel[SNAKEBOARD_NLAMBDA];
+        snakeboard_real mean = 0.0;
         st = snakeboard_residuals(x, pw, hol, vel);
         if (st != SNAKEBOARD_OK) { return st; }
         for (i = 0; i < 4; ++i) { mean += hol[i]; }
@@ -3825,23 +3823,23 @@ int snakeboard_initial_state(const real_t init[SNAKEBOARD_NINIT], const real_t p
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void snakeboard_stage(real_t xt[SNAKEBOARD_NX], const real_t pw[SNAKEBOARD_NPW])
+static void snakeboard_stage(snakeboard_real xt[SNAKEBOARD_NX], const snakeboard_real pw[SNAKEBOARD_NPW])
 {
-    real_t vD[SNAKEBOARD_ND];
+    snakeboard_real vD[SNAKEBOARD_ND];
     int i;
     if (snakeboard_velocity_completion(xt, pw, vD, NULL) == SNAKEBOARD_OK) {
         for (i = 0; i < SNAKEBOARD_ND; ++i) { xt[(SNAKEBOARD_NQ + SNAKEBOARD_NV) + i] = vD[i]; }
     }
 }
 
-int snakeboard_rk4_step(const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
-                real_t h, real_t x_next[SNAKEBOARD_NX])
+int snakeboard_rk4_step(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                snakeboard_real h, snakeboard_real x_next[SNAKEBOARD_NX])
 {
-    real_t k1[SNAKEBOARD_NX];
-    real_t k2[SNAKEBOARD_NX];
-    real_t k3[SNAKEBOARD_NX];
-    real_t k4[SNAKEBOARD_NX];
-    real_t xt[SNAKEBOARD_NX];
+    snakeboard_real k1[SNAKEBOARD_NX];
+    snakeboard_real k2[SNAKEBOARD_NX];
+    snakeboard_real k3[SNAKEBOARD_NX];
+    snakeboard_real k4[SNAKEBOARD_NX];
+    snakeboard_real xt[SNAKEBOARD_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return SNAKEBOARD_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -3871,7 +3869,7 @@ void snakeboard_abm_init(snakeboard_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void snakeboard_abm_push(snakeboard_abm_state *s, const real_t fn[SNAKEBOARD_NX], real_t h, int count)
+static void snakeboard_abm_push(snakeboard_abm_state *s, const snakeboard_real fn[SNAKEBOARD_NX], snakeboard_real h, int count)
 {
     int i;
     int j;
@@ -3883,12 +3881,12 @@ static void snakeboard_abm_push(snakeboard_abm_state *s, const real_t fn[SNAKEBO
     s->count = count;
 }
 
-int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
-                const real_t pw[SNAKEBOARD_NPW], real_t h, real_t x_next[SNAKEBOARD_NX])
+int snakeboard_abm_step(snakeboard_abm_state *s, const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
+                const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, snakeboard_real x_next[SNAKEBOARD_NX])
 {
-    real_t fn[SNAKEBOARD_NX];
-    real_t xt[SNAKEBOARD_NX];
-    real_t fp[SNAKEBOARD_NX];
+    snakeboard_real fn[SNAKEBOARD_NX];
+    snakeboard_real xt[SNAKEBOARD_NX];
+    snakeboard_real fp[SNAKEBOARD_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -3921,8 +3919,8 @@ int snakeboard_abm_step(snakeboard_abm_state *s, const real_t x[SNAKEBOARD_NX], 
     return SNAKEBOARD_OK;
 }
 
-int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN],
-                  const real_t pw[SNAKEBOARD_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int snakeboard_integrate(snakeboard_abm_state *s, const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN],
+                  const snakeboard_real pw[SNAKEBOARD_NPW], snakeboard_real h, int steps, int stepper, snakeboard_real *xs, int *done)
 {
     int i;
     int k;
@@ -3935,8 +3933,8 @@ int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX]
     }
     for (i = 0; i < SNAKEBOARD_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * SNAKEBOARD_NX];
-        real_t *x_next = &xs[((long)k + 1L) * SNAKEBOARD_NX];
+        const snakeboard_real *x = &xs[(long)k * SNAKEBOARD_NX];
+        snakeboard_real *x_next = &xs[((long)k + 1L) * SNAKEBOARD_NX];
         st = stepper ? snakeboard_abm_step(s, x, u, pw, h, x_next) : snakeboard_rk4_step(x, u, pw, h, x_next);
         if (st != SNAKEBOARD_OK) { return st; }
         *done = k + 1;
@@ -3946,74 +3944,74 @@ int snakeboard_integrate(snakeboard_abm_state *s, const real_t x0[SNAKEBOARD_NX]
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t snakeboard_error_norm(const real_t e[SNAKEBOARD_NX], const real_t x[SNAKEBOARD_NX],
-                                      const real_t y[SNAKEBOARD_NX], real_t rtol, real_t atol)
+static snakeboard_real snakeboard_error_norm(const snakeboard_real e[SNAKEBOARD_NX], const snakeboard_real x[SNAKEBOARD_NX],
+                                      const snakeboard_real y[SNAKEBOARD_NX], snakeboard_real rtol, snakeboard_real atol)
 {
-    real_t s = 0.0;
+    snakeboard_real s = 0.0;
     int i;
     for (i = 0; i < SNAKEBOARD_NX; ++i) {
-        const real_t ax = SNAKEBOARD_FABS(x[i]);
-        const real_t ay = SNAKEBOARD_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const snakeboard_real ax = SNAKEBOARD_FABS(x[i]);
+        const snakeboard_real ay = SNAKEBOARD_FABS(y[i]);
+        const snakeboard_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const snakeboard_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return SNAKEBOARD_SQRT(s / (real_t)SNAKEBOARD_NX);
+    return SNAKEBOARD_SQRT(s / (snakeboard_real)SNAKEBOARD_NX);
 }
 
-int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOARD_NIN], const real_t pw[SNAKEBOARD_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int snakeboard_adaptive(const snakeboard_real x0[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                 snakeboard_real t0, snakeboard_real dt_out, int n_out, snakeboard_real rtol, snakeboard_real atol, snakeboard_real *h,
+                 snakeboard_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[SNAKEBOARD_NX];
-    real_t y[SNAKEBOARD_NX];
-    real_t k1[SNAKEBOARD_NX];
-    real_t k2[SNAKEBOARD_NX];
-    real_t k3[SNAKEBOARD_NX];
-    real_t k4[SNAKEBOARD_NX];
-    real_t k5[SNAKEBOARD_NX];
-    real_t k6[SNAKEBOARD_NX];
-    real_t k7[SNAKEBOARD_NX];
-    real_t xt[SNAKEBOARD_NX];
-    real_t r5[SNAKEBOARD_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const snakeboard_real A21 = 0.2;
+    static const snakeboard_real A31 = 0.075;
+    static const snakeboard_real A32 = 0.225;
+    static const snakeboard_real A41 = 0.9777777777777777;
+    static const snakeboard_real A42 = -3.7333333333333334;
+    static const snakeboard_real A43 = 3.5555555555555554;
+    static const snakeboard_real A51 = 2.9525986892242035;
+    static const snakeboard_real A52 = -11.595793324188385;
+    static const snakeboard_real A53 = 9.822892851699436;
+    static const snakeboard_real A54 = -0.2908093278463649;
+    static const snakeboard_real A61 = 2.8462752525252526;
+    static const snakeboard_real A62 = -10.757575757575758;
+    static const snakeboard_real A63 = 8.906422717743473;
+    static const snakeboard_real A64 = 0.2784090909090909;
+    static const snakeboard_real A65 = -0.2735313036020583;
+    static const snakeboard_real B1 = 0.09114583333333333;
+    static const snakeboard_real B3 = 0.44923629829290207;
+    static const snakeboard_real B4 = 0.6510416666666666;
+    static const snakeboard_real B5 = -0.322376179245283;
+    static const snakeboard_real B6 = 0.13095238095238096;
+    static const snakeboard_real E1 = 0.0012326388888888888;
+    static const snakeboard_real E3 = -0.0042527702905061394;
+    static const snakeboard_real E4 = 0.03697916666666667;
+    static const snakeboard_real E5 = -0.05086379716981132;
+    static const snakeboard_real E6 = 0.0419047619047619;
+    static const snakeboard_real E7 = -0.025;
+    static const snakeboard_real D1 = -1.1270175653862835;
+    static const snakeboard_real D3 = 2.675424484351598;
+    static const snakeboard_real D4 = -5.685526961588504;
+    static const snakeboard_real D5 = 3.5219323679207912;
+    static const snakeboard_real D6 = -1.7672812570757455;
+    static const snakeboard_real D7 = 2.382468931778144;
+    snakeboard_real x[SNAKEBOARD_NX];
+    snakeboard_real y[SNAKEBOARD_NX];
+    snakeboard_real k1[SNAKEBOARD_NX];
+    snakeboard_real k2[SNAKEBOARD_NX];
+    snakeboard_real k3[SNAKEBOARD_NX];
+    snakeboard_real k4[SNAKEBOARD_NX];
+    snakeboard_real k5[SNAKEBOARD_NX];
+    snakeboard_real k6[SNAKEBOARD_NX];
+    snakeboard_real k7[SNAKEBOARD_NX];
+    snakeboard_real xt[SNAKEBOARD_NX];
+    snakeboard_real r5[SNAKEBOARD_NX];
+    snakeboard_real t;
+    snakeboard_real hh;
+    snakeboard_real t_end;
     int i;
     int st;
     int next = 1;
@@ -4033,26 +4031,26 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (snakeboard_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        snakeboard_real d0 = 0.0;
+        snakeboard_real d1 = 0.0;
         for (i = 0; i < SNAKEBOARD_NX; ++i) {
-            const real_t sc = atol + (rtol * SNAKEBOARD_FABS(x[i]));
+            const snakeboard_real sc = atol + (rtol * SNAKEBOARD_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * SNAKEBOARD_SQRT(d0 / d1);
+            const snakeboard_real h0 = 0.01 * SNAKEBOARD_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = SNAKEBOARD_TOL_STEP * ((SNAKEBOARD_FABS(t) > 1.0) ? SNAKEBOARD_FABS(t) : 1.0);
+        snakeboard_real err;
+        const snakeboard_real left = t_end - t;
+        const snakeboard_real floor = SNAKEBOARD_TOL_STEP * ((SNAKEBOARD_FABS(t) > 1.0) ? SNAKEBOARD_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -4092,15 +4090,15 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const snakeboard_real t_out = (next == n_out) ? t_end : (t0 + ((snakeboard_real)next * dt_out));
+                snakeboard_real th;
+                snakeboard_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < SNAKEBOARD_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const snakeboard_real d = y[i] - x[i];
+                    const snakeboard_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = snakeboard_project(xt, pw, &xs[(long)next * SNAKEBOARD_NX]);
@@ -4123,7 +4121,7 @@ int snakeboard_adaptive(const real_t x0[SNAKEBOARD_NX], const real_t u[SNAKEBOAR
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * SNAKEBOARD_POW(err, -0.2)) : 5.0;
+            snakeboard_real f = (err > 0.0) ? (0.9 * SNAKEBOARD_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

@@ -8,8 +8,6 @@
 #include <math.h>
 #include <stddef.h>
 
-typedef two_wheeled_robot_real real_t;
-
 /* Math functions and tolerances (double precision). Firmware may supply its own by defining
  * these macros before compiling this file (e.g. -DTWO_WHEELED_ROBOT_SIN=my_sin). */
 #ifndef TWO_WHEELED_ROBOT_ACOS
@@ -54,7 +52,7 @@ typedef two_wheeled_robot_real real_t;
  * all sums of squares), and gcc -O2 keeps every value live across that library call in memory: 12%
  * of the rhs's time. The result is the same, NaN included; errno, hidden state, is never written. */
 #include <emmintrin.h>
-static inline real_t two_wheeled_robot_sqrt(real_t x)
+static inline two_wheeled_robot_real two_wheeled_robot_sqrt(two_wheeled_robot_real x)
 {
     return _mm_cvtsd_f64(_mm_sqrt_sd(_mm_setzero_pd(), _mm_set_sd(x)));
 }
@@ -118,7 +116,7 @@ const char *two_wheeled_robot_status_text(int status)
     return ((status >= 0) && (status < 11)) ? text[status] : "unknown status";
 }
 
-void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
+void two_wheeled_robot_default_parameters(two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP])
 {
     p[TWO_WHEELED_ROBOT_P_MB] = 10.0;
     p[TWO_WHEELED_ROBOT_P_L] = 0.4;
@@ -137,8 +135,8 @@ void two_wheeled_robot_default_parameters(real_t p[TWO_WHEELED_ROBOT_NP])
 static const int two_wheeled_robot_independent_[TWO_WHEELED_ROBOT_NV] = { 4, 6, 7 };
 static const int two_wheeled_robot_dependent_[TWO_WHEELED_ROBOT_ND] = { 0, 1, 2, 3, 5 };
 
-static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
-                 real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA]);
+static int two_wheeled_robot_unreduced(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                 two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA]);
 
 /* what a chart test returns to its wrapper, never to a caller: leave the chart for the constrained system */
 #define TWO_WHEELED_ROBOT_LEAVE_CHART_ (-1)
@@ -146,19 +144,19 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
 /* Parameter workspace: the parameters and every subexpression of them.
  * Implements the parameter-only part of all functions, evaluated once per parameter set.
  * Operations: 123 before CSE, 51 after. */
-int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TWO_WHEELED_ROBOT_NPW])
+int two_wheeled_robot_prepare(const two_wheeled_robot_real p[TWO_WHEELED_ROBOT_NP], two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW])
 {
-    const real_t p_mb = p[TWO_WHEELED_ROBOT_P_MB];
-    const real_t p_l = p[TWO_WHEELED_ROBOT_P_L];
-    const real_t p_Ibx = p[TWO_WHEELED_ROBOT_P_IBX];
-    const real_t p_Iby = p[TWO_WHEELED_ROBOT_P_IBY];
-    const real_t p_Ibz = p[TWO_WHEELED_ROBOT_P_IBZ];
-    const real_t p_d = p[TWO_WHEELED_ROBOT_P_D];
-    const real_t p_r = p[TWO_WHEELED_ROBOT_P_R];
-    const real_t p_mw = p[TWO_WHEELED_ROBOT_P_MW];
-    const real_t p_Iwd = p[TWO_WHEELED_ROBOT_P_IWD];
-    const real_t p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
-    const real_t p_g = p[TWO_WHEELED_ROBOT_P_G];
+    const two_wheeled_robot_real p_mb = p[TWO_WHEELED_ROBOT_P_MB];
+    const two_wheeled_robot_real p_l = p[TWO_WHEELED_ROBOT_P_L];
+    const two_wheeled_robot_real p_Ibx = p[TWO_WHEELED_ROBOT_P_IBX];
+    const two_wheeled_robot_real p_Iby = p[TWO_WHEELED_ROBOT_P_IBY];
+    const two_wheeled_robot_real p_Ibz = p[TWO_WHEELED_ROBOT_P_IBZ];
+    const two_wheeled_robot_real p_d = p[TWO_WHEELED_ROBOT_P_D];
+    const two_wheeled_robot_real p_r = p[TWO_WHEELED_ROBOT_P_R];
+    const two_wheeled_robot_real p_mw = p[TWO_WHEELED_ROBOT_P_MW];
+    const two_wheeled_robot_real p_Iwd = p[TWO_WHEELED_ROBOT_P_IWD];
+    const two_wheeled_robot_real p_Iwa = p[TWO_WHEELED_ROBOT_P_IWA];
+    const two_wheeled_robot_real p_g = p[TWO_WHEELED_ROBOT_P_G];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
@@ -167,77 +165,77 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
         if (!((p_mb) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_Ibx) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         /* body inertias at the frame origins (eq. 7) */
-        const real_t b0_hz = p_l*p_mb;
-        const real_t t0 = (p_l*p_l)*p_mb;
-        const real_t b0_I00 = p_Ibx + t0;
-        const real_t b0_I11 = p_Iby + t0;
-        const real_t t1 = p_d*p_mw;
+        const two_wheeled_robot_real b0_hz = p_l*p_mb;
+        const two_wheeled_robot_real t0 = (p_l*p_l)*p_mb;
+        const two_wheeled_robot_real b0_I00 = p_Ibx + t0;
+        const two_wheeled_robot_real b0_I11 = p_Iby + t0;
+        const two_wheeled_robot_real t1 = p_d*p_mw;
         /* inertias of the bodies with the rotors they carry (eq. 7) */
-        const real_t b0_1_hy = t1;
-        const real_t t2 = p_Iwd + ((p_d*p_d)*p_mw);
-        const real_t t3 = b0_I00 + t2;
-        const real_t b0_1_I00 = t3;
-        const real_t t4 = p_Iwa + b0_I11;
-        const real_t b0_1_I11 = t4;
-        const real_t t5 = p_Ibz + t2;
-        const real_t b0_1_I22 = t5;
-        const real_t t6 = -t1;
-        const real_t b0_2_hy = b0_1_hy + t6;
-        const real_t b0_2_I00 = b0_1_I00 + t2;
-        const real_t b0_2_I11 = p_Iwa + b0_1_I11;
-        const real_t b0_2_I22 = b0_1_I22 + t2;
+        const two_wheeled_robot_real b0_1_hy = t1;
+        const two_wheeled_robot_real t2 = p_Iwd + ((p_d*p_d)*p_mw);
+        const two_wheeled_robot_real t3 = b0_I00 + t2;
+        const two_wheeled_robot_real b0_1_I00 = t3;
+        const two_wheeled_robot_real t4 = p_Iwa + b0_I11;
+        const two_wheeled_robot_real b0_1_I11 = t4;
+        const two_wheeled_robot_real t5 = p_Ibz + t2;
+        const two_wheeled_robot_real b0_1_I22 = t5;
+        const two_wheeled_robot_real t6 = -t1;
+        const two_wheeled_robot_real b0_2_hy = b0_1_hy + t6;
+        const two_wheeled_robot_real b0_2_I00 = b0_1_I00 + t2;
+        const two_wheeled_robot_real b0_2_I11 = p_Iwa + b0_1_I11;
+        const two_wheeled_robot_real b0_2_I22 = b0_1_I22 + t2;
         /* backward recursion: composite inertias M+ (Appendix A) */
-        const real_t c0_2_hy = t6;
-        const real_t c0_2_I00 = t3;
-        const real_t c0_2_I11 = t4;
-        const real_t c0_2_I22 = t5;
-        const real_t c0_1_hy = c0_2_hy + t1;
-        const real_t c0_1_I00 = c0_2_I00 + t2;
-        const real_t c0_1_I11 = p_Iwa + c0_2_I11;
-        const real_t c0_1_I22 = c0_2_I22 + t2;
-        const real_t t7 = 2.0*p_d;
+        const two_wheeled_robot_real c0_2_hy = t6;
+        const two_wheeled_robot_real c0_2_I00 = t3;
+        const two_wheeled_robot_real c0_2_I11 = t4;
+        const two_wheeled_robot_real c0_2_I22 = t5;
+        const two_wheeled_robot_real c0_1_hy = c0_2_hy + t1;
+        const two_wheeled_robot_real c0_1_I00 = c0_2_I00 + t2;
+        const two_wheeled_robot_real c0_1_I11 = p_Iwa + c0_2_I11;
+        const two_wheeled_robot_real c0_1_I22 = c0_2_I22 + t2;
+        const two_wheeled_robot_real t7 = 2.0*p_d;
         /* LU factorisation of the dependent constraint block C_D */
-        const real_t lu_a2_2_1 = t7;
-        const real_t lu_inv2 = (1.0/lu_a2_2_1);
-        const real_t lu_a4_4_3 = t7;
-        const real_t lu_inv4 = (1.0/lu_a4_4_3);
-        const real_t t8 = p_mb + (2.0*p_mw);
-        const real_t t9 = (1.0/t8);
-        const real_t t10 = b0_2_hy*t9;
+        const two_wheeled_robot_real lu_a2_2_1 = t7;
+        const two_wheeled_robot_real lu_inv2 = (1.0/lu_a2_2_1);
+        const two_wheeled_robot_real lu_a4_4_3 = t7;
+        const two_wheeled_robot_real lu_inv4 = (1.0/lu_a4_4_3);
+        const two_wheeled_robot_real t8 = p_mb + (2.0*p_mw);
+        const two_wheeled_robot_real t9 = (1.0/t8);
+        const two_wheeled_robot_real t10 = b0_2_hy*t9;
         /* parameter-only subexpressions */
-        const real_t pc = t10;
-        const real_t t11 = b0_hz*t9;
-        const real_t pc_0 = -t11;
-        const real_t pc_1 = t8;
-        const real_t pc_2 = t11;
-        const real_t pc_3 = -t10;
-        const real_t t12 = (b0_2_hy*b0_2_hy);
-        const real_t pc_4 = b0_2_I22 - (t12*t9);
-        const real_t pc_5 = b0_hz*t10;
-        const real_t t13 = (b0_hz*b0_hz);
-        const real_t pc_6 = b0_2_I11 - (t13*t9);
-        const real_t t14 = (1.0/(t8*t8));
-        const real_t t15 = b0_2_I00 - (t14*t8*(t12 + t13));
-        const real_t pc_7 = t15;
-        const real_t pc_8 = -t15;
-        const real_t pc_9 = p_g*t8;
-        const real_t t16 = c0_1_hy*p_g;
-        const real_t pc_10 = t16;
-        const real_t t17 = b0_hz*p_g;
-        const real_t pc_11 = -t17;
-        const real_t pc_12 = t17;
-        const real_t pc_13 = -t16;
-        const real_t pc_14 = (0.5)*p_Ibz;
-        const real_t pc_15 = (0.5)*p_Iwa;
-        const real_t pc_16 = (0.5)*p_mb;
-        const real_t pc_17 = (0.5)*p_mw;
-        const real_t pc_18 = p_g*p_mw;
-        const real_t t18 = p_Ibx*p_Iby;
+        const two_wheeled_robot_real pc = t10;
+        const two_wheeled_robot_real t11 = b0_hz*t9;
+        const two_wheeled_robot_real pc_0 = -t11;
+        const two_wheeled_robot_real pc_1 = t8;
+        const two_wheeled_robot_real pc_2 = t11;
+        const two_wheeled_robot_real pc_3 = -t10;
+        const two_wheeled_robot_real t12 = (b0_2_hy*b0_2_hy);
+        const two_wheeled_robot_real pc_4 = b0_2_I22 - (t12*t9);
+        const two_wheeled_robot_real pc_5 = b0_hz*t10;
+        const two_wheeled_robot_real t13 = (b0_hz*b0_hz);
+        const two_wheeled_robot_real pc_6 = b0_2_I11 - (t13*t9);
+        const two_wheeled_robot_real t14 = (1.0/(t8*t8));
+        const two_wheeled_robot_real t15 = b0_2_I00 - (t14*t8*(t12 + t13));
+        const two_wheeled_robot_real pc_7 = t15;
+        const two_wheeled_robot_real pc_8 = -t15;
+        const two_wheeled_robot_real pc_9 = p_g*t8;
+        const two_wheeled_robot_real t16 = c0_1_hy*p_g;
+        const two_wheeled_robot_real pc_10 = t16;
+        const two_wheeled_robot_real t17 = b0_hz*p_g;
+        const two_wheeled_robot_real pc_11 = -t17;
+        const two_wheeled_robot_real pc_12 = t17;
+        const two_wheeled_robot_real pc_13 = -t16;
+        const two_wheeled_robot_real pc_14 = (0.5)*p_Ibz;
+        const two_wheeled_robot_real pc_15 = (0.5)*p_Iwa;
+        const two_wheeled_robot_real pc_16 = (0.5)*p_mb;
+        const two_wheeled_robot_real pc_17 = (0.5)*p_mw;
+        const two_wheeled_robot_real pc_18 = p_g*p_mw;
+        const two_wheeled_robot_real t18 = p_Ibx*p_Iby;
         if (!((t18) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_Ibz*t18) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_mw) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_Iwd) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t t19 = (p_Iwd*p_Iwd);
+        const two_wheeled_robot_real t19 = (p_Iwd*p_Iwd);
         if (!((t19) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((p_Iwa*t19) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((TWO_WHEELED_ROBOT_TOL_PARAMETER) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
@@ -254,49 +252,49 @@ int two_wheeled_robot_prepare(const real_t p[TWO_WHEELED_ROBOT_NP], real_t pw[TW
         if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Iwd)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_Iwa)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
         if (!((1000000.0 - TWO_WHEELED_ROBOT_FABS(p_g)) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_PARAMETER; goto done_; }
-        const real_t out0_ = p_mb;  /* mb */
-        const real_t out1_ = p_l;  /* l */
-        const real_t out2_ = p_Ibx;  /* Ibx */
-        const real_t out3_ = p_Iby;  /* Iby */
-        const real_t out4_ = p_Ibz;  /* Ibz */
-        const real_t out5_ = p_d;  /* d */
-        const real_t out6_ = p_r;  /* r */
-        const real_t out7_ = p_mw;  /* mw */
-        const real_t out8_ = p_Iwd;  /* Iwd */
-        const real_t out9_ = p_Iwa;  /* Iwa */
-        const real_t out10_ = p_g;  /* g */
-        const real_t out11_ = b0_hz;  /* b0_hz */
-        const real_t out12_ = b0_I00;  /* b0_I00 */
-        const real_t out13_ = b0_I11;  /* b0_I11 */
-        const real_t out14_ = b0_2_hy;  /* b0_2_hy */
-        const real_t out15_ = c0_1_hy;  /* c0_1_hy */
-        const real_t out16_ = c0_1_I00;  /* c0_1_I00 */
-        const real_t out17_ = c0_1_I11;  /* c0_1_I11 */
-        const real_t out18_ = c0_1_I22;  /* c0_1_I22 */
-        const real_t out19_ = lu_inv2;  /* lu_inv2 */
-        const real_t out20_ = lu_inv4;  /* lu_inv4 */
-        const real_t out21_ = pc;  /* pc */
-        const real_t out22_ = pc_0;  /* pc_0 */
-        const real_t out23_ = pc_1;  /* pc_1 */
-        const real_t out24_ = pc_2;  /* pc_2 */
-        const real_t out25_ = pc_3;  /* pc_3 */
-        const real_t out26_ = pc_4;  /* pc_4 */
-        const real_t out27_ = pc_5;  /* pc_5 */
-        const real_t out28_ = pc_6;  /* pc_6 */
-        const real_t out29_ = pc_7;  /* pc_7 */
-        const real_t out30_ = pc_8;  /* pc_8 */
-        const real_t out31_ = pc_9;  /* pc_9 */
-        const real_t out32_ = pc_10;  /* pc_10 */
-        const real_t out33_ = pc_11;  /* pc_11 */
-        const real_t out34_ = pc_12;  /* pc_12 */
-        const real_t out35_ = pc_13;  /* pc_13 */
-        const real_t out36_ = pc_14;  /* pc_14 */
-        const real_t out37_ = pc_15;  /* pc_15 */
-        const real_t out38_ = pc_16;  /* pc_16 */
-        const real_t out39_ = pc_17;  /* pc_17 */
-        const real_t out40_ = pc_18;  /* pc_18 */
+        const two_wheeled_robot_real out0_ = p_mb;  /* mb */
+        const two_wheeled_robot_real out1_ = p_l;  /* l */
+        const two_wheeled_robot_real out2_ = p_Ibx;  /* Ibx */
+        const two_wheeled_robot_real out3_ = p_Iby;  /* Iby */
+        const two_wheeled_robot_real out4_ = p_Ibz;  /* Ibz */
+        const two_wheeled_robot_real out5_ = p_d;  /* d */
+        const two_wheeled_robot_real out6_ = p_r;  /* r */
+        const two_wheeled_robot_real out7_ = p_mw;  /* mw */
+        const two_wheeled_robot_real out8_ = p_Iwd;  /* Iwd */
+        const two_wheeled_robot_real out9_ = p_Iwa;  /* Iwa */
+        const two_wheeled_robot_real out10_ = p_g;  /* g */
+        const two_wheeled_robot_real out11_ = b0_hz;  /* b0_hz */
+        const two_wheeled_robot_real out12_ = b0_I00;  /* b0_I00 */
+        const two_wheeled_robot_real out13_ = b0_I11;  /* b0_I11 */
+        const two_wheeled_robot_real out14_ = b0_2_hy;  /* b0_2_hy */
+        const two_wheeled_robot_real out15_ = c0_1_hy;  /* c0_1_hy */
+        const two_wheeled_robot_real out16_ = c0_1_I00;  /* c0_1_I00 */
+        const two_wheeled_robot_real out17_ = c0_1_I11;  /* c0_1_I11 */
+        const two_wheeled_robot_real out18_ = c0_1_I22;  /* c0_1_I22 */
+        const two_wheeled_robot_real out19_ = lu_inv2;  /* lu_inv2 */
+        const two_wheeled_robot_real out20_ = lu_inv4;  /* lu_inv4 */
+        const two_wheeled_robot_real out21_ = pc;  /* pc */
+        const two_wheeled_robot_real out22_ = pc_0;  /* pc_0 */
+        const two_wheeled_robot_real out23_ = pc_1;  /* pc_1 */
+        const two_wheeled_robot_real out24_ = pc_2;  /* pc_2 */
+        const two_wheeled_robot_real out25_ = pc_3;  /* pc_3 */
+        const two_wheeled_robot_real out26_ = pc_4;  /* pc_4 */
+        const two_wheeled_robot_real out27_ = pc_5;  /* pc_5 */
+        const two_wheeled_robot_real out28_ = pc_6;  /* pc_6 */
+        const two_wheeled_robot_real out29_ = pc_7;  /* pc_7 */
+        const two_wheeled_robot_real out30_ = pc_8;  /* pc_8 */
+        const two_wheeled_robot_real out31_ = pc_9;  /* pc_9 */
+        const two_wheeled_robot_real out32_ = pc_10;  /* pc_10 */
+        const two_wheeled_robot_real out33_ = pc_11;  /* pc_11 */
+        const two_wheeled_robot_real out34_ = pc_12;  /* pc_12 */
+        const two_wheeled_robot_real out35_ = pc_13;  /* pc_13 */
+        const two_wheeled_robot_real out36_ = pc_14;  /* pc_14 */
+        const two_wheeled_robot_real out37_ = pc_15;  /* pc_15 */
+        const two_wheeled_robot_real out38_ = pc_16;  /* pc_16 */
+        const two_wheeled_robot_real out39_ = pc_17;  /* pc_17 */
+        const two_wheeled_robot_real out40_ = pc_18;  /* pc_18 */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -350,7 +348,7 @@ done_:
 
 /* State derivative xdot = f(x, u, p): reduced dynamics and reconstruction.
  * Implements eqs. (13)-(16) for nu_dot, (14) for the quaternion, position and joint rates: two_wheeled_robot_dynamics, which computes it, leaving out what it does not return. */
-int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX])
+int two_wheeled_robot_rhs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX])
 {
     return two_wheeled_robot_dynamics(x, u, pw, xdot, NULL);
 }
@@ -360,264 +358,264 @@ int two_wheeled_robot_rhs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[T
  * Operations: 624 before CSE, 515 after (467 without lambda).
  * Where the block C_D of the chart nu is near singular (a pivot below TOL_CHART2 of its row), the
  * same accelerations come from the constrained system (9)-(10) itself: two_wheeled_robot_unreduced. */
-static int two_wheeled_robot_dynamics_chart(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
+static int two_wheeled_robot_dynamics_chart(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
-    const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
-    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
-    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
-    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
-    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
-    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
-    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
-    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
-    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
-    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
-    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
-    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
-    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
-    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
-    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
-    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
-    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
-    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
-    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
-    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const two_wheeled_robot_real x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const two_wheeled_robot_real x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const two_wheeled_robot_real x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const two_wheeled_robot_real x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const two_wheeled_robot_real u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
+    const two_wheeled_robot_real u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const two_wheeled_robot_real b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const two_wheeled_robot_real b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const two_wheeled_robot_real c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const two_wheeled_robot_real c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const two_wheeled_robot_real c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const two_wheeled_robot_real c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const two_wheeled_robot_real lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const two_wheeled_robot_real lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const two_wheeled_robot_real pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const two_wheeled_robot_real pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const two_wheeled_robot_real pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const two_wheeled_robot_real pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const two_wheeled_robot_real pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const two_wheeled_robot_real pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const two_wheeled_robot_real pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const two_wheeled_robot_real pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const two_wheeled_robot_real pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const two_wheeled_robot_real pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const two_wheeled_robot_real pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const two_wheeled_robot_real pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const two_wheeled_robot_real pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const two_wheeled_robot_real pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const two_wheeled_robot_real pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const two_wheeled_robot_real t0 = 2.0*x_quat_w;
+        const two_wheeled_robot_real t1 = x_quat_y*t0;
+        const two_wheeled_robot_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const two_wheeled_robot_real up0_x = t2;
+        const two_wheeled_robot_real t3 = x_quat_x*t0;
+        const two_wheeled_robot_real t4 = 2.0*x_quat_z;
+        const two_wheeled_robot_real t5 = (x_quat_y*t4) + t3;
+        const two_wheeled_robot_real up0_y = t5;
+        const two_wheeled_robot_real t6 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t7 = 2.0*t6;
+        const two_wheeled_robot_real t8 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real t9 = (2.0*t8) - 1.0;
+        const two_wheeled_robot_real t10 = -t7 - t9;
+        const two_wheeled_robot_real up0_z = t10;
+        const two_wheeled_robot_real t11 = (x_quat_z*x_quat_z);
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t22 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t22;
+        const two_wheeled_robot_real left_d2 = t22;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t22;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t22;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y2 = -left_Py + right_Py;
-        const real_t H0_y4 = left_Px - right_Px;
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t t23 = -left_Px;
-        const real_t H0_z3 = -(H0_z4*p_d) - t23;
-        const real_t H0_z2 = H0_y2*lu_inv2;
-        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-        const real_t H1_z4 = left_Px*lu_inv4;
-        const real_t H1_z3 = -(H1_z4*p_d) - t23;
-        const real_t H1_z2 = -left_Py*lu_inv2;
-        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-        const real_t H2_z4 = -lu_inv4*right_Px;
-        const real_t H2_z3 = -H2_z4*p_d;
-        const real_t H2_z2 = lu_inv2*right_Py;
-        const real_t H2_z1 = H2_z2*p_d;
-        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        const two_wheeled_robot_real H0_y2 = -left_Py + right_Py;
+        const two_wheeled_robot_real H0_y4 = left_Px - right_Px;
+        const two_wheeled_robot_real H0_z4 = H0_y4*lu_inv4;
+        const two_wheeled_robot_real t23 = -left_Px;
+        const two_wheeled_robot_real H0_z3 = -(H0_z4*p_d) - t23;
+        const two_wheeled_robot_real H0_z2 = H0_y2*lu_inv2;
+        const two_wheeled_robot_real H0_z1 = (H0_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const two_wheeled_robot_real H1_z4 = left_Px*lu_inv4;
+        const two_wheeled_robot_real H1_z3 = -(H1_z4*p_d) - t23;
+        const two_wheeled_robot_real H1_z2 = -left_Py*lu_inv2;
+        const two_wheeled_robot_real H1_z1 = (H1_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const two_wheeled_robot_real H2_z4 = -lu_inv4*right_Px;
+        const two_wheeled_robot_real H2_z3 = -H2_z4*p_d;
+        const two_wheeled_robot_real H2_z2 = lu_inv2*right_Py;
+        const two_wheeled_robot_real H2_z1 = H2_z2*p_d;
+        const two_wheeled_robot_real H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRdot;
-        const real_t t12 = (x_Omega0x*pc) + x_V0z;
-        const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
-        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        const two_wheeled_robot_real b1_Wz = x_Omega0y + x_rLdot;
+        const two_wheeled_robot_real b2_Wz = x_Omega0y + x_rRdot;
+        const two_wheeled_robot_real t12 = (x_Omega0x*pc) + x_V0z;
+        const two_wheeled_robot_real t13 = (x_Omega0x*pc_0) + x_V0y;
+        const two_wheeled_robot_real t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_1*t14;
-        const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-        const real_t b0_fvy = pc_1*t16;
-        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-        const real_t b0_fvz = pc_1*t17;
-        const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-        const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
-        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
-        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
-        const real_t t20 = p_Iwa*x_rLdot;
-        const real_t b1_fwx = -x_Omega0z*t20;
-        const real_t b1_fwy = -x_Omega0x*t20;
-        const real_t t21 = p_Iwa*x_rRdot;
-        const real_t b2_fwx = -x_Omega0z*t21;
-        const real_t b2_fwy = -x_Omega0x*t21;
+        const two_wheeled_robot_real b0_fvx = pc_1*t14;
+        const two_wheeled_robot_real t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const two_wheeled_robot_real t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const two_wheeled_robot_real b0_fvy = pc_1*t16;
+        const two_wheeled_robot_real t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const two_wheeled_robot_real b0_fvz = pc_1*t17;
+        const two_wheeled_robot_real t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const two_wheeled_robot_real t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const two_wheeled_robot_real b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+        const two_wheeled_robot_real b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+        const two_wheeled_robot_real b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
+        const two_wheeled_robot_real t20 = p_Iwa*x_rLdot;
+        const two_wheeled_robot_real b1_fwx = -x_Omega0z*t20;
+        const two_wheeled_robot_real b1_fwy = -x_Omega0x*t20;
+        const two_wheeled_robot_real t21 = p_Iwa*x_rRdot;
+        const two_wheeled_robot_real b2_fwx = -x_Omega0z*t21;
+        const two_wheeled_robot_real b2_fwy = -x_Omega0x*t21;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_2_fwx = b0_fwx + b2_fwx;
-        const real_t c0_2_fwz = b0_fwz - b2_fwy;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t26 = (t24*up0_x) + (t25*up0_z);
+        const two_wheeled_robot_real c0_2_fwx = b0_fwx + b2_fwx;
+        const two_wheeled_robot_real c0_2_fwz = b0_fwz - b2_fwy;
+        const two_wheeled_robot_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const two_wheeled_robot_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const two_wheeled_robot_real t24 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const two_wheeled_robot_real t25 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const two_wheeled_robot_real t26 = (t24*up0_x) + (t25*up0_z);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
-        const real_t dt_left_k = dt_left_inv*p_r;
-        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
-        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
-        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
-        const real_t dt_right_k = dt_right_inv*p_r;
-        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
-        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
-        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        const two_wheeled_robot_real dt_left_inv = -(left_inv*left_inv*left_inv)*t26;
+        const two_wheeled_robot_real dt_left_k = dt_left_inv*p_r;
+        const two_wheeled_robot_real dt_left_Py = (dt_left_k*up0_z) + (left_k*t25);
+        const two_wheeled_robot_real dt_left_vPx = -b1_Wz*dt_left_Py;
+        const two_wheeled_robot_real dt_left_Px = -(dt_left_k*up0_x) - (left_k*t24);
+        const two_wheeled_robot_real dt_left_vPy = b1_Wz*dt_left_Px;
+        const two_wheeled_robot_real dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const two_wheeled_robot_real dt_right_inv = -(right_inv*right_inv*right_inv)*t26;
+        const two_wheeled_robot_real dt_right_k = dt_right_inv*p_r;
+        const two_wheeled_robot_real dt_right_Py = (dt_right_k*up0_z) + (right_k*t25);
+        const two_wheeled_robot_real dt_right_vPx = -b2_Wz*dt_right_Py;
+        const two_wheeled_robot_real dt_right_Px = -(dt_right_k*up0_x) - (right_k*t24);
+        const two_wheeled_robot_real dt_right_vPy = b2_Wz*dt_right_Px;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
-        const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
-        const real_t Hd_z4 = Hd_y4*lu_inv4;
-        const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
-        const real_t Hd_z2 = Hd_y2*lu_inv2;
-        const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
-        const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
+        const two_wheeled_robot_real Hd_y2 = dt_left_vPx - dt_right_vPx;
+        const two_wheeled_robot_real Hd_y4 = dt_left_vPy - dt_right_vPy;
+        const two_wheeled_robot_real Hd_z4 = Hd_y4*lu_inv4;
+        const two_wheeled_robot_real Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
+        const two_wheeled_robot_real Hd_z2 = Hd_y2*lu_inv2;
+        const two_wheeled_robot_real Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+        const two_wheeled_robot_real Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
-        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
-        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
-        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
-        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
-        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
-        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
-        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
-        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
-        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
-        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
-        const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
-        const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
-        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
-        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
-        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
-        const real_t g0 = b0_fvx + (pc_9*up0_x);
-        const real_t g1 = b0_fvy + (pc_9*up0_y);
-        const real_t g2 = b0_fvz + (pc_9*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-        const real_t g4 = b0_fwy + (pc_12*up0_x);
-        const real_t g5 = c0_1_fwz + (pc_13*up0_x);
+        const two_wheeled_robot_real MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const two_wheeled_robot_real MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const two_wheeled_robot_real MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const two_wheeled_robot_real MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const two_wheeled_robot_real MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const two_wheeled_robot_real MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const two_wheeled_robot_real MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const two_wheeled_robot_real MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const two_wheeled_robot_real MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const two_wheeled_robot_real MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const two_wheeled_robot_real MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const two_wheeled_robot_real MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const two_wheeled_robot_real MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+        const two_wheeled_robot_real MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+        const two_wheeled_robot_real MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+        const two_wheeled_robot_real MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const two_wheeled_robot_real MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const two_wheeled_robot_real MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        const two_wheeled_robot_real g0 = b0_fvx + (pc_9*up0_x);
+        const two_wheeled_robot_real g1 = b0_fvy + (pc_9*up0_y);
+        const two_wheeled_robot_real g2 = b0_fvz + (pc_9*up0_z);
+        const two_wheeled_robot_real g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const two_wheeled_robot_real g4 = b0_fwy + (pc_12*up0_x);
+        const two_wheeled_robot_real g5 = c0_1_fwz + (pc_13*up0_x);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+        const two_wheeled_robot_real Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
         if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
-        const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
-        const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
-        const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
-        const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
-        const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
-        const real_t fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
-        const real_t fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
+        const two_wheeled_robot_real Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+        const two_wheeled_robot_real Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+        const two_wheeled_robot_real Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+        const two_wheeled_robot_real Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+        const two_wheeled_robot_real Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+        const two_wheeled_robot_real fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+        const two_wheeled_robot_real fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1) - u_tau_rL;
+        const two_wheeled_robot_real fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2) - u_tau_rR;
         /* reduced dynamics nu_dot = -(H^T M H)^-1 H^T (...) by LDL^T (eq. 13) */
-        const real_t nud_Dinv0 = (1.0/Mr0_0);
-        const real_t nud_L1_0 = Mr0_1*nud_Dinv0;
-        const real_t nud_L2_0 = Mr0_2*nud_Dinv0;
-        const real_t nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
+        const two_wheeled_robot_real nud_Dinv0 = (1.0/Mr0_0);
+        const two_wheeled_robot_real nud_L1_0 = Mr0_1*nud_Dinv0;
+        const two_wheeled_robot_real nud_L2_0 = Mr0_2*nud_Dinv0;
+        const two_wheeled_robot_real nud_D1 = -(Mr0_1*nud_L1_0) + Mr1_1;
         if (!((nud_D1) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv1 = (1.0/nud_D1);
-        const real_t nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
-        const real_t nud_L2_1 = nud_Dinv1*nud_E2_1;
-        const real_t nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
+        const two_wheeled_robot_real nud_Dinv1 = (1.0/nud_D1);
+        const two_wheeled_robot_real nud_E2_1 = -(Mr0_2*nud_L1_0) + Mr1_2;
+        const two_wheeled_robot_real nud_L2_1 = nud_Dinv1*nud_E2_1;
+        const two_wheeled_robot_real nud_D2 = -(Mr0_2*nud_L2_0) + Mr2_2 - (nud_E2_1*nud_L2_1);
         if (!((nud_D2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_LEAVE_CHART_; goto done_; }
-        const real_t nud_Dinv2 = (1.0/nud_D2);
-        const real_t nud_y1 = (fr0*nud_L1_0) - fr1;
-        const real_t nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
-        const real_t nud_x2 = nud_Dinv2*nud_y2;
-        const real_t nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
-        const real_t nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
+        const two_wheeled_robot_real nud_Dinv2 = (1.0/nud_D2);
+        const two_wheeled_robot_real nud_y1 = (fr0*nud_L1_0) - fr1;
+        const two_wheeled_robot_real nud_y2 = (fr0*nud_L2_0) - fr2 - (nud_L2_1*nud_y1);
+        const two_wheeled_robot_real nud_x2 = nud_Dinv2*nud_y2;
+        const two_wheeled_robot_real nud_x1 = (nud_Dinv1*nud_y1) - (nud_L2_1*nud_x2);
+        const two_wheeled_robot_real nud_x0 = -(fr0*nud_Dinv0) - (nud_L1_0*nud_x1) - (nud_L2_0*nud_x2);
         /* dependent accelerations v_D dot = Hdot nu + D nu_dot (eqs. 11, 12) */
-        const real_t aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
-        const real_t aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
-        const real_t aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
-        const real_t aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
-        const real_t aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
+        const two_wheeled_robot_real aD0 = (H0_z1*nud_x0) + (H1_z1*nud_x1) + (H2_z1*nud_x2) + Hd_z1;
+        const two_wheeled_robot_real aD1 = (H0_z0*nud_x0) + (H1_z0*nud_x1) + (H2_z0*nud_x2) + Hd_z0;
+        const two_wheeled_robot_real aD2 = (H0_z3*nud_x0) + (H1_z3*nud_x1) + (H2_z3*nud_x2) + Hd_z3;
+        const two_wheeled_robot_real aD3 = (H0_z4*nud_x0) + (H1_z4*nud_x1) + (H2_z4*nud_x2) + Hd_z4;
+        const two_wheeled_robot_real aD4 = (H0_z2*nud_x0) + (H1_z2*nud_x1) + (H2_z2*nud_x2) + Hd_z2;
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t27 = x_quat_z*t0;
-        const real_t t28 = 2.0*t11;
-        const real_t out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
-        const real_t out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
-        const real_t out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
-        const real_t out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
-        const real_t out4_ = (x_V0x*(-t28 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t27)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
-        const real_t out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t27)) + (x_V0y*(-t28 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
-        const real_t out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
-        const real_t out7_ = x_rLdot;  /* rL */
-        const real_t out8_ = x_rRdot;  /* rR */
-        const real_t out9_ = nud_x0;  /* Omega0y */
-        const real_t out10_ = nud_x1;  /* rLdot */
-        const real_t out11_ = nud_x2;  /* rRdot */
-        const real_t out12_ = aD0;  /* V0x */
-        const real_t out13_ = aD1;  /* V0y */
-        const real_t out14_ = aD2;  /* V0z */
-        const real_t out15_ = aD3;  /* Omega0x */
-        const real_t out16_ = aD4;  /* Omega0z */
+        const two_wheeled_robot_real half_Omega0x = (0.5)*x_Omega0x;
+        const two_wheeled_robot_real half_Omega0y = (0.5)*x_Omega0y;
+        const two_wheeled_robot_real half_Omega0z = (0.5)*x_Omega0z;
+        const two_wheeled_robot_real t27 = x_quat_z*t0;
+        const two_wheeled_robot_real t28 = 2.0*t11;
+        const two_wheeled_robot_real out0_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);  /* quat_w */
+        const two_wheeled_robot_real out1_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);  /* quat_x */
+        const two_wheeled_robot_real out2_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);  /* quat_y */
+        const two_wheeled_robot_real out3_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);  /* quat_z */
+        const two_wheeled_robot_real out4_ = (x_V0x*(-t28 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t27)) + (x_V0z*((x_quat_x*t4) + t1));  /* pos_x */
+        const two_wheeled_robot_real out5_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t27)) + (x_V0y*(-t28 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));  /* pos_y */
+        const two_wheeled_robot_real out6_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);  /* pos_z */
+        const two_wheeled_robot_real out7_ = x_rLdot;  /* rL */
+        const two_wheeled_robot_real out8_ = x_rRdot;  /* rR */
+        const two_wheeled_robot_real out9_ = nud_x0;  /* Omega0y */
+        const two_wheeled_robot_real out10_ = nud_x1;  /* rLdot */
+        const two_wheeled_robot_real out11_ = nud_x2;  /* rRdot */
+        const two_wheeled_robot_real out12_ = aD0;  /* V0x */
+        const two_wheeled_robot_real out13_ = aD1;  /* V0y */
+        const two_wheeled_robot_real out14_ = aD2;  /* V0z */
+        const two_wheeled_robot_real out15_ = aD3;  /* Omega0x */
+        const two_wheeled_robot_real out16_ = aD4;  /* Omega0z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + out16_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         if (lambda != NULL) {     /* the lambda too: from the same statements */
             /* Lagrange multipliers: C_D^T lambda = (M a + F - tau)_D (eq. 9) */
-            const real_t res0 = (aD0*pc_1) - (aD4*c0_1_hy) + b0_fvx + (b0_hz*nud_x0) + (pc_9*up0_x);
-            const real_t res1 = (aD1*pc_1) - (aD3*b0_hz) + b0_fvy + (pc_9*up0_y);
-            const real_t res2 = (aD2*pc_1) + (aD3*c0_1_hy) + b0_fvz + (pc_9*up0_z);
-            const real_t res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-            const real_t res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + c0_1_fwz + (pc_13*up0_x);
-            const real_t lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
-            const real_t lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
-            const real_t lam_u3 = -lam_w4 - res2;
-            const real_t lam_u1 = -lam_w2 + res0;
-            const real_t out17_ = lam_u1;  /* lambda1 */
-            const real_t out18_ = res1;  /* lambda2 */
-            const real_t out19_ = -lam_u3;  /* lambda3 */
-            const real_t out20_ = lam_w2;  /* lambda4 */
-            const real_t out21_ = 0.0;  /* lambda5 */
-            const real_t out22_ = -lam_w4;  /* lambda6 */
+            const two_wheeled_robot_real res0 = (aD0*pc_1) - (aD4*c0_1_hy) + b0_fvx + (b0_hz*nud_x0) + (pc_9*up0_x);
+            const two_wheeled_robot_real res1 = (aD1*pc_1) - (aD3*b0_hz) + b0_fvy + (pc_9*up0_y);
+            const two_wheeled_robot_real res2 = (aD2*pc_1) + (aD3*c0_1_hy) + b0_fvz + (pc_9*up0_z);
+            const two_wheeled_robot_real res3 = -(aD1*b0_hz) + (aD2*c0_1_hy) + (aD3*c0_1_I00) + c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+            const two_wheeled_robot_real res4 = -(aD0*c0_1_hy) + (aD4*c0_1_I22) + c0_1_fwz + (pc_13*up0_x);
+            const two_wheeled_robot_real lam_w2 = lu_inv2*((p_d*res0) - (left_Px*res1) + res4);
+            const two_wheeled_robot_real lam_w4 = lu_inv4*(-(p_d*res2) - (left_Py*res1) + res3);
+            const two_wheeled_robot_real lam_u3 = -lam_w4 - res2;
+            const two_wheeled_robot_real lam_u1 = -lam_w2 + res0;
+            const two_wheeled_robot_real out17_ = lam_u1;  /* lambda1 */
+            const two_wheeled_robot_real out18_ = res1;  /* lambda2 */
+            const two_wheeled_robot_real out19_ = -lam_u3;  /* lambda3 */
+            const two_wheeled_robot_real out20_ = lam_w2;  /* lambda4 */
+            const two_wheeled_robot_real out21_ = 0.0;  /* lambda5 */
+            const two_wheeled_robot_real out22_ = -lam_w4;  /* lambda6 */
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_lambda_ = out17_ + out18_ + (out19_ + out20_) + (out21_ + out22_);
+            const two_wheeled_robot_real sum_lambda_ = out17_ + out18_ + (out19_ + out20_) + (out21_ + out22_);
             if (!((sum_lambda_ - sum_lambda_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
             lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] = out17_;
             lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] = out18_;
@@ -649,7 +647,7 @@ done_:
 }
 
 /* State derivative and the Lagrange multipliers of the contacts (lambda may be NULL: then the state derivative alone is computed, as the rhs does): the chart's solve above, or, where it leaves the chart, the constrained system's. */
-int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
+int two_wheeled_robot_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
     const int st = two_wheeled_robot_dynamics_chart(x, u, pw, xdot, lambda);
     return st == TWO_WHEELED_ROBOT_LEAVE_CHART_ ? two_wheeled_robot_unreduced(x, u, pw, xdot, lambda) : st;
@@ -658,69 +656,69 @@ int two_wheeled_robot_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
 /* Kinetic, potential and total mechanical energy.
  * Implements T = sum 1/2 eta_j^T M_j eta_j, V = sum m_j g height(G_j).
  * Operations: 97 before CSE, 85 after. */
-int two_wheeled_robot_energy(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t energy[3])
+int two_wheeled_robot_energy(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real energy[3])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t p_mb = pw[TWO_WHEELED_ROBOT_PW_P_MB];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_mw = pw[TWO_WHEELED_ROBOT_PW_P_MW];
-    const real_t p_Iwd = pw[TWO_WHEELED_ROBOT_PW_P_IWD];
-    const real_t p_g = pw[TWO_WHEELED_ROBOT_PW_P_G];
-    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
-    const real_t b0_I00 = pw[TWO_WHEELED_ROBOT_PW_B0_I00];
-    const real_t b0_I11 = pw[TWO_WHEELED_ROBOT_PW_B0_I11];
-    const real_t pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
-    const real_t pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
-    const real_t pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
-    const real_t pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
-    const real_t pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const two_wheeled_robot_real x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const two_wheeled_robot_real x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const two_wheeled_robot_real x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const two_wheeled_robot_real x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const two_wheeled_robot_real p_mb = pw[TWO_WHEELED_ROBOT_PW_P_MB];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_mw = pw[TWO_WHEELED_ROBOT_PW_P_MW];
+    const two_wheeled_robot_real p_Iwd = pw[TWO_WHEELED_ROBOT_PW_P_IWD];
+    const two_wheeled_robot_real p_g = pw[TWO_WHEELED_ROBOT_PW_P_G];
+    const two_wheeled_robot_real b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const two_wheeled_robot_real b0_I00 = pw[TWO_WHEELED_ROBOT_PW_B0_I00];
+    const two_wheeled_robot_real b0_I11 = pw[TWO_WHEELED_ROBOT_PW_B0_I11];
+    const two_wheeled_robot_real pc_14 = pw[TWO_WHEELED_ROBOT_PW_PC_14];
+    const two_wheeled_robot_real pc_15 = pw[TWO_WHEELED_ROBOT_PW_PC_15];
+    const two_wheeled_robot_real pc_16 = pw[TWO_WHEELED_ROBOT_PW_PC_16];
+    const two_wheeled_robot_real pc_17 = pw[TWO_WHEELED_ROBOT_PW_PC_17];
+    const two_wheeled_robot_real pc_18 = pw[TWO_WHEELED_ROBOT_PW_PC_18];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_y = (2.0*x_quat_w*x_quat_x) + (2.0*x_quat_y*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const two_wheeled_robot_real up0_y = (2.0*x_quat_w*x_quat_x) + (2.0*x_quat_y*x_quat_z);
+        const two_wheeled_robot_real t0 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t1 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t4 = p_d*up0_y;
+        const two_wheeled_robot_real t4 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t4;
-        const real_t b2_z = -t4;
-        const real_t t2 = x_Omega0z*p_d;
+        const two_wheeled_robot_real b1_z = t4;
+        const two_wheeled_robot_real b2_z = -t4;
+        const two_wheeled_robot_real t2 = x_Omega0z*p_d;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = x_V0x - t2;
-        const real_t t3 = x_Omega0x*p_d;
-        const real_t b1_Vpy = -x_V0z - t3;
-        const real_t b1_Wz = x_Omega0y + x_rLdot;
-        const real_t b2_Vpx = x_V0x + t2;
-        const real_t b2_Vpy = -x_V0z + t3;
-        const real_t b2_Wz = x_Omega0y + x_rRdot;
-        const real_t t5 = (x_Omega0z*x_Omega0z);
+        const two_wheeled_robot_real b1_Vpx = x_V0x - t2;
+        const two_wheeled_robot_real t3 = x_Omega0x*p_d;
+        const two_wheeled_robot_real b1_Vpy = -x_V0z - t3;
+        const two_wheeled_robot_real b1_Wz = x_Omega0y + x_rLdot;
+        const two_wheeled_robot_real b2_Vpx = x_V0x + t2;
+        const two_wheeled_robot_real b2_Vpy = -x_V0z + t3;
+        const two_wheeled_robot_real b2_Wz = x_Omega0y + x_rRdot;
+        const two_wheeled_robot_real t5 = (x_Omega0z*x_Omega0z);
         /* energy */
-        const real_t T = (p_Iwd*((x_Omega0x*x_Omega0x) + t5)) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mb))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_V0y*p_mb))) + ((x_V0z*x_V0z)*pc_16) + (pc_14*t5) + (pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz))) + (pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)));
-        const real_t V = (p_g*((b0_hz*up0_z) + (p_mb*x_pos_z))) + (pc_18*(b1_z + b2_z + (2.0*x_pos_z)));
-        const real_t out0_ = T;  /* T */
-        const real_t out1_ = V;  /* V */
-        const real_t out2_ = T + V;  /* E */
+        const two_wheeled_robot_real T = (p_Iwd*((x_Omega0x*x_Omega0x) + t5)) + ((0.5)*x_Omega0x*((x_Omega0x*b0_I00) - (x_V0y*b0_hz))) + ((0.5)*x_Omega0y*((x_Omega0y*b0_I11) + (x_V0x*b0_hz))) + ((0.5)*x_V0x*((x_Omega0y*b0_hz) + (x_V0x*p_mb))) + ((x_V0y*x_V0y)*p_mw) + ((0.5)*x_V0y*(-(x_Omega0x*b0_hz) + (x_V0y*p_mb))) + ((x_V0z*x_V0z)*pc_16) + (pc_14*t5) + (pc_15*((b1_Wz*b1_Wz) + (b2_Wz*b2_Wz))) + (pc_17*((b1_Vpx*b1_Vpx) + (b1_Vpy*b1_Vpy) + (b2_Vpx*b2_Vpx) + (b2_Vpy*b2_Vpy)));
+        const two_wheeled_robot_real V = (p_g*((b0_hz*up0_z) + (p_mb*x_pos_z))) + (pc_18*(b1_z + b2_z + (2.0*x_pos_z)));
+        const two_wheeled_robot_real out0_ = T;  /* T */
+        const two_wheeled_robot_real out1_ = V;  /* V */
+        const two_wheeled_robot_real out2_ = T + V;  /* E */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         energy[TWO_WHEELED_ROBOT_ENERGY_T] = out0_;
         energy[TWO_WHEELED_ROBOT_ENERGY_V] = out1_;
@@ -733,84 +731,84 @@ done_:
 /* Holonomic (heights) and velocity (C v) constraint residuals.
  * Implements eq. (10) and the heights of the contact points.
  * Operations: 77 before CSE, 68 after. */
-int two_wheeled_robot_residuals(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t velocity[TWO_WHEELED_ROBOT_NLAMBDA])
+int two_wheeled_robot_residuals(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real velocity[TWO_WHEELED_ROBOT_NLAMBDA])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const two_wheeled_robot_real x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const two_wheeled_robot_real x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const two_wheeled_robot_real x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const two_wheeled_robot_real x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const two_wheeled_robot_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const two_wheeled_robot_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const two_wheeled_robot_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const two_wheeled_robot_real t1 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t2 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t5 = p_d*up0_y;
+        const two_wheeled_robot_real t5 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t5;
-        const real_t b2_z = -t5;
-        const real_t t6 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real b1_z = t5;
+        const two_wheeled_robot_real b2_z = -t5;
+        const two_wheeled_robot_real t6 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t6;
+        const two_wheeled_robot_real left_d2 = t6;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t6;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t6;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
-        const real_t t3 = x_Omega0z*p_d;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
+        const two_wheeled_robot_real t3 = x_Omega0z*p_d;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Vpx = x_V0x - t3;
-        const real_t t4 = x_Omega0x*p_d;
-        const real_t b1_Vpy = -x_V0z - t4;
-        const real_t b1_Wz = x_Omega0y + x_rLdot;
-        const real_t b2_Vpx = x_V0x + t3;
-        const real_t b2_Vpy = -x_V0z + t4;
-        const real_t b2_Wz = x_Omega0y + x_rRdot;
+        const two_wheeled_robot_real b1_Vpx = x_V0x - t3;
+        const two_wheeled_robot_real t4 = x_Omega0x*p_d;
+        const two_wheeled_robot_real b1_Vpy = -x_V0z - t4;
+        const two_wheeled_robot_real b1_Wz = x_Omega0y + x_rLdot;
+        const two_wheeled_robot_real b2_Vpx = x_V0x + t3;
+        const two_wheeled_robot_real b2_Vpy = -x_V0z + t4;
+        const two_wheeled_robot_real b2_Wz = x_Omega0y + x_rRdot;
         /* contact point velocities and heights */
-        const real_t left_vPx = b1_Vpx - (b1_Wz*left_Py);
-        const real_t left_vPy = b1_Vpy + (b1_Wz*left_Px);
-        const real_t left_vPz = (x_Omega0x*left_Py) + (x_Omega0z*left_Px) + x_V0y;
-        const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
-        const real_t right_vPx = b2_Vpx - (b2_Wz*right_Py);
-        const real_t right_vPy = b2_Vpy + (b2_Wz*right_Px);
-        const real_t right_vPz = (x_Omega0x*right_Py) + (x_Omega0z*right_Px) + x_V0y;
-        const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
-        const real_t out0_ = left_height;  /* height_left */
-        const real_t out1_ = right_height;  /* height_right */
-        const real_t out2_ = left_vPx;  /* cv_left_x */
-        const real_t out3_ = left_vPy;  /* cv_left_y */
-        const real_t out4_ = left_vPz;  /* cv_left_z */
-        const real_t out5_ = right_vPx;  /* cv_right_x */
-        const real_t out6_ = right_vPy;  /* cv_right_y */
-        const real_t out7_ = right_vPz;  /* cv_right_z */
+        const two_wheeled_robot_real left_vPx = b1_Vpx - (b1_Wz*left_Py);
+        const two_wheeled_robot_real left_vPy = b1_Vpy + (b1_Wz*left_Px);
+        const two_wheeled_robot_real left_vPz = (x_Omega0x*left_Py) + (x_Omega0z*left_Px) + x_V0y;
+        const two_wheeled_robot_real left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
+        const two_wheeled_robot_real right_vPx = b2_Vpx - (b2_Wz*right_Py);
+        const two_wheeled_robot_real right_vPy = b2_Vpy + (b2_Wz*right_Px);
+        const two_wheeled_robot_real right_vPz = (x_Omega0x*right_Py) + (x_Omega0z*right_Px) + x_V0y;
+        const two_wheeled_robot_real right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
+        const two_wheeled_robot_real out0_ = left_height;  /* height_left */
+        const two_wheeled_robot_real out1_ = right_height;  /* height_right */
+        const two_wheeled_robot_real out2_ = left_vPx;  /* cv_left_x */
+        const two_wheeled_robot_real out3_ = left_vPy;  /* cv_left_y */
+        const two_wheeled_robot_real out4_ = left_vPz;  /* cv_left_z */
+        const two_wheeled_robot_real out5_ = right_vPx;  /* cv_right_x */
+        const two_wheeled_robot_real out6_ = right_vPy;  /* cv_right_y */
+        const two_wheeled_robot_real out7_ = right_vPz;  /* cv_right_z */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
         holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
@@ -828,74 +826,74 @@ done_:
 /* Heights of the contact points and their derivatives with respect to the free coordinates of the projection.
  * Implements d height / d (height, roll).
  * Operations: 83 before CSE, 74 after. */
-int two_wheeled_robot_holonomic_jacobian(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t holonomic[TWO_WHEELED_ROBOT_NHOL], real_t jacobian[TWO_WHEELED_ROBOT_NHOL_JAC])
+int two_wheeled_robot_holonomic_jacobian(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real holonomic[TWO_WHEELED_ROBOT_NHOL], two_wheeled_robot_real jacobian[TWO_WHEELED_ROBOT_NHOL_JAC])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_pos_z = x[TWO_WHEELED_ROBOT_X_POS_Z];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const two_wheeled_robot_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const two_wheeled_robot_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const two_wheeled_robot_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const two_wheeled_robot_real t1 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t2 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t3 = p_d*up0_y;
+        const two_wheeled_robot_real t3 = p_d*up0_y;
         /* vertical, height and origin of each frame */
-        const real_t b1_z = t3;
-        const real_t b2_z = -t3;
-        const real_t t4 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real b1_z = t3;
+        const two_wheeled_robot_real b2_z = -t3;
+        const two_wheeled_robot_real t4 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t4;
+        const two_wheeled_robot_real left_d2 = t4;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t4;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t4;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
         /* contact point velocities and heights */
-        const real_t left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
-        const real_t right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
-        const real_t t5 = p_d*up0_z;
+        const two_wheeled_robot_real left_height = b1_z + (left_Px*up0_x) - (left_Py*up0_z) + x_pos_z;
+        const two_wheeled_robot_real right_height = b2_z + x_pos_z + (right_Px*up0_x) - (right_Py*up0_z);
+        const two_wheeled_robot_real t5 = p_d*up0_z;
         /* derivatives of the holonomic residuals along the free coordinates */
-        const real_t droll_b1_z = t5;
-        const real_t t6 = up0_y*up0_z;
-        const real_t droll_left_inv = (left_inv*left_inv*left_inv)*t6;
-        const real_t droll_left_k = droll_left_inv*p_r;
-        const real_t droll_left_Px = -droll_left_k*up0_x;
-        const real_t droll_left_Py = (droll_left_k*up0_z) - (left_k*up0_y);
-        const real_t droll_left_height = droll_b1_z + (droll_left_Px*up0_x) - (droll_left_Py*up0_z) + (left_Py*up0_y);
-        const real_t droll_b2_z = -t5;
-        const real_t droll_right_inv = (right_inv*right_inv*right_inv)*t6;
-        const real_t droll_right_k = droll_right_inv*p_r;
-        const real_t droll_right_Px = -droll_right_k*up0_x;
-        const real_t droll_right_Py = (droll_right_k*up0_z) - (right_k*up0_y);
-        const real_t droll_right_height = droll_b2_z + (droll_right_Px*up0_x) - (droll_right_Py*up0_z) + (right_Py*up0_y);
-        const real_t out0_ = left_height;  /* height_left */
-        const real_t out1_ = right_height;  /* height_right */
-        const real_t out2_ = 1.0;
-        const real_t out3_ = droll_left_height;
-        const real_t out4_ = 1.0;
-        const real_t out5_ = droll_right_height;
+        const two_wheeled_robot_real droll_b1_z = t5;
+        const two_wheeled_robot_real t6 = up0_y*up0_z;
+        const two_wheeled_robot_real droll_left_inv = (left_inv*left_inv*left_inv)*t6;
+        const two_wheeled_robot_real droll_left_k = droll_left_inv*p_r;
+        const two_wheeled_robot_real droll_left_Px = -droll_left_k*up0_x;
+        const two_wheeled_robot_real droll_left_Py = (droll_left_k*up0_z) - (left_k*up0_y);
+        const two_wheeled_robot_real droll_left_height = droll_b1_z + (droll_left_Px*up0_x) - (droll_left_Py*up0_z) + (left_Py*up0_y);
+        const two_wheeled_robot_real droll_b2_z = -t5;
+        const two_wheeled_robot_real droll_right_inv = (right_inv*right_inv*right_inv)*t6;
+        const two_wheeled_robot_real droll_right_k = droll_right_inv*p_r;
+        const two_wheeled_robot_real droll_right_Px = -droll_right_k*up0_x;
+        const two_wheeled_robot_real droll_right_Py = (droll_right_k*up0_z) - (right_k*up0_y);
+        const two_wheeled_robot_real droll_right_height = droll_b2_z + (droll_right_Px*up0_x) - (droll_right_Py*up0_z) + (right_Py*up0_y);
+        const two_wheeled_robot_real out0_ = left_height;  /* height_left */
+        const two_wheeled_robot_real out1_ = right_height;  /* height_right */
+        const two_wheeled_robot_real out2_ = 1.0;
+        const two_wheeled_robot_real out3_ = droll_left_height;
+        const two_wheeled_robot_real out4_ = 1.0;
+        const two_wheeled_robot_real out5_ = droll_right_height;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_);
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_LEFT] = out0_;
         holonomic[TWO_WHEELED_ROBOT_HOL_HEIGHT_RIGHT] = out1_;
@@ -911,105 +909,105 @@ done_:
 /* Named outputs: attitude, model outputs, contact angles, position, velocities.
  * Implements Euler angles yaw-roll-pitch (Meijaard 2007), eq. (17) for the contact angles.
  * Operations: 246 before CSE, 87 after. */
-int two_wheeled_robot_outputs(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t y[TWO_WHEELED_ROBOT_NY])
+int two_wheeled_robot_outputs(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NY])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_pos_x = x[TWO_WHEELED_ROBOT_X_POS_X];
-    const real_t x_pos_y = x[TWO_WHEELED_ROBOT_X_POS_Y];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_pos_x = x[TWO_WHEELED_ROBOT_X_POS_X];
+    const two_wheeled_robot_real x_pos_y = x[TWO_WHEELED_ROBOT_X_POS_Y];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const two_wheeled_robot_real x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const two_wheeled_robot_real x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const two_wheeled_robot_real x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const two_wheeled_robot_real x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
-        const real_t t0 = 2.0*x_quat_y;
-        const real_t t1 = x_quat_w*t0;
-        const real_t t2 = -(2.0*x_quat_x*x_quat_z) + t1;
+        const two_wheeled_robot_real t0 = 2.0*x_quat_y;
+        const two_wheeled_robot_real t1 = x_quat_w*t0;
+        const two_wheeled_robot_real t2 = -(2.0*x_quat_x*x_quat_z) + t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -t2;
-        const real_t t3 = (x_quat_y*x_quat_y);
-        const real_t t4 = 2.0*t3;
-        const real_t t5 = (x_quat_x*x_quat_x);
-        const real_t t6 = (2.0*t5) - 1.0;
-        const real_t t7 = -t4 - t6;
-        const real_t up0_z = t7;
-        const real_t t8 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
+        const two_wheeled_robot_real up0_x = -t2;
+        const two_wheeled_robot_real t3 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real t4 = 2.0*t3;
+        const two_wheeled_robot_real t5 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t6 = (2.0*t5) - 1.0;
+        const two_wheeled_robot_real t7 = -t4 - t6;
+        const two_wheeled_robot_real up0_z = t7;
+        const two_wheeled_robot_real t8 = (x_quat_z*x_quat_z);
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + t3 + t5 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t9 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t9 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t9;
+        const two_wheeled_robot_real left_d2 = t9;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t9;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t9;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
-        const real_t t10 = 2.0*x_quat_z;
-        const real_t t11 = x_quat_w*t10;
-        const real_t t12 = x_quat_x*t0;
-        const real_t t13 = t11 - t12;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
+        const two_wheeled_robot_real t10 = 2.0*x_quat_z;
+        const two_wheeled_robot_real t11 = x_quat_w*t10;
+        const two_wheeled_robot_real t12 = x_quat_x*t0;
+        const two_wheeled_robot_real t13 = t11 - t12;
         /* attitude in Meijaard's axes (x forward, y right, z down) */
-        const real_t Rsae01 = t13;
-        const real_t t14 = 2.0*t8;
-        const real_t t15 = -t14 - t6;
-        const real_t Rsae11 = t15;
-        const real_t Rsae20 = t2;
-        const real_t t16 = 2.0*x_quat_w*x_quat_x;
-        const real_t Rsae21 = (x_quat_z*t0) + t16;
-        const real_t Rsae22 = t7;
-        const real_t t17 = -p_d*t13;
-        const real_t t18 = (x_quat_x*t10) + t1;
-        const real_t t19 = -t14 - t4 + 1.0;
-        const real_t t20 = t11 + t12;
-        const real_t t21 = (2.0*x_quat_y*x_quat_z) - t16;
-        const real_t t22 = p_d*t15;
-        const real_t t23 = (1.0/TWO_WHEELED_ROBOT_SQRT((t13*t13) + (t15*t15)));
-        const real_t t24 = t15*t23;
-        const real_t t25 = t13*t23;
-        const real_t out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
-        const real_t out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
-        const real_t out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */
-        const real_t out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, -left_Px) + 3.141592653589793;  /* psi_left */
-        const real_t out4_ = TWO_WHEELED_ROBOT_ATAN2(-right_Py, -right_Px) + 3.141592653589793;  /* psi_right */
-        const real_t out5_ = x_pos_x;  /* x */
-        const real_t out6_ = x_pos_y;  /* y */
-        const real_t out7_ = (left_Px*t19) - (left_Py*t18) + x_pos_x + t17;  /* left_x */
-        const real_t out8_ = (left_Px*t20) - (left_Py*t21) + x_pos_y + t22;  /* left_y */
-        const real_t out9_ = t24;  /* left_hx */
-        const real_t out10_ = t25;  /* left_hy */
-        const real_t out11_ = x_pos_x + (right_Px*t19) - (right_Py*t18) - t17;  /* right_x */
-        const real_t out12_ = x_pos_y + (right_Px*t20) - (right_Py*t21) - t22;  /* right_y */
-        const real_t out13_ = t24;  /* right_hx */
-        const real_t out14_ = t25;  /* right_hy */
-        const real_t out15_ = x_V0x;  /* V0x */
-        const real_t out16_ = x_V0y;  /* V0y */
-        const real_t out17_ = x_V0z;  /* V0z */
-        const real_t out18_ = x_Omega0x;  /* Omega0x */
-        const real_t out19_ = x_Omega0y;  /* Omega0y */
-        const real_t out20_ = x_Omega0z;  /* Omega0z */
-        const real_t out21_ = x_rLdot;  /* rLdot */
-        const real_t out22_ = x_rRdot;  /* rRdot */
+        const two_wheeled_robot_real Rsae01 = t13;
+        const two_wheeled_robot_real t14 = 2.0*t8;
+        const two_wheeled_robot_real t15 = -t14 - t6;
+        const two_wheeled_robot_real Rsae11 = t15;
+        const two_wheeled_robot_real Rsae20 = t2;
+        const two_wheeled_robot_real t16 = 2.0*x_quat_w*x_quat_x;
+        const two_wheeled_robot_real Rsae21 = (x_quat_z*t0) + t16;
+        const two_wheeled_robot_real Rsae22 = t7;
+        const two_wheeled_robot_real t17 = -p_d*t13;
+        const two_wheeled_robot_real t18 = (x_quat_x*t10) + t1;
+        const two_wheeled_robot_real t19 = -t14 - t4 + 1.0;
+        const two_wheeled_robot_real t20 = t11 + t12;
+        const two_wheeled_robot_real t21 = (2.0*x_quat_y*x_quat_z) - t16;
+        const two_wheeled_robot_real t22 = p_d*t15;
+        const two_wheeled_robot_real t23 = (1.0/TWO_WHEELED_ROBOT_SQRT((t13*t13) + (t15*t15)));
+        const two_wheeled_robot_real t24 = t15*t23;
+        const two_wheeled_robot_real t25 = t13*t23;
+        const two_wheeled_robot_real out0_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae01, Rsae11);  /* yaw */
+        const two_wheeled_robot_real out1_ = TWO_WHEELED_ROBOT_ATAN2(Rsae21, TWO_WHEELED_ROBOT_SQRT((Rsae20*Rsae20) + (Rsae22*Rsae22)));  /* roll */
+        const two_wheeled_robot_real out2_ = TWO_WHEELED_ROBOT_ATAN2(-Rsae20, Rsae22);  /* pitch */
+        const two_wheeled_robot_real out3_ = TWO_WHEELED_ROBOT_ATAN2(-left_Py, -left_Px) + 3.141592653589793;  /* psi_left */
+        const two_wheeled_robot_real out4_ = TWO_WHEELED_ROBOT_ATAN2(-right_Py, -right_Px) + 3.141592653589793;  /* psi_right */
+        const two_wheeled_robot_real out5_ = x_pos_x;  /* x */
+        const two_wheeled_robot_real out6_ = x_pos_y;  /* y */
+        const two_wheeled_robot_real out7_ = (left_Px*t19) - (left_Py*t18) + x_pos_x + t17;  /* left_x */
+        const two_wheeled_robot_real out8_ = (left_Px*t20) - (left_Py*t21) + x_pos_y + t22;  /* left_y */
+        const two_wheeled_robot_real out9_ = t24;  /* left_hx */
+        const two_wheeled_robot_real out10_ = t25;  /* left_hy */
+        const two_wheeled_robot_real out11_ = x_pos_x + (right_Px*t19) - (right_Py*t18) - t17;  /* right_x */
+        const two_wheeled_robot_real out12_ = x_pos_y + (right_Px*t20) - (right_Py*t21) - t22;  /* right_y */
+        const two_wheeled_robot_real out13_ = t24;  /* right_hx */
+        const two_wheeled_robot_real out14_ = t25;  /* right_hy */
+        const two_wheeled_robot_real out15_ = x_V0x;  /* V0x */
+        const two_wheeled_robot_real out16_ = x_V0y;  /* V0y */
+        const two_wheeled_robot_real out17_ = x_V0z;  /* V0z */
+        const two_wheeled_robot_real out18_ = x_Omega0x;  /* Omega0x */
+        const two_wheeled_robot_real out19_ = x_Omega0y;  /* Omega0y */
+        const two_wheeled_robot_real out20_ = x_Omega0z;  /* Omega0z */
+        const two_wheeled_robot_real out21_ = x_rLdot;  /* rLdot */
+        const two_wheeled_robot_real out22_ = x_rRdot;  /* rRdot */
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + out22_));
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
@@ -1044,87 +1042,87 @@ done_:
 /* The dependent velocities that the independent ones give (eq. 11).
  * Implements v_D = -C_D^-1 C_I nu (eq. 11).
  * Operations: 86 before CSE, 81 after (81 without B). */
-static int two_wheeled_robot_velocity_completion(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t vD[TWO_WHEELED_ROBOT_ND], real_t B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN])
+static int two_wheeled_robot_velocity_completion(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real vD[TWO_WHEELED_ROBOT_ND], two_wheeled_robot_real B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const two_wheeled_robot_real lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const two_wheeled_robot_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const two_wheeled_robot_real t0 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t1 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t2 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t2;
+        const two_wheeled_robot_real left_d2 = t2;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t2;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t2;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y2 = -left_Py + right_Py;
-        const real_t H0_y4 = left_Px - right_Px;
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t t3 = -left_Px;
-        const real_t H0_z3 = -(H0_z4*p_d) - t3;
-        const real_t H0_z2 = H0_y2*lu_inv2;
-        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-        const real_t H1_z4 = left_Px*lu_inv4;
-        const real_t H1_z3 = -(H1_z4*p_d) - t3;
-        const real_t H1_z2 = -left_Py*lu_inv2;
-        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-        const real_t H2_z4 = -lu_inv4*right_Px;
-        const real_t H2_z3 = -H2_z4*p_d;
-        const real_t H2_z2 = lu_inv2*right_Py;
-        const real_t H2_z1 = H2_z2*p_d;
-        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
-        const real_t vD0 = (H0_z1*x_Omega0y) + (H1_z1*x_rLdot) + (H2_z1*x_rRdot);
-        const real_t vD1 = (H0_z0*x_Omega0y) + (H1_z0*x_rLdot) + (H2_z0*x_rRdot);
-        const real_t vD2 = (H0_z3*x_Omega0y) + (H1_z3*x_rLdot) + (H2_z3*x_rRdot);
-        const real_t vD3 = (H0_z4*x_Omega0y) + (H1_z4*x_rLdot) + (H2_z4*x_rRdot);
-        const real_t vD4 = (H0_z2*x_Omega0y) + (H1_z2*x_rLdot) + (H2_z2*x_rRdot);
-        const real_t out0_ = vD0;
-        const real_t out1_ = vD1;
-        const real_t out2_ = vD2;
-        const real_t out3_ = vD3;
-        const real_t out4_ = vD4;
+        const two_wheeled_robot_real H0_y2 = -left_Py + right_Py;
+        const two_wheeled_robot_real H0_y4 = left_Px - right_Px;
+        const two_wheeled_robot_real H0_z4 = H0_y4*lu_inv4;
+        const two_wheeled_robot_real t3 = -left_Px;
+        const two_wheeled_robot_real H0_z3 = -(H0_z4*p_d) - t3;
+        const two_wheeled_robot_real H0_z2 = H0_y2*lu_inv2;
+        const two_wheeled_robot_real H0_z1 = (H0_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const two_wheeled_robot_real H1_z4 = left_Px*lu_inv4;
+        const two_wheeled_robot_real H1_z3 = -(H1_z4*p_d) - t3;
+        const two_wheeled_robot_real H1_z2 = -left_Py*lu_inv2;
+        const two_wheeled_robot_real H1_z1 = (H1_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const two_wheeled_robot_real H2_z4 = -lu_inv4*right_Px;
+        const two_wheeled_robot_real H2_z3 = -H2_z4*p_d;
+        const two_wheeled_robot_real H2_z2 = lu_inv2*right_Py;
+        const two_wheeled_robot_real H2_z1 = H2_z2*p_d;
+        const two_wheeled_robot_real H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        const two_wheeled_robot_real vD0 = (H0_z1*x_Omega0y) + (H1_z1*x_rLdot) + (H2_z1*x_rRdot);
+        const two_wheeled_robot_real vD1 = (H0_z0*x_Omega0y) + (H1_z0*x_rLdot) + (H2_z0*x_rRdot);
+        const two_wheeled_robot_real vD2 = (H0_z3*x_Omega0y) + (H1_z3*x_rLdot) + (H2_z3*x_rRdot);
+        const two_wheeled_robot_real vD3 = (H0_z4*x_Omega0y) + (H1_z4*x_rLdot) + (H2_z4*x_rRdot);
+        const two_wheeled_robot_real vD4 = (H0_z2*x_Omega0y) + (H1_z2*x_rLdot) + (H2_z2*x_rRdot);
+        const two_wheeled_robot_real out0_ = vD0;
+        const two_wheeled_robot_real out1_ = vD1;
+        const two_wheeled_robot_real out2_ = vD2;
+        const two_wheeled_robot_real out3_ = vD3;
+        const two_wheeled_robot_real out4_ = vD4;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + out4_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         if (B != NULL) {     /* the B too: from the same statements */
-            const real_t out5_ = 0.0;
-            const real_t out6_ = 0.0;
-            const real_t out7_ = 1.0;
-            const real_t out8_ = 0.0;
-            const real_t out9_ = 0.0;
-            const real_t out10_ = 1.0;
+            const two_wheeled_robot_real out5_ = 0.0;
+            const two_wheeled_robot_real out6_ = 0.0;
+            const two_wheeled_robot_real out7_ = 1.0;
+            const two_wheeled_robot_real out8_ = 0.0;
+            const two_wheeled_robot_real out9_ = 0.0;
+            const two_wheeled_robot_real out10_ = 1.0;
             /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-            const real_t sum_B_ = out5_ + out6_ + (out7_ + out8_) + (out9_ + out10_);
+            const two_wheeled_robot_real sum_B_ = out5_ + out6_ + (out7_ + out8_) + (out9_ + out10_);
             if (!((sum_B_ - sum_B_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
             B[0] = out5_;
             B[1] = out6_;
@@ -1146,86 +1144,86 @@ done_:
 /* The kept rows C = (A, B) of the velocity constraints (row major, ND x NVEL).
  * Implements eq. (10).
  * Operations: 34 before CSE, 29 after. */
-static int two_wheeled_robot_constraint_matrix(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL])
+static int two_wheeled_robot_constraint_matrix(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const two_wheeled_robot_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const two_wheeled_robot_real t0 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t1 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t2 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t2;
+        const two_wheeled_robot_real left_d2 = t2;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t2;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t2;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
-        const real_t t3 = -left_Py;
-        const real_t t4 = -p_d;
-        const real_t t5 = -right_Py;
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = t3;
-        const real_t out5_ = t4;
-        const real_t out6_ = t3;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = -1.0;
-        const real_t out11_ = t4;
-        const real_t out12_ = left_Px;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = left_Px;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 1.0;
-        const real_t out18_ = 0.0;
-        const real_t out19_ = left_Py;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = left_Px;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 1.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = t5;
-        const real_t out29_ = p_d;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = t5;
-        const real_t out32_ = 0.0;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = -1.0;
-        const real_t out35_ = p_d;
-        const real_t out36_ = right_Px;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = 0.0;
-        const real_t out39_ = right_Px;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
+        const two_wheeled_robot_real t3 = -left_Py;
+        const two_wheeled_robot_real t4 = -p_d;
+        const two_wheeled_robot_real t5 = -right_Py;
+        const two_wheeled_robot_real out0_ = 1.0;
+        const two_wheeled_robot_real out1_ = 0.0;
+        const two_wheeled_robot_real out2_ = 0.0;
+        const two_wheeled_robot_real out3_ = 0.0;
+        const two_wheeled_robot_real out4_ = t3;
+        const two_wheeled_robot_real out5_ = t4;
+        const two_wheeled_robot_real out6_ = t3;
+        const two_wheeled_robot_real out7_ = 0.0;
+        const two_wheeled_robot_real out8_ = 0.0;
+        const two_wheeled_robot_real out9_ = 0.0;
+        const two_wheeled_robot_real out10_ = -1.0;
+        const two_wheeled_robot_real out11_ = t4;
+        const two_wheeled_robot_real out12_ = left_Px;
+        const two_wheeled_robot_real out13_ = 0.0;
+        const two_wheeled_robot_real out14_ = left_Px;
+        const two_wheeled_robot_real out15_ = 0.0;
+        const two_wheeled_robot_real out16_ = 0.0;
+        const two_wheeled_robot_real out17_ = 1.0;
+        const two_wheeled_robot_real out18_ = 0.0;
+        const two_wheeled_robot_real out19_ = left_Py;
+        const two_wheeled_robot_real out20_ = 0.0;
+        const two_wheeled_robot_real out21_ = left_Px;
+        const two_wheeled_robot_real out22_ = 0.0;
+        const two_wheeled_robot_real out23_ = 0.0;
+        const two_wheeled_robot_real out24_ = 1.0;
+        const two_wheeled_robot_real out25_ = 0.0;
+        const two_wheeled_robot_real out26_ = 0.0;
+        const two_wheeled_robot_real out27_ = 0.0;
+        const two_wheeled_robot_real out28_ = t5;
+        const two_wheeled_robot_real out29_ = p_d;
+        const two_wheeled_robot_real out30_ = 0.0;
+        const two_wheeled_robot_real out31_ = t5;
+        const two_wheeled_robot_real out32_ = 0.0;
+        const two_wheeled_robot_real out33_ = 0.0;
+        const two_wheeled_robot_real out34_ = -1.0;
+        const two_wheeled_robot_real out35_ = p_d;
+        const two_wheeled_robot_real out36_ = right_Px;
+        const two_wheeled_robot_real out37_ = 0.0;
+        const two_wheeled_robot_real out38_ = 0.0;
+        const two_wheeled_robot_real out39_ = right_Px;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -1279,276 +1277,276 @@ done_:
 /* The constrained system (9)-(10): M, F - tau, C, Cdot v and the configuration rates.
  * Implements eqs. (9), (10), (12) and (14).
  * Operations: 301 before CSE, 192 after. */
-static int two_wheeled_robot_motion_terms(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], real_t g[TWO_WHEELED_ROBOT_NVEL], real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], real_t cdv[TWO_WHEELED_ROBOT_ND], real_t rates[TWO_WHEELED_ROBOT_NQ])
+static int two_wheeled_robot_motion_terms(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL], two_wheeled_robot_real g[TWO_WHEELED_ROBOT_NVEL], two_wheeled_robot_real C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL], two_wheeled_robot_real cdv[TWO_WHEELED_ROBOT_ND], two_wheeled_robot_real rates[TWO_WHEELED_ROBOT_NQ])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
-    const real_t u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
-    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
-    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
-    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
-    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
-    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
-    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
-    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
-    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
-    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
-    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
-    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
-    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
-    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
-    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
-    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
-    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
-    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
-    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
-    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
-    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const two_wheeled_robot_real x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const two_wheeled_robot_real x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const two_wheeled_robot_real x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const two_wheeled_robot_real x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const two_wheeled_robot_real u_tau_rL = u[TWO_WHEELED_ROBOT_U_TAU_RL];
+    const two_wheeled_robot_real u_tau_rR = u[TWO_WHEELED_ROBOT_U_TAU_RR];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const two_wheeled_robot_real b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const two_wheeled_robot_real b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const two_wheeled_robot_real c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const two_wheeled_robot_real c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const two_wheeled_robot_real c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const two_wheeled_robot_real c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const two_wheeled_robot_real pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const two_wheeled_robot_real pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const two_wheeled_robot_real pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const two_wheeled_robot_real pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const two_wheeled_robot_real pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const two_wheeled_robot_real pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const two_wheeled_robot_real pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const two_wheeled_robot_real pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const two_wheeled_robot_real pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const two_wheeled_robot_real pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const two_wheeled_robot_real pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const two_wheeled_robot_real pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const two_wheeled_robot_real pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const two_wheeled_robot_real pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const two_wheeled_robot_real pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
-        const real_t t1 = x_quat_y*t0;
-        const real_t t2 = (2.0*x_quat_x*x_quat_z) - t1;
+        const two_wheeled_robot_real t0 = 2.0*x_quat_w;
+        const two_wheeled_robot_real t1 = x_quat_y*t0;
+        const two_wheeled_robot_real t2 = (2.0*x_quat_x*x_quat_z) - t1;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = t2;
-        const real_t t3 = x_quat_x*t0;
-        const real_t t4 = 2.0*x_quat_z;
-        const real_t t5 = (x_quat_y*t4) + t3;
-        const real_t up0_y = t5;
-        const real_t t6 = (x_quat_x*x_quat_x);
-        const real_t t7 = 2.0*t6;
-        const real_t t8 = (x_quat_y*x_quat_y);
-        const real_t t9 = (2.0*t8) - 1.0;
-        const real_t t10 = -t7 - t9;
-        const real_t up0_z = t10;
-        const real_t t11 = (x_quat_z*x_quat_z);
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
+        const two_wheeled_robot_real up0_x = t2;
+        const two_wheeled_robot_real t3 = x_quat_x*t0;
+        const two_wheeled_robot_real t4 = 2.0*x_quat_z;
+        const two_wheeled_robot_real t5 = (x_quat_y*t4) + t3;
+        const two_wheeled_robot_real up0_y = t5;
+        const two_wheeled_robot_real t6 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t7 = 2.0*t6;
+        const two_wheeled_robot_real t8 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real t9 = (2.0*t8) - 1.0;
+        const two_wheeled_robot_real t10 = -t7 - t9;
+        const two_wheeled_robot_real up0_z = t10;
+        const two_wheeled_robot_real t11 = (x_quat_z*x_quat_z);
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + t11 + t6 + t8;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t22 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t22 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t22;
+        const two_wheeled_robot_real left_d2 = t22;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t22;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t22;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRdot;
-        const real_t t12 = (x_Omega0x*pc) + x_V0z;
-        const real_t t13 = (x_Omega0x*pc_0) + x_V0y;
-        const real_t t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
+        const two_wheeled_robot_real b1_Wz = x_Omega0y + x_rLdot;
+        const two_wheeled_robot_real b2_Wz = x_Omega0y + x_rRdot;
+        const two_wheeled_robot_real t12 = (x_Omega0x*pc) + x_V0z;
+        const two_wheeled_robot_real t13 = (x_Omega0x*pc_0) + x_V0y;
+        const two_wheeled_robot_real t14 = (x_Omega0y*t12) - (x_Omega0z*t13);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_1*t14;
-        const real_t t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-        const real_t t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
-        const real_t b0_fvy = pc_1*t16;
-        const real_t t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
-        const real_t b0_fvz = pc_1*t17;
-        const real_t t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-        const real_t t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-        const real_t b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
-        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
-        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
-        const real_t t20 = p_Iwa*x_rLdot;
-        const real_t b1_fwx = -x_Omega0z*t20;
-        const real_t b1_fwy = -x_Omega0x*t20;
-        const real_t t21 = p_Iwa*x_rRdot;
-        const real_t b2_fwx = -x_Omega0z*t21;
-        const real_t b2_fwy = -x_Omega0x*t21;
+        const two_wheeled_robot_real b0_fvx = pc_1*t14;
+        const two_wheeled_robot_real t15 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const two_wheeled_robot_real t16 = -(x_Omega0x*t12) + (x_Omega0z*t15);
+        const two_wheeled_robot_real b0_fvy = pc_1*t16;
+        const two_wheeled_robot_real t17 = (x_Omega0x*t13) - (x_Omega0y*t15);
+        const two_wheeled_robot_real b0_fvz = pc_1*t17;
+        const two_wheeled_robot_real t18 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const two_wheeled_robot_real t19 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const two_wheeled_robot_real b0_fwx = (x_Omega0y*t18) - (x_Omega0z*t19) + (b0_2_hy*t17) - (b0_hz*t16);
+        const two_wheeled_robot_real b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t18)) + (b0_hz*t14);
+        const two_wheeled_robot_real b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t19)) - (b0_2_hy*t14);
+        const two_wheeled_robot_real t20 = p_Iwa*x_rLdot;
+        const two_wheeled_robot_real b1_fwx = -x_Omega0z*t20;
+        const two_wheeled_robot_real b1_fwy = -x_Omega0x*t20;
+        const two_wheeled_robot_real t21 = p_Iwa*x_rRdot;
+        const two_wheeled_robot_real b2_fwx = -x_Omega0z*t21;
+        const two_wheeled_robot_real b2_fwy = -x_Omega0x*t21;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_2_fwx = b0_fwx + b2_fwx;
-        const real_t c0_2_fwz = b0_fwz - b2_fwy;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t24 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t25 = (t23*up0_x) + (t24*up0_z);
+        const two_wheeled_robot_real c0_2_fwx = b0_fwx + b2_fwx;
+        const two_wheeled_robot_real c0_2_fwz = b0_fwz - b2_fwy;
+        const two_wheeled_robot_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const two_wheeled_robot_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const two_wheeled_robot_real t23 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const two_wheeled_robot_real t24 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const two_wheeled_robot_real t25 = (t23*up0_x) + (t24*up0_z);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t25;
-        const real_t dt_left_k = dt_left_inv*p_r;
-        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t24);
-        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t23);
-        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t25;
-        const real_t dt_right_k = dt_right_inv*p_r;
-        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t24);
-        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t23);
-        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        const two_wheeled_robot_real dt_left_inv = -(left_inv*left_inv*left_inv)*t25;
+        const two_wheeled_robot_real dt_left_k = dt_left_inv*p_r;
+        const two_wheeled_robot_real dt_left_Py = (dt_left_k*up0_z) + (left_k*t24);
+        const two_wheeled_robot_real dt_left_vPx = -b1_Wz*dt_left_Py;
+        const two_wheeled_robot_real dt_left_Px = -(dt_left_k*up0_x) - (left_k*t23);
+        const two_wheeled_robot_real dt_left_vPy = b1_Wz*dt_left_Px;
+        const two_wheeled_robot_real dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const two_wheeled_robot_real dt_right_inv = -(right_inv*right_inv*right_inv)*t25;
+        const two_wheeled_robot_real dt_right_k = dt_right_inv*p_r;
+        const two_wheeled_robot_real dt_right_Py = (dt_right_k*up0_z) + (right_k*t24);
+        const two_wheeled_robot_real dt_right_vPx = -b2_Wz*dt_right_Py;
+        const two_wheeled_robot_real dt_right_Px = -(dt_right_k*up0_x) - (right_k*t23);
+        const two_wheeled_robot_real dt_right_vPy = b2_Wz*dt_right_Px;
         /* M H and F - tau */
-        const real_t g0 = b0_fvx + (pc_9*up0_x);
-        const real_t g1 = b0_fvy + (pc_9*up0_y);
-        const real_t g2 = b0_fvz + (pc_9*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-        const real_t g4 = b0_fwy + (pc_12*up0_x);
-        const real_t g5 = c0_1_fwz + (pc_13*up0_x);
+        const two_wheeled_robot_real g0 = b0_fvx + (pc_9*up0_x);
+        const two_wheeled_robot_real g1 = b0_fvy + (pc_9*up0_y);
+        const two_wheeled_robot_real g2 = b0_fvz + (pc_9*up0_z);
+        const two_wheeled_robot_real g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const two_wheeled_robot_real g4 = b0_fwy + (pc_12*up0_x);
+        const two_wheeled_robot_real g5 = c0_1_fwz + (pc_13*up0_x);
         /* reconstruction (14): half the rotation rate, for the quaternion's rate */
-        const real_t half_Omega0x = (0.5)*x_Omega0x;
-        const real_t half_Omega0y = (0.5)*x_Omega0y;
-        const real_t half_Omega0z = (0.5)*x_Omega0z;
-        const real_t t26 = -c0_1_hy;
-        const real_t t27 = -b0_hz;
-        const real_t t28 = -left_Py;
-        const real_t t29 = -p_d;
-        const real_t t30 = -right_Py;
-        const real_t t31 = x_quat_z*t0;
-        const real_t t32 = 2.0*t11;
-        const real_t out0_ = pc_1;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = b0_hz;
-        const real_t out5_ = t26;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 0.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = pc_1;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = t27;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = pc_1;
-        const real_t out19_ = c0_1_hy;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = t27;
-        const real_t out26_ = c0_1_hy;
-        const real_t out27_ = c0_1_I00;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = 0.0;
-        const real_t out30_ = 0.0;
-        const real_t out31_ = 0.0;
-        const real_t out32_ = b0_hz;
-        const real_t out33_ = 0.0;
-        const real_t out34_ = 0.0;
-        const real_t out35_ = 0.0;
-        const real_t out36_ = c0_1_I11;
-        const real_t out37_ = 0.0;
-        const real_t out38_ = p_Iwa;
-        const real_t out39_ = p_Iwa;
-        const real_t out40_ = t26;
-        const real_t out41_ = 0.0;
-        const real_t out42_ = 0.0;
-        const real_t out43_ = 0.0;
-        const real_t out44_ = 0.0;
-        const real_t out45_ = c0_1_I22;
-        const real_t out46_ = 0.0;
-        const real_t out47_ = 0.0;
-        const real_t out48_ = 0.0;
-        const real_t out49_ = 0.0;
-        const real_t out50_ = 0.0;
-        const real_t out51_ = 0.0;
-        const real_t out52_ = p_Iwa;
-        const real_t out53_ = 0.0;
-        const real_t out54_ = p_Iwa;
-        const real_t out55_ = 0.0;
-        const real_t out56_ = 0.0;
-        const real_t out57_ = 0.0;
-        const real_t out58_ = 0.0;
-        const real_t out59_ = 0.0;
-        const real_t out60_ = p_Iwa;
-        const real_t out61_ = 0.0;
-        const real_t out62_ = 0.0;
-        const real_t out63_ = p_Iwa;
-        const real_t out64_ = g0;
-        const real_t out65_ = g1;
-        const real_t out66_ = g2;
-        const real_t out67_ = g3;
-        const real_t out68_ = g4;
-        const real_t out69_ = g5;
-        const real_t out70_ = -u_tau_rL;
-        const real_t out71_ = -u_tau_rR;
-        const real_t out72_ = 1.0;
-        const real_t out73_ = 0.0;
-        const real_t out74_ = 0.0;
-        const real_t out75_ = 0.0;
-        const real_t out76_ = t28;
-        const real_t out77_ = t29;
-        const real_t out78_ = t28;
-        const real_t out79_ = 0.0;
-        const real_t out80_ = 0.0;
-        const real_t out81_ = 0.0;
-        const real_t out82_ = -1.0;
-        const real_t out83_ = t29;
-        const real_t out84_ = left_Px;
-        const real_t out85_ = 0.0;
-        const real_t out86_ = left_Px;
-        const real_t out87_ = 0.0;
-        const real_t out88_ = 0.0;
-        const real_t out89_ = 1.0;
-        const real_t out90_ = 0.0;
-        const real_t out91_ = left_Py;
-        const real_t out92_ = 0.0;
-        const real_t out93_ = left_Px;
-        const real_t out94_ = 0.0;
-        const real_t out95_ = 0.0;
-        const real_t out96_ = 1.0;
-        const real_t out97_ = 0.0;
-        const real_t out98_ = 0.0;
-        const real_t out99_ = 0.0;
-        const real_t out100_ = t30;
-        const real_t out101_ = p_d;
-        const real_t out102_ = 0.0;
-        const real_t out103_ = t30;
-        const real_t out104_ = 0.0;
-        const real_t out105_ = 0.0;
-        const real_t out106_ = -1.0;
-        const real_t out107_ = p_d;
-        const real_t out108_ = right_Px;
-        const real_t out109_ = 0.0;
-        const real_t out110_ = 0.0;
-        const real_t out111_ = right_Px;
-        const real_t out112_ = dt_left_vPx;
-        const real_t out113_ = dt_left_vPy;
-        const real_t out114_ = dt_left_vPz;
-        const real_t out115_ = dt_right_vPx;
-        const real_t out116_ = dt_right_vPy;
-        const real_t out117_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
-        const real_t out118_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
-        const real_t out119_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
-        const real_t out120_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
-        const real_t out121_ = (x_V0x*(-t32 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t31)) + (x_V0z*((x_quat_x*t4) + t1));
-        const real_t out122_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t31)) + (x_V0y*(-t32 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
-        const real_t out123_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
-        const real_t out124_ = x_rLdot;
-        const real_t out125_ = x_rRdot;
+        const two_wheeled_robot_real half_Omega0x = (0.5)*x_Omega0x;
+        const two_wheeled_robot_real half_Omega0y = (0.5)*x_Omega0y;
+        const two_wheeled_robot_real half_Omega0z = (0.5)*x_Omega0z;
+        const two_wheeled_robot_real t26 = -c0_1_hy;
+        const two_wheeled_robot_real t27 = -b0_hz;
+        const two_wheeled_robot_real t28 = -left_Py;
+        const two_wheeled_robot_real t29 = -p_d;
+        const two_wheeled_robot_real t30 = -right_Py;
+        const two_wheeled_robot_real t31 = x_quat_z*t0;
+        const two_wheeled_robot_real t32 = 2.0*t11;
+        const two_wheeled_robot_real out0_ = pc_1;
+        const two_wheeled_robot_real out1_ = 0.0;
+        const two_wheeled_robot_real out2_ = 0.0;
+        const two_wheeled_robot_real out3_ = 0.0;
+        const two_wheeled_robot_real out4_ = b0_hz;
+        const two_wheeled_robot_real out5_ = t26;
+        const two_wheeled_robot_real out6_ = 0.0;
+        const two_wheeled_robot_real out7_ = 0.0;
+        const two_wheeled_robot_real out8_ = 0.0;
+        const two_wheeled_robot_real out9_ = pc_1;
+        const two_wheeled_robot_real out10_ = 0.0;
+        const two_wheeled_robot_real out11_ = t27;
+        const two_wheeled_robot_real out12_ = 0.0;
+        const two_wheeled_robot_real out13_ = 0.0;
+        const two_wheeled_robot_real out14_ = 0.0;
+        const two_wheeled_robot_real out15_ = 0.0;
+        const two_wheeled_robot_real out16_ = 0.0;
+        const two_wheeled_robot_real out17_ = 0.0;
+        const two_wheeled_robot_real out18_ = pc_1;
+        const two_wheeled_robot_real out19_ = c0_1_hy;
+        const two_wheeled_robot_real out20_ = 0.0;
+        const two_wheeled_robot_real out21_ = 0.0;
+        const two_wheeled_robot_real out22_ = 0.0;
+        const two_wheeled_robot_real out23_ = 0.0;
+        const two_wheeled_robot_real out24_ = 0.0;
+        const two_wheeled_robot_real out25_ = t27;
+        const two_wheeled_robot_real out26_ = c0_1_hy;
+        const two_wheeled_robot_real out27_ = c0_1_I00;
+        const two_wheeled_robot_real out28_ = 0.0;
+        const two_wheeled_robot_real out29_ = 0.0;
+        const two_wheeled_robot_real out30_ = 0.0;
+        const two_wheeled_robot_real out31_ = 0.0;
+        const two_wheeled_robot_real out32_ = b0_hz;
+        const two_wheeled_robot_real out33_ = 0.0;
+        const two_wheeled_robot_real out34_ = 0.0;
+        const two_wheeled_robot_real out35_ = 0.0;
+        const two_wheeled_robot_real out36_ = c0_1_I11;
+        const two_wheeled_robot_real out37_ = 0.0;
+        const two_wheeled_robot_real out38_ = p_Iwa;
+        const two_wheeled_robot_real out39_ = p_Iwa;
+        const two_wheeled_robot_real out40_ = t26;
+        const two_wheeled_robot_real out41_ = 0.0;
+        const two_wheeled_robot_real out42_ = 0.0;
+        const two_wheeled_robot_real out43_ = 0.0;
+        const two_wheeled_robot_real out44_ = 0.0;
+        const two_wheeled_robot_real out45_ = c0_1_I22;
+        const two_wheeled_robot_real out46_ = 0.0;
+        const two_wheeled_robot_real out47_ = 0.0;
+        const two_wheeled_robot_real out48_ = 0.0;
+        const two_wheeled_robot_real out49_ = 0.0;
+        const two_wheeled_robot_real out50_ = 0.0;
+        const two_wheeled_robot_real out51_ = 0.0;
+        const two_wheeled_robot_real out52_ = p_Iwa;
+        const two_wheeled_robot_real out53_ = 0.0;
+        const two_wheeled_robot_real out54_ = p_Iwa;
+        const two_wheeled_robot_real out55_ = 0.0;
+        const two_wheeled_robot_real out56_ = 0.0;
+        const two_wheeled_robot_real out57_ = 0.0;
+        const two_wheeled_robot_real out58_ = 0.0;
+        const two_wheeled_robot_real out59_ = 0.0;
+        const two_wheeled_robot_real out60_ = p_Iwa;
+        const two_wheeled_robot_real out61_ = 0.0;
+        const two_wheeled_robot_real out62_ = 0.0;
+        const two_wheeled_robot_real out63_ = p_Iwa;
+        const two_wheeled_robot_real out64_ = g0;
+        const two_wheeled_robot_real out65_ = g1;
+        const two_wheeled_robot_real out66_ = g2;
+        const two_wheeled_robot_real out67_ = g3;
+        const two_wheeled_robot_real out68_ = g4;
+        const two_wheeled_robot_real out69_ = g5;
+        const two_wheeled_robot_real out70_ = -u_tau_rL;
+        const two_wheeled_robot_real out71_ = -u_tau_rR;
+        const two_wheeled_robot_real out72_ = 1.0;
+        const two_wheeled_robot_real out73_ = 0.0;
+        const two_wheeled_robot_real out74_ = 0.0;
+        const two_wheeled_robot_real out75_ = 0.0;
+        const two_wheeled_robot_real out76_ = t28;
+        const two_wheeled_robot_real out77_ = t29;
+        const two_wheeled_robot_real out78_ = t28;
+        const two_wheeled_robot_real out79_ = 0.0;
+        const two_wheeled_robot_real out80_ = 0.0;
+        const two_wheeled_robot_real out81_ = 0.0;
+        const two_wheeled_robot_real out82_ = -1.0;
+        const two_wheeled_robot_real out83_ = t29;
+        const two_wheeled_robot_real out84_ = left_Px;
+        const two_wheeled_robot_real out85_ = 0.0;
+        const two_wheeled_robot_real out86_ = left_Px;
+        const two_wheeled_robot_real out87_ = 0.0;
+        const two_wheeled_robot_real out88_ = 0.0;
+        const two_wheeled_robot_real out89_ = 1.0;
+        const two_wheeled_robot_real out90_ = 0.0;
+        const two_wheeled_robot_real out91_ = left_Py;
+        const two_wheeled_robot_real out92_ = 0.0;
+        const two_wheeled_robot_real out93_ = left_Px;
+        const two_wheeled_robot_real out94_ = 0.0;
+        const two_wheeled_robot_real out95_ = 0.0;
+        const two_wheeled_robot_real out96_ = 1.0;
+        const two_wheeled_robot_real out97_ = 0.0;
+        const two_wheeled_robot_real out98_ = 0.0;
+        const two_wheeled_robot_real out99_ = 0.0;
+        const two_wheeled_robot_real out100_ = t30;
+        const two_wheeled_robot_real out101_ = p_d;
+        const two_wheeled_robot_real out102_ = 0.0;
+        const two_wheeled_robot_real out103_ = t30;
+        const two_wheeled_robot_real out104_ = 0.0;
+        const two_wheeled_robot_real out105_ = 0.0;
+        const two_wheeled_robot_real out106_ = -1.0;
+        const two_wheeled_robot_real out107_ = p_d;
+        const two_wheeled_robot_real out108_ = right_Px;
+        const two_wheeled_robot_real out109_ = 0.0;
+        const two_wheeled_robot_real out110_ = 0.0;
+        const two_wheeled_robot_real out111_ = right_Px;
+        const two_wheeled_robot_real out112_ = dt_left_vPx;
+        const two_wheeled_robot_real out113_ = dt_left_vPy;
+        const two_wheeled_robot_real out114_ = dt_left_vPz;
+        const two_wheeled_robot_real out115_ = dt_right_vPx;
+        const two_wheeled_robot_real out116_ = dt_right_vPy;
+        const two_wheeled_robot_real out117_ = -(half_Omega0x*x_quat_x) - (half_Omega0y*x_quat_y) - (half_Omega0z*x_quat_z);
+        const two_wheeled_robot_real out118_ = (half_Omega0x*x_quat_w) - (half_Omega0y*x_quat_z) + (half_Omega0z*x_quat_y);
+        const two_wheeled_robot_real out119_ = (half_Omega0x*x_quat_z) + (half_Omega0y*x_quat_w) - (half_Omega0z*x_quat_x);
+        const two_wheeled_robot_real out120_ = -(half_Omega0x*x_quat_y) + (half_Omega0y*x_quat_x) + (half_Omega0z*x_quat_w);
+        const two_wheeled_robot_real out121_ = (x_V0x*(-t32 - t9)) + (x_V0y*((2.0*x_quat_x*x_quat_y) - t31)) + (x_V0z*((x_quat_x*t4) + t1));
+        const two_wheeled_robot_real out122_ = (x_V0x*((2.0*x_quat_x*x_quat_y) + t31)) + (x_V0y*(-t32 - t7 + 1.0)) + (x_V0z*((2.0*x_quat_y*x_quat_z) - t3));
+        const two_wheeled_robot_real out123_ = (x_V0x*t2) + (x_V0y*t5) + (x_V0z*t10);
+        const two_wheeled_robot_real out124_ = x_rLdot;
+        const two_wheeled_robot_real out125_ = x_rRdot;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_ + (out30_ + out31_)))) + (out32_ + out33_ + (out34_ + out35_) +
@@ -1698,12 +1696,12 @@ done_:
 /* The map T from the kept rows' multipliers to lambda (per row, F0's axes).
  * Implements lambda = T mu.
  * Operations: 7 before CSE, 7 after. */
-static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND])
+static int two_wheeled_robot_multiplier_map(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
     (void)pw;
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
@@ -1711,41 +1709,41 @@ static int two_wheeled_robot_multiplier_map(const real_t x[TWO_WHEELED_ROBOT_NX]
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_x*x_quat_x) + (x_quat_y*x_quat_y) + (x_quat_z*x_quat_z);
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t out0_ = 1.0;
-        const real_t out1_ = 0.0;
-        const real_t out2_ = 0.0;
-        const real_t out3_ = 0.0;
-        const real_t out4_ = 0.0;
-        const real_t out5_ = 0.0;
-        const real_t out6_ = 0.0;
-        const real_t out7_ = 1.0;
-        const real_t out8_ = 0.0;
-        const real_t out9_ = 0.0;
-        const real_t out10_ = 0.0;
-        const real_t out11_ = -1.0;
-        const real_t out12_ = 0.0;
-        const real_t out13_ = 0.0;
-        const real_t out14_ = 0.0;
-        const real_t out15_ = 0.0;
-        const real_t out16_ = 0.0;
-        const real_t out17_ = 0.0;
-        const real_t out18_ = 1.0;
-        const real_t out19_ = 0.0;
-        const real_t out20_ = 0.0;
-        const real_t out21_ = 0.0;
-        const real_t out22_ = 0.0;
-        const real_t out23_ = 0.0;
-        const real_t out24_ = 0.0;
-        const real_t out25_ = 0.0;
-        const real_t out26_ = 0.0;
-        const real_t out27_ = 0.0;
-        const real_t out28_ = 0.0;
-        const real_t out29_ = -1.0;
+        const two_wheeled_robot_real out0_ = 1.0;
+        const two_wheeled_robot_real out1_ = 0.0;
+        const two_wheeled_robot_real out2_ = 0.0;
+        const two_wheeled_robot_real out3_ = 0.0;
+        const two_wheeled_robot_real out4_ = 0.0;
+        const two_wheeled_robot_real out5_ = 0.0;
+        const two_wheeled_robot_real out6_ = 0.0;
+        const two_wheeled_robot_real out7_ = 1.0;
+        const two_wheeled_robot_real out8_ = 0.0;
+        const two_wheeled_robot_real out9_ = 0.0;
+        const two_wheeled_robot_real out10_ = 0.0;
+        const two_wheeled_robot_real out11_ = -1.0;
+        const two_wheeled_robot_real out12_ = 0.0;
+        const two_wheeled_robot_real out13_ = 0.0;
+        const two_wheeled_robot_real out14_ = 0.0;
+        const two_wheeled_robot_real out15_ = 0.0;
+        const two_wheeled_robot_real out16_ = 0.0;
+        const two_wheeled_robot_real out17_ = 0.0;
+        const two_wheeled_robot_real out18_ = 1.0;
+        const two_wheeled_robot_real out19_ = 0.0;
+        const two_wheeled_robot_real out20_ = 0.0;
+        const two_wheeled_robot_real out21_ = 0.0;
+        const two_wheeled_robot_real out22_ = 0.0;
+        const two_wheeled_robot_real out23_ = 0.0;
+        const two_wheeled_robot_real out24_ = 0.0;
+        const two_wheeled_robot_real out25_ = 0.0;
+        const two_wheeled_robot_real out26_ = 0.0;
+        const two_wheeled_robot_real out27_ = 0.0;
+        const two_wheeled_robot_real out28_ = 0.0;
+        const two_wheeled_robot_real out29_ = -1.0;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + (out8_ + out9_ +
             (out10_ + out11_) + (out12_ + out13_ + (out14_ + out15_))) + (out16_ + out17_ + (out18_
             + out19_) + (out20_ + out21_ + (out22_ + out23_)) + (out24_ + out25_ + (out26_ + out27_)
             + (out28_ + out29_)));
@@ -1787,116 +1785,116 @@ done_:
 
 /* The input map B(q) of M nu_dot = f + B u (row major, NV x NIN): the generalised force of each joint torque on the independent velocities.
  * Implements -d f_r / d u (eq. 16): two_wheeled_robot_velocity_completion, which computes it with the rest, unwanted here. */
-int two_wheeled_robot_input_map(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN])
+int two_wheeled_robot_input_map(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real B[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN])
 {
-    real_t vD_[TWO_WHEELED_ROBOT_ND];     /* computed on the way, not returned */
+    two_wheeled_robot_real vD_[TWO_WHEELED_ROBOT_ND];     /* computed on the way, not returned */
     return two_wheeled_robot_velocity_completion(x, pw, vD_, B);
 }
 
 /* The reduced mass matrix M(q) of M nu_dot = f + B u (row major, NV x NV).
  * Implements H^T M H (eq. 15).
  * Operations: 178 before CSE, 173 after. */
-int two_wheeled_robot_mass_matrix(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV])
+int two_wheeled_robot_mass_matrix(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
-    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
-    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
-    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
-    const real_t c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
-    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const two_wheeled_robot_real b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const two_wheeled_robot_real c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const two_wheeled_robot_real c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const two_wheeled_robot_real c0_1_I11 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I11];
+    const two_wheeled_robot_real c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const two_wheeled_robot_real lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const two_wheeled_robot_real lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const two_wheeled_robot_real pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
-        const real_t t0 = (x_quat_x*x_quat_x);
-        const real_t t1 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
+        const two_wheeled_robot_real up0_x = -(2.0*x_quat_w*x_quat_y) + (2.0*x_quat_x*x_quat_z);
+        const two_wheeled_robot_real t0 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t1 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t0) - (2.0*t1) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t0 + t1;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t2 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t2 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t2;
+        const two_wheeled_robot_real left_d2 = t2;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t2;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t2;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y2 = -left_Py + right_Py;
-        const real_t H0_y4 = left_Px - right_Px;
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t t3 = -left_Px;
-        const real_t H0_z3 = -(H0_z4*p_d) - t3;
-        const real_t H0_z2 = H0_y2*lu_inv2;
-        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-        const real_t H1_z4 = left_Px*lu_inv4;
-        const real_t H1_z3 = -(H1_z4*p_d) - t3;
-        const real_t H1_z2 = -left_Py*lu_inv2;
-        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-        const real_t H2_z4 = -lu_inv4*right_Px;
-        const real_t H2_z3 = -H2_z4*p_d;
-        const real_t H2_z2 = lu_inv2*right_Py;
-        const real_t H2_z1 = H2_z2*p_d;
-        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        const two_wheeled_robot_real H0_y2 = -left_Py + right_Py;
+        const two_wheeled_robot_real H0_y4 = left_Px - right_Px;
+        const two_wheeled_robot_real H0_z4 = H0_y4*lu_inv4;
+        const two_wheeled_robot_real t3 = -left_Px;
+        const two_wheeled_robot_real H0_z3 = -(H0_z4*p_d) - t3;
+        const two_wheeled_robot_real H0_z2 = H0_y2*lu_inv2;
+        const two_wheeled_robot_real H0_z1 = (H0_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const two_wheeled_robot_real H1_z4 = left_Px*lu_inv4;
+        const two_wheeled_robot_real H1_z3 = -(H1_z4*p_d) - t3;
+        const two_wheeled_robot_real H1_z2 = -left_Py*lu_inv2;
+        const two_wheeled_robot_real H1_z1 = (H1_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const two_wheeled_robot_real H2_z4 = -lu_inv4*right_Px;
+        const two_wheeled_robot_real H2_z3 = -H2_z4*p_d;
+        const two_wheeled_robot_real H2_z2 = lu_inv2*right_Py;
+        const two_wheeled_robot_real H2_z1 = H2_z2*p_d;
+        const two_wheeled_robot_real H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
-        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
-        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
-        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
-        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
-        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
-        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
-        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
-        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
-        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
-        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
-        const real_t MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
-        const real_t MH4_1 = (H1_z1*b0_hz) + p_Iwa;
-        const real_t MH4_2 = (H2_z1*b0_hz) + p_Iwa;
-        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
-        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
-        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        const two_wheeled_robot_real MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const two_wheeled_robot_real MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const two_wheeled_robot_real MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const two_wheeled_robot_real MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const two_wheeled_robot_real MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const two_wheeled_robot_real MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const two_wheeled_robot_real MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const two_wheeled_robot_real MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const two_wheeled_robot_real MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const two_wheeled_robot_real MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const two_wheeled_robot_real MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const two_wheeled_robot_real MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const two_wheeled_robot_real MH4_0 = (H0_z1*b0_hz) + c0_1_I11;
+        const two_wheeled_robot_real MH4_1 = (H1_z1*b0_hz) + p_Iwa;
+        const two_wheeled_robot_real MH4_2 = (H2_z1*b0_hz) + p_Iwa;
+        const two_wheeled_robot_real MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const two_wheeled_robot_real MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const two_wheeled_robot_real MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
+        const two_wheeled_robot_real Mr0_0 = (H0_z0*MH1_0) + (H0_z1*MH0_0) + (H0_z2*MH5_0) + (H0_z3*MH2_0) + (H0_z4*MH3_0) + MH4_0;
         if (!((Mr0_0) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_MASS; goto done_; }
-        const real_t Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
-        const real_t Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
-        const real_t Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
-        const real_t Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
-        const real_t Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
-        const real_t out0_ = Mr0_0;
-        const real_t out1_ = Mr0_1;
-        const real_t out2_ = Mr0_2;
-        const real_t out3_ = Mr0_1;
-        const real_t out4_ = Mr1_1;
-        const real_t out5_ = Mr1_2;
-        const real_t out6_ = Mr0_2;
-        const real_t out7_ = Mr1_2;
-        const real_t out8_ = Mr2_2;
+        const two_wheeled_robot_real Mr0_1 = (H0_z0*MH1_1) + (H0_z1*MH0_1) + (H0_z2*MH5_1) + (H0_z3*MH2_1) + (H0_z4*MH3_1) + MH4_1;
+        const two_wheeled_robot_real Mr0_2 = (H0_z0*MH1_2) + (H0_z1*MH0_2) + (H0_z2*MH5_2) + (H0_z3*MH2_2) + (H0_z4*MH3_2) + MH4_2;
+        const two_wheeled_robot_real Mr1_1 = (H1_z0*MH1_1) + (H1_z1*MH0_1) + (H1_z2*MH5_1) + (H1_z3*MH2_1) + (H1_z4*MH3_1) + p_Iwa;
+        const two_wheeled_robot_real Mr1_2 = (H1_z0*MH1_2) + (H1_z1*MH0_2) + (H1_z2*MH5_2) + (H1_z3*MH2_2) + (H1_z4*MH3_2);
+        const two_wheeled_robot_real Mr2_2 = (H2_z0*MH1_2) + (H2_z1*MH0_2) + (H2_z2*MH5_2) + (H2_z3*MH2_2) + (H2_z4*MH3_2) + p_Iwa;
+        const two_wheeled_robot_real out0_ = Mr0_0;
+        const two_wheeled_robot_real out1_ = Mr0_1;
+        const two_wheeled_robot_real out2_ = Mr0_2;
+        const two_wheeled_robot_real out3_ = Mr0_1;
+        const two_wheeled_robot_real out4_ = Mr1_1;
+        const two_wheeled_robot_real out5_ = Mr1_2;
+        const two_wheeled_robot_real out6_ = Mr0_2;
+        const two_wheeled_robot_real out7_ = Mr1_2;
+        const two_wheeled_robot_real out8_ = Mr2_2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + (out2_ + out3_) + (out4_ + out5_ + (out6_ + out7_)) + out8_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         M[0] = out0_;
         M[1] = out1_;
@@ -1915,178 +1913,178 @@ done_:
 /* The reduced forcing f(q, nu) of M nu_dot = f + B u: gravity, springs, dampers, velocity products, the contacts' Hdot nu.
  * Implements -H^T (F - tau(0)) - (M H)^T Hdot nu (eq. 16).
  * Operations: 364 before CSE, 287 after. */
-int two_wheeled_robot_bias(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t f[TWO_WHEELED_ROBOT_NV])
+int two_wheeled_robot_bias(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real f[TWO_WHEELED_ROBOT_NV])
 {
-    const real_t x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
-    const real_t x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
-    const real_t x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
-    const real_t x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
-    const real_t x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
-    const real_t x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
-    const real_t x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
-    const real_t x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
-    const real_t x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
-    const real_t x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
-    const real_t x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
-    const real_t x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
-    const real_t p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
-    const real_t p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
-    const real_t p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
-    const real_t b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
-    const real_t b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
-    const real_t c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
-    const real_t c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
-    const real_t c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
-    const real_t lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
-    const real_t lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
-    const real_t pc = pw[TWO_WHEELED_ROBOT_PW_PC];
-    const real_t pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
-    const real_t pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
-    const real_t pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
-    const real_t pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
-    const real_t pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
-    const real_t pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
-    const real_t pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
-    const real_t pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
-    const real_t pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
-    const real_t pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
-    const real_t pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
-    const real_t pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
-    const real_t pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
-    const real_t pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
+    const two_wheeled_robot_real x_quat_w = x[TWO_WHEELED_ROBOT_X_QUAT_W];
+    const two_wheeled_robot_real x_quat_x = x[TWO_WHEELED_ROBOT_X_QUAT_X];
+    const two_wheeled_robot_real x_quat_y = x[TWO_WHEELED_ROBOT_X_QUAT_Y];
+    const two_wheeled_robot_real x_quat_z = x[TWO_WHEELED_ROBOT_X_QUAT_Z];
+    const two_wheeled_robot_real x_Omega0y = x[TWO_WHEELED_ROBOT_X_OMEGA0Y];
+    const two_wheeled_robot_real x_rLdot = x[TWO_WHEELED_ROBOT_X_RLDOT];
+    const two_wheeled_robot_real x_rRdot = x[TWO_WHEELED_ROBOT_X_RRDOT];
+    const two_wheeled_robot_real x_V0x = x[TWO_WHEELED_ROBOT_X_V0X];
+    const two_wheeled_robot_real x_V0y = x[TWO_WHEELED_ROBOT_X_V0Y];
+    const two_wheeled_robot_real x_V0z = x[TWO_WHEELED_ROBOT_X_V0Z];
+    const two_wheeled_robot_real x_Omega0x = x[TWO_WHEELED_ROBOT_X_OMEGA0X];
+    const two_wheeled_robot_real x_Omega0z = x[TWO_WHEELED_ROBOT_X_OMEGA0Z];
+    const two_wheeled_robot_real p_d = pw[TWO_WHEELED_ROBOT_PW_P_D];
+    const two_wheeled_robot_real p_r = pw[TWO_WHEELED_ROBOT_PW_P_R];
+    const two_wheeled_robot_real p_Iwa = pw[TWO_WHEELED_ROBOT_PW_P_IWA];
+    const two_wheeled_robot_real b0_hz = pw[TWO_WHEELED_ROBOT_PW_B0_HZ];
+    const two_wheeled_robot_real b0_2_hy = pw[TWO_WHEELED_ROBOT_PW_B0_2_HY];
+    const two_wheeled_robot_real c0_1_hy = pw[TWO_WHEELED_ROBOT_PW_C0_1_HY];
+    const two_wheeled_robot_real c0_1_I00 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I00];
+    const two_wheeled_robot_real c0_1_I22 = pw[TWO_WHEELED_ROBOT_PW_C0_1_I22];
+    const two_wheeled_robot_real lu_inv2 = pw[TWO_WHEELED_ROBOT_PW_LU_INV2];
+    const two_wheeled_robot_real lu_inv4 = pw[TWO_WHEELED_ROBOT_PW_LU_INV4];
+    const two_wheeled_robot_real pc = pw[TWO_WHEELED_ROBOT_PW_PC];
+    const two_wheeled_robot_real pc_0 = pw[TWO_WHEELED_ROBOT_PW_PC_0];
+    const two_wheeled_robot_real pc_1 = pw[TWO_WHEELED_ROBOT_PW_PC_1];
+    const two_wheeled_robot_real pc_2 = pw[TWO_WHEELED_ROBOT_PW_PC_2];
+    const two_wheeled_robot_real pc_3 = pw[TWO_WHEELED_ROBOT_PW_PC_3];
+    const two_wheeled_robot_real pc_4 = pw[TWO_WHEELED_ROBOT_PW_PC_4];
+    const two_wheeled_robot_real pc_5 = pw[TWO_WHEELED_ROBOT_PW_PC_5];
+    const two_wheeled_robot_real pc_6 = pw[TWO_WHEELED_ROBOT_PW_PC_6];
+    const two_wheeled_robot_real pc_7 = pw[TWO_WHEELED_ROBOT_PW_PC_7];
+    const two_wheeled_robot_real pc_8 = pw[TWO_WHEELED_ROBOT_PW_PC_8];
+    const two_wheeled_robot_real pc_9 = pw[TWO_WHEELED_ROBOT_PW_PC_9];
+    const two_wheeled_robot_real pc_10 = pw[TWO_WHEELED_ROBOT_PW_PC_10];
+    const two_wheeled_robot_real pc_11 = pw[TWO_WHEELED_ROBOT_PW_PC_11];
+    const two_wheeled_robot_real pc_12 = pw[TWO_WHEELED_ROBOT_PW_PC_12];
+    const two_wheeled_robot_real pc_13 = pw[TWO_WHEELED_ROBOT_PW_PC_13];
     /* one exit (done_ below): a check that fails sets the status and jumps out of this block, past
      * the outputs, so they are written only when every check passed and a singular state is never
      * returned as NaN */
     int st_ = TWO_WHEELED_ROBOT_OK;
     {
-        const real_t t0 = 2.0*x_quat_w;
+        const two_wheeled_robot_real t0 = 2.0*x_quat_w;
         /* orientation of B0: the vertical seen in F0, sigma = eR0^T s_e */
-        const real_t up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
-        const real_t up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
-        const real_t t1 = (x_quat_x*x_quat_x);
-        const real_t t2 = (x_quat_y*x_quat_y);
-        const real_t up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
-        const real_t quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
+        const two_wheeled_robot_real up0_x = (2.0*x_quat_x*x_quat_z) - (x_quat_y*t0);
+        const two_wheeled_robot_real up0_y = (x_quat_x*t0) + (2.0*x_quat_y*x_quat_z);
+        const two_wheeled_robot_real t1 = (x_quat_x*x_quat_x);
+        const two_wheeled_robot_real t2 = (x_quat_y*x_quat_y);
+        const two_wheeled_robot_real up0_z = -(2.0*t1) - (2.0*t2) + 1.0;
+        const two_wheeled_robot_real quat_n2 = (x_quat_w*x_quat_w) + (x_quat_z*x_quat_z) + t1 + t2;
         if (!((quat_n2 - 0.25) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
         if (!((4.0 - quat_n2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_STATE; goto done_; }
-        const real_t t13 = (up0_x*up0_x) + (up0_z*up0_z);
+        const two_wheeled_robot_real t13 = (up0_x*up0_x) + (up0_z*up0_z);
         /* contact points: lowest point of each rim (eq. 17) */
-        const real_t left_d2 = t13;
+        const two_wheeled_robot_real left_d2 = t13;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + left_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
-        const real_t left_k = left_inv*p_r;
-        const real_t left_Px = -left_k*up0_x;
-        const real_t left_Py = left_k*up0_z;
-        const real_t right_d2 = t13;
+        const two_wheeled_robot_real left_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(left_d2));
+        const two_wheeled_robot_real left_k = left_inv*p_r;
+        const two_wheeled_robot_real left_Px = -left_k*up0_x;
+        const two_wheeled_robot_real left_Py = left_k*up0_z;
+        const two_wheeled_robot_real right_d2 = t13;
         if (!((-TWO_WHEELED_ROBOT_TOL_CONTACT + right_d2) > 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_CONTACT; goto done_; }
-        const real_t right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
-        const real_t right_k = p_r*right_inv;
-        const real_t right_Px = -right_k*up0_x;
-        const real_t right_Py = right_k*up0_z;
+        const two_wheeled_robot_real right_inv = (1.0/TWO_WHEELED_ROBOT_SQRT(right_d2));
+        const two_wheeled_robot_real right_k = p_r*right_inv;
+        const two_wheeled_robot_real right_Px = -right_k*up0_x;
+        const two_wheeled_robot_real right_Py = right_k*up0_z;
         /* kernel H: dependent velocities v_D = -C_D^-1 C_I nu (eq. 11) */
-        const real_t H0_y2 = -left_Py + right_Py;
-        const real_t H0_y4 = left_Px - right_Px;
-        const real_t H0_z4 = H0_y4*lu_inv4;
-        const real_t t14 = -left_Px;
-        const real_t H0_z3 = -(H0_z4*p_d) - t14;
-        const real_t H0_z2 = H0_y2*lu_inv2;
-        const real_t H0_z1 = (H0_z2*p_d) + left_Py;
-        const real_t H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
-        const real_t H1_z4 = left_Px*lu_inv4;
-        const real_t H1_z3 = -(H1_z4*p_d) - t14;
-        const real_t H1_z2 = -left_Py*lu_inv2;
-        const real_t H1_z1 = (H1_z2*p_d) + left_Py;
-        const real_t H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
-        const real_t H2_z4 = -lu_inv4*right_Px;
-        const real_t H2_z3 = -H2_z4*p_d;
-        const real_t H2_z2 = lu_inv2*right_Py;
-        const real_t H2_z1 = H2_z2*p_d;
-        const real_t H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
+        const two_wheeled_robot_real H0_y2 = -left_Py + right_Py;
+        const two_wheeled_robot_real H0_y4 = left_Px - right_Px;
+        const two_wheeled_robot_real H0_z4 = H0_y4*lu_inv4;
+        const two_wheeled_robot_real t14 = -left_Px;
+        const two_wheeled_robot_real H0_z3 = -(H0_z4*p_d) - t14;
+        const two_wheeled_robot_real H0_z2 = H0_y2*lu_inv2;
+        const two_wheeled_robot_real H0_z1 = (H0_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H0_z0 = -(H0_z2*left_Px) - (H0_z4*left_Py);
+        const two_wheeled_robot_real H1_z4 = left_Px*lu_inv4;
+        const two_wheeled_robot_real H1_z3 = -(H1_z4*p_d) - t14;
+        const two_wheeled_robot_real H1_z2 = -left_Py*lu_inv2;
+        const two_wheeled_robot_real H1_z1 = (H1_z2*p_d) + left_Py;
+        const two_wheeled_robot_real H1_z0 = -(H1_z2*left_Px) - (H1_z4*left_Py);
+        const two_wheeled_robot_real H2_z4 = -lu_inv4*right_Px;
+        const two_wheeled_robot_real H2_z3 = -H2_z4*p_d;
+        const two_wheeled_robot_real H2_z2 = lu_inv2*right_Py;
+        const two_wheeled_robot_real H2_z1 = H2_z2*p_d;
+        const two_wheeled_robot_real H2_z0 = -(H2_z2*left_Px) - (H2_z4*left_Py);
         /* twists eta_j = Ad_{jg_i} eta_i + rdot_j A_j (eq. 2) */
-        const real_t b1_Wz = x_Omega0y + x_rLdot;
-        const real_t b2_Wz = x_Omega0y + x_rRdot;
-        const real_t t3 = (x_Omega0x*pc) + x_V0z;
-        const real_t t4 = (x_Omega0x*pc_0) + x_V0y;
-        const real_t t5 = (x_Omega0y*t3) - (x_Omega0z*t4);
+        const two_wheeled_robot_real b1_Wz = x_Omega0y + x_rLdot;
+        const two_wheeled_robot_real b2_Wz = x_Omega0y + x_rRdot;
+        const two_wheeled_robot_real t3 = (x_Omega0x*pc) + x_V0z;
+        const two_wheeled_robot_real t4 = (x_Omega0x*pc_0) + x_V0y;
+        const two_wheeled_robot_real t5 = (x_Omega0y*t3) - (x_Omega0z*t4);
         /* body wrenches M_j kappa_j + f_in,j (eqs. 6, 8); a rotor's own: its spin's gyroscopic torque */
-        const real_t b0_fvx = pc_1*t5;
-        const real_t t6 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
-        const real_t t7 = -(x_Omega0x*t3) + (x_Omega0z*t6);
-        const real_t b0_fvy = pc_1*t7;
-        const real_t t8 = (x_Omega0x*t4) - (x_Omega0y*t6);
-        const real_t b0_fvz = pc_1*t8;
-        const real_t t10 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
-        const real_t t9 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
-        const real_t b0_fwx = (x_Omega0y*t9) - (x_Omega0z*t10) + (b0_2_hy*t8) - (b0_hz*t7);
-        const real_t b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t9)) + (b0_hz*t5);
-        const real_t b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t10)) - (b0_2_hy*t5);
-        const real_t t11 = p_Iwa*x_rLdot;
-        const real_t b1_fwx = -x_Omega0z*t11;
-        const real_t b1_fwy = -x_Omega0x*t11;
-        const real_t t12 = p_Iwa*x_rRdot;
-        const real_t b2_fwx = -x_Omega0z*t12;
-        const real_t b2_fwy = -x_Omega0x*t12;
+        const two_wheeled_robot_real b0_fvx = pc_1*t5;
+        const two_wheeled_robot_real t6 = (x_Omega0y*pc_2) + (x_Omega0z*pc_3) + x_V0x;
+        const two_wheeled_robot_real t7 = -(x_Omega0x*t3) + (x_Omega0z*t6);
+        const two_wheeled_robot_real b0_fvy = pc_1*t7;
+        const two_wheeled_robot_real t8 = (x_Omega0x*t4) - (x_Omega0y*t6);
+        const two_wheeled_robot_real b0_fvz = pc_1*t8;
+        const two_wheeled_robot_real t10 = (x_Omega0y*pc_6) + (x_Omega0z*pc_5);
+        const two_wheeled_robot_real t9 = (x_Omega0y*pc_5) + (x_Omega0z*pc_4);
+        const two_wheeled_robot_real b0_fwx = (x_Omega0y*t9) - (x_Omega0z*t10) + (b0_2_hy*t8) - (b0_hz*t7);
+        const two_wheeled_robot_real b0_fwy = (x_Omega0x*((x_Omega0z*pc_7) - t9)) + (b0_hz*t5);
+        const two_wheeled_robot_real b0_fwz = (x_Omega0x*((x_Omega0y*pc_8) + t10)) - (b0_2_hy*t5);
+        const two_wheeled_robot_real t11 = p_Iwa*x_rLdot;
+        const two_wheeled_robot_real b1_fwx = -x_Omega0z*t11;
+        const two_wheeled_robot_real b1_fwy = -x_Omega0x*t11;
+        const two_wheeled_robot_real t12 = p_Iwa*x_rRdot;
+        const two_wheeled_robot_real b2_fwx = -x_Omega0z*t12;
+        const two_wheeled_robot_real b2_fwy = -x_Omega0x*t12;
         /* backward recursion: bias wrenches F+ and joint forces Q+, with each subtree's weight (Appendix A) */
-        const real_t c0_2_fwx = b0_fwx + b2_fwx;
-        const real_t c0_2_fwz = b0_fwz - b2_fwy;
-        const real_t c0_1_fwx = b1_fwx + c0_2_fwx;
-        const real_t c0_1_fwz = -b1_fwy + c0_2_fwz;
-        const real_t t15 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
-        const real_t t16 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
-        const real_t t17 = (t15*up0_x) + (t16*up0_z);
+        const two_wheeled_robot_real c0_2_fwx = b0_fwx + b2_fwx;
+        const two_wheeled_robot_real c0_2_fwz = b0_fwz - b2_fwy;
+        const two_wheeled_robot_real c0_1_fwx = b1_fwx + c0_2_fwx;
+        const two_wheeled_robot_real c0_1_fwz = -b1_fwy + c0_2_fwz;
+        const two_wheeled_robot_real t15 = -(x_Omega0y*up0_z) + (x_Omega0z*up0_y);
+        const two_wheeled_robot_real t16 = -(x_Omega0x*up0_y) + (x_Omega0y*up0_x);
+        const two_wheeled_robot_real t17 = (t15*up0_x) + (t16*up0_z);
         /* time derivatives along the motion, for Cdot v (eq. 12) */
-        const real_t dt_left_inv = -(left_inv*left_inv*left_inv)*t17;
-        const real_t dt_left_k = dt_left_inv*p_r;
-        const real_t dt_left_Py = (dt_left_k*up0_z) + (left_k*t16);
-        const real_t dt_left_vPx = -b1_Wz*dt_left_Py;
-        const real_t dt_left_Px = -(dt_left_k*up0_x) - (left_k*t15);
-        const real_t dt_left_vPy = b1_Wz*dt_left_Px;
-        const real_t dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
-        const real_t dt_right_inv = -(right_inv*right_inv*right_inv)*t17;
-        const real_t dt_right_k = dt_right_inv*p_r;
-        const real_t dt_right_Py = (dt_right_k*up0_z) + (right_k*t16);
-        const real_t dt_right_vPx = -b2_Wz*dt_right_Py;
-        const real_t dt_right_Px = -(dt_right_k*up0_x) - (right_k*t15);
-        const real_t dt_right_vPy = b2_Wz*dt_right_Px;
+        const two_wheeled_robot_real dt_left_inv = -(left_inv*left_inv*left_inv)*t17;
+        const two_wheeled_robot_real dt_left_k = dt_left_inv*p_r;
+        const two_wheeled_robot_real dt_left_Py = (dt_left_k*up0_z) + (left_k*t16);
+        const two_wheeled_robot_real dt_left_vPx = -b1_Wz*dt_left_Py;
+        const two_wheeled_robot_real dt_left_Px = -(dt_left_k*up0_x) - (left_k*t15);
+        const two_wheeled_robot_real dt_left_vPy = b1_Wz*dt_left_Px;
+        const two_wheeled_robot_real dt_left_vPz = (x_Omega0x*dt_left_Py) + (x_Omega0z*dt_left_Px);
+        const two_wheeled_robot_real dt_right_inv = -(right_inv*right_inv*right_inv)*t17;
+        const two_wheeled_robot_real dt_right_k = dt_right_inv*p_r;
+        const two_wheeled_robot_real dt_right_Py = (dt_right_k*up0_z) + (right_k*t16);
+        const two_wheeled_robot_real dt_right_vPx = -b2_Wz*dt_right_Py;
+        const two_wheeled_robot_real dt_right_Px = -(dt_right_k*up0_x) - (right_k*t15);
+        const two_wheeled_robot_real dt_right_vPy = b2_Wz*dt_right_Px;
         /* Hdot nu = -C_D^-1 Cdot v (eq. 12) */
-        const real_t Hd_y2 = dt_left_vPx - dt_right_vPx;
-        const real_t Hd_y4 = dt_left_vPy - dt_right_vPy;
-        const real_t Hd_z4 = Hd_y4*lu_inv4;
-        const real_t Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
-        const real_t Hd_z2 = Hd_y2*lu_inv2;
-        const real_t Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
-        const real_t Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
+        const two_wheeled_robot_real Hd_y2 = dt_left_vPx - dt_right_vPx;
+        const two_wheeled_robot_real Hd_y4 = dt_left_vPy - dt_right_vPy;
+        const two_wheeled_robot_real Hd_z4 = Hd_y4*lu_inv4;
+        const two_wheeled_robot_real Hd_z3 = -(Hd_z4*p_d) + dt_left_vPy;
+        const two_wheeled_robot_real Hd_z2 = Hd_y2*lu_inv2;
+        const two_wheeled_robot_real Hd_z1 = (Hd_z2*p_d) - dt_left_vPx;
+        const two_wheeled_robot_real Hd_z0 = -(Hd_z2*left_Px) - (Hd_z4*left_Py) - dt_left_vPz;
         /* M H and F - tau */
-        const real_t MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
-        const real_t MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
-        const real_t MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
-        const real_t MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
-        const real_t MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
-        const real_t MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
-        const real_t MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
-        const real_t MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
-        const real_t MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
-        const real_t MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
-        const real_t MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
-        const real_t MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
-        const real_t MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
-        const real_t MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
-        const real_t MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
-        const real_t g0 = b0_fvx + (pc_9*up0_x);
-        const real_t g1 = b0_fvy + (pc_9*up0_y);
-        const real_t g2 = b0_fvz + (pc_9*up0_z);
-        const real_t g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
-        const real_t g4 = b0_fwy + (pc_12*up0_x);
-        const real_t g5 = c0_1_fwz + (pc_13*up0_x);
+        const two_wheeled_robot_real MH0_0 = (H0_z1*pc_1) - (H0_z2*c0_1_hy) + b0_hz;
+        const two_wheeled_robot_real MH0_1 = (H1_z1*pc_1) - (H1_z2*c0_1_hy);
+        const two_wheeled_robot_real MH0_2 = (H2_z1*pc_1) - (H2_z2*c0_1_hy);
+        const two_wheeled_robot_real MH1_0 = (H0_z0*pc_1) - (H0_z4*b0_hz);
+        const two_wheeled_robot_real MH1_1 = (H1_z0*pc_1) - (H1_z4*b0_hz);
+        const two_wheeled_robot_real MH1_2 = (H2_z0*pc_1) - (H2_z4*b0_hz);
+        const two_wheeled_robot_real MH2_0 = (H0_z3*pc_1) + (H0_z4*c0_1_hy);
+        const two_wheeled_robot_real MH2_1 = (H1_z3*pc_1) + (H1_z4*c0_1_hy);
+        const two_wheeled_robot_real MH2_2 = (H2_z3*pc_1) + (H2_z4*c0_1_hy);
+        const two_wheeled_robot_real MH3_0 = -(H0_z0*b0_hz) + (H0_z3*c0_1_hy) + (H0_z4*c0_1_I00);
+        const two_wheeled_robot_real MH3_1 = -(H1_z0*b0_hz) + (H1_z3*c0_1_hy) + (H1_z4*c0_1_I00);
+        const two_wheeled_robot_real MH3_2 = -(H2_z0*b0_hz) + (H2_z3*c0_1_hy) + (H2_z4*c0_1_I00);
+        const two_wheeled_robot_real MH5_0 = -(H0_z1*c0_1_hy) + (H0_z2*c0_1_I22);
+        const two_wheeled_robot_real MH5_1 = -(H1_z1*c0_1_hy) + (H1_z2*c0_1_I22);
+        const two_wheeled_robot_real MH5_2 = -(H2_z1*c0_1_hy) + (H2_z2*c0_1_I22);
+        const two_wheeled_robot_real g0 = b0_fvx + (pc_9*up0_x);
+        const two_wheeled_robot_real g1 = b0_fvy + (pc_9*up0_y);
+        const two_wheeled_robot_real g2 = b0_fvz + (pc_9*up0_z);
+        const two_wheeled_robot_real g3 = c0_1_fwx + (pc_10*up0_z) + (pc_11*up0_y);
+        const two_wheeled_robot_real g4 = b0_fwy + (pc_12*up0_x);
+        const two_wheeled_robot_real g5 = c0_1_fwz + (pc_13*up0_x);
         /* projection on the kernel: H^T M H and H^T (F - tau) + (M H)^T Hdot nu (eqs. 15, 16) */
-        const real_t fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
-        const real_t u0_fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1);
-        const real_t u0_fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2);
-        const real_t out0_ = -fr0;
-        const real_t out1_ = -u0_fr1;
-        const real_t out2_ = -u0_fr2;
+        const two_wheeled_robot_real fr0 = (H0_z0*g1) + (H0_z1*g0) + (H0_z2*g5) + (H0_z3*g2) + (H0_z4*g3) + (Hd_z0*MH1_0) + (Hd_z1*MH0_0) + (Hd_z2*MH5_0) + (Hd_z3*MH2_0) + (Hd_z4*MH3_0) + g4;
+        const two_wheeled_robot_real u0_fr1 = (H1_z0*g1) + (H1_z1*g0) + (H1_z2*g5) + (H1_z3*g2) + (H1_z4*g3) + (Hd_z0*MH1_1) + (Hd_z1*MH0_1) + (Hd_z2*MH5_1) + (Hd_z3*MH2_1) + (Hd_z4*MH3_1);
+        const two_wheeled_robot_real u0_fr2 = (H2_z0*g1) + (H2_z1*g0) + (H2_z2*g5) + (H2_z3*g2) + (H2_z4*g3) + (Hd_z0*MH1_2) + (Hd_z1*MH0_2) + (Hd_z2*MH5_2) + (Hd_z3*MH2_2) + (Hd_z4*MH3_2);
+        const two_wheeled_robot_real out0_ = -fr0;
+        const two_wheeled_robot_real out1_ = -u0_fr1;
+        const two_wheeled_robot_real out2_ = -u0_fr2;
         /* one test for all: a NaN or an infinity among the outputs makes their sum NaN or infinite */
-        const real_t sum_ = out0_ + out1_ + out2_;
+        const two_wheeled_robot_real sum_ = out0_ + out1_ + out2_;
         if (!((sum_ - sum_) == 0.0)) { st_ = TWO_WHEELED_ROBOT_ERR_NONFINITE; goto done_; }
         f[0] = out0_;
         f[1] = out1_;
@@ -2099,7 +2097,7 @@ done_:
 /* rhs at n points: row k of each input (x, u, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (xdot) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
-int two_wheeled_robot_rhs_batch(int n, const real_t *x, int x_stride, const real_t *u, int u_stride, const real_t *pw, int pw_stride, real_t *xdot, int *status)
+int two_wheeled_robot_rhs_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *u, int u_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *xdot, int *status)
 {
     int k;
     int failed = 0;
@@ -2117,7 +2115,7 @@ int two_wheeled_robot_rhs_batch(int n, const real_t *x, int x_stride, const real
 /* residuals at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (holonomic, velocity) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
-int two_wheeled_robot_residuals_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *holonomic, real_t *velocity, int *status)
+int two_wheeled_robot_residuals_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *holonomic, two_wheeled_robot_real *velocity, int *status)
 {
     int k;
     int failed = 0;
@@ -2135,7 +2133,7 @@ int two_wheeled_robot_residuals_batch(int n, const real_t *x, int x_stride, cons
 /* outputs at n points: row k of each input (x, pw) starts at k times its stride (a
  * stride of 0 shares one row); row k of each output (y) at k times its size, and
  * status[k] is that row's return value. Returns the number of rows that are not TWO_WHEELED_ROBOT_OK. */
-int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const real_t *pw, int pw_stride, real_t *y, int *status)
+int two_wheeled_robot_outputs_batch(int n, const two_wheeled_robot_real *x, int x_stride, const two_wheeled_robot_real *pw, int pw_stride, two_wheeled_robot_real *y, int *status)
 {
     int k;
     int failed = 0;
@@ -2152,7 +2150,7 @@ int two_wheeled_robot_outputs_batch(int n, const real_t *x, int x_stride, const 
 
 /* Solve the n x n system A d = b in place (Gaussian elimination, partial pivoting); 0 if a pivot's
  * magnitude is not above tol. */
-static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t tol)
+static int two_wheeled_robot_solve_small(int n, two_wheeled_robot_real A[], two_wheeled_robot_real b[], two_wheeled_robot_real tol)
 {
     int i;
     int j;
@@ -2165,18 +2163,18 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t t
         if (!(TWO_WHEELED_ROBOT_FABS(A[(piv * n) + k]) > tol)) { return 0; }
         if (piv != k) {
             for (j = 0; j < n; ++j) {
-                real_t t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
+                two_wheeled_robot_real t = A[(k * n) + j]; A[(k * n) + j] = A[(piv * n) + j]; A[(piv * n) + j] = t;
             }
-            { real_t t = b[k]; b[k] = b[piv]; b[piv] = t; }
+            { two_wheeled_robot_real t = b[k]; b[k] = b[piv]; b[piv] = t; }
         }
         for (i = k + 1; i < n; ++i) {
-            real_t f = A[(i * n) + k] / A[(k * n) + k];
+            two_wheeled_robot_real f = A[(i * n) + k] / A[(k * n) + k];
             for (j = k; j < n; ++j) { A[(i * n) + j] -= f * A[(k * n) + j]; }
             b[i] -= f * b[k];
         }
     }
     for (i = n - 1; i >= 0; --i) {
-        real_t s = b[i];
+        two_wheeled_robot_real s = b[i];
         for (j = i + 1; j < n; ++j) { s -= A[(i * n) + j] * b[j]; }
         b[i] = s / A[(i * n) + i];
     }
@@ -2185,19 +2183,19 @@ static int two_wheeled_robot_solve_small(int n, real_t A[], real_t b[], real_t t
 
 /* In place: the lower Cholesky factor of the n x n symmetric A (row major); 0 unless every pivot
  * d_j of A = L L^T is above tol times A_jj (a relative test). */
-static int two_wheeled_robot_cholesky(int n, real_t A[], real_t tol)
+static int two_wheeled_robot_cholesky(int n, two_wheeled_robot_real A[], two_wheeled_robot_real tol)
 {
     int i;
     int j;
     int k;
     for (j = 0; j < n; ++j) {
-        real_t d = A[(j * n) + j];
-        const real_t scale = d;
+        two_wheeled_robot_real d = A[(j * n) + j];
+        const two_wheeled_robot_real scale = d;
         for (k = 0; k < j; ++k) { d -= A[(j * n) + k] * A[(j * n) + k]; }
         if ((!(d > (tol * scale))) || (!(scale > 0.0))) { return 0; }
         A[(j * n) + j] = TWO_WHEELED_ROBOT_SQRT(d);
         for (i = j + 1; i < n; ++i) {
-            real_t e = A[(i * n) + j];
+            two_wheeled_robot_real e = A[(i * n) + j];
             for (k = 0; k < j; ++k) { e -= A[(i * n) + k] * A[(j * n) + k]; }
             A[(i * n) + j] = e / A[(j * n) + j];
         }
@@ -2206,7 +2204,7 @@ static int two_wheeled_robot_cholesky(int n, real_t A[], real_t tol)
 }
 
 /* b <- (L L^T)^-1 b for the factor of two_wheeled_robot_cholesky. */
-static void two_wheeled_robot_cholesky_solve(int n, const real_t L[], real_t b[])
+static void two_wheeled_robot_cholesky_solve(int n, const two_wheeled_robot_real L[], two_wheeled_robot_real b[])
 {
     int i;
     int k;
@@ -2228,19 +2226,19 @@ static void two_wheeled_robot_cholesky_solve(int n, const real_t L[], real_t b[]
  * of its diagonal means that the mechanics itself is singular there (MMS_ERR_MASS: M is not positive
  * definite; MMS_ERR_SINGULAR: the kept rows lose rank). The result is the chart's, to rounding:
  * both are the unique solution of (9)-(10). mu may be 0 (not wanted). */
-static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
-                 real_t out[TWO_WHEELED_ROBOT_NX], real_t mu[TWO_WHEELED_ROBOT_ND])
+static int two_wheeled_robot_unreduced_solve(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                 two_wheeled_robot_real out[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real mu[TWO_WHEELED_ROBOT_ND])
 {
-    real_t M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL];
-    real_t g[TWO_WHEELED_ROBOT_NVEL];
-    real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL];
-    real_t cdv[TWO_WHEELED_ROBOT_ND];
-    real_t rates[TWO_WHEELED_ROBOT_NQ];
-    real_t S[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
-    real_t s[TWO_WHEELED_ROBOT_NVEL + TWO_WHEELED_ROBOT_ND];
-    real_t a0[TWO_WHEELED_ROBOT_NVEL];
-    real_t z[TWO_WHEELED_ROBOT_NVEL];
-    real_t m[TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real M[TWO_WHEELED_ROBOT_NVEL * TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real g[TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real cdv[TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real rates[TWO_WHEELED_ROBOT_NQ];
+    two_wheeled_robot_real S[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real s[TWO_WHEELED_ROBOT_NVEL + TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real a0[TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real z[TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real m[TWO_WHEELED_ROBOT_ND];
     int i;
     int j;
     int k;
@@ -2256,7 +2254,7 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
         a0[i] = -s[i] * g[i];
     }
     for (k = 0; k < TWO_WHEELED_ROBOT_ND; ++k) {
-        real_t n2 = 0.0;
+        two_wheeled_robot_real n2 = 0.0;
         for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) {
             C[(k * TWO_WHEELED_ROBOT_NVEL) + j] *= s[j];
             n2 += C[(k * TWO_WHEELED_ROBOT_NVEL) + j] * C[(k * TWO_WHEELED_ROBOT_NVEL) + j];
@@ -2272,7 +2270,7 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
         for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { z[j] = C[(k * TWO_WHEELED_ROBOT_NVEL) + j]; }
         two_wheeled_robot_cholesky_solve(TWO_WHEELED_ROBOT_NVEL, M, z);
         for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) {
-            real_t e = 0.0;
+            two_wheeled_robot_real e = 0.0;
             for (j = 0; j < TWO_WHEELED_ROBOT_NVEL; ++j) { e += C[(i * TWO_WHEELED_ROBOT_NVEL) + j] * z[j]; }
             S[(i * TWO_WHEELED_ROBOT_ND) + k] = e;
         }
@@ -2301,13 +2299,13 @@ static int two_wheeled_robot_unreduced_solve(const real_t x[TWO_WHEELED_ROBOT_NX
 }
 
 /* xdot (and lambda, unless 0) from two_wheeled_robot_unreduced_solve, written only if all are finite. */
-static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
-                 real_t xdot[TWO_WHEELED_ROBOT_NX], real_t lambda[TWO_WHEELED_ROBOT_NLAMBDA])
+static int two_wheeled_robot_unreduced(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                 two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA])
 {
-    real_t out[TWO_WHEELED_ROBOT_NX];
-    real_t mu[TWO_WHEELED_ROBOT_ND];
-    real_t lam[TWO_WHEELED_ROBOT_NLAMBDA];
-    real_t sum = 0.0;
+    two_wheeled_robot_real out[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real mu[TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real lam[TWO_WHEELED_ROBOT_NLAMBDA];
+    two_wheeled_robot_real sum = 0.0;
     int i;
     int k;
     int st;
@@ -2315,7 +2313,7 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
     if (st != TWO_WHEELED_ROBOT_OK) { return st; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { sum += out[i]; }
     if (lambda != NULL) {
-        real_t T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND];
+        two_wheeled_robot_real T[TWO_WHEELED_ROBOT_NLAMBDA * TWO_WHEELED_ROBOT_ND];
         st = two_wheeled_robot_multiplier_map(x, pw, T);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NLAMBDA; ++i) {
@@ -2337,20 +2335,20 @@ static int two_wheeled_robot_unreduced(const real_t x[TWO_WHEELED_ROBOT_NX], con
  * B with column pivoting; a column whose remaining norm falls below TOL_RANK of the largest is left
  * at zero torque). residual = nud - M^-1 (f + B u): zero where the inputs determine nud, else the
  * acceleration they cannot produce. */
-int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t nud[TWO_WHEELED_ROBOT_NV], const real_t pw[TWO_WHEELED_ROBOT_NPW],
-                   real_t u[TWO_WHEELED_ROBOT_NIN], real_t residual[TWO_WHEELED_ROBOT_NV])
+int two_wheeled_robot_inverse_dynamics(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real nud[TWO_WHEELED_ROBOT_NV], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                   two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], two_wheeled_robot_real residual[TWO_WHEELED_ROBOT_NV])
 {
-    real_t M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV];
-    real_t f[TWO_WHEELED_ROBOT_NV];
-    real_t Bm[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];      /* B */
-    real_t A[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];       /* B, then its QR factors */
-    real_t b[TWO_WHEELED_ROBOT_NV];                 /* M nud - f, then Q^T (M nud - f) */
-    real_t e[TWO_WHEELED_ROBOT_NV];                 /* M nud - f - B u: what the torques leave */
-    real_t z[TWO_WHEELED_ROBOT_NIN];
+    two_wheeled_robot_real M[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NV];
+    two_wheeled_robot_real f[TWO_WHEELED_ROBOT_NV];
+    two_wheeled_robot_real Bm[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];      /* B */
+    two_wheeled_robot_real A[TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN];       /* B, then its QR factors */
+    two_wheeled_robot_real b[TWO_WHEELED_ROBOT_NV];                 /* M nud - f, then Q^T (M nud - f) */
+    two_wheeled_robot_real e[TWO_WHEELED_ROBOT_NV];                 /* M nud - f - B u: what the torques leave */
+    two_wheeled_robot_real z[TWO_WHEELED_ROBOT_NIN];
     int perm[TWO_WHEELED_ROBOT_NIN];
-    real_t want = 0.0;
-    real_t left = 0.0;
-    real_t first = 0.0;
+    two_wheeled_robot_real want = 0.0;
+    two_wheeled_robot_real left = 0.0;
+    two_wheeled_robot_real first = 0.0;
     int rank = 0;
     int i;
     int j;
@@ -2364,7 +2362,7 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
     for (i = 0; i < (TWO_WHEELED_ROBOT_NV * TWO_WHEELED_ROBOT_NIN); ++i) { A[i] = Bm[i]; }
     if (nud == NULL) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }
     for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
-        real_t s = -f[i];
+        two_wheeled_robot_real s = -f[i];
         for (j = 0; j < TWO_WHEELED_ROBOT_NV; ++j) { s += M[((i * TWO_WHEELED_ROBOT_NV)) + j] * nud[j]; }
         if (!((s - s) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }      /* nud not finite */
         b[i] = s;
@@ -2375,9 +2373,9 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
     for (k = 0; (k < TWO_WHEELED_ROBOT_NV) && (k < TWO_WHEELED_ROBOT_NIN); ++k) {
         /* the column of largest remaining norm first */
         int best = k;
-        real_t top = -1.0;
+        two_wheeled_robot_real top = -1.0;
         for (j = k; j < TWO_WHEELED_ROBOT_NIN; ++j) {
-            real_t n2 = 0.0;
+            two_wheeled_robot_real n2 = 0.0;
             for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { n2 += A[(i * TWO_WHEELED_ROBOT_NIN) + j] * A[(i * TWO_WHEELED_ROBOT_NIN) + j]; }
             if (n2 > top) { top = n2; best = j; }
         }
@@ -2388,29 +2386,29 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
             perm[k] = perm[best];
             perm[best] = t;
             for (i = 0; i < TWO_WHEELED_ROBOT_NV; ++i) {
-                const real_t a = A[(i * TWO_WHEELED_ROBOT_NIN) + k];
+                const two_wheeled_robot_real a = A[(i * TWO_WHEELED_ROBOT_NIN) + k];
                 A[(i * TWO_WHEELED_ROBOT_NIN) + k] = A[(i * TWO_WHEELED_ROBOT_NIN) + best];
                 A[(i * TWO_WHEELED_ROBOT_NIN) + best] = a;
             }
         }
         {
             /* the Householder reflection that takes column k below row k to zero */
-            real_t v[TWO_WHEELED_ROBOT_NV];
-            const real_t norm = TWO_WHEELED_ROBOT_SQRT(top);
-            const real_t alpha = (A[(k * TWO_WHEELED_ROBOT_NIN) + k] >= 0.0) ? -norm : norm;
-            real_t v2 = 0.0;
+            two_wheeled_robot_real v[TWO_WHEELED_ROBOT_NV];
+            const two_wheeled_robot_real norm = TWO_WHEELED_ROBOT_SQRT(top);
+            const two_wheeled_robot_real alpha = (A[(k * TWO_WHEELED_ROBOT_NIN) + k] >= 0.0) ? -norm : norm;
+            two_wheeled_robot_real v2 = 0.0;
             for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { v[i] = A[(i * TWO_WHEELED_ROBOT_NIN) + k]; }
             v[k] -= alpha;
             for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { v2 += v[i] * v[i]; }
             if (v2 > 0.0) {
                 for (j = k; j < TWO_WHEELED_ROBOT_NIN; ++j) {
-                    real_t s = 0.0;
+                    two_wheeled_robot_real s = 0.0;
                     for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { s += v[i] * A[(i * TWO_WHEELED_ROBOT_NIN) + j]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { A[(i * TWO_WHEELED_ROBOT_NIN) + j] -= s * v[i]; }
                 }
                 {
-                    real_t s = 0.0;
+                    two_wheeled_robot_real s = 0.0;
                     for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { s += v[i] * b[i]; }
                     s = (2.0 * s) / v2;
                     for (i = k; i < TWO_WHEELED_ROBOT_NV; ++i) { b[i] -= s * v[i]; }
@@ -2420,7 +2418,7 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
         rank = k + 1;
     }
     for (i = rank - 1; i >= 0; --i) {          /* R z = (Q^T b) on the leading columns */
-        real_t s = b[i];
+        two_wheeled_robot_real s = b[i];
         for (j = i + 1; j < rank; ++j) { s -= A[(i * TWO_WHEELED_ROBOT_NIN) + j] * z[j]; }
         z[i] = s / A[(i * TWO_WHEELED_ROBOT_NIN) + i];
     }
@@ -2438,9 +2436,9 @@ int two_wheeled_robot_inverse_dynamics(const real_t x[TWO_WHEELED_ROBOT_NX], con
     return (left <= (TWO_WHEELED_ROBOT_TOL_ACTUATION * TWO_WHEELED_ROBOT_TOL_ACTUATION * want)) ? TWO_WHEELED_ROBOT_OK : TWO_WHEELED_ROBOT_UNDERACTUATED;
 }
 
-int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
+int two_wheeled_robot_complete(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX])
 {
-    real_t vD[TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real vD[TWO_WHEELED_ROBOT_ND];
     int i;
     int st;
     for (i = 0; i < (TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV); ++i) {     /* a position is no argument of v_D: checked here */
@@ -2455,13 +2453,13 @@ int two_wheeled_robot_complete(const real_t x[TWO_WHEELED_ROBOT_NX], const real_
 
 /* v <- v - C^T (C C^T)^-1 C v: the least change of the state's velocity that puts it on the kernel of
  * the kept rows C of (10), at the configuration of xw (the projection's last part). */
-static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW])
+static int two_wheeled_robot_project_velocity(two_wheeled_robot_real xw[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW])
 {
-    real_t C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL];
-    real_t v[TWO_WHEELED_ROBOT_NVEL];
-    real_t y[TWO_WHEELED_ROBOT_ND];
-    real_t A[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
-    real_t scale = 0.0;
+    two_wheeled_robot_real C[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real v[TWO_WHEELED_ROBOT_NVEL];
+    two_wheeled_robot_real y[TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real A[TWO_WHEELED_ROBOT_ND * TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real scale = 0.0;
     int i;
     int j;
     int k;
@@ -2489,7 +2487,7 @@ static int two_wheeled_robot_project_velocity(real_t xw[TWO_WHEELED_ROBOT_NX], c
 }
 
 /* The Hamilton product c = a b of quaternions (w, x, y, z): R(a b) = R(a) R(b). */
-static void two_wheeled_robot_quat_mul(const real_t a[4], const real_t b[4], real_t c[4])
+static void two_wheeled_robot_quat_mul(const two_wheeled_robot_real a[4], const two_wheeled_robot_real b[4], two_wheeled_robot_real c[4])
 {
     c[0] = (a[0] * b[0]) - (a[1] * b[1]) - (a[2] * b[2]) - (a[3] * b[3]);
     c[1] = (a[0] * b[1]) + (a[1] * b[0]) + (a[2] * b[3]) - (a[3] * b[2]);
@@ -2499,26 +2497,26 @@ static void two_wheeled_robot_quat_mul(const real_t a[4], const real_t b[4], rea
 
 /* q <- q (TWO_WHEELED_ROBOT_COS(a/2), TWO_WHEELED_ROBOT_SIN(a/2) e): rotate B0 about its body axis e. q is the
  * state's quaternion (w, x, y, z), TWO_WHEELED_ROBOT_X_QUAT_W to TWO_WHEELED_ROBOT_X_QUAT_Z, which are 0 to 3. */
-static void two_wheeled_robot_rotate_body(real_t q[4], const real_t e[3], real_t angle)
+static void two_wheeled_robot_rotate_body(two_wheeled_robot_real q[4], const two_wheeled_robot_real e[3], two_wheeled_robot_real angle)
 {
-    const real_t s = TWO_WHEELED_ROBOT_SIN(0.5 * angle);
-    const real_t b[4] = { TWO_WHEELED_ROBOT_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
-    real_t r[4];
+    const two_wheeled_robot_real s = TWO_WHEELED_ROBOT_SIN(0.5 * angle);
+    const two_wheeled_robot_real b[4] = { TWO_WHEELED_ROBOT_COS(0.5 * angle), s * e[0], s * e[1], s * e[2] };
+    two_wheeled_robot_real r[4];
     int i;
     two_wheeled_robot_quat_mul(q, b, r);
     for (i = 0; i < 4; ++i) { q[i] = r[i]; }
 }
 
-static void two_wheeled_robot_normalise(real_t x[TWO_WHEELED_ROBOT_NX])
+static void two_wheeled_robot_normalise(two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX])
 {
-    const real_t n2 = (x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W]) + (x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z]);
-    const real_t k = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
+    const two_wheeled_robot_real n2 = (x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W]) + (x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z]);
+    const two_wheeled_robot_real k = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
     x[TWO_WHEELED_ROBOT_X_QUAT_W] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_X] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_Y] *= k; x[TWO_WHEELED_ROBOT_X_QUAT_Z] *= k;
 }
 
-int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
+int two_wheeled_robot_project(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX])
 {
-    real_t xw[TWO_WHEELED_ROBOT_NX];     /* the state being projected: x_out is written only on success */
+    two_wheeled_robot_real xw[TWO_WHEELED_ROBOT_NX];     /* the state being projected: x_out is written only on success */
     int i;
     int it;
     int converged = 0;
@@ -2527,17 +2525,17 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         xw[i] = x[i];
     }
     {
-        const real_t n2 = (xw[TWO_WHEELED_ROBOT_X_QUAT_W] * xw[TWO_WHEELED_ROBOT_X_QUAT_W]) + (xw[TWO_WHEELED_ROBOT_X_QUAT_X] * xw[TWO_WHEELED_ROBOT_X_QUAT_X])
+        const two_wheeled_robot_real n2 = (xw[TWO_WHEELED_ROBOT_X_QUAT_W] * xw[TWO_WHEELED_ROBOT_X_QUAT_W]) + (xw[TWO_WHEELED_ROBOT_X_QUAT_X] * xw[TWO_WHEELED_ROBOT_X_QUAT_X])
                           + (xw[TWO_WHEELED_ROBOT_X_QUAT_Y] * xw[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (xw[TWO_WHEELED_ROBOT_X_QUAT_Z] * xw[TWO_WHEELED_ROBOT_X_QUAT_Z]);
         if (!(n2 > TWO_WHEELED_ROBOT_TOL_QUAT)) { return TWO_WHEELED_ROBOT_ERR_NONFINITE; }
     }
     two_wheeled_robot_normalise(xw);
     for (it = 0; (it < 12) && (!converged); ++it) {
-        real_t hol[TWO_WHEELED_ROBOT_NHOL];
-        real_t jac[TWO_WHEELED_ROBOT_NHOL_JAC];
-        real_t A[(TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE)];
-        real_t d[TWO_WHEELED_ROBOT_NFREE];
-        real_t worst = 0.0;
+        two_wheeled_robot_real hol[TWO_WHEELED_ROBOT_NHOL];
+        two_wheeled_robot_real jac[TWO_WHEELED_ROBOT_NHOL_JAC];
+        two_wheeled_robot_real A[(TWO_WHEELED_ROBOT_NFREE * TWO_WHEELED_ROBOT_NFREE)];
+        two_wheeled_robot_real d[TWO_WHEELED_ROBOT_NFREE];
+        two_wheeled_robot_real worst = 0.0;
         int j;
         int k;
         int st = two_wheeled_robot_holonomic_jacobian(xw, pw, hol, jac);
@@ -2565,14 +2563,14 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
         xw[TWO_WHEELED_ROBOT_X_POS_Y] += d[0] * 0.0;
         xw[TWO_WHEELED_ROBOT_X_POS_Z] += d[0] * 1.0;
         {
-            static const real_t axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
+            static const two_wheeled_robot_real axis[3] = { 1.0, 0.0, 0.0 };  /* roll */
             two_wheeled_robot_rotate_body(xw, axis, d[1]);
             two_wheeled_robot_normalise(xw);
         }
     }
     if (!converged) {
-        real_t hol[TWO_WHEELED_ROBOT_NHOL];
-        real_t vel[TWO_WHEELED_ROBOT_NLAMBDA];
+        two_wheeled_robot_real hol[TWO_WHEELED_ROBOT_NHOL];
+        two_wheeled_robot_real vel[TWO_WHEELED_ROBOT_NLAMBDA];
         int st = two_wheeled_robot_residuals(xw, pw, hol, vel);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < TWO_WHEELED_ROBOT_NHOL; ++i) {
@@ -2582,7 +2580,7 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     {
         /* the velocity: v_D from nu (eq. 11) where the chart is well conditioned, so that nu is kept;
          * elsewhere the least change of the whole v */
-        real_t vD[TWO_WHEELED_ROBOT_ND];
+        two_wheeled_robot_real vD[TWO_WHEELED_ROBOT_ND];
         int st = two_wheeled_robot_velocity_completion(xw, pw, vD, NULL);
         if (st == TWO_WHEELED_ROBOT_OK) {
             for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xw[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
@@ -2597,21 +2595,21 @@ int two_wheeled_robot_project(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t
     return TWO_WHEELED_ROBOT_OK;
 }
 
-int two_wheeled_robot_quat_from_attitude(const real_t attitude[3], real_t q[4])
+int two_wheeled_robot_quat_from_attitude(const two_wheeled_robot_real attitude[3], two_wheeled_robot_real q[4])
 {
     /* R = R(-up, yaw) R(forward, roll) R(-left, pitch) R0: one half-angle quaternion per factor */
-    static const real_t q0[4] = { 1.0, 0.0, 0.0, 0.0 };
-    const real_t cy = TWO_WHEELED_ROBOT_COS(0.5 * attitude[0]);
-    const real_t sy = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[0]);
-    const real_t cr = TWO_WHEELED_ROBOT_COS(0.5 * attitude[1]);
-    const real_t sr = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[1]);
-    const real_t cp = TWO_WHEELED_ROBOT_COS(0.5 * attitude[2]);
-    const real_t sp = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[2]);
-    const real_t qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
-    const real_t qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
-    const real_t qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
-    real_t a[4];
-    real_t b[4];
+    static const two_wheeled_robot_real q0[4] = { 1.0, 0.0, 0.0, 0.0 };
+    const two_wheeled_robot_real cy = TWO_WHEELED_ROBOT_COS(0.5 * attitude[0]);
+    const two_wheeled_robot_real sy = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[0]);
+    const two_wheeled_robot_real cr = TWO_WHEELED_ROBOT_COS(0.5 * attitude[1]);
+    const two_wheeled_robot_real sr = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[1]);
+    const two_wheeled_robot_real cp = TWO_WHEELED_ROBOT_COS(0.5 * attitude[2]);
+    const two_wheeled_robot_real sp = TWO_WHEELED_ROBOT_SIN(0.5 * attitude[2]);
+    const two_wheeled_robot_real qy[4] = { cy, 0.0, 0.0, -(sy) };   /* about -up */
+    const two_wheeled_robot_real qr[4] = { cr, sr, 0.0, 0.0 };   /* about forward */
+    const two_wheeled_robot_real qp[4] = { cp, 0.0, -(sp), 0.0 };   /* about -left */
+    two_wheeled_robot_real a[4];
+    two_wheeled_robot_real b[4];
     int i;
     if (!(((attitude[0] - attitude[0]) == 0.0) && ((attitude[1] - attitude[1]) == 0.0)
           && ((attitude[2] - attitude[2]) == 0.0))) {
@@ -2624,20 +2622,20 @@ int two_wheeled_robot_quat_from_attitude(const real_t attitude[3], real_t q[4])
     return TWO_WHEELED_ROBOT_OK;
 }
 
-int two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
+int two_wheeled_robot_attitude_from_quat(const two_wheeled_robot_real q[4], two_wheeled_robot_real attitude[3])
 {
     /* M = B^T R(q) R0^T B with B = (forward, right, down) as columns: M = Rz(yaw) Rx(roll) Ry(pitch) */
-    static const real_t q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
-    static const real_t B[3][3] = {
+    static const two_wheeled_robot_real q0c[4] = { 1.0, -0.0, -0.0, -0.0 };
+    static const two_wheeled_robot_real B[3][3] = {
         { 1.0, -0.0, -0.0 },
         { 0.0, -1.0, -0.0 },
         { 0.0, -0.0, -1.0 } };
-    real_t r[4];
-    real_t R[3][3];
-    real_t RB[3][3];
-    real_t M[3][3];
-    real_t n2;
-    real_t s;
+    two_wheeled_robot_real r[4];
+    two_wheeled_robot_real R[3][3];
+    two_wheeled_robot_real RB[3][3];
+    two_wheeled_robot_real M[3][3];
+    two_wheeled_robot_real n2;
+    two_wheeled_robot_real s;
     int i;
     int j;
     int k;
@@ -2673,7 +2671,7 @@ int two_wheeled_robot_attitude_from_quat(const real_t q[4], real_t attitude[3])
     return TWO_WHEELED_ROBOT_OK;
 }
 
-void two_wheeled_robot_initial_defaults(real_t init[TWO_WHEELED_ROBOT_NINIT])
+void two_wheeled_robot_initial_defaults(two_wheeled_robot_real init[TWO_WHEELED_ROBOT_NINIT])
 {
     init[TWO_WHEELED_ROBOT_INIT_X] = 0.0;
     init[TWO_WHEELED_ROBOT_INIT_Y] = 0.0;
@@ -2687,9 +2685,9 @@ void two_wheeled_robot_initial_defaults(real_t init[TWO_WHEELED_ROBOT_NINIT])
     init[TWO_WHEELED_ROBOT_INIT_RRDOT] = 0.0;
 }
 
-int two_wheeled_robot_initial_state(const real_t init[TWO_WHEELED_ROBOT_NINIT], const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t x_out[TWO_WHEELED_ROBOT_NX])
+int two_wheeled_robot_initial_state(const two_wheeled_robot_real init[TWO_WHEELED_ROBOT_NINIT], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real x_out[TWO_WHEELED_ROBOT_NX])
 {
-    real_t x[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX];
     int i;
     int st;
     for (i = 0; i < TWO_WHEELED_ROBOT_NINIT; ++i) {
@@ -2708,9 +2706,9 @@ int two_wheeled_robot_initial_state(const real_t init[TWO_WHEELED_ROBOT_NINIT], 
     x[TWO_WHEELED_ROBOT_X_RRDOT] = init[TWO_WHEELED_ROBOT_INIT_RRDOT];
     {
         /* a first height: the mean of the contacts' heights, taken off along up */
-        real_t hol[TWO_WHEELED_ROBOT_NHOL];
-        real_t vel[TWO_WHEELED_ROBOT_NLAMBDA];
-        real_t mean = 0.0;
+        two_wheeled_robot_real hol[TWO_WHEELED_ROBOT_NHOL];
+        two_wheeled_robot_real vel[TWO_WHEELED_ROBOT_NLAMBDA];
+        two_wheeled_robot_real mean = 0.0;
         st = two_wheeled_robot_residuals(x, pw, hol, vel);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         for (i = 0; i < 2; ++i) { mean += hol[i]; }
@@ -2730,23 +2728,23 @@ int two_wheeled_robot_initial_state(const real_t init[TWO_WHEELED_ROBOT_NINIT], 
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */
-static void two_wheeled_robot_stage(real_t xt[TWO_WHEELED_ROBOT_NX], const real_t pw[TWO_WHEELED_ROBOT_NPW])
+static void two_wheeled_robot_stage(two_wheeled_robot_real xt[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW])
 {
-    real_t vD[TWO_WHEELED_ROBOT_ND];
+    two_wheeled_robot_real vD[TWO_WHEELED_ROBOT_ND];
     int i;
     if (two_wheeled_robot_velocity_completion(xt, pw, vD, NULL) == TWO_WHEELED_ROBOT_OK) {
         for (i = 0; i < TWO_WHEELED_ROBOT_ND; ++i) { xt[(TWO_WHEELED_ROBOT_NQ + TWO_WHEELED_ROBOT_NV) + i] = vD[i]; }
     }
 }
 
-int two_wheeled_robot_rk4_step(const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
-                real_t h, real_t x_next[TWO_WHEELED_ROBOT_NX])
+int two_wheeled_robot_rk4_step(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                two_wheeled_robot_real h, two_wheeled_robot_real x_next[TWO_WHEELED_ROBOT_NX])
 {
-    real_t k1[TWO_WHEELED_ROBOT_NX];
-    real_t k2[TWO_WHEELED_ROBOT_NX];
-    real_t k3[TWO_WHEELED_ROBOT_NX];
-    real_t k4[TWO_WHEELED_ROBOT_NX];
-    real_t xt[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k1[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k2[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k3[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k4[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real xt[TWO_WHEELED_ROBOT_NX];
     int i;
     int st;
     if (!((h - h) == 0.0)) { return TWO_WHEELED_ROBOT_ERR_ARGUMENT; }    /* h infinite or NaN */
@@ -2776,7 +2774,7 @@ void two_wheeled_robot_abm_init(two_wheeled_robot_abm_state *s)
 }
 
 /* Record f(x_n) as the newest entry of the history (after a successful step only). */
-static void two_wheeled_robot_abm_push(two_wheeled_robot_abm_state *s, const real_t fn[TWO_WHEELED_ROBOT_NX], real_t h, int count)
+static void two_wheeled_robot_abm_push(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real fn[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real h, int count)
 {
     int i;
     int j;
@@ -2788,12 +2786,12 @@ static void two_wheeled_robot_abm_push(two_wheeled_robot_abm_state *s, const rea
     s->count = count;
 }
 
-int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
-                const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, real_t x_next[TWO_WHEELED_ROBOT_NX])
+int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
+                const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, two_wheeled_robot_real x_next[TWO_WHEELED_ROBOT_NX])
 {
-    real_t fn[TWO_WHEELED_ROBOT_NX];
-    real_t xt[TWO_WHEELED_ROBOT_NX];
-    real_t fp[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real fn[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real xt[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real fp[TWO_WHEELED_ROBOT_NX];
     int i;
     int st;
     /* a new step size restarts the history; s itself changes only when the step succeeds */
@@ -2826,8 +2824,8 @@ int two_wheeled_robot_abm_step(two_wheeled_robot_abm_state *s, const real_t x[TW
     return TWO_WHEELED_ROBOT_OK;
 }
 
-int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN],
-                  const real_t pw[TWO_WHEELED_ROBOT_NPW], real_t h, int steps, int stepper, real_t *xs, int *done)
+int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const two_wheeled_robot_real x0[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN],
+                  const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW], two_wheeled_robot_real h, int steps, int stepper, two_wheeled_robot_real *xs, int *done)
 {
     int i;
     int k;
@@ -2840,8 +2838,8 @@ int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[
     }
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) { xs[i] = x0[i]; }
     for (k = 0; k < steps; ++k) {
-        const real_t *x = &xs[(long)k * TWO_WHEELED_ROBOT_NX];
-        real_t *x_next = &xs[((long)k + 1L) * TWO_WHEELED_ROBOT_NX];
+        const two_wheeled_robot_real *x = &xs[(long)k * TWO_WHEELED_ROBOT_NX];
+        two_wheeled_robot_real *x_next = &xs[((long)k + 1L) * TWO_WHEELED_ROBOT_NX];
         st = stepper ? two_wheeled_robot_abm_step(s, x, u, pw, h, x_next) : two_wheeled_robot_rk4_step(x, u, pw, h, x_next);
         if (st != TWO_WHEELED_ROBOT_OK) { return st; }
         *done = k + 1;
@@ -2851,74 +2849,74 @@ int two_wheeled_robot_integrate(two_wheeled_robot_abm_state *s, const real_t x0[
 
 /* Weighted RMS norm of the error estimate e against the tolerances (Hairer, Norsett & Wanner,
  * Solving ODE I, II.4): sqrt(mean((e_i / (atol + rtol max(|x_i|, |y_i|)))^2)). */
-static real_t two_wheeled_robot_error_norm(const real_t e[TWO_WHEELED_ROBOT_NX], const real_t x[TWO_WHEELED_ROBOT_NX],
-                                      const real_t y[TWO_WHEELED_ROBOT_NX], real_t rtol, real_t atol)
+static two_wheeled_robot_real two_wheeled_robot_error_norm(const two_wheeled_robot_real e[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX],
+                                      const two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real rtol, two_wheeled_robot_real atol)
 {
-    real_t s = 0.0;
+    two_wheeled_robot_real s = 0.0;
     int i;
     for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-        const real_t ax = TWO_WHEELED_ROBOT_FABS(x[i]);
-        const real_t ay = TWO_WHEELED_ROBOT_FABS(y[i]);
-        const real_t sc = atol + (rtol * ((ax > ay) ? ax : ay));
+        const two_wheeled_robot_real ax = TWO_WHEELED_ROBOT_FABS(x[i]);
+        const two_wheeled_robot_real ay = TWO_WHEELED_ROBOT_FABS(y[i]);
+        const two_wheeled_robot_real sc = atol + (rtol * ((ax > ay) ? ax : ay));
         /* no scale (atol 0 and x_i 0): any error there is too large */
-        const real_t r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
+        const two_wheeled_robot_real r = (sc > 0.0) ? (e[i] / sc) : ((e[i] == 0.0) ? 0.0 : 1000000000000000.0);
         s += r * r;
     }
-    return TWO_WHEELED_ROBOT_SQRT(s / (real_t)TWO_WHEELED_ROBOT_NX);
+    return TWO_WHEELED_ROBOT_SQRT(s / (two_wheeled_robot_real)TWO_WHEELED_ROBOT_NX);
 }
 
-int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real_t u[TWO_WHEELED_ROBOT_NIN], const real_t pw[TWO_WHEELED_ROBOT_NPW],
-                 real_t t0, real_t dt_out, int n_out, real_t rtol, real_t atol, real_t *h,
-                 real_t *xs, int *done, long stats[3])
+int two_wheeled_robot_adaptive(const two_wheeled_robot_real x0[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                 two_wheeled_robot_real t0, two_wheeled_robot_real dt_out, int n_out, two_wheeled_robot_real rtol, two_wheeled_robot_real atol, two_wheeled_robot_real *h,
+                 two_wheeled_robot_real *xs, int *done, long stats[3])
 {
     /* Dormand-Prince 5(4): the 5th-order solution is propagated, the embedded 4th-order one
      * estimates the error; dense output by Hairer's continuous extension of order 4 (DOPRI5) */
-    static const real_t A21 = 0.2;
-    static const real_t A31 = 0.075;
-    static const real_t A32 = 0.225;
-    static const real_t A41 = 0.9777777777777777;
-    static const real_t A42 = -3.7333333333333334;
-    static const real_t A43 = 3.5555555555555554;
-    static const real_t A51 = 2.9525986892242035;
-    static const real_t A52 = -11.595793324188385;
-    static const real_t A53 = 9.822892851699436;
-    static const real_t A54 = -0.2908093278463649;
-    static const real_t A61 = 2.8462752525252526;
-    static const real_t A62 = -10.757575757575758;
-    static const real_t A63 = 8.906422717743473;
-    static const real_t A64 = 0.2784090909090909;
-    static const real_t A65 = -0.2735313036020583;
-    static const real_t B1 = 0.09114583333333333;
-    static const real_t B3 = 0.44923629829290207;
-    static const real_t B4 = 0.6510416666666666;
-    static const real_t B5 = -0.322376179245283;
-    static const real_t B6 = 0.13095238095238096;
-    static const real_t E1 = 0.0012326388888888888;
-    static const real_t E3 = -0.0042527702905061394;
-    static const real_t E4 = 0.03697916666666667;
-    static const real_t E5 = -0.05086379716981132;
-    static const real_t E6 = 0.0419047619047619;
-    static const real_t E7 = -0.025;
-    static const real_t D1 = -1.1270175653862835;
-    static const real_t D3 = 2.675424484351598;
-    static const real_t D4 = -5.685526961588504;
-    static const real_t D5 = 3.5219323679207912;
-    static const real_t D6 = -1.7672812570757455;
-    static const real_t D7 = 2.382468931778144;
-    real_t x[TWO_WHEELED_ROBOT_NX];
-    real_t y[TWO_WHEELED_ROBOT_NX];
-    real_t k1[TWO_WHEELED_ROBOT_NX];
-    real_t k2[TWO_WHEELED_ROBOT_NX];
-    real_t k3[TWO_WHEELED_ROBOT_NX];
-    real_t k4[TWO_WHEELED_ROBOT_NX];
-    real_t k5[TWO_WHEELED_ROBOT_NX];
-    real_t k6[TWO_WHEELED_ROBOT_NX];
-    real_t k7[TWO_WHEELED_ROBOT_NX];
-    real_t xt[TWO_WHEELED_ROBOT_NX];
-    real_t r5[TWO_WHEELED_ROBOT_NX];
-    real_t t;
-    real_t hh;
-    real_t t_end;
+    static const two_wheeled_robot_real A21 = 0.2;
+    static const two_wheeled_robot_real A31 = 0.075;
+    static const two_wheeled_robot_real A32 = 0.225;
+    static const two_wheeled_robot_real A41 = 0.9777777777777777;
+    static const two_wheeled_robot_real A42 = -3.7333333333333334;
+    static const two_wheeled_robot_real A43 = 3.5555555555555554;
+    static const two_wheeled_robot_real A51 = 2.9525986892242035;
+    static const two_wheeled_robot_real A52 = -11.595793324188385;
+    static const two_wheeled_robot_real A53 = 9.822892851699436;
+    static const two_wheeled_robot_real A54 = -0.2908093278463649;
+    static const two_wheeled_robot_real A61 = 2.8462752525252526;
+    static const two_wheeled_robot_real A62 = -10.757575757575758;
+    static const two_wheeled_robot_real A63 = 8.906422717743473;
+    static const two_wheeled_robot_real A64 = 0.2784090909090909;
+    static const two_wheeled_robot_real A65 = -0.2735313036020583;
+    static const two_wheeled_robot_real B1 = 0.09114583333333333;
+    static const two_wheeled_robot_real B3 = 0.44923629829290207;
+    static const two_wheeled_robot_real B4 = 0.6510416666666666;
+    static const two_wheeled_robot_real B5 = -0.322376179245283;
+    static const two_wheeled_robot_real B6 = 0.13095238095238096;
+    static const two_wheeled_robot_real E1 = 0.0012326388888888888;
+    static const two_wheeled_robot_real E3 = -0.0042527702905061394;
+    static const two_wheeled_robot_real E4 = 0.03697916666666667;
+    static const two_wheeled_robot_real E5 = -0.05086379716981132;
+    static const two_wheeled_robot_real E6 = 0.0419047619047619;
+    static const two_wheeled_robot_real E7 = -0.025;
+    static const two_wheeled_robot_real D1 = -1.1270175653862835;
+    static const two_wheeled_robot_real D3 = 2.675424484351598;
+    static const two_wheeled_robot_real D4 = -5.685526961588504;
+    static const two_wheeled_robot_real D5 = 3.5219323679207912;
+    static const two_wheeled_robot_real D6 = -1.7672812570757455;
+    static const two_wheeled_robot_real D7 = 2.382468931778144;
+    two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real y[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k1[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k2[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k3[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k4[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k5[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k6[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real k7[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real xt[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real r5[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real t;
+    two_wheeled_robot_real hh;
+    two_wheeled_robot_real t_end;
     int i;
     int st;
     int next = 1;
@@ -2938,26 +2936,26 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
     stats[1] = 0;
     stats[2] = 1;
     t = t0;
-    t_end = t0 + (real_t)n_out * dt_out;
+    t_end = t0 + (two_wheeled_robot_real)n_out * dt_out;
     hh = (*h > 0) ? *h : dt_out;
     if (hh > dt_out) { hh = dt_out; }
     if (*h == 0) {    /* a first step from the scales of x and its rate (Hairer's starting step) */
-        real_t d0 = 0.0;
-        real_t d1 = 0.0;
+        two_wheeled_robot_real d0 = 0.0;
+        two_wheeled_robot_real d1 = 0.0;
         for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-            const real_t sc = atol + (rtol * TWO_WHEELED_ROBOT_FABS(x[i]));
+            const two_wheeled_robot_real sc = atol + (rtol * TWO_WHEELED_ROBOT_FABS(x[i]));
             d0 += (x[i] / sc) * (x[i] / sc);
             d1 += (k1[i] / sc) * (k1[i] / sc);
         }
         if ((d0 > 1e-10) && (d1 > 1e-10)) {
-            const real_t h0 = 0.01 * TWO_WHEELED_ROBOT_SQRT(d0 / d1);
+            const two_wheeled_robot_real h0 = 0.01 * TWO_WHEELED_ROBOT_SQRT(d0 / d1);
             if (h0 < hh) { hh = h0; }
         }
     }
     while (next <= n_out) {
-        real_t err;
-        const real_t left = t_end - t;
-        const real_t floor = TWO_WHEELED_ROBOT_TOL_STEP * ((TWO_WHEELED_ROBOT_FABS(t) > 1.0) ? TWO_WHEELED_ROBOT_FABS(t) : 1.0);
+        two_wheeled_robot_real err;
+        const two_wheeled_robot_real left = t_end - t;
+        const two_wheeled_robot_real floor = TWO_WHEELED_ROBOT_TOL_STEP * ((TWO_WHEELED_ROBOT_FABS(t) > 1.0) ? TWO_WHEELED_ROBOT_FABS(t) : 1.0);
         int last = 0;
         if (hh >= (left - floor)) {      /* this step ends the run: never a sliver of a step after it */
             hh = left;
@@ -2997,15 +2995,15 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
                 r5[i] = hh * ((D1 * k1[i]) + (D3 * k3[i]) + (D4 * k4[i]) + (D5 * k5[i]) + (D6 * k6[i]) + (D7 * k7[i]));
             }
             while (next <= n_out) {
-                const real_t t_out = (next == n_out) ? t_end : (t0 + ((real_t)next * dt_out));
-                real_t th;
-                real_t th1;
+                const two_wheeled_robot_real t_out = (next == n_out) ? t_end : (t0 + ((two_wheeled_robot_real)next * dt_out));
+                two_wheeled_robot_real th;
+                two_wheeled_robot_real th1;
                 if ((!last) && (t_out > (t + hh))) { break; }
                 th = (t_out - t) / hh;
                 th1 = 1.0 - th;
                 for (i = 0; i < TWO_WHEELED_ROBOT_NX; ++i) {
-                    const real_t d = y[i] - x[i];
-                    const real_t b = (hh * k1[i]) - d;
+                    const two_wheeled_robot_real d = y[i] - x[i];
+                    const two_wheeled_robot_real b = (hh * k1[i]) - d;
                     xt[i] = x[i] + (th * (d + (th1 * (b + (th * ((d - (hh * k7[i]) - b) + (th1 * r5[i])))))));
                 }
                 st = two_wheeled_robot_project(xt, pw, &xs[(long)next * TWO_WHEELED_ROBOT_NX]);
@@ -3028,7 +3026,7 @@ int two_wheeled_robot_adaptive(const real_t x0[TWO_WHEELED_ROBOT_NX], const real
         {
             /* the next step: the error's 5th root towards 0.9 of the tolerance, within [0.2, 5] of
              * this one (at most 1 after a rejection) */
-            real_t f = (err > 0.0) ? (0.9 * TWO_WHEELED_ROBOT_POW(err, -0.2)) : 5.0;
+            two_wheeled_robot_real f = (err > 0.0) ? (0.9 * TWO_WHEELED_ROBOT_POW(err, -0.2)) : 5.0;
             if (f > 5.0) { f = 5.0; }
             if (f < 0.2) { f = 0.2; }
             if ((err > 1.0) && (f > 1.0)) { f = 1.0; }

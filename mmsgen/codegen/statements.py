@@ -1,7 +1,7 @@
 """The statements of an emitted C function, typed: what the emitter builds from a CSE'd program
 and the templates print line by line (``templates/kernels/function.c.j2``).
 
-- :class:`Let`: ``const real_t name = expr;``, one definition of the program;
+- :class:`Let`: ``const <prefix>_real name = expr;``, one definition of the program;
 - :class:`Store`: ``slot = expr;``, a definition kept in the intermediates' array of a function
   compiled part by part (:func:`mmsgen.codegen.emit.in_workspace`);
 - :class:`Check`: a condition that must be positive, else the function returns ``status``;
