@@ -97,6 +97,9 @@ static inline bicycle_benchmark_real bicycle_benchmark_sqrt(bicycle_benchmark_re
 #ifndef BICYCLE_BENCHMARK_TOL_ACTUATION
 #define BICYCLE_BENCHMARK_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef BICYCLE_BENCHMARK_TOL_LOAD
+#define BICYCLE_BENCHMARK_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *bicycle_benchmark_status_text(int status)
 {
@@ -4247,6 +4250,85 @@ int bicycle_benchmark_initial_state(const bicycle_benchmark_real init[BICYCLE_BE
     return bicycle_benchmark_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void bicycle_benchmark_up_in_f0(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], bicycle_benchmark_real up0[3])
+{
+    const bicycle_benchmark_real s = 1.0 / BICYCLE_BENCHMARK_SQRT((x[BICYCLE_BENCHMARK_X_QUAT_W] * x[BICYCLE_BENCHMARK_X_QUAT_W]) + (x[BICYCLE_BENCHMARK_X_QUAT_X] * x[BICYCLE_BENCHMARK_X_QUAT_X])
+        + (x[BICYCLE_BENCHMARK_X_QUAT_Y] * x[BICYCLE_BENCHMARK_X_QUAT_Y]) + (x[BICYCLE_BENCHMARK_X_QUAT_Z] * x[BICYCLE_BENCHMARK_X_QUAT_Z]));
+    const bicycle_benchmark_real w = x[BICYCLE_BENCHMARK_X_QUAT_W] * s;
+    const bicycle_benchmark_real a = x[BICYCLE_BENCHMARK_X_QUAT_X] * s;
+    const bicycle_benchmark_real b = x[BICYCLE_BENCHMARK_X_QUAT_Y] * s;
+    const bicycle_benchmark_real d = x[BICYCLE_BENCHMARK_X_QUAT_Z] * s;
+    up0[0] = (1.0 - (2.0 * ((b * b) + (d * d))));
+    up0[1] = (2.0 * ((a * b) - (w * d)));
+    up0[2] = (2.0 * ((a * d) + (w * b)));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int bicycle_benchmark_contact_forces(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
+                           bicycle_benchmark_real normal[BICYCLE_BENCHMARK_NCONTACT], bicycle_benchmark_real tangential[BICYCLE_BENCHMARK_NCONTACT])
+{
+    bicycle_benchmark_real xdot[BICYCLE_BENCHMARK_NX];
+    bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA];
+    bicycle_benchmark_real up0[3];
+    const int st = bicycle_benchmark_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_BENCHMARK_OK) {
+        return st;
+    }
+    bicycle_benchmark_up_in_f0(x, up0);
+    {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_benchmark_real n = (lambda[BICYCLE_BENCHMARK_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_BENCHMARK_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_BENCHMARK_LAMBDA_FRONT_Z] * up0[2]);
+        const bicycle_benchmark_real t0 = lambda[BICYCLE_BENCHMARK_LAMBDA_FRONT_X] - (n * up0[0]);
+        const bicycle_benchmark_real t1 = lambda[BICYCLE_BENCHMARK_LAMBDA_FRONT_Y] - (n * up0[1]);
+        const bicycle_benchmark_real t2 = lambda[BICYCLE_BENCHMARK_LAMBDA_FRONT_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = BICYCLE_BENCHMARK_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_benchmark_real n = (lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_Z] * up0[2]);
+        const bicycle_benchmark_real t0 = lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_X] - (n * up0[0]);
+        const bicycle_benchmark_real t1 = lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_Y] - (n * up0[1]);
+        const bicycle_benchmark_real t2 = lambda[BICYCLE_BENCHMARK_LAMBDA_REAR_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = BICYCLE_BENCHMARK_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return BICYCLE_BENCHMARK_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int bicycle_benchmark_contacts_valid(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
+                           const bicycle_benchmark_real mu[BICYCLE_BENCHMARK_NCONTACT], int valid[BICYCLE_BENCHMARK_NCONTACT])
+{
+    bicycle_benchmark_real normal[BICYCLE_BENCHMARK_NCONTACT];
+    bicycle_benchmark_real tangential[BICYCLE_BENCHMARK_NCONTACT];
+    const int st = bicycle_benchmark_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != BICYCLE_BENCHMARK_OK) {
+        return st;
+    }
+    {
+        bicycle_benchmark_real scale = 1.0;
+        for (k = 0; k < BICYCLE_BENCHMARK_NCONTACT; ++k) {
+            const bicycle_benchmark_real m = BICYCLE_BENCHMARK_FABS(normal[k]);
+            if (m > scale) {
+                scale = m;
+            }
+        }
+        for (k = 0; k < BICYCLE_BENCHMARK_NCONTACT; ++k) {
+            const bicycle_benchmark_real tol = BICYCLE_BENCHMARK_TOL_LOAD * scale;
+            int ok = 1;
+            if (normal[k] < -tol) {
+                ok = 0;
+            }
+            if ((mu != NULL) && (mu[k] >= 0.0) && (tangential[k] > ((mu[k] * normal[k]) + tol))) {
+                ok = 0;
+            }
+            valid[k] = ok;
+        }
+    }
+    return BICYCLE_BENCHMARK_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

@@ -97,6 +97,9 @@ static inline bicycle_paper_real bicycle_paper_sqrt(bicycle_paper_real x)
 #ifndef BICYCLE_PAPER_TOL_ACTUATION
 #define BICYCLE_PAPER_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef BICYCLE_PAPER_TOL_LOAD
+#define BICYCLE_PAPER_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *bicycle_paper_status_text(int status)
 {
@@ -4284,6 +4287,85 @@ int bicycle_paper_initial_state(const bicycle_paper_real init[BICYCLE_PAPER_NINI
     return bicycle_paper_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void bicycle_paper_up_in_f0(const bicycle_paper_real x[BICYCLE_PAPER_NX], bicycle_paper_real up0[3])
+{
+    const bicycle_paper_real s = 1.0 / BICYCLE_PAPER_SQRT((x[BICYCLE_PAPER_X_QUAT_W] * x[BICYCLE_PAPER_X_QUAT_W]) + (x[BICYCLE_PAPER_X_QUAT_X] * x[BICYCLE_PAPER_X_QUAT_X])
+        + (x[BICYCLE_PAPER_X_QUAT_Y] * x[BICYCLE_PAPER_X_QUAT_Y]) + (x[BICYCLE_PAPER_X_QUAT_Z] * x[BICYCLE_PAPER_X_QUAT_Z]));
+    const bicycle_paper_real w = x[BICYCLE_PAPER_X_QUAT_W] * s;
+    const bicycle_paper_real a = x[BICYCLE_PAPER_X_QUAT_X] * s;
+    const bicycle_paper_real b = x[BICYCLE_PAPER_X_QUAT_Y] * s;
+    const bicycle_paper_real d = x[BICYCLE_PAPER_X_QUAT_Z] * s;
+    up0[0] = (1.0 - (2.0 * ((b * b) + (d * d))));
+    up0[1] = (2.0 * ((a * b) - (w * d)));
+    up0[2] = (2.0 * ((a * d) + (w * b)));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int bicycle_paper_contact_forces(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                           bicycle_paper_real normal[BICYCLE_PAPER_NCONTACT], bicycle_paper_real tangential[BICYCLE_PAPER_NCONTACT])
+{
+    bicycle_paper_real xdot[BICYCLE_PAPER_NX];
+    bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA];
+    bicycle_paper_real up0[3];
+    const int st = bicycle_paper_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_PAPER_OK) {
+        return st;
+    }
+    bicycle_paper_up_in_f0(x, up0);
+    {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_paper_real n = (lambda[BICYCLE_PAPER_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_PAPER_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_PAPER_LAMBDA_FRONT_Z] * up0[2]);
+        const bicycle_paper_real t0 = lambda[BICYCLE_PAPER_LAMBDA_FRONT_X] - (n * up0[0]);
+        const bicycle_paper_real t1 = lambda[BICYCLE_PAPER_LAMBDA_FRONT_Y] - (n * up0[1]);
+        const bicycle_paper_real t2 = lambda[BICYCLE_PAPER_LAMBDA_FRONT_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = BICYCLE_PAPER_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_paper_real n = (lambda[BICYCLE_PAPER_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_PAPER_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_PAPER_LAMBDA_REAR_Z] * up0[2]);
+        const bicycle_paper_real t0 = lambda[BICYCLE_PAPER_LAMBDA_REAR_X] - (n * up0[0]);
+        const bicycle_paper_real t1 = lambda[BICYCLE_PAPER_LAMBDA_REAR_Y] - (n * up0[1]);
+        const bicycle_paper_real t2 = lambda[BICYCLE_PAPER_LAMBDA_REAR_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = BICYCLE_PAPER_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return BICYCLE_PAPER_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int bicycle_paper_contacts_valid(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
+                           const bicycle_paper_real mu[BICYCLE_PAPER_NCONTACT], int valid[BICYCLE_PAPER_NCONTACT])
+{
+    bicycle_paper_real normal[BICYCLE_PAPER_NCONTACT];
+    bicycle_paper_real tangential[BICYCLE_PAPER_NCONTACT];
+    const int st = bicycle_paper_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != BICYCLE_PAPER_OK) {
+        return st;
+    }
+    {
+        bicycle_paper_real scale = 1.0;
+        for (k = 0; k < BICYCLE_PAPER_NCONTACT; ++k) {
+            const bicycle_paper_real m = BICYCLE_PAPER_FABS(normal[k]);
+            if (m > scale) {
+                scale = m;
+            }
+        }
+        for (k = 0; k < BICYCLE_PAPER_NCONTACT; ++k) {
+            const bicycle_paper_real tol = BICYCLE_PAPER_TOL_LOAD * scale;
+            int ok = 1;
+            if (normal[k] < -tol) {
+                ok = 0;
+            }
+            if ((mu != NULL) && (mu[k] >= 0.0) && (tangential[k] > ((mu[k] * normal[k]) + tol))) {
+                ok = 0;
+            }
+            valid[k] = ok;
+        }
+    }
+    return BICYCLE_PAPER_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

@@ -97,6 +97,9 @@ static inline bicycle_rider_arms_real bicycle_rider_arms_sqrt(bicycle_rider_arms
 #ifndef BICYCLE_RIDER_ARMS_TOL_ACTUATION
 #define BICYCLE_RIDER_ARMS_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef BICYCLE_RIDER_ARMS_TOL_LOAD
+#define BICYCLE_RIDER_ARMS_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *bicycle_rider_arms_status_text(int status)
 {
@@ -12329,6 +12332,85 @@ int bicycle_rider_arms_initial_state(const bicycle_rider_arms_real init[BICYCLE_
     return bicycle_rider_arms_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void bicycle_rider_arms_up_in_f0(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], bicycle_rider_arms_real up0[3])
+{
+    const bicycle_rider_arms_real s = 1.0 / BICYCLE_RIDER_ARMS_SQRT((x[BICYCLE_RIDER_ARMS_X_QUAT_W] * x[BICYCLE_RIDER_ARMS_X_QUAT_W]) + (x[BICYCLE_RIDER_ARMS_X_QUAT_X] * x[BICYCLE_RIDER_ARMS_X_QUAT_X])
+        + (x[BICYCLE_RIDER_ARMS_X_QUAT_Y] * x[BICYCLE_RIDER_ARMS_X_QUAT_Y]) + (x[BICYCLE_RIDER_ARMS_X_QUAT_Z] * x[BICYCLE_RIDER_ARMS_X_QUAT_Z]));
+    const bicycle_rider_arms_real w = x[BICYCLE_RIDER_ARMS_X_QUAT_W] * s;
+    const bicycle_rider_arms_real a = x[BICYCLE_RIDER_ARMS_X_QUAT_X] * s;
+    const bicycle_rider_arms_real b = x[BICYCLE_RIDER_ARMS_X_QUAT_Y] * s;
+    const bicycle_rider_arms_real d = x[BICYCLE_RIDER_ARMS_X_QUAT_Z] * s;
+    up0[0] = -((2.0 * ((a * d) - (w * b))));
+    up0[1] = -((2.0 * ((b * d) + (w * a))));
+    up0[2] = -((1.0 - (2.0 * ((a * a) + (b * b)))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int bicycle_rider_arms_contact_forces(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
+                           bicycle_rider_arms_real normal[BICYCLE_RIDER_ARMS_NCONTACT], bicycle_rider_arms_real tangential[BICYCLE_RIDER_ARMS_NCONTACT])
+{
+    bicycle_rider_arms_real xdot[BICYCLE_RIDER_ARMS_NX];
+    bicycle_rider_arms_real lambda[BICYCLE_RIDER_ARMS_NLAMBDA];
+    bicycle_rider_arms_real up0[3];
+    const int st = bicycle_rider_arms_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_RIDER_ARMS_OK) {
+        return st;
+    }
+    bicycle_rider_arms_up_in_f0(x, up0);
+    {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_rider_arms_real n = (lambda[BICYCLE_RIDER_ARMS_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_RIDER_ARMS_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_RIDER_ARMS_LAMBDA_REAR_Z] * up0[2]);
+        const bicycle_rider_arms_real t0 = lambda[BICYCLE_RIDER_ARMS_LAMBDA_REAR_X] - (n * up0[0]);
+        const bicycle_rider_arms_real t1 = lambda[BICYCLE_RIDER_ARMS_LAMBDA_REAR_Y] - (n * up0[1]);
+        const bicycle_rider_arms_real t2 = lambda[BICYCLE_RIDER_ARMS_LAMBDA_REAR_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = BICYCLE_RIDER_ARMS_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_rider_arms_real n = (lambda[BICYCLE_RIDER_ARMS_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_RIDER_ARMS_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_RIDER_ARMS_LAMBDA_FRONT_Z] * up0[2]);
+        const bicycle_rider_arms_real t0 = lambda[BICYCLE_RIDER_ARMS_LAMBDA_FRONT_X] - (n * up0[0]);
+        const bicycle_rider_arms_real t1 = lambda[BICYCLE_RIDER_ARMS_LAMBDA_FRONT_Y] - (n * up0[1]);
+        const bicycle_rider_arms_real t2 = lambda[BICYCLE_RIDER_ARMS_LAMBDA_FRONT_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = BICYCLE_RIDER_ARMS_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return BICYCLE_RIDER_ARMS_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int bicycle_rider_arms_contacts_valid(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
+                           const bicycle_rider_arms_real mu[BICYCLE_RIDER_ARMS_NCONTACT], int valid[BICYCLE_RIDER_ARMS_NCONTACT])
+{
+    bicycle_rider_arms_real normal[BICYCLE_RIDER_ARMS_NCONTACT];
+    bicycle_rider_arms_real tangential[BICYCLE_RIDER_ARMS_NCONTACT];
+    const int st = bicycle_rider_arms_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != BICYCLE_RIDER_ARMS_OK) {
+        return st;
+    }
+    {
+        bicycle_rider_arms_real scale = 1.0;
+        for (k = 0; k < BICYCLE_RIDER_ARMS_NCONTACT; ++k) {
+            const bicycle_rider_arms_real m = BICYCLE_RIDER_ARMS_FABS(normal[k]);
+            if (m > scale) {
+                scale = m;
+            }
+        }
+        for (k = 0; k < BICYCLE_RIDER_ARMS_NCONTACT; ++k) {
+            const bicycle_rider_arms_real tol = BICYCLE_RIDER_ARMS_TOL_LOAD * scale;
+            int ok = 1;
+            if (normal[k] < -tol) {
+                ok = 0;
+            }
+            if ((mu != NULL) && (mu[k] >= 0.0) && (tangential[k] > ((mu[k] * normal[k]) + tol))) {
+                ok = 0;
+            }
+            valid[k] = ok;
+        }
+    }
+    return BICYCLE_RIDER_ARMS_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

@@ -43,6 +43,7 @@ typedef double bicycle_rider_arms_real;
 #define BICYCLE_RIDER_ARMS_NHOL_JAC 64    /* NHOL x NFREE, row major */
 #define BICYCLE_RIDER_ARMS_NY 35          /* named outputs */
 #define BICYCLE_RIDER_ARMS_NINIT 17       /* initial values of bicycle_rider_arms_initial_state */
+#define BICYCLE_RIDER_ARMS_NCONTACT 2    /* contacts with the ground */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define BICYCLE_RIDER_ARMS_OK 0  /* success */
@@ -348,6 +349,9 @@ const char *bicycle_rider_arms_status_text(int status);
 #define BICYCLE_RIDER_ARMS_P_SEAT_Q_REF 88
 
 /* ---- Lagrange multipliers lambda[BICYCLE_RIDER_ARMS_NLAMBDA] (eq. 9) ----------------------------------
+ * A contact's multipliers are the force the ground exerts on the vehicle at its contact point (N),
+ * in the components of F0, the frame of the reference body B0 (see "frames" below); a loop's, the
+ * force (N) or moment (N m) of one body on the other, also in F0; a coupling's, a generalised force.
  *     0  lambda1    N    ground force on 'rear' along the x axis of F0
  *     1  lambda2    N    ground force on 'rear' along the y axis of F0
  *     2  lambda3    N    ground force on 'rear' along the z axis of F0
@@ -757,6 +761,9 @@ const char *bicycle_rider_arms_status_text(int status);
  * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
  * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
  * frame, are (0.0, 0.0, -1.0) and (1.0, 0.0, 0.0).
+ * F0 is the frame of B0: origin O0 (the state's position), B0's axes. A vector "in F0" has B0's
+ * components, and R(q) takes them to the ground's: the multipliers' forces are in F0, so a contact's
+ * normal force is lambda . R(q)^T up (bicycle_rider_arms_contact_forces).
  * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
  *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
  * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
@@ -910,6 +917,27 @@ int bicycle_rider_arms_complete(const bicycle_rider_arms_real x[BICYCLE_RIDER_AR
 int bicycle_rider_arms_inverse_dynamics(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real nud[BICYCLE_RIDER_ARMS_NV], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
                            bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], bicycle_rider_arms_real residual[BICYCLE_RIDER_ARMS_NV]);
 
+/* ---- contact forces and the model's validity ----------------------------------------------------
+ * The persistent-contact model holds while every contact pushes on the ground (and, with friction,
+ * stays in its cone); past that the equations still integrate but describe no real motion. */
+
+/* The ground force on each contact (N) at (x, u), from the multipliers of bicycle_rider_arms_dynamics (eq. 9):
+ * for a contact whose rows are F0's axes (a wheel, a sphere), the normal force N = lambda . up0 and the
+ * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
+ * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
+ * pull on the ground (lift-off). Contacts in the order of the model file: 0 rear, 1 front.
+ * Statuses: those of bicycle_rider_arms_dynamics; the outputs are written only on success. */
+int bicycle_rider_arms_contact_forces(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
+                           bicycle_rider_arms_real normal[BICYCLE_RIDER_ARMS_NCONTACT], bicycle_rider_arms_real tangential[BICYCLE_RIDER_ARMS_NCONTACT]);
+
+/* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
+ * k pushes (N >= -BICYCLE_RIDER_ARMS_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
+ * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
+ * same tolerance); 0 where it would lift off or slip. Statuses: those of
+ * bicycle_rider_arms_contact_forces; valid is written only on success. */
+int bicycle_rider_arms_contacts_valid(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
+                           const bicycle_rider_arms_real mu[BICYCLE_RIDER_ARMS_NCONTACT], int valid[BICYCLE_RIDER_ARMS_NCONTACT]);
+
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void bicycle_rider_arms_initial_defaults(bicycle_rider_arms_real init[BICYCLE_RIDER_ARMS_NINIT]);
 
@@ -930,7 +958,14 @@ int bicycle_rider_arms_initial_state(const bicycle_rider_arms_real init[BICYCLE_
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * bicycle_rider_arms_project. x_next may alias x. BICYCLE_RIDER_ARMS_ERR_ARGUMENT for h infinite or NaN; a negative h
- * steps back in time. */
+ * steps back in time.
+ * Step size: the error of a run goes as h^4 (RK4, and the predictor-corrector below), so halving h
+ * divides it by about 16 and the difference between a run at h and at h/2 estimates the error at h.
+ * Take h well below the fastest time scale of the motion, 1/|lambda| for the largest eigenvalue that
+ * `mmsgen eig` gives at the speed (h |lambda| <= 0.05 or so). Measured over 4 s (docs/c-api.md): the
+ * benchmark bicycle at 5 m/s is within 1e-11 at h = 1 ms and 7e-8 at 10 ms; a disc rolling at 2 m/s
+ * (|lambda| = 30 /s) within 2e-7 at 1 ms and 2e-3 at 10 ms. bicycle_rider_arms_adaptive chooses the step
+ * for a tolerance instead, and says BICYCLE_RIDER_ARMS_ERR_STEPSIZE where it cannot meet it. */
 int bicycle_rider_arms_rk4_step(const bicycle_rider_arms_real x[BICYCLE_RIDER_ARMS_NX], const bicycle_rider_arms_real u[BICYCLE_RIDER_ARMS_NIN], const bicycle_rider_arms_real pw[BICYCLE_RIDER_ARMS_NPW],
                 bicycle_rider_arms_real h, bicycle_rider_arms_real x_next[BICYCLE_RIDER_ARMS_NX]);
 

@@ -97,6 +97,9 @@ static inline bicycle_suspension_real bicycle_suspension_sqrt(bicycle_suspension
 #ifndef BICYCLE_SUSPENSION_TOL_ACTUATION
 #define BICYCLE_SUSPENSION_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef BICYCLE_SUSPENSION_TOL_LOAD
+#define BICYCLE_SUSPENSION_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *bicycle_suspension_status_text(int status)
 {
@@ -4141,6 +4144,85 @@ int bicycle_suspension_initial_state(const bicycle_suspension_real init[BICYCLE_
     return bicycle_suspension_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void bicycle_suspension_up_in_f0(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], bicycle_suspension_real up0[3])
+{
+    const bicycle_suspension_real s = 1.0 / BICYCLE_SUSPENSION_SQRT((x[BICYCLE_SUSPENSION_X_QUAT_W] * x[BICYCLE_SUSPENSION_X_QUAT_W]) + (x[BICYCLE_SUSPENSION_X_QUAT_X] * x[BICYCLE_SUSPENSION_X_QUAT_X])
+        + (x[BICYCLE_SUSPENSION_X_QUAT_Y] * x[BICYCLE_SUSPENSION_X_QUAT_Y]) + (x[BICYCLE_SUSPENSION_X_QUAT_Z] * x[BICYCLE_SUSPENSION_X_QUAT_Z]));
+    const bicycle_suspension_real w = x[BICYCLE_SUSPENSION_X_QUAT_W] * s;
+    const bicycle_suspension_real a = x[BICYCLE_SUSPENSION_X_QUAT_X] * s;
+    const bicycle_suspension_real b = x[BICYCLE_SUSPENSION_X_QUAT_Y] * s;
+    const bicycle_suspension_real d = x[BICYCLE_SUSPENSION_X_QUAT_Z] * s;
+    up0[0] = -((2.0 * ((a * d) - (w * b))));
+    up0[1] = -((2.0 * ((b * d) + (w * a))));
+    up0[2] = -((1.0 - (2.0 * ((a * a) + (b * b)))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int bicycle_suspension_contact_forces(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                           bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT], bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT])
+{
+    bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA];
+    bicycle_suspension_real up0[3];
+    const int st = bicycle_suspension_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_SUSPENSION_OK) {
+        return st;
+    }
+    bicycle_suspension_up_in_f0(x, up0);
+    {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_suspension_real n = (lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Z] * up0[2]);
+        const bicycle_suspension_real t0 = lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] - (n * up0[0]);
+        const bicycle_suspension_real t1 = lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] - (n * up0[1]);
+        const bicycle_suspension_real t2 = lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = BICYCLE_SUSPENSION_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const bicycle_suspension_real n = (lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Z] * up0[2]);
+        const bicycle_suspension_real t0 = lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_X] - (n * up0[0]);
+        const bicycle_suspension_real t1 = lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Y] - (n * up0[1]);
+        const bicycle_suspension_real t2 = lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = BICYCLE_SUSPENSION_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return BICYCLE_SUSPENSION_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int bicycle_suspension_contacts_valid(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                           const bicycle_suspension_real mu[BICYCLE_SUSPENSION_NCONTACT], int valid[BICYCLE_SUSPENSION_NCONTACT])
+{
+    bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT];
+    bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT];
+    const int st = bicycle_suspension_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != BICYCLE_SUSPENSION_OK) {
+        return st;
+    }
+    {
+        bicycle_suspension_real scale = 1.0;
+        for (k = 0; k < BICYCLE_SUSPENSION_NCONTACT; ++k) {
+            const bicycle_suspension_real m = BICYCLE_SUSPENSION_FABS(normal[k]);
+            if (m > scale) {
+                scale = m;
+            }
+        }
+        for (k = 0; k < BICYCLE_SUSPENSION_NCONTACT; ++k) {
+            const bicycle_suspension_real tol = BICYCLE_SUSPENSION_TOL_LOAD * scale;
+            int ok = 1;
+            if (normal[k] < -tol) {
+                ok = 0;
+            }
+            if ((mu != NULL) && (mu[k] >= 0.0) && (tangential[k] > ((mu[k] * normal[k]) + tol))) {
+                ok = 0;
+            }
+            valid[k] = ok;
+        }
+    }
+    return BICYCLE_SUSPENSION_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

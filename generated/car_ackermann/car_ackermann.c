@@ -97,6 +97,9 @@ static inline car_ackermann_real car_ackermann_sqrt(car_ackermann_real x)
 #ifndef CAR_ACKERMANN_TOL_ACTUATION
 #define CAR_ACKERMANN_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef CAR_ACKERMANN_TOL_LOAD
+#define CAR_ACKERMANN_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *car_ackermann_status_text(int status)
 {
@@ -5144,6 +5147,87 @@ int car_ackermann_initial_state(const car_ackermann_real init[CAR_ACKERMANN_NINI
     return car_ackermann_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void car_ackermann_up_in_f0(const car_ackermann_real x[CAR_ACKERMANN_NX], car_ackermann_real up0[3])
+{
+    const car_ackermann_real s = 1.0 / CAR_ACKERMANN_SQRT((x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W]) + (x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X])
+        + (x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y]) + (x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z]));
+    const car_ackermann_real w = x[CAR_ACKERMANN_X_QUAT_W] * s;
+    const car_ackermann_real a = x[CAR_ACKERMANN_X_QUAT_X] * s;
+    const car_ackermann_real b = x[CAR_ACKERMANN_X_QUAT_Y] * s;
+    const car_ackermann_real d = x[CAR_ACKERMANN_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int car_ackermann_contact_forces(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                           car_ackermann_real normal[CAR_ACKERMANN_NCONTACT], car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT])
+{
+    car_ackermann_real xdot[CAR_ACKERMANN_NX];
+    car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA];
+    car_ackermann_real up0[3];
+    const int st = car_ackermann_dynamics(x, u, pw, xdot, lambda);
+    if (st != CAR_ACKERMANN_OK) {
+        return st;
+    }
+    car_ackermann_up_in_f0(x, up0);
+    {   /* rl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_RL_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_RL_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_RL_Z] * up0[2]);
+        const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_RL_X] - (n * up0[0]);
+        const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_RL_Y] - (n * up0[1]);
+        const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_RL_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* rr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_RR_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_RR_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_RR_Z] * up0[2]);
+        const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_RR_X] - (n * up0[0]);
+        const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_RR_Y] - (n * up0[1]);
+        const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_RR_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* fl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_FL_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_FL_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_FL_Z] * up0[2]);
+        const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_FL_X] - (n * up0[0]);
+        const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_FL_Y] - (n * up0[1]);
+        const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_FL_Z] - (n * up0[2]);
+        normal[2] = n;
+        tangential[2] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* fr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_FR_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_FR_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_FR_Z] * up0[2]);
+        const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_FR_X] - (n * up0[0]);
+        const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_FR_Y] - (n * up0[1]);
+        const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_FR_Z] - (n * up0[2]);
+        normal[3] = n;
+        tangential[3] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return CAR_ACKERMANN_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int car_ackermann_contacts_valid(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                           const car_ackermann_real mu[CAR_ACKERMANN_NCONTACT], int valid[CAR_ACKERMANN_NCONTACT])
+{
+    car_ackermann_real normal[CAR_ACKERMANN_NCONTACT];
+    car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT];
+    const int st = car_ackermann_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != CAR_ACKERMANN_OK) {
+        return st;
+    }
+    /* rl, rr, fl, fr: a redundant set (a row follows from the others), whose multipliers are
+     * not unique -- these are one sharing of the load among many -- so no contact is judged here */
+    (void)mu;
+    for (k = 0; k < CAR_ACKERMANN_NCONTACT; ++k) {
+        valid[k] = -1;
+    }
+    return CAR_ACKERMANN_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

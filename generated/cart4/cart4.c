@@ -97,6 +97,9 @@ static inline cart4_real cart4_sqrt(cart4_real x)
 #ifndef CART4_TOL_ACTUATION
 #define CART4_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef CART4_TOL_LOAD
+#define CART4_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *cart4_status_text(int status)
 {
@@ -4535,6 +4538,87 @@ int cart4_initial_state(const cart4_real init[CART4_NINIT], const cart4_real pw[
     return cart4_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void cart4_up_in_f0(const cart4_real x[CART4_NX], cart4_real up0[3])
+{
+    const cart4_real s = 1.0 / CART4_SQRT((x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W]) + (x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X])
+        + (x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y]) + (x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z]));
+    const cart4_real w = x[CART4_X_QUAT_W] * s;
+    const cart4_real a = x[CART4_X_QUAT_X] * s;
+    const cart4_real b = x[CART4_X_QUAT_Y] * s;
+    const cart4_real d = x[CART4_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int cart4_contact_forces(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                           cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT])
+{
+    cart4_real xdot[CART4_NX];
+    cart4_real lambda[CART4_NLAMBDA];
+    cart4_real up0[3];
+    const int st = cart4_dynamics(x, u, pw, xdot, lambda);
+    if (st != CART4_OK) {
+        return st;
+    }
+    cart4_up_in_f0(x, up0);
+    {   /* rl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const cart4_real n = (lambda[CART4_LAMBDA_RL_X] * up0[0]) + (lambda[CART4_LAMBDA_RL_Y] * up0[1]) + (lambda[CART4_LAMBDA_RL_Z] * up0[2]);
+        const cart4_real t0 = lambda[CART4_LAMBDA_RL_X] - (n * up0[0]);
+        const cart4_real t1 = lambda[CART4_LAMBDA_RL_Y] - (n * up0[1]);
+        const cart4_real t2 = lambda[CART4_LAMBDA_RL_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* rr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const cart4_real n = (lambda[CART4_LAMBDA_RR_X] * up0[0]) + (lambda[CART4_LAMBDA_RR_Y] * up0[1]) + (lambda[CART4_LAMBDA_RR_Z] * up0[2]);
+        const cart4_real t0 = lambda[CART4_LAMBDA_RR_X] - (n * up0[0]);
+        const cart4_real t1 = lambda[CART4_LAMBDA_RR_Y] - (n * up0[1]);
+        const cart4_real t2 = lambda[CART4_LAMBDA_RR_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* fl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const cart4_real n = (lambda[CART4_LAMBDA_FL_X] * up0[0]) + (lambda[CART4_LAMBDA_FL_Y] * up0[1]) + (lambda[CART4_LAMBDA_FL_Z] * up0[2]);
+        const cart4_real t0 = lambda[CART4_LAMBDA_FL_X] - (n * up0[0]);
+        const cart4_real t1 = lambda[CART4_LAMBDA_FL_Y] - (n * up0[1]);
+        const cart4_real t2 = lambda[CART4_LAMBDA_FL_Z] - (n * up0[2]);
+        normal[2] = n;
+        tangential[2] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* fr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const cart4_real n = (lambda[CART4_LAMBDA_FR_X] * up0[0]) + (lambda[CART4_LAMBDA_FR_Y] * up0[1]) + (lambda[CART4_LAMBDA_FR_Z] * up0[2]);
+        const cart4_real t0 = lambda[CART4_LAMBDA_FR_X] - (n * up0[0]);
+        const cart4_real t1 = lambda[CART4_LAMBDA_FR_Y] - (n * up0[1]);
+        const cart4_real t2 = lambda[CART4_LAMBDA_FR_Z] - (n * up0[2]);
+        normal[3] = n;
+        tangential[3] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return CART4_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int cart4_contacts_valid(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                           const cart4_real mu[CART4_NCONTACT], int valid[CART4_NCONTACT])
+{
+    cart4_real normal[CART4_NCONTACT];
+    cart4_real tangential[CART4_NCONTACT];
+    const int st = cart4_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != CART4_OK) {
+        return st;
+    }
+    /* rl, rr, fl, fr: a redundant set (a row follows from the others), whose multipliers are
+     * not unique -- these are one sharing of the load among many -- so no contact is judged here */
+    (void)mu;
+    for (k = 0; k < CART4_NCONTACT; ++k) {
+        valid[k] = -1;
+    }
+    return CART4_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

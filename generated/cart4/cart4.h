@@ -43,6 +43,7 @@ typedef double cart4_real;
 #define CART4_NHOL_JAC 12    /* NHOL x NFREE, row major */
 #define CART4_NY 36          /* named outputs */
 #define CART4_NINIT 12       /* initial values of cart4_initial_state */
+#define CART4_NCONTACT 4    /* contacts with the ground */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CART4_OK 0  /* success */
@@ -170,6 +171,9 @@ const char *cart4_status_text(int status);
 #define CART4_P_CP 20
 
 /* ---- Lagrange multipliers lambda[CART4_NLAMBDA] (eq. 9) ----------------------------------
+ * A contact's multipliers are the force the ground exerts on the vehicle at its contact point (N),
+ * in the components of F0, the frame of the reference body B0 (see "frames" below); a loop's, the
+ * force (N) or moment (N m) of one body on the other, also in F0; a coupling's, a generalised force.
  *     0  lambda1    N    ground force on 'rl' along the x axis of F0
  *     1  lambda2    N    ground force on 'rl' along the y axis of F0
  *     2  lambda3    N    ground force on 'rl' along the z axis of F0
@@ -413,6 +417,9 @@ const char *cart4_status_text(int status);
  * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
  * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
  * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * F0 is the frame of B0: origin O0 (the state's position), B0's axes. A vector "in F0" has B0's
+ * components, and R(q) takes them to the ground's: the multipliers' forces are in F0, so a contact's
+ * normal force is lambda . R(q)^T up (cart4_contact_forces).
  * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
  *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
  * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
@@ -556,6 +563,29 @@ int cart4_complete(const cart4_real x[CART4_NX], const cart4_real pw[CART4_NPW],
 int cart4_inverse_dynamics(const cart4_real x[CART4_NX], const cart4_real nud[CART4_NV], const cart4_real pw[CART4_NPW],
                            cart4_real u[CART4_NIN], cart4_real residual[CART4_NV]);
 
+/* ---- contact forces and the model's validity ----------------------------------------------------
+ * The persistent-contact model holds while every contact pushes on the ground (and, with friction,
+ * stays in its cone); past that the equations still integrate but describe no real motion. */
+
+/* The ground force on each contact (N) at (x, u), from the multipliers of cart4_dynamics (eq. 9):
+ * for a contact whose rows are F0's axes (a wheel, a sphere), the normal force N = lambda . up0 and the
+ * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
+ * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
+ * pull on the ground (lift-off). Contacts in the order of the model file: 0 rl, 1 rr, 2 fl, 3 fr.
+ * Statuses: those of cart4_dynamics; the outputs are written only on success. * This model's contacts form a redundant set: its forces are one sharing of the load among many. */
+int cart4_contact_forces(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                           cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT]);
+
+/* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
+ * k pushes (N >= -CART4_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
+ * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
+ * same tolerance); 0 where it would lift off or slip. Here every entry is -1 (not judged): the contacts
+ * form a redundant set whose forces are not unique, so their signs say nothing of lift-off (mmsgen
+ * simulate judges it by the largest least normal force a linear programme finds). Statuses: those of
+ * cart4_contact_forces; valid is written only on success. */
+int cart4_contacts_valid(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                           const cart4_real mu[CART4_NCONTACT], int valid[CART4_NCONTACT]);
+
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void cart4_initial_defaults(cart4_real init[CART4_NINIT]);
 
@@ -574,7 +604,14 @@ int cart4_initial_state(const cart4_real init[CART4_NINIT], const cart4_real pw[
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * cart4_project. x_next may alias x. CART4_ERR_ARGUMENT for h infinite or NaN; a negative h
- * steps back in time. */
+ * steps back in time.
+ * Step size: the error of a run goes as h^4 (RK4, and the predictor-corrector below), so halving h
+ * divides it by about 16 and the difference between a run at h and at h/2 estimates the error at h.
+ * Take h well below the fastest time scale of the motion, 1/|lambda| for the largest eigenvalue that
+ * `mmsgen eig` gives at the speed (h |lambda| <= 0.05 or so). Measured over 4 s (docs/c-api.md): the
+ * benchmark bicycle at 5 m/s is within 1e-11 at h = 1 ms and 7e-8 at 10 ms; a disc rolling at 2 m/s
+ * (|lambda| = 30 /s) within 2e-7 at 1 ms and 2e-3 at 10 ms. cart4_adaptive chooses the step
+ * for a tolerance instead, and says CART4_ERR_STEPSIZE where it cannot meet it. */
 int cart4_rk4_step(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
                 cart4_real h, cart4_real x_next[CART4_NX]);
 

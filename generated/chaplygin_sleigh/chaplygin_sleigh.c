@@ -97,6 +97,9 @@ static inline chaplygin_sleigh_real chaplygin_sleigh_sqrt(chaplygin_sleigh_real 
 #ifndef CHAPLYGIN_SLEIGH_TOL_ACTUATION
 #define CHAPLYGIN_SLEIGH_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef CHAPLYGIN_SLEIGH_TOL_LOAD
+#define CHAPLYGIN_SLEIGH_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *chaplygin_sleigh_status_text(int status)
 {
@@ -2214,6 +2217,75 @@ int chaplygin_sleigh_initial_state(const chaplygin_sleigh_real init[CHAPLYGIN_SL
     return chaplygin_sleigh_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void chaplygin_sleigh_up_in_f0(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real up0[3])
+{
+    const chaplygin_sleigh_real s = 1.0 / CHAPLYGIN_SLEIGH_SQRT((x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X])
+        + (x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z]));
+    const chaplygin_sleigh_real w = x[CHAPLYGIN_SLEIGH_X_QUAT_W] * s;
+    const chaplygin_sleigh_real a = x[CHAPLYGIN_SLEIGH_X_QUAT_X] * s;
+    const chaplygin_sleigh_real b = x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * s;
+    const chaplygin_sleigh_real d = x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int chaplygin_sleigh_contact_forces(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                           chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT], chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT])
+{
+    chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX];
+    chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA];
+    chaplygin_sleigh_real up0[3];
+    const int st = chaplygin_sleigh_dynamics(x, u, pw, xdot, lambda);
+    if (st != CHAPLYGIN_SLEIGH_OK) {
+        return st;
+    }
+    chaplygin_sleigh_up_in_f0(x, up0);
+    normal[0] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL];     /* blade: a skate's normal row, then its lateral one */
+    tangential[0] = CHAPLYGIN_SLEIGH_FABS(lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL]);
+    normal[1] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL];     /* left: a frictionless point support's one row */
+    tangential[1] = 0.0;
+    normal[2] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL];     /* right: a frictionless point support's one row */
+    tangential[2] = 0.0;
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int chaplygin_sleigh_contacts_valid(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                           const chaplygin_sleigh_real mu[CHAPLYGIN_SLEIGH_NCONTACT], int valid[CHAPLYGIN_SLEIGH_NCONTACT])
+{
+    chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT];
+    chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT];
+    const int st = chaplygin_sleigh_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != CHAPLYGIN_SLEIGH_OK) {
+        return st;
+    }
+    {
+        chaplygin_sleigh_real scale = 1.0;
+        for (k = 0; k < CHAPLYGIN_SLEIGH_NCONTACT; ++k) {
+            const chaplygin_sleigh_real m = CHAPLYGIN_SLEIGH_FABS(normal[k]);
+            if (m > scale) {
+                scale = m;
+            }
+        }
+        for (k = 0; k < CHAPLYGIN_SLEIGH_NCONTACT; ++k) {
+            const chaplygin_sleigh_real tol = CHAPLYGIN_SLEIGH_TOL_LOAD * scale;
+            int ok = 1;
+            if (normal[k] < -tol) {
+                ok = 0;
+            }
+            if ((mu != NULL) && (mu[k] >= 0.0) && (tangential[k] > ((mu[k] * normal[k]) + tol))) {
+                ok = 0;
+            }
+            valid[k] = ok;
+        }
+    }
+    return CHAPLYGIN_SLEIGH_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

@@ -42,6 +42,7 @@ typedef double chaplygin_sleigh_real;
 #define CHAPLYGIN_SLEIGH_NHOL_JAC 9    /* NHOL x NFREE, row major */
 #define CHAPLYGIN_SLEIGH_NY 17          /* named outputs */
 #define CHAPLYGIN_SLEIGH_NINIT 7       /* initial values of chaplygin_sleigh_initial_state */
+#define CHAPLYGIN_SLEIGH_NCONTACT 3    /* contacts with the ground */
 
 /* ---- status codes ----------------------------------------------------------------------------- */
 #define CHAPLYGIN_SLEIGH_OK 0  /* success */
@@ -111,6 +112,9 @@ const char *chaplygin_sleigh_status_text(int status);
 #define CHAPLYGIN_SLEIGH_P_G 6
 
 /* ---- Lagrange multipliers lambda[CHAPLYGIN_SLEIGH_NLAMBDA] (eq. 9) ----------------------------------
+ * A contact's multipliers are the force the ground exerts on the vehicle at its contact point (N),
+ * in the components of F0, the frame of the reference body B0 (see "frames" below); a loop's, the
+ * force (N) or moment (N m) of one body on the other, also in F0; a coupling's, a generalised force.
  *     0  lambda1    N    normal ground force on 'blade'
  *     1  lambda2    N    lateral ground force on 'blade'
  *     2  lambda3    N    normal ground force on 'left'
@@ -223,6 +227,9 @@ const char *chaplygin_sleigh_status_text(int status);
  * components of a vector to the ground's (the columns of R(q) are B0's axes in the ground frame),
  * R(a b) = R(a) R(b), and q and -q are the same attitude. B0's own up and forward axes, in B0's
  * frame, are (0.0, 0.0, 1.0) and (1.0, 0.0, 0.0).
+ * F0 is the frame of B0: origin O0 (the state's position), B0's axes. A vector "in F0" has B0's
+ * components, and R(q) takes them to the ground's: the multipliers' forces are in F0, so a contact's
+ * normal force is lambda . R(q)^T up (chaplygin_sleigh_contact_forces).
  * Attitude angles (yaw, roll, pitch), Meijaard et al. 2007's convention whatever the ground's up:
  *     R(q) = R(-up, yaw) R(forward, roll) R(-left, pitch) R0
  * with R(a, t) the rotation by t about the axis a and R0 the rotation taking B0's (up, forward) onto
@@ -356,6 +363,27 @@ int chaplygin_sleigh_complete(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX]
 int chaplygin_sleigh_inverse_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real nud[CHAPLYGIN_SLEIGH_NV], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                            chaplygin_sleigh_real u[1], chaplygin_sleigh_real residual[CHAPLYGIN_SLEIGH_NV]);
 
+/* ---- contact forces and the model's validity ----------------------------------------------------
+ * The persistent-contact model holds while every contact pushes on the ground (and, with friction,
+ * stays in its cone); past that the equations still integrate but describe no real motion. */
+
+/* The ground force on each contact (N) at (x, u), from the multipliers of chaplygin_sleigh_dynamics (eq. 9):
+ * for a contact whose rows are F0's axes (a wheel, a sphere), the normal force N = lambda . up0 and the
+ * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
+ * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
+ * pull on the ground (lift-off). Contacts in the order of the model file: 0 blade, 1 left, 2 right.
+ * Statuses: those of chaplygin_sleigh_dynamics; the outputs are written only on success. */
+int chaplygin_sleigh_contact_forces(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                           chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT], chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT]);
+
+/* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
+ * k pushes (N >= -CHAPLYGIN_SLEIGH_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
+ * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
+ * same tolerance); 0 where it would lift off or slip. Statuses: those of
+ * chaplygin_sleigh_contact_forces; valid is written only on success. */
+int chaplygin_sleigh_contacts_valid(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
+                           const chaplygin_sleigh_real mu[CHAPLYGIN_SLEIGH_NCONTACT], int valid[CHAPLYGIN_SLEIGH_NCONTACT]);
+
 /* Fill init with the defaults of the table above (0, and the joints' nominal angles). */
 void chaplygin_sleigh_initial_defaults(chaplygin_sleigh_real init[CHAPLYGIN_SLEIGH_NINIT]);
 
@@ -374,7 +402,14 @@ int chaplygin_sleigh_initial_state(const chaplygin_sleigh_real init[CHAPLYGIN_SL
 
 /* One step of the classic 4th-order Runge-Kutta method with zero-order-hold inputs, followed by
  * chaplygin_sleigh_project. x_next may alias x. CHAPLYGIN_SLEIGH_ERR_ARGUMENT for h infinite or NaN; a negative h
- * steps back in time. */
+ * steps back in time.
+ * Step size: the error of a run goes as h^4 (RK4, and the predictor-corrector below), so halving h
+ * divides it by about 16 and the difference between a run at h and at h/2 estimates the error at h.
+ * Take h well below the fastest time scale of the motion, 1/|lambda| for the largest eigenvalue that
+ * `mmsgen eig` gives at the speed (h |lambda| <= 0.05 or so). Measured over 4 s (docs/c-api.md): the
+ * benchmark bicycle at 5 m/s is within 1e-11 at h = 1 ms and 7e-8 at 10 ms; a disc rolling at 2 m/s
+ * (|lambda| = 30 /s) within 2e-7 at 1 ms and 2e-3 at 10 ms. chaplygin_sleigh_adaptive chooses the step
+ * for a tolerance instead, and says CHAPLYGIN_SLEIGH_ERR_STEPSIZE where it cannot meet it. */
 int chaplygin_sleigh_rk4_step(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                 chaplygin_sleigh_real h, chaplygin_sleigh_real x_next[CHAPLYGIN_SLEIGH_NX]);
 

@@ -97,6 +97,9 @@ static inline fourbar_cart_real fourbar_cart_sqrt(fourbar_cart_real x)
 #ifndef FOURBAR_CART_TOL_ACTUATION
 #define FOURBAR_CART_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef FOURBAR_CART_TOL_LOAD
+#define FOURBAR_CART_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *fourbar_cart_status_text(int status)
 {
@@ -6159,6 +6162,87 @@ int fourbar_cart_initial_state(const fourbar_cart_real init[FOURBAR_CART_NINIT],
     return fourbar_cart_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void fourbar_cart_up_in_f0(const fourbar_cart_real x[FOURBAR_CART_NX], fourbar_cart_real up0[3])
+{
+    const fourbar_cart_real s = 1.0 / FOURBAR_CART_SQRT((x[FOURBAR_CART_X_QUAT_W] * x[FOURBAR_CART_X_QUAT_W]) + (x[FOURBAR_CART_X_QUAT_X] * x[FOURBAR_CART_X_QUAT_X])
+        + (x[FOURBAR_CART_X_QUAT_Y] * x[FOURBAR_CART_X_QUAT_Y]) + (x[FOURBAR_CART_X_QUAT_Z] * x[FOURBAR_CART_X_QUAT_Z]));
+    const fourbar_cart_real w = x[FOURBAR_CART_X_QUAT_W] * s;
+    const fourbar_cart_real a = x[FOURBAR_CART_X_QUAT_X] * s;
+    const fourbar_cart_real b = x[FOURBAR_CART_X_QUAT_Y] * s;
+    const fourbar_cart_real d = x[FOURBAR_CART_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int fourbar_cart_contact_forces(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
+                           fourbar_cart_real normal[FOURBAR_CART_NCONTACT], fourbar_cart_real tangential[FOURBAR_CART_NCONTACT])
+{
+    fourbar_cart_real xdot[FOURBAR_CART_NX];
+    fourbar_cart_real lambda[FOURBAR_CART_NLAMBDA];
+    fourbar_cart_real up0[3];
+    const int st = fourbar_cart_dynamics(x, u, pw, xdot, lambda);
+    if (st != FOURBAR_CART_OK) {
+        return st;
+    }
+    fourbar_cart_up_in_f0(x, up0);
+    {   /* rl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_RL_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_RL_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_RL_Z] * up0[2]);
+        const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_RL_X] - (n * up0[0]);
+        const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_RL_Y] - (n * up0[1]);
+        const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_RL_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* rr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_RR_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_RR_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_RR_Z] * up0[2]);
+        const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_RR_X] - (n * up0[0]);
+        const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_RR_Y] - (n * up0[1]);
+        const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_RR_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* fl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_FL_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_FL_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_FL_Z] * up0[2]);
+        const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_FL_X] - (n * up0[0]);
+        const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_FL_Y] - (n * up0[1]);
+        const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_FL_Z] - (n * up0[2]);
+        normal[2] = n;
+        tangential[2] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* fr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_FR_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_FR_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_FR_Z] * up0[2]);
+        const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_FR_X] - (n * up0[0]);
+        const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_FR_Y] - (n * up0[1]);
+        const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_FR_Z] - (n * up0[2]);
+        normal[3] = n;
+        tangential[3] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return FOURBAR_CART_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int fourbar_cart_contacts_valid(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
+                           const fourbar_cart_real mu[FOURBAR_CART_NCONTACT], int valid[FOURBAR_CART_NCONTACT])
+{
+    fourbar_cart_real normal[FOURBAR_CART_NCONTACT];
+    fourbar_cart_real tangential[FOURBAR_CART_NCONTACT];
+    const int st = fourbar_cart_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != FOURBAR_CART_OK) {
+        return st;
+    }
+    /* rl, rr, fl, fr: a redundant set (a row follows from the others), whose multipliers are
+     * not unique -- these are one sharing of the load among many -- so no contact is judged here */
+    (void)mu;
+    for (k = 0; k < FOURBAR_CART_NCONTACT; ++k) {
+        valid[k] = -1;
+    }
+    return FOURBAR_CART_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

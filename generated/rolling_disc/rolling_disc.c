@@ -97,6 +97,9 @@ static inline rolling_disc_real rolling_disc_sqrt(rolling_disc_real x)
 #ifndef ROLLING_DISC_TOL_ACTUATION
 #define ROLLING_DISC_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef ROLLING_DISC_TOL_LOAD
+#define ROLLING_DISC_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *rolling_disc_status_text(int status)
 {
@@ -1743,6 +1746,77 @@ int rolling_disc_initial_state(const rolling_disc_real init[ROLLING_DISC_NINIT],
     return rolling_disc_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void rolling_disc_up_in_f0(const rolling_disc_real x[ROLLING_DISC_NX], rolling_disc_real up0[3])
+{
+    const rolling_disc_real s = 1.0 / ROLLING_DISC_SQRT((x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X])
+        + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]));
+    const rolling_disc_real w = x[ROLLING_DISC_X_QUAT_W] * s;
+    const rolling_disc_real a = x[ROLLING_DISC_X_QUAT_X] * s;
+    const rolling_disc_real b = x[ROLLING_DISC_X_QUAT_Y] * s;
+    const rolling_disc_real d = x[ROLLING_DISC_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int rolling_disc_contact_forces(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                           rolling_disc_real normal[ROLLING_DISC_NCONTACT], rolling_disc_real tangential[ROLLING_DISC_NCONTACT])
+{
+    rolling_disc_real xdot[ROLLING_DISC_NX];
+    rolling_disc_real lambda[ROLLING_DISC_NLAMBDA];
+    rolling_disc_real up0[3];
+    const int st = rolling_disc_dynamics(x, u, pw, xdot, lambda);
+    if (st != ROLLING_DISC_OK) {
+        return st;
+    }
+    rolling_disc_up_in_f0(x, up0);
+    {   /* rim: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const rolling_disc_real n = (lambda[ROLLING_DISC_LAMBDA_RIM_X] * up0[0]) + (lambda[ROLLING_DISC_LAMBDA_RIM_Y] * up0[1]) + (lambda[ROLLING_DISC_LAMBDA_RIM_Z] * up0[2]);
+        const rolling_disc_real t0 = lambda[ROLLING_DISC_LAMBDA_RIM_X] - (n * up0[0]);
+        const rolling_disc_real t1 = lambda[ROLLING_DISC_LAMBDA_RIM_Y] - (n * up0[1]);
+        const rolling_disc_real t2 = lambda[ROLLING_DISC_LAMBDA_RIM_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = ROLLING_DISC_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return ROLLING_DISC_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int rolling_disc_contacts_valid(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                           const rolling_disc_real mu[ROLLING_DISC_NCONTACT], int valid[ROLLING_DISC_NCONTACT])
+{
+    rolling_disc_real normal[ROLLING_DISC_NCONTACT];
+    rolling_disc_real tangential[ROLLING_DISC_NCONTACT];
+    const int st = rolling_disc_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != ROLLING_DISC_OK) {
+        return st;
+    }
+    {
+        rolling_disc_real scale = 1.0;
+        for (k = 0; k < ROLLING_DISC_NCONTACT; ++k) {
+            const rolling_disc_real m = ROLLING_DISC_FABS(normal[k]);
+            if (m > scale) {
+                scale = m;
+            }
+        }
+        for (k = 0; k < ROLLING_DISC_NCONTACT; ++k) {
+            const rolling_disc_real tol = ROLLING_DISC_TOL_LOAD * scale;
+            int ok = 1;
+            if (normal[k] < -tol) {
+                ok = 0;
+            }
+            if ((mu != NULL) && (mu[k] >= 0.0) && (tangential[k] > ((mu[k] * normal[k]) + tol))) {
+                ok = 0;
+            }
+            valid[k] = ok;
+        }
+    }
+    return ROLLING_DISC_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

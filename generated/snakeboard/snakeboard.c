@@ -97,6 +97,9 @@ static inline snakeboard_real snakeboard_sqrt(snakeboard_real x)
 #ifndef SNAKEBOARD_TOL_ACTUATION
 #define SNAKEBOARD_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef SNAKEBOARD_TOL_LOAD
+#define SNAKEBOARD_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *snakeboard_status_text(int status)
 {
@@ -3820,6 +3823,63 @@ int snakeboard_initial_state(const snakeboard_real init[SNAKEBOARD_NINIT], const
     return snakeboard_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void snakeboard_up_in_f0(const snakeboard_real x[SNAKEBOARD_NX], snakeboard_real up0[3])
+{
+    const snakeboard_real s = 1.0 / SNAKEBOARD_SQRT((x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W]) + (x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X])
+        + (x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y]) + (x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z]));
+    const snakeboard_real w = x[SNAKEBOARD_X_QUAT_W] * s;
+    const snakeboard_real a = x[SNAKEBOARD_X_QUAT_X] * s;
+    const snakeboard_real b = x[SNAKEBOARD_X_QUAT_Y] * s;
+    const snakeboard_real d = x[SNAKEBOARD_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int snakeboard_contact_forces(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                           snakeboard_real normal[SNAKEBOARD_NCONTACT], snakeboard_real tangential[SNAKEBOARD_NCONTACT])
+{
+    snakeboard_real xdot[SNAKEBOARD_NX];
+    snakeboard_real lambda[SNAKEBOARD_NLAMBDA];
+    snakeboard_real up0[3];
+    const int st = snakeboard_dynamics(x, u, pw, xdot, lambda);
+    if (st != SNAKEBOARD_OK) {
+        return st;
+    }
+    snakeboard_up_in_f0(x, up0);
+    normal[0] = lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL];     /* front_skate: a skate's normal row, then its lateral one */
+    tangential[0] = SNAKEBOARD_FABS(lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL]);
+    normal[1] = lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL];     /* front_side: a frictionless point support's one row */
+    tangential[1] = 0.0;
+    normal[2] = lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL];     /* back_skate: a skate's normal row, then its lateral one */
+    tangential[2] = SNAKEBOARD_FABS(lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL]);
+    normal[3] = lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL];     /* back_side: a frictionless point support's one row */
+    tangential[3] = 0.0;
+    return SNAKEBOARD_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int snakeboard_contacts_valid(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
+                           const snakeboard_real mu[SNAKEBOARD_NCONTACT], int valid[SNAKEBOARD_NCONTACT])
+{
+    snakeboard_real normal[SNAKEBOARD_NCONTACT];
+    snakeboard_real tangential[SNAKEBOARD_NCONTACT];
+    const int st = snakeboard_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != SNAKEBOARD_OK) {
+        return st;
+    }
+    /* front_skate, front_side, back_skate, back_side: a redundant set (a row follows from the others), whose multipliers are
+     * not unique -- these are one sharing of the load among many -- so no contact is judged here */
+    (void)mu;
+    for (k = 0; k < SNAKEBOARD_NCONTACT; ++k) {
+        valid[k] = -1;
+    }
+    return SNAKEBOARD_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

@@ -97,6 +97,9 @@ static inline two_wheeled_robot_real two_wheeled_robot_sqrt(two_wheeled_robot_re
 #ifndef TWO_WHEELED_ROBOT_TOL_ACTUATION
 #define TWO_WHEELED_ROBOT_TOL_ACTUATION 1e-09  /* relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations asked out of the torques' reach */
 #endif
+#ifndef TWO_WHEELED_ROBOT_TOL_LOAD
+#define TWO_WHEELED_ROBOT_TOL_LOAD 1e-09  /* normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid says a contact would lift off (what rounding leaves of a contact without load) */
+#endif
 
 const char *two_wheeled_robot_status_text(int status)
 {
@@ -2725,6 +2728,71 @@ int two_wheeled_robot_initial_state(const two_wheeled_robot_real init[TWO_WHEELE
     return two_wheeled_robot_complete(x, pw, x_out);
 }
 
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
+ * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
+static void two_wheeled_robot_up_in_f0(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real up0[3])
+{
+    const two_wheeled_robot_real s = 1.0 / TWO_WHEELED_ROBOT_SQRT((x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W]) + (x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X])
+        + (x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z]));
+    const two_wheeled_robot_real w = x[TWO_WHEELED_ROBOT_X_QUAT_W] * s;
+    const two_wheeled_robot_real a = x[TWO_WHEELED_ROBOT_X_QUAT_X] * s;
+    const two_wheeled_robot_real b = x[TWO_WHEELED_ROBOT_X_QUAT_Y] * s;
+    const two_wheeled_robot_real d = x[TWO_WHEELED_ROBOT_X_QUAT_Z] * s;
+    up0[0] = (2.0 * ((a * d) - (w * b)));
+    up0[1] = (2.0 * ((b * d) + (w * a)));
+    up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+}
+
+/* Ground force on each contact from the multipliers of (9) (see the header). */
+int two_wheeled_robot_contact_forces(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                           two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT], two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT])
+{
+    two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA];
+    two_wheeled_robot_real up0[3];
+    const int st = two_wheeled_robot_dynamics(x, u, pw, xdot, lambda);
+    if (st != TWO_WHEELED_ROBOT_OK) {
+        return st;
+    }
+    two_wheeled_robot_up_in_f0(x, up0);
+    {   /* left: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const two_wheeled_robot_real n = (lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] * up0[0]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] * up0[1]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] * up0[2]);
+        const two_wheeled_robot_real t0 = lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] - (n * up0[0]);
+        const two_wheeled_robot_real t1 = lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] - (n * up0[1]);
+        const two_wheeled_robot_real t2 = lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] - (n * up0[2]);
+        normal[0] = n;
+        tangential[0] = TWO_WHEELED_ROBOT_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    {   /* right: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
+        const two_wheeled_robot_real n = (lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] * up0[0]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] * up0[1]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] * up0[2]);
+        const two_wheeled_robot_real t0 = lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] - (n * up0[0]);
+        const two_wheeled_robot_real t1 = lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] - (n * up0[1]);
+        const two_wheeled_robot_real t2 = lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] - (n * up0[2]);
+        normal[1] = n;
+        tangential[1] = TWO_WHEELED_ROBOT_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    return TWO_WHEELED_ROBOT_OK;
+}
+
+/* Whether the persistent-contact model holds, contact by contact (see the header). */
+int two_wheeled_robot_contacts_valid(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                           const two_wheeled_robot_real mu[TWO_WHEELED_ROBOT_NCONTACT], int valid[TWO_WHEELED_ROBOT_NCONTACT])
+{
+    two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT];
+    two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT];
+    const int st = two_wheeled_robot_contact_forces(x, u, pw, normal, tangential);
+    int k;
+    if (st != TWO_WHEELED_ROBOT_OK) {
+        return st;
+    }
+    /* left, right: a redundant set (a row follows from the others), whose multipliers are
+     * not unique -- these are one sharing of the load among many -- so no contact is judged here */
+    (void)mu;
+    for (k = 0; k < TWO_WHEELED_ROBOT_NCONTACT; ++k) {
+        valid[k] = -1;
+    }
+    return TWO_WHEELED_ROBOT_OK;
+}
 /* A stage of a fixed-step method: v_D from the stage's nu and configuration (eq. 11) where the
  * chart is well conditioned, as the exact solution has them (integrated v_D components that turn
  * with a spinning body lose accuracy); elsewhere the stage's own v_D, which the rhs takes as given. */

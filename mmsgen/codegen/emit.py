@@ -670,6 +670,27 @@ def initial_conventions(dyn: Dynamics, PREFIX: str, initial: list) -> dict:
     return conventions
 
 
+def contact_forces_table(dyn: Dynamics, suffix: str, lambda_macros: list) -> dict:
+    """What <prefix>_contact_forces and <prefix>_contacts_valid need (kernels/contact_forces.c.j2):
+    each contact's first multiplier row and how its rows read (``axes``: F0's three axes, so N =
+    lambda . up0; ``lateral``: a skate's normal and lateral rows; ``normal``: a point support's one
+    row), and up0 = R(q)^T up, the ground's vertical in F0, as C in the unit quaternion (w, a, b, d)."""
+    from mmsgen.model.contact_types import contact_rows, redundant_contacts_of
+    model = dyn.model
+    one, two = _double(1.0, suffix), _double(2.0, suffix)
+    R = [[f"({one} - ({two} * ((b * b) + (d * d))))", f"({two} * ((a * b) - (w * d)))", f"({two} * ((a * d) + (w * b)))"],
+         [f"({two} * ((a * b) + (w * d)))", f"({one} - ({two} * ((a * a) + (d * d))))", f"({two} * ((b * d) - (w * a)))"],
+         [f"({two} * ((a * d) - (w * b)))", f"({two} * ((b * d) + (w * a)))", f"({one} - ({two} * ((a * a) + (b * b))))"]]
+    up = [float(c) for c in model.ground.up]
+    up0 = [" + ".join(scaled(R[j][i], up[j], suffix) for j in range(3) if up[j] != 0) for i in range(3)]
+    rows = [dict(index=i, name=c_comment(name), row=k, lam=lambda_macros[k:k + n],
+                 kind="axes" if directions == ("axes",) else "lateral" if n > 1 else "normal")
+            for i, (name, k, directions, n) in enumerate(contact_rows(model))]
+    redundant = sorted(redundant_contacts_of(model, dyn.redundant))
+    return dict(contacts=rows, up0=up0, judged=not redundant,
+                unjudged=c_comment(", ".join(c.name for c in model.contacts)))
+
+
 def sizes_of(dyn: Dynamics, n_workspace: int, n_initial: int) -> dict:
     """The header's size macros (NAME -> value)."""
     model = dyn.model
@@ -677,7 +698,7 @@ def sizes_of(dyn: Dynamics, n_workspace: int, n_initial: int) -> dict:
                 ND=len(dyn.dependent), NVEL=len(model.velocity_names), NIN=len(dyn.inputs),
                 NP=len(dyn.params), NPW=n_workspace, NLAMBDA=len(dyn.lambdas), NHOL=len(dyn.holonomic),
                 NFREE=len(dyn.free_coordinates), NHOL_JAC=len(dyn.holonomic) * len(dyn.free_coordinates),
-                NY=len(dyn.outputs), NINIT=n_initial)
+                NY=len(dyn.outputs), NINIT=n_initial, NCONTACT=len(model.contacts))
 
 
 def context(dyn: Dynamics, options: Options, functions: list, ops: dict, index: dict, pw_names: list,
@@ -728,4 +749,5 @@ def context(dyn: Dynamics, options: Options, functions: list, ops: dict, index: 
             scaled(f"{array}[{m}]", v, suffix) for m, v in terms if v != 0),
         math=[(m, C_NAMES[m] + suffix) for m in sorted(set(C_NAMES))], max_value=MAX_VALUE,
         tolerances=[(k, v, TOL_DOC[k]) for k, v in VALUES[real].items()],
+        forces=contact_forces_table(dyn, suffix, index["lambda"]) if model.contacts else None,
     )

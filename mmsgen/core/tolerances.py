@@ -12,10 +12,10 @@ TOL_PARAMETER = sp.Symbol("TOL_PARAMETER", positive=True)  # what rounding may l
 VALUES = {
     "double": {"TOL_CONTACT": 1e-12, "TOL_CHART2": 1e-6, "TOL_RANK": 1e-11, "TOL_NEWTON": 1e-14, "TOL_ACCEPT": 1e-9,
                "TOL_QUAT": 1e-12, "TOL_SOLVE": 1e-300, "TOL_PARAMETER": 1e-12, "TOL_STEP": 1e-14,
-               "TOL_ACTUATION": 1e-9},
+               "TOL_ACTUATION": 1e-9, "TOL_LOAD": 1e-9},
     "float": {"TOL_CONTACT": 1e-6, "TOL_CHART2": 1e-4, "TOL_RANK": 1e-5, "TOL_NEWTON": 2e-7, "TOL_ACCEPT": 1e-4,
               "TOL_QUAT": 1e-6, "TOL_SOLVE": 1e-30, "TOL_PARAMETER": 1e-5, "TOL_STEP": 1e-6,
-              "TOL_ACTUATION": 1e-4},
+              "TOL_ACTUATION": 1e-4, "TOL_LOAD": 1e-4},
 }
 DOC = {
     "TOL_CONTACT": "squared in-plane length of the vertical in a wheel frame below which the wheel lies flat",
@@ -30,5 +30,7 @@ DOC = {
     "TOL_STEP": "step of the error-controlled integrator, relative to max(1, |t|), below which it gives up",
     "TOL_ACTUATION": "relative residual of B u = M nud - f above which inverse_dynamics reports the accelerations "
                      "asked out of the torques' reach",
+    "TOL_LOAD": "normal force, relative to max(1 N, the largest |normal force|), below which contacts_valid "
+                "says a contact would lift off (what rounding leaves of a contact without load)",
     "TOL_PARAMETER": "relative amount by which prepare lets a parameter equality fail (a flat body's I1 + I2 = I3)",
 }

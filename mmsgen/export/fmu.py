@@ -231,7 +231,7 @@ def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int,
     """<prefix>_fmi2.c from templates/fmi2.c.j2."""
     from mmsgen.codegen.emit import environment
     from mmsgen.core.interface import STATUS
-    from mmsgen.runtime.events import contact_rows, redundant_contacts_of
+    from mmsgen.model.contact_types import contact_rows, redundant_contacts_of
     from mmsgen.core.tolerances import VALUES
     contacts = [dict(row=k, axes=1 if directions == ("axes",) else 0) for _, k, directions, _ in contact_rows(model)]
     # a redundant set of contacts (a dropped row: four wheels on a rigid cart) has normal forces that

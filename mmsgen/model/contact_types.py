@@ -61,3 +61,19 @@ CONTACT_TYPES = {t.name: t for t in (
 def n_rows(contact_type: str) -> int:
     """How many constraint rows a contact of this type adds to (10)."""
     return len(CONTACT_TYPES[contact_type].rows)
+
+
+def contact_rows(model) -> list:
+    """Per contact of ``model``: (name, first multiplier row, its type's directions, number of rows)."""
+    out, k = [], 0
+    for c in model.contacts:
+        t = CONTACT_TYPES[c.type]
+        out.append((c.name, k, t.directions, len(t.rows)))
+        k += len(t.rows)
+    return out
+
+
+def redundant_contacts_of(model, redundant_rows) -> set:
+    """The contacts of ``model`` among the dropped rows' labels (``<contact>_<direction>``)."""
+    dropped = {lab.rsplit("_", 1)[0] for lab in redundant_rows}
+    return {c.name for c in model.contacts if c.name in dropped}

@@ -330,6 +330,42 @@ class CompiledModel:
             raise StatusError("inverse_dynamics", st)
         return u[:self.nin], residual, st == OK
 
+    def _contact_names(self) -> list:
+        if self.model is None:
+            raise UsageError("the contacts' names come from the model: compile with the model (api.compile(gen, model))")
+        return [c.name for c in self.model.contacts]
+
+    def contact_forces(self, x, u, p) -> tuple[np.ndarray, np.ndarray]:
+        """(normal, tangential): the ground force on each contact (N) in the model file's order, from
+        the multipliers (``<prefix>_contact_forces``); a normal force below zero pulls on the ground."""
+        n = len(self._contact_names())
+        if n == 0:
+            return np.zeros(0), np.zeros(0)
+        normal, tangential = np.zeros(n), np.zeros(n)
+        self._call("contact_forces", [x, self._inputs(u), p], normal, tangential)
+        return normal, tangential
+
+    def contacts_valid(self, x, u, p, mu=None) -> np.ndarray:
+        """Per contact, 1 while the persistent-contact model holds there (it pushes; given its Coulomb
+        coefficient in ``mu``, a sequence or ``{contact: mu}``, it keeps within its cone), 0 where it
+        would lift off or slip, -1 where it is not judged (a redundant set of contacts):
+        ``<prefix>_contacts_valid``."""
+        names = self._contact_names()
+        if not names:
+            return np.zeros(0, dtype=int)
+        if isinstance(mu, dict):
+            unknown = sorted(set(mu) - set(names))
+            if unknown:
+                raise UsageError(f"unknown contact '{unknown[0]}' (contacts: {', '.join(names)})")
+            mu = [mu.get(nm, -1.0) for nm in names]
+        valid = np.zeros(len(names), dtype=np.intc)
+        args = [self._ptr(self._real(a)) for a in (x, self._inputs(u), self.workspace(p))]
+        mu_ptr = self.ffi.NULL if mu is None else self._ptr(self._real(np.asarray(mu, float).reshape(len(names))))
+        st = getattr(self.lib, f"{self.prefix}_contacts_valid")(*args, mu_ptr, self.ffi.from_buffer("int[]", valid))
+        if st:
+            raise StatusError("contacts_valid", st)
+        return valid.astype(int)
+
     def named_outputs(self, x, p) -> np.ndarray:
         """The named outputs at x (``outputs`` names them): yaw, roll, pitch in Meijaard's
         convention, the contact angles, and the model file's outputs."""

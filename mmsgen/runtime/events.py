@@ -32,6 +32,7 @@ import scipy.optimize
 from mmsgen.core.layout import QUAT, joints
 from mmsgen.core.errors import StatusError
 from mmsgen.core.rotations import quat_to_R
+from mmsgen.model.contact_types import contact_rows, redundant_contacts_of
 from mmsgen.runtime.integrate import adaptive
 
 KINDS = ("output", "liftoff", "slip")
@@ -89,17 +90,6 @@ def parse(text: str, outputs: list, friction: dict) -> EventSpec:
     return EventSpec(t, "output", name, level, bool(m.group(1)))
 
 
-def contact_rows(model) -> list:
-    """Per contact of ``model``: (name, first multiplier row, its type's directions, number of rows)."""
-    from mmsgen.model.contact_types import CONTACT_TYPES
-    out, k = [], 0
-    for c in model.contacts:
-        t = CONTACT_TYPES[c.type]
-        out.append((c.name, k, t.directions, len(t.rows)))
-        k += len(t.rows)
-    return out
-
-
 def contact_forces(cm, x, lam) -> tuple[np.ndarray, np.ndarray]:
     """Normal and tangential ground force (N) on each contact: for a contact of three rows (in F0's
     axes) N = lambda . up and T = |lambda - N up|, up the ground's vertical seen in F0; a skate's
@@ -120,12 +110,6 @@ def redundant_contacts(cm) -> set:
     """Contacts with a dropped row: their forces are not unique, so slip is not decided for them
     (lift-off is, by :func:`load_margin`)."""
     return redundant_contacts_of(cm.model, cm.interface.redundant_rows)
-
-
-def redundant_contacts_of(model, redundant_rows) -> set:
-    """The contacts of ``model`` among the dropped rows' labels (``<contact>_<direction>``)."""
-    dropped = {lab.rsplit("_", 1)[0] for lab in redundant_rows}
-    return {c.name for c in model.contacts if c.name in dropped}
 
 
 GROUP = "*"                    # the guard of every contact at once, where the multipliers are not unique
