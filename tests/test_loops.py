@@ -214,3 +214,36 @@ def test_a_solved_coordinate_is_not_an_initial_value():
     code, _, err = mmsgen("simulate", FOURBAR, "--duration", "0.1", "--dt", "0.01", "-i", "th2=1", "-o", "/dev/null", "-q")
     assert code == 2 and err.strip() == ("mmsgen: error: 'th2' closes the loop 'pin_c': it is solved from the "
                                          "other joint angles, so it cannot be given"), err
+
+
+def _massless_rocker(tmp_path, keep_loop=True):
+    text = (MODELS / "fourbar_cart.yaml").read_text()
+    start = text.index("  - name: rocker")
+    end = text.index("contacts:", start)
+    rocker = text[start:end].replace("mass: m3", "mass: 0").replace(
+        "inertia: [[Ia, 0, 0], [0, I3, 0], [0, 0, I3]]", "inertia: [[0, 0, 0], [0, 0, 0], [0, 0, 0]]")
+    assert "mass: 0" in rocker and "[[0, 0, 0]" in rocker
+    text = text[:start] + rocker + text[end:]
+    if not keep_loop:           # the rocker carries nothing then: no loop, and the crank's rate alone
+        text = text[:text.index("loops:")] + text[text.index("independent_velocities"):]
+        text = text.replace("independent_velocities: [V0x, th1dot]", "independent_velocities: [V0x, th1dot, th3dot]")
+    path = tmp_path / ("rocker.yaml" if keep_loop else "loose.yaml")
+    path.write_text(text)
+    return path
+
+
+def test_a_massless_body_that_carries_a_loop_point_is_a_carrier(tmp_path):
+    """Issue 36, item 25: a massless rocker whose only role is to carry the pin the coupler holds (as
+    SymBRiM's massless cranks carry the pedals) loads, and its run conserves energy and holds the
+    loop; without the loop it moves nothing and is refused, as before."""
+    from mmsgen import api
+    model = api.load(_massless_rocker(tmp_path))
+    cm = api.compile(api.generate(model), model)
+    p = cm.parameters()
+    run = cm.simulate(cm.initial_state({"V0x": 1.0, "th1dot": 2.0}), 2.0, 1e-3, p=p)
+    E = run["energy"]
+    assert np.ptp(E) < 1e-8 * abs(E[0])
+    assert max(np.abs(run[k]).max() for k in run if k.startswith("gap_")) < 1e-12
+    code = subprocess.run([sys.executable, "-m", "mmsgen.cli", "info", str(_massless_rocker(tmp_path, False))],
+                          capture_output=True, text=True, cwd=ROOT)
+    assert code.returncode == 2 and "mass must be positive, got 0" in code.stderr, code.stderr

@@ -305,7 +305,7 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
     loops = read_loops(rd, data, tree, num, constraint_names)
     bodies, contacts, loops = merge_fixed(tree.bodies, contacts, loops)
     check_loop_bodies(rd, tree, loops)
-    check_carriers(rd, tree, bodies, num)
+    check_carriers(rd, tree, bodies, num, loops)
     independent = read_independent(rd, data, tree.velocity_names)
     speed, speed_scale = read_speed(rd, data, tree.velocity_names, independent, num)
     rd_out = _Reader(doc, {**rd.symbols, **tree.coordinates}, rd.strict_inertia)     # outputs and couplings may use the joints
@@ -489,13 +489,15 @@ def read_bodies(rd: _Reader, data, num) -> _Tree:
     return _Tree(bodies, index_of, velocity_names, coordinates, {e[3]: e[1] for e in order})
 
 
-def check_carriers(rd: _Reader, tree: _Tree, merged: list, num) -> None:
+def check_carriers(rd: _Reader, tree: _Tree, merged: list, num, loops=()) -> None:
     """After the fixed joints are merged: every body that moves carries mass and an inertia the
     loader accepts. A massless frame welded to a body is fine, and so is a massless link that moves
     bodies with mass (a spherical shoulder written as three revolute joints: its two inner links
-    are massless, as a spherical joint's are); a massless body that moves nothing is not."""
+    are massless, as a spherical joint's are) or that carries a loop's point, which moves the body
+    holding it (SymBRiM's pedalling rider: massless cranks carry the pedals the feet hold); a
+    massless body that moves nothing is not."""
     own = {b.name: b for b in tree.bodies}
-    massive = set()                                    # bodies with mass at or below them
+    massive = {i for lp in loops for i in (lp.body, lp.other)}   # bodies with mass at or below them, or a loop
     for b in reversed(merged):
         if b.index in massive or num(b.mass, (), "mass") > 0:
             massive.add(b.index)
