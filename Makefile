@@ -18,8 +18,9 @@ $(STAMP): pyproject.toml
 venv: $(STAMP)
 
 ## view: bundle the 3D viewer (web/view.js) with three.js from its npm package (versions pinned in
-## web/package-lock.json, checked by npm) into mmsgen/web/view.js, three.js's licence beside it
-VIEW := mmsgen/web/view.js
+## web/package-lock.json, checked by npm) into mmsgen/viewer.js, three.js's licence beside it (files of the
+## package itself: a directory under mmsgen/ would be a package setuptools warns of at every install)
+VIEW := mmsgen/viewer.js
 view: $(VIEW)
 $(VIEW): web/view.js web/package.json web/package-lock.json
 	@command -v npm >/dev/null 2>&1 || { \
@@ -28,10 +29,10 @@ $(VIEW): web/view.js web/package.json web/package-lock.json
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq nodejs npm >/dev/null; }
 	@command -v npm >/dev/null 2>&1 || { echo "make view: needs Node.js and npm (Debian: apt-get install npm)"; exit 1; }
 	cd web && npm ci --no-audit --no-fund --loglevel=error
-	mkdir -p mmsgen/web
+	rm -rf mmsgen/web
 	web/node_modules/.bin/esbuild web/view.js --bundle --minify --format=iife --target=es2020 \
 	  --legal-comments=eof --log-level=warning --outfile=$(VIEW).tmp
-	cp web/node_modules/three/LICENSE mmsgen/web/three.LICENSE.txt
+	cp web/node_modules/three/LICENSE mmsgen/three.LICENSE.txt
 	mv $(VIEW).tmp $(VIEW)
 
 ## demo: generate, compile and simulate the benchmark bicycle, run the paper's two experiments
@@ -122,4 +123,4 @@ generated: $(STAMP)
 	done
 
 clean:
-	rm -rf out build .pytest_cache mmsgen/web web/node_modules
+	rm -rf out build .pytest_cache mmsgen/web mmsgen/viewer.js mmsgen/three.LICENSE.txt web/node_modules

@@ -8,6 +8,11 @@ strict: true
 theme:
   name: mkdocs
   navigation_depth: 3
+  highlightjs: false        # highlight.js comes from a CDN: the manual is highlighted offline, by Pygments
+# pages as page.html, not page/index.html: the built manual reads from file:// as from a server
+use_directory_urls: false
+extra_css:
+  - css/pygments.css
 hooks:
   - tools/manual.py
 markdown_extensions:
@@ -15,6 +20,8 @@ markdown_extensions:
       permalink: true
   - tables
   - fenced_code
+  - codehilite:
+      guess_lang: false
 validation:
   links:
     not_found: warn

@@ -93,10 +93,22 @@ def test_the_manual_builds_in_strict_mode(tmp_path):
     res = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-d", str(tmp_path / "site")],
                          cwd=ROOT, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
-    cli_page = (tmp_path / "site" / "cli" / "index.html").read_text()
+    cli_page = (tmp_path / "site" / "cli.html").read_text()
     assert "mmsgen simulate" in cli_page and "--duration" in cli_page          # generated, not written
-    api_page = (tmp_path / "site" / "python-api" / "index.html").read_text()
+    api_page = (tmp_path / "site" / "python-api.html").read_text()
     assert "initial_state" in api_page and "CompiledModel" in api_page
+    # issue 36, item 16: read offline from file://, as a checkout's reader opens it
+    for page in sorted((tmp_path / "site").glob("*.html")):
+        html = page.read_text()
+        fetched = re.findall(r'<(?:script|link)\b[^>]*\b(?:src|href)="(https?:)?//', html)
+        assert not fetched, (page.name, "a script or style from the network")
+        assert not re.search(r'\b(?:href|src)="/(?!/)', html), (page.name, "a root-absolute link")
+    # a docstring's <prefix> is shown, not taken for a tag; a paragraph after a list is no bullet
+    text = re.sub(r"<code>.*?</code>", "", api_page, flags=re.S)
+    assert "<prefix>" not in text
+    returns = api_page[api_page.index('<h3 id="compiledmodelinitial_state'):]
+    returns = returns[returns.index("<strong>Returns</strong>"):returns.index("<strong>Examples</strong>")]
+    assert returns.count("<li>") == 1, returns
     # every page is in the navigation (strict mode refuses a link to a page that is not)
     nav = (ROOT / "mkdocs.yml").read_text()
     for page in sorted((ROOT / "docs").glob("*.md")):

@@ -43,7 +43,7 @@ def test_wheel_ships_the_templates(wheel):
     # the development tools are not installed (they live in tools/)
     assert not {"mmsgen/misra.py", "mmsgen/firmware.py", "mmsgen/manual.py"} & set(names)
     # the 3D viewer's bundle (make view) and three.js's licence travel with it
-    assert "mmsgen/web/view.js" in names and "mmsgen/web/three.LICENSE.txt" in names
+    assert "mmsgen/viewer.js" in names and "mmsgen/three.LICENSE.txt" in names
 
 
 @pytest.mark.slow

@@ -134,7 +134,7 @@ def docstring_markdown(doc: str) -> str:
     parts = _SECTION.split(doc)
     parts = [parts[0]] + [t if i % 2 == 0 else _rst_to_markdown(t) for i, t in enumerate(parts[1:])]
     parts[0] = _rst_to_markdown(parts[0])
-    out = [parts[0].strip()]
+    out = [_html_text(parts[0].strip())]
     for title, body in zip(parts[1::2], parts[2::2]):
         body = body.strip("\n")
         out.append(f"**{title}**")
@@ -142,18 +142,38 @@ def docstring_markdown(doc: str) -> str:
             out.append("```python\n" + inspect.cleandoc(body) + "\n```")
             continue
         if title in ("Parameters", "Returns", "Raises", "Yields", "Attributes"):
-            items, current = [], None
+            items, current, after, blank = [], None, [], False
             for line in body.splitlines():
-                if line and not line.startswith(" "):
+                if after or (blank and _is_prose(line)):   # a paragraph after the list: text, not items
+                    after.append(line)
+                elif line and not line.startswith(" "):
                     name, _, kind = line.partition(" : ")
-                    current = [f"- `{name.strip()}`" + (f" ({kind.strip()})" if kind else "") + ":"]
+                    current = [f"- `{name.strip()}`" + (f" ({_html_text(kind.strip())})" if kind else "") + ":"]
                     items.append(current)
                 elif current is not None and line.strip():
-                    current.append(line.strip())
+                    current.append(_html_text(line.strip()))
+                blank = not line.strip()
             out.append("\n".join(" ".join(item) for item in items))
+            if after:
+                out.append(_html_text(inspect.cleandoc("\n".join(after))))
             continue
-        out.append(inspect.cleandoc(body))
+        out.append(_html_text(inspect.cleandoc(body)))
     return "\n\n".join(p for p in out if p)
+
+
+def _is_prose(line: str) -> bool:
+    """An unindented line that is a sentence, not a ``name : type`` entry (nor a bare type)."""
+    return bool(line) and not line.startswith(" ") and " : " not in line and len(line.split()) > 3
+
+
+_CODE_SPAN = re.compile(r"(`[^`]*`)")
+
+
+def _html_text(text: str) -> str:
+    """Markdown text whose ``<`` outside code spans is a character, not the start of an HTML tag:
+    the browser hid every ``<prefix>`` of a docstring as an unknown tag."""
+    return "".join(part if part.startswith("`") else part.replace("<", "&lt;")
+                   for part in _CODE_SPAN.split(text))
 
 
 def _signature(obj) -> str:
@@ -193,6 +213,15 @@ def on_page_markdown(markdown: str, page=None, config=None, files=None) -> str:
     if README_MARKER in markdown:
         markdown = markdown.replace(README_MARKER, readme_page())
     return markdown
+
+
+def on_post_template(output: str, template_name: str, config=None) -> str:
+    """MkDocs hook: the 404 page's links relative to the site's root, where it lies. MkDocs writes
+    them root-absolute (``/css/...``, ``/index.html``), which a server resolves but ``file://`` sends to
+    the file system's root, so the page opened from a checkout had no style and dead links."""
+    if template_name != "404.html":
+        return output
+    return re.sub(r'\b(href|src)="/(?!/)', r'\1="./', output)
 
 
 def main(argv) -> int:

@@ -12,7 +12,7 @@ no network and no server:
   frame), every joint coordinate and the contact points on the ground, thinned to at most
   :data:`MAX_FRAMES` rows (the page interpolates between them);
 - the **script**: mmsgen's viewer (``web/view.js``) bundled with three.js from its npm package by
-  ``make view`` into ``mmsgen/web/view.js``, with three.js's MIT licence beside it.
+  ``make view`` into ``mmsgen/viewer.js``, with three.js's MIT licence beside it.
 
 The page draws the bodies as a three.js scene graph that follows the tree (so the drawing is the
 forward kinematics of eq. (1), evaluated by the browser from the joint coordinates), wheels as discs
@@ -41,7 +41,7 @@ DIGITS = 9                        # significant digits of the frames (1e-9 relat
 THREE_VERSION = "0.187.0"         # web/package.json pins it; the bundle's header repeats it
 MARKER = b"<!doctype html>\n<!-- mmsgen view: "
 
-WEB = Path(__file__).resolve().parents[1] / "web"
+WEB = Path(__file__).resolve().parents[1]            # the package: viewer.js and three.LICENSE.txt
 
 
 class ViewError(Exception):
@@ -118,7 +118,7 @@ def _heading(cols, sc) -> list:
 # -- the page ------------------------------------------------------------------------------------------------
 def script() -> tuple[str, str]:
     """The bundled viewer and three.js's licence text (built by `make view`)."""
-    bundle, licence = WEB / "view.js", WEB / "three.LICENSE.txt"
+    bundle, licence = WEB / "viewer.js", WEB / "three.LICENSE.txt"
     if not bundle.is_file() or not licence.is_file():
         raise ViewError(f"the viewer's script {bundle} is not built: run `make view` (needs Node.js and npm) "
                         "in the mmsgen checkout")

@@ -106,7 +106,7 @@ class CompiledModel:
         return float(self._scale_fn(list(map(float, self.parameters() if p is None else p))))
 
     def workspace(self, p) -> np.ndarray:
-        """The parameter workspace of <prefix>_prepare for the parameters p (cached per value)."""
+        """The parameter workspace of ``<prefix>_prepare`` for the parameters p (cached per value)."""
         p = np.ascontiguousarray(p, dtype=float)
         key = p.tobytes()
         pw = self._workspaces.get(key)

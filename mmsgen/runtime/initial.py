@@ -22,7 +22,7 @@ def followers(cm) -> list:
 def initial_names(cm) -> set:
     """What an initial state may be given: independent velocities, joint angles (but not those
     the projection solves, :func:`followers`), and the reference body's x, y, yaw, roll and
-    pitch (the entries of the C's <prefix>_initial_state, interface.initial)."""
+    pitch (the entries of the C's ``<prefix>_initial_state``, ``interface.initial``)."""
     return {name for name, _ in cm.interface.initial}
 
 

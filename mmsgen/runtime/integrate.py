@@ -38,7 +38,7 @@ def dividing_step(t_end: float, dt: float) -> float:
 
 def integrator(cm, stepper: str = "rk4", p=None, u=None):
     """run(x, steps, h) -> (states, status): x and the states of up to ``steps`` steps of the
-    emitted stepper with constant inputs, in one call of <prefix>_integrate; on a status other
+    emitted stepper with constant inputs, in one call of ``<prefix>_integrate``; on a status other
     than OK the states stop at the last good one. The predictor-corrector's history carries
     over from call to call (it lives in the returned closure)."""
     if stepper not in ("rk4", "abm"):
@@ -65,7 +65,7 @@ def integrator(cm, stepper: str = "rk4", p=None, u=None):
 
 def adaptive(cm, x0, t_end: float, dt_out: float, rtol: float, atol: float | None = None, u=None, p=None,
              h0: float = 0.0) -> tuple[np.ndarray, int, tuple[int, int, int]]:
-    """Error-controlled integration (<prefix>_adaptive, Dormand-Prince 5(4) with dense output):
+    """Error-controlled integration (``<prefix>_adaptive``, Dormand-Prince 5(4) with dense output):
     (states every dt_out from 0 to t_end, status, (accepted, rejected, rhs evaluations)); on a
     status other than OK the states stop at the last output written."""
     p = cm.parameters() if p is None else np.asarray(p, float)

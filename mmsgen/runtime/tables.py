@@ -72,7 +72,7 @@ def read_run_description(csv_path) -> dict:
 
 
 def write_csv(path, cols: dict, description: dict | None = None, force: bool = False):
-    """The columns as CSV; ``description`` (run_description) goes to a sidecar <name>.json. Each
+    """The columns as CSV; ``description`` (run_description) goes to a sidecar ``<name>.json``. Each
     file is written under a temporary name and renamed into place (a link at the path is
     replaced, never followed); a path that cannot be written is a FileProblem naming it. A regular
     file already there that is not a run's CSV (or description) is kept, a FileProblem, unless
