@@ -23,6 +23,9 @@ sys.path.insert(0, str(ROOT))
 from mmsgen import api  # noqa: E402
 from mmsgen.codegen.emit import c_identifier_upper  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "bench"))
+import startup  # noqa: E402  (bench/startup.py: the command line's start-up time)
+
 CC = os.environ.get("CC", "gcc")
 
 
@@ -279,6 +282,7 @@ def main():
     results["peer"] = bench_peer(bike, bike_gen)
     results["before_issue_34"] = bench_baseline(bike, bike_gen)
     results["casadi"] = bench_casadi(bike, bike_gen)
+    results["startup"] = startup.measure()
     print(f"machine: {results['machine']['cpu']} ({results['machine']['cores']} cores), {results['machine']['cc']}")
     print(f"{'model':22s} {'gen+cc s':>9s} {'rhs ops':>8s} {'rhs ns':>8s} {'rk4 ns':>8s} {'5 s abm ms':>11s} {'5 s rk4 ms':>11s}")
     for r in results["models"]:
@@ -340,6 +344,7 @@ def main():
           f"{c['rhs_ns_median']['p_fixed']:.1f} ns ({c['casadi_instructions']['p_fixed']} instructions, "
           f"{c['casadi_over_mmsgen']['p_fixed']['median']:.2f}); xdot agrees to "
           f"{max(c['max_abs_xdot_difference'].values()):.1e}")
+    startup.report(results["startup"])
     out = ROOT / "bench" / "results.json"
     out.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
     print(f"wrote {out}")

@@ -15,7 +15,6 @@ import time
 import warnings
 
 import click
-import numpy as np
 
 from mmsgen import __version__
 from mmsgen.model.specs import assignments, speeds as speed_values
@@ -377,6 +376,7 @@ def simulate(model_path, t_end, dt, stepper, params, initial, inputs, out, every
     x0 = cm.initial_state(given, p)
     for warning in cm.initial_adjustments(given, x0, p):      # never a value silently not taken
         click.echo(f"mmsgen: warning: -i {warning}", err=True)
+    import numpy as np
     u = np.zeros(cm.nin)
     for name, value in given_inputs.items():
         names = cm.interface.inputs
@@ -510,6 +510,7 @@ def linearize(model_path, speed, params, outputs, as_json, dt, stepper, quiet):
             raise click.UsageError(f"unknown output '{unknown[0]}' (outputs: {', '.join(cm.outputs)})")
     result["restricted"] = None
     if outs:
+        import numpy as np
         try:
             Ar, Br, rn, _ = linear.restricted_state_space(cm, speed, p, outs)
             result["restricted"] = {"states": rn, "inputs": inputs, "A": Ar.tolist(), "B": Br.tolist()}
@@ -621,13 +622,13 @@ def fmu(model_path, out, params, stepper, rtol, jacobians, force, quiet):
 def view(csv_path, out, model_path, params, force, quiet):
     """Write a 3D view of a run: a page that plays RUN.csv in the browser (bodies, wheels, the ground
     and the contact paths; a time slider, play and pause, a speed, a camera following the vehicle)."""
-    from mmsgen import api
     from mmsgen.export import view as view_mod
     overrides = assignments(params, "-p")
     if overrides and model_path is None:
         raise click.UsageError("-p sets the parameters of --model: give the model too")
     model = None
     if model_path is not None:
+        from mmsgen import api           # the derivation's imports only where a model is read
         model = api.load(model_path)
         api.check_parameters(model, overrides)
     path = view_mod.write_view(csv_path, out, model=model, overrides=overrides, force=force)
@@ -685,16 +686,15 @@ def plot(csv_path, out_dir):
     """Draw the figures of a run from its CSV."""
     from pathlib import Path
     from mmsgen.analysis import plots
-    from mmsgen.runtime.tables import read_csv
+    from mmsgen.runtime.tables import read_csv, read_run_description
     try:
         cols = read_csv(csv_path)
     except (ValueError, OSError) as exc:
         raise click.UsageError(f"{csv_path}: not a run's CSV ({exc})") from None
     if "t" not in cols:
         raise click.UsageError(f"{csv_path}: not a run's CSV (no column 't')")
-    from mmsgen import api
     standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
-    description = api.read_run_description(csv_path)
+    description = read_run_description(csv_path)
     files = plots.run_figures(cols, out_dir or Path(csv_path).parent, title=Path(csv_path).stem, standing=standing,
                               rates=description.get("velocities"), units=description.get("units"),
                               labels=description.get("labels"))
@@ -810,9 +810,7 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
 
 
 def main(argv=None):
-    from mmsgen.api import StatusError, UsageError
-    from mmsgen.core.files import FileProblem
-    from mmsgen.export.view import ViewError
+    from mmsgen.core.errors import FileProblem, StatusError, UsageError, ViewError   # not the api: a fast start
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv and not os.environ.get("_MMSGEN_COMPLETE"):
         click.echo(cli.get_help(click.Context(cli, info_name="mmsgen")))

@@ -36,8 +36,8 @@ def templates_dir() -> Path:
     """The Jinja2 templates, found in one place: the package ``mmsgen.templates``, which the
     repository's top-level ``templates/`` is (pyproject.toml maps it, for a wheel and an editable
     install alike)."""
-    import importlib.resources
-    return Path(str(importlib.resources.files("mmsgen.templates")))
+    from mmsgen.templates import DIRECTORY
+    return DIRECTORY
 
 
 TEMPLATES = templates_dir()

@@ -35,6 +35,10 @@ class UsageError(Exception):
     """A bad request from the user (unknown name, bad value): reported as one line, exit 2."""
 
 
+class ViewError(Exception):
+    """A run that cannot be viewed (``mmsgen view``): a message in the user's terms, exit 2."""
+
+
 class FileProblem(Exception):
     """A path mmsgen cannot or must not use: reported as one line naming it, exit status 2."""
 

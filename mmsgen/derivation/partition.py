@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import sympy as sp
 
 from mmsgen.derivation import newton_euler as ne
@@ -254,6 +253,7 @@ def velocity_split(model: Model, C: np.ndarray) -> tuple[list, list]:
             raise ValueError(f"{len(indep)} independent velocities declared, but {len(names)} velocities and "
                              f"{C.shape[0]} independent constraints leave {len(names) - C.shape[0]}")
     else:
+        import scipy.linalg           # a third of a second to import: a cached run never needs it
         _, _, perm = scipy.linalg.qr(C, pivoting=True)
         dep = sorted(perm[:C.shape[0]])
         indep = [i for i in range(len(names)) if i not in dep]

@@ -31,10 +31,10 @@ import jinja2
 import numpy as np
 
 from mmsgen import __version__
+from mmsgen.core.errors import ViewError       # a run that cannot be viewed (with the other errors)
 from mmsgen.core.files import FileProblem, atomic_write, read_bounded, starts_with
 from mmsgen.core.layout import POSITION, QUATERNION
 from mmsgen.core.rotations import quat_to_R
-from mmsgen.model.scene import scene
 
 MAX_FRAMES = 3000                 # rows kept in the page; the player interpolates between them
 DIGITS = 9                        # significant digits of the frames (1e-9 relative: far below a pixel)
@@ -42,10 +42,6 @@ THREE_VERSION = "0.187.0"         # web/package.json pins it; the bundle's heade
 MARKER = b"<!doctype html>\n<!-- mmsgen view: "
 
 WEB = Path(__file__).resolve().parents[1]            # the package: viewer.js and three.LICENSE.txt
-
-
-class ViewError(Exception):
-    """A run that cannot be viewed: a message in the user's terms."""
 
 
 # -- the frames: the run's columns the page plays -------------------------------------------------------
@@ -130,9 +126,9 @@ def script() -> tuple[str, str]:
 
 def page(sc: dict, fr: dict, title: str) -> str:
     """The HTML page: deterministic to the byte for the same scene, frames and title."""
-    from mmsgen.codegen.emit import templates_dir
     from mmsgen.core.text import script_json
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())), autoescape=True,
+    from mmsgen.templates import DIRECTORY      # codegen.emit.templates_dir, without the derivation's imports
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(DIRECTORY)), autoescape=True,
                              keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
     code, licence = script()
     # the page's two escaping points: Jinja2's autoescape for its text, script_json for its data
@@ -155,6 +151,7 @@ def write_view(csv_path, out_path, model=None, overrides: dict | None = None, fo
         raise FileProblem(out, "exists and is not a view written by mmsgen (--force replaces it)")
     cols = read_csv(csv_path)
     if model is not None:
+        from mmsgen.model.scene import scene      # SymPy's parser: only for a model given
         sc = scene(model, overrides)
     else:
         sc = run_scene(csv_path)

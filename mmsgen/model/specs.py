@@ -3,22 +3,25 @@ sampling distributions. Every malformed spec raises ``UsageError`` with a one-li
 the option and what was expected (the CLI turns it into exit status 2)."""
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:                    # numpy only where a sample is drawn: the CLI starts without it
+    import numpy as np
 
 from mmsgen.core.errors import UsageError
-from mmsgen.model.expr import ExprError, float_value, parse_expr
-from mmsgen.model.validity import MAX_VALUE
 
 MAX_POINTS = 100000
 
 
 def number(text: str, what: str) -> float:
-    """A finite number of at most MAX_VALUE in magnitude (the loader's bound on every value: a
+    """A finite number of at most MAX_VALUE in magnitude (the loader's bound on every value, validity.MAX_VALUE: a
     parameter, an initial value, a speed, a sweep's axis), written as a safe expression (``0.3``,
     ``pi/10``, ``2*0.04``)."""
+    from mmsgen.model.expr import ExprError, float_value, parse_expr   # SymPy: only where a value is read
+    from mmsgen.model.validity import MAX_VALUE
     try:
         expr = parse_expr(text, {})
     except ExprError as exc:
@@ -71,7 +74,7 @@ def value_range(text: str, what: str) -> list:
     a, b, s = (number(x, what) for x in parts)
     if not s > 0 or b < a or (b - a) / s > MAX_POINTS:     # (b - a) / s: at most 2e6 / a positive step
         raise UsageError(f"{what} '{text}': need STEP > 0, STOP >= START and at most {MAX_POINTS} points")
-    n = int(np.floor((b - a) / s + 1e-9)) + 1
+    n = int(math.floor((b - a) / s + 1e-9)) + 1
     return [a + k * s for k in range(n)]
 
 

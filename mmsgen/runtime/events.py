@@ -27,7 +27,6 @@ import re
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.optimize
 
 from mmsgen.core.layout import QUAT, joints
 from mmsgen.core.errors import StatusError
@@ -168,6 +167,7 @@ def load_margin(cm, x, lam, p) -> tuple[float, str]:
         N = a + b * s_best
     else:
         k = B.shape[1]                                    # max t subject to a + B s >= t
+        import scipy.optimize             # a third of a second to import: only where a load is judged
         res = scipy.optimize.linprog(np.r_[np.zeros(k), -1.0], A_ub=np.c_[-B, np.ones(len(a))], b_ub=a,
                                      bounds=[(None, None)] * k + [(None, 10 * scale)], method="highs")
         N = a + B @ res.x[:k] if res.status == 0 else a
@@ -285,6 +285,7 @@ def _refine(cm, spec, friction, lab, contact, t, xs, k, u, p, rtol, atol) -> Eve
         te = b
         what += f" (not located: the run's samples bracket it, the re-integration does not; within {b - a:.3g} s)"
     else:
+        import scipy.optimize
         te = scipy.optimize.brentq(g, a, b, xtol=TIME_TOL, rtol=4 * np.finfo(float).eps, maxiter=200)
     xe = state_at(te)
     if contact == GROUP:        # name the contact that can no longer push, however the load is shared

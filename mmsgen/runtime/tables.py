@@ -5,13 +5,16 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from mmsgen.core.errors import FileProblem
 from mmsgen.core.files import atomic_write, read_bounded, starts_with
 from mmsgen.core.rotations import quat_to_R
-from mmsgen.model.schema import Model
+
+if TYPE_CHECKING:                     # only a type here: plot and view start without SymPy
+    from mmsgen.model.schema import Model
 
 
 def column_labels(model: Model) -> dict:
