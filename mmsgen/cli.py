@@ -565,7 +565,15 @@ def import_urdf(urdf_path, overlay, out, force, quiet):
         raise FileProblem(target, "is a directory")
     if target.exists() and not force and not starts_with(target, b"# Imported by mmsgen import-urdf"):
         raise FileProblem(target, "exists and was not written by mmsgen import-urdf (--force replaces it)")
-    model = api.load_text(text, target)           # checked whole before anything is written
+    try:
+        model = api.load_text(text, target)       # checked whole before anything is written
+    except ModelError as exc:                     # said at the overlay's line where the overlay gave it
+        at = urdf_mod.overlay_location(overlay, exc.field) if exc.field else None
+        if at is None:
+            raise
+        message = exc.message.removesuffix(" (in the model that would be written; nothing was written)")
+        raise ModelError(str(overlay), *at, exc.field, f"{message} (in the model import-urdf writes from this "
+                                                      f"overlay; nothing was written)") from None
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

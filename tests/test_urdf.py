@@ -145,6 +145,26 @@ def test_an_overlay_with_a_ground_and_no_reference_imports_and_loads(tmp_path):
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.parametrize("old,new,field", [
+    ("speed: V0x", "speed: V0q", "speed"),
+    ("type: disc_wheel, radius: 0.05}", "type: disc_wheel, radius: -0.05}", "contacts[0].radius"),
+    ("independent_velocities: [V0x, left_steering_hinge_jointdot]", "independent_velocities: [V0x]",
+     "independent_velocities"),
+])
+def test_what_the_overlay_says_wrong_is_located_in_the_overlay(tmp_path, old, new, field):
+    """Issue 36, item 21: a field the overlay gives, found wrong once the model is checked, is said at
+    the overlay's line (it was said at a line of the model, which is never written)."""
+    text = (URDF / "racecar.overlay.yaml").read_text()
+    assert old in text
+    overlay = tmp_path / "o.yaml"
+    overlay.write_text(text.replace(old, new, 1))
+    line = next(k for k, ln in enumerate(overlay.read_text().splitlines(), start=1) if new in ln)
+    r = mmsgen("import-urdf", URDF / "racecar.urdf", "--overlay", overlay, "-o", tmp_path / "m.yaml")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert r.stderr.startswith(f"mmsgen: {overlay}:{line}:") and f" {field}: " in r.stderr, r.stderr
+    assert "nothing was written" in r.stderr and not (tmp_path / "m.yaml").exists()
+
+
 # -- MIT's RACECAR (pybullet_data): Ackermann steering from the overlay ------------------------------
 WB, TRACK = 0.325, 0.2          # the steering hinges' and rear wheels' origins in racecar.urdf
 

@@ -356,6 +356,28 @@ def mimic_couplings(u: _Urdf, jnames, y_joints) -> list:
     return out
 
 
+_FIELD_PART = re.compile(r"\[(\d+)\]|\.?([^.\[\]]+)")
+# a field of the written model that the overlay gives under another name (the model's contact body is
+# the overlay's link)
+_OVERLAY_NAMES = {"body": "link"}
+
+
+def overlay_location(overlay_path, field: str) -> tuple[int, int] | None:
+    """(line, column) in the overlay of a field of the model import-urdf writes (``contacts[0].radius``,
+    ``speed``), when the overlay gave it (or the entry holding it); None for what came from the URDF."""
+    path: list = []
+    for index, name in _FIELD_PART.findall(field):
+        path.append(int(index) if index else (_OVERLAY_NAMES.get(name, name) if path else name))
+    try:
+        doc, _, _ = read_yaml(overlay_path)
+    except Exception:                    # the overlay was read once already; nothing better to say
+        return None
+    at = tuple(path)
+    while at and at not in doc.marks:
+        at = at[:-1]
+    return doc.marks[at] if at else None
+
+
 def import_urdf(urdf_path, overlay_path) -> str:
     """The mmsgen model (YAML text) of a URDF robot with its overlay."""
     u = _Urdf(Path(urdf_path))
