@@ -16,6 +16,7 @@ velocity about u_a x w_k), from the joint columns of the dense Jacobians.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -92,7 +93,7 @@ class Reference:
             Mb[:3, 3:] = -m * hat(G)
             Mb[3:, :3] = m * hat(G)
             Mb[3:, 3:] = IO
-            entry = dict(mass=m, com=G, M=Mb, parent=b.parent)
+            entry: dict[str, Any] = dict(mass=m, com=G, M=Mb, parent=b.parent)
             if b.joint is not None:
                 entry.update(R0=np.array([[_f(c, subs) for c in row] for row in b.joint.rotation]),
                              P=np.array([_f(c, subs) for c in b.joint.origin]),
@@ -100,7 +101,7 @@ class Reference:
                              spring=(_f(b.joint.stiffness, subs), _f(b.joint.rest, subs)),
                              damping=_f(b.joint.damping, subs), prismatic=b.joint.type == "prismatic")
             self.bodies.append(entry)
-        self.contacts = []
+        self.contacts: list[dict[str, Any]] = []
         for c in model.contacts:
             t = CONTACT_TYPES[c.type]
             entry = dict(type=c.type, body=c.body, touch=t.touch, directions=t.directions)
@@ -119,15 +120,17 @@ class Reference:
                                    list(model.coordinates).index(cp.follower)))
         # loop closures: a point of body a on a point of body b (and a hinge's axis normal to b's w_k)
         vec = lambda t: np.array([_f(c, subs) for c in t])      # noqa: E731
-        self.loops = [dict(a=lp.body, b=lp.other, Pa=vec(lp.point), Pb=vec(lp.other_point),
-                           ua=None if lp.axis is None else vec(lp.axis), w=[vec(w) for w in lp.other_normals])
-                      for lp in model.loops]
+        self.loops: list[dict[str, Any]] = [
+            dict(a=lp.body, b=lp.other, Pa=vec(lp.point), Pb=vec(lp.other_point),
+                 ua=None if lp.axis is None else vec(lp.axis), w=[vec(w) for w in lp.other_normals])
+            for lp in model.loops]
         self.m = (sum(len(CONTACT_TYPES[c["type"]].rows) for c in self.contacts) + len(self.couplings)
                   + sum(3 + len(lp["w"]) for lp in self.loops))
         names = list(model.velocity_names)
         indep = independent or model.independent
-        self.independent = [names.index(v) for v in indep] if indep else None
-        self.dependent = None if indep is None else [i for i in range(self.N) if i not in self.independent]
+        self.independent: list[int] | None = [names.index(v) for v in indep] if indep else None
+        self.dependent = None if self.independent is None else \
+            [i for i in range(self.N) if i not in self.independent]
 
     # -- kinematics in the spinning body frames -------------------------------------------------
     def poses(self, r):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import sympy as sp
@@ -45,7 +46,7 @@ class Partition:
     dependent: list
     kept: list                 # rows of (A, B) kept; the others follow from them (their multipliers 0)
     rows: np.ndarray           # every row of (A, B) as emitted, at the generic configuration
-    pivots: tuple              # (rows, columns) of the LU of C_D, indices into kept and dependent
+    pivots: tuple | None       # (rows, columns) of the LU of C_D, indices into kept and dependent (None: the tree's)
     free_coordinates: list     # what the projection on the holonomic constraints adjusts
     labels: list               # of every row: <contact>_<row label>
     sample: tuple = ()         # the generic configuration: (quaternion of R_e0, joint coordinates)
@@ -64,12 +65,12 @@ class Partition:
 @dataclass
 class Kinematics:
     """Numeric functions of a model's symbolic constraint rows and holonomic residuals."""
-    pattern: np.ndarray        # structural non-zeros of the rows
+    pattern: np.ndarray | None   # structural non-zeros of the rows (None: the rows' numeric non-zeros)
     labels: list               # of every row
-    rows_at: object            # (R_e0, r) -> the rows at that configuration (numpy, m x N)
-    heights_at: object         # (R_e0, r) -> the contact heights above O0
-    residuals_of: object       # state x -> the holonomic residuals (heights, then couplings' phi)
-    rows_f0_at: object = None  # (R_e0, r, parameter values) -> the rows with each contact's turned into F0's
+    rows_at: Callable[..., np.ndarray]       # (R_e0, r) -> the rows at that configuration (numpy, m x N)
+    heights_at: Callable[..., np.ndarray]    # (R_e0, r) -> the contact heights above O0
+    residuals_of: Callable[..., np.ndarray]  # state x -> the holonomic residuals (heights, then couplings' phi)
+    rows_f0_at: Callable[..., np.ndarray] | None = None  # (R_e0, r, parameter values) -> the rows with each contact's turned into F0's
     #                            axes, as the multipliers lambda are reported (m x N)
 
 
@@ -108,7 +109,7 @@ def kinematics(model: Model, spin_free: bool = True) -> Kinematics:
     heights_f = scope.numeric(holonomic[:len(model.contacts)], list(sigma) + r_syms + params + pos)
     residuals_f = scope.numeric(holonomic, q + pos + r_syms + params)
     turns = [e for k in cons.kin if k.to_reference is not None for row in k.to_reference for e in row]
-    rows_f0_f = []              # made on first use (the lift-off margin): not every kinematics needs it
+    rows_f0_f: list = []        # made on first use (the lift-off margin): not every kinematics needs it
     up = vector(model.ground.up)
     n = model.n_joints
 
@@ -197,7 +198,8 @@ def independent_rows(C: np.ndarray, tol: float = RANK_TOL) -> list:
     """Rows of C kept when (A, B) loses rank: in file order, each row that does not follow from
     those kept before it (its part orthogonal to them is above tol of its norm). The order, not
     rounding, decides which of two equivalent rows goes, so the choice is the same on every machine."""
-    kept, basis = [], []
+    kept: list = []
+    basis: list = []
     for i, row in enumerate(np.asarray(C, dtype=float)):
         norm = float(np.linalg.norm(row))
         rest = row.copy()
@@ -332,7 +334,7 @@ def free_coordinates(model: Model, kin: Kinematics) -> list:
     # each column scaled to unit length once: the test is then the same whatever the units (a
     # height per metre, per radian), 1 for orthogonal columns and 0 for dependent ones
     unit = {fc: columns[fc] / norms[fc] for fc in candidates if norms[fc] > FREE_COLUMN_MIN * scale}
-    chosen = []
+    chosen: list = []
     for fc in [c for c in candidates if c != "roll"] + ["roll"]:
         if len(chosen) == nh:
             break

@@ -10,6 +10,7 @@ be solved for its follower. Numbers only: this module knows the model's data, no
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import NoReturn
 
 import numpy as np
 import sympy as sp
@@ -94,6 +95,12 @@ class LoopError(ValueError):
         self.index = index
 
 
+def _joint_of(body):
+    """The joint of a body other than B0 (which alone has none)."""
+    assert body.joint is not None, body.name
+    return body.joint
+
+
 def body_poses(model: Model, params: dict | None = None):
     """r -> [(0R_j, O_j in F0)] of every body, the joints of eq. (1) in numbers (a revolute turns
     its child about the axis, a prismatic slides it along it)."""
@@ -101,13 +108,14 @@ def body_poses(model: Model, params: dict | None = None):
 
     def num(e):
         return float(sp.sympify(e).xreplace(subs))
-    joints = [None] + [(np.array([[num(c) for c in row] for row in b.joint.rotation]),
-                        np.array([num(c) for c in b.joint.origin]), np.array([num(c) for c in b.joint.axis]),
-                        b.joint.type == "prismatic", b.parent) for b in model.bodies[1:]]
+    joints = [(np.array([[num(c) for c in row] for row in joint.rotation]),
+               np.array([num(c) for c in joint.origin]), np.array([num(c) for c in joint.axis]),
+               joint.type == "prismatic", b.parent)
+              for b in model.bodies[1:] for joint in [_joint_of(b)]]
 
     def poses(r):
         out = [(np.eye(3), np.zeros(3))]
-        for j, (R, P, a, prismatic, parent) in enumerate(joints[1:], start=1):
+        for j, (R, P, a, prismatic, parent) in enumerate(joints, start=1):
             Rp, Op = out[parent]
             if prismatic:
                 out.append((Rp @ R, Op + Rp @ (P + r[j - 1] * (R @ a))))
@@ -156,7 +164,7 @@ def onto_closures(model: Model, r, params: dict | None = None, iterations: int =
     def residuals(r):
         return np.concatenate([[phi(r) for phi, _, _ in couplings], loops(r)]).astype(float)
 
-    def blame(h, what):
+    def blame(h, what) -> NoReturn:
         kind, i = owners[int(np.argmax(np.where(np.isfinite(h), np.abs(h), np.inf)))]
         raise (CouplingError if kind == "coupling" else LoopError)(i, what)
     eps = 1e-7
@@ -187,7 +195,8 @@ def default_solve_for(model: Model, loop_index: int, taken: set, params: dict | 
     columns = {model.bodies[j].joint.coordinate: fd_column(residuals, r0, coords.index(model.bodies[j].joint.coordinate))
                for j in path}
     full = np.linalg.matrix_rank(np.column_stack(list(columns.values())), tol=1e-8) if path else 0
-    chosen, cols = [], []
+    chosen: list = []
+    cols: list = []
     for c, col in columns.items():
         if c in taken:
             continue

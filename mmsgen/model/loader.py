@@ -294,13 +294,13 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
     schemas.check(doc, data, schemas.MODEL)
     rd = _Reader(doc, {}, strict_inertia=data.get("strict_inertia", False))
     name = rd.name(data["name"], ("name",), "model name")
-    parameters, defaults = read_parameters(rd, data, parameters or {})
+    params, defaults = read_parameters(rd, data, parameters or {})
     derived = read_derived(rd, data, defaults)
     num = _evaluator(rd, defaults)
     gravity = read_gravity(rd, data, num)
     ground, reference = read_frame(rd, data, "ground", num), read_frame(rd, data, "reference", num)
     tree = read_bodies(rd, data, num)
-    constraint_names = {}                       # contacts and couplings share their row labels
+    constraint_names: dict = {}                 # contacts and couplings share their row labels
     contacts = read_contacts(rd, data, tree, num, constraint_names)
     loops = read_loops(rd, data, tree, num, constraint_names)
     bodies, contacts, loops = merge_fixed(tree.bodies, contacts, loops)
@@ -316,7 +316,7 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
     model = Model(
         name=name, source=str(path), source_hash=hashlib.sha256(raw).hexdigest(),
         description=rd.text(data.get("description"), ("description",)),
-        parameters=tuple(parameters), bodies=tuple(bodies), contacts=tuple(contacts),
+        parameters=tuple(params), bodies=tuple(bodies), contacts=tuple(contacts),
         gravity=gravity, ground=ground, reference=reference,
         velocity_names=tuple(tree.velocity_names), independent=independent, speed=speed,
         outputs=tuple(outputs), nominal=nominal, couplings=couplings, loops=tuple(loops), speed_scale=speed_scale,
@@ -331,9 +331,11 @@ def load_model(path: str | os.PathLike, parameters: dict | None = None) -> Model
 def read_parameters(rd: _Reader, data, overrides: dict) -> tuple[list, dict]:
     """The named parameters with their default values (numbers; expressions go in 'derived'), or
     the values of ``overrides`` where it names them."""
-    parameters, defaults, seen_macros = [], {}, {}
+    parameters: list = []
+    defaults: dict = {}
+    seen_macros: dict = {}
     for pname, spec in data["parameters"].items():          # shapes, keys and sizes: schemas.MODEL
-        ppath = ("parameters", pname)
+        ppath: tuple = ("parameters", pname)
         rd.name(pname, ppath, "parameter name")
         _one_macro_each(rd, ppath, pname, seen_macros, MACRO_GROUPS["p"])
         if isinstance(spec, dict):
@@ -363,10 +365,11 @@ def read_derived(rd: _Reader, data, defaults: dict) -> list[Derived]:
     """Derived quantities: expressions of the parameters and of earlier derived quantities. Each
     stays a symbol wherever it is named (a chain of them is linear in its length, however each
     link uses the one before); its value at the defaults joins ``defaults`` (symbol -> Float)."""
-    out, seen_macros = [], {}
+    out: list = []
+    seen_macros: dict = {}
     values = {s: float(v) for s, v in defaults.items()}
     for dname, spec in (data.get("derived") or {}).items():
-        dpath = ("derived", dname)
+        dpath: tuple = ("derived", dname)
         rd.name(dname, dpath, "derived name")
         _one_macro_each(rd, dpath, dname, seen_macros, DERIVED_GROUP)
         if dname in rd.symbols:
@@ -439,12 +442,15 @@ class _Tree:
 def read_bodies(rd: _Reader, data, num) -> _Tree:
     """The tree: one root (B0), known parents, no cycle; then each body's joint, mass, centre of
     mass and inertia, checked."""
-    seen_names = {}
+    seen_names: dict = {}
     entries = [(k, ("bodies", k), braw, rd.unique_name(braw["name"], ("bodies", k, "name"), seen_names, "body"))
                for k, braw in enumerate(data["bodies"])]
     order = _tree_order(rd, entries, seen_names)
     index_of = {e[3]: i for i, e in enumerate(order)}
-    bodies, velocity_names, coordinates, seen_coords = [], [], {}, {}
+    bodies: list = []
+    velocity_names: list = []
+    coordinates: dict = {}
+    seen_coords: dict = {}
     state_macros = dict.fromkeys(macro_key(n) for n in layout.QUATERNION + layout.POSITION + layout.POSE)  # X_, INIT_
     for i, (k, bpath, braw, bname) in enumerate(order):
         parent = braw.get("parent")
@@ -558,7 +564,7 @@ def read_contacts(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -
         if cbody not in tree.index_of:
             rd.fail(cpath + ("body",), f"unknown body {cbody!r} (bodies: {', '.join(tree.index_of)})")
         bi = tree.index_of[cbody]
-        cdata = {}
+        cdata: dict = {}
         for fname, kind in CONTACT_TYPES[craw["type"]].fields.items():
             value = _contact_field(rd, craw, cpath + (fname,), fname, kind, cdata, tree.bodies[bi], num)
             if value is not None:
@@ -616,7 +622,8 @@ def read_independent(rd: _Reader, data, velocity_names) -> tuple | None:
 
 def read_speed(rd: _Reader, data, velocity_names, independent, num) -> tuple:
     """The velocity that gives the forward speed, and its scale ({velocity: V, scale: k}: k V)."""
-    speed, speed_scale, spath = data.get("speed"), sp.Integer(1), ("speed",)
+    spath: tuple = ("speed",)
+    speed, speed_scale = data.get("speed"), sp.Integer(1)
     if isinstance(speed, dict):
         if "scale" in speed:
             speed_scale = rd.expr(speed["scale"], spath + ("scale",))
@@ -635,7 +642,7 @@ def read_outputs(rd: _Reader, data, tree: _Tree) -> list:
     """Named outputs: expressions of the parameters and the joint coordinates."""
     outputs = []
     for oname, spec in (data.get("outputs") or {}).items():
-        opath = ("outputs", oname)
+        opath: tuple = ("outputs", oname)
         rd.name(oname, opath, "output name")
         if oname in tree.velocity_names or oname in tree.coordinates:
             rd.fail(opath, f"'{oname}' is already a state name")
@@ -695,8 +702,8 @@ def read_loops(rd: _Reader, data, tree: _Tree, num, constraint_names: dict) -> l
         for key, pt in zip(("point", "other_point"), points):
             for i, c in enumerate(pt):
                 num(c, lpath + (key, i), key)
-        axes = [None, None]
-        normals = ()
+        axes: list = [None, None]
+        normals: tuple = ()
         if raw["type"] == "hinge":
             for i, key in enumerate(("axis", "other_axis")):
                 axes[i] = rd.vector(raw[key], lpath + (key,))
@@ -802,7 +809,7 @@ def read_couplings(rd: _Reader, raw, coord_symbols, constraint_names, num, defau
     """The holonomic relations between joint coordinates: each names a coordinate of the model as
     its follower, on which its constraint must depend (at the nominal configuration, so that the
     projection can solve for it)."""
-    out = []
+    out: list = []
     for k, craw in enumerate(raw):
         cpath = ("couplings", k)
         cname = rd.unique_name(craw["name"], cpath + ("name",), constraint_names, "coupling")
@@ -837,7 +844,7 @@ def _joint(rd: _Reader, raw, path, num) -> Joint:
     if np.max(np.abs(R.T @ R - np.eye(3))) > 1e-9 or np.linalg.det(R) < 0:
         rd.fail(path + ("rotation",), "rotation must be a proper orthonormal matrix (columns: the child's axes in the parent frame)")
     if fixed:           # welded to the parent: merged into it (model/fixed.py), no coordinate
-        return Joint("fixed", None, None, origin, rotation, (sp.Integer(0), sp.Integer(0), sp.Integer(1)))
+        return Joint("fixed", "", "", origin, rotation, (sp.Integer(0), sp.Integer(0), sp.Integer(1)))
     coord = rd.name(raw["coordinate"], path + ("coordinate",), "coordinate name")
     rate = rd.name(raw.get("rate", coord + "dot"), path + ("rate",), "rate name")
     axis = rd.vector(raw.get("axis", "z"), path + ("axis",))

@@ -208,7 +208,8 @@ def joint_tree(u: _Urdf, parent_of, y_joints, root, base):
             axis = axis / big
             axis = axis / np.linalg.norm(axis)
         up[child] = (parent, jname, jt, _transform(yj.origin), axis)
-    frame, own = {}, {}
+    frame: dict = {}
+    own: dict = {}
     if base == root:
         return up, frame, own
     path = [base]
@@ -390,7 +391,8 @@ def import_urdf(urdf_path, overlay_path) -> str:
     for name in sorted(drop):
         if name not in links:
             doc.fail(("drop",), f"no link '{name}' in {u.file}")
-    parent_of, children = {}, {}
+    parent_of: dict = {}
+    children: dict = {}
     for jname, j in joints.items():
         jtype = j.get("type")
         p_el, c_el = j.find("parent"), j.find("child")
@@ -434,14 +436,14 @@ def import_urdf(urdf_path, overlay_path) -> str:
         doc.fail(("snap_angles",), "expected a tolerance in (0, 0.01] rad")
     y_links, y_joints, n_snapped = _parse(u, drop, snap)
     up, frame, own_axis = joint_tree(u, parent_of, y_joints, roots[0], base)
-    below = {}
+    below: dict = {}
     for ln, (parent, *_) in up.items():
         below.setdefault(parent, []).append(ln)
     order, k = [base], 0            # parents before children, as the model file wants them
     while k < len(order):
         order.extend(sorted(below.get(order[k], []), key=kept.index))
         k += 1
-    seen = {}
+    seen: dict = {}
     for ln in order:
         ident = identifier(ln)
         if ident in seen:
@@ -450,7 +452,7 @@ def import_urdf(urdf_path, overlay_path) -> str:
     # the bodies as URDF has them, fixed joints included: the loader merges those (model/fixed.py)
     params = {"g": {"value": float(_gravity(doc, ov)), "unit": "m/s^2", "description": "gravity"}}
     inertial = {ln: _reframed_inertial(_inertial_of(y_links[ln]), frame.get(ln)) for ln in order}
-    carrier = {}                    # each link's nearest ancestor that moves (itself if it does)
+    carrier: dict = {}              # each link's nearest ancestor that moves (itself if it does)
     for ln in order:
         fixed = ln != base and up[ln][2] == "fixed"
         carrier[ln] = carrier[up[ln][0]] if fixed else ln
@@ -462,7 +464,7 @@ def import_urdf(urdf_path, overlay_path) -> str:
     bodies = []
     for ln in order:
         mass, com, I = inertial[ln]
-        entry = {"name": identifier(ln)}
+        entry: dict = {"name": identifier(ln)}
         if ln != base:
             parent, jname, jt, T, axis = up[ln]
             entry["parent"] = identifier(parent)
