@@ -135,10 +135,9 @@ def cli():
 
 
 def speed_label(model) -> str:
-    """The forward speed in the model's terms: its speed velocity, times the scale if one is given."""
-    if model.speed is None:
-        return "speed (none declared: rest only)"
-    return model.speed if model.speed_scale == 1 else f"{model.speed_scale}*{model.speed}"
+    """The forward speed in the model's terms (analysis.summary.speed_label)."""
+    from mmsgen.analysis.summary import speed_label as label
+    return label(model)
 
 
 def _require_speed(model, model_path, speeds) -> None:
@@ -247,70 +246,10 @@ def check(model_path, directory, prefix, real):
 def info(model_path):
     """Bodies, joints, contacts, constraints and their rank, degrees of freedom, state layout."""
     from mmsgen import api
-    from mmsgen.derivation import partition
-    from mmsgen.model.contact_types import n_rows
-    from mmsgen.derivation.dynamics import state_names
-    model = api.load(model_path)
-    part = partition.choose(model)
-    indep, dep, C, rank = part.independent, part.dependent, part.rows, part.rank
-    names = list(model.velocity_names)
+    from mmsgen.analysis.summary import model_summary
     from mmsgen.core.text import terminal_text
-
-    def echo(line: str) -> None:              # the model's text reaches the terminal escaped
-        click.echo(terminal_text(line))
-    echo(f"model {model.name}: {model.description}")
-    echo(f"  file {model.source} (sha256 {model.source_hash[:16]}...)")
-    echo(f"bodies ({len(model.bodies)}):")
-    for b in model.bodies:
-        if b.parent is None:
-            echo(f"  B{b.index} {b.name}: reference body, free on SE(3); velocity {', '.join(names[:6])}")
-        else:
-            j = b.joint
-            passive = (f", spring {j.stiffness} about {j.rest}" if j.stiffness != 0 else "") + \
-                (f", damper {j.damping}" if j.damping != 0 else "")
-            echo(f"  B{b.index} {b.name}: {j.type} joint '{j.coordinate}' on B{b.parent} "
-                 f"{model.bodies[b.parent].name}, axis {list(map(str, j.axis))}, rate '{j.rate}'{passive}")
-    echo(f"contacts ({len(model.contacts)}):")
-    for c in model.contacts:
-        detail = f"radius {c.data['radius']}" if "radius" in c.data else f"at {list(map(str, c.data['point']))}"
-        if "crown" in c.data:
-            detail += f", crown {c.data['crown']}"
-        echo(f"  {c.name}: {c.type} on {model.bodies[c.body].name}, {detail}, {n_rows(c.type)} rows")
-    if model.couplings:
-        echo(f"couplings ({len(model.couplings)}):")
-        for cp in model.couplings:
-            echo(f"  {cp.name}: {cp.expr} = 0, follower {cp.follower}, 1 row"
-                 + (f"; {cp.description}" if cp.description else ""))
-    if model.loops:
-        echo(f"loop closures ({len(model.loops)}):")
-        for lp in model.loops:
-            a, b = model.bodies[lp.body].name, model.bodies[lp.other].name
-            held = (f"point {list(map(str, lp.point))} of {a} on {list(map(str, lp.other_point))} of {b}"
-                    + (f", axis {list(map(str, lp.axis))} along {list(map(str, lp.other_axis))}"
-                       if lp.type == "hinge" else ""))
-            echo(f"  {lp.name}: {lp.type}, {held}, {lp.n_rows} rows, closed through {', '.join(lp.solve_for)}"
-                 + (f"; {lp.description}" if lp.description else ""))
-    m = C.shape[0]
-    echo(f"constraints: {m} rows, rank {rank} at a generic configuration"
-         + ("" if rank == m else f" (redundant: {m - rank} of them follow from the others)"))
-    if rank < m:     # name the rows the emitted code drops
-        dropped = part.redundant
-        echo(f"  dropped rows: {', '.join(dropped)}; the multipliers of a redundant set are not unique: "
-             "lambda is the solution with zero on the dropped rows")
-    echo(f"degrees of freedom: {len(names)} velocities - {rank} constraints = {len(names) - rank}")
-    how = "declared" if model.independent else "chosen automatically (pivoted QR at a generic configuration)"
-    echo(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")
-    echo(f"dependent velocities: {', '.join(names[i] for i in dep)}")
-    if part.free_coordinates:       # what an initial state cannot be given: the projection solves it
-        echo(f"the projection on the holonomic constraints solves: {', '.join(part.free_coordinates)}")
-    if model.speed:
-        echo(f"forward speed: {speed_label(model)}")
-    echo("state x (the dependent velocities last: they follow from the independent ones):")
-    for k, nm in enumerate(state_names(model, [names[i] for i in indep], [names[i] for i in dep])):
-        echo(f"  {k:3d} {nm}")
-    echo(f"parameters ({len(model.parameters)}):")
-    for p in model.parameters:
-        echo(f"  {p.name:10s} = {p.default!r:24s} {p.unit:8s} {p.description}")
+    for line in model_summary(api.load(model_path)):
+        click.echo(terminal_text(line))             # the model's text reaches the terminal escaped
 
 
 def _friction_overrides(items) -> dict:
