@@ -132,5 +132,5 @@ def test_the_rules_can_fail():
     inside a function (cli's commands import the stages they run) counts."""
     assert "mmsgen.derivation.newton_euler" in reachable("mmsgen.derivation.dynamics")
     assert "mmsgen.derivation.contacts.disc_wheel" in reachable("mmsgen.derivation.partition")
-    assert "mmsgen.derivation.partition" in GRAPH["mmsgen.cli"]       # imported in the body of `info` only
+    assert "mmsgen.analysis.summary" in GRAPH["mmsgen.cli"]       # imported in the bodies of `info` and speed_label only
     assert "mmsgen.model.contact_types" in GRAPH["mmsgen.analysis.reference"]
