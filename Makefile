@@ -12,7 +12,9 @@ all: test
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf,dev,control]'
+	@# setuptools boxes an "InformationOnly" note on every editable install (the package maps the top-level
+	@# templates/, so it installs through a path finder); pip 25+ shows it even with -q: silenced by its text
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/python -m pip install -q -e '.[test,sweep,docs,urdf,dev,control]'
 	touch $(STAMP)
 
 venv: $(STAMP)
