@@ -379,19 +379,8 @@ def eig(model_path, speeds, params, as_json, plot_path, quiet):
                                "stability_boundaries": bounds, "stable_ranges": ranges,
                                "neutral_ranges": neutral}))
         return
-    click.echo(f"eigenvalues of the reduced linear dynamics (speed = {speed_label(model)}):")
-    for v, ev in zip(grid, evs):
-        click.echo(f"  {v:8.4f}  " + ("  ".join(f"{e.real:+.10f}{e.imag:+.10f}i" for e in ev) if len(ev) else
-                                       "(none: every eigenvalue is a deflated zero, the motion neutral here)"))
-    for b in bounds:
-        click.echo(f"stability changes at {b['speed']:.14f} ({b['kind']}; {b['above']} above)")
-    for a, b in ranges:
-        if a != b:             # a single speed has only its summary line
-            click.echo(f"stable for {a:.14f} < {speed_label(model)} < {b:.14f}")
-    for a, b in neutral:
-        if a != b:
-            click.echo(f"neutral for {a:.14f} < {speed_label(model)} < {b:.14f} (every real part zero)")
-    click.echo(linear.stability_summary(grid, evs, bounds, ranges, neutral, speed_label(model)))
+    for line in linear.stability_report(grid, evs, bounds, ranges, neutral, speed_label(model)):
+        click.echo(line)
 
 
 @contextlib.contextmanager
@@ -460,25 +449,8 @@ def linearize(model_path, speed, params, outputs, as_json, dt, stepper, quiet):
     if as_json:
         click.echo(json.dumps(result))
         return
-    for key in ("minimal", "restricted", "discrete"):
-        block = result.get(key)
-        if block is None:
-            continue
-        if key == "discrete":
-            click.echo(f"discrete step ({stepper}, {dt:g} s) from the steady state, in the full state: "
-                       f"x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
-        else:
-            click.echo(f"{key} coordinates: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
-        if not block["states"]:
-            click.echo("  (none: every coordinate is a deflated one -- position, heading, spins, speed -- so about "
-                       "this steady motion the linear dynamics have no non-trivial mode; A and B are empty)")
-            continue
-        click.echo("A =")
-        for row in block["A"]:
-            click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
-        click.echo("B =")
-        for row in block["B"]:
-            click.echo("  " + " ".join(f"{v:+.10e}" for v in row))
+    for line in linear.state_space_report(result):
+        click.echo(line)
 
 
 @cli.command("import-urdf")
@@ -728,17 +700,8 @@ def sweep(model_path, grid, speeds, init, fixed, samples, seed, duration, dt, st
             prog.say(f"  sweep          {done}/{total} {what} ({100 * done / total:.0f} %), {now:.1f} s")
     stream = sw.TableStream(study, out_path, sw.metadata(cm, study))     # results to disk as they come
     try:
-        if serial:
-            outcome = sw.run_serial(spec, study, batch_size, progress, sink=stream.add)
-        else:
-            client = sw.connect(scheduler, workers, connect_timeout, tls=tls, dashboard=dashboard)
-            try:
-                outcome = sw.run_dask(spec, study, client, batch_size, progress, sink=stream.add)
-            finally:
-                cluster = client.cluster
-                client.close()
-                if cluster is not None and not scheduler:
-                    cluster.close()
+        outcome = sw.execute(spec, study, batch_size, progress, stream.add, serial=serial, scheduler=scheduler,
+                             workers=workers, connect_timeout=connect_timeout, tls=tls, dashboard=dashboard)
     except BaseException:
         stream.discard()
         raise

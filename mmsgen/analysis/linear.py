@@ -503,6 +503,48 @@ def span(a: float, b: float, label: str) -> str:
     return f"at {label} = {a:g}" if a == b else f"for {a:g} <= {label} <= {b:g}"
 
 
+def state_space_report(result: dict) -> list[str]:
+    """What ``mmsgen linearize`` prints of its result (the blocks ``minimal``, ``restricted`` and
+    ``discrete`` of its JSON, each states, inputs, A and B): the matrices row by row."""
+    out = []
+    for key in ("minimal", "restricted", "discrete"):
+        block = result.get(key)
+        if block is None:
+            continue
+        if key == "discrete":
+            out.append(f"discrete step ({block['stepper']}, {block['dt']:g} s) from the steady state, in the full "
+                       f"state: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
+        else:
+            out.append(f"{key} coordinates: x = ({', '.join(block['states'])}), u = ({', '.join(block['inputs'])})")
+        if not block["states"]:
+            out.append("  (none: every coordinate is a deflated one -- position, heading, spins, speed -- so about "
+                       "this steady motion the linear dynamics have no non-trivial mode; A and B are empty)")
+            continue
+        for name in ("A", "B"):
+            out.append(f"{name} =")
+            out += ["  " + " ".join(f"{v:+.10e}" for v in row) for row in block[name]]
+    return out
+
+
+def stability_report(speeds, evs, boundaries, ranges, neutral, label: str) -> list[str]:
+    """What ``mmsgen eig`` prints of :func:`stability`'s results: the eigenvalues at each speed, the
+    changes of stability, the stable and neutral ranges, and the one-line summary."""
+    out = [f"eigenvalues of the reduced linear dynamics (speed = {label}):"]
+    for v, ev in zip(speeds, evs):
+        out.append(f"  {v:8.4f}  " + ("  ".join(f"{e.real:+.10f}{e.imag:+.10f}i" for e in ev) if len(ev) else
+                                      "(none: every eigenvalue is a deflated zero, the motion neutral here)"))
+    for b in boundaries:
+        out.append(f"stability changes at {b['speed']:.14f} ({b['kind']}; {b['above']} above)")
+    for a, b in ranges:
+        if a != b:             # a single speed has only its summary line
+            out.append(f"stable for {a:.14f} < {label} < {b:.14f}")
+    for a, b in neutral:
+        if a != b:
+            out.append(f"neutral for {a:.14f} < {label} < {b:.14f} (every real part zero)")
+    out.append(stability_summary(speeds, evs, boundaries, ranges, neutral, label))
+    return out
+
+
 def stability_summary(speeds, evs, boundaries, ranges, neutral, label: str) -> str:
     """One line that says what the grid found, whatever it found."""
     a, b = speeds[0], speeds[-1]

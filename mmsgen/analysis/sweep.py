@@ -409,6 +409,24 @@ def run_dask(spec: ModelSpec, study: Study, client, batch_size=None, progress=No
 # -- the table --------------------------------------------------------------------------------------
 
 
+def execute(spec: ModelSpec, study: Study, batch_size=None, progress=None, sink=None, *, serial=False,
+            scheduler=None, workers=None, connect_timeout=10.0, tls: dict | None = None,
+            dashboard: str | None = None) -> Outcome:
+    """The study run as ``mmsgen sweep`` asks: in this process (``serial``), or on Dask, the cluster
+    at ``scheduler`` or a LocalCluster of ``workers`` made for it (:func:`connect`) and closed after
+    it; the client is closed either way."""
+    if serial:
+        return run_serial(spec, study, batch_size, progress, sink=sink)
+    client = connect(scheduler, workers, connect_timeout, tls=tls, dashboard=dashboard)
+    try:
+        return run_dask(spec, study, client, batch_size, progress, sink=sink)
+    finally:
+        cluster = client.cluster
+        client.close()
+        if cluster is not None and not scheduler:
+            cluster.close()
+
+
 def n_eigenvalues(results) -> int:
     return max((len(ev) for r in results for ev in r["eigenvalues"]), default=0)
 
