@@ -27,6 +27,7 @@ import sys
 import numpy as np
 import pytest
 
+from mmsgen.core.errors import ValidityWarning
 from mmsgen.analysis import linear
 from mmsgen.analysis.reference import Reference
 
@@ -92,7 +93,8 @@ def test_energy_and_every_constraint_over_10_s(car):
     with the spring's, is conserved to 1e-9 (RK4's error: 2.6e-10 at 1 ms, 16 times less at 0.5 ms)
     and every row, the coupling's too, holds to 1e-10."""
     p = car.parameters({"ks": 500.0})
-    run = car.simulate(car.initial_state({"V0x": 5.0, "dFL": 0.3, "dFLdot": -0.5}, p), 10.0, 1e-3, "rk4", p=p)
+    with pytest.warns(ValidityWarning, match='lift-off'):   # the steer rate's start lifts a wheel for 45 ms: said, and the equations still hold
+        run = car.simulate(car.initial_state({"V0x": 5.0, "dFL": 0.3, "dFLdot": -0.5}, p), 10.0, 1e-3, "rk4", p=p)
     E = run["energy"]
     assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
     assert np.min(run["dFL"]) < -0.2 and np.ptp(run["V0x"]) > 1e-3        # it really steers

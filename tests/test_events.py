@@ -11,6 +11,7 @@ import pytest
 import scipy.interpolate
 import scipy.optimize
 
+from mmsgen.core.errors import ValidityWarning
 from mmsgen import api
 from mmsgen.runtime import events
 
@@ -58,7 +59,8 @@ def test_liftoff_agrees_with_the_multipliers_of_a_fine_fixed_step_run(bike):
     found = cm.locate_events(run["t"], run["x"], ["liftoff"], p=p, rtol=1e-10)
     assert found, "no lift-off"
     first = found[0]
-    fine = cm.simulate(x0, 0.6, 1e-4, "rk4")
+    with pytest.warns(ValidityWarning, match='reached zero'):   # the lift-off this test locates
+        fine = cm.simulate(x0, 0.6, 1e-4, "rk4")
     g = fine[f"normal_{first.contact}"]
     te = _fine_crossing(fine["t"], g)
     assert abs(first.t - te) < 1e-7, (first.t, te)
@@ -76,10 +78,12 @@ def test_an_output_bound_is_located_to_1e_10_s(bike):
     cm = bike
     p = cm.parameters()
     x0 = cm.initial_state({"V0y": 0.5, "Omega0y": 0.05}, p)
-    run = cm.simulate(x0, 2.5, 1e-2, rtol=1e-11)
+    with pytest.warns(ValidityWarning, match='reached zero'):   # a falling bicycle lifts off near 1.96 s
+        run = cm.simulate(x0, 2.5, 1e-2, rtol=1e-11)
     ev = cm.locate_events(run["t"], [np.array([run[n][k] for n in cm.states]) for k in range(len(run["t"]))],
                           ["|roll|=1"], p=p, rtol=1e-11)[0]
-    dense = cm.simulate(x0, 2.5, 1e-4, rtol=1e-11)
+    with pytest.warns(ValidityWarning, match='reached zero'):   # the same fall
+        dense = cm.simulate(x0, 2.5, 1e-4, rtol=1e-11)
     assert abs(ev.t - _fine_crossing(dense["t"], np.abs(dense["roll"]) - 1.0)) < 1e-10
     y = dict(zip(cm.outputs, cm.named_outputs(ev.state, p)))
     assert abs(abs(y["roll"]) - 1.0) < 1e-9

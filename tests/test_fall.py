@@ -16,6 +16,7 @@ import pytest
 import scipy.integrate
 import scipy.optimize
 
+from mmsgen.core.errors import ValidityWarning
 from mmsgen import api
 from mmsgen.analysis.linear import STENCIL, OFFSETS
 
@@ -81,7 +82,8 @@ def test_a_falling_bicycle_follows_kanes_method_through_the_steer_whip(kane, bik
     p = cm.parameters()
     x0 = cm.initial_state({"V0y": speed, "Omega0y": roll_rate}, p)
     dt, t_end = 1e-3, 2.5
-    run = cm.simulate(x0, t_end, dt, rtol=1e-10, atol=1e-10)
+    with pytest.warns(ValidityWarning, match='reached zero'):   # the fall ends past the contacts' validity
+        run = cm.simulate(x0, t_end, dt, rtol=1e-10, atol=1e-10)
     t, roll, steer = run["t"], run["roll"], run["steer"]
     fallen = int(np.argmax(np.abs(roll) >= 1.0))
     assert fallen > 0, "the bicycle did not fall"
@@ -112,7 +114,8 @@ def test_states_across_the_degenerate_steer_are_regular(bike):
     cm = bike
     p = cm.parameters()
     x0 = cm.initial_state({"V0y": 0.5, "Omega0y": 0.05}, p)
-    run = cm.simulate(x0, 2.5, 1e-3, rtol=1e-10)
+    with pytest.warns(ValidityWarning, match='reached zero'):   # the fall ends past the contacts' validity
+        run = cm.simulate(x0, 2.5, 1e-3, rtol=1e-10)
     xs = np.array([run[nm] for nm in cm.states]).T
     # the first state of the run where nu does not fix the motion (its steer depends on the roll)
     i = next(k for k, x in enumerate(xs) if chart_refuses(cm, x, p))

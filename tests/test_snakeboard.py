@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from mmsgen.core.errors import ValidityWarning
+
 
 from .agreement import assert_agrees_with_reference
 from .conftest import MODELS, compiled, mmsgen_info
@@ -42,7 +44,8 @@ def test_energy_and_constraints_over_10_s(board):
     fast swings (10 rad/s) dominate RK4's drift."""
     p = board.parameters()
     x0 = board.initial_state({"V0x": 1.0, "psidot": 1.0, "phif": 0.2, "phib": -0.1}, p)
-    run = board.simulate(x0, 10.0, 1e-3, "rk4")
+    with pytest.warns(ValidityWarning, match='back_side'):   # a one-sided support pulls when the board rocks
+        run = board.simulate(x0, 10.0, 1e-3, "rk4")
     E = run["energy"]
     assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
     for name in board.meta["holonomic"] + board.meta["velocity_rows"]:

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from mmsgen.core.errors import ValidityWarning
 from mmsgen import api
 
 from .agreement import assert_agrees_with_reference
@@ -156,7 +157,8 @@ def test_reduced_inertia_by_passes_agrees_with_reference(name, family_dir, tmp_p
     assert len(cm.meta["independent"]) == 7
     vals = {c: 0.3 * (-1) ** i for i, c in enumerate(c for c in cm.model.coordinates if c.startswith("a"))}
     # the robot falls and its light links whip round: 1 s at 0.1 ms for RK4's error to be below the check
-    run = cm.simulate(cm.initial_state(vals | {nm: 0.2 for nm in cm.meta["independent"]}), 1.0, 1e-4, "rk4")
+    with pytest.warns(ValidityWarning, match='stops being physics'):   # a falling robot may leave its contacts' validity
+        run = cm.simulate(cm.initial_state(vals | {nm: 0.2 for nm in cm.meta["independent"]}), 1.0, 1e-4, "rk4")
     E = run["energy"]
     assert np.max(np.abs(E - E[0])) / abs(E[0]) < 1e-9
     for nm in cm.meta["holonomic"] + cm.meta["velocity_rows"]:
