@@ -108,3 +108,30 @@ def test_every_kind_of_contact_row_agrees_with_the_pipeline(stem):
         N, T = events.contact_forces(cm, x, cm.dynamics(x, u, p)[1])
         scale = max(1.0, float(np.abs(N).max()))
         assert np.abs(normal - N).max() < 1e-12 * scale and np.abs(tangential - T).max() < 1e-12 * scale
+
+
+def test_the_forces_from_given_multipliers_are_the_same_and_refuse_what_they_cannot_vouch_for(bike):
+    """<prefix>_contact_forces_from (what the FMU calls after its dynamics): the forces of
+    <prefix>_contact_forces from the multipliers given; a quaternion far from unit norm is
+    MMS_ERR_STATE and a multiplier that is not finite MMS_ERR_NONFINITE, the outputs untouched."""
+    from mmsgen.core.interface import STATUS
+    p = bike.parameters()
+    u = np.array([3.0, -1.0, 0.5])[:bike.nin]
+    x = bike.initial_state({"roll": 0.2, "r1": 0.3, "V0y": 4.0, "r1dot": 1.0})
+    _, lam = bike.dynamics(x, u, p)
+    n = len(bike.model.contacts)
+
+    def from_(x, lam):
+        normal, tangential = np.full(n, 7.0), np.full(n, 7.0)
+        st = bike._call_raw("contact_forces_from", [x, lam], normal, tangential, check=False)
+        return st, normal, tangential
+    st, normal, tangential = from_(x, lam)
+    N, T = bike.contact_forces(x, u, p)
+    assert st == 0 and np.array_equal(normal, N) and np.array_equal(tangential, T)
+    bad = x.copy()
+    bad[:4] *= 3.0                       # |q|^2 = 9
+    assert from_(bad, lam)[0] == STATUS["MMS_ERR_STATE"]
+    lam_nan = lam.copy()
+    lam_nan[0] = np.nan
+    st, normal, _ = from_(x, lam_nan)
+    assert st == STATUS["MMS_ERR_NONFINITE"] and np.all(normal == 7.0)

@@ -553,9 +553,16 @@ int bicycle_benchmark_inverse_dynamics(const bicycle_benchmark_real x[BICYCLE_BE
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 front, 1 rear.
- * Statuses: those of bicycle_benchmark_dynamics; the outputs are written only on success. */
+ * Statuses: those of bicycle_benchmark_dynamics and bicycle_benchmark_contact_forces_from; the outputs are written only on
+ * success. */
 int bicycle_benchmark_contact_forces(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
                            bicycle_benchmark_real normal[BICYCLE_BENCHMARK_NCONTACT], bicycle_benchmark_real tangential[BICYCLE_BENCHMARK_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of bicycle_benchmark_dynamics at x), without
+ * the dynamics again. BICYCLE_BENCHMARK_ERR_STATE for |q|^2 outside (0.25, 4), BICYCLE_BENCHMARK_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int bicycle_benchmark_contact_forces_from(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real lambda[BICYCLE_BENCHMARK_NLAMBDA],
+                                bicycle_benchmark_real normal[BICYCLE_BENCHMARK_NCONTACT], bicycle_benchmark_real tangential[BICYCLE_BENCHMARK_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_BENCHMARK_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -559,9 +559,16 @@ int bicycle_paper_inverse_dynamics(const bicycle_paper_real x[BICYCLE_PAPER_NX],
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 front, 1 rear.
- * Statuses: those of bicycle_paper_dynamics; the outputs are written only on success. */
+ * Statuses: those of bicycle_paper_dynamics and bicycle_paper_contact_forces_from; the outputs are written only on
+ * success. */
 int bicycle_paper_contact_forces(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
                            bicycle_paper_real normal[BICYCLE_PAPER_NCONTACT], bicycle_paper_real tangential[BICYCLE_PAPER_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of bicycle_paper_dynamics at x), without
+ * the dynamics again. BICYCLE_PAPER_ERR_STATE for |q|^2 outside (0.25, 4), BICYCLE_PAPER_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int bicycle_paper_contact_forces_from(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real lambda[BICYCLE_PAPER_NLAMBDA],
+                                bicycle_paper_real normal[BICYCLE_PAPER_NCONTACT], bicycle_paper_real tangential[BICYCLE_PAPER_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_PAPER_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -4564,50 +4564,84 @@ int bicycle_rider_lean_initial_state(const bicycle_rider_lean_real init[BICYCLE_
     return bicycle_rider_lean_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void bicycle_rider_lean_up_in_f0(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int bicycle_rider_lean_up_in_f0(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], bicycle_rider_lean_real up0[3])
 {
-    const bicycle_rider_lean_real s = 1.0 / BICYCLE_RIDER_LEAN_SQRT((x[BICYCLE_RIDER_LEAN_X_QUAT_W] * x[BICYCLE_RIDER_LEAN_X_QUAT_W]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_X] * x[BICYCLE_RIDER_LEAN_X_QUAT_X])
-        + (x[BICYCLE_RIDER_LEAN_X_QUAT_Y] * x[BICYCLE_RIDER_LEAN_X_QUAT_Y]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_Z] * x[BICYCLE_RIDER_LEAN_X_QUAT_Z]));
-    const bicycle_rider_lean_real w = x[BICYCLE_RIDER_LEAN_X_QUAT_W] * s;
-    const bicycle_rider_lean_real a = x[BICYCLE_RIDER_LEAN_X_QUAT_X] * s;
-    const bicycle_rider_lean_real b = x[BICYCLE_RIDER_LEAN_X_QUAT_Y] * s;
-    const bicycle_rider_lean_real d = x[BICYCLE_RIDER_LEAN_X_QUAT_Z] * s;
+    const bicycle_rider_lean_real n2 = (x[BICYCLE_RIDER_LEAN_X_QUAT_W] * x[BICYCLE_RIDER_LEAN_X_QUAT_W]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_X] * x[BICYCLE_RIDER_LEAN_X_QUAT_X])
+        + (x[BICYCLE_RIDER_LEAN_X_QUAT_Y] * x[BICYCLE_RIDER_LEAN_X_QUAT_Y]) + (x[BICYCLE_RIDER_LEAN_X_QUAT_Z] * x[BICYCLE_RIDER_LEAN_X_QUAT_Z]);
+    bicycle_rider_lean_real s;
+    bicycle_rider_lean_real w;
+    bicycle_rider_lean_real a;
+    bicycle_rider_lean_real b;
+    bicycle_rider_lean_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return BICYCLE_RIDER_LEAN_ERR_STATE;
+    }
+    s = 1.0 / BICYCLE_RIDER_LEAN_SQRT(n2);
+    w = x[BICYCLE_RIDER_LEAN_X_QUAT_W] * s;
+    a = x[BICYCLE_RIDER_LEAN_X_QUAT_X] * s;
+    b = x[BICYCLE_RIDER_LEAN_X_QUAT_Y] * s;
+    d = x[BICYCLE_RIDER_LEAN_X_QUAT_Z] * s;
     up0[0] = -((2.0 * ((a * d) - (w * b))));
     up0[1] = -((2.0 * ((b * d) + (w * a))));
     up0[2] = -((1.0 - (2.0 * ((a * a) + (b * b)))));
+    return BICYCLE_RIDER_LEAN_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int bicycle_rider_lean_contact_forces(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
-                           bicycle_rider_lean_real normal[BICYCLE_RIDER_LEAN_NCONTACT], bicycle_rider_lean_real tangential[BICYCLE_RIDER_LEAN_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int bicycle_rider_lean_contact_forces_from(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA],
+                                bicycle_rider_lean_real normal[BICYCLE_RIDER_LEAN_NCONTACT], bicycle_rider_lean_real tangential[BICYCLE_RIDER_LEAN_NCONTACT])
 {
-    bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX];
-    bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA];
     bicycle_rider_lean_real up0[3];
-    const int st = bicycle_rider_lean_dynamics(x, u, pw, xdot, lambda);
+    bicycle_rider_lean_real n_out[BICYCLE_RIDER_LEAN_NCONTACT];
+    bicycle_rider_lean_real t_out[BICYCLE_RIDER_LEAN_NCONTACT];
+    bicycle_rider_lean_real sum = 0.0;
+    int k;
+    const int st = bicycle_rider_lean_up_in_f0(x, up0);
     if (st != BICYCLE_RIDER_LEAN_OK) {
         return st;
     }
-    bicycle_rider_lean_up_in_f0(x, up0);
     {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const bicycle_rider_lean_real n = (lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_Z] * up0[2]);
         const bicycle_rider_lean_real t0 = lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_X] - (n * up0[0]);
         const bicycle_rider_lean_real t1 = lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_Y] - (n * up0[1]);
         const bicycle_rider_lean_real t2 = lambda[BICYCLE_RIDER_LEAN_LAMBDA_REAR_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = BICYCLE_RIDER_LEAN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = BICYCLE_RIDER_LEAN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const bicycle_rider_lean_real n = (lambda[BICYCLE_RIDER_LEAN_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_RIDER_LEAN_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_RIDER_LEAN_LAMBDA_FRONT_Z] * up0[2]);
         const bicycle_rider_lean_real t0 = lambda[BICYCLE_RIDER_LEAN_LAMBDA_FRONT_X] - (n * up0[0]);
         const bicycle_rider_lean_real t1 = lambda[BICYCLE_RIDER_LEAN_LAMBDA_FRONT_Y] - (n * up0[1]);
         const bicycle_rider_lean_real t2 = lambda[BICYCLE_RIDER_LEAN_LAMBDA_FRONT_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = BICYCLE_RIDER_LEAN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = BICYCLE_RIDER_LEAN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < BICYCLE_RIDER_LEAN_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return BICYCLE_RIDER_LEAN_ERR_NONFINITE;
+    }
+    for (k = 0; k < BICYCLE_RIDER_LEAN_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return BICYCLE_RIDER_LEAN_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int bicycle_rider_lean_contact_forces(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
+                           bicycle_rider_lean_real normal[BICYCLE_RIDER_LEAN_NCONTACT], bicycle_rider_lean_real tangential[BICYCLE_RIDER_LEAN_NCONTACT])
+{
+    bicycle_rider_lean_real xdot[BICYCLE_RIDER_LEAN_NX];
+    bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA];
+    const int st = bicycle_rider_lean_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_RIDER_LEAN_OK) {
+        return st;
+    }
+    return bicycle_rider_lean_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

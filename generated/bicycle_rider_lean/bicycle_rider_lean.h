@@ -606,9 +606,16 @@ int bicycle_rider_lean_inverse_dynamics(const bicycle_rider_lean_real x[BICYCLE_
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 rear, 1 front.
- * Statuses: those of bicycle_rider_lean_dynamics; the outputs are written only on success. */
+ * Statuses: those of bicycle_rider_lean_dynamics and bicycle_rider_lean_contact_forces_from; the outputs are written only on
+ * success. */
 int bicycle_rider_lean_contact_forces(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
                            bicycle_rider_lean_real normal[BICYCLE_RIDER_LEAN_NCONTACT], bicycle_rider_lean_real tangential[BICYCLE_RIDER_LEAN_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of bicycle_rider_lean_dynamics at x), without
+ * the dynamics again. BICYCLE_RIDER_LEAN_ERR_STATE for |q|^2 outside (0.25, 4), BICYCLE_RIDER_LEAN_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int bicycle_rider_lean_contact_forces_from(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real lambda[BICYCLE_RIDER_LEAN_NLAMBDA],
+                                bicycle_rider_lean_real normal[BICYCLE_RIDER_LEAN_NCONTACT], bicycle_rider_lean_real tangential[BICYCLE_RIDER_LEAN_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_RIDER_LEAN_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -4144,50 +4144,84 @@ int bicycle_suspension_initial_state(const bicycle_suspension_real init[BICYCLE_
     return bicycle_suspension_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void bicycle_suspension_up_in_f0(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], bicycle_suspension_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int bicycle_suspension_up_in_f0(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], bicycle_suspension_real up0[3])
 {
-    const bicycle_suspension_real s = 1.0 / BICYCLE_SUSPENSION_SQRT((x[BICYCLE_SUSPENSION_X_QUAT_W] * x[BICYCLE_SUSPENSION_X_QUAT_W]) + (x[BICYCLE_SUSPENSION_X_QUAT_X] * x[BICYCLE_SUSPENSION_X_QUAT_X])
-        + (x[BICYCLE_SUSPENSION_X_QUAT_Y] * x[BICYCLE_SUSPENSION_X_QUAT_Y]) + (x[BICYCLE_SUSPENSION_X_QUAT_Z] * x[BICYCLE_SUSPENSION_X_QUAT_Z]));
-    const bicycle_suspension_real w = x[BICYCLE_SUSPENSION_X_QUAT_W] * s;
-    const bicycle_suspension_real a = x[BICYCLE_SUSPENSION_X_QUAT_X] * s;
-    const bicycle_suspension_real b = x[BICYCLE_SUSPENSION_X_QUAT_Y] * s;
-    const bicycle_suspension_real d = x[BICYCLE_SUSPENSION_X_QUAT_Z] * s;
+    const bicycle_suspension_real n2 = (x[BICYCLE_SUSPENSION_X_QUAT_W] * x[BICYCLE_SUSPENSION_X_QUAT_W]) + (x[BICYCLE_SUSPENSION_X_QUAT_X] * x[BICYCLE_SUSPENSION_X_QUAT_X])
+        + (x[BICYCLE_SUSPENSION_X_QUAT_Y] * x[BICYCLE_SUSPENSION_X_QUAT_Y]) + (x[BICYCLE_SUSPENSION_X_QUAT_Z] * x[BICYCLE_SUSPENSION_X_QUAT_Z]);
+    bicycle_suspension_real s;
+    bicycle_suspension_real w;
+    bicycle_suspension_real a;
+    bicycle_suspension_real b;
+    bicycle_suspension_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return BICYCLE_SUSPENSION_ERR_STATE;
+    }
+    s = 1.0 / BICYCLE_SUSPENSION_SQRT(n2);
+    w = x[BICYCLE_SUSPENSION_X_QUAT_W] * s;
+    a = x[BICYCLE_SUSPENSION_X_QUAT_X] * s;
+    b = x[BICYCLE_SUSPENSION_X_QUAT_Y] * s;
+    d = x[BICYCLE_SUSPENSION_X_QUAT_Z] * s;
     up0[0] = -((2.0 * ((a * d) - (w * b))));
     up0[1] = -((2.0 * ((b * d) + (w * a))));
     up0[2] = -((1.0 - (2.0 * ((a * a) + (b * b)))));
+    return BICYCLE_SUSPENSION_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int bicycle_suspension_contact_forces(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
-                           bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT], bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int bicycle_suspension_contact_forces_from(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA],
+                                bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT], bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT])
 {
-    bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX];
-    bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA];
     bicycle_suspension_real up0[3];
-    const int st = bicycle_suspension_dynamics(x, u, pw, xdot, lambda);
+    bicycle_suspension_real n_out[BICYCLE_SUSPENSION_NCONTACT];
+    bicycle_suspension_real t_out[BICYCLE_SUSPENSION_NCONTACT];
+    bicycle_suspension_real sum = 0.0;
+    int k;
+    const int st = bicycle_suspension_up_in_f0(x, up0);
     if (st != BICYCLE_SUSPENSION_OK) {
         return st;
     }
-    bicycle_suspension_up_in_f0(x, up0);
     {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const bicycle_suspension_real n = (lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Z] * up0[2]);
         const bicycle_suspension_real t0 = lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_X] - (n * up0[0]);
         const bicycle_suspension_real t1 = lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Y] - (n * up0[1]);
         const bicycle_suspension_real t2 = lambda[BICYCLE_SUSPENSION_LAMBDA_REAR_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = BICYCLE_SUSPENSION_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = BICYCLE_SUSPENSION_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const bicycle_suspension_real n = (lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Z] * up0[2]);
         const bicycle_suspension_real t0 = lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_X] - (n * up0[0]);
         const bicycle_suspension_real t1 = lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Y] - (n * up0[1]);
         const bicycle_suspension_real t2 = lambda[BICYCLE_SUSPENSION_LAMBDA_FRONT_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = BICYCLE_SUSPENSION_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = BICYCLE_SUSPENSION_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < BICYCLE_SUSPENSION_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return BICYCLE_SUSPENSION_ERR_NONFINITE;
+    }
+    for (k = 0; k < BICYCLE_SUSPENSION_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return BICYCLE_SUSPENSION_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int bicycle_suspension_contact_forces(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
+                           bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT], bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT])
+{
+    bicycle_suspension_real xdot[BICYCLE_SUSPENSION_NX];
+    bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA];
+    const int st = bicycle_suspension_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_SUSPENSION_OK) {
+        return st;
+    }
+    return bicycle_suspension_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

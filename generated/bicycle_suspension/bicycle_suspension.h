@@ -537,9 +537,16 @@ int bicycle_suspension_inverse_dynamics(const bicycle_suspension_real x[BICYCLE_
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 rear, 1 front.
- * Statuses: those of bicycle_suspension_dynamics; the outputs are written only on success. */
+ * Statuses: those of bicycle_suspension_dynamics and bicycle_suspension_contact_forces_from; the outputs are written only on
+ * success. */
 int bicycle_suspension_contact_forces(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
                            bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT], bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of bicycle_suspension_dynamics at x), without
+ * the dynamics again. BICYCLE_SUSPENSION_ERR_STATE for |q|^2 outside (0.25, 4), BICYCLE_SUSPENSION_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int bicycle_suspension_contact_forces_from(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real lambda[BICYCLE_SUSPENSION_NLAMBDA],
+                                bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT], bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_SUSPENSION_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -4378,50 +4378,84 @@ int bicycle_toroidal_initial_state(const bicycle_toroidal_real init[BICYCLE_TORO
     return bicycle_toroidal_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void bicycle_toroidal_up_in_f0(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], bicycle_toroidal_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int bicycle_toroidal_up_in_f0(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], bicycle_toroidal_real up0[3])
 {
-    const bicycle_toroidal_real s = 1.0 / BICYCLE_TOROIDAL_SQRT((x[BICYCLE_TOROIDAL_X_QUAT_W] * x[BICYCLE_TOROIDAL_X_QUAT_W]) + (x[BICYCLE_TOROIDAL_X_QUAT_X] * x[BICYCLE_TOROIDAL_X_QUAT_X])
-        + (x[BICYCLE_TOROIDAL_X_QUAT_Y] * x[BICYCLE_TOROIDAL_X_QUAT_Y]) + (x[BICYCLE_TOROIDAL_X_QUAT_Z] * x[BICYCLE_TOROIDAL_X_QUAT_Z]));
-    const bicycle_toroidal_real w = x[BICYCLE_TOROIDAL_X_QUAT_W] * s;
-    const bicycle_toroidal_real a = x[BICYCLE_TOROIDAL_X_QUAT_X] * s;
-    const bicycle_toroidal_real b = x[BICYCLE_TOROIDAL_X_QUAT_Y] * s;
-    const bicycle_toroidal_real d = x[BICYCLE_TOROIDAL_X_QUAT_Z] * s;
+    const bicycle_toroidal_real n2 = (x[BICYCLE_TOROIDAL_X_QUAT_W] * x[BICYCLE_TOROIDAL_X_QUAT_W]) + (x[BICYCLE_TOROIDAL_X_QUAT_X] * x[BICYCLE_TOROIDAL_X_QUAT_X])
+        + (x[BICYCLE_TOROIDAL_X_QUAT_Y] * x[BICYCLE_TOROIDAL_X_QUAT_Y]) + (x[BICYCLE_TOROIDAL_X_QUAT_Z] * x[BICYCLE_TOROIDAL_X_QUAT_Z]);
+    bicycle_toroidal_real s;
+    bicycle_toroidal_real w;
+    bicycle_toroidal_real a;
+    bicycle_toroidal_real b;
+    bicycle_toroidal_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return BICYCLE_TOROIDAL_ERR_STATE;
+    }
+    s = 1.0 / BICYCLE_TOROIDAL_SQRT(n2);
+    w = x[BICYCLE_TOROIDAL_X_QUAT_W] * s;
+    a = x[BICYCLE_TOROIDAL_X_QUAT_X] * s;
+    b = x[BICYCLE_TOROIDAL_X_QUAT_Y] * s;
+    d = x[BICYCLE_TOROIDAL_X_QUAT_Z] * s;
     up0[0] = (1.0 - (2.0 * ((b * b) + (d * d))));
     up0[1] = (2.0 * ((a * b) - (w * d)));
     up0[2] = (2.0 * ((a * d) + (w * b)));
+    return BICYCLE_TOROIDAL_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int bicycle_toroidal_contact_forces(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW],
-                           bicycle_toroidal_real normal[BICYCLE_TOROIDAL_NCONTACT], bicycle_toroidal_real tangential[BICYCLE_TOROIDAL_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int bicycle_toroidal_contact_forces_from(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA],
+                                bicycle_toroidal_real normal[BICYCLE_TOROIDAL_NCONTACT], bicycle_toroidal_real tangential[BICYCLE_TOROIDAL_NCONTACT])
 {
-    bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX];
-    bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA];
     bicycle_toroidal_real up0[3];
-    const int st = bicycle_toroidal_dynamics(x, u, pw, xdot, lambda);
+    bicycle_toroidal_real n_out[BICYCLE_TOROIDAL_NCONTACT];
+    bicycle_toroidal_real t_out[BICYCLE_TOROIDAL_NCONTACT];
+    bicycle_toroidal_real sum = 0.0;
+    int k;
+    const int st = bicycle_toroidal_up_in_f0(x, up0);
     if (st != BICYCLE_TOROIDAL_OK) {
         return st;
     }
-    bicycle_toroidal_up_in_f0(x, up0);
     {   /* front: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const bicycle_toroidal_real n = (lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_X] * up0[0]) + (lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Y] * up0[1]) + (lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Z] * up0[2]);
         const bicycle_toroidal_real t0 = lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_X] - (n * up0[0]);
         const bicycle_toroidal_real t1 = lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Y] - (n * up0[1]);
         const bicycle_toroidal_real t2 = lambda[BICYCLE_TOROIDAL_LAMBDA_FRONT_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = BICYCLE_TOROIDAL_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = BICYCLE_TOROIDAL_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* rear: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const bicycle_toroidal_real n = (lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_X] * up0[0]) + (lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Y] * up0[1]) + (lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Z] * up0[2]);
         const bicycle_toroidal_real t0 = lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_X] - (n * up0[0]);
         const bicycle_toroidal_real t1 = lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Y] - (n * up0[1]);
         const bicycle_toroidal_real t2 = lambda[BICYCLE_TOROIDAL_LAMBDA_REAR_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = BICYCLE_TOROIDAL_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = BICYCLE_TOROIDAL_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < BICYCLE_TOROIDAL_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return BICYCLE_TOROIDAL_ERR_NONFINITE;
+    }
+    for (k = 0; k < BICYCLE_TOROIDAL_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return BICYCLE_TOROIDAL_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int bicycle_toroidal_contact_forces(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW],
+                           bicycle_toroidal_real normal[BICYCLE_TOROIDAL_NCONTACT], bicycle_toroidal_real tangential[BICYCLE_TOROIDAL_NCONTACT])
+{
+    bicycle_toroidal_real xdot[BICYCLE_TOROIDAL_NX];
+    bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA];
+    const int st = bicycle_toroidal_dynamics(x, u, pw, xdot, lambda);
+    if (st != BICYCLE_TOROIDAL_OK) {
+        return st;
+    }
+    return bicycle_toroidal_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

@@ -561,9 +561,16 @@ int bicycle_toroidal_inverse_dynamics(const bicycle_toroidal_real x[BICYCLE_TORO
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 front, 1 rear.
- * Statuses: those of bicycle_toroidal_dynamics; the outputs are written only on success. */
+ * Statuses: those of bicycle_toroidal_dynamics and bicycle_toroidal_contact_forces_from; the outputs are written only on
+ * success. */
 int bicycle_toroidal_contact_forces(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW],
                            bicycle_toroidal_real normal[BICYCLE_TOROIDAL_NCONTACT], bicycle_toroidal_real tangential[BICYCLE_TOROIDAL_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of bicycle_toroidal_dynamics at x), without
+ * the dynamics again. BICYCLE_TOROIDAL_ERR_STATE for |q|^2 outside (0.25, 4), BICYCLE_TOROIDAL_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int bicycle_toroidal_contact_forces_from(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real lambda[BICYCLE_TOROIDAL_NLAMBDA],
+                                bicycle_toroidal_real normal[BICYCLE_TOROIDAL_NCONTACT], bicycle_toroidal_real tangential[BICYCLE_TOROIDAL_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_TOROIDAL_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

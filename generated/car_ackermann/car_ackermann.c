@@ -5147,66 +5147,100 @@ int car_ackermann_initial_state(const car_ackermann_real init[CAR_ACKERMANN_NINI
     return car_ackermann_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void car_ackermann_up_in_f0(const car_ackermann_real x[CAR_ACKERMANN_NX], car_ackermann_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int car_ackermann_up_in_f0(const car_ackermann_real x[CAR_ACKERMANN_NX], car_ackermann_real up0[3])
 {
-    const car_ackermann_real s = 1.0 / CAR_ACKERMANN_SQRT((x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W]) + (x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X])
-        + (x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y]) + (x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z]));
-    const car_ackermann_real w = x[CAR_ACKERMANN_X_QUAT_W] * s;
-    const car_ackermann_real a = x[CAR_ACKERMANN_X_QUAT_X] * s;
-    const car_ackermann_real b = x[CAR_ACKERMANN_X_QUAT_Y] * s;
-    const car_ackermann_real d = x[CAR_ACKERMANN_X_QUAT_Z] * s;
+    const car_ackermann_real n2 = (x[CAR_ACKERMANN_X_QUAT_W] * x[CAR_ACKERMANN_X_QUAT_W]) + (x[CAR_ACKERMANN_X_QUAT_X] * x[CAR_ACKERMANN_X_QUAT_X])
+        + (x[CAR_ACKERMANN_X_QUAT_Y] * x[CAR_ACKERMANN_X_QUAT_Y]) + (x[CAR_ACKERMANN_X_QUAT_Z] * x[CAR_ACKERMANN_X_QUAT_Z]);
+    car_ackermann_real s;
+    car_ackermann_real w;
+    car_ackermann_real a;
+    car_ackermann_real b;
+    car_ackermann_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return CAR_ACKERMANN_ERR_STATE;
+    }
+    s = 1.0 / CAR_ACKERMANN_SQRT(n2);
+    w = x[CAR_ACKERMANN_X_QUAT_W] * s;
+    a = x[CAR_ACKERMANN_X_QUAT_X] * s;
+    b = x[CAR_ACKERMANN_X_QUAT_Y] * s;
+    d = x[CAR_ACKERMANN_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return CAR_ACKERMANN_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int car_ackermann_contact_forces(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
-                           car_ackermann_real normal[CAR_ACKERMANN_NCONTACT], car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int car_ackermann_contact_forces_from(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA],
+                                car_ackermann_real normal[CAR_ACKERMANN_NCONTACT], car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT])
 {
-    car_ackermann_real xdot[CAR_ACKERMANN_NX];
-    car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA];
     car_ackermann_real up0[3];
-    const int st = car_ackermann_dynamics(x, u, pw, xdot, lambda);
+    car_ackermann_real n_out[CAR_ACKERMANN_NCONTACT];
+    car_ackermann_real t_out[CAR_ACKERMANN_NCONTACT];
+    car_ackermann_real sum = 0.0;
+    int k;
+    const int st = car_ackermann_up_in_f0(x, up0);
     if (st != CAR_ACKERMANN_OK) {
         return st;
     }
-    car_ackermann_up_in_f0(x, up0);
     {   /* rl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_RL_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_RL_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_RL_Z] * up0[2]);
         const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_RL_X] - (n * up0[0]);
         const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_RL_Y] - (n * up0[1]);
         const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_RL_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* rr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_RR_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_RR_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_RR_Z] * up0[2]);
         const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_RR_X] - (n * up0[0]);
         const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_RR_Y] - (n * up0[1]);
         const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_RR_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* fl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_FL_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_FL_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_FL_Z] * up0[2]);
         const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_FL_X] - (n * up0[0]);
         const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_FL_Y] - (n * up0[1]);
         const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_FL_Z] - (n * up0[2]);
-        normal[2] = n;
-        tangential[2] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[2] = n;
+        t_out[2] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* fr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const car_ackermann_real n = (lambda[CAR_ACKERMANN_LAMBDA_FR_X] * up0[0]) + (lambda[CAR_ACKERMANN_LAMBDA_FR_Y] * up0[1]) + (lambda[CAR_ACKERMANN_LAMBDA_FR_Z] * up0[2]);
         const car_ackermann_real t0 = lambda[CAR_ACKERMANN_LAMBDA_FR_X] - (n * up0[0]);
         const car_ackermann_real t1 = lambda[CAR_ACKERMANN_LAMBDA_FR_Y] - (n * up0[1]);
         const car_ackermann_real t2 = lambda[CAR_ACKERMANN_LAMBDA_FR_Z] - (n * up0[2]);
-        normal[3] = n;
-        tangential[3] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[3] = n;
+        t_out[3] = CAR_ACKERMANN_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < CAR_ACKERMANN_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return CAR_ACKERMANN_ERR_NONFINITE;
+    }
+    for (k = 0; k < CAR_ACKERMANN_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return CAR_ACKERMANN_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int car_ackermann_contact_forces(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
+                           car_ackermann_real normal[CAR_ACKERMANN_NCONTACT], car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT])
+{
+    car_ackermann_real xdot[CAR_ACKERMANN_NX];
+    car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA];
+    const int st = car_ackermann_dynamics(x, u, pw, xdot, lambda);
+    if (st != CAR_ACKERMANN_OK) {
+        return st;
+    }
+    return car_ackermann_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

@@ -571,9 +571,16 @@ int car_ackermann_inverse_dynamics(const car_ackermann_real x[CAR_ACKERMANN_NX],
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 rl, 1 rr, 2 fl, 3 fr.
- * Statuses: those of car_ackermann_dynamics; the outputs are written only on success. * This model's contacts form a redundant set: its forces are one sharing of the load among many. */
+ * Statuses: those of car_ackermann_dynamics and car_ackermann_contact_forces_from; the outputs are written only on
+ * success. This model's contacts form a redundant set: its forces are one sharing of the load among many. */
 int car_ackermann_contact_forces(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
                            car_ackermann_real normal[CAR_ACKERMANN_NCONTACT], car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of car_ackermann_dynamics at x), without
+ * the dynamics again. CAR_ACKERMANN_ERR_STATE for |q|^2 outside (0.25, 4), CAR_ACKERMANN_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int car_ackermann_contact_forces_from(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real lambda[CAR_ACKERMANN_NLAMBDA],
+                                car_ackermann_real normal[CAR_ACKERMANN_NCONTACT], car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -CAR_ACKERMANN_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

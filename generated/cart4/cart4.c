@@ -4538,66 +4538,100 @@ int cart4_initial_state(const cart4_real init[CART4_NINIT], const cart4_real pw[
     return cart4_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void cart4_up_in_f0(const cart4_real x[CART4_NX], cart4_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int cart4_up_in_f0(const cart4_real x[CART4_NX], cart4_real up0[3])
 {
-    const cart4_real s = 1.0 / CART4_SQRT((x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W]) + (x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X])
-        + (x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y]) + (x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z]));
-    const cart4_real w = x[CART4_X_QUAT_W] * s;
-    const cart4_real a = x[CART4_X_QUAT_X] * s;
-    const cart4_real b = x[CART4_X_QUAT_Y] * s;
-    const cart4_real d = x[CART4_X_QUAT_Z] * s;
+    const cart4_real n2 = (x[CART4_X_QUAT_W] * x[CART4_X_QUAT_W]) + (x[CART4_X_QUAT_X] * x[CART4_X_QUAT_X])
+        + (x[CART4_X_QUAT_Y] * x[CART4_X_QUAT_Y]) + (x[CART4_X_QUAT_Z] * x[CART4_X_QUAT_Z]);
+    cart4_real s;
+    cart4_real w;
+    cart4_real a;
+    cart4_real b;
+    cart4_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return CART4_ERR_STATE;
+    }
+    s = 1.0 / CART4_SQRT(n2);
+    w = x[CART4_X_QUAT_W] * s;
+    a = x[CART4_X_QUAT_X] * s;
+    b = x[CART4_X_QUAT_Y] * s;
+    d = x[CART4_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return CART4_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int cart4_contact_forces(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
-                           cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int cart4_contact_forces_from(const cart4_real x[CART4_NX], const cart4_real lambda[CART4_NLAMBDA],
+                                cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT])
 {
-    cart4_real xdot[CART4_NX];
-    cart4_real lambda[CART4_NLAMBDA];
     cart4_real up0[3];
-    const int st = cart4_dynamics(x, u, pw, xdot, lambda);
+    cart4_real n_out[CART4_NCONTACT];
+    cart4_real t_out[CART4_NCONTACT];
+    cart4_real sum = 0.0;
+    int k;
+    const int st = cart4_up_in_f0(x, up0);
     if (st != CART4_OK) {
         return st;
     }
-    cart4_up_in_f0(x, up0);
     {   /* rl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const cart4_real n = (lambda[CART4_LAMBDA_RL_X] * up0[0]) + (lambda[CART4_LAMBDA_RL_Y] * up0[1]) + (lambda[CART4_LAMBDA_RL_Z] * up0[2]);
         const cart4_real t0 = lambda[CART4_LAMBDA_RL_X] - (n * up0[0]);
         const cart4_real t1 = lambda[CART4_LAMBDA_RL_Y] - (n * up0[1]);
         const cart4_real t2 = lambda[CART4_LAMBDA_RL_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* rr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const cart4_real n = (lambda[CART4_LAMBDA_RR_X] * up0[0]) + (lambda[CART4_LAMBDA_RR_Y] * up0[1]) + (lambda[CART4_LAMBDA_RR_Z] * up0[2]);
         const cart4_real t0 = lambda[CART4_LAMBDA_RR_X] - (n * up0[0]);
         const cart4_real t1 = lambda[CART4_LAMBDA_RR_Y] - (n * up0[1]);
         const cart4_real t2 = lambda[CART4_LAMBDA_RR_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* fl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const cart4_real n = (lambda[CART4_LAMBDA_FL_X] * up0[0]) + (lambda[CART4_LAMBDA_FL_Y] * up0[1]) + (lambda[CART4_LAMBDA_FL_Z] * up0[2]);
         const cart4_real t0 = lambda[CART4_LAMBDA_FL_X] - (n * up0[0]);
         const cart4_real t1 = lambda[CART4_LAMBDA_FL_Y] - (n * up0[1]);
         const cart4_real t2 = lambda[CART4_LAMBDA_FL_Z] - (n * up0[2]);
-        normal[2] = n;
-        tangential[2] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[2] = n;
+        t_out[2] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* fr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const cart4_real n = (lambda[CART4_LAMBDA_FR_X] * up0[0]) + (lambda[CART4_LAMBDA_FR_Y] * up0[1]) + (lambda[CART4_LAMBDA_FR_Z] * up0[2]);
         const cart4_real t0 = lambda[CART4_LAMBDA_FR_X] - (n * up0[0]);
         const cart4_real t1 = lambda[CART4_LAMBDA_FR_Y] - (n * up0[1]);
         const cart4_real t2 = lambda[CART4_LAMBDA_FR_Z] - (n * up0[2]);
-        normal[3] = n;
-        tangential[3] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[3] = n;
+        t_out[3] = CART4_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < CART4_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return CART4_ERR_NONFINITE;
+    }
+    for (k = 0; k < CART4_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return CART4_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int cart4_contact_forces(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
+                           cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT])
+{
+    cart4_real xdot[CART4_NX];
+    cart4_real lambda[CART4_NLAMBDA];
+    const int st = cart4_dynamics(x, u, pw, xdot, lambda);
+    if (st != CART4_OK) {
+        return st;
+    }
+    return cart4_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

@@ -572,9 +572,16 @@ int cart4_inverse_dynamics(const cart4_real x[CART4_NX], const cart4_real nud[CA
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 rl, 1 rr, 2 fl, 3 fr.
- * Statuses: those of cart4_dynamics; the outputs are written only on success. * This model's contacts form a redundant set: its forces are one sharing of the load among many. */
+ * Statuses: those of cart4_dynamics and cart4_contact_forces_from; the outputs are written only on
+ * success. This model's contacts form a redundant set: its forces are one sharing of the load among many. */
 int cart4_contact_forces(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
                            cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of cart4_dynamics at x), without
+ * the dynamics again. CART4_ERR_STATE for |q|^2 outside (0.25, 4), CART4_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int cart4_contact_forces_from(const cart4_real x[CART4_NX], const cart4_real lambda[CART4_NLAMBDA],
+                                cart4_real normal[CART4_NCONTACT], cart4_real tangential[CART4_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -CART4_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -2217,40 +2217,74 @@ int chaplygin_sleigh_initial_state(const chaplygin_sleigh_real init[CHAPLYGIN_SL
     return chaplygin_sleigh_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void chaplygin_sleigh_up_in_f0(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int chaplygin_sleigh_up_in_f0(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], chaplygin_sleigh_real up0[3])
 {
-    const chaplygin_sleigh_real s = 1.0 / CHAPLYGIN_SLEIGH_SQRT((x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X])
-        + (x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z]));
-    const chaplygin_sleigh_real w = x[CHAPLYGIN_SLEIGH_X_QUAT_W] * s;
-    const chaplygin_sleigh_real a = x[CHAPLYGIN_SLEIGH_X_QUAT_X] * s;
-    const chaplygin_sleigh_real b = x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * s;
-    const chaplygin_sleigh_real d = x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * s;
+    const chaplygin_sleigh_real n2 = (x[CHAPLYGIN_SLEIGH_X_QUAT_W] * x[CHAPLYGIN_SLEIGH_X_QUAT_W]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_X] * x[CHAPLYGIN_SLEIGH_X_QUAT_X])
+        + (x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * x[CHAPLYGIN_SLEIGH_X_QUAT_Y]) + (x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * x[CHAPLYGIN_SLEIGH_X_QUAT_Z]);
+    chaplygin_sleigh_real s;
+    chaplygin_sleigh_real w;
+    chaplygin_sleigh_real a;
+    chaplygin_sleigh_real b;
+    chaplygin_sleigh_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return CHAPLYGIN_SLEIGH_ERR_STATE;
+    }
+    s = 1.0 / CHAPLYGIN_SLEIGH_SQRT(n2);
+    w = x[CHAPLYGIN_SLEIGH_X_QUAT_W] * s;
+    a = x[CHAPLYGIN_SLEIGH_X_QUAT_X] * s;
+    b = x[CHAPLYGIN_SLEIGH_X_QUAT_Y] * s;
+    d = x[CHAPLYGIN_SLEIGH_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return CHAPLYGIN_SLEIGH_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
+/* Ground force on each contact from given multipliers (see the header). */
+int chaplygin_sleigh_contact_forces_from(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA],
+                                chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT], chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT])
+{
+    chaplygin_sleigh_real up0[3];
+    chaplygin_sleigh_real n_out[CHAPLYGIN_SLEIGH_NCONTACT];
+    chaplygin_sleigh_real t_out[CHAPLYGIN_SLEIGH_NCONTACT];
+    chaplygin_sleigh_real sum = 0.0;
+    int k;
+    const int st = chaplygin_sleigh_up_in_f0(x, up0);
+    if (st != CHAPLYGIN_SLEIGH_OK) {
+        return st;
+    }
+    n_out[0] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL];     /* blade: a skate's normal row, then its lateral one */
+    t_out[0] = CHAPLYGIN_SLEIGH_FABS(lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL]);
+    n_out[1] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL];     /* left: a frictionless point support's one row */
+    t_out[1] = 0.0;
+    n_out[2] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL];     /* right: a frictionless point support's one row */
+    t_out[2] = 0.0;
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return CHAPLYGIN_SLEIGH_ERR_NONFINITE;
+    }
+    for (k = 0; k < CHAPLYGIN_SLEIGH_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
+    }
+    return CHAPLYGIN_SLEIGH_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
 int chaplygin_sleigh_contact_forces(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                            chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT], chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT])
 {
     chaplygin_sleigh_real xdot[CHAPLYGIN_SLEIGH_NX];
     chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA];
-    chaplygin_sleigh_real up0[3];
     const int st = chaplygin_sleigh_dynamics(x, u, pw, xdot, lambda);
     if (st != CHAPLYGIN_SLEIGH_OK) {
         return st;
     }
-    chaplygin_sleigh_up_in_f0(x, up0);
-    normal[0] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_NORMAL];     /* blade: a skate's normal row, then its lateral one */
-    tangential[0] = CHAPLYGIN_SLEIGH_FABS(lambda[CHAPLYGIN_SLEIGH_LAMBDA_BLADE_LATERAL]);
-    normal[1] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_LEFT_NORMAL];     /* left: a frictionless point support's one row */
-    tangential[1] = 0.0;
-    normal[2] = lambda[CHAPLYGIN_SLEIGH_LAMBDA_RIGHT_NORMAL];     /* right: a frictionless point support's one row */
-    tangential[2] = 0.0;
-    return CHAPLYGIN_SLEIGH_OK;
+    return chaplygin_sleigh_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

@@ -372,9 +372,16 @@ int chaplygin_sleigh_inverse_dynamics(const chaplygin_sleigh_real x[CHAPLYGIN_SL
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 blade, 1 left, 2 right.
- * Statuses: those of chaplygin_sleigh_dynamics; the outputs are written only on success. */
+ * Statuses: those of chaplygin_sleigh_dynamics and chaplygin_sleigh_contact_forces_from; the outputs are written only on
+ * success. */
 int chaplygin_sleigh_contact_forces(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                            chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT], chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of chaplygin_sleigh_dynamics at x), without
+ * the dynamics again. CHAPLYGIN_SLEIGH_ERR_STATE for |q|^2 outside (0.25, 4), CHAPLYGIN_SLEIGH_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int chaplygin_sleigh_contact_forces_from(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real lambda[CHAPLYGIN_SLEIGH_NLAMBDA],
+                                chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT], chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -CHAPLYGIN_SLEIGH_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

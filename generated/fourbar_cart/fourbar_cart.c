@@ -6162,66 +6162,100 @@ int fourbar_cart_initial_state(const fourbar_cart_real init[FOURBAR_CART_NINIT],
     return fourbar_cart_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void fourbar_cart_up_in_f0(const fourbar_cart_real x[FOURBAR_CART_NX], fourbar_cart_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int fourbar_cart_up_in_f0(const fourbar_cart_real x[FOURBAR_CART_NX], fourbar_cart_real up0[3])
 {
-    const fourbar_cart_real s = 1.0 / FOURBAR_CART_SQRT((x[FOURBAR_CART_X_QUAT_W] * x[FOURBAR_CART_X_QUAT_W]) + (x[FOURBAR_CART_X_QUAT_X] * x[FOURBAR_CART_X_QUAT_X])
-        + (x[FOURBAR_CART_X_QUAT_Y] * x[FOURBAR_CART_X_QUAT_Y]) + (x[FOURBAR_CART_X_QUAT_Z] * x[FOURBAR_CART_X_QUAT_Z]));
-    const fourbar_cart_real w = x[FOURBAR_CART_X_QUAT_W] * s;
-    const fourbar_cart_real a = x[FOURBAR_CART_X_QUAT_X] * s;
-    const fourbar_cart_real b = x[FOURBAR_CART_X_QUAT_Y] * s;
-    const fourbar_cart_real d = x[FOURBAR_CART_X_QUAT_Z] * s;
+    const fourbar_cart_real n2 = (x[FOURBAR_CART_X_QUAT_W] * x[FOURBAR_CART_X_QUAT_W]) + (x[FOURBAR_CART_X_QUAT_X] * x[FOURBAR_CART_X_QUAT_X])
+        + (x[FOURBAR_CART_X_QUAT_Y] * x[FOURBAR_CART_X_QUAT_Y]) + (x[FOURBAR_CART_X_QUAT_Z] * x[FOURBAR_CART_X_QUAT_Z]);
+    fourbar_cart_real s;
+    fourbar_cart_real w;
+    fourbar_cart_real a;
+    fourbar_cart_real b;
+    fourbar_cart_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return FOURBAR_CART_ERR_STATE;
+    }
+    s = 1.0 / FOURBAR_CART_SQRT(n2);
+    w = x[FOURBAR_CART_X_QUAT_W] * s;
+    a = x[FOURBAR_CART_X_QUAT_X] * s;
+    b = x[FOURBAR_CART_X_QUAT_Y] * s;
+    d = x[FOURBAR_CART_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return FOURBAR_CART_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int fourbar_cart_contact_forces(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
-                           fourbar_cart_real normal[FOURBAR_CART_NCONTACT], fourbar_cart_real tangential[FOURBAR_CART_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int fourbar_cart_contact_forces_from(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real lambda[FOURBAR_CART_NLAMBDA],
+                                fourbar_cart_real normal[FOURBAR_CART_NCONTACT], fourbar_cart_real tangential[FOURBAR_CART_NCONTACT])
 {
-    fourbar_cart_real xdot[FOURBAR_CART_NX];
-    fourbar_cart_real lambda[FOURBAR_CART_NLAMBDA];
     fourbar_cart_real up0[3];
-    const int st = fourbar_cart_dynamics(x, u, pw, xdot, lambda);
+    fourbar_cart_real n_out[FOURBAR_CART_NCONTACT];
+    fourbar_cart_real t_out[FOURBAR_CART_NCONTACT];
+    fourbar_cart_real sum = 0.0;
+    int k;
+    const int st = fourbar_cart_up_in_f0(x, up0);
     if (st != FOURBAR_CART_OK) {
         return st;
     }
-    fourbar_cart_up_in_f0(x, up0);
     {   /* rl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_RL_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_RL_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_RL_Z] * up0[2]);
         const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_RL_X] - (n * up0[0]);
         const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_RL_Y] - (n * up0[1]);
         const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_RL_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* rr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_RR_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_RR_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_RR_Z] * up0[2]);
         const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_RR_X] - (n * up0[0]);
         const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_RR_Y] - (n * up0[1]);
         const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_RR_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* fl: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_FL_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_FL_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_FL_Z] * up0[2]);
         const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_FL_X] - (n * up0[0]);
         const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_FL_Y] - (n * up0[1]);
         const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_FL_Z] - (n * up0[2]);
-        normal[2] = n;
-        tangential[2] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[2] = n;
+        t_out[2] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* fr: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const fourbar_cart_real n = (lambda[FOURBAR_CART_LAMBDA_FR_X] * up0[0]) + (lambda[FOURBAR_CART_LAMBDA_FR_Y] * up0[1]) + (lambda[FOURBAR_CART_LAMBDA_FR_Z] * up0[2]);
         const fourbar_cart_real t0 = lambda[FOURBAR_CART_LAMBDA_FR_X] - (n * up0[0]);
         const fourbar_cart_real t1 = lambda[FOURBAR_CART_LAMBDA_FR_Y] - (n * up0[1]);
         const fourbar_cart_real t2 = lambda[FOURBAR_CART_LAMBDA_FR_Z] - (n * up0[2]);
-        normal[3] = n;
-        tangential[3] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[3] = n;
+        t_out[3] = FOURBAR_CART_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < FOURBAR_CART_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return FOURBAR_CART_ERR_NONFINITE;
+    }
+    for (k = 0; k < FOURBAR_CART_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return FOURBAR_CART_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int fourbar_cart_contact_forces(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
+                           fourbar_cart_real normal[FOURBAR_CART_NCONTACT], fourbar_cart_real tangential[FOURBAR_CART_NCONTACT])
+{
+    fourbar_cart_real xdot[FOURBAR_CART_NX];
+    fourbar_cart_real lambda[FOURBAR_CART_NLAMBDA];
+    const int st = fourbar_cart_dynamics(x, u, pw, xdot, lambda);
+    if (st != FOURBAR_CART_OK) {
+        return st;
+    }
+    return fourbar_cart_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

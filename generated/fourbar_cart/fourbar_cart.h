@@ -649,9 +649,16 @@ int fourbar_cart_inverse_dynamics(const fourbar_cart_real x[FOURBAR_CART_NX], co
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 rl, 1 rr, 2 fl, 3 fr.
- * Statuses: those of fourbar_cart_dynamics; the outputs are written only on success. * This model's contacts form a redundant set: its forces are one sharing of the load among many. */
+ * Statuses: those of fourbar_cart_dynamics and fourbar_cart_contact_forces_from; the outputs are written only on
+ * success. This model's contacts form a redundant set: its forces are one sharing of the load among many. */
 int fourbar_cart_contact_forces(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
                            fourbar_cart_real normal[FOURBAR_CART_NCONTACT], fourbar_cart_real tangential[FOURBAR_CART_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of fourbar_cart_dynamics at x), without
+ * the dynamics again. FOURBAR_CART_ERR_STATE for |q|^2 outside (0.25, 4), FOURBAR_CART_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int fourbar_cart_contact_forces_from(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real lambda[FOURBAR_CART_NLAMBDA],
+                                fourbar_cart_real normal[FOURBAR_CART_NCONTACT], fourbar_cart_real tangential[FOURBAR_CART_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -FOURBAR_CART_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

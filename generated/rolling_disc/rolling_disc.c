@@ -1746,42 +1746,76 @@ int rolling_disc_initial_state(const rolling_disc_real init[ROLLING_DISC_NINIT],
     return rolling_disc_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void rolling_disc_up_in_f0(const rolling_disc_real x[ROLLING_DISC_NX], rolling_disc_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int rolling_disc_up_in_f0(const rolling_disc_real x[ROLLING_DISC_NX], rolling_disc_real up0[3])
 {
-    const rolling_disc_real s = 1.0 / ROLLING_DISC_SQRT((x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X])
-        + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]));
-    const rolling_disc_real w = x[ROLLING_DISC_X_QUAT_W] * s;
-    const rolling_disc_real a = x[ROLLING_DISC_X_QUAT_X] * s;
-    const rolling_disc_real b = x[ROLLING_DISC_X_QUAT_Y] * s;
-    const rolling_disc_real d = x[ROLLING_DISC_X_QUAT_Z] * s;
+    const rolling_disc_real n2 = (x[ROLLING_DISC_X_QUAT_W] * x[ROLLING_DISC_X_QUAT_W]) + (x[ROLLING_DISC_X_QUAT_X] * x[ROLLING_DISC_X_QUAT_X])
+        + (x[ROLLING_DISC_X_QUAT_Y] * x[ROLLING_DISC_X_QUAT_Y]) + (x[ROLLING_DISC_X_QUAT_Z] * x[ROLLING_DISC_X_QUAT_Z]);
+    rolling_disc_real s;
+    rolling_disc_real w;
+    rolling_disc_real a;
+    rolling_disc_real b;
+    rolling_disc_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return ROLLING_DISC_ERR_STATE;
+    }
+    s = 1.0 / ROLLING_DISC_SQRT(n2);
+    w = x[ROLLING_DISC_X_QUAT_W] * s;
+    a = x[ROLLING_DISC_X_QUAT_X] * s;
+    b = x[ROLLING_DISC_X_QUAT_Y] * s;
+    d = x[ROLLING_DISC_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return ROLLING_DISC_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int rolling_disc_contact_forces(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
-                           rolling_disc_real normal[ROLLING_DISC_NCONTACT], rolling_disc_real tangential[ROLLING_DISC_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int rolling_disc_contact_forces_from(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real lambda[ROLLING_DISC_NLAMBDA],
+                                rolling_disc_real normal[ROLLING_DISC_NCONTACT], rolling_disc_real tangential[ROLLING_DISC_NCONTACT])
 {
-    rolling_disc_real xdot[ROLLING_DISC_NX];
-    rolling_disc_real lambda[ROLLING_DISC_NLAMBDA];
     rolling_disc_real up0[3];
-    const int st = rolling_disc_dynamics(x, u, pw, xdot, lambda);
+    rolling_disc_real n_out[ROLLING_DISC_NCONTACT];
+    rolling_disc_real t_out[ROLLING_DISC_NCONTACT];
+    rolling_disc_real sum = 0.0;
+    int k;
+    const int st = rolling_disc_up_in_f0(x, up0);
     if (st != ROLLING_DISC_OK) {
         return st;
     }
-    rolling_disc_up_in_f0(x, up0);
     {   /* rim: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const rolling_disc_real n = (lambda[ROLLING_DISC_LAMBDA_RIM_X] * up0[0]) + (lambda[ROLLING_DISC_LAMBDA_RIM_Y] * up0[1]) + (lambda[ROLLING_DISC_LAMBDA_RIM_Z] * up0[2]);
         const rolling_disc_real t0 = lambda[ROLLING_DISC_LAMBDA_RIM_X] - (n * up0[0]);
         const rolling_disc_real t1 = lambda[ROLLING_DISC_LAMBDA_RIM_Y] - (n * up0[1]);
         const rolling_disc_real t2 = lambda[ROLLING_DISC_LAMBDA_RIM_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = ROLLING_DISC_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = ROLLING_DISC_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < ROLLING_DISC_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return ROLLING_DISC_ERR_NONFINITE;
+    }
+    for (k = 0; k < ROLLING_DISC_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return ROLLING_DISC_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int rolling_disc_contact_forces(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
+                           rolling_disc_real normal[ROLLING_DISC_NCONTACT], rolling_disc_real tangential[ROLLING_DISC_NCONTACT])
+{
+    rolling_disc_real xdot[ROLLING_DISC_NX];
+    rolling_disc_real lambda[ROLLING_DISC_NLAMBDA];
+    const int st = rolling_disc_dynamics(x, u, pw, xdot, lambda);
+    if (st != ROLLING_DISC_OK) {
+        return st;
+    }
+    return rolling_disc_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

@@ -342,9 +342,16 @@ int rolling_disc_inverse_dynamics(const rolling_disc_real x[ROLLING_DISC_NX], co
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 rim.
- * Statuses: those of rolling_disc_dynamics; the outputs are written only on success. */
+ * Statuses: those of rolling_disc_dynamics and rolling_disc_contact_forces_from; the outputs are written only on
+ * success. */
 int rolling_disc_contact_forces(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
                            rolling_disc_real normal[ROLLING_DISC_NCONTACT], rolling_disc_real tangential[ROLLING_DISC_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of rolling_disc_dynamics at x), without
+ * the dynamics again. ROLLING_DISC_ERR_STATE for |q|^2 outside (0.25, 4), ROLLING_DISC_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int rolling_disc_contact_forces_from(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real lambda[ROLLING_DISC_NLAMBDA],
+                                rolling_disc_real normal[ROLLING_DISC_NCONTACT], rolling_disc_real tangential[ROLLING_DISC_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -ROLLING_DISC_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -3823,42 +3823,76 @@ int snakeboard_initial_state(const snakeboard_real init[SNAKEBOARD_NINIT], const
     return snakeboard_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void snakeboard_up_in_f0(const snakeboard_real x[SNAKEBOARD_NX], snakeboard_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int snakeboard_up_in_f0(const snakeboard_real x[SNAKEBOARD_NX], snakeboard_real up0[3])
 {
-    const snakeboard_real s = 1.0 / SNAKEBOARD_SQRT((x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W]) + (x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X])
-        + (x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y]) + (x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z]));
-    const snakeboard_real w = x[SNAKEBOARD_X_QUAT_W] * s;
-    const snakeboard_real a = x[SNAKEBOARD_X_QUAT_X] * s;
-    const snakeboard_real b = x[SNAKEBOARD_X_QUAT_Y] * s;
-    const snakeboard_real d = x[SNAKEBOARD_X_QUAT_Z] * s;
+    const snakeboard_real n2 = (x[SNAKEBOARD_X_QUAT_W] * x[SNAKEBOARD_X_QUAT_W]) + (x[SNAKEBOARD_X_QUAT_X] * x[SNAKEBOARD_X_QUAT_X])
+        + (x[SNAKEBOARD_X_QUAT_Y] * x[SNAKEBOARD_X_QUAT_Y]) + (x[SNAKEBOARD_X_QUAT_Z] * x[SNAKEBOARD_X_QUAT_Z]);
+    snakeboard_real s;
+    snakeboard_real w;
+    snakeboard_real a;
+    snakeboard_real b;
+    snakeboard_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return SNAKEBOARD_ERR_STATE;
+    }
+    s = 1.0 / SNAKEBOARD_SQRT(n2);
+    w = x[SNAKEBOARD_X_QUAT_W] * s;
+    a = x[SNAKEBOARD_X_QUAT_X] * s;
+    b = x[SNAKEBOARD_X_QUAT_Y] * s;
+    d = x[SNAKEBOARD_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return SNAKEBOARD_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
+/* Ground force on each contact from given multipliers (see the header). */
+int snakeboard_contact_forces_from(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real lambda[SNAKEBOARD_NLAMBDA],
+                                snakeboard_real normal[SNAKEBOARD_NCONTACT], snakeboard_real tangential[SNAKEBOARD_NCONTACT])
+{
+    snakeboard_real up0[3];
+    snakeboard_real n_out[SNAKEBOARD_NCONTACT];
+    snakeboard_real t_out[SNAKEBOARD_NCONTACT];
+    snakeboard_real sum = 0.0;
+    int k;
+    const int st = snakeboard_up_in_f0(x, up0);
+    if (st != SNAKEBOARD_OK) {
+        return st;
+    }
+    n_out[0] = lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL];     /* front_skate: a skate's normal row, then its lateral one */
+    t_out[0] = SNAKEBOARD_FABS(lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL]);
+    n_out[1] = lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL];     /* front_side: a frictionless point support's one row */
+    t_out[1] = 0.0;
+    n_out[2] = lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL];     /* back_skate: a skate's normal row, then its lateral one */
+    t_out[2] = SNAKEBOARD_FABS(lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL]);
+    n_out[3] = lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL];     /* back_side: a frictionless point support's one row */
+    t_out[3] = 0.0;
+    for (k = 0; k < SNAKEBOARD_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return SNAKEBOARD_ERR_NONFINITE;
+    }
+    for (k = 0; k < SNAKEBOARD_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
+    }
+    return SNAKEBOARD_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
 int snakeboard_contact_forces(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
                            snakeboard_real normal[SNAKEBOARD_NCONTACT], snakeboard_real tangential[SNAKEBOARD_NCONTACT])
 {
     snakeboard_real xdot[SNAKEBOARD_NX];
     snakeboard_real lambda[SNAKEBOARD_NLAMBDA];
-    snakeboard_real up0[3];
     const int st = snakeboard_dynamics(x, u, pw, xdot, lambda);
     if (st != SNAKEBOARD_OK) {
         return st;
     }
-    snakeboard_up_in_f0(x, up0);
-    normal[0] = lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_NORMAL];     /* front_skate: a skate's normal row, then its lateral one */
-    tangential[0] = SNAKEBOARD_FABS(lambda[SNAKEBOARD_LAMBDA_FRONT_SKATE_LATERAL]);
-    normal[1] = lambda[SNAKEBOARD_LAMBDA_FRONT_SIDE_NORMAL];     /* front_side: a frictionless point support's one row */
-    tangential[1] = 0.0;
-    normal[2] = lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_NORMAL];     /* back_skate: a skate's normal row, then its lateral one */
-    tangential[2] = SNAKEBOARD_FABS(lambda[SNAKEBOARD_LAMBDA_BACK_SKATE_LATERAL]);
-    normal[3] = lambda[SNAKEBOARD_LAMBDA_BACK_SIDE_NORMAL];     /* back_side: a frictionless point support's one row */
-    tangential[3] = 0.0;
-    return SNAKEBOARD_OK;
+    return snakeboard_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

@@ -470,9 +470,16 @@ int snakeboard_inverse_dynamics(const snakeboard_real x[SNAKEBOARD_NX], const sn
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 front_skate, 1 front_side, 2 back_skate, 3 back_side.
- * Statuses: those of snakeboard_dynamics; the outputs are written only on success. * This model's contacts form a redundant set: its forces are one sharing of the load among many. */
+ * Statuses: those of snakeboard_dynamics and snakeboard_contact_forces_from; the outputs are written only on
+ * success. This model's contacts form a redundant set: its forces are one sharing of the load among many. */
 int snakeboard_contact_forces(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
                            snakeboard_real normal[SNAKEBOARD_NCONTACT], snakeboard_real tangential[SNAKEBOARD_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of snakeboard_dynamics at x), without
+ * the dynamics again. SNAKEBOARD_ERR_STATE for |q|^2 outside (0.25, 4), SNAKEBOARD_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int snakeboard_contact_forces_from(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real lambda[SNAKEBOARD_NLAMBDA],
+                                snakeboard_real normal[SNAKEBOARD_NCONTACT], snakeboard_real tangential[SNAKEBOARD_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -SNAKEBOARD_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

@@ -2728,50 +2728,84 @@ int two_wheeled_robot_initial_state(const two_wheeled_robot_real init[TWO_WHEELE
     return two_wheeled_robot_complete(x, pw, x_out);
 }
 
-/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised). The caller
- * has checked |q|^2 (every generated function refuses |q|^2 outside (0.25, 4)). */
-static void two_wheeled_robot_up_in_f0(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real up0[3])
+/* The ground's vertical in F0, up0 = R(q)^T up (q the state's quaternion, normalised); ERR_STATE
+ * where |q|^2 lies outside (0.25, 4), as every generated function tests a state. */
+static int two_wheeled_robot_up_in_f0(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], two_wheeled_robot_real up0[3])
 {
-    const two_wheeled_robot_real s = 1.0 / TWO_WHEELED_ROBOT_SQRT((x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W]) + (x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X])
-        + (x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z]));
-    const two_wheeled_robot_real w = x[TWO_WHEELED_ROBOT_X_QUAT_W] * s;
-    const two_wheeled_robot_real a = x[TWO_WHEELED_ROBOT_X_QUAT_X] * s;
-    const two_wheeled_robot_real b = x[TWO_WHEELED_ROBOT_X_QUAT_Y] * s;
-    const two_wheeled_robot_real d = x[TWO_WHEELED_ROBOT_X_QUAT_Z] * s;
+    const two_wheeled_robot_real n2 = (x[TWO_WHEELED_ROBOT_X_QUAT_W] * x[TWO_WHEELED_ROBOT_X_QUAT_W]) + (x[TWO_WHEELED_ROBOT_X_QUAT_X] * x[TWO_WHEELED_ROBOT_X_QUAT_X])
+        + (x[TWO_WHEELED_ROBOT_X_QUAT_Y] * x[TWO_WHEELED_ROBOT_X_QUAT_Y]) + (x[TWO_WHEELED_ROBOT_X_QUAT_Z] * x[TWO_WHEELED_ROBOT_X_QUAT_Z]);
+    two_wheeled_robot_real s;
+    two_wheeled_robot_real w;
+    two_wheeled_robot_real a;
+    two_wheeled_robot_real b;
+    two_wheeled_robot_real d;
+    if (!((n2 > 0.25) && (n2 < 4.0))) {
+        return TWO_WHEELED_ROBOT_ERR_STATE;
+    }
+    s = 1.0 / TWO_WHEELED_ROBOT_SQRT(n2);
+    w = x[TWO_WHEELED_ROBOT_X_QUAT_W] * s;
+    a = x[TWO_WHEELED_ROBOT_X_QUAT_X] * s;
+    b = x[TWO_WHEELED_ROBOT_X_QUAT_Y] * s;
+    d = x[TWO_WHEELED_ROBOT_X_QUAT_Z] * s;
     up0[0] = (2.0 * ((a * d) - (w * b)));
     up0[1] = (2.0 * ((b * d) + (w * a)));
     up0[2] = (1.0 - (2.0 * ((a * a) + (b * b))));
+    return TWO_WHEELED_ROBOT_OK;
 }
 
-/* Ground force on each contact from the multipliers of (9) (see the header). */
-int two_wheeled_robot_contact_forces(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
-                           two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT], two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT])
+/* Ground force on each contact from given multipliers (see the header). */
+int two_wheeled_robot_contact_forces_from(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA],
+                                two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT], two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT])
 {
-    two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX];
-    two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA];
     two_wheeled_robot_real up0[3];
-    const int st = two_wheeled_robot_dynamics(x, u, pw, xdot, lambda);
+    two_wheeled_robot_real n_out[TWO_WHEELED_ROBOT_NCONTACT];
+    two_wheeled_robot_real t_out[TWO_WHEELED_ROBOT_NCONTACT];
+    two_wheeled_robot_real sum = 0.0;
+    int k;
+    const int st = two_wheeled_robot_up_in_f0(x, up0);
     if (st != TWO_WHEELED_ROBOT_OK) {
         return st;
     }
-    two_wheeled_robot_up_in_f0(x, up0);
     {   /* left: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const two_wheeled_robot_real n = (lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] * up0[0]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] * up0[1]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] * up0[2]);
         const two_wheeled_robot_real t0 = lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_X] - (n * up0[0]);
         const two_wheeled_robot_real t1 = lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Y] - (n * up0[1]);
         const two_wheeled_robot_real t2 = lambda[TWO_WHEELED_ROBOT_LAMBDA_LEFT_Z] - (n * up0[2]);
-        normal[0] = n;
-        tangential[0] = TWO_WHEELED_ROBOT_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[0] = n;
+        t_out[0] = TWO_WHEELED_ROBOT_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
     }
     {   /* right: its three multipliers are its force in F0's axes; N = lambda . up0, T = |lambda - N up0| */
         const two_wheeled_robot_real n = (lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] * up0[0]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] * up0[1]) + (lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] * up0[2]);
         const two_wheeled_robot_real t0 = lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_X] - (n * up0[0]);
         const two_wheeled_robot_real t1 = lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Y] - (n * up0[1]);
         const two_wheeled_robot_real t2 = lambda[TWO_WHEELED_ROBOT_LAMBDA_RIGHT_Z] - (n * up0[2]);
-        normal[1] = n;
-        tangential[1] = TWO_WHEELED_ROBOT_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+        n_out[1] = n;
+        t_out[1] = TWO_WHEELED_ROBOT_SQRT((t0 * t0) + (t1 * t1) + (t2 * t2));
+    }
+    for (k = 0; k < TWO_WHEELED_ROBOT_NCONTACT; ++k) {
+        sum += n_out[k] + t_out[k];
+    }
+    if (!((sum - sum) == 0.0)) {
+        return TWO_WHEELED_ROBOT_ERR_NONFINITE;
+    }
+    for (k = 0; k < TWO_WHEELED_ROBOT_NCONTACT; ++k) {
+        normal[k] = n_out[k];
+        tangential[k] = t_out[k];
     }
     return TWO_WHEELED_ROBOT_OK;
+}
+
+/* Ground force on each contact at (x, u) (see the header). */
+int two_wheeled_robot_contact_forces(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
+                           two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT], two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT])
+{
+    two_wheeled_robot_real xdot[TWO_WHEELED_ROBOT_NX];
+    two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA];
+    const int st = two_wheeled_robot_dynamics(x, u, pw, xdot, lambda);
+    if (st != TWO_WHEELED_ROBOT_OK) {
+        return st;
+    }
+    return two_wheeled_robot_contact_forces_from(x, lambda, normal, tangential);
 }
 
 /* Whether the persistent-contact model holds, contact by contact (see the header). */

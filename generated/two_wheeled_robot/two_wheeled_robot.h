@@ -431,9 +431,16 @@ int two_wheeled_robot_inverse_dynamics(const two_wheeled_robot_real x[TWO_WHEELE
  * tangential force T = |lambda - N up0|, with up0 = R(q)^T up the ground's vertical in F0; for a skate,
  * its normal and |lateral| rows; for a point support, its one row and T = 0. N < 0: the contact would
  * pull on the ground (lift-off). Contacts in the order of the model file: 0 left, 1 right.
- * Statuses: those of two_wheeled_robot_dynamics; the outputs are written only on success. * This model's contacts form a redundant set: its forces are one sharing of the load among many. */
+ * Statuses: those of two_wheeled_robot_dynamics and two_wheeled_robot_contact_forces_from; the outputs are written only on
+ * success. This model's contacts form a redundant set: its forces are one sharing of the load among many. */
 int two_wheeled_robot_contact_forces(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
                            two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT], two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT]);
+
+/* The same forces from multipliers already computed (lambda of two_wheeled_robot_dynamics at x), without
+ * the dynamics again. TWO_WHEELED_ROBOT_ERR_STATE for |q|^2 outside (0.25, 4), TWO_WHEELED_ROBOT_ERR_NONFINITE for a
+ * force that is not finite; the outputs are written only on success. */
+int two_wheeled_robot_contact_forces_from(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real lambda[TWO_WHEELED_ROBOT_NLAMBDA],
+                                two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT], two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT]);
 
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -TWO_WHEELED_ROBOT_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its

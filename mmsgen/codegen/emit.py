@@ -672,7 +672,7 @@ def initial_conventions(dyn: Dynamics, PREFIX: str, initial: list) -> dict:
 
 def contact_forces_table(dyn: Dynamics, suffix: str, lambda_macros: list) -> dict:
     """What <prefix>_contact_forces and <prefix>_contacts_valid need (kernels/contact_forces.c.j2):
-    each contact's first multiplier row and how its rows read (``axes``: F0's three axes, so N =
+    each contact's multipliers (their index macros) and how its rows read (``axes``: F0's three axes, so N =
     lambda . up0; ``lateral``: a skate's normal and lateral rows; ``normal``: a point support's one
     row), and up0 = R(q)^T up, the ground's vertical in F0, as C in the unit quaternion (w, a, b, d)."""
     from mmsgen.model.contact_types import contact_rows, redundant_contacts_of
@@ -683,7 +683,7 @@ def contact_forces_table(dyn: Dynamics, suffix: str, lambda_macros: list) -> dic
          [f"({two} * ((a * d) - (w * b)))", f"({two} * ((b * d) + (w * a)))", f"({one} - ({two} * ((a * a) + (b * b))))"]]
     up = [float(c) for c in model.ground.up]
     up0 = [" + ".join(scaled(R[j][i], up[j], suffix) for j in range(3) if up[j] != 0) for i in range(3)]
-    rows = [dict(index=i, name=c_comment(name), row=k, lam=lambda_macros[k:k + n],
+    rows = [dict(index=i, name=c_comment(name), lam=lambda_macros[k:k + n],
                  kind="axes" if directions == ("axes",) else "lateral" if n > 1 else "normal")
             for i, (name, k, directions, n) in enumerate(contact_rows(model))]
     redundant = sorted(redundant_contacts_of(model, dyn.redundant))

@@ -36,7 +36,7 @@ from pathlib import Path
 
 from mmsgen import __version__
 from mmsgen.codegen.generate import Generated
-from mmsgen.core.errors import UsageError, status_text
+from mmsgen.core.errors import UsageError
 from mmsgen.core.text import c_comment, c_macro_name, c_string, xml_text
 from mmsgen.core.files import FileProblem, atomic_write
 
@@ -230,7 +230,6 @@ def model_description(gen: Generated, model, vs: list[Variable], guid: str) -> b
 def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int, rtol: float) -> str:
     """<prefix>_fmi2.c from templates/fmi2.c.j2."""
     from mmsgen.codegen.emit import environment
-    from mmsgen.core.interface import STATUS
     from mmsgen.model.contact_types import contact_rows, redundant_contacts_of
     from mmsgen.core.tolerances import VALUES
     contacts = [dict(row=k, axes=1 if directions == ("axes",) else 0) for _, k, directions, _ in contact_rows(model)]
@@ -238,14 +237,13 @@ def wrapper_source(gen: Generated, model, ranges: dict, guid: str, stepper: int,
     # are not unique, the reported ones one sharing among many: their sign says nothing of lift-off
     redundant = sorted(redundant_contacts_of(model, gen.interface.redundant_rows))
     env = environment()
-    texts = [c_string(status_text(c)) for c in range(max(STATUS.values()) + 1)]
     order = ["P0", "INIT0", "SOLVER0", "U0", "Y0", "ENERGY0", "LAMBDA0", "NORMAL0", "X0", "DER0", "END"]
     return env.get_template("fmi2.c.j2").render(
         prefix=gen.prefix, PREFIX=c_macro_name(gen.prefix), version=__version__, guid=guid,
         ranges=[(k, ranges[k]) for k in order], vr_stepper=ranges["END"], contacts=contacts,
         unjudged=bool(redundant), unjudged_comment=c_comment(", ".join(c.name for c in model.contacts)),
         unjudged_string=c_string(", ".join(c.name for c in model.contacts)),
-        ground_up=[_number(c) for c in gen.interface.ground_up], status_texts=texts,
+        ground_up=[_number(c) for c in gen.interface.ground_up],
         default_stepper=stepper, default_rtol=_number(rtol), tol_accept=_number(VALUES["double"]["TOL_ACCEPT"]),
         directional=directional(gen))
 
