@@ -606,10 +606,7 @@ def plot(csv_path, out_dir):
     from pathlib import Path
     from mmsgen.analysis import plots
     from mmsgen.runtime.tables import read_csv, read_run_description
-    try:
-        cols = read_csv(csv_path)
-    except (ValueError, OSError) as exc:
-        raise click.UsageError(f"{csv_path}: not a run's CSV ({exc})") from None
+    cols = read_csv(csv_path)                 # a FileProblem for anything that is not a run's table
     if "t" not in cols:
         raise click.UsageError(f"{csv_path}: not a run's CSV (no column 't')")
     standing = {k: float(cols[k][0]) for k in cols if k.startswith("psi")}
@@ -769,6 +766,8 @@ def main(argv=None):
         click.echo(f"mmsgen: internal error: {type(exc).__name__}: {exc} (set MMSGEN_DEBUG=1 for the traceback)",
                    err=True)
         sys.exit(70)
+    finally:                      # main called in a process that goes on (tests, an embedding tool)
+        warnings.showwarning = default_show
 
 
 if __name__ == "__main__":

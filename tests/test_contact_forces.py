@@ -40,15 +40,18 @@ def test_upright_loads_are_the_published_statics(bike, meijaard, speed):
 def _random_states(cm, rng, n):
     """Consistent states of the benchmark leaning, steering and turning, some of them far enough
     from upright running that a wheel would lift off."""
+    from mmsgen.core.errors import StatusError
     out = []
-    while len(out) < n:
+    for _ in range(4 * n):
         values = {"roll": rng.uniform(-1.2, 1.2), "r1": rng.uniform(-1.0, 1.0), "V0y": rng.uniform(-8, 8),
                   "Omega0y": rng.uniform(-3, 3), "r1dot": rng.uniform(-8, 8)}
         try:
             out.append(cm.initial_state(values))
-        except Exception:          # an attitude the contacts cannot reach: draw again
+        except StatusError:        # an attitude the contacts cannot reach, a singular chart: draw again
             continue
-    return out
+        if len(out) == n:
+            return out
+    raise AssertionError(f"only {len(out)} of {n} random states were reachable")
 
 
 def test_forces_and_verdicts_agree_with_the_multipliers(bike):

@@ -61,7 +61,7 @@ def model_summary(model: Model) -> list[str]:
     if rank < m:     # name the rows the emitted code drops
         dropped = part.redundant
         out.append(f"  dropped rows: {', '.join(dropped)}; the multipliers of a redundant set are not unique: "
-             "lambda is the solution with zero on the dropped rows")
+                   "lambda is the solution with zero on the dropped rows")
     out.append(f"degrees of freedom: {len(names)} velocities - {rank} constraints = {len(names) - rank}")
     how = "declared" if model.independent else "chosen automatically (pivoted QR at a generic configuration)"
     out.append(f"independent velocities ({how}): {', '.join(names[i] for i in indep)}")

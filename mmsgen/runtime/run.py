@@ -136,7 +136,7 @@ def simulation(cm, x0, t_end: float, dt: float, stepper: str, u, p, rtol: float 
     except RunFailed as exc:          # the steps before the failure are kept, and the cause
         t, xs, failure = exc.t, exc.xs, exc
     seconds = time.perf_counter() - t0
-    planned = len(t) - 1 if failure is None else steps_for_run(t_end, dt, rtol)
+    planned = max(int(round(t_end / dt)), 0)       # what the run was asked for (outputs, with rtol)
     stopped = locate_events(cm, t, xs, list(stop_at), friction, u, p, rtol, atol) if stop_at and len(t) > 1 else []
     if stopped:                       # the run ends at the first event: its state is the last row
         ev = stopped[0]
@@ -146,12 +146,7 @@ def simulation(cm, x0, t_end: float, dt: float, stepper: str, u, p, rtol: float 
     steps = len(t) - 1                # the event's partial step counts as one
     rows = list(range(0, len(t), every)) + ([len(t) - 1] if stopped and (len(t) - 1) % every else [])
     cols, lost, flags = recorded(cm, t, xs, u, p, friction, rtol, atol, rows=rows)
-    return Simulation(cols, lost, flags, stopped, failure, float(t[-1]), steps, seconds, max(planned, steps))
-
-
-def steps_for_run(t_end: float, dt: float, rtol) -> int:
-    """The steps a run of t_end in steps of dt asks for (outputs with --rtol)."""
-    return max(int(round(t_end / dt)), 0)
+    return Simulation(cols, lost, flags, stopped, failure, float(t[-1]), steps, seconds, planned)
 
 
 def balance(cm, cols: dict, u, p) -> tuple[str, float, float]:
