@@ -138,3 +138,16 @@ def test_the_forces_from_given_multipliers_are_the_same_and_refuse_what_they_can
     lam_nan[0] = np.nan
     st, normal, _ = from_(x, lam_nan)
     assert st == STATUS["MMS_ERR_NONFINITE"] and np.all(normal == 7.0)
+
+
+def test_a_friction_coefficient_that_is_nan_is_refused(bike):
+    """A NaN coefficient compares false with every force: read as 'no limit' it would say 'no slip'
+    without having judged it. It is MMS_ERR_ARGUMENT."""
+    from mmsgen.core.errors import StatusError
+    from mmsgen.core.interface import STATUS
+    p = bike.parameters()
+    x = bike.initial_state({"V0y": 3.0})
+    with pytest.raises(StatusError) as err:
+        bike.contacts_valid(x, np.zeros(bike.nin), p, [0.8, float("nan")])
+    assert err.value.status == STATUS["MMS_ERR_ARGUMENT"]
+    assert list(bike.contacts_valid(x, np.zeros(bike.nin), p, [0.8, -1.0])) == [1, 1]

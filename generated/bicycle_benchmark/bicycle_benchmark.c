@@ -4336,8 +4336,16 @@ int bicycle_benchmark_contacts_valid(const bicycle_benchmark_real x[BICYCLE_BENC
 {
     bicycle_benchmark_real normal[BICYCLE_BENCHMARK_NCONTACT];
     bicycle_benchmark_real tangential[BICYCLE_BENCHMARK_NCONTACT];
-    const int st = bicycle_benchmark_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < BICYCLE_BENCHMARK_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return BICYCLE_BENCHMARK_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = bicycle_benchmark_contact_forces(x, u, pw, normal, tangential);
     if (st != BICYCLE_BENCHMARK_OK) {
         return st;
     }

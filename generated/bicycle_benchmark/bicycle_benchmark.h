@@ -567,8 +567,8 @@ int bicycle_benchmark_contact_forces_from(const bicycle_benchmark_real x[BICYCLE
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_BENCHMARK_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * bicycle_benchmark_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: BICYCLE_BENCHMARK_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of bicycle_benchmark_contact_forces; valid is written only on success. */
 int bicycle_benchmark_contacts_valid(const bicycle_benchmark_real x[BICYCLE_BENCHMARK_NX], const bicycle_benchmark_real u[BICYCLE_BENCHMARK_NIN], const bicycle_benchmark_real pw[BICYCLE_BENCHMARK_NPW],
                            const bicycle_benchmark_real mu[BICYCLE_BENCHMARK_NCONTACT], int valid[BICYCLE_BENCHMARK_NCONTACT]);
 

@@ -4373,8 +4373,16 @@ int bicycle_paper_contacts_valid(const bicycle_paper_real x[BICYCLE_PAPER_NX], c
 {
     bicycle_paper_real normal[BICYCLE_PAPER_NCONTACT];
     bicycle_paper_real tangential[BICYCLE_PAPER_NCONTACT];
-    const int st = bicycle_paper_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < BICYCLE_PAPER_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return BICYCLE_PAPER_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = bicycle_paper_contact_forces(x, u, pw, normal, tangential);
     if (st != BICYCLE_PAPER_OK) {
         return st;
     }

@@ -573,8 +573,8 @@ int bicycle_paper_contact_forces_from(const bicycle_paper_real x[BICYCLE_PAPER_N
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_PAPER_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * bicycle_paper_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: BICYCLE_PAPER_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of bicycle_paper_contact_forces; valid is written only on success. */
 int bicycle_paper_contacts_valid(const bicycle_paper_real x[BICYCLE_PAPER_NX], const bicycle_paper_real u[BICYCLE_PAPER_NIN], const bicycle_paper_real pw[BICYCLE_PAPER_NPW],
                            const bicycle_paper_real mu[BICYCLE_PAPER_NCONTACT], int valid[BICYCLE_PAPER_NCONTACT]);
 

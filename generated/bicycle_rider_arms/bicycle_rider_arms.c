@@ -12418,8 +12418,16 @@ int bicycle_rider_arms_contacts_valid(const bicycle_rider_arms_real x[BICYCLE_RI
 {
     bicycle_rider_arms_real normal[BICYCLE_RIDER_ARMS_NCONTACT];
     bicycle_rider_arms_real tangential[BICYCLE_RIDER_ARMS_NCONTACT];
-    const int st = bicycle_rider_arms_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < BICYCLE_RIDER_ARMS_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return BICYCLE_RIDER_ARMS_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = bicycle_rider_arms_contact_forces(x, u, pw, normal, tangential);
     if (st != BICYCLE_RIDER_ARMS_OK) {
         return st;
     }

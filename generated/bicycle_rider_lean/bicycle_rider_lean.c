@@ -4650,8 +4650,16 @@ int bicycle_rider_lean_contacts_valid(const bicycle_rider_lean_real x[BICYCLE_RI
 {
     bicycle_rider_lean_real normal[BICYCLE_RIDER_LEAN_NCONTACT];
     bicycle_rider_lean_real tangential[BICYCLE_RIDER_LEAN_NCONTACT];
-    const int st = bicycle_rider_lean_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < BICYCLE_RIDER_LEAN_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return BICYCLE_RIDER_LEAN_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = bicycle_rider_lean_contact_forces(x, u, pw, normal, tangential);
     if (st != BICYCLE_RIDER_LEAN_OK) {
         return st;
     }

@@ -620,8 +620,8 @@ int bicycle_rider_lean_contact_forces_from(const bicycle_rider_lean_real x[BICYC
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_RIDER_LEAN_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * bicycle_rider_lean_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: BICYCLE_RIDER_LEAN_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of bicycle_rider_lean_contact_forces; valid is written only on success. */
 int bicycle_rider_lean_contacts_valid(const bicycle_rider_lean_real x[BICYCLE_RIDER_LEAN_NX], const bicycle_rider_lean_real u[BICYCLE_RIDER_LEAN_NIN], const bicycle_rider_lean_real pw[BICYCLE_RIDER_LEAN_NPW],
                            const bicycle_rider_lean_real mu[BICYCLE_RIDER_LEAN_NCONTACT], int valid[BICYCLE_RIDER_LEAN_NCONTACT]);
 

@@ -4230,8 +4230,16 @@ int bicycle_suspension_contacts_valid(const bicycle_suspension_real x[BICYCLE_SU
 {
     bicycle_suspension_real normal[BICYCLE_SUSPENSION_NCONTACT];
     bicycle_suspension_real tangential[BICYCLE_SUSPENSION_NCONTACT];
-    const int st = bicycle_suspension_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < BICYCLE_SUSPENSION_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return BICYCLE_SUSPENSION_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = bicycle_suspension_contact_forces(x, u, pw, normal, tangential);
     if (st != BICYCLE_SUSPENSION_OK) {
         return st;
     }

@@ -551,8 +551,8 @@ int bicycle_suspension_contact_forces_from(const bicycle_suspension_real x[BICYC
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_SUSPENSION_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * bicycle_suspension_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: BICYCLE_SUSPENSION_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of bicycle_suspension_contact_forces; valid is written only on success. */
 int bicycle_suspension_contacts_valid(const bicycle_suspension_real x[BICYCLE_SUSPENSION_NX], const bicycle_suspension_real u[BICYCLE_SUSPENSION_NIN], const bicycle_suspension_real pw[BICYCLE_SUSPENSION_NPW],
                            const bicycle_suspension_real mu[BICYCLE_SUSPENSION_NCONTACT], int valid[BICYCLE_SUSPENSION_NCONTACT]);
 

@@ -4464,8 +4464,16 @@ int bicycle_toroidal_contacts_valid(const bicycle_toroidal_real x[BICYCLE_TOROID
 {
     bicycle_toroidal_real normal[BICYCLE_TOROIDAL_NCONTACT];
     bicycle_toroidal_real tangential[BICYCLE_TOROIDAL_NCONTACT];
-    const int st = bicycle_toroidal_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < BICYCLE_TOROIDAL_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return BICYCLE_TOROIDAL_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = bicycle_toroidal_contact_forces(x, u, pw, normal, tangential);
     if (st != BICYCLE_TOROIDAL_OK) {
         return st;
     }

@@ -575,8 +575,8 @@ int bicycle_toroidal_contact_forces_from(const bicycle_toroidal_real x[BICYCLE_T
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -BICYCLE_TOROIDAL_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * bicycle_toroidal_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: BICYCLE_TOROIDAL_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of bicycle_toroidal_contact_forces; valid is written only on success. */
 int bicycle_toroidal_contacts_valid(const bicycle_toroidal_real x[BICYCLE_TOROIDAL_NX], const bicycle_toroidal_real u[BICYCLE_TOROIDAL_NIN], const bicycle_toroidal_real pw[BICYCLE_TOROIDAL_NPW],
                            const bicycle_toroidal_real mu[BICYCLE_TOROIDAL_NCONTACT], int valid[BICYCLE_TOROIDAL_NCONTACT]);
 

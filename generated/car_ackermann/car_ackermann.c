@@ -5249,8 +5249,16 @@ int car_ackermann_contacts_valid(const car_ackermann_real x[CAR_ACKERMANN_NX], c
 {
     car_ackermann_real normal[CAR_ACKERMANN_NCONTACT];
     car_ackermann_real tangential[CAR_ACKERMANN_NCONTACT];
-    const int st = car_ackermann_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < CAR_ACKERMANN_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return CAR_ACKERMANN_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = car_ackermann_contact_forces(x, u, pw, normal, tangential);
     if (st != CAR_ACKERMANN_OK) {
         return st;
     }

@@ -587,8 +587,8 @@ int car_ackermann_contact_forces_from(const car_ackermann_real x[CAR_ACKERMANN_N
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
  * same tolerance); 0 where it would lift off or slip. Here every entry is -1 (not judged): the contacts
  * form a redundant set whose forces are not unique, so their signs say nothing of lift-off (mmsgen
- * simulate judges it by the largest least normal force a linear programme finds). Statuses: those of
- * car_ackermann_contact_forces; valid is written only on success. */
+ * simulate judges it by the largest least normal force a linear programme finds). Statuses: CAR_ACKERMANN_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of car_ackermann_contact_forces; valid is written only on success. */
 int car_ackermann_contacts_valid(const car_ackermann_real x[CAR_ACKERMANN_NX], const car_ackermann_real u[CAR_ACKERMANN_NIN], const car_ackermann_real pw[CAR_ACKERMANN_NPW],
                            const car_ackermann_real mu[CAR_ACKERMANN_NCONTACT], int valid[CAR_ACKERMANN_NCONTACT]);
 

@@ -4640,8 +4640,16 @@ int cart4_contacts_valid(const cart4_real x[CART4_NX], const cart4_real u[CART4_
 {
     cart4_real normal[CART4_NCONTACT];
     cart4_real tangential[CART4_NCONTACT];
-    const int st = cart4_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < CART4_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return CART4_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = cart4_contact_forces(x, u, pw, normal, tangential);
     if (st != CART4_OK) {
         return st;
     }

@@ -588,8 +588,8 @@ int cart4_contact_forces_from(const cart4_real x[CART4_NX], const cart4_real lam
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
  * same tolerance); 0 where it would lift off or slip. Here every entry is -1 (not judged): the contacts
  * form a redundant set whose forces are not unique, so their signs say nothing of lift-off (mmsgen
- * simulate judges it by the largest least normal force a linear programme finds). Statuses: those of
- * cart4_contact_forces; valid is written only on success. */
+ * simulate judges it by the largest least normal force a linear programme finds). Statuses: CART4_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of cart4_contact_forces; valid is written only on success. */
 int cart4_contacts_valid(const cart4_real x[CART4_NX], const cart4_real u[CART4_NIN], const cart4_real pw[CART4_NPW],
                            const cart4_real mu[CART4_NCONTACT], int valid[CART4_NCONTACT]);
 

@@ -2293,8 +2293,16 @@ int chaplygin_sleigh_contacts_valid(const chaplygin_sleigh_real x[CHAPLYGIN_SLEI
 {
     chaplygin_sleigh_real normal[CHAPLYGIN_SLEIGH_NCONTACT];
     chaplygin_sleigh_real tangential[CHAPLYGIN_SLEIGH_NCONTACT];
-    const int st = chaplygin_sleigh_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < CHAPLYGIN_SLEIGH_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return CHAPLYGIN_SLEIGH_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = chaplygin_sleigh_contact_forces(x, u, pw, normal, tangential);
     if (st != CHAPLYGIN_SLEIGH_OK) {
         return st;
     }

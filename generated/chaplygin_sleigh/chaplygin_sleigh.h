@@ -386,8 +386,8 @@ int chaplygin_sleigh_contact_forces_from(const chaplygin_sleigh_real x[CHAPLYGIN
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -CHAPLYGIN_SLEIGH_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * chaplygin_sleigh_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: CHAPLYGIN_SLEIGH_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of chaplygin_sleigh_contact_forces; valid is written only on success. */
 int chaplygin_sleigh_contacts_valid(const chaplygin_sleigh_real x[CHAPLYGIN_SLEIGH_NX], const chaplygin_sleigh_real u[1], const chaplygin_sleigh_real pw[CHAPLYGIN_SLEIGH_NPW],
                            const chaplygin_sleigh_real mu[CHAPLYGIN_SLEIGH_NCONTACT], int valid[CHAPLYGIN_SLEIGH_NCONTACT]);
 

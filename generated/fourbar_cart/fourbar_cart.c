@@ -6264,8 +6264,16 @@ int fourbar_cart_contacts_valid(const fourbar_cart_real x[FOURBAR_CART_NX], cons
 {
     fourbar_cart_real normal[FOURBAR_CART_NCONTACT];
     fourbar_cart_real tangential[FOURBAR_CART_NCONTACT];
-    const int st = fourbar_cart_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < FOURBAR_CART_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return FOURBAR_CART_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = fourbar_cart_contact_forces(x, u, pw, normal, tangential);
     if (st != FOURBAR_CART_OK) {
         return st;
     }

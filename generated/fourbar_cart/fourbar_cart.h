@@ -665,8 +665,8 @@ int fourbar_cart_contact_forces_from(const fourbar_cart_real x[FOURBAR_CART_NX],
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
  * same tolerance); 0 where it would lift off or slip. Here every entry is -1 (not judged): the contacts
  * form a redundant set whose forces are not unique, so their signs say nothing of lift-off (mmsgen
- * simulate judges it by the largest least normal force a linear programme finds). Statuses: those of
- * fourbar_cart_contact_forces; valid is written only on success. */
+ * simulate judges it by the largest least normal force a linear programme finds). Statuses: FOURBAR_CART_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of fourbar_cart_contact_forces; valid is written only on success. */
 int fourbar_cart_contacts_valid(const fourbar_cart_real x[FOURBAR_CART_NX], const fourbar_cart_real u[FOURBAR_CART_NIN], const fourbar_cart_real pw[FOURBAR_CART_NPW],
                            const fourbar_cart_real mu[FOURBAR_CART_NCONTACT], int valid[FOURBAR_CART_NCONTACT]);
 

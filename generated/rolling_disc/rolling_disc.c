@@ -1824,8 +1824,16 @@ int rolling_disc_contacts_valid(const rolling_disc_real x[ROLLING_DISC_NX], cons
 {
     rolling_disc_real normal[ROLLING_DISC_NCONTACT];
     rolling_disc_real tangential[ROLLING_DISC_NCONTACT];
-    const int st = rolling_disc_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < ROLLING_DISC_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return ROLLING_DISC_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = rolling_disc_contact_forces(x, u, pw, normal, tangential);
     if (st != ROLLING_DISC_OK) {
         return st;
     }

@@ -356,8 +356,8 @@ int rolling_disc_contact_forces_from(const rolling_disc_real x[ROLLING_DISC_NX],
 /* Whether the persistent-contact model holds at (x, u), contact by contact: valid[k] = 1 while contact
  * k pushes (N >= -ROLLING_DISC_TOL_LOAD max(1 N, max |N|)) and, where mu is not NULL and mu[k] >= 0 (its
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
- * same tolerance); 0 where it would lift off or slip. Statuses: those of
- * rolling_disc_contact_forces; valid is written only on success. */
+ * same tolerance); 0 where it would lift off or slip. Statuses: ROLLING_DISC_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of rolling_disc_contact_forces; valid is written only on success. */
 int rolling_disc_contacts_valid(const rolling_disc_real x[ROLLING_DISC_NX], const rolling_disc_real u[1], const rolling_disc_real pw[ROLLING_DISC_NPW],
                            const rolling_disc_real mu[ROLLING_DISC_NCONTACT], int valid[ROLLING_DISC_NCONTACT]);
 

@@ -3901,8 +3901,16 @@ int snakeboard_contacts_valid(const snakeboard_real x[SNAKEBOARD_NX], const snak
 {
     snakeboard_real normal[SNAKEBOARD_NCONTACT];
     snakeboard_real tangential[SNAKEBOARD_NCONTACT];
-    const int st = snakeboard_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < SNAKEBOARD_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return SNAKEBOARD_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = snakeboard_contact_forces(x, u, pw, normal, tangential);
     if (st != SNAKEBOARD_OK) {
         return st;
     }

@@ -486,8 +486,8 @@ int snakeboard_contact_forces_from(const snakeboard_real x[SNAKEBOARD_NX], const
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
  * same tolerance); 0 where it would lift off or slip. Here every entry is -1 (not judged): the contacts
  * form a redundant set whose forces are not unique, so their signs say nothing of lift-off (mmsgen
- * simulate judges it by the largest least normal force a linear programme finds). Statuses: those of
- * snakeboard_contact_forces; valid is written only on success. */
+ * simulate judges it by the largest least normal force a linear programme finds). Statuses: SNAKEBOARD_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of snakeboard_contact_forces; valid is written only on success. */
 int snakeboard_contacts_valid(const snakeboard_real x[SNAKEBOARD_NX], const snakeboard_real u[SNAKEBOARD_NIN], const snakeboard_real pw[SNAKEBOARD_NPW],
                            const snakeboard_real mu[SNAKEBOARD_NCONTACT], int valid[SNAKEBOARD_NCONTACT]);
 

@@ -2814,8 +2814,16 @@ int two_wheeled_robot_contacts_valid(const two_wheeled_robot_real x[TWO_WHEELED_
 {
     two_wheeled_robot_real normal[TWO_WHEELED_ROBOT_NCONTACT];
     two_wheeled_robot_real tangential[TWO_WHEELED_ROBOT_NCONTACT];
-    const int st = two_wheeled_robot_contact_forces(x, u, pw, normal, tangential);
+    int st;
     int k;
+    if (mu != NULL) {               /* a coefficient that is NaN is no answer to "does it slip?" */
+        for (k = 0; k < TWO_WHEELED_ROBOT_NCONTACT; ++k) {
+            if (mu[k] != mu[k]) {
+                return TWO_WHEELED_ROBOT_ERR_ARGUMENT;
+            }
+        }
+    }
+    st = two_wheeled_robot_contact_forces(x, u, pw, normal, tangential);
     if (st != TWO_WHEELED_ROBOT_OK) {
         return st;
     }

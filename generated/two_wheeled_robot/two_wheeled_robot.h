@@ -447,8 +447,8 @@ int two_wheeled_robot_contact_forces_from(const two_wheeled_robot_real x[TWO_WHE
  * Coulomb coefficient; a negative entry: no friction limit), keeps within its cone (T <= mu[k] N + the
  * same tolerance); 0 where it would lift off or slip. Here every entry is -1 (not judged): the contacts
  * form a redundant set whose forces are not unique, so their signs say nothing of lift-off (mmsgen
- * simulate judges it by the largest least normal force a linear programme finds). Statuses: those of
- * two_wheeled_robot_contact_forces; valid is written only on success. */
+ * simulate judges it by the largest least normal force a linear programme finds). Statuses: TWO_WHEELED_ROBOT_ERR_ARGUMENT
+ * for a coefficient that is NaN, and those of two_wheeled_robot_contact_forces; valid is written only on success. */
 int two_wheeled_robot_contacts_valid(const two_wheeled_robot_real x[TWO_WHEELED_ROBOT_NX], const two_wheeled_robot_real u[TWO_WHEELED_ROBOT_NIN], const two_wheeled_robot_real pw[TWO_WHEELED_ROBOT_NPW],
                            const two_wheeled_robot_real mu[TWO_WHEELED_ROBOT_NCONTACT], int valid[TWO_WHEELED_ROBOT_NCONTACT]);
 
