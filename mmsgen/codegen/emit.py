@@ -20,6 +20,7 @@ import sympy as sp
 from mmsgen import __version__
 from mmsgen.core import layout
 from mmsgen.model.validity import MAX_VALUE
+from mmsgen.core.errors import status_text
 from mmsgen.core.interface import BATCHED, STATUS, STATUS_DOC, index_macro, prefix_macro
 from mmsgen.derivation.dynamics import Dynamics, Function, Quantity
 from mmsgen.core.tolerances import DOC as TOL_DOC
@@ -722,9 +723,7 @@ def context(dyn: Dynamics, options: Options, functions: list, ops: dict, index: 
         lambdas=[commented(q) for q in dyn.lambdas], holonomic=[commented(q) for q in dyn.holonomic],
         outputs=[commented(q) for q in dyn.outputs],
         functions=functions, status=list(STATUS.items()), status_doc=STATUS_DOC,
-        status_texts=[c_string(STATUS_DOC[name]) if name else "unknown status"
-                      for name in (next((n for n, c in STATUS.items() if c == k), None)
-                                   for k in range(max(STATUS.values()) + 1))],
+        status_texts=[c_string(status_text(code)) for code in range(max(STATUS.values()) + 1)],   # the C's table
         free=free_coordinates(dyn, PREFIX), independent=[model.velocity_names[i] for i in dyn.independent],
         independent_index=dyn.independent, dependent_index=dyn.dependent,
         unreduced="motion_terms" in dyn.functions, completion="velocity_completion" in dyn.functions,
